@@ -1,0 +1,9 @@
+//! `glad`: regenerate the GLAD merge-safety dataset in a simulated town, train the vision-based safety
+//! estimators, and run the GLAD layered planner on them.
+//!
+//! Layers, one module each, data flowing one way: [`map`] (OpenDRIVE lane graph) → [`world`] (rapier2d
+//! traffic) → [`trial`] (labelled forced merges) → … The [`picture`] module draws bird's-eye PNGs.
+
+pub mod map;
+pub mod trial;
+pub mod world;

@@ -1,0 +1,40 @@
+//! Errors raised while loading a map or its POI file. Each names the file and what is wrong with it.
+
+use std::path::PathBuf;
+
+/// A map, or its POI file, that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum MapError {
+    /// The file could not be read at all.
+    #[error("cannot read map {path}: {source}")]
+    Read {
+        /// The file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The OpenDRIVE importer rejected the document (not XML, not OpenDRIVE, broken records).
+    #[error("{path} is not a usable OpenDRIVE map: {reason}")]
+    Import {
+        /// The file.
+        path: PathBuf,
+        /// What the importer said.
+        reason: String,
+    },
+    /// The map parsed but has no driving lane to put a vehicle on.
+    #[error(
+        "{path} has no driving lanes (an OpenDRIVE map needs <lane type=\"driving\"> records)"
+    )]
+    NoDrivingLanes {
+        /// The file.
+        path: PathBuf,
+    },
+    /// The POI file is unreadable, malformed, or names a lane the map does not have.
+    #[error("POI file {path}: {reason}")]
+    Pois {
+        /// The POI file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}

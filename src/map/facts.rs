@@ -1,0 +1,92 @@
+//! ASP facts of a lane graph, for the behavior layer's clingo program.
+//!
+//! Predicates (lane names are `l<index>` atoms):
+//! - `lane(L).` every driving lane outside junctions;
+//! - `length(L, M).` its length, whole metres;
+//! - `leftof(L2, L1).` L2 is the same-direction neighbour on the left of L1 (same lane section);
+//! - `lturn(L1, L2).` / `rturn(L1, L2).` from L1 a left / right turn through a junction ends on L2;
+//! - `passsignal(L1, L2).` from L1 straight across a junction onto L2;
+//! - `next(L1, L2).` L2 continues L1 directly, without a junction (a road or section boundary).
+
+use std::collections::BTreeSet;
+use std::fmt::Write;
+
+use super::graph::{LaneGraph, LaneIdx, Turn};
+
+/// A connection between two non-junction lanes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum Link {
+    /// Straight continuation without a junction.
+    Next,
+    /// Straight across a junction.
+    PassSignal,
+    /// Left turn through a junction.
+    LeftTurn,
+    /// Right turn through a junction.
+    RightTurn,
+}
+
+/// Every (from, to, link) between lanes outside junctions, following junction lanes through.
+pub fn links(graph: &LaneGraph) -> BTreeSet<(LaneIdx, LaneIdx, Link)> {
+    let mut out = BTreeSet::new();
+    for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
+        for &s in &lane.successors {
+            let succ = &graph.lanes[s];
+            match succ.turn {
+                None => {
+                    out.insert((lane.id, s, Link::Next));
+                }
+                Some(_) => {
+                    // Walk through chained junction lanes to the first lane outside the junction.
+                    let mut frontier = vec![(s, 0)];
+                    while let Some((j, depth)) = frontier.pop() {
+                        for &k in &graph.lanes[j].successors {
+                            if graph.lanes[k].junction.is_none() {
+                                // Classify by the heading change from this lane's exit to the entry
+                                // of the lane after the junction.
+                                let delta = graph.lanes[k].centre.end_headings().0
+                                    - lane.centre.end_headings().1;
+                                let link = match Turn::from_heading_change(delta) {
+                                    Turn::Straight => Link::PassSignal,
+                                    Turn::Left => Link::LeftTurn,
+                                    Turn::Right => Link::RightTurn,
+                                };
+                                out.insert((lane.id, k, link));
+                            } else if depth < 4 {
+                                frontier.push((k, depth + 1));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// The facts as clingo source text, one fact a line, in a stable order.
+pub fn asp_facts(graph: &LaneGraph) -> String {
+    let mut s = String::new();
+    for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
+        let _ = writeln!(
+            s,
+            "lane(l{}). length(l{}, {}).",
+            lane.id,
+            lane.id,
+            lane.length.round() as i64
+        );
+        if let Some(left) = lane.left {
+            let _ = writeln!(s, "leftof(l{left}, l{}).", lane.id);
+        }
+    }
+    for (a, b, link) in links(graph) {
+        let pred = match link {
+            Link::Next => "next",
+            Link::PassSignal => "passsignal",
+            Link::LeftTurn => "lturn",
+            Link::RightTurn => "rturn",
+        };
+        let _ = writeln!(s, "{pred}(l{a}, l{b}).");
+    }
+    s
+}

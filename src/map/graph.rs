@@ -1,0 +1,262 @@
+//! The project's lane graph, baked from an imported OpenDRIVE network: driving lanes in their travel
+//! direction, successors through junctions classified as straight / left / right, and left and right
+//! neighbours within a lane section.
+
+use std::collections::HashMap;
+
+use serde::Serialize;
+
+use super::geometry::{wrap_angle, Centreline};
+
+/// Index of a lane in [`LaneGraph::lanes`].
+pub type LaneIdx = usize;
+
+/// How a junction lane turns, from the heading change between its ends.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Hash)]
+#[serde(rename_all = "lowercase")]
+pub enum Turn {
+    /// Less than 30° of heading change.
+    Straight,
+    /// Counter-clockwise by 30° or more.
+    Left,
+    /// Clockwise by 30° or more.
+    Right,
+}
+
+/// Heading change (rad) below which a junction lane counts as straight.
+pub const STRAIGHT_TOLERANCE_RAD: f32 = 30.0 * std::f32::consts::PI / 180.0;
+
+impl Turn {
+    /// Classifies a heading change `delta` (rad, counter-clockwise positive).
+    pub fn from_heading_change(delta: f32) -> Self {
+        let d = wrap_angle(delta);
+        if d.abs() < STRAIGHT_TOLERANCE_RAD {
+            Turn::Straight
+        } else if d > 0.0 {
+            Turn::Left
+        } else {
+            Turn::Right
+        }
+    }
+}
+
+/// One driving lane.
+#[derive(Debug, Clone, Serialize)]
+pub struct Lane {
+    /// Index in [`LaneGraph::lanes`].
+    pub id: LaneIdx,
+    /// The OpenDRIVE `<road id>`.
+    pub road: String,
+    /// Zero-based lane-section index within the road.
+    pub section: usize,
+    /// The OpenDRIVE `<lane id>`: negative right of the reference line, positive left.
+    pub od_lane: i32,
+    /// The `<junction id>` when the lane belongs to a junction's connecting road.
+    pub junction: Option<String>,
+    /// Centreline length (m).
+    pub length: f32,
+    /// Nominal width (m).
+    pub width: f32,
+    /// Centreline in the travel direction.
+    pub centre: Centreline,
+    /// For a junction lane, how it turns; `None` outside junctions.
+    pub turn: Option<Turn>,
+    /// Lanes reachable off the exit end.
+    pub successors: Vec<LaneIdx>,
+    /// Lanes that drive into this one.
+    pub predecessors: Vec<LaneIdx>,
+    /// The same-direction neighbour on the left, same lane section.
+    pub left: Option<LaneIdx>,
+    /// The same-direction neighbour on the right, same lane section.
+    pub right: Option<LaneIdx>,
+}
+
+impl Lane {
+    /// A short human name, `road:lane` (with `@section` when the road has several).
+    pub fn name(&self) -> String {
+        if self.section == 0 {
+            format!("{}:{}", self.road, self.od_lane)
+        } else {
+            format!("{}@{}:{}", self.road, self.section, self.od_lane)
+        }
+    }
+}
+
+/// The driving lanes of a map and how they connect.
+#[derive(Debug, Clone, Serialize)]
+pub struct LaneGraph {
+    /// All driving lanes, indexed by [`LaneIdx`].
+    pub lanes: Vec<Lane>,
+    /// Number of OpenDRIVE roads with at least one driving lane.
+    pub roads: usize,
+    /// Number of OpenDRIVE junctions with at least one driving lane.
+    pub junctions: usize,
+}
+
+impl LaneGraph {
+    /// Bakes the graph from an imported network. Lanes that are not drivable (sidewalks, shoulders,
+    /// medians) and temporary-layer lanes are left out.
+    pub fn from_network(net: &xodr::RoadNetwork) -> Self {
+        let mut index: HashMap<xodr::LaneId, LaneIdx> = HashMap::new();
+        let mut lanes = Vec::new();
+        let mut raw_links = Vec::new();
+        for lane in net.driving_lanes() {
+            if lane.kind != xodr::LaneType::Driving || lane.layer != xodr::Layer::Permanent {
+                continue;
+            }
+            let Some(rl) = net.road_lane(lane.id) else {
+                continue;
+            };
+            let Some(road) = net.road(rl.road) else {
+                continue;
+            };
+            let mut pts: Vec<[f32; 2]> = lane.center.points().iter().map(|p| [p.x, p.y]).collect();
+            if lane.direction == xodr::Direction::Backward {
+                pts.reverse();
+            }
+            let Some(centre) = Centreline::new(pts) else {
+                continue;
+            };
+            let id = lanes.len();
+            index.insert(lane.id, id);
+            raw_links.push((lane.successors.clone(), lane.neighbors.clone()));
+            let junction = road.junction().map(str::to_owned);
+            lanes.push(Lane {
+                id,
+                road: road.od_id().to_owned(),
+                section: rl.section,
+                od_lane: rl.od_id,
+                junction,
+                length: centre.length(),
+                width: lane.width,
+                centre,
+                turn: None,
+                successors: Vec::new(),
+                predecessors: Vec::new(),
+                left: None,
+                right: None,
+            });
+        }
+        for (id, (succ, nbrs)) in raw_links.into_iter().enumerate() {
+            let mut successors: Vec<LaneIdx> =
+                succ.iter().filter_map(|l| index.get(l).copied()).collect();
+            successors.sort_unstable();
+            successors.dedup();
+            for &s in &successors {
+                lanes[s].predecessors.push(id);
+            }
+            lanes[id].successors = successors;
+            for n in nbrs.iter().filter_map(|l| index.get(l).copied()) {
+                // Which side: the sign of the cross product of the travel direction with the offset
+                // to the neighbour's centre at mid-length.
+                let me = &lanes[id];
+                let mid = me.length / 2.0;
+                let p = me.centre.point_at(mid);
+                let q = lanes[n].centre.point_at(lanes[n].centre.project(p).s);
+                let h = me.centre.heading_at(mid);
+                let cross = h.cos() * (q[1] - p[1]) - h.sin() * (q[0] - p[0]);
+                if cross > 0.0 {
+                    lanes[id].left = nearest(&lanes, id, lanes[id].left, n);
+                } else {
+                    lanes[id].right = nearest(&lanes, id, lanes[id].right, n);
+                }
+            }
+        }
+        for lane in &mut lanes {
+            lane.predecessors.sort_unstable();
+            lane.predecessors.dedup();
+        }
+        // A junction path may be split over several lanes (lane sections, chained connecting roads):
+        // classify each junction lane by the heading change over its whole chain, first entry to last
+        // exit, following the first predecessor and successor inside the junction.
+        for id in 0..lanes.len() {
+            if lanes[id].junction.is_none() {
+                continue;
+            }
+            let inside = |l: &Lane, k: &Vec<LaneIdx>| {
+                k.iter().copied().find(|&n| lanes[n].junction == l.junction)
+            };
+            let (mut first, mut last) = (id, id);
+            for _ in 0..8 {
+                match inside(&lanes[first], &lanes[first].predecessors) {
+                    Some(p) if p != id => first = p,
+                    _ => break,
+                }
+            }
+            for _ in 0..8 {
+                match inside(&lanes[last], &lanes[last].successors) {
+                    Some(n) if n != id => last = n,
+                    _ => break,
+                }
+            }
+            let delta = lanes[last].centre.end_headings().1 - lanes[first].centre.end_headings().0;
+            lanes[id].turn = Some(Turn::from_heading_change(delta));
+        }
+        let mut roads: Vec<&str> = lanes.iter().map(|l| l.road.as_str()).collect();
+        roads.sort_unstable();
+        roads.dedup();
+        let mut junctions: Vec<&str> = lanes.iter().filter_map(|l| l.junction.as_deref()).collect();
+        junctions.sort_unstable();
+        junctions.dedup();
+        let (roads, junctions) = (roads.len(), junctions.len());
+        Self {
+            lanes,
+            roads,
+            junctions,
+        }
+    }
+
+    /// The lane with this OpenDRIVE road id and lane id, in the first lane section that has it
+    /// (or in `section` when given).
+    pub fn find(&self, road: &str, od_lane: i32, section: Option<usize>) -> Option<LaneIdx> {
+        self.lanes
+            .iter()
+            .filter(|l| {
+                l.road == road && l.od_lane == od_lane && section.is_none_or(|s| s == l.section)
+            })
+            .map(|l| l.id)
+            .next()
+    }
+
+    /// The lane nearest to `p` (m) whose travel heading is within `max_heading_diff` (rad) of
+    /// `heading`, with the station of `p` on it.
+    pub fn nearest_lane(
+        &self,
+        p: [f32; 2],
+        heading: Option<(f32, f32)>,
+    ) -> Option<(LaneIdx, super::geometry::Station)> {
+        let mut best: Option<(f32, LaneIdx, super::geometry::Station)> = None;
+        for lane in &self.lanes {
+            let st = lane.centre.project(p);
+            let d = st.t.abs() + st.beyond;
+            if let Some((h, tol)) = heading {
+                if wrap_angle(lane.centre.heading_at(st.s) - h).abs() > tol {
+                    continue;
+                }
+            }
+            if best.as_ref().is_none_or(|b| d < b.0) {
+                best = Some((d, lane.id, st));
+            }
+        }
+        best.map(|(_, id, st)| (id, st))
+    }
+}
+
+/// Of two candidate neighbours on one side, the one whose centre is nearer to lane `id`'s centre.
+fn nearest(
+    lanes: &[Lane],
+    id: LaneIdx,
+    current: Option<LaneIdx>,
+    candidate: LaneIdx,
+) -> Option<LaneIdx> {
+    let Some(cur) = current else {
+        return Some(candidate);
+    };
+    let p = lanes[id].centre.point_at(lanes[id].length / 2.0);
+    let d = |n: LaneIdx| lanes[n].centre.project(p).t.abs();
+    Some(if d(candidate) < d(cur) {
+        candidate
+    } else {
+        cur
+    })
+}

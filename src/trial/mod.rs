@@ -1,0 +1,364 @@
+//! Labelled merge trials, the authors' protocol: put the ego on a merge road, spawn 10–20 vehicles
+//! 5–60 m around it within 30° of its heading, drive 10 ticks (keeping the frames at ticks −10, −2,
+//! −1, 0), force a lane change left or right along a quintic lateral profile at the current speed,
+//! and watch 10 s. A collision (rapier contact event) or another body within 1.0 m (rapier distance
+//! query) makes the instance unsafe under the paper's rule; the authors' code rule (collision or a
+//! centre within 5 m) is recorded beside it.
+//!
+//! A trial is a pure function of (map, config, seed).
+
+pub mod affordance;
+pub mod batch;
+pub mod config;
+pub mod spawn;
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+pub use affordance::{Affordance, AFFORDANCE_LEN, AFFORDANCE_NAMES};
+pub use config::{ConfigError, LabelRule, TrialConfig, TrialParams};
+
+use crate::map::geometry::dist;
+use crate::map::{LaneIdx, Map};
+use crate::world::{CarModel, Driver, World};
+
+/// Which way the ego is forced to merge.
+#[derive(
+    Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize, clap::ValueEnum,
+)]
+#[serde(rename_all = "lowercase")]
+pub enum Behavior {
+    /// Into the neighbour lane on the left (dataset code 0).
+    Left,
+    /// Into the neighbour lane on the right (dataset code 1).
+    Right,
+}
+
+impl Behavior {
+    /// The dataset code: 0 = mergeleft, 1 = mergeright.
+    pub fn code(self) -> u8 {
+        match self {
+            Behavior::Left => 0,
+            Behavior::Right => 1,
+        }
+    }
+
+    /// The behaviour's name in the planner, `mergeleft` or `mergeright`.
+    pub fn name(self) -> &'static str {
+        match self {
+            Behavior::Left => "mergeleft",
+            Behavior::Right => "mergeright",
+        }
+    }
+}
+
+/// Tick offsets, relative to the merge start, of the frames an instance keeps.
+pub const FRAME_OFFSETS: [i32; 4] = [-10, -2, -1, 0];
+
+/// What defines one trial.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TrialSpec {
+    /// The seed every random draw of the trial derives from.
+    pub seed: u64,
+    /// Merge road index; drawn from the seed when `None`.
+    pub road: Option<usize>,
+    /// Merge direction; drawn from the seed when `None`.
+    pub behavior: Option<Behavior>,
+}
+
+/// One vehicle's pose at a kept frame.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct VehiclePose {
+    /// Vehicle id within the trial (the ego is 0).
+    pub id: usize,
+    /// Car model.
+    pub model: CarModel,
+    /// Colour, sRGB.
+    pub colour: [u8; 3],
+    /// Centre x (m).
+    pub x: f32,
+    /// Centre y (m).
+    pub y: f32,
+    /// Heading (rad).
+    pub yaw: f32,
+    /// Speed (m/s).
+    pub speed: f32,
+}
+
+/// The scene at one kept frame: every active vehicle, the ego first.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Frame {
+    /// Tick offset from the merge start.
+    pub offset: i32,
+    /// The vehicles.
+    pub vehicles: Vec<VehiclePose>,
+    /// The ego's affordances.
+    pub affordance: Affordance,
+}
+
+/// A vehicle's track over the whole trial, one pose a tick (for pictures).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Track {
+    /// Vehicle id (the ego is 0).
+    pub id: usize,
+    /// Model.
+    pub model: CarModel,
+    /// Colour.
+    pub colour: [u8; 3],
+    /// `(tick, x, y, yaw)`; ticks count from the spawn.
+    pub poses: Vec<(u32, f32, f32, f32)>,
+}
+
+/// The outcome of one trial.
+#[derive(Debug, Clone, Serialize)]
+pub struct TrialOutcome {
+    /// The trial's seed.
+    pub seed: u64,
+    /// Merge road index.
+    pub road_index: usize,
+    /// Merge road name.
+    pub road: String,
+    /// Merge direction.
+    pub behavior: Behavior,
+    /// The ego's lane before the merge.
+    pub ego_lane: String,
+    /// The merge's target lane.
+    pub target_lane: String,
+    /// Other vehicles spawned.
+    pub vehicles: usize,
+    /// Whether the ego touched another body within the window.
+    pub collision: bool,
+    /// Seconds after the merge start of the first contact.
+    pub collision_time_s: Option<f32>,
+    /// Smallest body-to-body distance (m) from the ego to another vehicle within the window
+    /// (capped at 60 m when nobody came near).
+    pub min_gap: f32,
+    /// Seconds after the merge start at which the smallest gap occurred.
+    pub min_gap_time_s: f32,
+    /// The vehicle at the smallest gap.
+    pub min_gap_vehicle: Option<usize>,
+    /// Smallest centre distance (m) to another vehicle within the window.
+    pub min_centre_distance: f32,
+    /// Label under the configured rule (the paper's by default): true = unsafe.
+    pub label: bool,
+    /// Label under the paper's rule: collision or gap < 1.0 m.
+    pub label_paper: bool,
+    /// Label under the authors' code rule: collision or a centre within 5 m.
+    pub label_center5m: bool,
+    /// The kept frames, in [`FRAME_OFFSETS`] order.
+    #[serde(skip)]
+    pub frames: Vec<Frame>,
+    /// Every vehicle's track.
+    #[serde(skip)]
+    pub tracks: Vec<Track>,
+    /// Tick (from spawn) at which the merge started.
+    #[serde(skip)]
+    pub merge_tick: u32,
+}
+
+/// A trial that cannot run on this map.
+#[derive(Debug, thiserror::Error)]
+pub enum TrialError {
+    /// The map has no merge road.
+    #[error("map {0} has no merge road (two same-direction lanes over at least 40 m)")]
+    NoMergeRoads(String),
+    /// A road index past the end.
+    #[error("merge road {index} does not exist: map {map} has {count}")]
+    NoSuchRoad {
+        /// Requested index.
+        index: usize,
+        /// Map name.
+        map: String,
+        /// How many there are.
+        count: usize,
+    },
+}
+
+/// The seed of instance `index` of a run seeded `run_seed` (SplitMix64 of both), so that any
+/// instance can be regenerated alone.
+pub fn instance_seed(run_seed: u64, index: u64) -> u64 {
+    splitmix64(splitmix64(run_seed) ^ index.wrapping_mul(0x9E37_79B9_7F4A_7C15))
+}
+
+fn splitmix64(mut z: u64) -> u64 {
+    z = z.wrapping_add(0x9E37_79B9_7F4A_7C15);
+    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
+    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
+    z ^ (z >> 31)
+}
+
+/// The body gap (m) beyond which the ego's gap to a vehicle is not queried (its centre is farther
+/// than this plus both half lengths).
+const GAP_QUERY_RANGE_M: f32 = 12.0;
+
+/// Runs one trial.
+pub fn run_trial(
+    map: &Map,
+    config: &TrialConfig,
+    spec: TrialSpec,
+) -> Result<TrialOutcome, TrialError> {
+    if map.merge_roads.is_empty() {
+        return Err(TrialError::NoMergeRoads(map.name.clone()));
+    }
+    let p = &config.trial;
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let road_index = match spec.road {
+        Some(i) if i >= map.merge_roads.len() => {
+            return Err(TrialError::NoSuchRoad {
+                index: i,
+                map: map.name.clone(),
+                count: map.merge_roads.len(),
+            })
+        }
+        Some(i) => i,
+        None => rng.random_range(0..map.merge_roads.len()),
+    };
+    let behavior = spec.behavior.unwrap_or(if rng.random_bool(0.5) {
+        Behavior::Left
+    } else {
+        Behavior::Right
+    });
+    let road = &map.merge_roads[road_index];
+    // Ego lane: one with a neighbour on the merge side (lanes are ordered left to right).
+    let choices: &[LaneIdx] = match behavior {
+        Behavior::Left => &road.lanes[1..],
+        Behavior::Right => &road.lanes[..road.lanes.len() - 1],
+    };
+    let ego_lane = choices[rng.random_range(0..choices.len())];
+    let target = match behavior {
+        Behavior::Left => map.graph.lanes[ego_lane].left,
+        Behavior::Right => map.graph.lanes[ego_lane].right,
+    }
+    .expect("merge-road lanes have neighbours on the inner sides");
+
+    let mut world = World::new(map, config.world);
+    let ego = spawn::spawn_scene(&mut world, p, ego_lane, &mut rng);
+    let others = world.vehicles().len() - 1;
+
+    let pre = p.pre_merge_ticks;
+    let window_ticks = (p.window_s / config.world.tick_s).round() as u32;
+    let merge_ticks = (p.merge_duration_s / config.world.tick_s).round() as u32;
+    let keep: Vec<u32> = FRAME_OFFSETS
+        .iter()
+        .map(|o| (pre as i32 + o) as u32)
+        .collect();
+    let mut frames = Vec::new();
+    let mut tracks: Vec<Track> = world
+        .vehicles()
+        .iter()
+        .map(|v| Track {
+            id: v.id,
+            model: v.model,
+            colour: v.colour,
+            poses: Vec::new(),
+        })
+        .collect();
+    let record = |world: &World<'_>, tracks: &mut Vec<Track>, tick: u32| {
+        for v in world.vehicles().iter().filter(|v| v.active) {
+            tracks[v.id]
+                .poses
+                .push((tick, v.state.x, v.state.y, v.state.yaw));
+        }
+    };
+    record(&world, &mut tracks, 0);
+    let dt = config.world.tick_s / config.world.substeps as f32;
+    let mut collision_time = None;
+    let (mut min_gap, mut min_gap_time, mut min_gap_vehicle) =
+        (affordance::NO_VEHICLE_GAP_M, 0.0f32, None);
+    let mut min_centre = f32::INFINITY;
+    let ego_desired = match world.vehicle(ego).driver {
+        Driver::Idm { desired_speed, .. } => desired_speed,
+        Driver::Scripted => world.vehicle(ego).state.speed,
+    };
+    for tick in 0..=pre + window_ticks {
+        if keep.contains(&tick) {
+            let vehicles = world
+                .vehicles()
+                .iter()
+                .filter(|v| v.active)
+                .map(|v| VehiclePose {
+                    id: v.id,
+                    model: v.model,
+                    colour: v.colour,
+                    x: v.state.x,
+                    y: v.state.y,
+                    yaw: v.state.yaw,
+                    speed: v.state.speed,
+                })
+                .collect();
+            let affordance = affordance::measure(&world, ego, target);
+            frames.push(Frame {
+                offset: tick as i32 - pre as i32,
+                vehicles,
+                affordance,
+            });
+        }
+        if tick == pre {
+            world.set_driver(ego, Driver::Scripted);
+            world.start_lane_change(ego, target, p.merge_duration_s);
+        }
+        if tick == pre + merge_ticks {
+            world.set_driver(
+                ego,
+                Driver::Idm {
+                    desired_speed: ego_desired,
+                    mobil: false,
+                },
+            );
+        }
+        if tick == pre + window_ticks {
+            break;
+        }
+        for sub in 0..config.world.substeps {
+            let contacts = world.substep(dt);
+            if tick < pre {
+                continue;
+            }
+            let t_since = (tick - pre) as f32 * config.world.tick_s + (sub + 1) as f32 * dt;
+            if collision_time.is_none() && contacts.iter().any(|&(a, b)| a == ego || b == ego) {
+                collision_time = Some(t_since);
+            }
+            let me = world.vehicle(ego);
+            for o in world.vehicles().iter().filter(|o| o.active && o.id != ego) {
+                let centre = dist(o.state.position(), me.state.position());
+                min_centre = min_centre.min(centre);
+                if centre - (o.model.length + me.model.length) / 2.0 > GAP_QUERY_RANGE_M {
+                    continue;
+                }
+                let gap = world.body_gap(ego, o.id);
+                if gap < min_gap {
+                    (min_gap, min_gap_time, min_gap_vehicle) = (gap, t_since, Some(o.id));
+                }
+            }
+        }
+        record(&world, &mut tracks, tick + 1);
+    }
+    let collision = collision_time.is_some();
+    let label_paper = collision || min_gap < p.near_miss_m;
+    let label_center5m = collision || min_centre < p.centre_rule_m;
+    Ok(TrialOutcome {
+        seed: spec.seed,
+        road_index,
+        road: road.name.clone(),
+        behavior,
+        ego_lane: map.graph.lanes[ego_lane].name(),
+        target_lane: map.graph.lanes[target].name(),
+        vehicles: others,
+        collision,
+        collision_time_s: collision_time,
+        min_gap,
+        min_gap_time_s: min_gap_time,
+        min_gap_vehicle,
+        min_centre_distance: min_centre,
+        label: match p.label_rule {
+            LabelRule::Paper => label_paper,
+            LabelRule::Centre5m => label_center5m,
+        },
+        label_paper,
+        label_center5m,
+        frames,
+        tracks,
+        merge_tick: pre,
+    })
+}

@@ -1,0 +1,11 @@
+//! The traffic world: vehicles on a map's lane graph, moved by the kinematic bicycle model, driven by
+//! IDM and MOBIL, with rapier2d bodies for contacts and gaps.
+
+pub mod idm;
+pub mod mobil;
+pub mod physics;
+pub mod traffic;
+pub mod vehicle;
+
+pub use traffic::{Contact, Driver, LaneChange, SpawnSpec, Vehicle, VehicleId, World, WorldConfig};
+pub use vehicle::{CarModel, KinematicState, CAR_MODELS};
