@@ -5,5 +5,6 @@
 //! traffic) → [`trial`] (labelled forced merges) → … The [`picture`] module draws bird's-eye PNGs.
 
 pub mod map;
+pub mod picture;
 pub mod trial;
 pub mod world;

@@ -67,7 +67,7 @@ impl Default for TrialParams {
             spawn_min_m: 5.0,
             spawn_max_m: 60.0,
             spawn_max_angle_deg: 30.0,
-            spawn_min_gap_m: 2.0,
+            spawn_min_gap_m: 4.0,
             speed_min: 4.0,
             speed_max: 8.0,
             pre_merge_ticks: 10,

@@ -45,6 +45,7 @@ pub fn spawn_scene(
         },
         seed: rng.random(),
         report_contacts: true,
+        leaves_at_dead_end: false,
     });
     let ego_pos = lane.centre.point_at(ego_s);
     let ego_heading = lane.centre.heading_at(ego_s);
@@ -92,6 +93,7 @@ pub fn spawn_scene(
                     },
                     seed,
                     report_contacts: false,
+                    leaves_at_dead_end: true,
                 });
                 break;
             }

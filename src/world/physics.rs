@@ -95,9 +95,13 @@ impl Physics {
         std::mem::take(&mut *self.log.started.lock().expect("contact log"))
     }
 
-    /// Body-to-body distance (m) between two colliders at their current poses; 0 when they touch.
+    /// Body-to-body distance (m) between two colliders at their current poses; 0 when they touch,
+    /// infinite when either is gone.
     pub fn gap(&self, a: ColliderHandle, b: ColliderHandle) -> f32 {
-        let (ca, cb) = (&self.world.colliders[a], &self.world.colliders[b]);
+        let (Some(ca), Some(cb)) = (self.world.colliders.get(a), self.world.colliders.get(b))
+        else {
+            return f32::INFINITY;
+        };
         rapier2d::parry::query::distance(ca.position(), ca.shape(), cb.position(), cb.shape())
             .map(|d| d.distance)
             .unwrap_or(f32::INFINITY)

@@ -112,6 +112,8 @@ pub struct Vehicle {
     pub driver: Driver,
     /// False once it has left the map (a dead end).
     pub active: bool,
+    /// Whether it leaves the map at a dead end.
+    pub leaves_at_dead_end: bool,
     #[serde(skip)]
     rng: ChaCha8Rng,
     #[serde(skip)]
@@ -143,6 +145,9 @@ pub struct SpawnSpec {
     pub seed: u64,
     /// Whether its collider reports contacts (the ego's does).
     pub report_contacts: bool,
+    /// Whether it leaves the map at a dead end (traffic) or drives on past it along the last
+    /// heading (the ego, whose trial must go on).
+    pub leaves_at_dead_end: bool,
 }
 
 /// A pair of vehicles that started touching, the lower id first.
@@ -234,6 +239,7 @@ impl<'m> World<'m> {
             lane_change: None,
             driver: spec.driver,
             active: true,
+            leaves_at_dead_end: spec.leaves_at_dead_end,
             rng,
             mobil_timer,
             body,
@@ -428,8 +434,15 @@ impl<'m> World<'m> {
                 return;
             }
             if v.route.is_empty() {
-                // A dead end: the vehicle leaves the map.
-                self.vehicles[id].active = false;
+                // A dead end: traffic leaves the map; a vehicle that stays drives on past the end,
+                // keeping its station clamped to the lane's end.
+                let v = &mut self.vehicles[id];
+                if v.leaves_at_dead_end {
+                    v.active = false;
+                } else {
+                    v.s = st.s;
+                    v.t = st.t;
+                }
                 return;
             }
             let v = &mut self.vehicles[id];
@@ -665,6 +678,7 @@ impl<'m> World<'m> {
                 },
                 seed,
                 report_contacts: false,
+                leaves_at_dead_end: true,
             });
             placed += 1;
         }
