@@ -10,6 +10,7 @@
 pub mod affordance;
 pub mod batch;
 pub mod config;
+pub mod monitor;
 pub mod spawn;
 
 use rand::{Rng, SeedableRng};
@@ -19,9 +20,9 @@ use serde::Serialize;
 pub use affordance::{Affordance, AFFORDANCE_LEN, AFFORDANCE_NAMES};
 pub use config::{ConfigError, LabelRule, TrialConfig, TrialParams};
 
-use crate::map::geometry::dist;
 use crate::map::{LaneIdx, Map};
 use crate::world::{CarModel, Driver, World};
+use monitor::MergeMonitor;
 
 /// Which way the ego is forced to merge.
 #[derive(
@@ -188,10 +189,6 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// The body gap (m) beyond which the ego's gap to a vehicle is not queried (its centre is farther
-/// than this plus both half lengths).
-const GAP_QUERY_RANGE_M: f32 = 12.0;
-
 /// Runs one trial.
 pub fn run_trial(
     map: &Map,
@@ -263,10 +260,7 @@ pub fn run_trial(
     };
     record(&world, &mut tracks, 0);
     let dt = config.world.tick_s / config.world.substeps as f32;
-    let mut collision_time = None;
-    let (mut min_gap, mut min_gap_time, mut min_gap_vehicle) =
-        (affordance::NO_VEHICLE_GAP_M, 0.0f32, None);
-    let mut min_centre = f32::INFINITY;
+    let mut monitor = MergeMonitor::new(ego);
     let ego_desired = match world.vehicle(ego).driver {
         Driver::Idm { desired_speed, .. } => desired_speed,
         Driver::Scripted => world.vehicle(ego).state.speed,
@@ -316,27 +310,11 @@ pub fn run_trial(
                 continue;
             }
             let t_since = (tick - pre) as f32 * config.world.tick_s + (sub + 1) as f32 * dt;
-            if collision_time.is_none() && contacts.iter().any(|&(a, b)| a == ego || b == ego) {
-                collision_time = Some(t_since);
-            }
-            let me = world.vehicle(ego);
-            for o in world.vehicles().iter().filter(|o| o.active && o.id != ego) {
-                let centre = dist(o.state.position(), me.state.position());
-                min_centre = min_centre.min(centre);
-                if centre - (o.model.length + me.model.length) / 2.0 > GAP_QUERY_RANGE_M {
-                    continue;
-                }
-                let gap = world.body_gap(ego, o.id);
-                if gap < min_gap {
-                    (min_gap, min_gap_time, min_gap_vehicle) = (gap, t_since, Some(o.id));
-                }
-            }
+            monitor.observe(&world, &contacts, t_since);
         }
         record(&world, &mut tracks, tick + 1);
     }
-    let collision = collision_time.is_some();
-    let label_paper = collision || min_gap < p.near_miss_m;
-    let label_center5m = collision || min_centre < p.centre_rule_m;
+    let labels = monitor.labels(p);
     Ok(TrialOutcome {
         seed: spec.seed,
         road_index,
@@ -345,18 +323,18 @@ pub fn run_trial(
         ego_lane: map.graph.lanes[ego_lane].name(),
         target_lane: map.graph.lanes[target].name(),
         vehicles: others,
-        collision,
-        collision_time_s: collision_time,
-        min_gap,
-        min_gap_time_s: min_gap_time,
-        min_gap_vehicle,
-        min_centre_distance: min_centre,
+        collision: labels.collision,
+        collision_time_s: monitor.collision_time,
+        min_gap: monitor.min_gap,
+        min_gap_time_s: monitor.min_gap_time,
+        min_gap_vehicle: monitor.min_gap_vehicle,
+        min_centre_distance: monitor.min_centre,
         label: match p.label_rule {
-            LabelRule::Paper => label_paper,
-            LabelRule::Centre5m => label_center5m,
+            LabelRule::Paper => labels.paper,
+            LabelRule::Centre5m => labels.center5m,
         },
-        label_paper,
-        label_center5m,
+        label_paper: labels.paper,
+        label_center5m: labels.center5m,
         frames,
         tracks,
         merge_tick: pre,

@@ -114,6 +114,8 @@ pub struct Vehicle {
     pub active: bool,
     /// Whether it leaves the map at a dead end.
     pub leaves_at_dead_end: bool,
+    /// Lateral offset (m, left positive) it keeps from its lane's centre when not changing lanes.
+    pub keep_offset: f32,
     #[serde(skip)]
     rng: ChaCha8Rng,
     #[serde(skip)]
@@ -135,7 +137,8 @@ pub struct SpawnSpec {
     pub lane: LaneIdx,
     /// Arc length (m) along it.
     pub s: f32,
-    /// Lateral offset (m, left positive) from its centre.
+    /// Lateral offset (m, left positive) from its centre that it keeps while it follows the lane
+    /// (0 for traffic; hand-built scenes use it for side-by-side passes).
     pub t: f32,
     /// Initial speed (m/s).
     pub speed: f32,
@@ -240,6 +243,7 @@ impl<'m> World<'m> {
             driver: spec.driver,
             active: true,
             leaves_at_dead_end: spec.leaves_at_dead_end,
+            keep_offset: spec.t,
             rng,
             mobil_timer,
             body,
@@ -273,6 +277,7 @@ impl<'m> World<'m> {
         v.s = st.s;
         v.t = st.t;
         v.route.clear();
+        v.keep_offset = 0.0;
         v.lane_change = Some(LaneChange {
             from,
             start_offset: st.t,
@@ -345,9 +350,9 @@ impl<'m> World<'m> {
         for (k, &id) in ids.iter().enumerate() {
             let v = &self.vehicles[id];
             let ahead = lookahead(v.state.speed);
-            let offset = v
-                .lane_change
-                .map_or(0.0, |lc| lc.offset_in(ahead / v.state.speed.max(1.0)));
+            let offset = v.lane_change.map_or(v.keep_offset, |lc| {
+                lc.offset_in(ahead / v.state.speed.max(1.0))
+            });
             let target = self.path_point(id, ahead, offset);
             let wb = wheelbase(v.model.length);
             let steer = pure_pursuit(&v.state, wb, target);
@@ -431,6 +436,8 @@ impl<'m> World<'m> {
                 let v = &mut self.vehicles[id];
                 v.s = st.s;
                 v.t = st.t;
+                // Keep the planned route a horizon ahead (a long lane may have needed none so far).
+                self.extend_route(id);
                 return;
             }
             if v.route.is_empty() {

@@ -1,0 +1,181 @@
+//! The `glad` binary end to end: JSON keys, pictures, and clear errors with a non-zero exit for bad
+//! maps and configs.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn glad(args: &[&str]) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_glad"))
+        .args(args)
+        .output()
+        .expect("run glad")
+}
+
+fn stderr(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+fn json(o: &Output) -> serde_json::Value {
+    assert!(o.status.success(), "glad failed: {}", stderr(o));
+    serde_json::from_slice(&o.stdout).expect("JSON on stdout")
+}
+
+#[test]
+fn map_json_has_the_summary_keys() {
+    let v = json(&glad(&["map", "--json"]));
+    for key in ["roads", "lanes", "junctions", "merge_roads", "pois"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert!(v["merge_roads"].as_u64().unwrap() >= 24);
+    assert_eq!(v["pois"].as_array().unwrap().len(), 7);
+}
+
+#[test]
+fn trial_json_and_png() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("trial.png");
+    let v = json(&glad(&[
+        "trial",
+        "--seed",
+        "10",
+        "--behavior",
+        "left",
+        "--json",
+        "--png",
+        png.to_str().unwrap(),
+    ]));
+    for key in [
+        "seed",
+        "road",
+        "behavior",
+        "collision",
+        "min_gap",
+        "label",
+        "label_center5m",
+    ] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["seed"], 10);
+    assert_eq!(v["behavior"], "left");
+    let img = image::open(&png).expect("a PNG");
+    assert!(img.width() >= 500 && img.height() >= 200);
+}
+
+#[test]
+fn trials_json_has_the_summary_keys() {
+    let v = json(&glad(&["trials", "--count", "6", "--seed", "3", "--json"]));
+    for key in ["count", "unsafe_share", "per_road", "trials_per_s"] {
+        assert!(v.get(key).is_some(), "missing {key}");
+    }
+    assert_eq!(v["count"], 6);
+    let road = &v["per_road"][0];
+    assert!(
+        road.get("road").is_some()
+            && road.get("count").is_some()
+            && road.get("unsafe_share").is_some()
+    );
+}
+
+#[test]
+fn map_png_is_written() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("map.png");
+    let o = glad(&["map", "--png", png.to_str().unwrap()]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(image::open(&png).unwrap().width() >= 1000);
+}
+
+fn expect_error(args: &[&str], needles: &[&str]) {
+    let o = glad(args);
+    assert!(!o.status.success(), "glad {args:?} should fail");
+    let e = stderr(&o);
+    for n in needles {
+        assert!(e.contains(n), "stderr of {args:?} lacks {n:?}: {e}");
+    }
+}
+
+#[test]
+fn bad_maps_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let missing = dir.path().join("missing.xodr");
+    expect_error(
+        &["map", "--map", missing.to_str().unwrap()],
+        &["missing.xodr", "cannot read"],
+    );
+
+    let not_xml = dir.path().join("notxml.xodr");
+    std::fs::write(&not_xml, "this is { not xml").unwrap();
+    expect_error(
+        &["trial", "--seed", "1", "--map", not_xml.to_str().unwrap()],
+        &["notxml.xodr", "not a usable OpenDRIVE map"],
+    );
+
+    // Well-formed OpenDRIVE whose only lanes are sidewalks.
+    let no_driving = dir.path().join("sidewalks.xodr");
+    std::fs::write(
+        &no_driving,
+        r#"<?xml version="1.0"?>
+<OpenDRIVE><header revMajor="1" revMinor="6"/>
+<road id="1" length="50" junction="-1">
+  <planView><geometry s="0" x="0" y="0" hdg="0" length="50"><line/></geometry></planView>
+  <lanes><laneSection s="0"><center><lane id="0" type="none"/></center>
+    <right><lane id="-1" type="sidewalk"><width sOffset="0" a="2" b="0" c="0" d="0"/></lane></right>
+  </laneSection></lanes>
+</road></OpenDRIVE>"#,
+    )
+    .unwrap();
+    expect_error(
+        &[
+            "trials",
+            "--count",
+            "2",
+            "--map",
+            no_driving.to_str().unwrap(),
+        ],
+        &["sidewalks.xodr", "no driving lanes"],
+    );
+}
+
+#[test]
+fn bad_configs_and_pois_give_clear_errors() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("bad.toml");
+    std::fs::write(&cfg, "[trial]\nvehicles_min = 30\nvehicles_max = 20\n").unwrap();
+    expect_error(
+        &["trial", "--seed", "1", "--config", cfg.to_str().unwrap()],
+        &["bad.toml", "vehicles_min"],
+    );
+    std::fs::write(&cfg, "[trial]\nno_such_key = 1\n").unwrap();
+    expect_error(
+        &["trial", "--seed", "1", "--config", cfg.to_str().unwrap()],
+        &["bad.toml", "no_such_key"],
+    );
+
+    // A POI on a lane the map does not have.
+    let map = dir.path().join("town.xodr");
+    std::fs::write(&map, glad::map::BUILTIN_TOWN_XODR).unwrap();
+    std::fs::write(
+        dir.path().join("town.pois.toml"),
+        "[[poi]]\nname = \"home\"\nroad = \"999\"\nlane = -1\ns = 3.0\n",
+    )
+    .unwrap();
+    expect_error(
+        &["map", "--map", map.to_str().unwrap()],
+        &["town.pois.toml", "road 999"],
+    );
+    assert!(Path::new(&map).exists());
+}
+
+#[test]
+fn every_command_has_help() {
+    for cmd in [
+        vec!["--help"],
+        vec!["map", "--help"],
+        vec!["trial", "--help"],
+        vec!["trials", "--help"],
+        vec!["make-town", "--help"],
+    ] {
+        let o = glad(&cmd);
+        assert!(o.status.success() && !o.stdout.is_empty(), "glad {cmd:?}");
+    }
+}
