@@ -215,7 +215,10 @@ pub fn draw_trial(
         hi = [hi[0].max(x), hi[1].max(y)];
     }
     let pad = 25.0;
-    let (lo, hi) = ([lo[0] - pad, lo[1] - pad], [hi[0] + pad, hi[1] + pad]);
+    let (mut lo, mut hi) = ([lo[0] - pad, lo[1] - pad], [hi[0] + pad, hi[1] + pad]);
+    // At least as wide as tall, so that the title fits.
+    let grow = ((hi[1] - lo[1]) - (hi[0] - lo[0])).max(0.0) / 2.0;
+    (lo[0], hi[0]) = (lo[0] - grow, hi[0] + grow);
     let c = Canvas::fit(lo, hi, size, 0.0);
     let near = |lane: &Lane| {
         lane.centre.points.iter().any(|p| {

@@ -147,6 +147,8 @@ pub struct TrialOutcome {
     pub label_paper: bool,
     /// Label under the authors' code rule: collision or a centre within 5 m.
     pub label_center5m: bool,
+    /// The ego's ground-truth affordances at the kept frames ([`AFFORDANCE_NAMES`] order).
+    pub affordance: Vec<Affordance>,
     /// The kept frames, in [`FRAME_OFFSETS`] order.
     #[serde(skip)]
     pub frames: Vec<Frame>,
@@ -335,6 +337,7 @@ pub fn run_trial(
         },
         label_paper: labels.paper,
         label_center5m: labels.center5m,
+        affordance: frames.iter().map(|f| f.affordance).collect(),
         frames,
         tracks,
         merge_tick: pre,
