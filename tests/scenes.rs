@@ -129,3 +129,46 @@ fn a_pass_at_1_5_m_is_safe_under_the_paper_rule() {
     // The authors' centre rule still calls it unsafe: the centres pass 3.3 m apart.
     assert!(labels.center5m);
 }
+
+#[test]
+fn idm_stops_behind_a_standing_car_without_touching_it() {
+    let map = Map::builtin();
+    let (_, right) = lanes(&map);
+    let follower = SpawnSpec {
+        driver: Driver::Idm {
+            desired_speed: 8.0,
+            mobil: false,
+        },
+        ..spec(right, 5.0, 0.0, 8.0, true)
+    };
+    let standing = spec(right, 45.0, 0.0, 0.0, false);
+    let (m, labels, _) = run(&map, follower, &[standing], None);
+    assert!(!labels.collision, "IDM ran into a standing car");
+    // It comes to rest about its jam distance behind: d0 = 5 m + own length centre to centre, i.e. a
+    // body gap near 5 m.
+    assert!(m.min_gap > 3.0 && m.min_gap < 6.0, "rest gap {}", m.min_gap);
+}
+
+#[test]
+fn mobil_overtakes_a_slow_leader_through_the_empty_lane() {
+    let map = Map::builtin();
+    let (left, right) = lanes(&map);
+    let mut world = World::new(&map, WorldConfig::default());
+    let fast = world.spawn(SpawnSpec {
+        driver: Driver::Idm {
+            desired_speed: 8.0,
+            mobil: true,
+        },
+        ..spec(right, 5.0, 0.0, 7.0, false)
+    });
+    world.spawn(spec(right, 25.0, 0.0, 2.0, false)); // a slow scripted car ahead
+    let mut changed_at = None;
+    for tick in 0..60 {
+        world.step_tick();
+        if changed_at.is_none() && world.vehicle(fast).lane == left {
+            changed_at = Some(tick);
+        }
+    }
+    let tick = changed_at.expect("MOBIL never left the slow lane");
+    assert!(tick < 40, "changed lanes only at tick {tick}");
+}

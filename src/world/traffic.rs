@@ -316,6 +316,7 @@ impl<'m> World<'m> {
         // 1. Decide: accelerations and lane changes from the current state of everyone.
         let mut accs = Vec::with_capacity(ids.len());
         let mut changes = Vec::new();
+        let mut decided = Vec::new();
         for &id in &ids {
             let v = &self.vehicles[id];
             let acc = match v.driver {
@@ -337,11 +338,16 @@ impl<'m> World<'m> {
             } = v.driver
             {
                 if v.lane_change.is_none() && v.mobil_timer <= 0.0 {
+                    decided.push(id);
                     if let Some(target) = self.mobil_choice(id, desired_speed, acc) {
                         changes.push((id, target));
                     }
                 }
             }
+        }
+        // Each vehicle decides once per decision period.
+        for id in decided {
+            self.vehicles[id].mobil_timer += self.config.mobil.decision_period_s;
         }
         for (id, target) in changes {
             self.start_lane_change(id, target, self.config.mobil.change_duration_s);
@@ -359,9 +365,6 @@ impl<'m> World<'m> {
             let v = &mut self.vehicles[id];
             v.state.advance(wb, accs[k], steer, dt);
             v.mobil_timer -= dt;
-            if v.mobil_timer <= 0.0 && v.lane_change.is_none() {
-                v.mobil_timer += self.config.mobil.decision_period_s;
-            }
             if let Some(lc) = &mut v.lane_change {
                 lc.elapsed += dt;
                 if lc.elapsed >= lc.duration {
