@@ -6,5 +6,7 @@
 
 pub mod map;
 pub mod picture;
+#[cfg(feature = "render")]
+pub mod render;
 pub mod trial;
 pub mod world;

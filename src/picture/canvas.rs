@@ -19,6 +19,17 @@ pub struct Canvas {
 
 static FONT: Once = Once::new();
 
+/// Registers the embedded DejaVu Sans as plotters' `sans-serif`, once per process.
+pub fn register_font() {
+    FONT.call_once(|| {
+        let _ = plotters::style::register_font(
+            "sans-serif",
+            plotters::style::FontStyle::Normal,
+            dejavu::sans::regular(),
+        );
+    });
+}
+
 impl Canvas {
     /// A canvas showing the box `lo..hi` (m) with `pad` metres around it, `size` pixels on the longer
     /// side.

@@ -3,6 +3,7 @@
 //! gap, the outcome). Text uses the embedded DejaVu Sans font, so no system fonts are needed.
 
 mod canvas;
+mod montage;
 
 use std::path::Path;
 
@@ -11,6 +12,7 @@ use plotters::prelude::*;
 use crate::map::{Lane, Map, Vec2};
 use crate::trial::TrialOutcome;
 pub use canvas::Canvas;
+pub use montage::write_montage;
 
 /// A picture that could not be written.
 #[derive(Debug, thiserror::Error)]

@@ -1,0 +1,89 @@
+//! Montages of rendered instances: the 4 frames × 4 cameras of an IM in a grid (rows = frames,
+//! columns = cameras), with a caption.
+
+use std::path::Path;
+
+use image::RgbImage;
+use plotters::prelude::*;
+
+use super::{err, PictureError};
+
+/// Height (px) of the caption band above the grid.
+const CAPTION_PX: u32 = 56;
+
+/// Writes a montage PNG of one instance.
+///
+/// `rgb`: `[4 frames][4 cameras][size][size][3]` bytes; `rows` and `cols` label the frames and
+/// cameras; `caption` goes on top.
+pub fn write_montage(
+    rgb: &[u8],
+    size: u32,
+    rows: &[String],
+    cols: &[&str],
+    caption: &str,
+    out: &Path,
+) -> Result<(), PictureError> {
+    let s = size as usize;
+    if rgb.len() != 16 * s * s * 3 {
+        return Err(err(
+            out,
+            format!(
+                "expected 16 images of {size}×{size}, got {} bytes",
+                rgb.len()
+            ),
+        ));
+    }
+    let gap = 4u32;
+    let label_w = 70u32;
+    let width = label_w + 4 * size + 3 * gap;
+    let height = CAPTION_PX + 18 + 4 * size + 3 * gap;
+    let mut img = RgbImage::from_pixel(width, height, image::Rgb([250, 250, 250]));
+    for frame in 0..4usize {
+        for cam in 0..4usize {
+            let view = frame * 4 + cam;
+            let x0 = label_w + cam as u32 * (size + gap);
+            let y0 = CAPTION_PX + 18 + frame as u32 * (size + gap);
+            for y in 0..s {
+                for x in 0..s {
+                    let i = ((view * s + y) * s + x) * 3;
+                    img.put_pixel(
+                        x0 + x as u32,
+                        y0 + y as u32,
+                        image::Rgb([rgb[i], rgb[i + 1], rgb[i + 2]]),
+                    );
+                }
+            }
+        }
+    }
+    let mut buf = img.into_raw();
+    {
+        super::canvas::register_font();
+        let root = BitMapBackend::with_buffer(&mut buf, (width, height)).into_drawing_area();
+        let font = ("sans-serif", 15.0).into_font().color(&BLACK);
+        for (k, line) in caption.lines().take(2).enumerate() {
+            root.draw(&Text::new(
+                line.to_owned(),
+                (8, 6 + 22 * k as i32),
+                font.clone(),
+            ))
+            .map_err(|e| err(out, e))?;
+        }
+        for (cam, name) in cols.iter().enumerate() {
+            let x = (label_w + cam as u32 * (size + gap)) as i32 + 4;
+            root.draw(&Text::new(
+                name.to_string(),
+                (x, CAPTION_PX as i32),
+                font.clone(),
+            ))
+            .map_err(|e| err(out, e))?;
+        }
+        for (frame, name) in rows.iter().enumerate() {
+            let y = (CAPTION_PX + 18 + frame as u32 * (size + gap) + size / 2) as i32 - 8;
+            root.draw(&Text::new(name.clone(), (6, y), font.clone()))
+                .map_err(|e| err(out, e))?;
+        }
+        root.present().map_err(|e| err(out, e))?;
+    }
+    let img = RgbImage::from_raw(width, height, buf).expect("buffer size");
+    img.save(out).map_err(|e| err(out, e))
+}
