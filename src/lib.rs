@@ -8,5 +8,7 @@ pub mod map;
 pub mod picture;
 #[cfg(feature = "render")]
 pub mod render;
+#[cfg(feature = "hdf5")]
+pub mod dataset;
 pub mod trial;
 pub mod world;

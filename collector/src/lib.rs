@@ -1,0 +1,6 @@
+//! `glad-collect`: collects labelled merge instances — four frames from four onboard cameras before a
+//! forced merge, and its outcome — into HDF5 IM datasets (schema 1), sharded and resumable.
+
+pub mod config;
+pub mod inspect;
+pub mod run;
