@@ -1,8 +1,13 @@
 #!/usr/bin/env bash
-# Installs what glad needs on a fresh Debian/Ubuntu machine: a C toolchain for the -sys crates.
-# Idempotent: skips apt-get when every package is already installed. Needs a Rust toolchain (rustup).
+# Installs what glad needs on a fresh Debian/Ubuntu machine (idempotent):
+# - Debian packages: a C toolchain, HDF5 (libhdf5-dev), Mesa's software Vulkan for rendering without
+#   a GPU (mesa-vulkan-drivers, libvulkan1), Python's venv;
+# - a Python virtual environment in .venv with h5py, matplotlib and Jupyter's nbconvert, for the
+#   interop tests and the notebooks.
+# Needs a Rust toolchain (rustup).
 set -euo pipefail
-packages=(build-essential pkg-config)
+cd "$(dirname "$0")/.."
+packages=(build-essential pkg-config libhdf5-dev mesa-vulkan-drivers libvulkan1 python3 python3-venv)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")
@@ -14,3 +19,8 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
 fi
 command -v cargo >/dev/null || { echo "error: cargo not found; install Rust with rustup (https://rustup.rs)" >&2; exit 1; }
+if [ ! -x .venv/bin/jupyter ] || ! .venv/bin/python -c "import h5py, matplotlib, nbformat" 2>/dev/null; then
+  python3 -m venv .venv
+  .venv/bin/python -m pip install --quiet --upgrade pip
+  .venv/bin/python -m pip install --quiet h5py matplotlib nbconvert nbformat ipykernel
+fi

@@ -4,11 +4,11 @@
 //! Layers, one module each, data flowing one way: [`map`] (OpenDRIVE lane graph) → [`world`] (rapier2d
 //! traffic) → [`trial`] (labelled forced merges) → … The [`picture`] module draws bird's-eye PNGs.
 
+#[cfg(feature = "hdf5")]
+pub mod dataset;
 pub mod map;
 pub mod picture;
 #[cfg(feature = "render")]
 pub mod render;
-#[cfg(feature = "hdf5")]
-pub mod dataset;
 pub mod trial;
 pub mod world;

@@ -26,7 +26,13 @@ pub struct CollectParams {
 
 impl Default for CollectParams {
     fn default() -> Self {
-        Self { count: 240, seed: 42, segmentation: true, part_size: 16, batch: 4 }
+        Self {
+            count: 240,
+            seed: 42,
+            segmentation: true,
+            part_size: 16,
+            batch: 4,
+        }
     }
 }
 
@@ -70,13 +76,27 @@ impl CollectConfig {
         };
         match p {
             Preset::Quick => Self {
-                collect: CollectParams { count: 240, ..base.collect.clone() },
-                camera: CameraConfig { image_size: 96, ..base.camera },
+                collect: CollectParams {
+                    count: 240,
+                    ..base.collect.clone()
+                },
+                camera: CameraConfig {
+                    image_size: 96,
+                    ..base.camera
+                },
                 ..base
             },
             Preset::Paper => Self {
-                collect: CollectParams { count: 13_800, part_size: 32, batch: 4, ..base.collect.clone() },
-                camera: CameraConfig { image_size: 288, ..base.camera },
+                collect: CollectParams {
+                    count: 13_800,
+                    part_size: 32,
+                    batch: 4,
+                    ..base.collect.clone()
+                },
+                camera: CameraConfig {
+                    image_size: 288,
+                    ..base.camera
+                },
                 ..base
             },
         }
@@ -84,12 +104,17 @@ impl CollectConfig {
 
     /// Reads a TOML file over a preset's defaults.
     pub fn load(path: &Path, preset: Preset) -> anyhow::Result<Self> {
-        let text = std::fs::read_to_string(path).map_err(|e| anyhow::anyhow!("cannot read config {}: {e}", path.display()))?;
+        let text = std::fs::read_to_string(path)
+            .map_err(|e| anyhow::anyhow!("cannot read config {}: {e}", path.display()))?;
         let mut value: toml::Value = toml::Value::try_from(Self::preset(preset))?;
-        let over: toml::Value = toml::from_str(&text).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+        let over: toml::Value =
+            toml::from_str(&text).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
         merge(&mut value, over);
-        let cfg: Self = value.try_into().map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
-        cfg.validate().map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+        let cfg: Self = value
+            .try_into()
+            .map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+        cfg.validate()
+            .map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
         Ok(cfg)
     }
 
@@ -104,14 +129,20 @@ impl CollectConfig {
             return Err("collect.part_size and collect.batch must be at least 1".into());
         }
         if !(8..=1024).contains(&self.camera.image_size) {
-            return Err(format!("camera.image_size {} is outside 8–1024", self.camera.image_size));
+            return Err(format!(
+                "camera.image_size {} is outside 8–1024",
+                self.camera.image_size
+            ));
         }
         Ok(())
     }
 
     /// The trial part of the config.
     pub fn trial_config(&self) -> TrialConfig {
-        TrialConfig { trial: self.trial.clone(), world: self.world }
+        TrialConfig {
+            trial: self.trial.clone(),
+            world: self.world,
+        }
     }
 
     /// The config as TOML (stored in the dataset's `config` attribute).

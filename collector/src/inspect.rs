@@ -50,19 +50,38 @@ fn group(name: String, labels: impl Iterator<Item = u8>) -> Option<GroupStats> {
 /// Counts a dataset's instances.
 pub fn stats(path: &Path) -> Result<Stats> {
     let f = DatasetFile::open(path)?;
-    let (labels, roads, behaviors, collisions) = (f.labels()?, f.roads()?, f.behaviors()?, f.collisions()?);
+    let (labels, roads, behaviors, collisions) =
+        (f.labels()?, f.roads()?, f.behaviors()?, f.collisions()?);
     let n = labels.len().max(1) as f64;
     let meta = f.meta();
     let per_road = meta
         .roads
         .iter()
         .enumerate()
-        .filter_map(|(r, name)| group(name.clone(), labels.iter().zip(&roads).filter(|(_, &x)| x as usize == r).map(|(&l, _)| l)))
+        .filter_map(|(r, name)| {
+            group(
+                name.clone(),
+                labels
+                    .iter()
+                    .zip(&roads)
+                    .filter(|(_, &x)| x as usize == r)
+                    .map(|(&l, _)| l),
+            )
+        })
         .collect();
     let per_behavior = ["mergeleft", "mergeright"]
         .iter()
         .enumerate()
-        .filter_map(|(b, name)| group(name.to_string(), labels.iter().zip(&behaviors).filter(|(_, &x)| x as usize == b).map(|(&l, _)| l)))
+        .filter_map(|(b, name)| {
+            group(
+                name.to_string(),
+                labels
+                    .iter()
+                    .zip(&behaviors)
+                    .filter(|(_, &x)| x as usize == b)
+                    .map(|(&l, _)| l),
+            )
+        })
         .collect();
     Ok(Stats {
         count: labels.len(),
@@ -80,17 +99,31 @@ pub fn stats(path: &Path) -> Result<Stats> {
 pub fn inspect(path: &Path, index: usize, png: &Path) -> Result<()> {
     let f = DatasetFile::open(path)?;
     if index >= f.len() {
-        bail!("{}: instance {index} does not exist (the file holds {})", path.display(), f.len());
+        bail!(
+            "{}: instance {index} does not exist (the file holds {})",
+            path.display(),
+            f.len()
+        );
     }
     let meta = f.meta();
     let rgb = f.read_im(index)?;
-    let (label, road, behavior, gap, coll, seed) =
-        (f.labels()?[index], f.roads()?[index], f.behaviors()?[index], f.min_gaps()?[index], f.collisions()?[index], f.seeds()?[index]);
+    let (label, road, behavior, gap, coll, seed) = (
+        f.labels()?[index],
+        f.roads()?[index],
+        f.behaviors()?[index],
+        f.min_gaps()?[index],
+        f.collisions()?[index],
+        f.seeds()?[index],
+    );
     let caption = format!(
         "{} #{index} · road {} · {} · {} · min gap {:.2} m{} · seed {seed}\n{} ({}), {}×{} px",
         path.file_name().and_then(|n| n.to_str()).unwrap_or(""),
         meta.roads.get(road as usize).map_or("?", |s| s.as_str()),
-        if behavior == 0 { "mergeleft" } else { "mergeright" },
+        if behavior == 0 {
+            "mergeleft"
+        } else {
+            "mergeright"
+        },
         if label == 1 { "UNSAFE" } else { "safe" },
         gap,
         if coll == 1 { " (collision)" } else { "" },
@@ -99,7 +132,11 @@ pub fn inspect(path: &Path, index: usize, png: &Path) -> Result<()> {
         meta.image_size,
         meta.image_size
     );
-    let rows: Vec<String> = meta.frame_offsets.iter().map(|o| format!("t{o:+}")).collect();
+    let rows: Vec<String> = meta
+        .frame_offsets
+        .iter()
+        .map(|o| format!("t{o:+}"))
+        .collect();
     let cols: Vec<&str> = meta.cameras.iter().map(|s| s.as_str()).collect();
     glad::picture::write_montage(&rgb, meta.image_size, &rows, &cols, &caption, png)?;
     Ok(())

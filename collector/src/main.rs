@@ -10,7 +10,11 @@ use collector::run::{self, RunOptions, Shard};
 use glad::map::Map;
 
 #[derive(Parser)]
-#[command(name = "glad-collect", version, about = "Collect labelled merge instances (4 frames × 4 cameras) into HDF5 IM datasets")]
+#[command(
+    name = "glad-collect",
+    version,
+    about = "Collect labelled merge instances (4 frames × 4 cameras) into HDF5 IM datasets"
+)]
 #[command(args_conflicts_with_subcommands = true)]
 struct Cli {
     #[command(subcommand)]
@@ -111,7 +115,12 @@ fn collect(a: CollectArgs) -> Result<()> {
         cfg.collect.seed = s;
     }
     cfg.validate().map_err(anyhow::Error::msg)?;
-    let shard = a.shard.as_deref().map(Shard::parse).transpose()?.unwrap_or(Shard::WHOLE);
+    let shard = a
+        .shard
+        .as_deref()
+        .map(Shard::parse)
+        .transpose()?
+        .unwrap_or(Shard::WHOLE);
     let map = Map::load_or_builtin(a.map.as_deref())?;
     let preset = match a.preset {
         Preset::Quick => "quick",
@@ -121,10 +130,15 @@ fn collect(a: CollectArgs) -> Result<()> {
         if shard == Shard::WHOLE {
             PathBuf::from(format!("datasets/{preset}.h5"))
         } else {
-            PathBuf::from(format!("datasets/{preset}.shard-{}-of-{}.h5", shard.index, shard.count))
+            PathBuf::from(format!(
+                "datasets/{preset}.shard-{}-of-{}.h5",
+                shard.index, shard.count
+            ))
         }
     });
-    let threads = a.threads.unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = a
+        .threads
+        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
     let report = run::run(RunOptions {
         map: &map,
         config: &cfg,
@@ -133,7 +147,9 @@ fn collect(a: CollectArgs) -> Result<()> {
         threads,
         resume: a.resume,
         progress: !a.quiet && !a.json,
-        stop_after_parts: std::env::var("GLAD_COLLECT_STOP_AFTER_PARTS").ok().and_then(|v| v.parse().ok()),
+        stop_after_parts: std::env::var("GLAD_COLLECT_STOP_AFTER_PARTS")
+            .ok()
+            .and_then(|v| v.parse().ok()),
     })?;
     let Some(report) = report else {
         eprintln!("stopped early (GLAD_COLLECT_STOP_AFTER_PARTS); continue with --resume");
@@ -153,12 +169,21 @@ fn collect(a: CollectArgs) -> Result<()> {
         report.bytes_per_instance / 1e6,
         report.adapter
     );
-    println!("unsafe share {:.3}, collisions {:.3}, {} px", s.unsafe_share, s.collision_share, s.image_size);
+    println!(
+        "unsafe share {:.3}, collisions {:.3}, {} px",
+        s.unsafe_share, s.collision_share, s.image_size
+    );
     for g in &s.per_behavior {
-        println!("  {:<10} {:>6} instances, unsafe {:.2}", g.name, g.count, g.unsafe_share);
+        println!(
+            "  {:<10} {:>6} instances, unsafe {:.2}",
+            g.name, g.count, g.unsafe_share
+        );
     }
     for g in &s.per_road {
-        println!("  road {:<8} {:>6} instances, unsafe {:.2}", g.name, g.count, g.unsafe_share);
+        println!(
+            "  road {:<8} {:>6} instances, unsafe {:.2}",
+            g.name, g.count, g.unsafe_share
+        );
     }
     Ok(())
 }
@@ -168,7 +193,11 @@ fn run_cli(cli: Cli) -> Result<()> {
         None => collect(cli.collect),
         Some(Command::Merge { out, shards }) => {
             let n = run::merge(&out, &shards)?;
-            println!("merged {} shards, {n} instances, into {}", shards.len(), out.display());
+            println!(
+                "merged {} shards, {n} instances, into {}",
+                shards.len(),
+                out.display()
+            );
             Ok(())
         }
         Some(Command::Inspect { file, index, png }) => {
@@ -181,9 +210,19 @@ fn run_cli(cli: Cli) -> Result<()> {
             if json {
                 println!("{}", serde_json::to_string_pretty(&s)?);
             } else {
-                println!("{}: {} instances from {}, {} px, unsafe share {:.3}", file.display(), s.count, s.map, s.image_size, s.unsafe_share);
+                println!(
+                    "{}: {} instances from {}, {} px, unsafe share {:.3}",
+                    file.display(),
+                    s.count,
+                    s.map,
+                    s.image_size,
+                    s.unsafe_share
+                );
                 for g in s.per_behavior.iter().chain(&s.per_road) {
-                    println!("  {:<10} {:>6} instances, unsafe {:.2}", g.name, g.count, g.unsafe_share);
+                    println!(
+                        "  {:<10} {:>6} instances, unsafe {:.2}",
+                        g.name, g.count, g.unsafe_share
+                    );
                 }
             }
             Ok(())
@@ -196,6 +235,11 @@ fn run_cli(cli: Cli) -> Result<()> {
 }
 
 fn main() {
+    // Mesa's Vulkan loader looks for a Wayland/X runtime folder and complains on stderr when there is
+    // none (headless machines, CI); point it at the temporary folder before any thread starts.
+    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
+        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
+    }
     if let Err(e) = run_cli(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);

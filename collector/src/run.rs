@@ -39,7 +39,9 @@ impl Shard {
 
     /// Parses `I/N`.
     pub fn parse(s: &str) -> Result<Self> {
-        let (i, n) = s.split_once('/').with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
+        let (i, n) = s
+            .split_once('/')
+            .with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
         let (index, count): (u64, u64) = (i.trim().parse()?, n.trim().parse()?);
         if count == 0 || index >= count {
             bail!("--shard {s}: need 0 ≤ I < N");
@@ -113,7 +115,10 @@ struct Manifest {
 
 /// Work folder of an output file.
 pub fn parts_dir(out: &Path) -> PathBuf {
-    let mut name = out.file_name().map(|n| n.to_os_string()).unwrap_or_default();
+    let mut name = out
+        .file_name()
+        .map(|n| n.to_os_string())
+        .unwrap_or_default();
     name.push(".parts");
     out.with_file_name(name)
 }
@@ -129,8 +134,14 @@ pub fn dataset_meta(map: &Map, cfg: &CollectConfig) -> DatasetMeta {
         frame_offsets: FRAME_OFFSETS.to_vec(),
         cameras: CAMERAS.iter().map(|s| s.to_string()).collect(),
         label_rule: match cfg.trial.label_rule {
-            trial::LabelRule::Paper => format!("paper: collision or body gap < {} m within {} s", cfg.trial.near_miss_m, cfg.trial.window_s),
-            trial::LabelRule::Centre5m => format!("centre: collision or a centre within {} m within {} s", cfg.trial.centre_rule_m, cfg.trial.window_s),
+            trial::LabelRule::Paper => format!(
+                "paper: collision or body gap < {} m within {} s",
+                cfg.trial.near_miss_m, cfg.trial.window_s
+            ),
+            trial::LabelRule::Centre5m => format!(
+                "centre: collision or a centre within {} m within {} s",
+                cfg.trial.centre_rule_m, cfg.trial.window_s
+            ),
         },
         map_name: map.name.clone(),
         map_sha256: map.sha256.clone(),
@@ -172,7 +183,16 @@ struct Rendered {
 
 /// Runs (or resumes) a collection. Returns `None` when stopped early by `stop_after_parts`.
 pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
-    let RunOptions { map, config: cfg, out, shard, threads, resume, progress, stop_after_parts } = opts;
+    let RunOptions {
+        map,
+        config: cfg,
+        out,
+        shard,
+        threads,
+        resume,
+        progress,
+        stop_after_parts,
+    } = opts;
     let start = Instant::now();
     if map.merge_roads.is_empty() {
         bail!("map {} has no merge road: nothing to collect", map.name);
@@ -182,9 +202,19 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
         if resume && !dir.exists() {
             eprintln!("{} is already complete", out.display());
             let f = DatasetFile::open(out)?;
-            return Ok(Some(report(out, f.len(), 0, start, StageTimes::default(), String::new())));
+            return Ok(Some(report(
+                out,
+                f.len(),
+                0,
+                start,
+                StageTimes::default(),
+                String::new(),
+            )));
         }
-        bail!("{} already exists: remove it or choose another --out (nothing was changed)", out.display());
+        bail!(
+            "{} already exists: remove it or choose another --out (nothing was changed)",
+            out.display()
+        );
     }
     let manifest = Manifest {
         generator: format!("glad-collect {}", env!("CARGO_PKG_VERSION")),
@@ -195,10 +225,15 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
     let manifest_path = dir.join("run.toml");
     if dir.exists() {
         if !resume {
-            bail!("an interrupted run is in {}: pass --resume to continue it, or remove that folder", dir.display());
+            bail!(
+                "an interrupted run is in {}: pass --resume to continue it, or remove that folder",
+                dir.display()
+            );
         }
-        let text = std::fs::read_to_string(&manifest_path).with_context(|| format!("cannot read {}", manifest_path.display()))?;
-        let old: Manifest = toml::from_str(&text).with_context(|| format!("{} is damaged", manifest_path.display()))?;
+        let text = std::fs::read_to_string(&manifest_path)
+            .with_context(|| format!("cannot read {}", manifest_path.display()))?;
+        let old: Manifest = toml::from_str(&text)
+            .with_context(|| format!("{} is damaged", manifest_path.display()))?;
         if old != manifest {
             bail!(
                 "--resume: {} was started with other settings (map, shard, config or version differ); use the same ones or remove the folder",
@@ -207,9 +242,11 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
         }
     } else {
         if let Some(parent) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
-            std::fs::create_dir_all(parent).with_context(|| format!("cannot create {}", parent.display()))?;
+            std::fs::create_dir_all(parent)
+                .with_context(|| format!("cannot create {}", parent.display()))?;
         }
-        std::fs::create_dir_all(&dir).with_context(|| format!("cannot create {}", dir.display()))?;
+        std::fs::create_dir_all(&dir)
+            .with_context(|| format!("cannot create {}", dir.display()))?;
         let tmp = dir.join("run.toml.tmp");
         std::fs::write(&tmp, toml::to_string(&manifest)?)?;
         std::fs::rename(&tmp, &manifest_path)?;
@@ -228,8 +265,16 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
         .step_by(part as usize)
         .map(|first| first..(first + part).min(range.end))
         .collect();
-    let todo: Vec<std::ops::Range<u64>> = parts.iter().filter(|p| !part_path(&dir, p.start).exists()).cloned().collect();
-    let already = (range.end - range.start) as usize - todo.iter().map(|p| (p.end - p.start) as usize).sum::<usize>();
+    let todo: Vec<std::ops::Range<u64>> = parts
+        .iter()
+        .filter(|p| !part_path(&dir, p.start).exists())
+        .cloned()
+        .collect();
+    let already = (range.end - range.start) as usize
+        - todo
+            .iter()
+            .map(|p| (p.end - p.start) as usize)
+            .sum::<usize>();
     let todo: Vec<std::ops::Range<u64>> = match stop_after_parts {
         Some(k) => todo.into_iter().take(k).collect(),
         None => todo,
@@ -239,10 +284,16 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
     let trial_cfg = cfg.trial_config();
     let clocks = Arc::new(Clocks::default());
     let total = (range.end - range.start) as u64;
-    let bar = if progress { ProgressBar::new(total) } else { ProgressBar::hidden() };
+    let bar = if progress {
+        ProgressBar::new(total)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
-        ProgressStyle::with_template("{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} {per_sec} ETA {eta} {msg}")
-            .expect("template"),
+        ProgressStyle::with_template(
+            "{spinner} [{elapsed_precise}] {wide_bar} {pos}/{len} {per_sec} ETA {eta} {msg}",
+        )
+        .expect("template"),
     );
     bar.set_position(already as u64);
     bar.enable_steady_tick(Duration::from_millis(250));
@@ -264,7 +315,8 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
         // Simulation workers.
         for _ in 0..threads {
             let tx = sim_tx.clone();
-            let (next, indices, clocks, failure, trial_cfg) = (&next, &indices, &clocks, &failure, &trial_cfg);
+            let (next, indices, clocks, failure, trial_cfg) =
+                (&next, &indices, &clocks, &failure, &trial_cfg);
             scope.spawn(move || loop {
                 let k = next.fetch_add(1, Ordering::Relaxed);
                 let Some(&i) = indices.get(k) else { return };
@@ -316,7 +368,8 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
         drop(rec_tx);
         // Writer: parts in index order as soon as each is whole.
         let writer = {
-            let (dir, meta, todo, clocks, bar, made, unsafe_count) = (&dir, &meta, &todo, &clocks, &bar, &made, &unsafe_count);
+            let (dir, meta, todo, clocks, bar, made, unsafe_count) =
+                (&dir, &meta, &todo, &clocks, &bar, &made, &unsafe_count);
             scope.spawn(move || -> Result<()> {
                 let mut pending: BTreeMap<u64, InstanceRecord> = BTreeMap::new();
                 let mut parts = todo.iter().peekable();
@@ -327,14 +380,21 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
                     }
                     bar.inc(1);
                     let m = made.load(Ordering::Relaxed);
-                    bar.set_message(format!("unsafe {:.1} %", 100.0 * unsafe_count.load(Ordering::Relaxed) as f64 / m as f64));
+                    bar.set_message(format!(
+                        "unsafe {:.1} %",
+                        100.0 * unsafe_count.load(Ordering::Relaxed) as f64 / m as f64
+                    ));
                     pending.insert(rec.index, rec);
                     while let Some(p) = parts.peek() {
                         if !(p.start..p.end).all(|i| pending.contains_key(&i)) {
                             break;
                         }
                         let t = Instant::now();
-                        let mut w = DatasetWriter::create(&part_path(dir, p.start), meta, (p.end - p.start) as usize)?;
+                        let mut w = DatasetWriter::create(
+                            &part_path(dir, p.start),
+                            meta,
+                            (p.end - p.start) as usize,
+                        )?;
                         for i in p.start..p.end {
                             w.push(&pending.remove(&i).expect("present"))?;
                         }
@@ -349,29 +409,40 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
         // Renderer on this thread: batches, each submitted before the previous one is unpacked.
         let mut in_flight: Option<(glad::render::PendingBatch, Vec<(u64, TrialOutcome)>)> = None;
         let mut batch: Vec<(u64, TrialOutcome)> = Vec::new();
-        let flush = |batch: Vec<(u64, TrialOutcome)>, in_flight: &mut Option<(glad::render::PendingBatch, Vec<(u64, TrialOutcome)>)>| -> Result<()> {
-            let submitted = if batch.is_empty() {
-                None
-            } else {
-                let t = Instant::now();
-                let frames: Vec<&[glad::trial::Frame]> = batch.iter().map(|(_, o)| o.frames.as_slice()).collect();
-                let pending = renderer.submit(&frames)?;
-                add(&clocks.render, t);
-                Some((pending, batch))
-            };
-            if let Some((pending, done)) = in_flight.take() {
-                let t = Instant::now();
-                let images = renderer.finish(pending)?;
-                add(&clocks.readback, t);
-                for ((index, outcome), images) in done.into_iter().zip(images) {
-                    if ren_tx.send(Rendered { index, outcome, images }).is_err() {
-                        bail!("the compression workers stopped");
+        let flush =
+            |batch: Vec<(u64, TrialOutcome)>,
+             in_flight: &mut Option<(glad::render::PendingBatch, Vec<(u64, TrialOutcome)>)>|
+             -> Result<()> {
+                let submitted = if batch.is_empty() {
+                    None
+                } else {
+                    let t = Instant::now();
+                    let frames: Vec<&[glad::trial::Frame]> =
+                        batch.iter().map(|(_, o)| o.frames.as_slice()).collect();
+                    let pending = renderer.submit(&frames)?;
+                    add(&clocks.render, t);
+                    Some((pending, batch))
+                };
+                if let Some((pending, done)) = in_flight.take() {
+                    let t = Instant::now();
+                    let images = renderer.finish(pending)?;
+                    add(&clocks.readback, t);
+                    for ((index, outcome), images) in done.into_iter().zip(images) {
+                        if ren_tx
+                            .send(Rendered {
+                                index,
+                                outcome,
+                                images,
+                            })
+                            .is_err()
+                        {
+                            bail!("the compression workers stopped");
+                        }
                     }
                 }
-            }
-            *in_flight = submitted;
-            Ok(())
-        };
+                *in_flight = submitted;
+                Ok(())
+            };
         let mut result = Ok(());
         for item in sim_rx {
             batch.push(item);
@@ -383,7 +454,8 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
             }
         }
         if result.is_ok() {
-            result = flush(std::mem::take(&mut batch), &mut in_flight).and_then(|_| flush(Vec::new(), &mut in_flight));
+            result = flush(std::mem::take(&mut batch), &mut in_flight)
+                .and_then(|_| flush(Vec::new(), &mut in_flight));
         }
         drop(ren_tx);
         let written = writer.join().expect("writer thread");
@@ -418,10 +490,24 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
     w.finish()?;
     add(&clocks.write, t);
     std::fs::remove_dir_all(&dir).with_context(|| format!("cannot remove {}", dir.display()))?;
-    Ok(Some(report(out, total as usize, made, start, stages(&clocks), adapter)))
+    Ok(Some(report(
+        out,
+        total as usize,
+        made,
+        start,
+        stages(&clocks),
+        adapter,
+    )))
 }
 
-fn report(out: &Path, count: usize, made: usize, start: Instant, stages: StageTimes, adapter: String) -> RunReport {
+fn report(
+    out: &Path,
+    count: usize,
+    made: usize,
+    start: Instant,
+    stages: StageTimes,
+    adapter: String,
+) -> RunReport {
     let seconds = start.elapsed().as_secs_f64();
     let bytes = std::fs::metadata(out).map(|m| m.len()).unwrap_or(0);
     RunReport {
@@ -439,7 +525,10 @@ fn report(out: &Path, count: usize, made: usize, start: Instant, stages: StageTi
 /// Merges shard files of one run into a file equal to a single run's.
 pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
     if out.exists() {
-        bail!("{} already exists: remove it or choose another --out", out.display());
+        bail!(
+            "{} already exists: remove it or choose another --out",
+            out.display()
+        );
     }
     if shards.is_empty() {
         bail!("merge needs at least one shard file");
@@ -447,7 +536,10 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
     let mut files: Vec<(u64, DatasetFile)> = Vec::new();
     for p in shards {
         let f = DatasetFile::open(p)?;
-        let first = *f.indices()?.first().with_context(|| format!("{} holds no instance", p.display()))?;
+        let first = *f
+            .indices()?
+            .first()
+            .with_context(|| format!("{} holds no instance", p.display()))?;
         files.push((first, f));
     }
     files.sort_by_key(|(first, _)| *first);
@@ -455,7 +547,11 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
     let mut expect = 0u64;
     for (first, f) in &files {
         if f.meta() != &meta {
-            bail!("{} comes from another run than {} (seed, config, map or size differ)", f.path().display(), files[0].1.path().display());
+            bail!(
+                "{} comes from another run than {} (seed, config, map or size differ)",
+                f.path().display(),
+                files[0].1.path().display()
+            );
         }
         if *first != expect {
             bail!("shards do not cover the run: instances {expect}..{first} are missing (next file: {})", f.path().display());
@@ -463,7 +559,10 @@ pub fn merge(out: &Path, shards: &[PathBuf]) -> Result<usize> {
         expect = first + f.len() as u64;
     }
     if expect != meta.run_count {
-        bail!("shards cover instances 0..{expect} of {}: some shard is missing", meta.run_count);
+        bail!(
+            "shards cover instances 0..{expect} of {}: some shard is missing",
+            meta.run_count
+        );
     }
     let mut w = DatasetWriter::create(out, &meta, expect as usize)?;
     for (_, f) in &files {

@@ -119,22 +119,36 @@ pub enum DatasetError {
 
 /// Deflates one image chunk as HDF5's deflate filter stores it (a zlib stream).
 pub fn compress_chunk(raw: &[u8]) -> Vec<u8> {
-    let mut enc = flate2::write::ZlibEncoder::new(Vec::with_capacity(raw.len() / 8), flate2::Compression::new(DEFLATE_LEVEL));
+    let mut enc = flate2::write::ZlibEncoder::new(
+        Vec::with_capacity(raw.len() / 8),
+        flate2::Compression::new(DEFLATE_LEVEL),
+    );
     enc.write_all(raw).expect("in-memory write");
     enc.finish().expect("in-memory write")
 }
 
 fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> DatasetError + '_ {
-    move |e| DatasetError::Hdf5 { path: path.to_owned(), reason: e.to_string() }
+    move |e| DatasetError::Hdf5 {
+        path: path.to_owned(),
+        reason: e.to_string(),
+    }
 }
 
 fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: VarLenUnicode = value.parse().map_err(|e: hdf5::types::StringError| hdf5::Error::from(e.to_string()))?;
-    loc.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)
+    let v: VarLenUnicode = value
+        .parse()
+        .map_err(|e: hdf5::types::StringError| hdf5::Error::from(e.to_string()))?;
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&v)
 }
 
 /// Writes `records` (in this order) as a complete dataset file at `path`.
-pub fn write_dataset(path: &Path, meta: &DatasetMeta, records: &[InstanceRecord]) -> Result<(), DatasetError> {
+pub fn write_dataset(
+    path: &Path,
+    meta: &DatasetMeta,
+    records: &[InstanceRecord],
+) -> Result<(), DatasetError> {
     let mut w = DatasetWriter::create(path, meta, records.len())?;
     for r in records {
         w.push(r)?;
@@ -163,7 +177,10 @@ impl DatasetWriter {
         let _ = std::fs::remove_file(&tmp);
         let e = h5err(path);
         let s = meta.image_size as usize;
-        let file = hdf5::File::with_options().with_fcpl(|p| p.obj_track_times(false)).create(&tmp).map_err(&e)?;
+        let file = hdf5::File::with_options()
+            .with_fcpl(|p| p.obj_track_times(false))
+            .create(&tmp)
+            .map_err(&e)?;
         let im = file
             .new_dataset::<u8>()
             .shape([count, 4, 4, s, s, 3])
@@ -185,14 +202,26 @@ impl DatasetWriter {
         } else {
             None
         };
-        Ok(Self { path: path.to_owned(), tmp, meta: meta.clone(), file, im, seg, expected: count, scalars: Vec::with_capacity(count) })
+        Ok(Self {
+            path: path.to_owned(),
+            tmp,
+            meta: meta.clone(),
+            file,
+            im,
+            seg,
+            expected: count,
+            scalars: Vec::with_capacity(count),
+        })
     }
 
     /// Appends the next instance.
     pub fn push(&mut self, r: &InstanceRecord) -> Result<(), DatasetError> {
         let i = self.scalars.len();
         if i >= self.expected {
-            return Err(DatasetError::Hdf5 { path: self.path.clone(), reason: format!("more than the {} instances announced", self.expected) });
+            return Err(DatasetError::Hdf5 {
+                path: self.path.clone(),
+                reason: format!("more than the {} instances announced", self.expected),
+            });
         }
         let e = h5err(&self.path);
         raw::write_chunk(&self.im, i as u64, &r.im_chunk).map_err(&e)?;
@@ -203,16 +232,32 @@ impl DatasetWriter {
             })?;
             raw::write_chunk(seg, i as u64, chunk).map_err(&e)?;
         }
-        self.scalars.push(InstanceRecord { im_chunk: Vec::new(), seg_chunk: None, ..r.clone() });
+        self.scalars.push(InstanceRecord {
+            im_chunk: Vec::new(),
+            seg_chunk: None,
+            ..r.clone()
+        });
         Ok(())
     }
 
     /// Writes the columns and attributes, closes the file and renames it into place.
     pub fn finish(self) -> Result<(), DatasetError> {
-        let Self { path, tmp, meta, file, im, seg, expected, scalars: records } = self;
+        let Self {
+            path,
+            tmp,
+            meta,
+            file,
+            im,
+            seg,
+            expected,
+            scalars: records,
+        } = self;
         let e = h5err(&path);
         if records.len() != expected {
-            return Err(DatasetError::Hdf5 { path: path.clone(), reason: format!("{} of {expected} instances written", records.len()) });
+            return Err(DatasetError::Hdf5 {
+                path: path.clone(),
+                reason: format!("{} of {expected} instances written", records.len()),
+            });
         }
         drop((im, seg));
         let n = records.len();
@@ -220,7 +265,11 @@ impl DatasetWriter {
         macro_rules! column {
             ($name:literal, $t:ty, $f:expr) => {{
                 let data: Vec<$t> = records.iter().map($f).collect();
-                file.new_dataset_builder().with_data(&data).obj_track_times(false).create($name).map_err(&e)?;
+                file.new_dataset_builder()
+                    .with_data(&data)
+                    .obj_track_times(false)
+                    .create($name)
+                    .map_err(&e)?;
             }};
         }
         column!("label", u8, |r| r.label);
@@ -230,15 +279,34 @@ impl DatasetWriter {
         column!("min_gap", f32, |r| r.min_gap);
         column!("collision", u8, |r| r.collision);
         column!("index", u64, |r| r.index);
-        let aff: Vec<f32> = records.iter().flat_map(|r| r.affordance.iter().copied()).collect();
-        let aff = ndarray::Array3::from_shape_vec((n, 4, k), aff)
-            .map_err(|x| DatasetError::Hdf5 { path: path.clone(), reason: format!("affordance shape: {x}") })?;
-        file.new_dataset_builder().with_data(&aff).obj_track_times(false).create("affordance").map_err(&e)?;
+        let aff: Vec<f32> = records
+            .iter()
+            .flat_map(|r| r.affordance.iter().copied())
+            .collect();
+        let aff =
+            ndarray::Array3::from_shape_vec((n, 4, k), aff).map_err(|x| DatasetError::Hdf5 {
+                path: path.clone(),
+                reason: format!("affordance shape: {x}"),
+            })?;
+        file.new_dataset_builder()
+            .with_data(&aff)
+            .obj_track_times(false)
+            .create("affordance")
+            .map_err(&e)?;
 
         let root: &hdf5::Location = &file;
-        root.new_attr::<u32>().create("schema").and_then(|a| a.write_scalar(&SCHEMA)).map_err(&e)?;
-        root.new_attr::<u32>().create("image_size").and_then(|a| a.write_scalar(&meta.image_size)).map_err(&e)?;
-        root.new_attr_builder().with_data(&meta.frame_offsets).create("frame_offsets").map_err(&e)?;
+        root.new_attr::<u32>()
+            .create("schema")
+            .and_then(|a| a.write_scalar(&SCHEMA))
+            .map_err(&e)?;
+        root.new_attr::<u32>()
+            .create("image_size")
+            .and_then(|a| a.write_scalar(&meta.image_size))
+            .map_err(&e)?;
+        root.new_attr_builder()
+            .with_data(&meta.frame_offsets)
+            .create("frame_offsets")
+            .map_err(&e)?;
         str_attr(root, "cameras", &meta.cameras.join(",")).map_err(&e)?;
         str_attr(root, "label_rule", &meta.label_rule).map_err(&e)?;
         str_attr(root, "map_name", &meta.map_name).map_err(&e)?;
@@ -247,12 +315,20 @@ impl DatasetWriter {
         str_attr(root, "generator", &meta.generator).map_err(&e)?;
         str_attr(root, "roads", &meta.roads.join("\n")).map_err(&e)?;
         str_attr(root, "affordance_names", &meta.affordance_names.join(",")).map_err(&e)?;
-        root.new_attr::<u64>().create("run_seed").and_then(|a| a.write_scalar(&meta.run_seed)).map_err(&e)?;
-        root.new_attr::<u64>().create("run_count").and_then(|a| a.write_scalar(&meta.run_count)).map_err(&e)?;
+        root.new_attr::<u64>()
+            .create("run_seed")
+            .and_then(|a| a.write_scalar(&meta.run_seed))
+            .map_err(&e)?;
+        root.new_attr::<u64>()
+            .create("run_count")
+            .and_then(|a| a.write_scalar(&meta.run_count))
+            .map_err(&e)?;
         file.flush().map_err(&e)?;
         drop(file);
-        std::fs::rename(&tmp, &path)
-            .map_err(|x| DatasetError::Hdf5 { path: path.clone(), reason: format!("cannot rename {} into place: {x}", tmp.display()) })
+        std::fs::rename(&tmp, &path).map_err(|x| DatasetError::Hdf5 {
+            path: path.clone(),
+            reason: format!("cannot rename {} into place: {x}", tmp.display()),
+        })
     }
 }
 
@@ -265,29 +341,57 @@ pub struct DatasetFile {
 }
 
 fn read_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
-    Ok(loc.attr(name)?.read_scalar::<VarLenUnicode>()?.as_str().to_owned())
+    Ok(loc
+        .attr(name)?
+        .read_scalar::<VarLenUnicode>()?
+        .as_str()
+        .to_owned())
 }
 
 impl DatasetFile {
     /// Opens and validates a dataset file.
     pub fn open(path: &Path) -> Result<Self, DatasetError> {
         if !path.exists() {
-            return Err(DatasetError::Missing { path: path.to_owned() });
+            return Err(DatasetError::Missing {
+                path: path.to_owned(),
+            });
         }
-        let file = hdf5::File::open(path).map_err(|e| DatasetError::NotHdf5 { path: path.to_owned(), reason: e.to_string() })?;
-        let wrong = |reason: String| DatasetError::WrongSchema { path: path.to_owned(), reason };
+        let file = hdf5::File::open(path).map_err(|e| DatasetError::NotHdf5 {
+            path: path.to_owned(),
+            reason: e.to_string(),
+        })?;
+        let wrong = |reason: String| DatasetError::WrongSchema {
+            path: path.to_owned(),
+            reason,
+        };
         let schema: u32 = file
             .attr("schema")
             .and_then(|a| a.read_scalar())
             .map_err(|_| wrong("no `schema` attribute (not written by glad-collect)".into()))?;
         if schema != SCHEMA {
-            return Err(wrong(format!("schema {schema}; this version reads schema {SCHEMA}")));
+            return Err(wrong(format!(
+                "schema {schema}; this version reads schema {SCHEMA}"
+            )));
         }
-        let read = |name: &str| read_str(&file, name).map_err(|e| wrong(format!("attribute `{name}`: {e}")));
-        let image_size: u32 = file.attr("image_size").and_then(|a| a.read_scalar()).map_err(|e| wrong(format!("image_size: {e}")))?;
-        let frame_offsets: Vec<i32> = file.attr("frame_offsets").and_then(|a| a.read_raw()).map_err(|e| wrong(format!("frame_offsets: {e}")))?;
-        let run_seed: u64 = file.attr("run_seed").and_then(|a| a.read_scalar()).map_err(|e| wrong(format!("run_seed: {e}")))?;
-        let run_count: u64 = file.attr("run_count").and_then(|a| a.read_scalar()).map_err(|e| wrong(format!("run_count: {e}")))?;
+        let read = |name: &str| {
+            read_str(&file, name).map_err(|e| wrong(format!("attribute `{name}`: {e}")))
+        };
+        let image_size: u32 = file
+            .attr("image_size")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| wrong(format!("image_size: {e}")))?;
+        let frame_offsets: Vec<i32> = file
+            .attr("frame_offsets")
+            .and_then(|a| a.read_raw())
+            .map_err(|e| wrong(format!("frame_offsets: {e}")))?;
+        let run_seed: u64 = file
+            .attr("run_seed")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| wrong(format!("run_seed: {e}")))?;
+        let run_count: u64 = file
+            .attr("run_count")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| wrong(format!("run_count: {e}")))?;
         let roads = read("roads")?;
         let meta = DatasetMeta {
             image_size,
@@ -300,24 +404,53 @@ impl DatasetFile {
             generator: read("generator")?,
             run_seed,
             run_count,
-            roads: if roads.is_empty() { Vec::new() } else { roads.split('\n').map(str::to_owned).collect() },
+            roads: if roads.is_empty() {
+                Vec::new()
+            } else {
+                roads.split('\n').map(str::to_owned).collect()
+            },
             segmentation: file.dataset("segmentation").is_ok(),
-            affordance_names: read("affordance_names")?.split(',').map(str::to_owned).collect(),
+            affordance_names: read("affordance_names")?
+                .split(',')
+                .map(str::to_owned)
+                .collect(),
         };
-        let im = file.dataset("im").map_err(|_| wrong("no /im dataset".into()))?;
+        let im = file
+            .dataset("im")
+            .map_err(|_| wrong("no /im dataset".into()))?;
         let shape = im.shape();
         let s = image_size as usize;
         if shape.len() != 6 || shape[1..] != [4, 4, s, s, 3] {
-            return Err(wrong(format!("/im has shape {shape:?}, expected [N, 4, 4, {s}, {s}, 3]")));
+            return Err(wrong(format!(
+                "/im has shape {shape:?}, expected [N, 4, 4, {s}, {s}, 3]"
+            )));
         }
         let len = shape[0];
-        for name in ["label", "behavior", "road", "seed", "min_gap", "collision", "index"] {
-            let ds = file.dataset(name).map_err(|_| wrong(format!("no /{name} dataset")))?;
+        for name in [
+            "label",
+            "behavior",
+            "road",
+            "seed",
+            "min_gap",
+            "collision",
+            "index",
+        ] {
+            let ds = file
+                .dataset(name)
+                .map_err(|_| wrong(format!("no /{name} dataset")))?;
             if ds.shape() != [len] {
-                return Err(wrong(format!("/{name} has shape {:?}, expected [{len}]", ds.shape())));
+                return Err(wrong(format!(
+                    "/{name} has shape {:?}, expected [{len}]",
+                    ds.shape()
+                )));
             }
         }
-        Ok(Self { path: path.to_owned(), file, meta, len })
+        Ok(Self {
+            path: path.to_owned(),
+            file,
+            meta,
+            len,
+        })
     }
 
     /// The file's path.
@@ -341,7 +474,10 @@ impl DatasetFile {
     }
 
     fn column<T: hdf5::H5Type>(&self, name: &str) -> Result<Vec<T>, DatasetError> {
-        self.file.dataset(name).and_then(|d| d.read_raw()).map_err(h5err(&self.path))
+        self.file
+            .dataset(name)
+            .and_then(|d| d.read_raw())
+            .map_err(h5err(&self.path))
     }
 
     /// `/label` (1 = unsafe).
@@ -380,14 +516,21 @@ impl DatasetFile {
     /// The images of instance `i`: `[4 frames][4 cameras][H][W][3]` bytes.
     pub fn read_im(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
         let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
-        let a: ndarray::Array6<u8> = ds.read_slice(ndarray::s![i..i + 1, .., .., .., .., ..]).map_err(h5err(&self.path))?;
+        let a: ndarray::Array6<u8> = ds
+            .read_slice(ndarray::s![i..i + 1, .., .., .., .., ..])
+            .map_err(h5err(&self.path))?;
         Ok(a.into_raw_vec_and_offset().0)
     }
 
     /// The segmentation of instance `i`: `[4][4][H][W]` class ids.
     pub fn read_segmentation(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
-        let ds = self.file.dataset("segmentation").map_err(h5err(&self.path))?;
-        let a: ndarray::Array5<u8> = ds.read_slice(ndarray::s![i..i + 1, .., .., .., ..]).map_err(h5err(&self.path))?;
+        let ds = self
+            .file
+            .dataset("segmentation")
+            .map_err(h5err(&self.path))?;
+        let a: ndarray::Array5<u8> = ds
+            .read_slice(ndarray::s![i..i + 1, .., .., .., ..])
+            .map_err(h5err(&self.path))?;
         Ok(a.into_raw_vec_and_offset().0)
     }
 
@@ -402,8 +545,14 @@ impl DatasetFile {
                 a[0]
             }};
         }
-        let aff: ndarray::Array3<f32> = one("affordance")?.read_slice(ndarray::s![i..i + 1, .., ..]).map_err(&e)?;
-        let seg = if self.meta.segmentation { Some(raw::read_chunk(&one("segmentation")?, i as u64).map_err(&e)?) } else { None };
+        let aff: ndarray::Array3<f32> = one("affordance")?
+            .read_slice(ndarray::s![i..i + 1, .., ..])
+            .map_err(&e)?;
+        let seg = if self.meta.segmentation {
+            Some(raw::read_chunk(&one("segmentation")?, i as u64).map_err(&e)?)
+        } else {
+            None
+        };
         let affordance = aff.into_raw_vec_and_offset().0;
         debug_assert_eq!(affordance.len(), 4 * k);
         Ok(InstanceRecord {
@@ -423,11 +572,25 @@ impl DatasetFile {
     /// Every instance as a record with its chunks still compressed, for merging files.
     pub fn records(&self) -> Result<Vec<InstanceRecord>, DatasetError> {
         let e = h5err(&self.path);
-        let (labels, behaviors, roads, seeds) = (self.labels()?, self.behaviors()?, self.roads()?, self.seeds()?);
-        let (gaps, collisions, indices, aff) = (self.min_gaps()?, self.collisions()?, self.indices()?, self.affordances()?);
+        let (labels, behaviors, roads, seeds) = (
+            self.labels()?,
+            self.behaviors()?,
+            self.roads()?,
+            self.seeds()?,
+        );
+        let (gaps, collisions, indices, aff) = (
+            self.min_gaps()?,
+            self.collisions()?,
+            self.indices()?,
+            self.affordances()?,
+        );
         let k = self.meta.affordance_names.len();
         let im = self.file.dataset("im").map_err(&e)?;
-        let seg = if self.meta.segmentation { Some(self.file.dataset("segmentation").map_err(&e)?) } else { None };
+        let seg = if self.meta.segmentation {
+            Some(self.file.dataset("segmentation").map_err(&e)?)
+        } else {
+            None
+        };
         (0..self.len)
             .map(|i| {
                 Ok(InstanceRecord {
@@ -440,7 +603,11 @@ impl DatasetFile {
                     collision: collisions[i],
                     affordance: aff[i * 4 * k..(i + 1) * 4 * k].to_vec(),
                     im_chunk: raw::read_chunk(&im, i as u64).map_err(&e)?,
-                    seg_chunk: seg.as_ref().map(|d| raw::read_chunk(d, i as u64)).transpose().map_err(&e)?,
+                    seg_chunk: seg
+                        .as_ref()
+                        .map(|d| raw::read_chunk(d, i as u64))
+                        .transpose()
+                        .map_err(&e)?,
                 })
             })
             .collect()

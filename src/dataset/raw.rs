@@ -17,7 +17,14 @@ fn offset(ds: &Dataset, index: u64) -> Vec<u64> {
 pub fn write_chunk(ds: &Dataset, index: u64, bytes: &[u8]) -> hdf5::Result<()> {
     let off = offset(ds, index);
     let status = hdf5::sync::sync(|| unsafe {
-        H5Dwrite_chunk(ds.id(), H5P_DEFAULT, 0, off.as_ptr(), bytes.len(), bytes.as_ptr().cast())
+        H5Dwrite_chunk(
+            ds.id(),
+            H5P_DEFAULT,
+            0,
+            off.as_ptr(),
+            bytes.len(),
+            bytes.as_ptr().cast(),
+        )
     });
     if status < 0 {
         return Err(format!("H5Dwrite_chunk failed for chunk {index}").into());
@@ -38,7 +45,13 @@ pub fn read_chunk(ds: &Dataset, index: u64) -> hdf5::Result<Vec<u8>> {
     let mut buf = vec![0u8; size as usize];
     let mut filters = 0u32;
     let status = hdf5::sync::sync(|| unsafe {
-        H5Dread_chunk(ds.id(), H5P_DEFAULT, off.as_ptr(), &mut filters, buf.as_mut_ptr().cast())
+        H5Dread_chunk(
+            ds.id(),
+            H5P_DEFAULT,
+            off.as_ptr(),
+            &mut filters,
+            buf.as_mut_ptr().cast(),
+        )
     });
     if status < 0 {
         return Err(format!("H5Dread_chunk failed for chunk {index}").into());

@@ -33,24 +33,23 @@ pub fn write_montage(
             ),
         ));
     }
+    // Small images are enlarged (nearest neighbour) so that a montage stays readable.
+    let scale = 192u32.div_ceil(size).max(1);
+    let tile = size * scale;
     let gap = 4u32;
     let label_w = 70u32;
-    let width = label_w + 4 * size + 3 * gap;
-    let height = CAPTION_PX + 18 + 4 * size + 3 * gap;
+    let width = (label_w + 4 * tile + 3 * gap).max(900);
+    let height = CAPTION_PX + 18 + 4 * tile + 3 * gap;
     let mut img = RgbImage::from_pixel(width, height, image::Rgb([250, 250, 250]));
     for frame in 0..4usize {
         for cam in 0..4usize {
             let view = frame * 4 + cam;
-            let x0 = label_w + cam as u32 * (size + gap);
-            let y0 = CAPTION_PX + 18 + frame as u32 * (size + gap);
-            for y in 0..s {
-                for x in 0..s {
-                    let i = ((view * s + y) * s + x) * 3;
-                    img.put_pixel(
-                        x0 + x as u32,
-                        y0 + y as u32,
-                        image::Rgb([rgb[i], rgb[i + 1], rgb[i + 2]]),
-                    );
+            let x0 = label_w + cam as u32 * (tile + gap);
+            let y0 = CAPTION_PX + 18 + frame as u32 * (tile + gap);
+            for y in 0..tile {
+                for x in 0..tile {
+                    let i = ((view * s + (y / scale) as usize) * s + (x / scale) as usize) * 3;
+                    img.put_pixel(x0 + x, y0 + y, image::Rgb([rgb[i], rgb[i + 1], rgb[i + 2]]));
                 }
             }
         }
@@ -69,7 +68,7 @@ pub fn write_montage(
             .map_err(|e| err(out, e))?;
         }
         for (cam, name) in cols.iter().enumerate() {
-            let x = (label_w + cam as u32 * (size + gap)) as i32 + 4;
+            let x = (label_w + cam as u32 * (tile + gap)) as i32 + 4;
             root.draw(&Text::new(
                 name.to_string(),
                 (x, CAPTION_PX as i32),
@@ -78,7 +77,7 @@ pub fn write_montage(
             .map_err(|e| err(out, e))?;
         }
         for (frame, name) in rows.iter().enumerate() {
-            let y = (CAPTION_PX + 18 + frame as u32 * (size + gap) + size / 2) as i32 - 8;
+            let y = (CAPTION_PX + 18 + frame as u32 * (tile + gap) + tile / 2) as i32 - 8;
             root.draw(&Text::new(name.clone(), (6, y), font.clone()))
                 .map_err(|e| err(out, e))?;
         }

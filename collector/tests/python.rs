@@ -1,0 +1,151 @@
+//! Interop with Python: h5py reads a collected file (shapes, dtypes, attributes), a foreign and a
+//! wrong-schema HDF5 file written by h5py are refused with clear errors, and the dataset notebook runs
+//! under `jupyter nbconvert --execute`. Python comes from the project's `.venv` (made by
+//! scripts/setup.sh), or `python3` on the PATH.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+fn root() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .parent()
+        .unwrap()
+        .to_owned()
+}
+
+fn venv_tool(name: &str) -> PathBuf {
+    let p = root().join(".venv/bin").join(name);
+    if p.exists() {
+        p
+    } else {
+        PathBuf::from(if name == "python" { "python3" } else { name })
+    }
+}
+
+fn tiny_dataset(dir: &Path) -> PathBuf {
+    let cfg = dir.join("tiny.toml");
+    std::fs::write(
+        &cfg,
+        "[collect]\ncount = 8\npart_size = 4\nseed = 3\n[camera]\nimage_size = 32\n",
+    )
+    .unwrap();
+    let out = dir.join("tiny.h5");
+    let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
+}
+
+fn python(script: &str, args: &[&Path]) -> std::process::Output {
+    let o = Command::new(venv_tool("python"))
+        .arg("-c")
+        .arg(script)
+        .args(args)
+        .output()
+        .expect("python3 (run scripts/setup.sh)");
+    assert!(
+        o.status.success(),
+        "python failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    o
+}
+
+#[test]
+fn h5py_reads_a_collected_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = tiny_dataset(dir.path());
+    let script = r#"
+import sys, h5py, numpy as np
+f = h5py.File(sys.argv[1], "r")
+assert f.attrs["schema"] == 1
+assert f.attrs["image_size"] == 32
+assert list(f.attrs["frame_offsets"]) == [-10, -2, -1, 0]
+assert f.attrs["cameras"] == "front,back,left,right"
+assert f.attrs["map_name"] == "glad-town" and len(f.attrs["map_sha256"]) == 64
+assert "collect" in f.attrs["config"] and f.attrs["generator"].startswith("glad-collect")
+im = f["im"]
+assert im.shape == (8, 4, 4, 32, 32, 3) and im.dtype == np.uint8
+assert im.chunks == (1, 4, 4, 32, 32, 3) and im.compression == "gzip"
+x = im[3]
+assert x.std() > 5, "images are blank"
+seg = f["segmentation"]
+assert seg.shape == (8, 4, 4, 32, 32) and seg.dtype == np.uint8 and seg[:].max() <= 5
+for name, dt in [("label", np.uint8), ("behavior", np.uint8), ("road", np.uint16), ("seed", np.uint64),
+                 ("min_gap", np.float32), ("collision", np.uint8), ("index", np.uint64)]:
+    d = f[name]
+    assert d.shape == (8,) and d.dtype == dt, (name, d.shape, d.dtype)
+assert list(f["index"][:]) == list(range(8))
+assert f["affordance"].shape == (8, 4, 10) and f["affordance"].dtype == np.float32
+roads = f.attrs["roads"].split("\n")
+assert len(roads) == 34 and int(f["road"][:].max()) < len(roads)
+assert set(np.unique(f["label"][:])) <= {0, 1}
+print("ok")
+"#;
+    python(script, &[&file]);
+}
+
+#[test]
+fn foreign_and_wrong_schema_files_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let foreign = dir.path().join("foreign.h5");
+    let wrong = dir.path().join("wrong.h5");
+    let script = r#"
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "w") as f:
+    f["data"] = np.zeros(3)
+with h5py.File(sys.argv[2], "w") as f:
+    f.attrs["schema"] = np.uint32(7)
+    f["im"] = np.zeros((1, 4, 4, 8, 8, 3), dtype=np.uint8)
+"#;
+    python(script, &[&foreign, &wrong]);
+    for (file, needle) in [(&foreign, "no `schema` attribute"), (&wrong, "schema 7")] {
+        let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
+            .arg("stats")
+            .arg(file)
+            .output()
+            .unwrap();
+        assert!(!o.status.success());
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(
+            e.contains(needle) && e.contains("not a glad IM dataset"),
+            "{e}"
+        );
+    }
+}
+
+#[test]
+fn the_dataset_notebook_runs() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = tiny_dataset(dir.path());
+    let nb = root().join("notebooks/01_dataset.ipynb");
+    let out = dir.path().join("executed.ipynb");
+    let o = Command::new(venv_tool("jupyter"))
+        .args([
+            "nbconvert",
+            "--to",
+            "notebook",
+            "--execute",
+            "--ExecutePreprocessor.timeout=300",
+            "--output",
+        ])
+        .arg(&out)
+        .arg(&nb)
+        .env("GLAD_DATASET", &file)
+        .output()
+        .expect("jupyter (run scripts/setup.sh)");
+    assert!(
+        o.status.success(),
+        "notebook failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let text = std::fs::read_to_string(&out).unwrap();
+    assert!(text.contains("image/png"), "the notebook drew no figure");
+}
