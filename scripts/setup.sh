@@ -7,7 +7,7 @@
 # Needs a Rust toolchain (rustup).
 set -euo pipefail
 cd "$(dirname "$0")/.."
-packages=(build-essential pkg-config libhdf5-dev mesa-vulkan-drivers libvulkan1 python3 python3-venv)
+packages=(build-essential pkg-config cmake libhdf5-dev mesa-vulkan-drivers libvulkan1 python3 python3-venv)
 missing=()
 for p in "${packages[@]}"; do
   dpkg -s "$p" >/dev/null 2>&1 || missing+=("$p")

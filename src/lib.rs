@@ -8,7 +8,11 @@
 pub mod dataset;
 pub mod map;
 pub mod picture;
+#[cfg(feature = "planner")]
+pub mod planner;
 #[cfg(feature = "render")]
 pub mod render;
+#[cfg(feature = "planner")]
+pub mod sim;
 pub mod trial;
 pub mod world;

@@ -82,6 +82,28 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+    /// Plan a service request with the GLAD layered planner.
+    #[cfg(feature = "planner")]
+    Plan {
+        /// OpenDRIVE file with a POI file beside it (default: the built-in town).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Service request TOML (default: the paper's request).
+        #[arg(long)]
+        request: Option<PathBuf>,
+        /// Planning method.
+        #[arg(long, value_enum, default_value = "glad")]
+        method: glad::planner::Method,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Simulations of GLAD and its baselines.
+    #[cfg(feature = "planner")]
+    Sim {
+        #[command(subcommand)]
+        kind: SimKind,
+    },
     /// Print the default trial configuration as TOML.
     DefaultConfig,
     /// Regenerate the built-in town (`glad-town.xodr` and `glad-town.pois.toml`) into a folder.
@@ -89,6 +111,36 @@ enum Command {
         /// Output folder.
         #[arg(long, default_value = "maps")]
         out_dir: PathBuf,
+    },
+}
+
+#[cfg(feature = "planner")]
+#[derive(Subcommand)]
+enum SimKind {
+    /// The abstract simulation (paper Fig. 4): jammed merges with probability λ, perception from
+    /// confusion matrices (the authors' SE-ANN and SE-SVM counts), every method on the same seeds.
+    Abstract {
+        /// OpenDRIVE file with POIs (default: the built-in town).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Trials per method and λ.
+        #[arg(long, default_value_t = 6400)]
+        trials: usize,
+        /// Jam probabilities.
+        #[arg(long, value_delimiter = ',', default_value = "0.05,0.08")]
+        lambda: Vec<f64>,
+        /// Seed.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// Merge trials run to measure TMPUD's non-visual perception.
+        #[arg(long, default_value_t = 400)]
+        tmpud_trials: usize,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write the Fig. 4-style bar chart here.
+        #[arg(long)]
+        png: Option<PathBuf>,
     },
 }
 
@@ -224,6 +276,179 @@ fn run(cli: Cli) -> Result<()> {
                         r.road, r.count, r.unsafe_share
                     );
                 }
+            }
+        }
+        #[cfg(feature = "planner")]
+        Command::Plan {
+            map,
+            request,
+            method,
+            json,
+        } => {
+            let map = Map::load_or_builtin(map.as_deref())?;
+            let req = match &request {
+                Some(p) => glad::planner::ServiceRequest::load(p)?,
+                None => glad::planner::ServiceRequest::paper(),
+            };
+            let resolved = req.resolve(&map)?;
+            let planner = glad::planner::Planner::new(&map);
+            let start = Instant::now();
+            let plan = planner.plan(&resolved, method, &Default::default())?;
+            let seconds = start.elapsed().as_secs_f64();
+            if json {
+                println!("{}", serde_json::to_string_pretty(&plan)?);
+            } else {
+                let names: Vec<&str> = plan
+                    .service
+                    .order
+                    .iter()
+                    .map(|&t| req.tasks[t].name.as_str())
+                    .collect();
+                println!(
+                    "{} on {}: {} service plans considered in {:.3} s",
+                    method.label(),
+                    map.name,
+                    resolved.service_plans().len(),
+                    seconds
+                );
+                println!(
+                    "order: {} ({})",
+                    names.join(" → "),
+                    plan.service.pois.join(", ")
+                );
+                println!(
+                    "cost {:.0} m + {} turns, {} preference(s) violated ({:.0}), objective {:.0}",
+                    plan.cost.distance,
+                    plan.cost.turns,
+                    plan.violations,
+                    plan.penalty,
+                    plan.objective
+                );
+                for (k, leg) in plan.legs.iter().enumerate() {
+                    let to = plan
+                        .service
+                        .pois
+                        .get(k)
+                        .map_or(req.destination.as_str(), |s| s.as_str());
+                    let steps: Vec<String> = leg
+                        .iter()
+                        .map(|s| format!("{}→{}", s.behavior.name(), map.graph.lanes[s.to].name()))
+                        .collect();
+                    println!("  leg {} to {to}: {}", k + 1, steps.join(" "));
+                }
+            }
+        }
+        #[cfg(feature = "planner")]
+        Command::Sim {
+            kind:
+                SimKind::Abstract {
+                    map,
+                    trials,
+                    lambda,
+                    seed,
+                    tmpud_trials,
+                    json,
+                    png,
+                },
+        } => {
+            use glad::planner::safety::ConfusionModel;
+            use glad::sim::abstract_sim::{authors_result, tmpud_confusion, UtilityWeights};
+            let map = Map::load_or_builtin(map.as_deref())?;
+            let resolved = glad::planner::ServiceRequest::paper().resolve(&map)?;
+            let planner = glad::planner::Planner::new(&map);
+            let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+            let tmpud = tmpud_confusion(&map, tmpud_trials, seed, 5.0)?;
+            let perceptions = glad::sim::run::Perceptions {
+                ann: ConfusionModel::authors_ann(),
+                svm: ConfusionModel::authors_svm(),
+                tmpud,
+            };
+            let start = Instant::now();
+            let results = glad::sim::run::run_abstract(
+                &planner,
+                &resolved,
+                &perceptions,
+                &lambda,
+                trials,
+                seed,
+                threads,
+                &UtilityWeights::default(),
+            )?;
+            let seconds = start.elapsed().as_secs_f64();
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::json!({
+                        "results": results,
+                        "trials": trials,
+                        "seconds": seconds,
+                        "perception": { "glad": perceptions.ann, "glad_svm": perceptions.svm, "tmpud": perceptions.tmpud },
+                    }))?
+                );
+            } else {
+                println!(
+                    "abstract simulation on {}: {trials} trials per method and λ in {seconds:.1} s",
+                    map.name
+                );
+                println!(
+                    "TMPUD perception: {} (F1 {:.3}); SE-ANN F1 {:.3}, SE-SVM F1 {:.3}",
+                    perceptions.tmpud.name,
+                    perceptions.tmpud.f1(),
+                    perceptions.ann.f1(),
+                    perceptions.svm.f1()
+                );
+                println!(
+                    "{:<9} {:>6} {:>16} {:>10} {:>10} {:>10} {:>9} {:>14}",
+                    "method", "λ", "utility", "cost", "pref", "safety", "collide", "authors (coll)"
+                );
+                for r in &results {
+                    let m = glad::planner::Method::ALL
+                        .iter()
+                        .find(|m| m.label() == r.method)
+                        .copied()
+                        .unwrap_or(glad::planner::Method::Glad);
+                    let (au, ac) = authors_result(m, r.lambda);
+                    println!(
+                        "{:<9} {:>6.2} {:>8.0} ± {:<5.0} {:>10.0} {:>10.0} {:>10.0} {:>9.3} {:>8.0} {}",
+                        r.method, r.lambda, r.utility_mean, r.utility_std, r.cost.mean, r.preference.mean, r.safety.mean, r.collision_rate, au,
+                        ac.map_or(String::new(), |c| format!("({c:.3})"))
+                    );
+                }
+            }
+            if let Some(png) = png {
+                use glad::picture::bars::{draw_bars, BarGroup};
+                let mut groups = Vec::new();
+                for m in glad::planner::Method::ALL {
+                    let mut values = Vec::new();
+                    for &l in &lambda {
+                        let r = results
+                            .iter()
+                            .find(|r| r.method == m.label() && r.lambda == l)
+                            .expect("result");
+                        values.push((r.utility_mean, r.utility_std));
+                        values.push((authors_result(m, l).0, 0.0));
+                    }
+                    groups.push(BarGroup {
+                        label: m.label().to_owned(),
+                        values,
+                    });
+                }
+                let series: Vec<String> = lambda
+                    .iter()
+                    .flat_map(|l| [format!("ours λ={l}"), format!("authors λ={l}")])
+                    .collect();
+                let series: Vec<&str> = series.iter().map(|s| s.as_str()).collect();
+                draw_bars(
+                    &format!(
+                        "Abstract simulation on {}: mean utility ± std ({trials} trials)",
+                        map.name
+                    ),
+                    "utility",
+                    &series,
+                    &groups,
+                    &png,
+                )?;
+                eprintln!("wrote {}", png.display());
             }
         }
         Command::DefaultConfig => print!("{}", TrialConfig::default().to_toml()),

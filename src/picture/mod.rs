@@ -2,6 +2,7 @@
 //! one merge trial (lanes, every vehicle's track, the ego's merge path, the moment of the smallest
 //! gap, the outcome). Text uses the embedded DejaVu Sans font, so no system fonts are needed.
 
+pub mod bars;
 mod canvas;
 mod montage;
 

@@ -1,0 +1,146 @@
+//! The renderer on Mesa's lavapipe (or a GPU): cameras look where they should, classes match what is
+//! in view, and rendering is deterministic.
+
+use glad::map::Map;
+use glad::render::scene::class;
+use glad::render::{CameraConfig, Renderer};
+use glad::trial::{Affordance, Frame, VehiclePose};
+use glad::world::CAR_MODELS;
+
+const SIZE: usize = 64;
+
+fn pose(id: usize, x: f32, y: f32, yaw: f32, colour: [u8; 3]) -> VehiclePose {
+    VehiclePose {
+        id,
+        model: CAR_MODELS[2],
+        colour,
+        x,
+        y,
+        yaw,
+        speed: 5.0,
+    }
+}
+
+/// The ego on road 1 (eastbound lane 1:-2) with one red car 10 m ahead in the same lane.
+fn scene(map: &Map) -> Vec<Frame> {
+    let lane = &map.graph.lanes[map.graph.find("1", -2, None).unwrap()];
+    let p = lane.centre.point_at(30.0);
+    let q = lane.centre.point_at(40.0);
+    let frame = |offset| Frame {
+        offset,
+        vehicles: vec![
+            pose(0, p[0], p[1], 0.0, [30, 80, 220]),
+            pose(1, q[0], q[1], 0.0, [220, 20, 20]),
+        ],
+        affordance: Affordance([0.0; 10]),
+    };
+    vec![frame(-10), frame(-2), frame(-1), frame(0)]
+}
+
+/// Class and colour at (row, col) of view (frame, cam).
+fn at(
+    img: &glad::render::RenderedInstance,
+    frame: usize,
+    cam: usize,
+    row: usize,
+    col: usize,
+) -> (u8, [u8; 3]) {
+    let view = frame * 4 + cam;
+    let k = (view * SIZE + row) * SIZE + col;
+    (
+        img.classes[k],
+        [img.rgb[k * 3], img.rgb[k * 3 + 1], img.rgb[k * 3 + 2]],
+    )
+}
+
+fn count(img: &glad::render::RenderedInstance, frame: usize, cam: usize, cls: u8) -> usize {
+    let view = frame * 4 + cam;
+    img.classes[view * SIZE * SIZE..(view + 1) * SIZE * SIZE]
+        .iter()
+        .filter(|&&c| c == cls)
+        .count()
+}
+
+#[test]
+fn cameras_see_the_road_the_sky_and_the_car_ahead() {
+    let map = Map::builtin();
+    let r = Renderer::new(
+        &map,
+        CameraConfig {
+            image_size: SIZE as u32,
+            ..CameraConfig::default()
+        },
+    )
+    .expect("an adapter (mesa-vulkan-drivers)");
+    let frames = scene(&map);
+    let out = r.render(&[&frames, &frames]).unwrap();
+    assert_eq!(out.len(), 2);
+    let img = &out[0];
+    assert_eq!(img.rgb.len(), 16 * SIZE * SIZE * 3);
+    for cam in 0..4 {
+        assert_eq!(
+            at(img, 0, cam, 0, SIZE / 2).0,
+            class::SKY,
+            "camera {cam}: sky at the top"
+        );
+        assert_eq!(
+            at(img, 0, cam, SIZE - 1, SIZE / 2).0,
+            class::ROAD,
+            "camera {cam}: road below"
+        );
+    }
+    // The red car 10 m ahead: in the front camera, red-ish vehicle pixels near the centre; none behind.
+    let front = count(img, 0, 0, class::VEHICLE);
+    assert!(front > 20, "front camera sees {front} vehicle pixels");
+    let (c, rgb) = (SIZE / 2..SIZE)
+        .map(|row| at(img, 0, 0, row, SIZE / 2))
+        .find(|(c, _)| *c == class::VEHICLE)
+        .expect("the car under the centre line");
+    assert_eq!(c, class::VEHICLE);
+    assert!(rgb[0] > rgb[2] + 40, "the car ahead is red, got {rgb:?}");
+    assert_eq!(
+        count(img, 0, 1, class::VEHICLE),
+        0,
+        "nothing behind the ego"
+    );
+    // Lane markings and sidewalks are in view somewhere.
+    assert!(
+        (0..4)
+            .map(|c| count(img, 0, c, class::LANE_MARKING))
+            .sum::<usize>()
+            > 0
+    );
+    assert!(
+        (0..4)
+            .map(|c| count(img, 0, c, class::SIDEWALK))
+            .sum::<usize>()
+            > 0
+    );
+    // Same scene, same pixels: within a batch and across submissions.
+    assert_eq!(out[0], out[1]);
+    assert_eq!(r.render(&[&frames]).unwrap()[0], out[0]);
+}
+
+#[test]
+fn bad_batches_are_refused() {
+    let map = Map::builtin();
+    let r = Renderer::new(
+        &map,
+        CameraConfig {
+            image_size: 16,
+            ..CameraConfig::default()
+        },
+    )
+    .unwrap();
+    let frames = scene(&map);
+    assert!(r.render(&[]).is_err());
+    assert!(r.render(&[&frames[..3]]).is_err());
+    assert!(Renderer::new(
+        &map,
+        CameraConfig {
+            image_size: 0,
+            ..CameraConfig::default()
+        }
+    )
+    .is_err());
+}

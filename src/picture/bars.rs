@@ -1,0 +1,102 @@
+//! Grouped bar charts with error bars, ours beside the authors' (the paper's Fig. 4 style).
+
+use std::path::Path;
+
+use plotters::prelude::*;
+
+use super::{err, PictureError};
+
+/// One bar group: a label and, per series, (mean, std or 0).
+pub struct BarGroup {
+    /// Group label (e.g. a method).
+    pub label: String,
+    /// Values per series.
+    pub values: Vec<(f64, f64)>,
+}
+
+/// Draws grouped bars (`series` names the bars within a group) to a PNG.
+pub fn draw_bars(
+    title: &str,
+    y_label: &str,
+    series: &[&str],
+    groups: &[BarGroup],
+    out: &Path,
+) -> Result<(), PictureError> {
+    super::canvas::register_font();
+    let colours = [
+        RGBColor(40, 90, 200),
+        RGBColor(150, 170, 220),
+        RGBColor(210, 80, 40),
+        RGBColor(235, 170, 140),
+    ];
+    let lo = groups
+        .iter()
+        .flat_map(|g| g.values.iter().map(|(m, s)| m - s))
+        .fold(0.0f64, f64::min)
+        * 1.1;
+    let hi = groups
+        .iter()
+        .flat_map(|g| g.values.iter().map(|(m, s)| m + s))
+        .fold(0.0f64, f64::max)
+        .max(0.0);
+    let root = BitMapBackend::new(out, (1100, 560)).into_drawing_area();
+    root.fill(&WHITE).map_err(|e| err(out, e))?;
+    let n = groups.len();
+    let k = series.len().max(1);
+    let mut chart = ChartBuilder::on(&root)
+        .caption(title, ("sans-serif", 20))
+        .margin(12)
+        .x_label_area_size(36)
+        .y_label_area_size(70)
+        .build_cartesian_2d(0.0..n as f64, lo..hi + (hi - lo) * 0.02)
+        .map_err(|e| err(out, e))?;
+    chart
+        .configure_mesh()
+        .disable_x_mesh()
+        .x_labels(0)
+        .y_desc(y_label)
+        .draw()
+        .map_err(|e| err(out, e))?;
+    let width = 0.8 / k as f64;
+    for (g, group) in groups.iter().enumerate() {
+        for (s, &(mean, std)) in group.values.iter().enumerate() {
+            let x0 = g as f64 + 0.1 + s as f64 * width;
+            let c = colours[s % colours.len()];
+            chart
+                .draw_series(std::iter::once(Rectangle::new(
+                    [(x0, 0.0), (x0 + width * 0.9, mean)],
+                    c.filled(),
+                )))
+                .map_err(|e| err(out, e))?;
+            if std > 0.0 {
+                let xm = x0 + width * 0.45;
+                chart
+                    .draw_series(std::iter::once(PathElement::new(
+                        vec![(xm, mean - std), (xm, (mean + std).min(0.0))],
+                        BLACK.stroke_width(1),
+                    )))
+                    .map_err(|e| err(out, e))?;
+            }
+        }
+        chart
+            .draw_series(std::iter::once(Text::new(
+                group.label.clone(),
+                (g as f64 + 0.3, lo * 0.97),
+                ("sans-serif", 16).into_font(),
+            )))
+            .map_err(|e| err(out, e))?;
+    }
+    for (s, name) in series.iter().enumerate() {
+        let c = colours[s % colours.len()];
+        let y = 40 + 22 * s as i32;
+        root.draw(&Rectangle::new([(900, y), (916, y + 14)], c.filled()))
+            .map_err(|e| err(out, e))?;
+        root.draw(&Text::new(
+            name.to_string(),
+            (922, y),
+            ("sans-serif", 14).into_font(),
+        ))
+        .map_err(|e| err(out, e))?;
+    }
+    root.present().map_err(|e| err(out, e))
+}

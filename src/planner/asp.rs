@@ -1,0 +1,332 @@
+//! The behavior layer's solver: the ASP rules of `behaviors.lp`, the map's lane facts and a problem,
+//! solved by clingo. The objective is added per method (`#minimize` over cost facts), so the optimum
+//! comes out of clingo's branch-and-bound; [`Solver::enumerate`] lists every plan instead, for the
+//! authors' enumerate-and-score approach and for checking optimality.
+
+use std::collections::BTreeMap;
+use std::fmt::Write;
+
+use clingo::{control, ClingoError, Part, ShowType, SolveMode, Symbol};
+use serde::Serialize;
+
+use crate::map::{facts, LaneGraph, LaneIdx};
+
+/// The rules, kept in the project as ASP source.
+pub const BEHAVIOR_RULES: &str = include_str!("behaviors.lp");
+
+/// A driving behavior.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Behavior {
+    /// Change into the lane on the left.
+    MergeLeft,
+    /// Change into the lane on the right.
+    MergeRight,
+    /// Turn left through a junction.
+    TurnLeft,
+    /// Turn right through a junction.
+    TurnRight,
+    /// Go straight on: across a junction or onto the next lane.
+    GoStraight,
+    /// Park at the goal.
+    Park,
+    /// Stop (the plan's end).
+    Stop,
+}
+
+impl Behavior {
+    /// The ASP name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Behavior::MergeLeft => "mergeleft",
+            Behavior::MergeRight => "mergeright",
+            Behavior::TurnLeft => "turnleft",
+            Behavior::TurnRight => "turnright",
+            Behavior::GoStraight => "gostraight",
+            Behavior::Park => "park",
+            Behavior::Stop => "stop",
+        }
+    }
+
+    fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "mergeleft" => Behavior::MergeLeft,
+            "mergeright" => Behavior::MergeRight,
+            "turnleft" => Behavior::TurnLeft,
+            "turnright" => Behavior::TurnRight,
+            "gostraight" => Behavior::GoStraight,
+            "park" => Behavior::Park,
+            "stop" => Behavior::Stop,
+            _ => return None,
+        })
+    }
+
+    /// Whether it is a lane change.
+    pub fn is_merge(self) -> bool {
+        matches!(self, Behavior::MergeLeft | Behavior::MergeRight)
+    }
+}
+
+/// One step of a behavior plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Step {
+    /// The behavior.
+    pub behavior: Behavior,
+    /// The lane it starts in.
+    pub from: LaneIdx,
+    /// The lane it ends in.
+    pub to: LaneIdx,
+}
+
+/// How a plan is scored.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Objective {
+    /// The authors' cost: metres driven + 25 per turn + risk.
+    Distance {
+        /// Weight of the risk terms (0 ignores safety, as TPAD does).
+        risk_weight: u32,
+    },
+    /// MINI: `per_behavior` per behavior + risk.
+    Behaviors {
+        /// Cost of one behavior (80 in the paper).
+        per_behavior: u32,
+    },
+}
+
+/// The cost terms of a behavior plan.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PlanCost {
+    /// Metres driven on the lanes entered.
+    pub distance: f64,
+    /// Turns.
+    pub turns: u32,
+    /// Sum of `500 × round(100 (1 − μ))` over the plan's merges.
+    pub risk: f64,
+    /// Behaviors (parking excluded).
+    pub behaviors: u32,
+}
+
+/// A solver failure.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// clingo itself failed.
+    #[error("clingo: {0}")]
+    Clingo(#[from] ClingoError),
+    /// No plan exists within the horizon.
+    #[error("no behavior plan from lane {from} to lane {to} within {horizon} behaviors")]
+    NoPlan {
+        /// Start lane.
+        from: LaneIdx,
+        /// Goal lane.
+        to: LaneIdx,
+        /// The horizon tried last.
+        horizon: u32,
+    },
+}
+
+/// The solver, holding the map's facts.
+pub struct Solver {
+    map_facts: String,
+    lengths: Vec<f64>,
+    /// Largest horizon tried (behaviors).
+    pub max_horizon: u32,
+}
+
+fn atom(l: LaneIdx) -> String {
+    format!("l{l}")
+}
+
+fn lane_of(sym: &Symbol) -> Result<LaneIdx, ClingoError> {
+    let name = sym.name()?;
+    Ok(name.trim_start_matches('l').parse().unwrap_or(usize::MAX))
+}
+
+impl Solver {
+    /// A solver for the lane graph's facts.
+    pub fn new(graph: &LaneGraph) -> Self {
+        Self {
+            map_facts: facts::asp_facts(graph),
+            lengths: graph.lanes.iter().map(|l| l.length as f64).collect(),
+            max_horizon: 40,
+        }
+    }
+
+    fn program(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Option<Objective>,
+        first: Option<(LaneIdx, bool)>,
+    ) -> String {
+        let mut p = String::with_capacity(self.map_facts.len() + 2048);
+        p.push_str(BEHAVIOR_RULES);
+        p.push_str(&self.map_facts);
+        let _ = writeln!(p, "start({}). goal({}).", atom(from), atom(to));
+        match first {
+            Some((l, true)) => {
+                let _ = writeln!(p, "first({}).", atom(l));
+            }
+            Some((l, false)) => {
+                let _ = writeln!(p, "notfirst({}).", atom(l));
+            }
+            None => {}
+        }
+        for (&(a, b), &mu) in safety {
+            let pct = (mu.clamp(0.0, 1.0) * 100.0).round() as i64;
+            let _ = writeln!(p, "safety({}, {}, {pct}).", atom(a), atom(b));
+        }
+        match objective {
+            Some(Objective::Distance { risk_weight }) => {
+                let _ = writeln!(p, "#minimize {{ M@1, I, d : drive(I, M) ; 25@1, I, t : turned(I) ; {risk_weight} * R@1, I, r : risk(I, R) }}.");
+                // Among equally cheap plans, the one with the fewest behaviors (no needless merges).
+                let _ = writeln!(p, "#minimize {{ 1@0, I, b : do(_, _, I) }}.");
+            }
+            Some(Objective::Behaviors { per_behavior }) => {
+                let _ = writeln!(p, "#minimize {{ {per_behavior}@1, I, b : do(_, _, I) ; R@1, I, r : risk(I, R) }}.");
+                let _ = writeln!(p, "#minimize {{ M@0, I, d : drive(I, M) }}.");
+            }
+            None => {}
+        }
+        p
+    }
+
+    fn steps_of(symbols: &[Symbol], from: LaneIdx) -> Result<Vec<Step>, ClingoError> {
+        let mut dos: Vec<(i32, Behavior, LaneIdx)> = Vec::new();
+        let mut park = None;
+        for s in symbols {
+            match s.name()? {
+                "do" => {
+                    let a = s.arguments()?;
+                    let behavior = Behavior::parse(a[0].name()?).unwrap_or(Behavior::Stop);
+                    dos.push((a[2].number()?, behavior, lane_of(&a[1])?));
+                }
+                "park" => park = Some(s.arguments()?[0].number()?),
+                _ => {}
+            }
+        }
+        dos.sort_by_key(|d| d.0);
+        let mut steps = Vec::with_capacity(dos.len() + 1);
+        let mut at = from;
+        for (_, behavior, to) in dos {
+            steps.push(Step {
+                behavior,
+                from: at,
+                to,
+            });
+            at = to;
+        }
+        if park.is_some() {
+            steps.push(Step {
+                behavior: Behavior::Park,
+                from: at,
+                to: at,
+            });
+        }
+        Ok(steps)
+    }
+
+    /// The cost terms of a plan.
+    pub fn cost(&self, steps: &[Step], safety: &BTreeMap<(LaneIdx, LaneIdx), f64>) -> PlanCost {
+        let mut c = PlanCost::default();
+        for s in steps {
+            match s.behavior {
+                Behavior::Park | Behavior::Stop => {}
+                b if b.is_merge() => {
+                    c.behaviors += 1;
+                    if let Some(&mu) = safety.get(&(s.from, s.to)) {
+                        let pct = (mu.clamp(0.0, 1.0) * 100.0).round();
+                        c.risk += 500.0 * (100.0 - pct);
+                    }
+                }
+                b => {
+                    c.behaviors += 1;
+                    c.distance += self.lengths[s.to];
+                    if matches!(b, Behavior::TurnLeft | Behavior::TurnRight) {
+                        c.turns += 1;
+                    }
+                }
+            }
+        }
+        c
+    }
+
+    /// The optimal plan from `from` to `to` under `objective`, with the merge safety estimates
+    /// `safety` (μ in 0–1 per (from lane, to lane)). Widens the horizon until a plan exists.
+    pub fn solve(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+    ) -> Result<Vec<Step>, SolveError> {
+        self.solve_constrained(from, to, safety, objective, None)
+    }
+
+    /// As [`Solver::solve`], with the first behavior forced to enter lane `l` (`(l, true)`) or
+    /// forbidden to (`(l, false)`).
+    pub fn solve_constrained(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+    ) -> Result<Vec<Step>, SolveError> {
+        if from == to {
+            return Ok(vec![Step {
+                behavior: Behavior::Park,
+                from,
+                to,
+            }]);
+        }
+        let program = self.program(from, to, safety, Some(objective), first);
+        let mut horizon = 12;
+        loop {
+            let mut ctl = control(vec![format!("-c n={horizon}"), "--opt-mode=opt".into()])?;
+            ctl.add("base", &[], &program)?;
+            ctl.ground(&[Part::new("base", vec![])?])?;
+            let mut handle = ctl.solve(SolveMode::YIELD, &[])?;
+            let mut best: Option<Vec<Symbol>> = None;
+            loop {
+                handle.resume()?;
+                match handle.model()? {
+                    Some(model) => best = Some(model.symbols(ShowType::SHOWN)?),
+                    None => break,
+                }
+            }
+            handle.close()?;
+            if let Some(symbols) = best {
+                return Ok(Self::steps_of(&symbols, from)?);
+            }
+            if horizon >= self.max_horizon {
+                return Err(SolveError::NoPlan { from, to, horizon });
+            }
+            horizon = (horizon * 2).min(self.max_horizon);
+        }
+    }
+
+    /// Every plan from `from` to `to` within `horizon` behaviors (simple paths), unscored.
+    pub fn enumerate(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        horizon: u32,
+    ) -> Result<Vec<Vec<Step>>, SolveError> {
+        let program = self.program(from, to, &BTreeMap::new(), None, None);
+        let mut ctl = control(vec![format!("-c n={horizon}"), "0".into()])?;
+        ctl.add("base", &[], &program)?;
+        ctl.ground(&[Part::new("base", vec![])?])?;
+        let mut handle = ctl.solve(SolveMode::YIELD, &[])?;
+        let mut plans = Vec::new();
+        loop {
+            handle.resume()?;
+            match handle.model()? {
+                Some(model) => plans.push(Self::steps_of(&model.symbols(ShowType::SHOWN)?, from)?),
+                None => break,
+            }
+        }
+        handle.close()?;
+        Ok(plans)
+    }
+}

@@ -1,0 +1,52 @@
+% GLAD behavior layer: the driving behaviors as actions with preconditions and effects over the lane
+% facts of a map (src/map/facts.rs) and a problem (start lane, goal lane, horizon n, merge safety).
+%
+% Map facts:  lane(L).  length(L, M).  leftof(L2, L1).  lturn(L1, L2).  rturn(L1, L2).
+%             passsignal(L1, L2).  next(L1, L2).
+% Problem:    start(L).  goal(L).  #const n = horizon.  first(L) / notfirst(L), optional.
+%             safety(L1, L2, P): the estimated probability (percent) that merging from L1 into L2 is
+%             safe now; a merge without a safety fact is taken as safe (P = 100).
+% Output:     do(A, L2, I): at step I behavior A takes the ego into lane L2.
+%             park(I): the ego parks at the goal at step I.
+
+behavior(mergeleft; mergeright; turnleft; turnright; gostraight).
+merge(mergeleft; mergeright).
+turn(turnleft; turnright).
+
+% Preconditions: which lane a behavior can reach from which (its effect is to be in that lane).
+can(mergeleft, L1, L2)  :- leftof(L2, L1).
+can(mergeright, L1, L2) :- leftof(L1, L2).
+can(turnleft, L1, L2)   :- lturn(L1, L2).
+can(turnright, L1, L2)  :- rturn(L1, L2).
+can(gostraight, L1, L2) :- passsignal(L1, L2).
+can(gostraight, L1, L2) :- next(L1, L2).
+
+step(0..n-1).
+inlane(L, 0) :- start(L).
+arrived(I) :- inlane(L, I), goal(L).
+
+% One behavior a step until the goal is reached; then the ego stays and parks once.
+1 { do(A, L2, I) : can(A, L1, L2) } 1 :- inlane(L1, I), step(I), not arrived(I).
+inlane(L2, I + 1) :- do(_, L2, I).
+inlane(L, I + 1) :- inlane(L, I), arrived(I), step(I).
+park(I) :- arrived(I), not arrived(I - 1).
+:- not arrived(n).
+
+% Optional constraints on the first behavior (used when deciding about the merge at hand):
+%   first(L): the plan starts by entering L;  notfirst(L): it does not.
+:- first(L), not do(_, L, 0).
+:- notfirst(L), do(_, L, 0).
+
+% Never enter a lane twice: plans are simple paths.
+:- inlane(L, I), inlane(L, J), I < J, not arrived(I).
+
+% What each step costs (the objective is added by the caller, per method):
+%   drive(I, M)  metres driven on the lane entered at step I (a merge stays on the same stretch);
+%   turned(I)    step I is a turn (25 in the authors' cost);
+%   risk(I, R)   500 × round(100 · (1 − μ)) for a merge with an estimated μ.
+drive(I, M) :- do(A, L2, I), not merge(A), length(L2, M).
+turned(I) :- do(A, _, I), turn(A).
+risk(I, 500 * (100 - P)) :- do(A, L2, I), merge(A), inlane(L1, I), safety(L1, L2, P), P < 100.
+
+#show do/3.
+#show park/1.

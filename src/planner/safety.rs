@@ -1,0 +1,104 @@
+//! Safety estimates for the planner. The planner sees perception only through these traits: a
+//! [`SafetyEstimator`] maps an IM (4 frames × 4 cameras) to μ, the probability that the merge is safe;
+//! a [`MergePerception`] is the abstract simulation's stand-in, drawing a verdict and μ from a
+//! confusion matrix given the ground truth.
+
+use rand::Rng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+/// An estimator of merge safety from images.
+pub trait SafetyEstimator: Send + Sync {
+    /// A short name for reports.
+    fn name(&self) -> &str;
+    /// μ ∈ [0, 1] for an IM: `[4 frames][4 cameras][size][size][3]` bytes.
+    fn estimate(&self, im: &[u8], size: u32) -> f64;
+}
+
+/// Perception of one merge in the abstract simulation.
+pub trait MergePerception: Send + Sync {
+    /// A short name.
+    fn name(&self) -> &str;
+    /// `(verdict_unsafe, μ)` for a merge that is `jammed` or not.
+    fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64);
+}
+
+/// A confusion matrix of an estimator on its test set, with an optional histogram of its μ per cell.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ConfusionModel {
+    /// Name for reports.
+    pub name: String,
+    /// Unsafe merges called unsafe.
+    pub tp: u64,
+    /// Safe merges called safe.
+    pub tn: u64,
+    /// Safe merges called unsafe.
+    pub fp: u64,
+    /// Unsafe merges called safe.
+    pub fn_: u64,
+}
+
+impl ConfusionModel {
+    /// The authors' SE-ANN test counts (DESIGN.md §2).
+    pub fn authors_ann() -> Self {
+        Self {
+            name: "SE-ANN (authors' counts)".into(),
+            tp: 1387,
+            tn: 1564,
+            fp: 252,
+            fn_: 257,
+        }
+    }
+
+    /// The authors' SE-SVM test counts.
+    pub fn authors_svm() -> Self {
+        Self {
+            name: "SE-SVM (authors' counts)".into(),
+            tp: 1321,
+            tn: 1469,
+            fp: 318,
+            fn_: 352,
+        }
+    }
+
+    /// F1 of the unsafe class.
+    pub fn f1(&self) -> f64 {
+        2.0 * self.tp as f64 / (2 * self.tp + self.fp + self.fn_).max(1) as f64
+    }
+}
+
+impl MergePerception for ConfusionModel {
+    fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// The verdict follows the confusion matrix (TP/FN when jammed, TN/FP when not); the risk 1 − μ
+    /// is drawn uniformly from the clamped range of its cell: [0.7, 1] for an unsafe verdict, [0, 0.3]
+    /// for a safe one (the authors' μ histograms are not public).
+    fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64) {
+        let unsafe_verdict = if jammed {
+            rng.random_range(0..(self.tp + self.fn_).max(1)) < self.tp
+        } else {
+            rng.random_range(0..(self.tn + self.fp).max(1)) < self.fp
+        };
+        let risk = if unsafe_verdict {
+            rng.random_range(0.7..=1.0)
+        } else {
+            rng.random_range(0.0..=0.3)
+        };
+        (unsafe_verdict, 1.0 - risk)
+    }
+}
+
+/// Perfect perception: jammed merges get μ = 0, others μ = 1.
+#[derive(Debug, Clone, Copy, Default)]
+pub struct Oracle;
+
+impl MergePerception for Oracle {
+    fn name(&self) -> &str {
+        "oracle"
+    }
+    fn perceive(&self, jammed: bool, _: &mut ChaCha8Rng) -> (bool, f64) {
+        (jammed, if jammed { 0.0 } else { 1.0 })
+    }
+}

@@ -1,0 +1,258 @@
+//! The abstract simulation of the paper (Fig. 4): the ego executes its service plan leg by leg on
+//! the lane graph; every merge is jammed with probability λ; before a merge the method's perception
+//! gives a verdict and μ, the risk goes into that merge's cost and the leg is replanned from there;
+//! if the new plan still takes the merge and it is jammed, the ego collides.
+//!
+//! Utility = −distance (m) − 300 · violated preferences − 15000 · [collision]. Every method sees the
+//! same jams in the same trial: whether a merge is jammed is a hash of (trial seed, merge, visit).
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::map::LaneIdx;
+use crate::planner::safety::MergePerception;
+use crate::planner::{ChosenPlan, Method, Planner, SolveError};
+use crate::trial::instance_seed;
+
+/// Weights of the evaluation utility.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UtilityWeights {
+    /// Per metre driven.
+    pub distance: f64,
+    /// Per violated preference.
+    pub violation: f64,
+    /// For a collision.
+    pub collision: f64,
+}
+
+impl Default for UtilityWeights {
+    fn default() -> Self {
+        Self {
+            distance: 1.0,
+            violation: 300.0,
+            collision: 15_000.0,
+        }
+    }
+}
+
+/// The outcome of one trial of one method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TrialResult {
+    /// Metres driven.
+    pub distance: f64,
+    /// Preferences violated by the executed order.
+    pub violations: u32,
+    /// Whether a jammed merge was taken.
+    pub collision: bool,
+    /// Merges taken.
+    pub merges: u32,
+    /// Times the plan changed after an estimate.
+    pub replans: u32,
+}
+
+impl TrialResult {
+    /// The utility under `w`.
+    pub fn utility(&self, w: &UtilityWeights) -> f64 {
+        -w.distance * self.distance
+            - w.violation * self.violations as f64
+            - if self.collision { w.collision } else { 0.0 }
+    }
+}
+
+fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> bool {
+    let h = instance_seed(seed ^ ((from as u64) << 32 | to as u64), visit as u64 + 1);
+    ((h >> 11) as f64 / (1u64 << 53) as f64) < lambda
+}
+
+/// Runs one trial of `method` from its initial plan.
+pub fn run_trial(
+    planner: &Planner<'_>,
+    method: Method,
+    initial: &ChosenPlan,
+    perception: Option<&dyn MergePerception>,
+    lambda: f64,
+    seed: u64,
+) -> Result<TrialResult, SolveError> {
+    let objective = method.objective();
+    let mut rng = ChaCha8Rng::seed_from_u64(instance_seed(seed, method as u64 + 101));
+    let mut r = TrialResult {
+        distance: 0.0,
+        violations: initial.violations,
+        collision: false,
+        merges: 0,
+        replans: 0,
+    };
+    let mut visits: std::collections::HashMap<(LaneIdx, LaneIdx), u32> =
+        std::collections::HashMap::new();
+    let lengths = |l: LaneIdx| planner.map().graph.lanes[l].length as f64;
+    for (leg_index, leg) in initial.legs.iter().enumerate() {
+        let goal = initial.service.waypoints[leg_index + 1];
+        let mut plan = leg.clone();
+        let mut k = 0;
+        while k < plan.len() {
+            let step = plan[k];
+            if step.behavior.is_merge() {
+                let visit = visits.entry((step.from, step.to)).or_insert(0);
+                *visit += 1;
+                let jam = jammed(seed, step.from, step.to, *visit, lambda);
+                if let (true, Some(p)) = (method.uses_safety(), perception) {
+                    let (_, mu) = p.perceive(jam, &mut rng);
+                    let replanned =
+                        planner.replan_at_merge(step.from, step.to, goal, mu, objective)?;
+                    if replanned.first() != Some(&step) {
+                        r.replans += 1;
+                        plan = replanned;
+                        k = 0;
+                        continue;
+                    }
+                }
+                r.merges += 1;
+                if jam {
+                    r.collision = true;
+                    return Ok(r);
+                }
+            } else if !matches!(
+                step.behavior,
+                crate::planner::Behavior::Park | crate::planner::Behavior::Stop
+            ) {
+                r.distance += lengths(step.to);
+            }
+            k += 1;
+        }
+    }
+    Ok(r)
+}
+
+/// Mean and standard deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeanStd {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub std: f64,
+}
+
+fn mean_std(v: &[f64]) -> MeanStd {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    MeanStd {
+        mean,
+        std: var.sqrt(),
+    }
+}
+
+/// Results of one method at one λ.
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodResult {
+    /// Method name.
+    pub method: String,
+    /// Jam probability.
+    pub lambda: f64,
+    /// Mean utility.
+    pub utility_mean: f64,
+    /// Its standard deviation.
+    pub utility_std: f64,
+    /// Cost term (−distance).
+    pub cost: MeanStd,
+    /// Preference term (−300 · violations).
+    pub preference: MeanStd,
+    /// Safety term (−15000 · collision).
+    pub safety: MeanStd,
+    /// Share of trials with a collision.
+    pub collision_rate: f64,
+    /// Mean merges taken.
+    pub merges_mean: f64,
+    /// Mean replans.
+    pub replans_mean: f64,
+}
+
+/// Summarises trial results.
+pub fn summarise(
+    method: Method,
+    lambda: f64,
+    results: &[TrialResult],
+    w: &UtilityWeights,
+) -> MethodResult {
+    let u: Vec<f64> = results.iter().map(|r| r.utility(w)).collect();
+    let us = mean_std(&u);
+    let n = results.len().max(1) as f64;
+    MethodResult {
+        method: method.label().to_owned(),
+        lambda,
+        utility_mean: us.mean,
+        utility_std: us.std,
+        cost: mean_std(
+            &results
+                .iter()
+                .map(|r| -w.distance * r.distance)
+                .collect::<Vec<_>>(),
+        ),
+        preference: mean_std(
+            &results
+                .iter()
+                .map(|r| -w.violation * r.violations as f64)
+                .collect::<Vec<_>>(),
+        ),
+        safety: mean_std(
+            &results
+                .iter()
+                .map(|r| if r.collision { -w.collision } else { 0.0 })
+                .collect::<Vec<_>>(),
+        ),
+        collision_rate: results.iter().filter(|r| r.collision).count() as f64 / n,
+        merges_mean: results.iter().map(|r| r.merges as f64).sum::<f64>() / n,
+        replans_mean: results.iter().map(|r| r.replans as f64).sum::<f64>() / n,
+    }
+}
+
+/// The authors' abstract-simulation utilities (without their plotting offset) and collision rates
+/// at λ = 0.05 and 0.08 (DESIGN.md §2); `None` where the paper gives none.
+pub fn authors_result(method: Method, lambda: f64) -> (f64, Option<f64>) {
+    let heavy = lambda > 0.065;
+    match (method, heavy) {
+        (Method::Glad, false) => (-3125.0, Some(0.058)),
+        (Method::Glad, true) => (-3618.0, Some(0.090)),
+        (Method::GladSvm, false) => (-3362.0, None),
+        (Method::GladSvm, true) => (-4180.0, None),
+        (Method::Tmpud, false) => (-3780.0, None),
+        (Method::Tmpud, true) => (-4858.0, None),
+        (Method::Tpad, false) => (-3847.0, None),
+        (Method::Tpad, true) => (-5519.0, None),
+        (Method::Mini, false) => (-4367.0, None),
+        (Method::Mini, true) => (-5197.0, None),
+    }
+}
+
+/// TMPUD's non-visual perception as a confusion matrix, measured on merge trials of the map: a merge
+/// is called unsafe when, at the last kept frame, a vehicle in the target lane is within
+/// `gap_m` metres (body to body) ahead or behind.
+pub fn tmpud_confusion(
+    map: &crate::map::Map,
+    trials: usize,
+    seed: u64,
+    gap_m: f32,
+) -> Result<crate::planner::safety::ConfusionModel, crate::trial::TrialError> {
+    let cfg = crate::trial::TrialConfig::default();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let out = crate::trial::batch::run_trials(map, &cfg, seed, trials, threads, &|_| {})?;
+    let (mut tp, mut tn, mut fp, mut fn_) = (0, 0, 0, 0);
+    for o in &out {
+        let a = o.affordance.last().expect("four frames").0;
+        let called_unsafe = a[6] < gap_m || a[8] < gap_m;
+        match (o.label, called_unsafe) {
+            (true, true) => tp += 1,
+            (true, false) => fn_ += 1,
+            (false, true) => fp += 1,
+            (false, false) => tn += 1,
+        }
+    }
+    Ok(crate::planner::safety::ConfusionModel {
+        name: format!("TMPUD target-lane gap < {gap_m} m ({trials} trials)"),
+        tp,
+        tn,
+        fp,
+        fn_,
+    })
+}
