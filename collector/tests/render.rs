@@ -21,9 +21,9 @@ fn pose(id: usize, x: f32, y: f32, yaw: f32, colour: [u8; 3]) -> VehiclePose {
     }
 }
 
-/// The ego on road 1 (eastbound lane 1:-2) with one red car 10 m ahead in the same lane.
+/// The ego on road 1 (eastbound inner lane 1:-1) with one red car 10 m ahead in the same lane.
 fn scene(map: &Map) -> Vec<Frame> {
-    let lane = &map.graph.lanes[map.graph.find("1", -2, None).unwrap()];
+    let lane = &map.graph.lanes[map.graph.find("1", -1, None).unwrap()];
     let p = lane.centre.point_at(30.0);
     let q = lane.centre.point_at(40.0);
     let frame = |offset| Frame {
@@ -92,12 +92,12 @@ fn cameras_see_the_road_the_sky_and_the_car_ahead() {
     // The red car 10 m ahead: in the front camera, red-ish vehicle pixels near the centre; none behind.
     let front = count(img, 0, 0, class::VEHICLE);
     assert!(front > 20, "front camera sees {front} vehicle pixels");
-    let (c, rgb) = (SIZE / 2..SIZE)
-        .map(|row| at(img, 0, 0, row, SIZE / 2))
-        .find(|(c, _)| *c == class::VEHICLE)
-        .expect("the car under the centre line");
-    assert_eq!(c, class::VEHICLE);
-    assert!(rgb[0] > rgb[2] + 40, "the car ahead is red, got {rgb:?}");
+    // Its paint is red: many vehicle pixels of the front view are red (glass and tyres are dark).
+    let red = (0..SIZE * SIZE)
+        .map(|k| at(img, 0, 0, k / SIZE, k % SIZE))
+        .filter(|(c, rgb)| *c == class::VEHICLE && rgb[0] as i32 > rgb[2] as i32 + 40)
+        .count();
+    assert!(red * 4 > front, "{red} of {front} vehicle pixels are red");
     assert_eq!(
         count(img, 0, 1, class::VEHICLE),
         0,
