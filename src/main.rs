@@ -135,6 +135,9 @@ enum SimKind {
         /// Merge trials run to measure TMPUD's non-visual perception.
         #[arg(long, default_value_t = 400)]
         tmpud_trials: usize,
+        /// How μ is drawn within a confusion cell (the authors' histograms are not public).
+        #[arg(long, value_enum, default_value = "uniform")]
+        risk_draw: glad::planner::safety::RiskDraw,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -347,6 +350,7 @@ fn run(cli: Cli) -> Result<()> {
                     lambda,
                     seed,
                     tmpud_trials,
+                    risk_draw,
                     json,
                     png,
                 },
@@ -357,10 +361,14 @@ fn run(cli: Cli) -> Result<()> {
             let resolved = glad::planner::ServiceRequest::paper().resolve(&map)?;
             let planner = glad::planner::Planner::new(&map);
             let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-            let tmpud = tmpud_confusion(&map, tmpud_trials, seed, 5.0)?;
+            let with = |mut m: ConfusionModel| {
+                m.risk_draw = risk_draw;
+                m
+            };
+            let tmpud = with(tmpud_confusion(&map, tmpud_trials, seed, 5.0)?);
             let perceptions = glad::sim::run::Perceptions {
-                ann: ConfusionModel::authors_ann(),
-                svm: ConfusionModel::authors_svm(),
+                ann: with(ConfusionModel::authors_ann()),
+                svm: with(ConfusionModel::authors_svm()),
                 tmpud,
             };
             let start = Instant::now();

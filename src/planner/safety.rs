@@ -23,11 +23,26 @@ pub trait MergePerception: Send + Sync {
     fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64);
 }
 
-/// A confusion matrix of an estimator on its test set, with an optional histogram of its μ per cell.
+/// How the risk 1 − μ of a verdict is drawn when the estimator's μ histograms are not known.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum RiskDraw {
+    /// Uniform in the clamped range of the cell (DESIGN.md §2): [0.7, 1] unsafe, [0, 0.3] safe.
+    #[default]
+    Uniform,
+    /// A fully confident estimator: risk 1 for an unsafe verdict, 0 for a safe one (a bound, for
+    /// sensitivity checks).
+    Confident,
+}
+
+/// A confusion matrix of an estimator on its test set, with the way its μ is drawn per cell.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConfusionModel {
     /// Name for reports.
     pub name: String,
+    /// How μ is drawn within a cell.
+    #[serde(default)]
+    pub risk_draw: RiskDraw,
     /// Unsafe merges called unsafe.
     pub tp: u64,
     /// Safe merges called safe.
@@ -43,6 +58,7 @@ impl ConfusionModel {
     pub fn authors_ann() -> Self {
         Self {
             name: "SE-ANN (authors' counts)".into(),
+            risk_draw: RiskDraw::Uniform,
             tp: 1387,
             tn: 1564,
             fp: 252,
@@ -54,6 +70,7 @@ impl ConfusionModel {
     pub fn authors_svm() -> Self {
         Self {
             name: "SE-SVM (authors' counts)".into(),
+            risk_draw: RiskDraw::Uniform,
             tp: 1321,
             tn: 1469,
             fp: 318,
@@ -73,18 +90,18 @@ impl MergePerception for ConfusionModel {
     }
 
     /// The verdict follows the confusion matrix (TP/FN when jammed, TN/FP when not); the risk 1 − μ
-    /// is drawn uniformly from the clamped range of its cell: [0.7, 1] for an unsafe verdict, [0, 0.3]
-    /// for a safe one (the authors' μ histograms are not public).
+    /// is drawn per [`RiskDraw`] (the authors' μ histograms are not public).
     fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64) {
         let unsafe_verdict = if jammed {
             rng.random_range(0..(self.tp + self.fn_).max(1)) < self.tp
         } else {
             rng.random_range(0..(self.tn + self.fp).max(1)) < self.fp
         };
-        let risk = if unsafe_verdict {
-            rng.random_range(0.7..=1.0)
-        } else {
-            rng.random_range(0.0..=0.3)
+        let risk = match (self.risk_draw, unsafe_verdict) {
+            (RiskDraw::Uniform, true) => rng.random_range(0.7..=1.0),
+            (RiskDraw::Uniform, false) => rng.random_range(0.0..=0.3),
+            (RiskDraw::Confident, true) => 1.0,
+            (RiskDraw::Confident, false) => 0.0,
         };
         (unsafe_verdict, 1.0 - risk)
     }
