@@ -94,6 +94,9 @@ enum Command {
         /// Planning method.
         #[arg(long, value_enum, default_value = "glad")]
         method: glad::planner::Method,
+        /// Draw the chosen plan on the map here.
+        #[arg(long)]
+        png: Option<PathBuf>,
         /// Print JSON instead of text.
         #[arg(long)]
         json: bool,
@@ -286,6 +289,7 @@ fn run(cli: Cli) -> Result<()> {
             map,
             request,
             method,
+            png,
             json,
         } => {
             let map = Map::load_or_builtin(map.as_deref())?;
@@ -339,6 +343,27 @@ fn run(cli: Cli) -> Result<()> {
                         .collect();
                     println!("  leg {} to {to}: {}", k + 1, steps.join(" "));
                 }
+            }
+            if let Some(png) = png {
+                let names: Vec<&str> = plan
+                    .service
+                    .order
+                    .iter()
+                    .map(|&t| req.tasks[t].name.as_str())
+                    .collect();
+                let caption = format!(
+                    "{} on {}: {} → {} → {}\n{:.0} m, {} turns, {} preference(s) violated; colours: legs, rings: merges",
+                    method.label(),
+                    map.name,
+                    req.start,
+                    names.join(" → "),
+                    req.destination,
+                    plan.cost.distance,
+                    plan.cost.turns,
+                    plan.violations
+                );
+                glad::picture::draw_plan(&map, &plan, &caption, &png, 1600)?;
+                eprintln!("wrote {}", png.display());
             }
         }
         #[cfg(feature = "planner")]

@@ -179,3 +179,25 @@ fn every_command_has_help() {
         assert!(o.status.success() && !o.stdout.is_empty(), "glad {cmd:?}");
     }
 }
+
+#[test]
+fn plan_prints_the_paper_plan_and_draws_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("plan.png");
+    let v = json(&glad(&["plan", "--json", "--png", png.to_str().unwrap()]));
+    assert_eq!(v["violations"], 0, "GLAD keeps the paper's preferences");
+    assert_eq!(
+        v["legs"].as_array().unwrap().len(),
+        4,
+        "start → 3 tasks → home"
+    );
+    assert!(v["cost"]["distance"].as_f64().unwrap() > 500.0);
+    assert!(image::open(&png).unwrap().width() >= 1000);
+    // An impossible request: a POI the map does not have.
+    let req = dir.path().join("bad.toml");
+    std::fs::write(&req, "start = \"start\"\ndestination = \"the moon\"\n").unwrap();
+    expect_error(
+        &["plan", "--request", req.to_str().unwrap()],
+        &["unknown POI", "the moon"],
+    );
+}
