@@ -147,14 +147,9 @@ fn collect(a: CollectArgs) -> Result<()> {
         threads,
         resume: a.resume,
         progress: !a.quiet && !a.json,
-        stop_after_parts: std::env::var("GLAD_COLLECT_STOP_AFTER_PARTS")
-            .ok()
-            .and_then(|v| v.parse().ok()),
+        stop_after_parts: None,
     })?;
-    let Some(report) = report else {
-        eprintln!("stopped early (GLAD_COLLECT_STOP_AFTER_PARTS); continue with --resume");
-        return Ok(());
-    };
+    let report = report.expect("a run without a part limit finishes");
     if a.json {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
