@@ -6,6 +6,7 @@
 
 #[cfg(feature = "hdf5")]
 pub mod dataset;
+pub mod estimator;
 pub mod map;
 pub mod picture;
 #[cfg(feature = "planner")]

@@ -127,6 +127,20 @@ pub fn compress_chunk(raw: &[u8]) -> Vec<u8> {
     enc.finish().expect("in-memory write")
 }
 
+/// Inflates a chunk written by [`compress_chunk`] (or by HDF5's deflate filter) into `len` bytes.
+pub fn inflate_chunk(compressed: &[u8], len: usize) -> std::io::Result<Vec<u8>> {
+    use std::io::Read;
+    let mut out = Vec::with_capacity(len);
+    flate2::read::ZlibDecoder::new(compressed).read_to_end(&mut out)?;
+    if out.len() != len {
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidData,
+            format!("chunk inflates to {} bytes, expected {len}", out.len()),
+        ));
+    }
+    Ok(out)
+}
+
 fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> DatasetError + '_ {
     move |e| DatasetError::Hdf5 {
         path: path.to_owned(),
@@ -532,6 +546,22 @@ impl DatasetFile {
             .read_slice(ndarray::s![i..i + 1, .., .., .., ..])
             .map_err(h5err(&self.path))?;
         Ok(a.into_raw_vec_and_offset().0)
+    }
+
+    /// The compressed `/im` chunk of instance `i`, as stored (inflate with [`inflate_chunk`]; many
+    /// chunks can then be inflated in parallel, outside HDF5's lock).
+    pub fn read_im_chunk(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
+        let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
+        raw::read_chunk(&ds, i as u64).map_err(h5err(&self.path))
+    }
+
+    /// The compressed `/segmentation` chunk of instance `i`.
+    pub fn read_segmentation_chunk(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
+        let ds = self
+            .file
+            .dataset("segmentation")
+            .map_err(h5err(&self.path))?;
+        raw::read_chunk(&ds, i as u64).map_err(h5err(&self.path))
     }
 
     /// Instance `i` as a record with its chunks still compressed, for merging files.

@@ -3,6 +3,7 @@
 //! gap, the outcome). Text uses the embedded DejaVu Sans font, so no system fonts are needed.
 
 pub mod bars;
+pub mod lines;
 mod canvas;
 mod montage;
 

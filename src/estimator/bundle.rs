@@ -1,0 +1,204 @@
+//! Estimator bundles: a directory with `estimator.toml`, the encoder record, the head record (both
+//! burnpack) and a safetensors copy of all weights. [`EstimatorBundle`] loads one and maps IMs to
+//! P(unsafe) — and, for the planner, to μ = 1 − P(unsafe).
+
+use std::path::{Path, PathBuf};
+
+use burn::prelude::*;
+use burn::store::{BurnpackStore, ModuleSnapshot, SafetensorsStore};
+use sha2::{Digest, Sha256};
+
+use super::ann::SeAnn;
+use super::encoder::{feature_len, im_batch, Encoder};
+use super::manifest::{
+    BundleError, EstimatorKind, EstimatorManifest, ENCODER_FILE, HEAD_FILE, SAFETENSORS_FILE,
+};
+use super::svm::{SvmModel, SvmScalars};
+
+/// A safety head.
+#[derive(Debug)]
+pub enum Head {
+    /// SE-ANN.
+    Ann(SeAnn),
+    /// SE-SVM with its scalars.
+    Svm(SvmModel, SvmScalars),
+}
+
+impl Head {
+    /// P(unsafe) of a batch of features.
+    ///
+    /// # Shapes
+    /// `[B, F]` → `B` probabilities
+    pub fn unsafe_probability(&self, features: Tensor<2>) -> Vec<f32> {
+        match self {
+            Head::Ann(m) => m.unsafe_probability(features),
+            Head::Svm(m, s) => m.unsafe_probability(features, s),
+        }
+    }
+}
+
+/// SHA-256 (hex) of a file's bytes.
+pub fn file_sha256(path: &Path) -> std::io::Result<String> {
+    let bytes = std::fs::read(path)?;
+    Ok(format!("{:x}", Sha256::digest(bytes)))
+}
+
+fn invalid(path: &Path, reason: impl Into<String>) -> BundleError {
+    BundleError::Invalid {
+        path: path.to_owned(),
+        reason: reason.into(),
+    }
+}
+
+/// Loads an encoder record (burnpack) into a fresh encoder, failing on any missing, extra or
+/// mis-shaped tensor.
+pub fn load_encoder(path: &Path, device: &Device) -> Result<Encoder, BundleError> {
+    if !path.exists() {
+        return Err(BundleError::Missing { path: path.to_owned() });
+    }
+    let mut encoder = Encoder::new(device);
+    let mut store = BurnpackStore::from_file(path).allow_partial(false);
+    let result = encoder
+        .load_from(&mut store)
+        .map_err(|e| invalid(path, format!("not an encoder record: {e}")))?;
+    if !result.errors.is_empty() || !result.missing.is_empty() {
+        return Err(invalid(
+            path,
+            format!(
+                "not a record of this encoder: {} tensors missing, {} mis-shaped",
+                result.missing.len(),
+                result.errors.len()
+            ),
+        ));
+    }
+    Ok(encoder)
+}
+
+/// Every weight of a bundle under one root, for the safetensors copy (`encoder.*`, `ann.*` or
+/// `svm.*`).
+#[derive(Module, Debug)]
+pub struct BundleWeights {
+    /// The encoder.
+    pub encoder: Encoder,
+    /// SE-ANN, when the bundle is one.
+    pub ann: Option<SeAnn>,
+    /// SE-SVM, when the bundle is one.
+    pub svm: Option<SvmModel>,
+}
+
+/// A loaded bundle.
+#[derive(Debug)]
+pub struct EstimatorBundle {
+    /// The bundle's directory.
+    pub dir: PathBuf,
+    /// Its manifest.
+    pub manifest: EstimatorManifest,
+    /// The encoder, in inference mode.
+    pub encoder: Encoder,
+    /// The head, in inference mode.
+    pub head: Head,
+    device: Device,
+}
+
+impl EstimatorBundle {
+    /// Loads `dir` on `device`, checking that the encoder is the one the head was trained on and
+    /// that every record is complete.
+    pub fn load(dir: &Path, device: &Device) -> Result<Self, BundleError> {
+        if !dir.is_dir() {
+            return Err(BundleError::Missing { path: dir.to_owned() });
+        }
+        let manifest = EstimatorManifest::load(dir)?;
+        let enc_path = dir.join(ENCODER_FILE);
+        let sha = file_sha256(&enc_path).map_err(|_| BundleError::Missing { path: enc_path.clone() })?;
+        if sha != manifest.encoder_sha256 {
+            return Err(invalid(
+                &enc_path,
+                format!(
+                    "encoder record {sha:.12}… is not the encoder this head was trained on ({:.12}…)",
+                    manifest.encoder_sha256
+                ),
+            ));
+        }
+        let expected = feature_len(manifest.image_size as usize);
+        if manifest.feature_len != expected {
+            return Err(invalid(
+                &dir.join(super::manifest::MANIFEST_FILE),
+                format!("feature_len {} does not match {} px images ({expected})", manifest.feature_len, manifest.image_size),
+            ));
+        }
+        let encoder = load_encoder(&enc_path, device)?.valid();
+        let head_path = dir.join(HEAD_FILE);
+        if !head_path.exists() {
+            return Err(BundleError::Missing { path: head_path });
+        }
+        let mut store = BurnpackStore::from_file(&head_path).allow_partial(false);
+        let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
+            let r = r.map_err(|e| invalid(&head_path, format!("not a head record: {e}")))?;
+            if !r.errors.is_empty() || !r.missing.is_empty() {
+                return Err(invalid(&head_path, format!(
+                    "not a {} record for {} features: {} tensors missing, {} mis-shaped",
+                    manifest.kind.as_str(), manifest.feature_len, r.missing.len(), r.errors.len())));
+            }
+            Ok(())
+        };
+        let head = match manifest.kind {
+            EstimatorKind::SeAnn => {
+                let mut m = SeAnn::new(manifest.feature_len, manifest.hidden_units.unwrap_or(1024), device);
+                check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
+                Head::Ann(m.valid())
+            }
+            EstimatorKind::SeSvm => {
+                let s = manifest.svm.expect("checked by the manifest");
+                let mut m = SvmModel::zeros(manifest.feature_len, s.support_len, device);
+                check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
+                Head::Svm(
+                    m.valid(),
+                    SvmScalars { gamma: s.gamma, rho: s.rho, platt_a: s.platt_a, platt_b: s.platt_b },
+                )
+            }
+        };
+        Ok(Self { dir: dir.to_owned(), manifest, encoder, head, device: device.clone() })
+    }
+
+    /// P(unsafe) of IMs, each `[4 frames][4 cameras][S][S][3]` bytes at the bundle's image size.
+    pub fn unsafe_probability(&self, ims: &[&[u8]]) -> Vec<f32> {
+        let x = im_batch(ims, self.manifest.image_size as usize, &self.device);
+        self.head.unsafe_probability(self.encoder.features(x))
+    }
+}
+
+/// Writes a bundle: the records, the safetensors copy and the manifest (last, so that a directory
+/// without a manifest is visibly incomplete). Fills in `manifest.encoder_sha256`.
+pub fn save_bundle(
+    dir: &Path,
+    manifest: &mut EstimatorManifest,
+    encoder: &Encoder,
+    head: &Head,
+) -> Result<(), BundleError> {
+    std::fs::create_dir_all(dir).map_err(|e| invalid(dir, format!("cannot create: {e}")))?;
+    let _ = std::fs::remove_file(dir.join(super::manifest::MANIFEST_FILE));
+    let enc_path = dir.join(ENCODER_FILE);
+    let mut store = BurnpackStore::from_file(&enc_path).overwrite(true);
+    encoder.save_into(&mut store).map_err(|e| invalid(&enc_path, e.to_string()))?;
+    manifest.encoder_sha256 = file_sha256(&enc_path).map_err(|e| invalid(&enc_path, e.to_string()))?;
+    let head_path = dir.join(HEAD_FILE);
+    let mut store = BurnpackStore::from_file(&head_path).overwrite(true);
+    let st_path = dir.join(SAFETENSORS_FILE);
+    let mut st = SafetensorsStore::from_file(st_path.clone())
+        .overwrite(true)
+        .metadata("kind", manifest.kind.as_str())
+        .metadata("encoder_sha256", manifest.encoder_sha256.clone());
+    match head {
+        Head::Ann(m) => m.save_into(&mut store),
+        Head::Svm(m, _) => m.save_into(&mut store),
+    }
+    .map_err(|e| invalid(&head_path, e.to_string()))?;
+    let (ann, svm) = match head {
+        Head::Ann(m) => (Some(m.clone()), None),
+        Head::Svm(m, _) => (None, Some(m.clone())),
+    };
+    let all = BundleWeights { encoder: encoder.clone(), ann, svm };
+    all.save_into(&mut st).map_err(|e| invalid(&st_path, e.to_string()))?;
+    manifest.save(dir).map_err(|e| invalid(dir, e.to_string()))?;
+    Ok(())
+}

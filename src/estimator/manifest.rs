@@ -1,0 +1,308 @@
+//! `estimator.toml`, the manifest of an estimator bundle: what the estimator is, what input it
+//! takes, which encoder it was trained on, and how it scored on its test split — the confusion
+//! matrix and the histograms of its P(unsafe) per confusion cell that the abstract simulation
+//! draws μ from. Readable without the `estimator` feature (no network needed to read it).
+
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+/// Version of the bundle layout.
+pub const BUNDLE_SCHEMA: u32 = 1;
+/// File name of the manifest inside a bundle directory.
+pub const MANIFEST_FILE: &str = "estimator.toml";
+/// Encoder record inside a bundle (burnpack).
+pub const ENCODER_FILE: &str = "encoder.bpk";
+/// Head record inside a bundle (burnpack).
+pub const HEAD_FILE: &str = "head.bpk";
+/// Safetensors copy of the encoder and head weights.
+pub const SAFETENSORS_FILE: &str = "weights.safetensors";
+
+/// Which head a bundle carries.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum EstimatorKind {
+    /// The 1024-unit MLP.
+    SeAnn,
+    /// The RBF SVC.
+    SeSvm,
+}
+
+impl EstimatorKind {
+    /// `"se-ann"` / `"se-svm"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            Self::SeAnn => "se-ann",
+            Self::SeSvm => "se-svm",
+        }
+    }
+}
+
+/// Counts of a binary confusion matrix (positive = unsafe).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Confusion {
+    /// Unsafe called unsafe.
+    pub tp: u64,
+    /// Safe called safe.
+    pub tn: u64,
+    /// Safe called unsafe.
+    pub fp: u64,
+    /// Unsafe called safe.
+    #[serde(rename = "fn")]
+    pub fn_: u64,
+}
+
+impl Confusion {
+    /// Counts from labels and verdicts (1 = unsafe).
+    pub fn from_pairs(labels: &[u8], verdicts: &[u8]) -> Self {
+        let mut c = Self::default();
+        for (&y, &p) in labels.iter().zip(verdicts) {
+            match (y != 0, p != 0) {
+                (true, true) => c.tp += 1,
+                (false, false) => c.tn += 1,
+                (false, true) => c.fp += 1,
+                (true, false) => c.fn_ += 1,
+            }
+        }
+        c
+    }
+
+    /// Scores of the unsafe class.
+    pub fn metrics(&self) -> Metrics {
+        let (tp, tn, fp, fn_) = (self.tp as f64, self.tn as f64, self.fp as f64, self.fn_ as f64);
+        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
+        Metrics {
+            f1: ratio(2.0 * tp, 2.0 * tp + fp + fn_),
+            precision: ratio(tp, tp + fp),
+            recall: ratio(tp, tp + fn_),
+            accuracy: ratio(tp + tn, tp + tn + fp + fn_),
+        }
+    }
+}
+
+/// Scores of the unsafe class on a test set.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct Metrics {
+    /// F1 of the unsafe class.
+    pub f1: f64,
+    /// Precision of the unsafe class.
+    pub precision: f64,
+    /// Recall of the unsafe class.
+    pub recall: f64,
+    /// Share of correct verdicts.
+    pub accuracy: f64,
+}
+
+/// Histograms of P(unsafe) over `[0, 1]` in equal bins, one per confusion cell.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RiskHistograms {
+    /// Number of equal bins over [0, 1].
+    pub bins: usize,
+    /// Counts for true positives.
+    pub tp: Vec<u64>,
+    /// Counts for true negatives.
+    pub tn: Vec<u64>,
+    /// Counts for false positives.
+    pub fp: Vec<u64>,
+    /// Counts for false negatives.
+    #[serde(rename = "fn")]
+    pub fn_: Vec<u64>,
+}
+
+impl RiskHistograms {
+    /// Histograms of `probabilities` (P(unsafe)) by cell, with verdict = p ≥ `threshold`.
+    pub fn from_scores(labels: &[u8], probabilities: &[f32], threshold: f32, bins: usize) -> Self {
+        let mut h = Self {
+            bins,
+            tp: vec![0; bins],
+            tn: vec![0; bins],
+            fp: vec![0; bins],
+            fn_: vec![0; bins],
+        };
+        for (&y, &p) in labels.iter().zip(probabilities) {
+            let bin = ((p.clamp(0.0, 1.0) * bins as f32) as usize).min(bins - 1);
+            let cell = match (y != 0, p >= threshold) {
+                (true, true) => &mut h.tp,
+                (false, false) => &mut h.tn,
+                (false, true) => &mut h.fp,
+                (true, false) => &mut h.fn_,
+            };
+            cell[bin] += 1;
+        }
+        h
+    }
+
+    /// The cell of a verdict on a merge that is unsafe or not.
+    pub fn cell(&self, truly_unsafe: bool, verdict_unsafe: bool) -> &[u64] {
+        match (truly_unsafe, verdict_unsafe) {
+            (true, true) => &self.tp,
+            (false, false) => &self.tn,
+            (false, true) => &self.fp,
+            (true, false) => &self.fn_,
+        }
+    }
+
+    /// Draws a risk (P(unsafe)) from a cell's histogram given a uniform `u ∈ [0, 1)` for the bin and
+    /// `v ∈ [0, 1)` within it; `None` when the cell is empty.
+    pub fn draw(&self, truly_unsafe: bool, verdict_unsafe: bool, u: f64, v: f64) -> Option<f64> {
+        let cell = self.cell(truly_unsafe, verdict_unsafe);
+        let total: u64 = cell.iter().sum();
+        if total == 0 {
+            return None;
+        }
+        let target = (u * total as f64) as u64;
+        let mut acc = 0;
+        for (i, &c) in cell.iter().enumerate() {
+            acc += c;
+            if target < acc {
+                return Some((i as f64 + v) / self.bins as f64);
+            }
+        }
+        Some(1.0)
+    }
+}
+
+/// The SVC's scalars (the tensors are in the head record).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct SvmManifest {
+    /// RBF γ.
+    pub gamma: f64,
+    /// Decision bias.
+    pub rho: f64,
+    /// Platt slope.
+    pub platt_a: f64,
+    /// Platt offset.
+    pub platt_b: f64,
+    /// Number of support vectors.
+    pub support_len: usize,
+}
+
+/// Where a bundle's estimator was trained and tested.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Provenance {
+    /// The dataset file it was trained on.
+    pub dataset: String,
+    /// `same-road` or `cross-road`.
+    pub split: String,
+    /// Split seed.
+    pub seed: u64,
+    /// Training instances.
+    pub train_len: usize,
+    /// Test instances.
+    pub test_len: usize,
+}
+
+/// `estimator.toml`.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct EstimatorManifest {
+    /// [`BUNDLE_SCHEMA`].
+    pub schema: u32,
+    /// The head.
+    pub kind: EstimatorKind,
+    /// Image side (px) the encoder expects.
+    pub image_size: u32,
+    /// Length of the feature vector.
+    pub feature_len: usize,
+    /// Input layout, in words.
+    pub input_layout: String,
+    /// Camera order in the feature vector.
+    pub feature_cameras: Vec<String>,
+    /// SHA-256 of the encoder record (identifies the encoder the head was trained on).
+    pub encoder_sha256: String,
+    /// Verdict threshold on P(unsafe).
+    pub threshold: f64,
+    /// Hidden units (SE-ANN).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub hidden_units: Option<usize>,
+    /// The SVC's scalars (SE-SVM).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub svm: Option<SvmManifest>,
+    /// Test metrics.
+    pub metrics: Metrics,
+    /// Test confusion matrix.
+    pub confusion: Confusion,
+    /// Test P(unsafe) histograms per cell.
+    pub histograms: RiskHistograms,
+    /// Where it was trained.
+    pub provenance: Provenance,
+}
+
+/// A bundle that cannot be used.
+#[derive(Debug, thiserror::Error)]
+pub enum BundleError {
+    /// Missing directory or file.
+    #[error("{path}: no such file (an estimator bundle is a directory with {MANIFEST_FILE}, {ENCODER_FILE} and {HEAD_FILE})")]
+    Missing {
+        /// The path.
+        path: PathBuf,
+    },
+    /// Unreadable or inconsistent content.
+    #[error("{path}: {reason}")]
+    Invalid {
+        /// The file.
+        path: PathBuf,
+        /// What is wrong.
+        reason: String,
+    },
+}
+
+impl EstimatorManifest {
+    /// Reads and checks `DIR/estimator.toml`.
+    pub fn load(dir: &Path) -> Result<Self, BundleError> {
+        let path = dir.join(MANIFEST_FILE);
+        let text = std::fs::read_to_string(&path).map_err(|_| BundleError::Missing { path: path.clone() })?;
+        let m: Self = toml::from_str(&text).map_err(|e| BundleError::Invalid {
+            path: path.clone(),
+            reason: format!("not an estimator manifest: {}", e.message()),
+        })?;
+        let bad = |reason: String| BundleError::Invalid { path: path.clone(), reason };
+        if m.schema != BUNDLE_SCHEMA {
+            return Err(bad(format!("bundle schema {} (this build reads {BUNDLE_SCHEMA})", m.schema)));
+        }
+        if m.histograms.bins == 0
+            || [&m.histograms.tp, &m.histograms.tn, &m.histograms.fp, &m.histograms.fn_]
+                .iter()
+                .any(|c| c.len() != m.histograms.bins)
+        {
+            return Err(bad("histograms do not have `bins` counts per cell".into()));
+        }
+        match (m.kind, m.hidden_units, m.svm) {
+            (EstimatorKind::SeAnn, Some(_), None) | (EstimatorKind::SeSvm, None, Some(_)) => {}
+            _ => return Err(bad(format!("a {} bundle needs {}", m.kind.as_str(), match m.kind {
+                EstimatorKind::SeAnn => "`hidden_units` and no `[svm]`",
+                EstimatorKind::SeSvm => "an `[svm]` table and no `hidden_units`",
+            }))),
+        }
+        Ok(m)
+    }
+
+    /// Writes `DIR/estimator.toml`.
+    pub fn save(&self, dir: &Path) -> std::io::Result<()> {
+        let text = toml::to_string_pretty(self).map_err(std::io::Error::other)?;
+        std::fs::write(dir.join(MANIFEST_FILE), text)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn confusion_metrics() {
+        let c = Confusion::from_pairs(&[1, 1, 0, 0, 1], &[1, 0, 0, 1, 1]);
+        assert_eq!((c.tp, c.tn, c.fp, c.fn_), (2, 1, 1, 1));
+        let m = c.metrics();
+        assert!((m.f1 - 4.0 / 6.0).abs() < 1e-12);
+        assert!((m.accuracy - 0.6).abs() < 1e-12);
+    }
+
+    #[test]
+    fn histogram_draws_stay_in_their_bins() {
+        let h = RiskHistograms::from_scores(&[1, 1, 0], &[0.95, 0.85, 0.05], 0.5, 10);
+        assert_eq!(h.tp.iter().sum::<u64>(), 2);
+        let r = h.draw(true, true, 0.0, 0.5).unwrap();
+        assert!((0.8..0.9).contains(&r), "{r}");
+        assert!(h.draw(true, false, 0.3, 0.3).is_none());
+    }
+}

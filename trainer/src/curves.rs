@@ -1,0 +1,151 @@
+//! Learning curves: both heads on 1/6 … 6/6 of D_train in both split settings, scored on D_test —
+//! F1 of the unsafe class, precision, recall, accuracy and the confusion matrix — to
+//! `curves.csv`, `curves.json` and `f1-curves.png` with the authors' curves drawn beside ours.
+
+use std::path::Path;
+use std::time::Instant;
+
+use anyhow::Result;
+use glad::estimator::manifest::{Confusion, Metrics};
+use glad::picture::lines::{draw_lines, LineSeries};
+use serde::Serialize;
+
+use crate::features::Features;
+use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::splits::{Split, SplitKind};
+
+/// The authors' F1 at 1/6 … 6/6 (DESIGN.md §2): (head, split) → values.
+pub const AUTHORS_F1: [(&str, SplitKind, [f64; 6]); 4] = [
+    ("se-ann", SplitKind::SameRoad, [0.800, 0.827, 0.831, 0.838, 0.844, 0.845]),
+    ("se-ann", SplitKind::CrossRoad, [0.775, 0.796, 0.803, 0.808, 0.813, 0.815]),
+    ("se-svm", SplitKind::SameRoad, [0.773, 0.793, 0.810, 0.817, 0.825, 0.827]),
+    ("se-svm", SplitKind::CrossRoad, [0.754, 0.767, 0.780, 0.791, 0.796, 0.798]),
+];
+
+/// One point of a learning curve.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurvePoint {
+    /// `se-ann` or `se-svm`.
+    pub head: String,
+    /// `same-road` or `cross-road`.
+    pub split: String,
+    /// k of k/6.
+    pub sixths: usize,
+    /// Training rows used.
+    pub train_len: usize,
+    /// Test rows.
+    pub test_len: usize,
+    /// Scores.
+    #[serde(flatten)]
+    pub metrics: Metrics,
+    /// Confusion matrix.
+    pub confusion: Confusion,
+    /// The authors' F1 at this point.
+    pub authors_f1: f64,
+    /// Fit time (s).
+    pub fit_seconds: f64,
+}
+
+/// Options of a curves run.
+pub struct CurvesConfig {
+    /// SE-ANN options.
+    pub ann: AnnConfig,
+    /// SE-SVM options.
+    pub svm: SvmConfig,
+    /// Split seed.
+    pub seed: u64,
+    /// Training share.
+    pub train_share: f64,
+    /// Which fractions k/6 to run.
+    pub sixths: Vec<usize>,
+    /// Which splits.
+    pub splits: Vec<SplitKind>,
+}
+
+/// Verdicts at P(unsafe) ≥ 0.5.
+pub fn verdicts(p: &[f32]) -> Vec<u8> {
+    p.iter().map(|&v| (v >= 0.5) as u8).collect()
+}
+
+/// Runs the curves and writes the outputs into `out`.
+pub fn run_curves(feats: &Features, cfg: &CurvesConfig, out: &Path) -> Result<Vec<CurvePoint>> {
+    std::fs::create_dir_all(out)?;
+    let mut points = Vec::new();
+    for &kind in &cfg.splits {
+        let split = Split::new(kind, &feats.roads, cfg.train_share, cfg.seed);
+        let test_labels: Vec<u8> = split.test.iter().map(|&i| feats.labels[i]).collect();
+        eprintln!(
+            "{}: {} train / {} test instances{}",
+            kind.as_str(),
+            split.train.len(),
+            split.test.len(),
+            if split.train_roads.is_empty() { String::new() } else { format!(", {} training roads", split.train_roads.len()) }
+        );
+        for &k in &cfg.sixths {
+            let train = split.fraction(k);
+            for head in ["se-ann", "se-svm"] {
+                let t = Instant::now();
+                let p = if head == "se-ann" {
+                    let m = fit_ann(feats, train, &cfg.ann, |_, _| {})?;
+                    ann_probabilities(&m, feats, &split.test)
+                } else {
+                    let (m, s) = fit_svm(feats, train, &cfg.svm)?;
+                    svm_probabilities(&m, &s, feats, &split.test)
+                };
+                let confusion = Confusion::from_pairs(&test_labels, &verdicts(&p));
+                let authors = AUTHORS_F1.iter().find(|(h, s, _)| *h == head && *s == kind).map(|a| a.2[k - 1]).unwrap_or(f64::NAN);
+                let point = CurvePoint {
+                    head: head.into(),
+                    split: kind.as_str().into(),
+                    sixths: k,
+                    train_len: train.len(),
+                    test_len: split.test.len(),
+                    metrics: confusion.metrics(),
+                    confusion,
+                    authors_f1: authors,
+                    fit_seconds: t.elapsed().as_secs_f64(),
+                };
+                eprintln!(
+                    "  {head} {k}/6 ({} rows): F1 {:.3} (authors {:.3}), precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
+                    train.len(), point.metrics.f1, authors, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
+                );
+                points.push(point);
+            }
+        }
+    }
+    write_outputs(&points, out)?;
+    Ok(points)
+}
+
+fn write_outputs(points: &[CurvePoint], out: &Path) -> Result<()> {
+    let mut csv = String::from("head,split,sixths,train_len,test_len,f1,precision,recall,accuracy,tp,tn,fp,fn,authors_f1,fit_seconds\n");
+    for p in points {
+        csv += &format!(
+            "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.3},{:.2}\n",
+            p.head, p.split, p.sixths, p.train_len, p.test_len, p.metrics.f1, p.metrics.precision, p.metrics.recall,
+            p.metrics.accuracy, p.confusion.tp, p.confusion.tn, p.confusion.fp, p.confusion.fn_, p.authors_f1, p.fit_seconds
+        );
+    }
+    std::fs::write(out.join("curves.csv"), csv)?;
+    std::fs::write(out.join("curves.json"), serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?)?;
+    let mut series = Vec::new();
+    for (c, (head, kind, authors)) in AUTHORS_F1.iter().enumerate() {
+        let ours: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.head == *head && p.split == kind.as_str())
+            .map(|p| (p.sixths as f64 / 6.0, p.metrics.f1))
+            .collect();
+        let label = format!("{} {}", head.to_uppercase(), kind.as_str());
+        if !ours.is_empty() {
+            series.push(LineSeries { name: format!("{label} (ours)"), points: ours, colour: c, dashed: false });
+        }
+        series.push(LineSeries {
+            name: format!("{label} (authors)"),
+            points: authors.iter().enumerate().map(|(k, &v)| ((k + 1) as f64 / 6.0, v)).collect(),
+            colour: c,
+            dashed: true,
+        });
+    }
+    draw_lines("F1 of the unsafe class vs share of D_train", "share of D_train", "F1 (unsafe)", &series, None, (900, 600), &out.join("f1-curves.png"))?;
+    Ok(())
+}

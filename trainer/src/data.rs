@@ -1,0 +1,94 @@
+//! Reading IM datasets for training: batches of images, segmentations and affordances, inflated in
+//! parallel (HDF5 hands over the compressed chunks; flate2 inflates them on all cores).
+
+use std::path::Path;
+
+use anyhow::{bail, Context, Result};
+use glad::dataset::{inflate_chunk, DatasetFile};
+use rayon::prelude::*;
+
+/// An open IM dataset with its scalar columns in memory.
+pub struct ImData {
+    /// The file.
+    pub file: DatasetFile,
+    /// `/label` (1 = unsafe).
+    pub labels: Vec<u8>,
+    /// `/road`.
+    pub roads: Vec<u16>,
+    /// `/affordance`, `[N][4][K]`.
+    pub affordances: Vec<f32>,
+    /// Affordance values per frame (K).
+    pub affordance_len: usize,
+}
+
+impl ImData {
+    /// Opens and validates a dataset.
+    pub fn open(path: &Path) -> Result<Self> {
+        let file = DatasetFile::open(path)?;
+        if file.is_empty() {
+            bail!("{}: the dataset holds no instances", path.display());
+        }
+        let labels = file.labels()?;
+        let roads = file.roads()?;
+        let affordances = file.affordances()?;
+        let affordance_len = file.meta().affordance_names.len();
+        Ok(Self { file, labels, roads, affordances, affordance_len })
+    }
+
+    /// Instances.
+    pub fn len(&self) -> usize {
+        self.labels.len()
+    }
+
+    /// Image side (px).
+    pub fn image_size(&self) -> usize {
+        self.file.meta().image_size as usize
+    }
+
+    /// Bytes of one IM: 4 frames × 4 cameras × S × S × 3.
+    pub fn im_len(&self) -> usize {
+        let s = self.image_size();
+        16 * s * s * 3
+    }
+
+    /// The IMs of `indices`, each `[4 frames][4 cameras][S][S][3]` bytes.
+    pub fn ims(&self, indices: &[usize]) -> Result<Vec<Vec<u8>>> {
+        let chunks = indices
+            .iter()
+            .map(|&i| self.file.read_im_chunk(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let len = self.im_len();
+        chunks
+            .par_iter()
+            .zip(indices.par_iter())
+            .map(|(c, &i)| {
+                inflate_chunk(c, len)
+                    .with_context(|| format!("{}: /im of instance {i}", self.file.path().display()))
+            })
+            .collect()
+    }
+
+    /// The segmentations of `indices`, each `[4 frames][4 cameras][S][S]` class ids.
+    pub fn segmentations(&self, indices: &[usize]) -> Result<Vec<Vec<u8>>> {
+        if !self.file.meta().segmentation {
+            bail!(
+                "{}: no /segmentation (collect with `segmentation = true` to pretrain the encoder)",
+                self.file.path().display()
+            );
+        }
+        let chunks = indices
+            .iter()
+            .map(|&i| self.file.read_segmentation_chunk(i))
+            .collect::<Result<Vec<_>, _>>()?;
+        let s = self.image_size();
+        chunks
+            .par_iter()
+            .zip(indices.par_iter())
+            .map(|(c, &i)| {
+                inflate_chunk(c, 16 * s * s).with_context(|| {
+                    format!("{}: /segmentation of instance {i}", self.file.path().display())
+                })
+            })
+            .collect()
+    }
+}

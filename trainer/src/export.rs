@@ -1,0 +1,143 @@
+//! Export and evaluation of estimator bundles: train a head on the full D_train of a split, score
+//! it on D_test (confusion matrix, metrics, P(unsafe) histograms per cell) and write the bundle;
+//! score any bundle on any dataset.
+
+use std::path::{Path, PathBuf};
+
+use anyhow::{bail, Context, Result};
+use glad::estimator::bundle::{file_sha256, load_encoder, save_bundle, EstimatorBundle, Head};
+use glad::estimator::encoder::FEATURE_CAMERA_ORDER;
+use glad::estimator::manifest::{
+    Confusion, EstimatorKind, EstimatorManifest, Metrics, Provenance, RiskHistograms, SvmManifest, BUNDLE_SCHEMA,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use serde::Serialize;
+
+use crate::curves::verdicts;
+use crate::data::ImData;
+use crate::features::Features;
+use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::splits::{Split, SplitKind};
+
+/// Bins of the μ histograms.
+pub const HISTOGRAM_BINS: usize = 20;
+
+/// Trains `kind` on the split's D_train and writes its bundle to `out`. Returns the manifest.
+#[allow(clippy::too_many_arguments)]
+pub fn export(
+    feats: &Features,
+    encoder_path: &Path,
+    kind: EstimatorKind,
+    split_kind: SplitKind,
+    seed: u64,
+    ann: &AnnConfig,
+    svm: &SvmConfig,
+    out: &Path,
+) -> Result<EstimatorManifest> {
+    let sha = file_sha256(encoder_path).with_context(|| format!("{}: cannot read the encoder", encoder_path.display()))?;
+    if sha != feats.encoder_sha256 {
+        bail!(
+            "{}: this encoder ({:.12}…) is not the one the features were extracted with ({:.12}…)",
+            encoder_path.display(), sha, feats.encoder_sha256
+        );
+    }
+    let device = glad::estimator::default_device();
+    let encoder = load_encoder(encoder_path, &device)?;
+    let split = Split::new(split_kind, &feats.roads, 0.7, seed);
+    let labels: Vec<u8> = split.test.iter().map(|&i| feats.labels[i]).collect();
+    let (head, p, hidden, svm_m) = match kind {
+        EstimatorKind::SeAnn => {
+            let bar = ProgressBar::new(ann.epochs as u64).with_style(
+                ProgressStyle::with_template("SE-ANN [{bar:30}] epoch {pos}/{len} {msg} eta {eta}").expect("template").progress_chars("=> "),
+            );
+            let m = fit_ann(feats, &split.train, ann, |_, l| {
+                bar.inc(1);
+                bar.set_message(format!("NLL {l:.4}"));
+            })?;
+            bar.finish_and_clear();
+            let p = ann_probabilities(&m, feats, &split.test);
+            (Head::Ann(m), p, Some(ann.hidden), None)
+        }
+        EstimatorKind::SeSvm => {
+            let (m, s) = fit_svm(feats, &split.train, svm)?;
+            let p = svm_probabilities(&m, &s, feats, &split.test);
+            let sm = SvmManifest { gamma: s.gamma, rho: s.rho, platt_a: s.platt_a, platt_b: s.platt_b, support_len: m.support_len() };
+            (Head::Svm(m, s), p, None, Some(sm))
+        }
+    };
+    let confusion = Confusion::from_pairs(&labels, &verdicts(&p));
+    let cams = ["front", "back", "left", "right"];
+    let mut manifest = EstimatorManifest {
+        schema: BUNDLE_SCHEMA,
+        kind,
+        image_size: feats.image_size,
+        feature_len: feats.f,
+        input_layout: "IM u8 [4 frames][4 cameras: front, back, left, right][S][S][RGB]; per camera the frames stacked as 12 channels ÷ 255".into(),
+        feature_cameras: FEATURE_CAMERA_ORDER.iter().map(|&c| cams[c].to_owned()).collect(),
+        encoder_sha256: String::new(),
+        threshold: 0.5,
+        hidden_units: hidden,
+        svm: svm_m,
+        metrics: confusion.metrics(),
+        confusion,
+        histograms: RiskHistograms::from_scores(&labels, &p, 0.5, HISTOGRAM_BINS),
+        provenance: Provenance {
+            dataset: feats.source.clone(),
+            split: split_kind.as_str().into(),
+            seed,
+            train_len: split.train.len(),
+            test_len: split.test.len(),
+        },
+    };
+    save_bundle(out, &mut manifest, &encoder, &head)?;
+    Ok(manifest)
+}
+
+/// Scores of a bundle on a dataset (`glad-train eval --json`).
+#[derive(Debug, Serialize)]
+pub struct EvalReport {
+    /// The bundle.
+    pub estimator: PathBuf,
+    /// The dataset.
+    pub data: PathBuf,
+    /// Instances scored.
+    pub instances: usize,
+    /// F1 of the unsafe class.
+    pub f1: f64,
+    /// Precision.
+    pub precision: f64,
+    /// Recall.
+    pub recall: f64,
+    /// Accuracy.
+    pub accuracy: f64,
+    /// Confusion matrix.
+    pub confusion: Confusion,
+}
+
+/// Runs a bundle over every IM of a dataset.
+pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalReport> {
+    let device = glad::estimator::default_device();
+    let bundle = EstimatorBundle::load(bundle_dir, &device)?;
+    let data = ImData::open(data_path)?;
+    if data.image_size() != bundle.manifest.image_size as usize {
+        bail!(
+            "{}: images are {} px, but the estimator in {} takes {} px",
+            data_path.display(), data.image_size(), bundle_dir.display(), bundle.manifest.image_size
+        );
+    }
+    let bar = ProgressBar::new(data.len() as u64).with_style(
+        ProgressStyle::with_template("eval [{bar:30}] {pos}/{len} {per_sec} eta {eta}").expect("template").progress_chars("=> "),
+    );
+    let all: Vec<usize> = (0..data.len()).collect();
+    let mut p = Vec::with_capacity(data.len());
+    for chunk in all.chunks(batch.max(1)) {
+        let ims = data.ims(chunk)?;
+        let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
+        p.extend(bundle.unsafe_probability(&refs));
+        bar.inc(chunk.len() as u64);
+    }
+    bar.finish_and_clear();
+    let confusion = Confusion::from_pairs(&data.labels, &verdicts(&p));
+    let Metrics { f1, precision, recall, accuracy } = confusion.metrics();
+    Ok(EvalReport { estimator: bundle_dir.to_owned(), data: data_path.to_owned(), instances: data.len(), f1, precision, recall, accuracy, confusion })
+}

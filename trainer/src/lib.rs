@@ -1,0 +1,18 @@
+//! `glad-train`: pretrains the encoder Ψ on the simulator's implicit affordances, extracts the
+//! 32,768-dim features of every IM, fits SE-ANN and SE-SVM, draws their F1 learning curves on the
+//! same-road and cross-road splits, and exports estimator bundles for the planner.
+//!
+//! Modules by stage: [`data`] (IM batches) → [`pretrain`] → [`features`] → [`heads`] ([`adadelta`],
+//! [`smo`]) → [`splits`] / [`curves`] → [`export`]; [`torch`] imports PyTorch weights.
+
+pub mod adadelta;
+pub mod curves;
+pub mod data;
+pub mod export;
+pub mod features;
+pub mod heads;
+pub mod plot;
+pub mod pretrain;
+pub mod smo;
+pub mod splits;
+pub mod torch;

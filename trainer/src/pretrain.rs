@@ -1,0 +1,300 @@
+//! Pretraining the encoder on "implicit affordances", as the original encoder was trained, with the
+//! simulator's exact targets: a segmentation decoder on each camera's trunk map (the six rendered
+//! classes of each of the four frames, at 1/8 resolution) and a regression head on the instance's
+//! features (lateral offset, relative yaw, gaps and relative speeds of the nearest vehicles in the
+//! own and target lanes, per frame, each scaled to about unit range).
+//!
+//! Checkpoints every epoch (`epoch-NNN/`: model record, optimizer state, `state.toml`), `--resume`
+//! from the newest, a progress bar with loss and rate, a loss-curve PNG, and `encoder.bpk` for the
+//! feature extractor.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{bail, Context, Result};
+use burn::nn::conv::{Conv2d, Conv2dConfig};
+use burn::nn::interpolate::{Interpolate2d, Interpolate2dConfig, InterpolateMode};
+use burn::nn::loss::{CrossEntropyLossConfig, MseLoss, Reduction};
+use burn::nn::{BatchNorm, BatchNormConfig, Linear, LinearConfig, PaddingConfig2d, Relu};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
+use burn::prelude::*;
+use burn::store::{BurnpackStore, ModuleSnapshot};
+use glad::estimator::encoder::{
+    feature_len, im_batch, trunk_map_size, Encoder, CAMERA_COUNT, FEATURE_CAMERA_ORDER, FRAME_COUNT,
+    TRUNK_CHANNELS,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+use rand::seq::SliceRandom;
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::{Deserialize, Serialize};
+
+use crate::data::ImData;
+use crate::plot;
+
+/// Semantic classes the renderer writes.
+pub const SEG_CLASSES: usize = 6;
+/// Subsampling of the segmentation targets relative to the images.
+pub const SEG_STRIDE: usize = 8;
+
+/// Scale that brings each affordance to about unit range, by name.
+fn affordance_scale(name: &str) -> f32 {
+    match name {
+        "lateral_offset_m" => 2.0,
+        "relative_yaw_rad" => 0.5,
+        n if n.ends_with("_gap_m") => 60.0,
+        _ => 10.0,
+    }
+}
+
+/// Per-camera segmentation decoder: 3×3 conv 512→128 + BN + ReLU, ×4 nearest upsampling, 1×1 conv
+/// to 4 frames × 6 classes.
+#[derive(Module, Debug)]
+pub struct SegDecoder {
+    conv: Conv2d,
+    bn: BatchNorm,
+    up: Interpolate2d,
+    classify: Conv2d,
+    relu: Relu,
+}
+
+impl SegDecoder {
+    fn new(device: &Device) -> Self {
+        Self {
+            conv: Conv2dConfig::new([TRUNK_CHANNELS, 128], [3, 3])
+                .with_padding(PaddingConfig2d::Explicit(1, 1, 1, 1))
+                .init(device),
+            bn: BatchNormConfig::new(128).init(device),
+            up: Interpolate2dConfig::new()
+                .with_scale_factor(Some([4.0, 4.0]))
+                .with_mode(InterpolateMode::Nearest)
+                .init(),
+            classify: Conv2dConfig::new([128, FRAME_COUNT * SEG_CLASSES], [1, 1]).init(device),
+            relu: Relu::new(),
+        }
+    }
+
+    /// # Shapes
+    /// `[B·4, 512, h, w]` → `[B·4, 4 frames × 6 classes, 4h, 4w]`
+    fn forward(&self, trunk: Tensor<4>) -> Tensor<4> {
+        let x = self.relu.forward(self.bn.forward(self.conv.forward(trunk)));
+        self.classify.forward(self.up.forward(x))
+    }
+}
+
+/// The encoder with its two pretraining heads.
+#[derive(Module, Debug)]
+pub struct PretrainNet {
+    /// The encoder being trained.
+    pub encoder: Encoder,
+    seg: SegDecoder,
+    aff_hidden: Linear,
+    aff_out: Linear,
+    relu: Relu,
+}
+
+impl PretrainNet {
+    /// A fresh network for `image_size` px images and `affordance_len` values per frame.
+    pub fn new(image_size: usize, affordance_len: usize, device: &Device) -> Self {
+        Self {
+            encoder: Encoder::new(device),
+            seg: SegDecoder::new(device),
+            aff_hidden: LinearConfig::new(feature_len(image_size), 256).init(device),
+            aff_out: LinearConfig::new(256, FRAME_COUNT * affordance_len).init(device),
+            relu: Relu::new(),
+        }
+    }
+
+    /// Segmentation logits and affordance predictions.
+    ///
+    /// # Shapes
+    /// `[B, 4, 12, S, S]` → (`[B·4·4·(S/8)², 6]` logits, camera-major then frame, row-major
+    /// pixels; `[B, 4·K]` affordances)
+    pub fn forward(&self, x: Tensor<5>) -> (Tensor<2>, Tensor<2>) {
+        let [b, c, ch, h, w] = x.dims();
+        let (trunk, reduced) = self.encoder.maps(x.reshape([b * c, ch, h, w]));
+        let seg = self.seg.forward(trunk);
+        let [_, _, sh, sw] = seg.dims();
+        let seg = seg
+            .reshape([b * c, FRAME_COUNT, SEG_CLASSES, sh, sw])
+            .permute([0, 1, 3, 4, 2])
+            .reshape([b * c * FRAME_COUNT * sh * sw, SEG_CLASSES]);
+        let [_, rc, rh, rw] = reduced.dims();
+        let feats = reduced.reshape([b, c * rc * rh * rw]);
+        let aff = self.aff_out.forward(self.relu.forward(self.aff_hidden.forward(feats)));
+        (seg, aff)
+    }
+}
+
+/// Segmentation targets for a batch: per instance, per camera (feature order), per frame, the class
+/// at the centre of every 8×8 cell — the order of [`PretrainNet::forward`]'s logits.
+pub fn seg_targets(segs: &[Vec<u8>], image_size: usize) -> Vec<i64> {
+    let s = image_size;
+    let m = trunk_map_size(s) * 4;
+    let mut out = Vec::with_capacity(segs.len() * CAMERA_COUNT * FRAME_COUNT * m * m);
+    for seg in segs {
+        for &cam in &FEATURE_CAMERA_ORDER {
+            for frame in 0..FRAME_COUNT {
+                let img = &seg[(frame * CAMERA_COUNT + cam) * s * s..][..s * s];
+                for r in 0..m {
+                    for col in 0..m {
+                        let (y, x) = ((r * SEG_STRIDE + SEG_STRIDE / 2).min(s - 1), (col * SEG_STRIDE + SEG_STRIDE / 2).min(s - 1));
+                        out.push(img[y * s + x].min(SEG_CLASSES as u8 - 1) as i64);
+                    }
+                }
+            }
+        }
+    }
+    out
+}
+
+/// Options of a pretraining run.
+#[derive(Debug, Clone, Serialize, Deserialize, PartialEq)]
+pub struct PretrainConfig {
+    /// Epochs.
+    pub epochs: usize,
+    /// Instances per batch (each 4 camera stacks).
+    pub batch: usize,
+    /// Adam learning rate.
+    pub lr: f64,
+    /// Train on the first this many instances only (0 = all).
+    pub max_instances: usize,
+    /// Shuffling and initialisation seed.
+    pub seed: u64,
+}
+
+/// What is kept after each epoch.
+#[derive(Debug, Clone, Serialize, Deserialize, Default)]
+struct PretrainState {
+    config: Option<PretrainConfig>,
+    dataset: String,
+    epochs_done: usize,
+    /// Mean loss per epoch: (total, segmentation, affordance).
+    epoch_loss: Vec<[f64; 3]>,
+    /// Loss of every batch, in order.
+    batch_loss: Vec<f64>,
+}
+
+fn epoch_dir(out: &Path, epoch: usize) -> PathBuf {
+    out.join(format!("epoch-{epoch:03}"))
+}
+
+/// Pretrains on `data`, writing checkpoints, `loss.png`, `loss.csv` and `encoder.bpk` under `out`.
+/// Returns the path of `encoder.bpk`.
+pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -> Result<PathBuf> {
+    let device = glad::estimator::default_device().autodiff();
+    device.seed(cfg.seed);
+    let s = data.image_size();
+    let n = if cfg.max_instances == 0 { data.len() } else { cfg.max_instances.min(data.len()) };
+    if cfg.batch == 0 || cfg.epochs == 0 {
+        bail!("pretrain: --batch and --epochs must be at least 1");
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut model = PretrainNet::new(s, data.affordance_len, &device);
+    let mut optim: ModuleOptimizer = AdamConfig::new().init();
+    let mut state = PretrainState { config: Some(cfg.clone()), dataset: data.file.path().display().to_string(), ..Default::default() };
+    if resume {
+        if let Some(last) = (1..=cfg.epochs).rev().map(|e| epoch_dir(out, e)).find(|d| d.join("state.toml").exists()) {
+            let text = std::fs::read_to_string(last.join("state.toml"))?;
+            state = toml::from_str(&text).with_context(|| format!("{}: bad state.toml", last.display()))?;
+            if state.config.as_ref() != Some(cfg) {
+                bail!("{}: checkpoint was made with other options ({:?}); rerun with those or without --resume", last.display(), state.config);
+            }
+            let mut store = BurnpackStore::from_file(last.join("model.bpk"));
+            model.load_from(&mut store).with_context(|| format!("{}: bad model record", last.display()))?;
+            optim = optim.load(last.join("optim.bin")).map_err(|e| anyhow::anyhow!("{}: bad optimizer state: {e:?}", last.display()))?;
+            eprintln!("resuming after epoch {} from {}", state.epochs_done, last.display());
+        }
+    }
+    let names = data.file.meta().affordance_names.clone();
+    let scales: Vec<f32> = names.iter().map(|n| affordance_scale(n)).collect();
+    let ce = CrossEntropyLossConfig::new().init(&device);
+    let mse = MseLoss::new();
+    let batches_per_epoch = n.div_ceil(cfg.batch);
+    for epoch in state.epochs_done + 1..=cfg.epochs {
+        let mut order: Vec<usize> = (0..n).collect();
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(cfg.seed ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+        let bar = ProgressBar::new(n as u64).with_style(
+            ProgressStyle::with_template("pretrain epoch {prefix} [{bar:30}] {pos}/{len} {msg} {per_sec} eta {eta}")
+                .expect("template")
+                .progress_chars("=> "),
+        );
+        bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
+        let (mut sum, mut sum_seg, mut sum_aff) = (0.0, 0.0, 0.0);
+        let started = Instant::now();
+        for chunk in order.chunks(cfg.batch) {
+            let ims = data.ims(chunk)?;
+            let segs = data.segmentations(chunk)?;
+            let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
+            let x = im_batch(&refs, s, &device);
+            let seg_t = seg_targets(&segs, s);
+            let seg_n = seg_t.len();
+            let seg_target = Tensor::<1, Int>::from_data(TensorData::new(seg_t, [seg_n]), &device);
+            let k = data.affordance_len;
+            let mut aff = Vec::with_capacity(chunk.len() * FRAME_COUNT * k);
+            for &i in chunk {
+                for (j, v) in data.affordances[i * FRAME_COUNT * k..][..FRAME_COUNT * k].iter().enumerate() {
+                    aff.push(v / scales[j % k]);
+                }
+            }
+            let aff_target = Tensor::<2>::from_data(TensorData::new(aff, [chunk.len(), FRAME_COUNT * k]), &device);
+            let (seg_logits, aff_pred) = model.forward(x);
+            let l_seg = ce.forward(seg_logits, seg_target);
+            let l_aff = mse.forward(aff_pred, aff_target, Reduction::Mean);
+            let loss = l_seg.clone() + l_aff.clone();
+            let v = loss.clone().into_scalar::<f32>() as f64;
+            let (vs, va) = (l_seg.into_scalar::<f32>() as f64, l_aff.into_scalar::<f32>() as f64);
+            if !v.is_finite() {
+                bail!("pretrain: the loss diverged (NaN) in epoch {epoch}; lower --lr");
+            }
+            let grads = GradientsParams::from_grads(loss.backward(), &model);
+            model = optim.step(cfg.lr, model, grads);
+            sum += v * chunk.len() as f64;
+            sum_seg += vs * chunk.len() as f64;
+            sum_aff += va * chunk.len() as f64;
+            state.batch_loss.push(v);
+            bar.inc(chunk.len() as u64);
+            bar.set_message(format!("loss {v:.3} (seg {vs:.3}, aff {va:.3})"));
+        }
+        bar.finish_and_clear();
+        let m = [sum / n as f64, sum_seg / n as f64, sum_aff / n as f64];
+        eprintln!(
+            "epoch {epoch}/{}: loss {:.4} (segmentation {:.4}, affordances {:.4}), {:.1} instances/s, {} batches",
+            cfg.epochs, m[0], m[1], m[2], n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
+        );
+        state.epoch_loss.push(m);
+        state.epochs_done = epoch;
+        save_checkpoint(out, epoch, &model, &optim, &state)?;
+        plot::loss_curve(&out.join("loss.png"), &state.batch_loss, batches_per_epoch)?;
+        write_loss_csv(&out.join("loss.csv"), &state)?;
+    }
+    let enc_path = out.join("encoder.bpk");
+    let tmp = out.join("encoder.bpk.tmp");
+    let mut store = BurnpackStore::from_file(&tmp).overwrite(true);
+    model.encoder.valid().save_into(&mut store).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, &enc_path)?;
+    Ok(enc_path)
+}
+
+fn save_checkpoint(out: &Path, epoch: usize, model: &PretrainNet, optim: &ModuleOptimizer, state: &PretrainState) -> Result<()> {
+    let dir = epoch_dir(out, epoch);
+    let tmp = out.join(format!(".epoch-{epoch:03}.tmp"));
+    let _ = std::fs::remove_dir_all(&tmp);
+    std::fs::create_dir_all(&tmp)?;
+    let mut store = BurnpackStore::from_file(tmp.join("model.bpk")).overwrite(true);
+    model.save_into(&mut store).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    optim.save(tmp.join("optim.bin")).map_err(|e| anyhow::anyhow!("{}: {e:?}", tmp.display()))?;
+    std::fs::write(tmp.join("state.toml"), toml::to_string(state)?)?;
+    let _ = std::fs::remove_dir_all(&dir);
+    std::fs::rename(&tmp, &dir)?;
+    Ok(())
+}
+
+fn write_loss_csv(path: &Path, state: &PretrainState) -> Result<()> {
+    let mut text = String::from("epoch,loss,segmentation,affordance\n");
+    for (e, l) in state.epoch_loss.iter().enumerate() {
+        text += &format!("{},{:.6},{:.6},{:.6}\n", e + 1, l[0], l[1], l[2]);
+    }
+    std::fs::write(path, text)?;
+    Ok(())
+}
