@@ -197,12 +197,15 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         if let Some(last) = (1..=cfg.epochs).rev().map(|e| epoch_dir(out, e)).find(|d| d.join("state.toml").exists()) {
             let text = std::fs::read_to_string(last.join("state.toml"))?;
             state = toml::from_str(&text).with_context(|| format!("{}: bad state.toml", last.display()))?;
-            if state.config.as_ref() != Some(cfg) {
+            // The epoch count may grow (train longer); everything else must match.
+            let same = state.config.as_ref().is_some_and(|c| PretrainConfig { epochs: cfg.epochs, ..c.clone() } == *cfg);
+            if !same {
                 bail!("{}: checkpoint was made with other options ({:?}); rerun with those or without --resume", last.display(), state.config);
             }
             let mut store = BurnpackStore::from_file(last.join("model.bpk"));
             model.load_from(&mut store).with_context(|| format!("{}: bad model record", last.display()))?;
             optim = optim.load(last.join("optim.bin")).map_err(|e| anyhow::anyhow!("{}: bad optimizer state: {e:?}", last.display()))?;
+            state.config = Some(cfg.clone());
             eprintln!("resuming after epoch {} from {}", state.epochs_done, last.display());
         }
     }

@@ -36,7 +36,7 @@ fn tiny_dataset(dir: &Path) -> PathBuf {
         map: &map,
         config: &cfg,
         out: &out,
-        shard: Shard::parse("1/1").unwrap(),
+        shard: Shard::WHOLE,
         threads: 2,
         resume: false,
         progress: false,
