@@ -1,16 +1,30 @@
 #!/usr/bin/env bash
-# The main job at its small default size, from a fresh machine: collect the quick IM dataset of the
-# built-in town (240 labelled instances, 4 frames × 4 cameras at 96 px), print its statistics, and
-# draw the map, one trial from above and one instance's montage under out/. The trainer and the
-# planner will join this pipeline as their issues land.
+# The main job at its small default size, from a fresh machine, end to end:
+#   collect   the quick IM dataset of the built-in town (240 instances, 4 frames × 4 cameras, 96 px)
+#   pretrain  the ResNet-18 encoder on the simulator's segmentation and affordances (2 epochs)
+#   features  every IM → its feature vector (2,048 at 96 px; 32,768 at 288 px)
+#   curves    SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, same-road and cross-road (F1 PNG + CSV)
+#   export    both estimators as bundles, scored on their test split and on the whole dataset
+#   plan      the paper's service request, and the abstract simulation with our estimators' μ
+# Outputs: datasets/quick.h5, checkpoints/quick/{pretrain,features.h5,curves,bundles}, out/*.png.
+# The quick size is about plumbing: 240 instances are far too few for good estimators (see README).
 set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
-cargo build --release -p glad -p collector
-mkdir -p out datasets
+cargo build -p glad -p collector -p trainer   # the dev profile: shared with the tests, dependencies fully optimised
+B=./target/debug
+Q=checkpoints/quick
+mkdir -p out datasets "$Q"
 rm -f datasets/quick.h5
-./target/release/glad-collect --preset quick --out datasets/quick.h5 --resume
-./target/release/glad-collect inspect datasets/quick.h5 --index 0 --png out/instance-0.png
-./target/release/glad map --png out/map.png
-./target/release/glad trial --seed 10 --png out/trial.png
-echo "dataset: datasets/quick.h5 · pictures: out/map.png out/trial.png out/instance-0.png"
+$B/glad-collect --preset quick --out datasets/quick.h5 --resume
+$B/glad-collect inspect datasets/quick.h5 --index 0 --png out/instance-0.png
+$B/glad-train pretrain --data datasets/quick.h5 --out "$Q/pretrain" --epochs 2 --resume
+$B/glad-train features --data datasets/quick.h5 --encoder "$Q/pretrain/encoder.bpk" --out "$Q/features.h5"
+$B/glad-train curves --features "$Q/features.h5" --out "$Q/curves" --epochs 20
+$B/glad-train export --features "$Q/features.h5" --encoder "$Q/pretrain/encoder.bpk" --out "$Q/bundles" --epochs 20
+$B/glad-train eval --estimator "$Q/bundles/se-ann" --data datasets/quick.h5
+$B/glad map --png out/map.png
+$B/glad trial --seed 10 --png out/trial.png
+$B/glad plan --png out/plan.png
+$B/glad sim abstract --trials 640 --estimator "$Q/bundles" --png out/abstract.png
+echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/abstract.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"

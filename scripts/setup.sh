@@ -24,3 +24,8 @@ if [ ! -x .venv/bin/jupyter ] || ! .venv/bin/python -c "import h5py, matplotlib,
   .venv/bin/python -m pip install --quiet --upgrade pip
   .venv/bin/python -m pip install --quiet h5py matplotlib nbconvert nbformat ipykernel
 fi
+# PyTorch and torchvision (CPU use of PyPI's wheels, ~3 GB with their CUDA libraries): only for the
+# PyTorch-import test and the benchmarks against PyTorch — `scripts/setup.sh --torch`.
+if [ "${1:-}" = "--torch" ] && ! .venv/bin/python -c "import torch, torchvision, sklearn" 2>/dev/null; then
+  .venv/bin/python -m pip install --quiet torch torchvision scikit-learn
+fi

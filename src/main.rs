@@ -141,6 +141,10 @@ enum SimKind {
         /// How μ is drawn within a confusion cell (the authors' histograms are not public).
         #[arg(long, value_enum, default_value = "uniform")]
         risk_draw: glad::planner::safety::RiskDraw,
+        /// Exported estimators (`glad-train export --out DIR`: DIR/se-ann and DIR/se-svm, or one
+        /// bundle): their test confusion matrices and μ histograms replace the authors' counts.
+        #[arg(long)]
+        estimator: Option<PathBuf>,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -148,6 +152,38 @@ enum SimKind {
         #[arg(long)]
         png: Option<PathBuf>,
     },
+}
+
+/// SE-ANN and SE-SVM perceptions from exported bundles: `dir` is one bundle or holds `se-ann/`
+/// and `se-svm/`; a missing head keeps the authors' counts for that slot.
+#[cfg(feature = "planner")]
+fn estimator_perceptions(
+    dir: &Path,
+) -> Result<(
+    glad::planner::safety::ConfusionModel,
+    glad::planner::safety::ConfusionModel,
+)> {
+    use glad::estimator::manifest::{EstimatorKind, EstimatorManifest, MANIFEST_FILE};
+    use glad::planner::safety::ConfusionModel;
+    let mut ann = ConfusionModel::authors_ann();
+    let mut svm = ConfusionModel::authors_svm();
+    let dirs: Vec<PathBuf> = if dir.join(MANIFEST_FILE).exists() {
+        vec![dir.to_owned()]
+    } else {
+        ["se-ann", "se-svm"].iter().map(|h| dir.join(h)).filter(|d| d.join(MANIFEST_FILE).exists()).collect()
+    };
+    if dirs.is_empty() {
+        anyhow::bail!("{}: no estimator bundle here ({MANIFEST_FILE}, or se-ann/ and se-svm/ with one each)", dir.display());
+    }
+    for d in dirs {
+        let m = EstimatorManifest::load(&d)?;
+        let name = format!("{} ({})", m.kind.as_str().to_uppercase(), d.display());
+        match m.kind {
+            EstimatorKind::SeAnn => ann = ConfusionModel::from_manifest(&name, &m),
+            EstimatorKind::SeSvm => svm = ConfusionModel::from_manifest(&name, &m),
+        }
+    }
+    Ok((ann, svm))
 }
 
 fn load_config(path: Option<&Path>) -> Result<TrialConfig> {
@@ -376,6 +412,7 @@ fn run(cli: Cli) -> Result<()> {
                     seed,
                     tmpud_trials,
                     risk_draw,
+                    estimator,
                     json,
                     png,
                 },
@@ -391,11 +428,11 @@ fn run(cli: Cli) -> Result<()> {
                 m
             };
             let tmpud = with(tmpud_confusion(&map, tmpud_trials, seed, 5.0)?);
-            let perceptions = glad::sim::run::Perceptions {
-                ann: with(ConfusionModel::authors_ann()),
-                svm: with(ConfusionModel::authors_svm()),
-                tmpud,
+            let (ann, svm) = match &estimator {
+                None => (with(ConfusionModel::authors_ann()), with(ConfusionModel::authors_svm())),
+                Some(dir) => estimator_perceptions(dir)?,
             };
+            let perceptions = glad::sim::run::Perceptions { ann, svm, tmpud };
             let start = Instant::now();
             let results = glad::sim::run::run_abstract(
                 &planner,

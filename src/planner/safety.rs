@@ -51,9 +51,27 @@ pub struct ConfusionModel {
     pub fp: u64,
     /// Unsafe merges called safe.
     pub fn_: u64,
+    /// The estimator's P(unsafe) histograms per cell, from its bundle: when present, μ is drawn from
+    /// them (clamped as DESIGN.md §2: risk ≥ 0.7 for an unsafe verdict, ≤ 0.3 for a safe one) and
+    /// `risk_draw` is not used.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub histograms: Option<crate::estimator::manifest::RiskHistograms>,
 }
 
 impl ConfusionModel {
+    /// The confusion matrix and μ histograms of an exported estimator bundle.
+    pub fn from_manifest(name: &str, m: &crate::estimator::manifest::EstimatorManifest) -> Self {
+        Self {
+            name: name.into(),
+            risk_draw: RiskDraw::Uniform,
+            tp: m.confusion.tp,
+            tn: m.confusion.tn,
+            fp: m.confusion.fp,
+            fn_: m.confusion.fn_,
+            histograms: Some(m.histograms.clone()),
+        }
+    }
+
     /// The authors' SE-ANN test counts (DESIGN.md §2).
     pub fn authors_ann() -> Self {
         Self {
@@ -63,6 +81,7 @@ impl ConfusionModel {
             tn: 1564,
             fp: 252,
             fn_: 257,
+            histograms: None,
         }
     }
 
@@ -75,6 +94,7 @@ impl ConfusionModel {
             tn: 1469,
             fp: 318,
             fn_: 352,
+            histograms: None,
         }
     }
 
@@ -90,13 +110,21 @@ impl MergePerception for ConfusionModel {
     }
 
     /// The verdict follows the confusion matrix (TP/FN when jammed, TN/FP when not); the risk 1 − μ
-    /// is drawn per [`RiskDraw`] (the authors' μ histograms are not public).
+    /// is drawn from the estimator's histogram of that cell when known, else per [`RiskDraw`] (the
+    /// authors' μ histograms are not public).
     fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64) {
         let unsafe_verdict = if jammed {
             rng.random_range(0..(self.tp + self.fn_).max(1)) < self.tp
         } else {
             rng.random_range(0..(self.tn + self.fp).max(1)) < self.fp
         };
+        if let Some(h) = &self.histograms {
+            let (u, v) = (rng.random::<f64>(), rng.random::<f64>());
+            if let Some(r) = h.draw(jammed, unsafe_verdict, u, v) {
+                let risk = if unsafe_verdict { r.max(0.7) } else { r.min(0.3) };
+                return (unsafe_verdict, 1.0 - risk);
+            }
+        }
         let risk = match (self.risk_draw, unsafe_verdict) {
             (RiskDraw::Uniform, true) => rng.random_range(0.7..=1.0),
             (RiskDraw::Uniform, false) => rng.random_range(0.0..=0.3),

@@ -251,6 +251,7 @@ pub fn tmpud_confusion(
     Ok(crate::planner::safety::ConfusionModel {
         name: format!("TMPUD target-lane gap < {gap_m} m ({trials} trials)"),
         risk_draw: Default::default(),
+        histograms: None,
         tp,
         tn,
         fp,

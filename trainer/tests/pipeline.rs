@@ -59,7 +59,7 @@ fn pretrain_features_curves_export_eval() {
     let d = dir.path();
     let data = tiny_dataset(d);
     let data_s = data.to_str().unwrap();
-    let pre = d.join("pre");
+    let pre = d.join("pretrain");
     let pre_s = pre.to_str().unwrap();
 
     // Pretraining: two epochs, then one more on --resume.
@@ -128,6 +128,19 @@ fn pretrain_features_curves_export_eval() {
         let h: u64 = [&m.histograms.tp, &m.histograms.tn, &m.histograms.fp, &m.histograms.fn_].iter().flat_map(|c| c.iter()).sum();
         assert_eq!(h as usize, m.provenance.test_len);
     }
+
+    // The training notebook reads the run's curves, bundles and loss.
+    let nb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../notebooks/02_training.ipynb");
+    let executed = d.join("executed.ipynb");
+    let o = Command::new(python().with_file_name("jupyter"))
+        .args(["nbconvert", "--to", "notebook", "--execute", "--ExecutePreprocessor.timeout=300", "--output"])
+        .arg(&executed)
+        .arg(&nb)
+        .env("GLAD_RUN", d)
+        .output()
+        .expect("jupyter (run scripts/setup.sh)");
+    assert!(o.status.success(), "notebook failed:\n{}", String::from_utf8_lossy(&o.stderr));
+    assert!(std::fs::read_to_string(&executed).unwrap().matches("image/png").count() >= 3, "the notebook drew too few figures");
 
     // A bundle whose encoder is not the one its head was trained on.
     let swapped = d.join("swapped");
