@@ -26,5 +26,5 @@ $B/glad-train eval --estimator "$Q/bundles/se-ann" --data datasets/quick.h5
 $B/glad map --png out/map.png
 $B/glad trial --seed 10 --png out/trial.png
 $B/glad plan --png out/plan.png
-$B/glad sim abstract --trials 640 --estimator "$Q/bundles" --png out/abstract.png
+$B/glad sim abstract --trials 200 --estimator "$Q/bundles" --png out/abstract.png
 echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/abstract.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"

@@ -484,6 +484,18 @@ fn run(cli: Cli) -> Result<()> {
                         ac.map_or(String::new(), |c| format!("({c:.3})"))
                     );
                 }
+                let capped: Vec<String> = results
+                    .iter()
+                    .filter(|r| r.replan_capped_rate > 0.0)
+                    .map(|r| format!("{} λ={} {:.1} %", r.method, r.lambda, 100.0 * r.replan_capped_rate))
+                    .collect();
+                if !capped.is_empty() {
+                    println!(
+                        "trials that hit {} replans and drove on without estimates: {}",
+                        glad::sim::abstract_sim::MAX_REPLANS_PER_TRIAL,
+                        capped.join(", ")
+                    );
+                }
             }
             if let Some(png) = png {
                 use glad::picture::bars::{draw_bars, BarGroup};

@@ -202,3 +202,18 @@ pub fn save_bundle(
     manifest.save(dir).map_err(|e| invalid(dir, e.to_string()))?;
     Ok(())
 }
+
+/// The planner's view of a bundle: μ = 1 − P(unsafe) of one IM.
+#[cfg(feature = "planner")]
+impl crate::planner::safety::SafetyEstimator for EstimatorBundle {
+    fn name(&self) -> &str {
+        self.manifest.kind.as_str()
+    }
+
+    /// # Panics
+    /// When `size` is not the bundle's image size (the caller renders at the bundle's size).
+    fn estimate(&self, im: &[u8], size: u32) -> f64 {
+        assert_eq!(size, self.manifest.image_size, "IM of {size} px for an estimator of {} px", self.manifest.image_size);
+        1.0 - self.unsafe_probability(&[im])[0] as f64
+    }
+}

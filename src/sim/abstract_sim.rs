@@ -49,7 +49,15 @@ pub struct TrialResult {
     pub merges: u32,
     /// Times the plan changed after an estimate.
     pub replans: u32,
+    /// Whether the trial hit [`MAX_REPLANS_PER_TRIAL`] and drove the rest of its plan without
+    /// further estimates.
+    pub replan_capped: bool,
 }
+
+/// Replans a trial may make before it stops estimating and drives its plan as it stands. Without a
+/// bound a method that re-estimates every merge it meets (and assumes unseen merges safe) can wander
+/// for ever when every route to the goal merges and each estimate calls the merge risky.
+pub const MAX_REPLANS_PER_TRIAL: u32 = 1000;
 
 impl TrialResult {
     /// The utility under `w`.
@@ -82,6 +90,7 @@ pub fn run_trial(
         collision: false,
         merges: 0,
         replans: 0,
+        replan_capped: false,
     };
     let mut visits: std::collections::HashMap<(LaneIdx, LaneIdx), u32> =
         std::collections::HashMap::new();
@@ -96,7 +105,10 @@ pub fn run_trial(
                 let visit = visits.entry((step.from, step.to)).or_insert(0);
                 *visit += 1;
                 let jam = jammed(seed, step.from, step.to, *visit, lambda);
-                if let (true, Some(p)) = (method.uses_safety(), perception) {
+                if r.replans >= MAX_REPLANS_PER_TRIAL {
+                    r.replan_capped = true;
+                }
+                if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception) {
                     let (_, mu) = p.perceive(jam, &mut rng);
                     let replanned =
                         planner.replan_at_merge(step.from, step.to, goal, mu, objective)?;
@@ -166,6 +178,8 @@ pub struct MethodResult {
     pub merges_mean: f64,
     /// Mean replans.
     pub replans_mean: f64,
+    /// Share of trials that hit [`MAX_REPLANS_PER_TRIAL`].
+    pub replan_capped_rate: f64,
 }
 
 /// Summarises trial results.
@@ -204,6 +218,7 @@ pub fn summarise(
         collision_rate: results.iter().filter(|r| r.collision).count() as f64 / n,
         merges_mean: results.iter().map(|r| r.merges as f64).sum::<f64>() / n,
         replans_mean: results.iter().map(|r| r.replans as f64).sum::<f64>() / n,
+        replan_capped_rate: results.iter().filter(|r| r.replan_capped).count() as f64 / n,
     }
 }
 

@@ -124,6 +124,18 @@ fn pretrain_features_curves_export_eval() {
             assert!(v[k].as_f64().unwrap() >= 0.0, "{k}");
         }
         assert_eq!(v["instances"].as_u64(), Some(48));
+        // The core library loads the bundle as the planner's SafetyEstimator: μ = 1 − P(unsafe).
+        {
+            use glad::planner::safety::SafetyEstimator;
+            let device = glad::estimator::default_device();
+            let est = glad::estimator::bundle::EstimatorBundle::load(&b, &device).unwrap();
+            let file = glad::dataset::DatasetFile::open(&data).unwrap();
+            let im = file.read_im(0).unwrap();
+            let mu = est.estimate(&im, 64);
+            let p = est.unsafe_probability(&[&im])[0] as f64;
+            assert!((0.0..=1.0).contains(&mu) && (mu - (1.0 - p)).abs() < 1e-9, "{mu} {p}");
+            assert_eq!(est.name(), head);
+        }
         let m = glad::estimator::manifest::EstimatorManifest::load(&b).unwrap();
         let h: u64 = [&m.histograms.tp, &m.histograms.tn, &m.histograms.fp, &m.histograms.fn_].iter().flat_map(|c| c.iter()).sum();
         assert_eq!(h as usize, m.provenance.test_len);
