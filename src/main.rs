@@ -170,10 +170,17 @@ fn estimator_perceptions(
     let dirs: Vec<PathBuf> = if dir.join(MANIFEST_FILE).exists() {
         vec![dir.to_owned()]
     } else {
-        ["se-ann", "se-svm"].iter().map(|h| dir.join(h)).filter(|d| d.join(MANIFEST_FILE).exists()).collect()
+        ["se-ann", "se-svm"]
+            .iter()
+            .map(|h| dir.join(h))
+            .filter(|d| d.join(MANIFEST_FILE).exists())
+            .collect()
     };
     if dirs.is_empty() {
-        anyhow::bail!("{}: no estimator bundle here ({MANIFEST_FILE}, or se-ann/ and se-svm/ with one each)", dir.display());
+        anyhow::bail!(
+            "{}: no estimator bundle here ({MANIFEST_FILE}, or se-ann/ and se-svm/ with one each)",
+            dir.display()
+        );
     }
     for d in dirs {
         let m = EstimatorManifest::load(&d)?;
@@ -338,15 +345,15 @@ fn run(cli: Cli) -> Result<()> {
             let start = Instant::now();
             let plan = planner.plan(&resolved, method, &Default::default())?;
             let seconds = start.elapsed().as_secs_f64();
+            let names: Vec<&str> = plan
+                .service
+                .order
+                .iter()
+                .map(|&t| req.tasks[t].name.as_str())
+                .collect();
             if json {
                 println!("{}", serde_json::to_string_pretty(&plan)?);
             } else {
-                let names: Vec<&str> = plan
-                    .service
-                    .order
-                    .iter()
-                    .map(|&t| req.tasks[t].name.as_str())
-                    .collect();
                 println!(
                     "{} on {}: {} service plans considered in {:.3} s",
                     method.label(),
@@ -381,12 +388,6 @@ fn run(cli: Cli) -> Result<()> {
                 }
             }
             if let Some(png) = png {
-                let names: Vec<&str> = plan
-                    .service
-                    .order
-                    .iter()
-                    .map(|&t| req.tasks[t].name.as_str())
-                    .collect();
                 let caption = format!(
                     "{} on {}: {} → {} → {}\n{:.0} m, {} turns, {} preference(s) violated; colours: legs, rings: merges",
                     method.label(),
@@ -429,7 +430,10 @@ fn run(cli: Cli) -> Result<()> {
             };
             let tmpud = with(tmpud_confusion(&map, tmpud_trials, seed, 5.0)?);
             let (ann, svm) = match &estimator {
-                None => (with(ConfusionModel::authors_ann()), with(ConfusionModel::authors_svm())),
+                None => (
+                    with(ConfusionModel::authors_ann()),
+                    with(ConfusionModel::authors_svm()),
+                ),
                 Some(dir) => estimator_perceptions(dir)?,
             };
             let perceptions = glad::sim::run::Perceptions { ann, svm, tmpud };
@@ -487,7 +491,14 @@ fn run(cli: Cli) -> Result<()> {
                 let capped: Vec<String> = results
                     .iter()
                     .filter(|r| r.replan_capped_rate > 0.0)
-                    .map(|r| format!("{} λ={} {:.1} %", r.method, r.lambda, 100.0 * r.replan_capped_rate))
+                    .map(|r| {
+                        format!(
+                            "{} λ={} {:.1} %",
+                            r.method,
+                            r.lambda,
+                            100.0 * r.replan_capped_rate
+                        )
+                    })
                     .collect();
                 if !capped.is_empty() {
                     println!(

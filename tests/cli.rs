@@ -209,7 +209,8 @@ fn write_manifest(dir: &Path, kind: &str) {
     let extra = if kind == "se-ann" {
         "hidden_units = 1024\n".to_string()
     } else {
-        "[svm]\ngamma = 0.0005\nrho = 0.1\nplatt_a = -2.0\nplatt_b = 0.0\nsupport_len = 10\n".to_string()
+        "[svm]\ngamma = 0.0005\nrho = 0.1\nplatt_a = -2.0\nplatt_b = 0.0\nsupport_len = 10\n"
+            .to_string()
     };
     let text = format!(
         "schema = 1\nkind = \"{kind}\"\nimage_size = 96\nfeature_len = 2048\ninput_layout = \"IM\"\n\
@@ -228,20 +229,60 @@ fn sim_abstract_reads_exported_estimators() {
     write_manifest(&dir.path().join("se-ann"), "se-ann");
     write_manifest(&dir.path().join("se-svm"), "se-svm");
     let d = dir.path().to_str().unwrap();
-    let v = json(&glad(&["sim", "abstract", "--trials", "40", "--tmpud-trials", "20", "--estimator", d, "--json"]));
+    let v = json(&glad(&[
+        "sim",
+        "abstract",
+        "--trials",
+        "40",
+        "--tmpud-trials",
+        "20",
+        "--estimator",
+        d,
+        "--json",
+    ]));
     let glad_p = &v["perception"]["glad"];
     assert_eq!(glad_p["tp"], 90);
     assert_eq!(glad_p["histograms"]["bins"], 4);
     assert!(glad_p["name"].as_str().unwrap().starts_with("SE-ANN"));
-    assert!(v["perception"]["glad_svm"]["name"].as_str().unwrap().starts_with("SE-SVM"));
+    assert!(v["perception"]["glad_svm"]["name"]
+        .as_str()
+        .unwrap()
+        .starts_with("SE-SVM"));
     assert_eq!(v["results"].as_array().unwrap().len(), 10);
     // The same seed gives the same results.
-    let again = json(&glad(&["sim", "abstract", "--trials", "40", "--tmpud-trials", "20", "--estimator", d, "--json"]));
+    let again = json(&glad(&[
+        "sim",
+        "abstract",
+        "--trials",
+        "40",
+        "--tmpud-trials",
+        "20",
+        "--estimator",
+        d,
+        "--json",
+    ]));
     assert_eq!(v["results"], again["results"]);
 
     // No bundle there, or a broken manifest: the path is named.
     let empty = tempfile::tempdir().unwrap();
-    expect_error(&["sim", "abstract", "--trials", "4", "--estimator", empty.path().to_str().unwrap()], &["no estimator bundle"]);
-    std::fs::write(dir.path().join("se-ann/estimator.toml"), "schema = 1\nkind = \"se-ann\"\n").unwrap();
-    expect_error(&["sim", "abstract", "--trials", "4", "--estimator", d], &["estimator.toml", "not an estimator manifest"]);
+    expect_error(
+        &[
+            "sim",
+            "abstract",
+            "--trials",
+            "4",
+            "--estimator",
+            empty.path().to_str().unwrap(),
+        ],
+        &["no estimator bundle"],
+    );
+    std::fs::write(
+        dir.path().join("se-ann/estimator.toml"),
+        "schema = 1\nkind = \"se-ann\"\n",
+    )
+    .unwrap();
+    expect_error(
+        &["sim", "abstract", "--trials", "4", "--estimator", d],
+        &["estimator.toml", "not an estimator manifest"],
+    );
 }

@@ -43,7 +43,9 @@ impl SeAnn {
     /// # Shapes
     /// `[B, F]` → `[B, 2]`
     pub fn forward(&self, features: Tensor<2>) -> Tensor<2> {
-        let h = self.dropout.forward(self.relu.forward(self.fc1.forward(features)));
+        let h = self
+            .dropout
+            .forward(self.relu.forward(self.fc1.forward(features)));
         log_softmax(self.fc2.forward(h), 1)
     }
 

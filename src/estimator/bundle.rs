@@ -54,7 +54,9 @@ fn invalid(path: &Path, reason: impl Into<String>) -> BundleError {
 /// mis-shaped tensor.
 pub fn load_encoder(path: &Path, device: &Device) -> Result<Encoder, BundleError> {
     if !path.exists() {
-        return Err(BundleError::Missing { path: path.to_owned() });
+        return Err(BundleError::Missing {
+            path: path.to_owned(),
+        });
     }
     let mut encoder = Encoder::new(device);
     let mut store = BurnpackStore::from_file(path).allow_partial(false);
@@ -105,11 +107,15 @@ impl EstimatorBundle {
     /// that every record is complete.
     pub fn load(dir: &Path, device: &Device) -> Result<Self, BundleError> {
         if !dir.is_dir() {
-            return Err(BundleError::Missing { path: dir.to_owned() });
+            return Err(BundleError::Missing {
+                path: dir.to_owned(),
+            });
         }
         let manifest = EstimatorManifest::load(dir)?;
         let enc_path = dir.join(ENCODER_FILE);
-        let sha = file_sha256(&enc_path).map_err(|_| BundleError::Missing { path: enc_path.clone() })?;
+        let sha = file_sha256(&enc_path).map_err(|_| BundleError::Missing {
+            path: enc_path.clone(),
+        })?;
         if sha != manifest.encoder_sha256 {
             return Err(invalid(
                 &enc_path,
@@ -123,7 +129,10 @@ impl EstimatorBundle {
         if manifest.feature_len != expected {
             return Err(invalid(
                 &dir.join(super::manifest::MANIFEST_FILE),
-                format!("feature_len {} does not match {} px images ({expected})", manifest.feature_len, manifest.image_size),
+                format!(
+                    "feature_len {} does not match {} px images ({expected})",
+                    manifest.feature_len, manifest.image_size
+                ),
             ));
         }
         let encoder = load_encoder(&enc_path, device)?.valid();
@@ -135,15 +144,26 @@ impl EstimatorBundle {
         let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
             let r = r.map_err(|e| invalid(&head_path, format!("not a head record: {e}")))?;
             if !r.errors.is_empty() || !r.missing.is_empty() {
-                return Err(invalid(&head_path, format!(
-                    "not a {} record for {} features: {} tensors missing, {} mis-shaped",
-                    manifest.kind.as_str(), manifest.feature_len, r.missing.len(), r.errors.len())));
+                return Err(invalid(
+                    &head_path,
+                    format!(
+                        "not a {} record for {} features: {} tensors missing, {} mis-shaped",
+                        manifest.kind.as_str(),
+                        manifest.feature_len,
+                        r.missing.len(),
+                        r.errors.len()
+                    ),
+                ));
             }
             Ok(())
         };
         let head = match manifest.kind {
             EstimatorKind::SeAnn => {
-                let mut m = SeAnn::new(manifest.feature_len, manifest.hidden_units.unwrap_or(1024), device);
+                let mut m = SeAnn::new(
+                    manifest.feature_len,
+                    manifest.hidden_units.unwrap_or(1024),
+                    device,
+                );
                 check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
                 Head::Ann(m.valid())
             }
@@ -153,11 +173,22 @@ impl EstimatorBundle {
                 check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
                 Head::Svm(
                     m.valid(),
-                    SvmScalars { gamma: s.gamma, rho: s.rho, platt_a: s.platt_a, platt_b: s.platt_b },
+                    SvmScalars {
+                        gamma: s.gamma,
+                        rho: s.rho,
+                        platt_a: s.platt_a,
+                        platt_b: s.platt_b,
+                    },
                 )
             }
         };
-        Ok(Self { dir: dir.to_owned(), manifest, encoder, head, device: device.clone() })
+        Ok(Self {
+            dir: dir.to_owned(),
+            manifest,
+            encoder,
+            head,
+            device: device.clone(),
+        })
     }
 
     /// P(unsafe) of IMs, each `[4 frames][4 cameras][S][S][3]` bytes at the bundle's image size.
@@ -179,8 +210,11 @@ pub fn save_bundle(
     let _ = std::fs::remove_file(dir.join(super::manifest::MANIFEST_FILE));
     let enc_path = dir.join(ENCODER_FILE);
     let mut store = BurnpackStore::from_file(&enc_path).overwrite(true);
-    encoder.save_into(&mut store).map_err(|e| invalid(&enc_path, e.to_string()))?;
-    manifest.encoder_sha256 = file_sha256(&enc_path).map_err(|e| invalid(&enc_path, e.to_string()))?;
+    encoder
+        .save_into(&mut store)
+        .map_err(|e| invalid(&enc_path, e.to_string()))?;
+    manifest.encoder_sha256 =
+        file_sha256(&enc_path).map_err(|e| invalid(&enc_path, e.to_string()))?;
     let head_path = dir.join(HEAD_FILE);
     let mut store = BurnpackStore::from_file(&head_path).overwrite(true);
     let st_path = dir.join(SAFETENSORS_FILE);
@@ -197,9 +231,16 @@ pub fn save_bundle(
         Head::Ann(m) => (Some(m.clone()), None),
         Head::Svm(m, _) => (None, Some(m.clone())),
     };
-    let all = BundleWeights { encoder: encoder.clone(), ann, svm };
-    all.save_into(&mut st).map_err(|e| invalid(&st_path, e.to_string()))?;
-    manifest.save(dir).map_err(|e| invalid(dir, e.to_string()))?;
+    let all = BundleWeights {
+        encoder: encoder.clone(),
+        ann,
+        svm,
+    };
+    all.save_into(&mut st)
+        .map_err(|e| invalid(&st_path, e.to_string()))?;
+    manifest
+        .save(dir)
+        .map_err(|e| invalid(dir, e.to_string()))?;
     Ok(())
 }
 
@@ -213,7 +254,11 @@ impl crate::planner::safety::SafetyEstimator for EstimatorBundle {
     /// # Panics
     /// When `size` is not the bundle's image size (the caller renders at the bundle's size).
     fn estimate(&self, im: &[u8], size: u32) -> f64 {
-        assert_eq!(size, self.manifest.image_size, "IM of {size} px for an estimator of {} px", self.manifest.image_size);
+        assert_eq!(
+            size, self.manifest.image_size,
+            "IM of {size} px for an estimator of {} px",
+            self.manifest.image_size
+        );
         1.0 - self.unsafe_probability(&[im])[0] as f64
     }
 }

@@ -132,7 +132,12 @@ pub struct ResNet18Trunk {
 impl ResNet18Trunk {
     /// A randomly initialised trunk (Kaiming-uniform convolutions, unit BatchNorms).
     pub fn new(device: &Device) -> Self {
-        let stage = |i, o, s| vec![BasicBlock::new(i, o, s, device), BasicBlock::new(o, o, 1, device)];
+        let stage = |i, o, s| {
+            vec![
+                BasicBlock::new(i, o, s, device),
+                BasicBlock::new(o, o, 1, device),
+            ]
+        };
         Self {
             conv1: Conv2dConfig::new([INPUT_CHANNELS, 64], [7, 7])
                 .with_stride([2, 2])
@@ -223,7 +228,11 @@ pub fn im_batch(ims: &[&[u8]], image_size: usize, device: &Device) -> Tensor<5> 
     let plane = s * s;
     let mut out = vec![0.0f32; ims.len() * CAMERA_COUNT * INPUT_CHANNELS * plane];
     for (n, im) in ims.iter().enumerate() {
-        assert_eq!(im.len(), FRAME_COUNT * CAMERA_COUNT * plane * 3, "IM of the wrong size");
+        assert_eq!(
+            im.len(),
+            FRAME_COUNT * CAMERA_COUNT * plane * 3,
+            "IM of the wrong size"
+        );
         for (slot, &cam) in FEATURE_CAMERA_ORDER.iter().enumerate() {
             for frame in 0..FRAME_COUNT {
                 let src = &im[(frame * CAMERA_COUNT + cam) * plane * 3..][..plane * 3];

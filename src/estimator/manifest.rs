@@ -69,7 +69,12 @@ impl Confusion {
 
     /// Scores of the unsafe class.
     pub fn metrics(&self) -> Metrics {
-        let (tp, tn, fp, fn_) = (self.tp as f64, self.tn as f64, self.fp as f64, self.fn_ as f64);
+        let (tp, tn, fp, fn_) = (
+            self.tp as f64,
+            self.tn as f64,
+            self.fp as f64,
+            self.fn_ as f64,
+        );
         let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
         Metrics {
             f1: ratio(2.0 * tp, 2.0 * tp + fp + fn_),
@@ -251,28 +256,46 @@ impl EstimatorManifest {
     /// Reads and checks `DIR/estimator.toml`.
     pub fn load(dir: &Path) -> Result<Self, BundleError> {
         let path = dir.join(MANIFEST_FILE);
-        let text = std::fs::read_to_string(&path).map_err(|_| BundleError::Missing { path: path.clone() })?;
+        let text = std::fs::read_to_string(&path)
+            .map_err(|_| BundleError::Missing { path: path.clone() })?;
         let m: Self = toml::from_str(&text).map_err(|e| BundleError::Invalid {
             path: path.clone(),
             reason: format!("not an estimator manifest: {}", e.message()),
         })?;
-        let bad = |reason: String| BundleError::Invalid { path: path.clone(), reason };
+        let bad = |reason: String| BundleError::Invalid {
+            path: path.clone(),
+            reason,
+        };
         if m.schema != BUNDLE_SCHEMA {
-            return Err(bad(format!("bundle schema {} (this build reads {BUNDLE_SCHEMA})", m.schema)));
+            return Err(bad(format!(
+                "bundle schema {} (this build reads {BUNDLE_SCHEMA})",
+                m.schema
+            )));
         }
         if m.histograms.bins == 0
-            || [&m.histograms.tp, &m.histograms.tn, &m.histograms.fp, &m.histograms.fn_]
-                .iter()
-                .any(|c| c.len() != m.histograms.bins)
+            || [
+                &m.histograms.tp,
+                &m.histograms.tn,
+                &m.histograms.fp,
+                &m.histograms.fn_,
+            ]
+            .iter()
+            .any(|c| c.len() != m.histograms.bins)
         {
             return Err(bad("histograms do not have `bins` counts per cell".into()));
         }
         match (m.kind, m.hidden_units, m.svm) {
             (EstimatorKind::SeAnn, Some(_), None) | (EstimatorKind::SeSvm, None, Some(_)) => {}
-            _ => return Err(bad(format!("a {} bundle needs {}", m.kind.as_str(), match m.kind {
-                EstimatorKind::SeAnn => "`hidden_units` and no `[svm]`",
-                EstimatorKind::SeSvm => "an `[svm]` table and no `hidden_units`",
-            }))),
+            _ => {
+                return Err(bad(format!(
+                    "a {} bundle needs {}",
+                    m.kind.as_str(),
+                    match m.kind {
+                        EstimatorKind::SeAnn => "`hidden_units` and no `[svm]`",
+                        EstimatorKind::SeSvm => "an `[svm]` table and no `hidden_units`",
+                    }
+                )))
+            }
         }
         Ok(m)
     }

@@ -26,6 +26,7 @@ pub struct SvmScalars {
     pub gamma: f64,
     /// Bias: decision = Σ coef_i K(x, s_i) − rho.
     pub rho: f64,
+
     /// Platt's sigmoid P(unsafe) = 1 / (1 + exp(a·decision + b)).
     pub platt_a: f64,
     /// See `platt_a`.
@@ -66,13 +67,7 @@ impl SvmModel {
     /// # Shapes
     /// `[B, F]` → `B` values
     pub fn decision(&self, x: Tensor<2>, s: &SvmScalars) -> Vec<f64> {
-        let z = self.scale(x);
-        let sv = self.support.val();
-        let zz = z.clone().powi_scalar(2).sum_dim(1); // [B, 1]
-        let ss = sv.clone().powi_scalar(2).sum_dim(1).transpose(); // [1, S]
-        let cross = z.matmul(sv.transpose()); // [B, S]
-        let d2 = (zz + ss - cross * 2.0).clamp_min(0.0);
-        let k = (d2 * (-s.gamma)).exp();
+        let k = rbf_kernel(self.scale(x), self.support.val(), s.gamma);
         let dec = k.matmul(self.coef.val().unsqueeze_dim::<2>(1)); // [B, 1]
         dec.into_data()
             .try_to_vec::<f32>()
@@ -89,6 +84,18 @@ impl SvmModel {
             .map(|d| platt_probability(d, s.platt_a, s.platt_b) as f32)
             .collect()
     }
+}
+
+/// The RBF kernel `exp(−γ‖a_i − b_j‖²)` between two row sets by one matrix product
+/// (`‖a‖² + ‖b‖² − 2 a·b`, clamped at 0).
+///
+/// # Shapes
+/// `[A, F]`, `[B, F]` → `[A, B]`
+pub fn rbf_kernel(a: Tensor<2>, b: Tensor<2>, gamma: f64) -> Tensor<2> {
+    let aa = a.clone().powi_scalar(2).sum_dim(1);
+    let bb = b.clone().powi_scalar(2).sum_dim(1).transpose();
+    let d2 = (aa + bb - a.matmul(b.transpose()) * 2.0).clamp_min(0.0);
+    (d2 * (-gamma)).exp()
 }
 
 /// Platt's sigmoid `1 / (1 + exp(a·d + b))`, computed without overflow.

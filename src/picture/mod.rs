@@ -3,8 +3,8 @@
 //! gap, the outcome). Text uses the embedded DejaVu Sans font, so no system fonts are needed.
 
 pub mod bars;
-pub mod lines;
 mod canvas;
+pub mod lines;
 mod montage;
 
 use std::path::Path;

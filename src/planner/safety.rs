@@ -121,7 +121,11 @@ impl MergePerception for ConfusionModel {
         if let Some(h) = &self.histograms {
             let (u, v) = (rng.random::<f64>(), rng.random::<f64>());
             if let Some(r) = h.draw(jammed, unsafe_verdict, u, v) {
-                let risk = if unsafe_verdict { r.max(0.7) } else { r.min(0.3) };
+                let risk = if unsafe_verdict {
+                    r.max(0.7)
+                } else {
+                    r.min(0.3)
+                };
                 return (unsafe_verdict, 1.0 - risk);
             }
         }

@@ -108,7 +108,8 @@ pub fn run_trial(
                 if r.replans >= MAX_REPLANS_PER_TRIAL {
                     r.replan_capped = true;
                 }
-                if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception) {
+                if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception)
+                {
                     let (_, mu) = p.perceive(jam, &mut rng);
                     let replanned =
                         planner.replan_at_merge(step.from, step.to, goal, mu, objective)?;

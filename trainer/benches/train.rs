@@ -17,7 +17,10 @@ use trainer::features::Features;
 use trainer::heads::{fit_ann, fit_svm, AnnConfig, SvmConfig};
 
 fn env(name: &str, default: usize) -> usize {
-    std::env::var(name).ok().and_then(|v| v.parse().ok()).unwrap_or(default)
+    std::env::var(name)
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(default)
 }
 
 fn main() {
@@ -25,12 +28,19 @@ fn main() {
     let rows = env("BENCH_ROWS", 1000);
     let width = env("BENCH_FEATURES", 32_768);
     let (size, batch, repeats) = (288usize, 16usize, 3usize);
-    rayon::ThreadPoolBuilder::new().num_threads(threads).build_global().ok();
+    rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build_global()
+        .ok();
 
     // Encoder forward, inference mode.
     let device = glad::estimator::default_device();
     let enc = Encoder::new(&device);
-    let x = Tensor::<4>::random([batch, 12, size, size], burn::tensor::Distribution::Uniform(0.0, 1.0), &device);
+    let x = Tensor::<4>::random(
+        [batch, 12, size, size],
+        burn::tensor::Distribution::Uniform(0.0, 1.0),
+        &device,
+    );
     let _ = enc.maps(x.clone()).1.into_data();
     let t = Instant::now();
     for _ in 0..repeats {
@@ -49,7 +59,13 @@ fn main() {
         }
     }
     let dir = tempfile::tempdir().unwrap();
-    std::fs::write(dir.path().join("features.f32"), data.iter().flat_map(|v| v.to_le_bytes()).collect::<Vec<u8>>()).unwrap();
+    std::fs::write(
+        dir.path().join("features.f32"),
+        data.iter()
+            .flat_map(|v| v.to_le_bytes())
+            .collect::<Vec<u8>>(),
+    )
+    .unwrap();
     std::fs::write(dir.path().join("labels.u8"), &labels).unwrap();
     std::fs::write(dir.path().join("shape.txt"), format!("{rows} {width}")).unwrap();
     let feats = Features {
@@ -66,10 +82,18 @@ fn main() {
     let all: Vec<usize> = (0..rows).collect();
     let mut epoch_times = Vec::new();
     let mut last = Instant::now();
-    fit_ann(&feats, &all, &AnnConfig { epochs: 2, ..AnnConfig::default() }, |_, _| {
-        epoch_times.push(last.elapsed().as_secs_f64());
-        last = Instant::now();
-    })
+    fit_ann(
+        &feats,
+        &all,
+        &AnnConfig {
+            epochs: 2,
+            ..AnnConfig::default()
+        },
+        |_, _| {
+            epoch_times.push(last.elapsed().as_secs_f64());
+            last = Instant::now();
+        },
+    )
     .unwrap();
     let ann_s = epoch_times[1];
     let t = Instant::now();
@@ -80,11 +104,20 @@ fn main() {
     let peer = Command::new(py)
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/peer.py"))
         .arg(dir.path())
-        .args([threads.to_string(), size.to_string(), batch.to_string(), repeats.to_string()])
+        .args([
+            threads.to_string(),
+            size.to_string(),
+            batch.to_string(),
+            repeats.to_string(),
+        ])
         .env("OMP_NUM_THREADS", threads.to_string())
         .output()
         .expect("the project's .venv (scripts/setup.sh --torch)");
-    assert!(peer.status.success(), "peer failed: {}", String::from_utf8_lossy(&peer.stderr));
+    assert!(
+        peer.status.success(),
+        "peer failed: {}",
+        String::from_utf8_lossy(&peer.stderr)
+    );
     let v: serde_json::Value = serde_json::from_slice(&peer.stdout).unwrap();
     let (p_enc, p_ann, p_svm) = (
         v["encoder_images_per_s"].as_f64().unwrap(),

@@ -66,7 +66,13 @@ impl Optimizer for Adadelta {
             / square_avg.clone().add_scalar(self.epsilon).sqrt())
             * grad;
         let acc_delta = acc_delta * self.rho + delta.clone().powi_scalar(2) * (1.0 - self.rho);
-        (tensor - delta * lr, Some(AdadeltaState { square_avg, acc_delta }))
+        (
+            tensor - delta * lr,
+            Some(AdadeltaState {
+                square_avg,
+                acc_delta,
+            }),
+        )
     }
 
     fn to_device<const D: usize>(state: Self::State<D>, device: &Device) -> Self::State<D> {
@@ -80,7 +86,10 @@ impl Optimizer for Adadelta {
 impl AdadeltaConfig {
     /// A module optimizer running Adadelta.
     pub fn init(&self) -> ModuleOptimizer {
-        ModuleOptimizer::from(Adadelta { rho: self.rho, epsilon: self.epsilon })
+        ModuleOptimizer::from(Adadelta {
+            rho: self.rho,
+            epsilon: self.epsilon,
+        })
     }
 }
 
@@ -105,6 +114,11 @@ mod tests {
         let w1 = layer.weight.val().into_data().try_to_vec::<f32>().unwrap()[0] as f64;
         let g = 2.0f64;
         let delta = (1e-6f64).sqrt() / (0.1 * g * g + 1e-6).sqrt() * g;
-        assert!(((w0 - w1) - 0.05 * delta).abs() < 1e-7, "{} vs {}", w0 - w1, 0.05 * delta);
+        assert!(
+            ((w0 - w1) - 0.05 * delta).abs() < 1e-7,
+            "{} vs {}",
+            w0 - w1,
+            0.05 * delta
+        );
     }
 }

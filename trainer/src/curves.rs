@@ -16,10 +16,26 @@ use crate::splits::{Split, SplitKind};
 
 /// The authors' F1 at 1/6 … 6/6 (DESIGN.md §2): (head, split) → values.
 pub const AUTHORS_F1: [(&str, SplitKind, [f64; 6]); 4] = [
-    ("se-ann", SplitKind::SameRoad, [0.800, 0.827, 0.831, 0.838, 0.844, 0.845]),
-    ("se-ann", SplitKind::CrossRoad, [0.775, 0.796, 0.803, 0.808, 0.813, 0.815]),
-    ("se-svm", SplitKind::SameRoad, [0.773, 0.793, 0.810, 0.817, 0.825, 0.827]),
-    ("se-svm", SplitKind::CrossRoad, [0.754, 0.767, 0.780, 0.791, 0.796, 0.798]),
+    (
+        "se-ann",
+        SplitKind::SameRoad,
+        [0.800, 0.827, 0.831, 0.838, 0.844, 0.845],
+    ),
+    (
+        "se-ann",
+        SplitKind::CrossRoad,
+        [0.775, 0.796, 0.803, 0.808, 0.813, 0.815],
+    ),
+    (
+        "se-svm",
+        SplitKind::SameRoad,
+        [0.773, 0.793, 0.810, 0.817, 0.825, 0.827],
+    ),
+    (
+        "se-svm",
+        SplitKind::CrossRoad,
+        [0.754, 0.767, 0.780, 0.791, 0.796, 0.798],
+    ),
 ];
 
 /// One point of a learning curve.
@@ -62,9 +78,12 @@ pub struct CurvesConfig {
     pub splits: Vec<SplitKind>,
 }
 
-/// Verdicts at P(unsafe) ≥ 0.5.
-pub fn verdicts(p: &[f32]) -> Vec<u8> {
-    p.iter().map(|&v| (v >= 0.5) as u8).collect()
+/// Verdict threshold on P(unsafe) of the curves and of exported bundles.
+pub const THRESHOLD: f32 = 0.5;
+
+/// Verdicts (1 = unsafe) at P(unsafe) ≥ `threshold`.
+pub fn verdicts(p: &[f32], threshold: f32) -> Vec<u8> {
+    p.iter().map(|&v| (v >= threshold) as u8).collect()
 }
 
 /// Runs the curves and writes the outputs into `out`.
@@ -79,7 +98,11 @@ pub fn run_curves(feats: &Features, cfg: &CurvesConfig, out: &Path) -> Result<Ve
             kind.as_str(),
             split.train.len(),
             split.test.len(),
-            if split.train_roads.is_empty() { String::new() } else { format!(", {} training roads", split.train_roads.len()) }
+            if split.train_roads.is_empty() {
+                String::new()
+            } else {
+                format!(", {} training roads", split.train_roads.len())
+            }
         );
         for &k in &cfg.sixths {
             let train = split.fraction(k);
@@ -92,8 +115,12 @@ pub fn run_curves(feats: &Features, cfg: &CurvesConfig, out: &Path) -> Result<Ve
                     let (m, s) = fit_svm(feats, train, &cfg.svm)?;
                     svm_probabilities(&m, &s, feats, &split.test)
                 };
-                let confusion = Confusion::from_pairs(&test_labels, &verdicts(&p));
-                let authors = AUTHORS_F1.iter().find(|(h, s, _)| *h == head && *s == kind).map(|a| a.2[k - 1]).unwrap_or(f64::NAN);
+                let confusion = Confusion::from_pairs(&test_labels, &verdicts(&p, THRESHOLD));
+                let authors = AUTHORS_F1
+                    .iter()
+                    .find(|(h, s, _)| *h == head && *s == kind)
+                    .map(|a| a.2[k - 1])
+                    .unwrap_or(f64::NAN);
                 let point = CurvePoint {
                     head: head.into(),
                     split: kind.as_str().into(),
@@ -122,12 +149,28 @@ fn write_outputs(points: &[CurvePoint], out: &Path) -> Result<()> {
     for p in points {
         csv += &format!(
             "{},{},{},{},{},{:.4},{:.4},{:.4},{:.4},{},{},{},{},{:.3},{:.2}\n",
-            p.head, p.split, p.sixths, p.train_len, p.test_len, p.metrics.f1, p.metrics.precision, p.metrics.recall,
-            p.metrics.accuracy, p.confusion.tp, p.confusion.tn, p.confusion.fp, p.confusion.fn_, p.authors_f1, p.fit_seconds
+            p.head,
+            p.split,
+            p.sixths,
+            p.train_len,
+            p.test_len,
+            p.metrics.f1,
+            p.metrics.precision,
+            p.metrics.recall,
+            p.metrics.accuracy,
+            p.confusion.tp,
+            p.confusion.tn,
+            p.confusion.fp,
+            p.confusion.fn_,
+            p.authors_f1,
+            p.fit_seconds
         );
     }
     std::fs::write(out.join("curves.csv"), csv)?;
-    std::fs::write(out.join("curves.json"), serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?)?;
+    std::fs::write(
+        out.join("curves.json"),
+        serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?,
+    )?;
     let mut series = Vec::new();
     for (c, (head, kind, authors)) in AUTHORS_F1.iter().enumerate() {
         let ours: Vec<(f64, f64)> = points
@@ -137,15 +180,32 @@ fn write_outputs(points: &[CurvePoint], out: &Path) -> Result<()> {
             .collect();
         let label = format!("{} {}", head.to_uppercase(), kind.as_str());
         if !ours.is_empty() {
-            series.push(LineSeries { name: format!("{label} (ours)"), points: ours, colour: c, dashed: false });
+            series.push(LineSeries {
+                name: format!("{label} (ours)"),
+                points: ours,
+                colour: c,
+                dashed: false,
+            });
         }
         series.push(LineSeries {
             name: format!("{label} (authors)"),
-            points: authors.iter().enumerate().map(|(k, &v)| ((k + 1) as f64 / 6.0, v)).collect(),
+            points: authors
+                .iter()
+                .enumerate()
+                .map(|(k, &v)| ((k + 1) as f64 / 6.0, v))
+                .collect(),
             colour: c,
             dashed: true,
         });
     }
-    draw_lines("F1 of the unsafe class vs share of D_train", "share of D_train", "F1 (unsafe)", &series, None, (900, 600), &out.join("f1-curves.png"))?;
+    draw_lines(
+        "F1 of the unsafe class vs share of D_train",
+        "share of D_train",
+        "F1 (unsafe)",
+        &series,
+        None,
+        (900, 600),
+        &out.join("f1-curves.png"),
+    )?;
     Ok(())
 }

@@ -32,7 +32,13 @@ impl ImData {
         let roads = file.roads()?;
         let affordances = file.affordances()?;
         let affordance_len = file.meta().affordance_names.len();
-        Ok(Self { file, labels, roads, affordances, affordance_len })
+        Ok(Self {
+            file,
+            labels,
+            roads,
+            affordances,
+            affordance_len,
+        })
     }
 
     /// Instances.
@@ -53,19 +59,7 @@ impl ImData {
 
     /// The IMs of `indices`, each `[4 frames][4 cameras][S][S][3]` bytes.
     pub fn ims(&self, indices: &[usize]) -> Result<Vec<Vec<u8>>> {
-        let chunks = indices
-            .iter()
-            .map(|&i| self.file.read_im_chunk(i))
-            .collect::<Result<Vec<_>, _>>()?;
-        let len = self.im_len();
-        chunks
-            .par_iter()
-            .zip(indices.par_iter())
-            .map(|(c, &i)| {
-                inflate_chunk(c, len)
-                    .with_context(|| format!("{}: /im of instance {i}", self.file.path().display()))
-            })
-            .collect()
+        self.inflate(indices, "im", self.im_len(), |i| self.file.read_im_chunk(i))
     }
 
     /// The segmentations of `indices`, each `[4 frames][4 cameras][S][S]` class ids.
@@ -76,17 +70,31 @@ impl ImData {
                 self.file.path().display()
             );
         }
+        let s = self.image_size();
+        self.inflate(indices, "segmentation", 16 * s * s, |i| {
+            self.file.read_segmentation_chunk(i)
+        })
+    }
+
+    /// Reads the compressed chunks of `indices` (HDF5 serialises this) and inflates them in
+    /// parallel to `len` bytes each.
+    fn inflate(
+        &self,
+        indices: &[usize],
+        dataset: &str,
+        len: usize,
+        read: impl Fn(usize) -> Result<Vec<u8>, glad::dataset::DatasetError>,
+    ) -> Result<Vec<Vec<u8>>> {
         let chunks = indices
             .iter()
-            .map(|&i| self.file.read_segmentation_chunk(i))
+            .map(|&i| read(i))
             .collect::<Result<Vec<_>, _>>()?;
-        let s = self.image_size();
         chunks
             .par_iter()
             .zip(indices.par_iter())
             .map(|(c, &i)| {
-                inflate_chunk(c, 16 * s * s).with_context(|| {
-                    format!("{}: /segmentation of instance {i}", self.file.path().display())
+                inflate_chunk(c, len).with_context(|| {
+                    format!("{}: /{dataset} of instance {i}", self.file.path().display())
                 })
             })
             .collect()

@@ -8,12 +8,13 @@ use anyhow::{bail, Context, Result};
 use glad::estimator::bundle::{file_sha256, load_encoder, save_bundle, EstimatorBundle, Head};
 use glad::estimator::encoder::FEATURE_CAMERA_ORDER;
 use glad::estimator::manifest::{
-    Confusion, EstimatorKind, EstimatorManifest, Metrics, Provenance, RiskHistograms, SvmManifest, BUNDLE_SCHEMA,
+    Confusion, EstimatorKind, EstimatorManifest, Metrics, Provenance, RiskHistograms, SvmManifest,
+    BUNDLE_SCHEMA,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::curves::verdicts;
+use crate::curves::{verdicts, THRESHOLD};
 use crate::data::ImData;
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
@@ -34,11 +35,14 @@ pub fn export(
     svm: &SvmConfig,
     out: &Path,
 ) -> Result<EstimatorManifest> {
-    let sha = file_sha256(encoder_path).with_context(|| format!("{}: cannot read the encoder", encoder_path.display()))?;
+    let sha = file_sha256(encoder_path)
+        .with_context(|| format!("{}: cannot read the encoder", encoder_path.display()))?;
     if sha != feats.encoder_sha256 {
         bail!(
             "{}: this encoder ({:.12}…) is not the one the features were extracted with ({:.12}…)",
-            encoder_path.display(), sha, feats.encoder_sha256
+            encoder_path.display(),
+            sha,
+            feats.encoder_sha256
         );
     }
     let device = glad::estimator::default_device();
@@ -48,7 +52,9 @@ pub fn export(
     let (head, p, hidden, svm_m) = match kind {
         EstimatorKind::SeAnn => {
             let bar = ProgressBar::new(ann.epochs as u64).with_style(
-                ProgressStyle::with_template("SE-ANN [{bar:30}] epoch {pos}/{len} {msg} eta {eta}").expect("template").progress_chars("=> "),
+                ProgressStyle::with_template("SE-ANN [{bar:30}] epoch {pos}/{len} {msg} eta {eta}")
+                    .expect("template")
+                    .progress_chars("=> "),
             );
             let m = fit_ann(feats, &split.train, ann, |_, l| {
                 bar.inc(1);
@@ -61,11 +67,17 @@ pub fn export(
         EstimatorKind::SeSvm => {
             let (m, s) = fit_svm(feats, &split.train, svm)?;
             let p = svm_probabilities(&m, &s, feats, &split.test);
-            let sm = SvmManifest { gamma: s.gamma, rho: s.rho, platt_a: s.platt_a, platt_b: s.platt_b, support_len: m.support_len() };
+            let sm = SvmManifest {
+                gamma: s.gamma,
+                rho: s.rho,
+                platt_a: s.platt_a,
+                platt_b: s.platt_b,
+                support_len: m.support_len(),
+            };
             (Head::Svm(m, s), p, None, Some(sm))
         }
     };
-    let confusion = Confusion::from_pairs(&labels, &verdicts(&p));
+    let confusion = Confusion::from_pairs(&labels, &verdicts(&p, THRESHOLD));
     let cams = ["front", "back", "left", "right"];
     let mut manifest = EstimatorManifest {
         schema: BUNDLE_SCHEMA,
@@ -75,12 +87,12 @@ pub fn export(
         input_layout: "IM u8 [4 frames][4 cameras: front, back, left, right][S][S][RGB]; per camera the frames stacked as 12 channels ÷ 255".into(),
         feature_cameras: FEATURE_CAMERA_ORDER.iter().map(|&c| cams[c].to_owned()).collect(),
         encoder_sha256: String::new(),
-        threshold: 0.5,
+        threshold: THRESHOLD as f64,
         hidden_units: hidden,
         svm: svm_m,
         metrics: confusion.metrics(),
         confusion,
-        histograms: RiskHistograms::from_scores(&labels, &p, 0.5, HISTOGRAM_BINS),
+        histograms: RiskHistograms::from_scores(&labels, &p, THRESHOLD, HISTOGRAM_BINS),
         provenance: Provenance {
             dataset: feats.source.clone(),
             split: split_kind.as_str().into(),
@@ -122,11 +134,16 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
     if data.image_size() != bundle.manifest.image_size as usize {
         bail!(
             "{}: images are {} px, but the estimator in {} takes {} px",
-            data_path.display(), data.image_size(), bundle_dir.display(), bundle.manifest.image_size
+            data_path.display(),
+            data.image_size(),
+            bundle_dir.display(),
+            bundle.manifest.image_size
         );
     }
     let bar = ProgressBar::new(data.len() as u64).with_style(
-        ProgressStyle::with_template("eval [{bar:30}] {pos}/{len} {per_sec} eta {eta}").expect("template").progress_chars("=> "),
+        ProgressStyle::with_template("eval [{bar:30}] {pos}/{len} {per_sec} eta {eta}")
+            .expect("template")
+            .progress_chars("=> "),
     );
     let all: Vec<usize> = (0..data.len()).collect();
     let mut p = Vec::with_capacity(data.len());
@@ -137,7 +154,24 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
         bar.inc(chunk.len() as u64);
     }
     bar.finish_and_clear();
-    let confusion = Confusion::from_pairs(&data.labels, &verdicts(&p));
-    let Metrics { f1, precision, recall, accuracy } = confusion.metrics();
-    Ok(EvalReport { estimator: bundle_dir.to_owned(), data: data_path.to_owned(), instances: data.len(), f1, precision, recall, accuracy, confusion })
+    let confusion = Confusion::from_pairs(
+        &data.labels,
+        &verdicts(&p, bundle.manifest.threshold as f32),
+    );
+    let Metrics {
+        f1,
+        precision,
+        recall,
+        accuracy,
+    } = confusion.metrics();
+    Ok(EvalReport {
+        estimator: bundle_dir.to_owned(),
+        data: data_path.to_owned(),
+        instances: data.len(),
+        f1,
+        precision,
+        recall,
+        accuracy,
+        confusion,
+    })
 }

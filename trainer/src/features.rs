@@ -57,35 +57,62 @@ impl Features {
         if !path.exists() {
             bail!("{}: no such features file", path.display());
         }
-        let file = hdf5::File::open(path).map_err(|e| anyhow::anyhow!("{}: not an HDF5 file ({e})", path.display()))?;
+        let file = hdf5::File::open(path)
+            .map_err(|e| anyhow::anyhow!("{}: not an HDF5 file ({e})", path.display()))?;
         let s = |name: &str| -> Result<String> {
             Ok(file
                 .attr(name)
                 .and_then(|a| a.read_scalar::<VarLenUnicode>())
-                .map_err(|_| anyhow::anyhow!("{}: no `{name}` attribute (not a glad features file)", path.display()))?
+                .map_err(|_| {
+                    anyhow::anyhow!(
+                        "{}: no `{name}` attribute (not a glad features file)",
+                        path.display()
+                    )
+                })?
                 .as_str()
                 .to_owned())
         };
         if s("kind")? != FEATURES_KIND {
             bail!("{}: not a glad features file", path.display());
         }
-        let image_size: u32 = file.attr("image_size").and_then(|a| a.read_scalar()).map_err(|e| anyhow::anyhow!("{}: image_size: {e}", path.display()))?;
-        let ds = file.dataset("features").map_err(|_| anyhow::anyhow!("{}: no /features", path.display()))?;
+        let image_size: u32 = file
+            .attr("image_size")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| anyhow::anyhow!("{}: image_size: {e}", path.display()))?;
+        let ds = file
+            .dataset("features")
+            .map_err(|_| anyhow::anyhow!("{}: no /features", path.display()))?;
         let shape = ds.shape();
         if shape.len() != 2 {
-            bail!("{}: /features has shape {shape:?}, expected [N, F]", path.display());
+            bail!(
+                "{}: /features has shape {shape:?}, expected [N, F]",
+                path.display()
+            );
         }
         let (n, f) = (shape[0], shape[1]);
         let expected = feature_len(image_size as usize);
         if f != expected {
             bail!("{}: /features is {f} wide, but {image_size} px images give {expected} features (wrong encoder or a truncated file)", path.display());
         }
-        let data: Vec<f32> = ds.read_raw().with_context(|| format!("{}: /features", path.display()))?;
+        let data: Vec<f32> = ds
+            .read_raw()
+            .with_context(|| format!("{}: /features", path.display()))?;
         if data.len() != n * f {
-            bail!("{}: /features holds {} values, expected {}", path.display(), data.len(), n * f);
+            bail!(
+                "{}: /features holds {} values, expected {}",
+                path.display(),
+                data.len(),
+                n * f
+            );
         }
-        let labels: Vec<u8> = file.dataset("label").and_then(|d| d.read_raw()).with_context(|| format!("{}: /label", path.display()))?;
-        let roads: Vec<u16> = file.dataset("road").and_then(|d| d.read_raw()).with_context(|| format!("{}: /road", path.display()))?;
+        let labels: Vec<u8> = file
+            .dataset("label")
+            .and_then(|d| d.read_raw())
+            .with_context(|| format!("{}: /label", path.display()))?;
+        let roads: Vec<u16> = file
+            .dataset("road")
+            .and_then(|d| d.read_raw())
+            .with_context(|| format!("{}: /road", path.display()))?;
         if labels.len() != n || roads.len() != n {
             bail!("{}: /label or /road does not have {n} rows", path.display());
         }
@@ -96,7 +123,11 @@ impl Features {
             data,
             labels,
             roads,
-            road_names: names.split('\n').filter(|s| !s.is_empty()).map(str::to_owned).collect(),
+            road_names: names
+                .split('\n')
+                .filter(|s| !s.is_empty())
+                .map(str::to_owned)
+                .collect(),
             encoder_sha256: s("encoder_sha256")?,
             image_size,
             source: s("source")?,
@@ -105,13 +136,23 @@ impl Features {
 }
 
 fn str_attr(file: &hdf5::File, name: &str, value: &str) -> Result<()> {
-    let v: VarLenUnicode = value.parse().map_err(|e| anyhow::anyhow!("attribute {name}: {e:?}"))?;
-    file.new_attr::<VarLenUnicode>().create(name)?.write_scalar(&v)?;
+    let v: VarLenUnicode = value
+        .parse()
+        .map_err(|e| anyhow::anyhow!("attribute {name}: {e:?}"))?;
+    file.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&v)?;
     Ok(())
 }
 
 /// Runs every IM of `data` through `encoder` in batches of `batch` and writes `out`.
-pub fn extract(data: &ImData, encoder: &Encoder, encoder_sha256: &str, batch: usize, out: &Path) -> Result<()> {
+pub fn extract(
+    data: &ImData,
+    encoder: &Encoder,
+    encoder_sha256: &str,
+    batch: usize,
+    out: &Path,
+) -> Result<()> {
     let device = glad::estimator::default_device();
     let encoder = encoder.valid();
     let (n, s) = (data.len(), data.image_size());
@@ -121,37 +162,52 @@ pub fn extract(data: &ImData, encoder: &Encoder, encoder_sha256: &str, batch: us
     if let Some(dir) = out.parent() {
         std::fs::create_dir_all(dir).ok();
     }
-    let file = hdf5::File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    let file =
+        hdf5::File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
     let ds = file
         .new_dataset::<f32>()
         .shape([n, f])
         .chunk([batch.min(n).max(1), f])
         .create("features")?;
     let bar = ProgressBar::new(n as u64).with_style(
-        ProgressStyle::with_template("features [{bar:30}] {pos}/{len} {per_sec} eta {eta}").expect("template").progress_chars("=> "),
+        ProgressStyle::with_template("features [{bar:30}] {pos}/{len} {per_sec} eta {eta}")
+            .expect("template")
+            .progress_chars("=> "),
     );
     let all: Vec<usize> = (0..n).collect();
     for chunk in all.chunks(batch.max(1)) {
         let ims = data.ims(chunk)?;
         let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
         let feats = encoder.features(im_batch(&refs, s, &device));
-        let v = feats.into_data().try_to_vec::<f32>().map_err(|e| anyhow::anyhow!("{e:?}"))?;
+        let v = feats
+            .into_data()
+            .try_to_vec::<f32>()
+            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
         let arr = ndarray::Array2::from_shape_vec((chunk.len(), f), v)?;
         ds.write_slice(&arr, ndarray::s![chunk[0]..chunk[0] + chunk.len(), ..])?;
         bar.inc(chunk.len() as u64);
     }
     bar.finish_and_clear();
-    file.new_dataset_builder().with_data(&data.labels).create("label")?;
-    file.new_dataset_builder().with_data(&data.roads).create("road")?;
+    file.new_dataset_builder()
+        .with_data(&data.labels)
+        .create("label")?;
+    file.new_dataset_builder()
+        .with_data(&data.roads)
+        .create("road")?;
     str_attr(&file, "kind", FEATURES_KIND)?;
     str_attr(&file, "encoder_sha256", encoder_sha256)?;
     str_attr(&file, "source", &data.file.path().display().to_string())?;
     str_attr(&file, "source_map_sha256", &data.file.meta().map_sha256)?;
     str_attr(&file, "roads", &data.file.meta().roads.join("\n"))?;
     str_attr(&file, "feature_cameras", "front,back,right,left")?;
-    file.new_attr::<u32>().create("image_size")?.write_scalar(&(s as u32))?;
-    file.new_attr::<u32>().create("schema")?.write_scalar(&1u32)?;
+    file.new_attr::<u32>()
+        .create("image_size")?
+        .write_scalar(&(s as u32))?;
+    file.new_attr::<u32>()
+        .create("schema")?
+        .write_scalar(&1u32)?;
     file.close()?;
-    std::fs::rename(&tmp, out).with_context(|| format!("cannot move {} into place", tmp.display()))?;
+    std::fs::rename(&tmp, out)
+        .with_context(|| format!("cannot move {} into place", tmp.display()))?;
     Ok(())
 }

@@ -8,7 +8,7 @@ use burn::module::Param;
 use burn::optim::GradientsParams;
 use burn::prelude::*;
 use glad::estimator::ann::SeAnn;
-use glad::estimator::svm::{SvmModel, SvmScalars};
+use glad::estimator::svm::{rbf_kernel, SvmModel, SvmScalars};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -39,12 +39,25 @@ pub struct AnnConfig {
 
 impl Default for AnnConfig {
     fn default() -> Self {
-        Self { hidden: 1024, epochs: 50, batch: 16, lr: 0.05, lr_step: 30, lr_gamma: 0.1, seed: 42 }
+        Self {
+            hidden: 1024,
+            epochs: 50,
+            batch: 16,
+            lr: 0.05,
+            lr_step: 30,
+            lr_gamma: 0.1,
+            seed: 42,
+        }
     }
 }
 
 /// Trains SE-ANN on rows `train` of `feats`. `on_epoch(epoch, mean_loss)` reports progress.
-pub fn fit_ann(feats: &Features, train: &[usize], cfg: &AnnConfig, mut on_epoch: impl FnMut(usize, f64)) -> Result<SeAnn> {
+pub fn fit_ann(
+    feats: &Features,
+    train: &[usize],
+    cfg: &AnnConfig,
+    mut on_epoch: impl FnMut(usize, f64),
+) -> Result<SeAnn> {
     if train.is_empty() {
         bail!("SE-ANN: no training rows");
     }
@@ -81,7 +94,9 @@ pub fn fit_ann(feats: &Features, train: &[usize], cfg: &AnnConfig, mut on_epoch:
 pub fn ann_probabilities(model: &SeAnn, feats: &Features, idx: &[usize]) -> Vec<f32> {
     let device = glad::estimator::default_device();
     let model = model.valid();
-    idx.chunks(256).flat_map(|c| model.unsafe_probability(feats.batch(c, &device))).collect()
+    idx.chunks(256)
+        .flat_map(|c| model.unsafe_probability(feats.batch(c, &device)))
+        .collect()
 }
 
 /// SE-SVM options.
@@ -97,7 +112,11 @@ pub struct SvmConfig {
 
 impl Default for SvmConfig {
     fn default() -> Self {
-        Self { c: 1.0, tol: 1e-3, seed: 42 }
+        Self {
+            c: 1.0,
+            tol: 1e-3,
+            seed: 42,
+        }
     }
 }
 
@@ -126,16 +145,12 @@ fn scaler(feats: &Features, idx: &[usize]) -> (Vec<f32>, Vec<f32>) {
     (m32, inv)
 }
 
-/// The Gram matrix `exp(−γ‖a_i − b_j‖²)` of two row sets, `[A, B]` row-major, by one product.
-fn rbf(a: Tensor<2>, b: Tensor<2>, gamma: f64) -> Vec<f32> {
-    let aa = a.clone().powi_scalar(2).sum_dim(1);
-    let bb = b.clone().powi_scalar(2).sum_dim(1).transpose();
-    let d2 = (aa + bb - a.matmul(b.transpose()) * 2.0).clamp_min(0.0);
-    (d2 * (-gamma)).exp().into_data().try_to_vec::<f32>().expect("f32 kernel")
-}
-
 /// Fits SE-SVM on rows `train`.
-pub fn fit_svm(feats: &Features, train: &[usize], cfg: &SvmConfig) -> Result<(SvmModel, SvmScalars)> {
+pub fn fit_svm(
+    feats: &Features,
+    train: &[usize],
+    cfg: &SvmConfig,
+) -> Result<(SvmModel, SvmScalars)> {
     let y: Vec<bool> = train.iter().map(|&i| feats.labels[i] != 0).collect();
     if y.iter().all(|&b| b) || y.iter().all(|&b| !b) {
         bail!("SE-SVM: the training rows hold one class only");
@@ -145,28 +160,62 @@ pub fn fit_svm(feats: &Features, train: &[usize], cfg: &SvmConfig) -> Result<(Sv
     let f = feats.f;
     let mean_t = Tensor::<1>::from_data(TensorData::new(mean.clone(), [f]), &device);
     let inv_t = Tensor::<1>::from_data(TensorData::new(inv.clone(), [f]), &device);
-    let z = (feats.batch(train, &device) - mean_t.clone().unsqueeze::<2>()) * inv_t.clone().unsqueeze::<2>();
+    let z = (feats.batch(train, &device) - mean_t.clone().unsqueeze::<2>())
+        * inv_t.clone().unsqueeze::<2>();
     let gamma = 1.0 / f as f64;
-    let gram = rbf(z.clone(), z.clone(), gamma);
+    let gram = rbf_kernel(z.clone(), z.clone(), gamma)
+        .into_data()
+        .try_to_vec::<f32>()
+        .expect("f32 kernel");
     let n = train.len();
     let local: Vec<usize> = (0..n).collect();
-    let sol = smo::solve_csvc(&smo::GramView { data: &gram, n, idx: &local }, &y, cfg.c, cfg.tol);
+    let sol = smo::solve_csvc(
+        &smo::GramView {
+            data: &gram,
+            n,
+            idx: &local,
+        },
+        &y,
+        cfg.c,
+        cfg.tol,
+    );
     let (platt_a, platt_b) = smo::platt_cv(&gram, n, &local, &y, cfg.c, cfg.tol, cfg.seed);
     let sv: Vec<usize> = (0..n).filter(|&k| sol.coef[k] != 0.0).collect();
-    let sv_t = Tensor::<1, Int>::from_data(TensorData::new(sv.iter().map(|&k| k as i64).collect::<Vec<_>>(), [sv.len()]), &device);
+    let sv_t = Tensor::<1, Int>::from_data(
+        TensorData::new(sv.iter().map(|&k| k as i64).collect::<Vec<_>>(), [sv.len()]),
+        &device,
+    );
     let support = z.select(0, sv_t);
     let coef: Vec<f32> = sv.iter().map(|&k| sol.coef[k] as f32).collect();
     let model = SvmModel {
         mean: Param::from_tensor(mean_t),
         inv_std: Param::from_tensor(inv_t),
         support: Param::from_tensor(support),
-        coef: Param::from_tensor(Tensor::from_data(TensorData::new(coef, [sv.len()]), &device)),
+        coef: Param::from_tensor(Tensor::from_data(
+            TensorData::new(coef, [sv.len()]),
+            &device,
+        )),
     };
-    Ok((model, SvmScalars { gamma, rho: sol.rho, platt_a, platt_b }))
+    Ok((
+        model,
+        SvmScalars {
+            gamma,
+            rho: sol.rho,
+            platt_a,
+            platt_b,
+        },
+    ))
 }
 
 /// P(unsafe) of rows `idx` under an SE-SVM, in batches.
-pub fn svm_probabilities(model: &SvmModel, s: &SvmScalars, feats: &Features, idx: &[usize]) -> Vec<f32> {
+pub fn svm_probabilities(
+    model: &SvmModel,
+    s: &SvmScalars,
+    feats: &Features,
+    idx: &[usize],
+) -> Vec<f32> {
     let device = glad::estimator::default_device();
-    idx.chunks(256).flat_map(|c| model.unsafe_probability(feats.batch(c, &device), s)).collect()
+    idx.chunks(256)
+        .flat_map(|c| model.unsafe_probability(feats.batch(c, &device), s))
+        .collect()
 }

@@ -16,7 +16,11 @@ use trainer::pretrain::{pretrain, PretrainConfig};
 use trainer::splits::SplitKind;
 
 #[derive(Parser)]
-#[command(name = "glad-train", version, about = "Train GLAD's vision-based merge-safety estimators")]
+#[command(
+    name = "glad-train",
+    version,
+    about = "Train GLAD's vision-based merge-safety estimators"
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,
@@ -41,7 +45,14 @@ struct AnnArgs {
 
 impl AnnArgs {
     fn config(&self, seed: u64) -> AnnConfig {
-        AnnConfig { hidden: self.hidden, epochs: self.epochs, batch: self.batch, lr: self.lr, seed, ..AnnConfig::default() }
+        AnnConfig {
+            hidden: self.hidden,
+            epochs: self.epochs,
+            batch: self.batch,
+            lr: self.lr,
+            seed,
+            ..AnnConfig::default()
+        }
     }
 }
 
@@ -160,34 +171,91 @@ fn main() {
 
 fn run() -> Result<()> {
     match Cli::parse().command {
-        Command::Pretrain { data, out, epochs, batch, lr, max_instances, seed, resume } => {
+        Command::Pretrain {
+            data,
+            out,
+            epochs,
+            batch,
+            lr,
+            max_instances,
+            seed,
+            resume,
+        } => {
             let d = ImData::open(&data)?;
-            let cfg = PretrainConfig { epochs, batch, lr, max_instances, seed };
+            let cfg = PretrainConfig {
+                epochs,
+                batch,
+                lr,
+                max_instances,
+                seed,
+            };
             let enc = pretrain(&d, &cfg, &out, resume)?;
             println!("encoder: {} (sha256 {})", enc.display(), file_sha256(&enc)?);
         }
-        Command::ImportTorch { state_dict, key, out } => {
+        Command::ImportTorch {
+            state_dict,
+            key,
+            out,
+        } => {
             trainer::torch::import_torch(&state_dict, key.as_deref(), &out)?;
             println!("encoder: {}", out.display());
         }
-        Command::Features { data, encoder, out, batch } => {
+        Command::Features {
+            data,
+            encoder,
+            out,
+            batch,
+        } => {
             let d = ImData::open(&data)?;
             let device = glad::estimator::default_device();
             let enc = load_encoder(&encoder, &device)?;
             let sha = file_sha256(&encoder)?;
             extract(&d, &enc, &sha, batch, &out)?;
-            println!("features: {} ({} × {})", out.display(), d.len(), glad::estimator::encoder::feature_len(d.image_size()));
+            println!(
+                "features: {} ({} × {})",
+                out.display(),
+                d.len(),
+                glad::estimator::encoder::feature_len(d.image_size())
+            );
         }
-        Command::Curves { features, out, seed, sixths, splits, ann } => {
+        Command::Curves {
+            features,
+            out,
+            seed,
+            sixths,
+            splits,
+            ann,
+        } => {
             let f = Features::open(&features)?;
             if let Some(k) = sixths.iter().find(|&&k| k == 0 || k > 6) {
                 anyhow::bail!("--sixths: {k} is not in 1..=6");
             }
-            let cfg = CurvesConfig { ann: ann.config(seed), svm: SvmConfig { seed, ..SvmConfig::default() }, seed, train_share: 0.7, sixths, splits };
+            let cfg = CurvesConfig {
+                ann: ann.config(seed),
+                svm: SvmConfig {
+                    seed,
+                    ..SvmConfig::default()
+                },
+                seed,
+                train_share: 0.7,
+                sixths,
+                splits,
+            };
             run_curves(&f, &cfg, &out)?;
-            println!("curves: {}/curves.csv, curves.json, f1-curves.png", out.display());
+            println!(
+                "curves: {}/curves.csv, curves.json, f1-curves.png",
+                out.display()
+            );
         }
-        Command::Export { features, encoder, heads, out, split, seed, ann } => {
+        Command::Export {
+            features,
+            encoder,
+            heads,
+            out,
+            split,
+            seed,
+            ann,
+        } => {
             let f = Features::open(&features)?;
             for h in &heads {
                 let kind = match h.as_str() {
@@ -196,8 +264,20 @@ fn run() -> Result<()> {
                     other => anyhow::bail!("--heads: unknown head `{other}` (se-ann, se-svm)"),
                 };
                 let dir = out.join(kind.as_str());
-                let m = export(&f, &encoder, kind, split, seed, &ann.config(seed), &SvmConfig { seed, ..SvmConfig::default() }, &dir)
-                    .with_context(|| format!("exporting {}", kind.as_str()))?;
+                let m = export(
+                    &f,
+                    &encoder,
+                    kind,
+                    split,
+                    seed,
+                    &ann.config(seed),
+                    &SvmConfig {
+                        seed,
+                        ..SvmConfig::default()
+                    },
+                    &dir,
+                )
+                .with_context(|| format!("exporting {}", kind.as_str()))?;
                 println!(
                     "{}: {} — test F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3} (TP {} TN {} FP {} FN {})",
                     kind.as_str(), dir.display(), m.metrics.f1, m.metrics.precision, m.metrics.recall, m.metrics.accuracy,
@@ -205,7 +285,12 @@ fn run() -> Result<()> {
                 );
             }
         }
-        Command::Eval { estimator, data, batch, json } => {
+        Command::Eval {
+            estimator,
+            data,
+            batch,
+            json,
+        } => {
             let r = eval(&estimator, &data, batch)?;
             if json {
                 println!("{}", serde_json::to_string_pretty(&r)?);

@@ -20,8 +20,8 @@ use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use burn::store::{BurnpackStore, ModuleSnapshot};
 use glad::estimator::encoder::{
-    feature_len, im_batch, trunk_map_size, Encoder, CAMERA_COUNT, FEATURE_CAMERA_ORDER, FRAME_COUNT,
-    TRUNK_CHANNELS,
+    feature_len, im_batch, trunk_map_size, Encoder, CAMERA_COUNT, FEATURE_CAMERA_ORDER,
+    FRAME_COUNT, TRUNK_CHANNELS,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::seq::SliceRandom;
@@ -121,7 +121,9 @@ impl PretrainNet {
             .reshape([b * c * FRAME_COUNT * sh * sw, SEG_CLASSES]);
         let [_, rc, rh, rw] = reduced.dims();
         let feats = reduced.reshape([b, c * rc * rh * rw]);
-        let aff = self.aff_out.forward(self.relu.forward(self.aff_hidden.forward(feats)));
+        let aff = self
+            .aff_out
+            .forward(self.relu.forward(self.aff_hidden.forward(feats)));
         (seg, aff)
     }
 }
@@ -138,7 +140,10 @@ pub fn seg_targets(segs: &[Vec<u8>], image_size: usize) -> Vec<i64> {
                 let img = &seg[(frame * CAMERA_COUNT + cam) * s * s..][..s * s];
                 for r in 0..m {
                     for col in 0..m {
-                        let (y, x) = ((r * SEG_STRIDE + SEG_STRIDE / 2).min(s - 1), (col * SEG_STRIDE + SEG_STRIDE / 2).min(s - 1));
+                        let (y, x) = (
+                            (r * SEG_STRIDE + SEG_STRIDE / 2).min(s - 1),
+                            (col * SEG_STRIDE + SEG_STRIDE / 2).min(s - 1),
+                        );
                         out.push(img[y * s + x].min(SEG_CLASSES as u8 - 1) as i64);
                     }
                 }
@@ -185,28 +190,54 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let device = glad::estimator::default_device().autodiff();
     device.seed(cfg.seed);
     let s = data.image_size();
-    let n = if cfg.max_instances == 0 { data.len() } else { cfg.max_instances.min(data.len()) };
+    let n = if cfg.max_instances == 0 {
+        data.len()
+    } else {
+        cfg.max_instances.min(data.len())
+    };
     if cfg.batch == 0 || cfg.epochs == 0 {
         bail!("pretrain: --batch and --epochs must be at least 1");
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
     let mut model = PretrainNet::new(s, data.affordance_len, &device);
     let mut optim: ModuleOptimizer = AdamConfig::new().init();
-    let mut state = PretrainState { config: Some(cfg.clone()), dataset: data.file.path().display().to_string(), ..Default::default() };
+    let mut state = PretrainState {
+        config: Some(cfg.clone()),
+        dataset: data.file.path().display().to_string(),
+        ..Default::default()
+    };
     if resume {
-        if let Some(last) = (1..=cfg.epochs).rev().map(|e| epoch_dir(out, e)).find(|d| d.join("state.toml").exists()) {
+        if let Some(last) = (1..=cfg.epochs)
+            .rev()
+            .map(|e| epoch_dir(out, e))
+            .find(|d| d.join("state.toml").exists())
+        {
             let text = std::fs::read_to_string(last.join("state.toml"))?;
-            state = toml::from_str(&text).with_context(|| format!("{}: bad state.toml", last.display()))?;
+            state = toml::from_str(&text)
+                .with_context(|| format!("{}: bad state.toml", last.display()))?;
             // The epoch count may grow (train longer); everything else must match.
-            let same = state.config.as_ref().is_some_and(|c| PretrainConfig { epochs: cfg.epochs, ..c.clone() } == *cfg);
+            let same = state.config.as_ref().is_some_and(|c| {
+                PretrainConfig {
+                    epochs: cfg.epochs,
+                    ..c.clone()
+                } == *cfg
+            });
             if !same {
                 bail!("{}: checkpoint was made with other options ({:?}); rerun with those or without --resume", last.display(), state.config);
             }
             let mut store = BurnpackStore::from_file(last.join("model.bpk"));
-            model.load_from(&mut store).with_context(|| format!("{}: bad model record", last.display()))?;
-            optim = optim.load(last.join("optim.bin")).map_err(|e| anyhow::anyhow!("{}: bad optimizer state: {e:?}", last.display()))?;
+            model
+                .load_from(&mut store)
+                .with_context(|| format!("{}: bad model record", last.display()))?;
+            optim = optim
+                .load(last.join("optim.bin"))
+                .map_err(|e| anyhow::anyhow!("{}: bad optimizer state: {e:?}", last.display()))?;
             state.config = Some(cfg.clone());
-            eprintln!("resuming after epoch {} from {}", state.epochs_done, last.display());
+            eprintln!(
+                "resuming after epoch {} from {}",
+                state.epochs_done,
+                last.display()
+            );
         }
     }
     let names = data.file.meta().affordance_names.clone();
@@ -216,11 +247,15 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let batches_per_epoch = n.div_ceil(cfg.batch);
     for epoch in state.epochs_done + 1..=cfg.epochs {
         let mut order: Vec<usize> = (0..n).collect();
-        order.shuffle(&mut ChaCha8Rng::seed_from_u64(cfg.seed ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15)));
+        order.shuffle(&mut ChaCha8Rng::seed_from_u64(
+            cfg.seed ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+        ));
         let bar = ProgressBar::new(n as u64).with_style(
-            ProgressStyle::with_template("pretrain epoch {prefix} [{bar:30}] {pos}/{len} {msg} {per_sec} eta {eta}")
-                .expect("template")
-                .progress_chars("=> "),
+            ProgressStyle::with_template(
+                "pretrain epoch {prefix} [{bar:30}] {pos}/{len} {msg} {per_sec} eta {eta}",
+            )
+            .expect("template")
+            .progress_chars("=> "),
         );
         bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
         let (mut sum, mut sum_seg, mut sum_aff) = (0.0, 0.0, 0.0);
@@ -236,17 +271,26 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             let k = data.affordance_len;
             let mut aff = Vec::with_capacity(chunk.len() * FRAME_COUNT * k);
             for &i in chunk {
-                for (j, v) in data.affordances[i * FRAME_COUNT * k..][..FRAME_COUNT * k].iter().enumerate() {
+                for (j, v) in data.affordances[i * FRAME_COUNT * k..][..FRAME_COUNT * k]
+                    .iter()
+                    .enumerate()
+                {
                     aff.push(v / scales[j % k]);
                 }
             }
-            let aff_target = Tensor::<2>::from_data(TensorData::new(aff, [chunk.len(), FRAME_COUNT * k]), &device);
+            let aff_target = Tensor::<2>::from_data(
+                TensorData::new(aff, [chunk.len(), FRAME_COUNT * k]),
+                &device,
+            );
             let (seg_logits, aff_pred) = model.forward(x);
             let l_seg = ce.forward(seg_logits, seg_target);
             let l_aff = mse.forward(aff_pred, aff_target, Reduction::Mean);
             let loss = l_seg.clone() + l_aff.clone();
             let v = loss.clone().into_scalar::<f32>() as f64;
-            let (vs, va) = (l_seg.into_scalar::<f32>() as f64, l_aff.into_scalar::<f32>() as f64);
+            let (vs, va) = (
+                l_seg.into_scalar::<f32>() as f64,
+                l_aff.into_scalar::<f32>() as f64,
+            );
             if !v.is_finite() {
                 bail!("pretrain: the loss diverged (NaN) in epoch {epoch}; lower --lr");
             }
@@ -274,19 +318,33 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let enc_path = out.join("encoder.bpk");
     let tmp = out.join("encoder.bpk.tmp");
     let mut store = BurnpackStore::from_file(&tmp).overwrite(true);
-    model.encoder.valid().save_into(&mut store).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    model
+        .encoder
+        .valid()
+        .save_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
     std::fs::rename(&tmp, &enc_path)?;
     Ok(enc_path)
 }
 
-fn save_checkpoint(out: &Path, epoch: usize, model: &PretrainNet, optim: &ModuleOptimizer, state: &PretrainState) -> Result<()> {
+fn save_checkpoint(
+    out: &Path,
+    epoch: usize,
+    model: &PretrainNet,
+    optim: &ModuleOptimizer,
+    state: &PretrainState,
+) -> Result<()> {
     let dir = epoch_dir(out, epoch);
     let tmp = out.join(format!(".epoch-{epoch:03}.tmp"));
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp)?;
     let mut store = BurnpackStore::from_file(tmp.join("model.bpk")).overwrite(true);
-    model.save_into(&mut store).map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
-    optim.save(tmp.join("optim.bin")).map_err(|e| anyhow::anyhow!("{}: {e:?}", tmp.display()))?;
+    model
+        .save_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    optim
+        .save(tmp.join("optim.bin"))
+        .map_err(|e| anyhow::anyhow!("{}: {e:?}", tmp.display()))?;
     std::fs::write(tmp.join("state.toml"), toml::to_string(state)?)?;
     let _ = std::fs::remove_dir_all(&dir);
     std::fs::rename(&tmp, &dir)?;

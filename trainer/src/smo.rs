@@ -60,7 +60,11 @@ pub fn solve_csvc(gram: &GramView<'_>, y: &[bool], c: f64, eps: f64) -> DualSolu
         let mut gmax = f64::NEG_INFINITY;
         let mut i_sel = usize::MAX;
         for t in 0..l {
-            let up = if ys[t] > 0.0 { alpha[t] < c } else { alpha[t] > 0.0 };
+            let up = if ys[t] > 0.0 {
+                alpha[t] < c
+            } else {
+                alpha[t] > 0.0
+            };
             if up && -ys[t] * g[t] >= gmax {
                 gmax = -ys[t] * g[t];
                 i_sel = t;
@@ -77,7 +81,11 @@ pub fn solve_csvc(gram: &GramView<'_>, y: &[bool], c: f64, eps: f64) -> DualSolu
         let mut obj_min = f64::INFINITY;
         let mut j_sel = usize::MAX;
         for t in 0..l {
-            let low = if ys[t] > 0.0 { alpha[t] > 0.0 } else { alpha[t] < c };
+            let low = if ys[t] > 0.0 {
+                alpha[t] > 0.0
+            } else {
+                alpha[t] < c
+            };
             if !low {
                 continue;
             }
@@ -160,19 +168,32 @@ pub fn solve_csvc(gram: &GramView<'_>, y: &[bool], c: f64, eps: f64) -> DualSolu
         }
     }
     // Bias from the free variables (or the middle of the feasible interval).
-    let (mut ub, mut lb, mut sum_free, mut nr_free) = (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+    let (mut ub, mut lb, mut sum_free, mut nr_free) =
+        (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
     for t in 0..l {
         let yg = ys[t] * g[t];
         if alpha[t] >= c {
-            if ys[t] < 0.0 { ub = ub.min(yg) } else { lb = lb.max(yg) }
+            if ys[t] < 0.0 {
+                ub = ub.min(yg)
+            } else {
+                lb = lb.max(yg)
+            }
         } else if alpha[t] <= 0.0 {
-            if ys[t] > 0.0 { ub = ub.min(yg) } else { lb = lb.max(yg) }
+            if ys[t] > 0.0 {
+                ub = ub.min(yg)
+            } else {
+                lb = lb.max(yg)
+            }
         } else {
             nr_free += 1;
             sum_free += yg;
         }
     }
-    let rho = if nr_free > 0 { sum_free / nr_free as f64 } else { (ub + lb) / 2.0 };
+    let rho = if nr_free > 0 {
+        sum_free / nr_free as f64
+    } else {
+        (ub + lb) / 2.0
+    };
     DualSolution {
         coef: alpha.iter().zip(&ys).map(|(a, y)| a * y).collect(),
         rho,
@@ -182,7 +203,13 @@ pub fn solve_csvc(gram: &GramView<'_>, y: &[bool], c: f64, eps: f64) -> DualSolu
 
 /// Decision values of the points `eval` (indices into the same Gram matrix) under a solution
 /// trained on `train`.
-pub fn decisions(data: &[f32], n: usize, train: &[usize], sol: &DualSolution, eval: &[usize]) -> Vec<f64> {
+pub fn decisions(
+    data: &[f32],
+    n: usize,
+    train: &[usize],
+    sol: &DualSolution,
+    eval: &[usize],
+) -> Vec<f64> {
     eval.iter()
         .map(|&e| {
             train
@@ -212,7 +239,11 @@ pub fn sigmoid_train(dec: &[f64], y: &[bool]) -> (f64, f64) {
             .zip(&t)
             .map(|(f, t)| {
                 let fab = f * a + b;
-                if fab >= 0.0 { t * fab + (1.0 + (-fab).exp()).ln() } else { (t - 1.0) * fab + (1.0 + fab.exp()).ln() }
+                if fab >= 0.0 {
+                    t * fab + (1.0 + (-fab).exp()).ln()
+                } else {
+                    (t - 1.0) * fab + (1.0 + fab.exp()).ln()
+                }
             })
             .sum()
     };
@@ -264,7 +295,15 @@ pub fn sigmoid_train(dec: &[f64], y: &[bool]) -> (f64, f64) {
 
 /// Platt parameters from 5-fold cross-validated decision values on `train` (libsvm's
 /// `svm_binary_svc_probability`), folds drawn with `seed`.
-pub fn platt_cv(data: &[f32], n: usize, train: &[usize], y: &[bool], c: f64, eps: f64, seed: u64) -> (f64, f64) {
+pub fn platt_cv(
+    data: &[f32],
+    n: usize,
+    train: &[usize],
+    y: &[bool],
+    c: f64,
+    eps: f64,
+    seed: u64,
+) -> (f64, f64) {
     let folds = 5.min(train.len());
     let mut perm: Vec<usize> = (0..train.len()).collect();
     perm.shuffle(&mut ChaCha8Rng::seed_from_u64(seed));
@@ -275,13 +314,25 @@ pub fn platt_cv(data: &[f32], n: usize, train: &[usize], y: &[bool], c: f64, eps
         let rest: Vec<usize> = perm[..start].iter().chain(&perm[end..]).copied().collect();
         let rest_idx: Vec<usize> = rest.iter().map(|&p| train[p]).collect();
         let rest_y: Vec<bool> = rest.iter().map(|&p| y[p]).collect();
-        let (pos, neg) = (rest_y.iter().filter(|&&b| b).count(), rest_y.iter().filter(|&&b| !b).count());
+        let (pos, neg) = (
+            rest_y.iter().filter(|&&b| b).count(),
+            rest_y.iter().filter(|&&b| !b).count(),
+        );
         let held_idx: Vec<usize> = held.iter().map(|&p| train[p]).collect();
         let d = if pos == 0 || neg == 0 {
             // libsvm: a one-class fold predicts that class with certainty.
             vec![if pos > 0 { 1.0 } else { -1.0 }; held.len()]
         } else {
-            let sol = solve_csvc(&GramView { data, n, idx: &rest_idx }, &rest_y, c, eps);
+            let sol = solve_csvc(
+                &GramView {
+                    data,
+                    n,
+                    idx: &rest_idx,
+                },
+                &rest_y,
+                c,
+                eps,
+            );
             decisions(data, n, &rest_idx, &sol, &held_idx)
         };
         for (k, &p) in held.iter().enumerate() {
@@ -303,13 +354,25 @@ mod tests {
         let n = xs.len();
         let data: Vec<f32> = (0..n * n).map(|k| xs[k / n] * xs[k % n]).collect();
         let idx: Vec<usize> = (0..n).collect();
-        let sol = solve_csvc(&GramView { data: &data, n, idx: &idx }, &y, 10.0, 1e-6);
+        let sol = solve_csvc(
+            &GramView {
+                data: &data,
+                n,
+                idx: &idx,
+            },
+            &y,
+            10.0,
+            1e-6,
+        );
         let d = decisions(&data, n, &idx, &sol, &idx);
         for (v, &p) in d.iter().zip(&y) {
             assert_eq!(*v > 0.0, p, "{d:?}");
         }
         // The margin sits at ±1 for the closest points, the bias at 0.
-        assert!((d[2] + 1.0).abs() < 1e-3 && (d[3] - 1.0).abs() < 1e-3, "{d:?}");
+        assert!(
+            (d[2] + 1.0).abs() < 1e-3 && (d[3] - 1.0).abs() < 1e-3,
+            "{d:?}"
+        );
         assert!(sol.rho.abs() < 1e-3);
     }
 

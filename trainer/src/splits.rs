@@ -80,7 +80,12 @@ impl Split {
         train.shuffle(&mut rng);
         test.sort_unstable();
         train_roads.sort_unstable();
-        Self { kind, train, test, train_roads }
+        Self {
+            kind,
+            train,
+            test,
+            train_roads,
+        }
     }
 
     /// The first `k`/6 of D_train.

@@ -23,20 +23,36 @@ pub fn load_torch_encoder(path: &Path, top_level_key: Option<&str>) -> Result<En
     if let Some(k) = top_level_key {
         store = store.with_top_level_key(k);
     }
-    let result = encoder
-        .load_from(&mut store)
-        .map_err(|e| anyhow::anyhow!("{}: not a PyTorch state_dict of this encoder: {e}", path.display()))?;
+    let result = encoder.load_from(&mut store).map_err(|e| {
+        anyhow::anyhow!(
+            "{}: not a PyTorch state_dict of this encoder: {e}",
+            path.display()
+        )
+    })?;
     if !result.missing.is_empty() || !result.errors.is_empty() {
         bail!(
             "{}: not a state_dict of this encoder: missing {:?}, mis-shaped {:?}",
             path.display(),
-            result.missing.iter().take(5).map(|m| &m.0).collect::<Vec<_>>(),
+            result
+                .missing
+                .iter()
+                .take(5)
+                .map(|m| &m.0)
+                .collect::<Vec<_>>(),
             result.errors.iter().take(5).collect::<Vec<_>>()
         );
     }
-    let unused: Vec<&String> = result.unused.iter().filter(|k| !k.ends_with("num_batches_tracked")).collect();
+    let unused: Vec<&String> = result
+        .unused
+        .iter()
+        .filter(|k| !k.ends_with("num_batches_tracked"))
+        .collect();
     if !unused.is_empty() {
-        bail!("{}: tensors this encoder does not have: {:?}", path.display(), unused.iter().take(8).collect::<Vec<_>>());
+        bail!(
+            "{}: tensors this encoder does not have: {:?}",
+            path.display(),
+            unused.iter().take(8).collect::<Vec<_>>()
+        );
     }
     Ok(encoder.valid())
 }
@@ -45,6 +61,8 @@ pub fn load_torch_encoder(path: &Path, top_level_key: Option<&str>) -> Result<En
 pub fn import_torch(path: &Path, top_level_key: Option<&str>, out: &Path) -> Result<()> {
     let encoder = load_torch_encoder(path, top_level_key)?;
     let mut store = BurnpackStore::from_file(out).overwrite(true);
-    encoder.save_into(&mut store).map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
+    encoder
+        .save_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", out.display()))?;
     Ok(())
 }

@@ -10,16 +10,32 @@ use collector::config::{CollectConfig, Preset};
 use collector::run::{run, RunOptions, Shard};
 
 fn train(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glad-train")).args(args).output().unwrap()
+    Command::new(env!("CARGO_BIN_EXE_glad-train"))
+        .args(args)
+        .output()
+        .unwrap()
 }
 
 fn ok(o: Output) -> String {
-    assert!(o.status.success(), "glad-train failed:\n{}\n{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr));
-    format!("{}{}", String::from_utf8_lossy(&o.stdout), String::from_utf8_lossy(&o.stderr))
+    assert!(
+        o.status.success(),
+        "glad-train failed:\n{}\n{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    );
+    format!(
+        "{}{}",
+        String::from_utf8_lossy(&o.stdout),
+        String::from_utf8_lossy(&o.stderr)
+    )
 }
 
 fn fails(o: Output) -> String {
-    assert!(!o.status.success(), "expected failure:\n{}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        !o.status.success(),
+        "expected failure:\n{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
@@ -63,44 +79,89 @@ fn pretrain_features_curves_export_eval() {
     let pre_s = pre.to_str().unwrap();
 
     // Pretraining: two epochs, then one more on --resume.
-    ok(train(&["pretrain", "--data", data_s, "--out", pre_s, "--epochs", "2", "--batch", "8"]));
-    for f in ["epoch-001/model.bpk", "epoch-002/optim.bin", "epoch-002/state.toml", "loss.png", "loss.csv", "encoder.bpk"] {
+    ok(train(&[
+        "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "2", "--batch", "8",
+    ]));
+    for f in [
+        "epoch-001/model.bpk",
+        "epoch-002/optim.bin",
+        "epoch-002/state.toml",
+        "loss.png",
+        "loss.csv",
+        "encoder.bpk",
+    ] {
         assert!(pre.join(f).exists(), "{f} missing");
     }
-    let log = ok(train(&["pretrain", "--data", data_s, "--out", pre_s, "--epochs", "3", "--batch", "8", "--resume"]));
+    let log = ok(train(&[
+        "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "3", "--batch", "8", "--resume",
+    ]));
     assert!(log.contains("resuming after epoch 2"), "{log}");
-    assert!(!log.contains("epoch 1/3") && log.contains("epoch 3/3"), "{log}");
+    assert!(
+        !log.contains("epoch 1/3") && log.contains("epoch 3/3"),
+        "{log}"
+    );
     let csv = std::fs::read_to_string(pre.join("loss.csv")).unwrap();
     assert_eq!(csv.lines().count(), 4, "{csv}");
     // Resuming with other options is refused rather than silently mixed.
-    let err = fails(train(&["pretrain", "--data", data_s, "--out", pre_s, "--epochs", "4", "--batch", "4", "--resume"]));
+    let err = fails(train(&[
+        "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "4", "--batch", "4", "--resume",
+    ]));
     assert!(err.contains("other options"), "{err}");
 
     // Features.
     let enc = pre.join("encoder.bpk");
     let feats = d.join("features.h5");
-    ok(train(&["features", "--data", data_s, "--encoder", enc.to_str().unwrap(), "--out", feats.to_str().unwrap(), "--batch", "16"]));
+    ok(train(&[
+        "features",
+        "--data",
+        data_s,
+        "--encoder",
+        enc.to_str().unwrap(),
+        "--out",
+        feats.to_str().unwrap(),
+        "--batch",
+        "16",
+    ]));
     let code = format!(
         "import h5py; f = h5py.File('{}', 'r'); print(f['features'].shape, f['label'].shape, f.attrs['encoder_sha256'][:8])",
         feats.display()
     );
     let o = Command::new(python()).args(["-c", &code]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    assert!(String::from_utf8_lossy(&o.stdout).starts_with("(48, 2048) (48,)"), "{}", String::from_utf8_lossy(&o.stdout));
+    assert!(
+        String::from_utf8_lossy(&o.stdout).starts_with("(48, 2048) (48,)"),
+        "{}",
+        String::from_utf8_lossy(&o.stdout)
+    );
 
     // Curves at two fractions, tiny SE-ANN.
     let curves = d.join("curves");
     ok(train(&[
-        "curves", "--features", feats.to_str().unwrap(), "--out", curves.to_str().unwrap(), "--sixths", "3,6", "--epochs", "3", "--hidden", "32",
+        "curves",
+        "--features",
+        feats.to_str().unwrap(),
+        "--out",
+        curves.to_str().unwrap(),
+        "--sixths",
+        "3,6",
+        "--epochs",
+        "3",
+        "--hidden",
+        "32",
     ]));
-    let json: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(curves.join("curves.json")).unwrap()).unwrap();
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(curves.join("curves.json")).unwrap())
+            .unwrap();
     let points = json["points"].as_array().unwrap();
     assert_eq!(points.len(), 8);
     for p in points {
         let f1 = p["f1"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&f1));
         let c = &p["confusion"];
-        let total: u64 = ["tp", "tn", "fp", "fn"].iter().map(|k| c[k].as_u64().unwrap()).sum();
+        let total: u64 = ["tp", "tn", "fp", "fn"]
+            .iter()
+            .map(|k| c[k].as_u64().unwrap())
+            .sum();
         assert_eq!(total, p["test_len"].as_u64().unwrap());
     }
     assert!(curves.join("f1-curves.png").exists() && curves.join("curves.csv").exists());
@@ -108,15 +169,36 @@ fn pretrain_features_curves_export_eval() {
     // Export both heads and score them.
     let bundles = d.join("bundles");
     ok(train(&[
-        "export", "--features", feats.to_str().unwrap(), "--encoder", enc.to_str().unwrap(), "--out", bundles.to_str().unwrap(), "--epochs", "3",
-        "--hidden", "32",
+        "export",
+        "--features",
+        feats.to_str().unwrap(),
+        "--encoder",
+        enc.to_str().unwrap(),
+        "--out",
+        bundles.to_str().unwrap(),
+        "--epochs",
+        "3",
+        "--hidden",
+        "32",
     ]));
     for head in ["se-ann", "se-svm"] {
         let b = bundles.join(head);
-        for f in ["estimator.toml", "encoder.bpk", "head.bpk", "weights.safetensors"] {
+        for f in [
+            "estimator.toml",
+            "encoder.bpk",
+            "head.bpk",
+            "weights.safetensors",
+        ] {
             assert!(b.join(f).exists(), "{head}/{f} missing");
         }
-        let out = ok(train(&["eval", "--estimator", b.to_str().unwrap(), "--data", data_s, "--json"]));
+        let out = ok(train(&[
+            "eval",
+            "--estimator",
+            b.to_str().unwrap(),
+            "--data",
+            data_s,
+            "--json",
+        ]));
         let start = out.find('{').unwrap();
         let end = out.rfind('}').unwrap();
         let v: serde_json::Value = serde_json::from_str(&out[start..=end]).unwrap();
@@ -133,11 +215,22 @@ fn pretrain_features_curves_export_eval() {
             let im = file.read_im(0).unwrap();
             let mu = est.estimate(&im, 64);
             let p = est.unsafe_probability(&[&im])[0] as f64;
-            assert!((0.0..=1.0).contains(&mu) && (mu - (1.0 - p)).abs() < 1e-9, "{mu} {p}");
+            assert!(
+                (0.0..=1.0).contains(&mu) && (mu - (1.0 - p)).abs() < 1e-9,
+                "{mu} {p}"
+            );
             assert_eq!(est.name(), head);
         }
         let m = glad::estimator::manifest::EstimatorManifest::load(&b).unwrap();
-        let h: u64 = [&m.histograms.tp, &m.histograms.tn, &m.histograms.fp, &m.histograms.fn_].iter().flat_map(|c| c.iter()).sum();
+        let h: u64 = [
+            &m.histograms.tp,
+            &m.histograms.tn,
+            &m.histograms.fp,
+            &m.histograms.fn_,
+        ]
+        .iter()
+        .flat_map(|c| c.iter())
+        .sum();
         assert_eq!(h as usize, m.provenance.test_len);
     }
 
@@ -145,14 +238,32 @@ fn pretrain_features_curves_export_eval() {
     let nb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../notebooks/02_training.ipynb");
     let executed = d.join("executed.ipynb");
     let o = Command::new(python().with_file_name("jupyter"))
-        .args(["nbconvert", "--to", "notebook", "--execute", "--ExecutePreprocessor.timeout=300", "--output"])
+        .args([
+            "nbconvert",
+            "--to",
+            "notebook",
+            "--execute",
+            "--ExecutePreprocessor.timeout=300",
+            "--output",
+        ])
         .arg(&executed)
         .arg(&nb)
         .env("GLAD_RUN", d)
         .output()
         .expect("jupyter (run scripts/setup.sh)");
-    assert!(o.status.success(), "notebook failed:\n{}", String::from_utf8_lossy(&o.stderr));
-    assert!(std::fs::read_to_string(&executed).unwrap().matches("image/png").count() >= 3, "the notebook drew too few figures");
+    assert!(
+        o.status.success(),
+        "notebook failed:\n{}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    assert!(
+        std::fs::read_to_string(&executed)
+            .unwrap()
+            .matches("image/png")
+            .count()
+            >= 3,
+        "the notebook drew too few figures"
+    );
 
     // A bundle whose encoder is not the one its head was trained on.
     let swapped = d.join("swapped");
@@ -161,8 +272,17 @@ fn pretrain_features_curves_export_eval() {
         std::fs::copy(bundles.join("se-ann").join(f), swapped.join(f)).unwrap();
     }
     std::fs::copy(pre.join("epoch-001/model.bpk"), swapped.join("encoder.bpk")).unwrap();
-    let err = fails(train(&["eval", "--estimator", swapped.to_str().unwrap(), "--data", data_s]));
-    assert!(err.contains("encoder.bpk") && err.contains("not the encoder"), "{err}");
+    let err = fails(train(&[
+        "eval",
+        "--estimator",
+        swapped.to_str().unwrap(),
+        "--data",
+        data_s,
+    ]));
+    assert!(
+        err.contains("encoder.bpk") && err.contains("not the encoder"),
+        "{err}"
+    );
 
     // A truncated head record.
     let cut = d.join("cut");
@@ -172,37 +292,82 @@ fn pretrain_features_curves_export_eval() {
     }
     let head = std::fs::read(cut.join("head.bpk")).unwrap();
     std::fs::write(cut.join("head.bpk"), &head[..head.len() / 2]).unwrap();
-    let err = fails(train(&["eval", "--estimator", cut.to_str().unwrap(), "--data", data_s]));
+    let err = fails(train(&[
+        "eval",
+        "--estimator",
+        cut.to_str().unwrap(),
+        "--data",
+        data_s,
+    ]));
     assert!(err.contains("head.bpk"), "{err}");
 
     // A features file of the wrong width.
     let bad = d.join("bad.h5");
     {
         let f = hdf5::File::create(&bad).unwrap();
-        f.new_dataset_builder().with_data(&ndarray::Array2::<f32>::zeros((4, 100))).create("features").unwrap();
+        f.new_dataset_builder()
+            .with_data(&ndarray::Array2::<f32>::zeros((4, 100)))
+            .create("features")
+            .unwrap();
         let kind: hdf5::types::VarLenUnicode = "glad-features".parse().unwrap();
-        f.new_attr::<hdf5::types::VarLenUnicode>().create("kind").unwrap().write_scalar(&kind).unwrap();
-        f.new_attr::<u32>().create("image_size").unwrap().write_scalar(&64u32).unwrap();
+        f.new_attr::<hdf5::types::VarLenUnicode>()
+            .create("kind")
+            .unwrap()
+            .write_scalar(&kind)
+            .unwrap();
+        f.new_attr::<u32>()
+            .create("image_size")
+            .unwrap()
+            .write_scalar(&64u32)
+            .unwrap();
     }
-    let err = fails(train(&["curves", "--features", bad.to_str().unwrap(), "--out", d.join("c2").to_str().unwrap()]));
+    let err = fails(train(&[
+        "curves",
+        "--features",
+        bad.to_str().unwrap(),
+        "--out",
+        d.join("c2").to_str().unwrap(),
+    ]));
     assert!(err.contains("bad.h5") && err.contains("100 wide"), "{err}");
 
     // Features from a dataset whose encoder differs from the one given to export.
     let err = fails(train(&[
-        "export", "--features", feats.to_str().unwrap(), "--encoder", pre.join("epoch-001/model.bpk").to_str().unwrap(), "--out",
+        "export",
+        "--features",
+        feats.to_str().unwrap(),
+        "--encoder",
+        pre.join("epoch-001/model.bpk").to_str().unwrap(),
+        "--out",
         d.join("b2").to_str().unwrap(),
     ]));
-    assert!(err.contains("not the one the features were extracted with"), "{err}");
+    assert!(
+        err.contains("not the one the features were extracted with"),
+        "{err}"
+    );
 }
 
 #[test]
 fn missing_and_broken_datasets_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("nope.h5");
-    let err = fails(train(&["pretrain", "--data", missing.to_str().unwrap(), "--out", dir.path().join("o").to_str().unwrap()]));
+    let err = fails(train(&[
+        "pretrain",
+        "--data",
+        missing.to_str().unwrap(),
+        "--out",
+        dir.path().join("o").to_str().unwrap(),
+    ]));
     assert!(err.contains("nope.h5"), "{err}");
     let junk = dir.path().join("junk.h5");
     std::fs::write(&junk, b"not hdf5").unwrap();
-    let err = fails(train(&["features", "--data", junk.to_str().unwrap(), "--encoder", "x.bpk", "--out", dir.path().join("f.h5").to_str().unwrap()]));
+    let err = fails(train(&[
+        "features",
+        "--data",
+        junk.to_str().unwrap(),
+        "--encoder",
+        "x.bpk",
+        "--out",
+        dir.path().join("f.h5").to_str().unwrap(),
+    ]));
     assert!(err.contains("junk.h5"), "{err}");
 }

@@ -20,7 +20,11 @@ fn python() -> PathBuf {
 }
 
 fn read_f32(path: &Path) -> Vec<f32> {
-    std::fs::read(path).unwrap().chunks_exact(4).map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]])).collect()
+    std::fs::read(path)
+        .unwrap()
+        .chunks_exact(4)
+        .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+        .collect()
 }
 
 fn check(size: usize, batch: usize) {
@@ -32,7 +36,11 @@ fn check(size: usize, batch: usize) {
         .args([size.to_string(), batch.to_string(), "7".into()])
         .output()
         .expect("a Python with torch (set GLAD_PYTHON or run scripts/setup.sh)");
-    assert!(o.status.success(), "PyTorch side failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "PyTorch side failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let enc = dir.path().join("imported.bpk");
     let o = Command::new(env!("CARGO_BIN_EXE_glad-train"))
         .args(["import-torch", "--state-dict"])
@@ -41,7 +49,11 @@ fn check(size: usize, batch: usize) {
         .arg(&enc)
         .output()
         .unwrap();
-    assert!(o.status.success(), "import-torch failed: {}", String::from_utf8_lossy(&o.stderr));
+    assert!(
+        o.status.success(),
+        "import-torch failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
     let device = glad::estimator::default_device();
     let encoder = load_encoder(&enc, &device).unwrap();
     let input = read_f32(&dir.path().join("input.f32"));
@@ -50,8 +62,15 @@ fn check(size: usize, batch: usize) {
     assert_eq!(expected.len(), batch * f);
     let x = Tensor::<5>::from_data(TensorData::new(input, [batch, 4, 12, size, size]), &device);
     let ours = encoder.features(x).into_data().try_to_vec::<f32>().unwrap();
-    let worst = ours.iter().zip(&expected).map(|(a, b)| (a - b).abs()).fold(0.0f32, f32::max);
-    assert!(worst < 1e-4, "{size} px: largest difference {worst} between burn and PyTorch features");
+    let worst = ours
+        .iter()
+        .zip(&expected)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0f32, f32::max);
+    assert!(
+        worst < 1e-4,
+        "{size} px: largest difference {worst} between burn and PyTorch features"
+    );
 }
 
 #[test]
