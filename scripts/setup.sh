@@ -22,10 +22,10 @@ command -v cargo >/dev/null || { echo "error: cargo not found; install Rust with
 if [ ! -x .venv/bin/jupyter ] || ! .venv/bin/python -c "import h5py, matplotlib, nbformat" 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet h5py matplotlib nbconvert nbformat ipykernel
+  .venv/bin/python -m pip install --quiet --no-cache-dir h5py matplotlib nbconvert nbformat ipykernel
 fi
 # PyTorch and torchvision (CPU use of PyPI's wheels, ~3 GB with their CUDA libraries): only for the
 # PyTorch-import test and the benchmarks against PyTorch — `scripts/setup.sh --torch`.
 if [ "${1:-}" = "--torch" ] && ! .venv/bin/python -c "import torch, torchvision, sklearn" 2>/dev/null; then
-  .venv/bin/python -m pip install --quiet torch torchvision scikit-learn
+  .venv/bin/python -m pip install --quiet --no-cache-dir torch torchvision scikit-learn
 fi

@@ -2,8 +2,9 @@
 //! resnet18 trunk, random weights and BatchNorm statistics) and its state_dict imported through
 //! `glad-train import-torch` give the same features, within 1e-4, on the same input.
 //!
-//! Needs a Python with torch and torchvision: `$GLAD_PYTHON`, else the project's `.venv` (which
-//! `scripts/test.sh` sets up).
+//! Needs a Python with torch and torchvision: `$GLAD_PYTHON`, else the project's `.venv`. PyPI's
+//! torch wheels bring ~6 GB of CUDA libraries, more than CI's disk holds beside the build, so these
+//! //! tests are `#[ignore]`d in the default run; `scripts/test.sh --torch` installs torch and runs them.
 
 use std::path::{Path, PathBuf};
 use std::process::Command;
@@ -74,17 +75,20 @@ fn check(size: usize, batch: usize) {
 }
 
 #[test]
+#[ignore = "needs PyTorch: scripts/test.sh --torch"]
 fn imported_encoder_matches_pytorch_at_64_px() {
     check(64, 2);
 }
 
 /// The paper's size: 32,768 features.
 #[test]
+#[ignore = "needs PyTorch: scripts/test.sh --torch"]
 fn imported_encoder_matches_pytorch_at_288_px() {
     check(288, 1);
 }
 
 #[test]
+#[ignore = "needs PyTorch: scripts/test.sh --torch"]
 fn import_rejects_a_state_dict_of_another_network() {
     let dir = tempfile::tempdir().unwrap();
     let pt = dir.path().join("other.pt");
