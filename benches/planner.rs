@@ -16,7 +16,9 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
 
 fn main() {
     let map = Map::builtin();
-    let objective = Objective::Distance { risk_weight: 1 };
+    let objective = Objective::Distance {
+        risk_per_percent: 500,
+    };
     let none = SafetyTable::new();
     // Legs between every pair of POI lanes (what the service layer asks for).
     let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();

@@ -4,6 +4,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
+
+#[cfg(feature = "planner")]
+mod sim_full_cli;
 use clap::{Parser, Subcommand};
 
 use glad::map::Map;
@@ -138,9 +141,19 @@ enum SimKind {
         /// Merge trials run to measure TMPUD's non-visual perception.
         #[arg(long, default_value_t = 400)]
         tmpud_trials: usize,
-        /// How μ is drawn within a confusion cell (the authors' histograms are not public).
-        #[arg(long, value_enum, default_value = "uniform")]
+        /// How μ is drawn within a confusion cell without an estimator's own histograms: the
+        /// authors' binned SE-ANN/SE-SVM histograms (their public code), uniform in the clamped
+        /// range, or fully confident.
+        #[arg(long, value_enum, default_value = "authors")]
         risk_draw: glad::planner::safety::RiskDraw,
+        /// Who solves the legs when replanning: the exact search (the same optimum as clingo,
+        /// checked by the tests) or clingo itself (much slower).
+        #[arg(long, value_enum, default_value = "search")]
+        solver: glad::planner::LegSolver,
+        /// Price of one percent of merge risk in the planning objective (the authors' code: 500;
+        /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150).
+        #[arg(long, default_value_t = glad::planner::AUTHORS_RISK_PER_PERCENT)]
+        risk_per_percent: u32,
         /// Exported estimators (`glad-train export --out DIR`: DIR/se-ann and DIR/se-svm, or one
         /// bundle): their test confusion matrices and μ histograms replace the authors' counts.
         #[arg(long)]
@@ -149,6 +162,48 @@ enum SimKind {
         #[arg(long)]
         json: bool,
         /// Write the Fig. 4-style bar chart here.
+        #[arg(long)]
+        png: Option<PathBuf>,
+    },
+    /// The full simulation (paper Table I): the ego drives its plan through traffic with the
+    /// motion layer; GLAD renders the IM before each merge and runs the exported estimator on it.
+    Full {
+        /// OpenDRIVE file with POIs (default: the built-in town).
+        #[arg(long)]
+        map: Option<PathBuf>,
+        /// Trials per method.
+        #[arg(long, default_value_t = 100)]
+        trials: usize,
+        /// Other vehicles on the map.
+        #[arg(long, default_value_t = 120)]
+        vehicles: usize,
+        /// Who solves the legs when replanning: the exact search (the same optimum as clingo,
+        /// checked by the tests) or clingo itself (much slower).
+        #[arg(long, value_enum, default_value = "search")]
+        solver: glad::planner::LegSolver,
+        /// Price of one percent of merge risk in the planning objective (the authors' code: 500;
+        /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150).
+        #[arg(long, default_value_t = glad::planner::AUTHORS_RISK_PER_PERCENT)]
+        risk_per_percent: u32,
+        /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle.
+        #[arg(long)]
+        estimator: PathBuf,
+        /// Seed.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// The ego's cruise speed (m/s).
+        #[arg(long, default_value_t = 8.0)]
+        speed: f32,
+        /// Simulated seconds after which a trip is abandoned.
+        #[arg(long, default_value_t = 900.0)]
+        max_seconds: f64,
+        /// Methods to run (default: all).
+        #[arg(long, value_enum, value_delimiter = ',')]
+        methods: Vec<glad::planner::Method>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
+        /// Write a Fig. 5-style picture of GLAD's first trip here.
         #[arg(long)]
         png: Option<PathBuf>,
     },
@@ -406,6 +461,37 @@ fn run(cli: Cli) -> Result<()> {
         #[cfg(feature = "planner")]
         Command::Sim {
             kind:
+                SimKind::Full {
+                    map,
+                    solver,
+                    risk_per_percent,
+                    trials,
+                    vehicles,
+                    estimator,
+                    seed,
+                    speed,
+                    max_seconds,
+                    methods,
+                    json,
+                    png,
+                },
+        } => sim_full_cli::run(sim_full_cli::FullArgs {
+            map,
+            solver,
+            risk_per_percent,
+            trials,
+            vehicles,
+            estimator,
+            seed,
+            speed,
+            max_seconds,
+            methods,
+            json,
+            png,
+        })?,
+        #[cfg(feature = "planner")]
+        Command::Sim {
+            kind:
                 SimKind::Abstract {
                     map,
                     trials,
@@ -413,6 +499,8 @@ fn run(cli: Cli) -> Result<()> {
                     seed,
                     tmpud_trials,
                     risk_draw,
+                    solver,
+                    risk_per_percent,
                     estimator,
                     json,
                     png,
@@ -422,7 +510,8 @@ fn run(cli: Cli) -> Result<()> {
             use glad::sim::abstract_sim::{authors_result, tmpud_confusion, UtilityWeights};
             let map = Map::load_or_builtin(map.as_deref())?;
             let resolved = glad::planner::ServiceRequest::paper().resolve(&map)?;
-            let planner = glad::planner::Planner::new(&map);
+            let planner = glad::planner::Planner::with_risk_price(&map, risk_per_percent)
+                .with_leg_solver(solver);
             let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
             let with = |mut m: ConfusionModel| {
                 m.risk_draw = risk_draw;

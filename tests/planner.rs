@@ -3,7 +3,7 @@
 
 use glad::map::Map;
 use glad::planner::safety::ConfusionModel;
-use glad::planner::{Behavior, Method, Objective, Planner, SafetyTable, ServiceRequest};
+use glad::planner::{Behavior, LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest};
 use glad::sim::abstract_sim::UtilityWeights;
 use glad::sim::run::{run_abstract, Perceptions};
 
@@ -13,7 +13,9 @@ fn lane(map: &Map, road: &str, od: i32) -> usize {
         .unwrap_or_else(|| panic!("lane {road}:{od}"))
 }
 
-const DIST: Objective = Objective::Distance { risk_weight: 1 };
+const DIST: Objective = Objective::Distance {
+    risk_per_percent: 500,
+};
 
 #[test]
 fn hand_checked_plans() {
@@ -131,7 +133,7 @@ fn baselines_behave_as_defined() {
 #[test]
 fn the_abstract_simulation_is_reproducible() {
     let map = Map::builtin();
-    let p = Planner::new(&map);
+    let p = Planner::new(&map).with_leg_solver(LegSolver::Search);
     let req = ServiceRequest::paper().resolve(&map).unwrap();
     let perceptions = Perceptions {
         ann: ConfusionModel::authors_ann(),
@@ -167,4 +169,216 @@ fn the_abstract_simulation_is_reproducible() {
     )
     .unwrap();
     assert!(calm.iter().all(|r| r.collision_rate == 0.0));
+}
+
+/// The merges (from, to) of the built-in town, in map order.
+fn merges_of(map: &Map) -> Vec<(usize, usize)> {
+    map.merge_roads
+        .iter()
+        .flat_map(|r| {
+            r.lanes
+                .windows(2)
+                .flat_map(|w| [(w[0], w[1]), (w[1], w[0])])
+        })
+        .collect()
+}
+
+#[test]
+fn replanning_with_remembered_risks_finds_clingos_optimum() {
+    // `leg_under` skips most solves (see its doc); here each of its answers is checked against clingo
+    // solving the leg with every remembered estimate, for memories of 1–6 merges with mixed risks.
+    let map = Map::builtin();
+    let p = Planner::new(&map);
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let merges = merges_of(&map);
+    assert!(merges.len() >= 6);
+    let mut lanes = vec![req.start, req.destination];
+    lanes.extend(req.tasks.iter().flatten().map(|t| t.1));
+    let mut checked = 0;
+    let mut changed = 0;
+    for (case, size) in [1usize, 2, 3, 6].into_iter().enumerate() {
+        let memory: SafetyTable = merges
+            .iter()
+            .cycle()
+            .skip(case * 5)
+            .step_by(3)
+            .take(size)
+            .enumerate()
+            .map(|(i, &m)| (m, [0.0, 0.3, 0.9, 0.7, 0.05, 1.0][i % 6]))
+            .collect();
+        for &(from, _) in memory.keys().take(2) {
+            for &to in &lanes {
+                let ours = p.leg_under(from, to, &memory, DIST).unwrap();
+                let full = p.solver().solve(from, to, &memory, DIST).unwrap();
+                let value = |plan: &[glad::planner::Step]| {
+                    glad::planner::objective_value(DIST, &p.solver().cost(plan, &memory))
+                };
+                assert!(
+                    (value(&ours) - value(&full)).abs() < 1e-6,
+                    "{from} → {to} with {memory:?}: leg_under {} vs clingo {}",
+                    value(&ours),
+                    value(&full)
+                );
+                checked += 1;
+                changed += (ours != p.leg(from, to, &SafetyTable::new(), DIST).unwrap()) as usize;
+            }
+        }
+        // The service layer: the best rest of the request from a merge lane equals the best over
+        // every service plan with clingo's legs.
+        let (at, _) = *memory.keys().next().unwrap();
+        let chosen = p
+            .replan_service(&req, Method::Glad, at, &[], &memory)
+            .unwrap();
+        let mut best = f64::INFINITY;
+        for sp in req.service_plans() {
+            let mut value = req.violations(&sp.order).1;
+            let mut w = vec![at];
+            w.extend_from_slice(&sp.waypoints[1..]);
+            for leg in w.windows(2) {
+                match p.solver().solve(leg[0], leg[1], &memory, DIST) {
+                    Ok(plan) => {
+                        value +=
+                            glad::planner::objective_value(DIST, &p.solver().cost(&plan, &memory))
+                    }
+                    Err(_) => value = f64::INFINITY,
+                }
+            }
+            best = best.min(value);
+        }
+        assert!(
+            (chosen.objective - best).abs() < 1e-6,
+            "replan_service {} vs exhaustive {best}",
+            chosen.objective
+        );
+    }
+    assert!(checked >= 40);
+    assert!(
+        changed > 0,
+        "no remembered risk changed any leg: the check would be vacuous"
+    );
+}
+
+#[test]
+fn glad_avoids_jams_and_the_loop_ends() {
+    // With the authors' counts, histograms and price of risk, GLAD collides less often than TPAD on
+    // the same jams (TPAD takes every jammed merge it meets), and remembering estimates keeps every
+    // trial well under the replan cap.
+    let map = Map::builtin();
+    let p = Planner::new(&map).with_leg_solver(LegSolver::Search);
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let perceptions = Perceptions {
+        ann: ConfusionModel::authors_ann(),
+        svm: ConfusionModel::authors_svm(),
+        tmpud: ConfusionModel::authors_svm(),
+    };
+    let results = run_abstract(
+        &p,
+        &req,
+        &perceptions,
+        &[0.3],
+        150,
+        11,
+        2,
+        &UtilityWeights::default(),
+    )
+    .unwrap();
+    let by = |m: Method| results.iter().find(|r| r.method == m.label()).unwrap();
+    let (glad, tpad) = (by(Method::Glad), by(Method::Tpad));
+    assert!(tpad.collision_rate > 0.3, "{}", tpad.collision_rate);
+    assert!(
+        glad.collision_rate < tpad.collision_rate / 2.0,
+        "GLAD {} vs TPAD {}",
+        glad.collision_rate,
+        tpad.collision_rate
+    );
+    assert_eq!(tpad.replans_mean, 0.0);
+    assert!(glad.replans_mean > 0.0);
+    for r in &results {
+        assert_eq!(r.replan_capped_rate, 0.0, "{} hit the replan cap", r.method);
+        assert!(
+            r.replans_mean < 50.0,
+            "{}: {} replans a trial",
+            r.method,
+            r.replans_mean
+        );
+    }
+}
+
+#[test]
+fn the_exact_search_finds_clingos_optimum() {
+    // The simulations' solver against clingo: legs between POIs and from merge lanes, with and
+    // without estimates, every objective, with and without a constraint on the first behavior.
+    use glad::planner::Step;
+    let map = Map::builtin();
+    let p = Planner::new(&map);
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let merges = merges_of(&map);
+    let mut lanes = vec![req.start, req.destination];
+    lanes.extend(req.tasks.iter().flatten().map(|t| t.1));
+    let memory: SafetyTable = merges
+        .iter()
+        .step_by(2)
+        .enumerate()
+        .map(|(i, &m)| (m, [0.0, 0.3, 0.9, 0.75, 0.12][i % 5]))
+        .collect();
+    let objectives = [
+        Objective::Distance {
+            risk_per_percent: 500,
+        },
+        Objective::Distance {
+            risk_per_percent: 20,
+        },
+        Objective::Distance {
+            risk_per_percent: 0,
+        },
+        Objective::Behaviors {
+            per_behavior: 80,
+            risk_per_percent: 20,
+        },
+    ];
+    let (mut checked, mut differs) = (0, 0);
+    let froms: Vec<usize> = merges
+        .iter()
+        .take(6)
+        .map(|m| m.0)
+        .chain(lanes.clone())
+        .collect();
+    for (i, &from) in froms.iter().enumerate() {
+        for (j, &to) in lanes.iter().enumerate() {
+            let objective = objectives[(i + j) % objectives.len()];
+            let safety = if (i + j) % 3 == 0 {
+                SafetyTable::new()
+            } else {
+                memory.clone()
+            };
+            let first = merges
+                .iter()
+                .find(|m| m.0 == from)
+                .map(|m| (m.1, (i + j) % 2 == 0))
+                .filter(|_| (i + j) % 4 == 1);
+            let c = p
+                .solver()
+                .solve_constrained(from, to, &safety, objective, first);
+            let s = p
+                .solver()
+                .search_constrained(from, to, &safety, objective, first);
+            match (c, s) {
+                (Ok(c), Ok(s)) => {
+                    let value = |plan: &[Step]| p.solver().asp_value(plan, &safety, objective);
+                    assert_eq!(
+                        value(&c),
+                        value(&s),
+                        "{from} → {to}, {objective:?}, first {first:?}: clingo {c:?} vs search {s:?}"
+                    );
+                    assert_eq!(c.first().map(|x| x.from), s.first().map(|x| x.from));
+                    differs += (c != s) as usize;
+                    checked += 1;
+                }
+                (Err(_), Err(_)) => checked += 1,
+                (c, s) => panic!("{from} → {to}: clingo {c:?} vs search {s:?}"),
+            }
+        }
+    }
+    assert!(checked >= 80, "{checked}");
+    eprintln!("{checked} legs, {differs} with a different plan of the same value");
 }

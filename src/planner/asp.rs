@@ -81,15 +81,18 @@ pub struct Step {
 /// How a plan is scored.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum Objective {
-    /// The authors' cost: metres driven + 25 per turn + risk.
+    /// The authors' cost: metres driven + 25 per turn + `risk_per_percent` × risk (%).
     Distance {
-        /// Weight of the risk terms (0 ignores safety, as TPAD does).
-        risk_weight: u32,
+        /// Price of one percent of merge risk (500 in the authors' code; 0 ignores safety, as
+        /// TPAD does).
+        risk_per_percent: u32,
     },
-    /// MINI: `per_behavior` per behavior + risk.
+    /// MINI: `per_behavior` per behavior + `risk_per_percent` × risk (%).
     Behaviors {
         /// Cost of one behavior (80 in the paper).
         per_behavior: u32,
+        /// Price of one percent of merge risk.
+        risk_per_percent: u32,
     },
 }
 
@@ -100,7 +103,7 @@ pub struct PlanCost {
     pub distance: f64,
     /// Turns.
     pub turns: u32,
-    /// Sum of `500 × round(100 (1 − μ))` over the plan's merges.
+    /// Risk in percent, `100 − round(100 μ)`, summed over the plan's estimated merges.
     pub risk: f64,
     /// Behaviors (parking excluded).
     pub behaviors: u32,
@@ -130,6 +133,7 @@ pub struct Solver {
     lengths: Vec<f64>,
     /// Largest horizon tried (behaviors).
     pub max_horizon: u32,
+    behaviors: super::search::BehaviorGraph,
 }
 
 fn atom(l: LaneIdx) -> String {
@@ -148,7 +152,33 @@ impl Solver {
             map_facts: facts::asp_facts(graph),
             lengths: graph.lanes.iter().map(|l| l.length as f64).collect(),
             max_horizon: 40,
+            behaviors: super::search::BehaviorGraph::new(graph),
         }
+    }
+
+    /// A plan's value as clingo minimises it: `(priority 1, priority 0)` (metres rounded as the
+    /// `length/2` facts).
+    pub fn asp_value(
+        &self,
+        plan: &[Step],
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+    ) -> (u64, u64) {
+        self.behaviors.value(plan, safety, objective)
+    }
+
+    /// The same optimum as [`Solver::solve_constrained`], by the exact search of
+    /// [`super::search`] instead of clingo (for the simulations' thousands of replans).
+    pub fn search_constrained(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+    ) -> Result<Vec<Step>, SolveError> {
+        self.behaviors
+            .search(from, to, safety, objective, first, self.max_horizon)
     }
 
     fn program(
@@ -177,13 +207,16 @@ impl Solver {
             let _ = writeln!(p, "safety({}, {}, {pct}).", atom(a), atom(b));
         }
         match objective {
-            Some(Objective::Distance { risk_weight }) => {
-                let _ = writeln!(p, "#minimize {{ M@1, I, d : drive(I, M) ; 25@1, I, t : turned(I) ; {risk_weight} * R@1, I, r : risk(I, R) }}.");
+            Some(Objective::Distance { risk_per_percent }) => {
+                let _ = writeln!(p, "#minimize {{ M@1, I, d : drive(I, M) ; 25@1, I, t : turned(I) ; {risk_per_percent} * R@1, I, r : risk(I, R) }}.");
                 // Among equally cheap plans, the one with the fewest behaviors (no needless merges).
                 let _ = writeln!(p, "#minimize {{ 1@0, I, b : do(_, _, I) }}.");
             }
-            Some(Objective::Behaviors { per_behavior }) => {
-                let _ = writeln!(p, "#minimize {{ {per_behavior}@1, I, b : do(_, _, I) ; R@1, I, r : risk(I, R) }}.");
+            Some(Objective::Behaviors {
+                per_behavior,
+                risk_per_percent,
+            }) => {
+                let _ = writeln!(p, "#minimize {{ {per_behavior}@1, I, b : do(_, _, I) ; {risk_per_percent} * R@1, I, r : risk(I, R) }}.");
                 let _ = writeln!(p, "#minimize {{ M@0, I, d : drive(I, M) }}.");
             }
             None => {}
@@ -236,7 +269,7 @@ impl Solver {
                     c.behaviors += 1;
                     if let Some(&mu) = safety.get(&(s.from, s.to)) {
                         let pct = (mu.clamp(0.0, 1.0) * 100.0).round();
-                        c.risk += 500.0 * (100.0 - pct);
+                        c.risk += 100.0 - pct;
                     }
                 }
                 b => {

@@ -43,10 +43,11 @@ park(I) :- arrived(I), not arrived(I - 1).
 % What each step costs (the objective is added by the caller, per method):
 %   drive(I, M)  metres driven on the lane entered at step I (a merge stays on the same stretch);
 %   turned(I)    step I is a turn (25 in the authors' cost);
-%   risk(I, R)   500 × round(100 · (1 − μ)) for a merge with an estimated μ.
+%   risk(I, R)   R = 100 − round(100 μ), the risk in percent of a merge with an estimated μ (the
+%                objective weighs it: 500 a percent in the authors' code).
 drive(I, M) :- do(A, L2, I), not merge(A), length(L2, M).
 turned(I) :- do(A, _, I), turn(A).
-risk(I, 500 * (100 - P)) :- do(A, L2, I), merge(A), inlane(L1, I), safety(L1, L2, P), P < 100.
+risk(I, 100 - P) :- do(A, L2, I), merge(A), inlane(L1, I), safety(L1, L2, P), P < 100.
 
 #show do/3.
 #show park/1.

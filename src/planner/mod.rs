@@ -4,7 +4,9 @@
 //! weigh ([`Method`]).
 
 pub mod asp;
+pub mod motion;
 pub mod safety;
+pub mod search;
 pub mod service;
 
 use std::collections::{BTreeMap, HashMap};
@@ -19,6 +21,18 @@ use crate::map::{LaneIdx, Map};
 
 /// Safety estimates per merge: μ for (from lane, to lane).
 pub type SafetyTable = BTreeMap<(LaneIdx, LaneIdx), f64>;
+
+/// Who solves a leg's behavior plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
+#[serde(rename_all = "lowercase")]
+pub enum LegSolver {
+    /// clingo, on the ASP program (`behaviors.lp`) and the map's facts.
+    #[default]
+    Clingo,
+    /// The exact search of [`search`] over the same model: the same optimum, thousands of times
+    /// faster (no grounding), for simulations that replan at every merge.
+    Search,
+}
 
 /// A planning method.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
@@ -57,12 +71,23 @@ impl Method {
         }
     }
 
-    /// The behavior layer's objective.
+    /// The behavior layer's objective with the authors' price of risk
+    /// ([`AUTHORS_RISK_PER_PERCENT`]).
     pub fn objective(self) -> Objective {
+        self.objective_with(AUTHORS_RISK_PER_PERCENT)
+    }
+
+    /// The behavior layer's objective with `risk_per_percent` per percent of merge risk.
+    pub fn objective_with(self, risk_per_percent: u32) -> Objective {
         match self {
-            Method::Tpad => Objective::Distance { risk_weight: 0 },
-            Method::Mini => Objective::Behaviors { per_behavior: 80 },
-            _ => Objective::Distance { risk_weight: 1 },
+            Method::Tpad => Objective::Distance {
+                risk_per_percent: 0,
+            },
+            Method::Mini => Objective::Behaviors {
+                per_behavior: 80,
+                risk_per_percent,
+            },
+            _ => Objective::Distance { risk_per_percent },
         }
     }
 
@@ -77,13 +102,20 @@ impl Method {
     }
 }
 
+/// The authors' price of merge risk: 500 per percent (`risk_alpha × int(100 p)` in their code;
+/// the paper's Eq. 1 reads α₂ = 500 per unit of μ, i.e. 5 a percent).
+pub const AUTHORS_RISK_PER_PERCENT: u32 = 500;
+
 /// The value of a leg plan under an objective.
 pub fn objective_value(objective: Objective, c: &PlanCost) -> f64 {
     match objective {
-        Objective::Distance { risk_weight } => {
-            c.distance + 25.0 * c.turns as f64 + risk_weight as f64 * c.risk
+        Objective::Distance { risk_per_percent } => {
+            c.distance + 25.0 * c.turns as f64 + risk_per_percent as f64 * c.risk
         }
-        Objective::Behaviors { per_behavior } => per_behavior as f64 * c.behaviors as f64 + c.risk,
+        Objective::Behaviors {
+            per_behavior,
+            risk_per_percent,
+        } => per_behavior as f64 * c.behaviors as f64 + risk_per_percent as f64 * c.risk,
     }
 }
 
@@ -108,8 +140,7 @@ type CacheKey = (
     LaneIdx,
     LaneIdx,
     Vec<(LaneIdx, LaneIdx, i64)>,
-    u32,
-    u32,
+    (u32, u32, u32),
     Option<(LaneIdx, bool)>,
 );
 
@@ -119,6 +150,8 @@ pub struct Planner<'m> {
     map: &'m Map,
     solver: Solver,
     cache: Mutex<HashMap<CacheKey, Vec<Step>>>,
+    risk_per_percent: u32,
+    leg_solver: LegSolver,
 }
 
 fn key(
@@ -132,21 +165,48 @@ fn key(
         .iter()
         .map(|(&(a, b), &mu)| (a, b, (mu.clamp(0.0, 1.0) * 100.0).round() as i64))
         .collect();
-    let (kind, w) = match objective {
-        Objective::Distance { risk_weight } => (0, risk_weight),
-        Objective::Behaviors { per_behavior } => (1, per_behavior),
+    let o = match objective {
+        Objective::Distance { risk_per_percent } => (0, 0, risk_per_percent),
+        Objective::Behaviors {
+            per_behavior,
+            risk_per_percent,
+        } => (1, per_behavior, risk_per_percent),
     };
-    (from, to, s, kind, w, first)
+    (from, to, s, o, first)
 }
 
 impl<'m> Planner<'m> {
-    /// A planner for `map`.
+    /// A planner for `map` with the authors' price of risk.
     pub fn new(map: &'m Map) -> Self {
+        Self::with_risk_price(map, AUTHORS_RISK_PER_PERCENT)
+    }
+
+    /// A planner for `map` whose service plans price each percent of merge risk at
+    /// `risk_per_percent` (for methods that weigh safety).
+    pub fn with_risk_price(map: &'m Map, risk_per_percent: u32) -> Self {
         Self {
             map,
             solver: Solver::new(&map.graph),
             cache: Mutex::new(HashMap::new()),
+            risk_per_percent,
+            leg_solver: LegSolver::Clingo,
         }
+    }
+
+    /// The same planner with legs solved by `leg_solver`.
+    pub fn with_leg_solver(mut self, leg_solver: LegSolver) -> Self {
+        self.leg_solver = leg_solver;
+        self
+    }
+
+    /// Who solves the legs.
+    pub fn leg_solver(&self) -> LegSolver {
+        self.leg_solver
+    }
+
+    /// The price of one percent of merge risk.
+    pub fn risk_per_percent(&self) -> u32 {
+        self.risk_per_percent
     }
 
     /// The map.
@@ -182,18 +242,63 @@ impl<'m> Planner<'m> {
         if let Some(p) = self.cache.lock().expect("cache").get(&k) {
             return Ok(p.clone());
         }
-        let plan = self
-            .solver
-            .solve_constrained(from, to, safety, objective, first)?;
+        let plan = match self.leg_solver {
+            LegSolver::Clingo => self
+                .solver
+                .solve_constrained(from, to, safety, objective, first)?,
+            LegSolver::Search => self
+                .solver
+                .search_constrained(from, to, safety, objective, first)?,
+        };
         self.cache.lock().expect("cache").insert(k, plan.clone());
         Ok(plan)
     }
 
-    /// Replans a leg at a merge whose safety was just estimated as `mu` (GLAD's Algorithm 1): the
-    /// best plan that takes the merge now against the best one that does not, each solved by clingo
-    /// without the estimate (and cached), compared with the merge's risk added. This is the optimum
-    /// of the full objective with `safety = {(from, merge_to): mu}`, since a simple path from `from`
-    /// can take that merge only as its first step. Keeps the merge on a tie.
+    /// The optimal plan of one leg under the merge estimates remembered so far (`memory`: μ per
+    /// merge, as the authors' `lane_risk`). Exact, and nearly always without a new clingo solve:
+    /// the plan optimal without estimates is still optimal when it takes none of the risky
+    /// remembered merges (risk only raises the value of other plans); when its only risky merge is
+    /// its first behavior (the merge at hand), the best plan that avoids it (solved without
+    /// estimates, with `notfirst`) decides, as long as that one takes no risky merge either. Only
+    /// otherwise does clingo solve with the estimates. Keeps the merge on a tie.
+    pub fn leg_under(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        memory: &SafetyTable,
+        objective: Objective,
+    ) -> Result<Vec<Step>, SolveError> {
+        let none = SafetyTable::new();
+        let base = self.leg(from, to, &none, objective)?;
+        let risky: Vec<usize> = risky_merges(&base, memory).collect();
+        if risky.is_empty() {
+            return Ok(base);
+        }
+        let value = |plan: &[Step]| objective_value(objective, &self.solver.cost(plan, memory));
+        if risky == [0] {
+            match self.leg_constrained(from, to, &none, objective, Some((base[0].to, false))) {
+                Ok(avoid) if risky_merges(&avoid, memory).next().is_none() => {
+                    return Ok(if value(&avoid) < value(&base) {
+                        avoid
+                    } else {
+                        base
+                    });
+                }
+                Ok(_) => {}
+                Err(SolveError::NoPlan { .. }) => return Ok(base),
+                Err(e) => return Err(e),
+            }
+        }
+        let risky_memory: SafetyTable = memory
+            .iter()
+            .filter(|(_, &mu)| risk_percent(mu) > 0)
+            .map(|(&k, &mu)| (k, mu))
+            .collect();
+        self.leg_constrained(from, to, &risky_memory, objective, None)
+    }
+
+    /// Replans a leg at a merge whose safety was just estimated as `mu`, with no other estimate
+    /// remembered: [`Planner::leg_under`] with `{(from, merge_to): mu}`.
     pub fn replan_at_merge(
         &self,
         from: LaneIdx,
@@ -202,44 +307,55 @@ impl<'m> Planner<'m> {
         mu: f64,
         objective: Objective,
     ) -> Result<Vec<Step>, SolveError> {
-        let none = SafetyTable::new();
-        let take = self.leg_constrained(from, goal, &none, objective, Some((merge_to, true)));
-        let avoid = self.leg_constrained(from, goal, &none, objective, Some((merge_to, false)));
-        let value = |plan: &[Step], with_risk: bool| {
-            let mut c = self.solver.cost(plan, &none);
-            if with_risk {
-                c.risk = 500.0 * (100.0 - (mu.clamp(0.0, 1.0) * 100.0).round());
-            }
-            objective_value(objective, &c)
-        };
-        match (take, avoid) {
-            (Ok(t), Ok(a)) => Ok(if value(&a, false) < value(&t, true) {
-                a
-            } else {
-                t
-            }),
-            (Ok(t), Err(_)) => Ok(t),
-            (Err(_), Ok(a)) => Ok(a),
-            (Err(e), Err(_)) => Err(e),
-        }
+        self.leg_under(
+            from,
+            goal,
+            &SafetyTable::from([((from, merge_to), mu)]),
+            objective,
+        )
     }
 
-    /// The best service plan of a request for a method, with merge safety `safety`.
-    pub fn plan(
+    /// The best rest of a service plan from lane `at`, once the tasks `done` (in the order they
+    /// were done) are behind (paper Algorithm 1's OptimalPlan): every remaining order and POI
+    /// choice, each leg from [`Planner::leg_under`] with the remembered estimates `memory`, the
+    /// penalty of the whole order (done + rest) when the method weighs preferences. In the result
+    /// `service.order` is the whole order; `service.pois`, `service.waypoints` (starting at `at`)
+    /// and `legs` cover what remains. Service plans with an unreachable leg are skipped; the error
+    /// is returned only when none is left.
+    pub fn replan_service(
         &self,
         req: &ResolvedRequest,
         method: Method,
-        safety: &SafetyTable,
+        at: LaneIdx,
+        done: &[usize],
+        memory: &SafetyTable,
     ) -> Result<ChosenPlan, SolveError> {
-        let objective = method.objective();
+        let objective = method.objective_with(self.risk_per_percent);
         let mut best: Option<ChosenPlan> = None;
-        for sp in req.service_plans() {
+        let mut last_error = None;
+        let mut seen = std::collections::HashSet::new();
+        'plans: for sp in req.service_plans() {
+            if !sp.order.starts_with(done) {
+                continue;
+            }
+            let mut waypoints = vec![at];
+            waypoints.extend_from_slice(&sp.waypoints[done.len() + 1..]);
+            if !seen.insert((sp.order.clone(), waypoints.clone())) {
+                continue;
+            }
             let mut legs = Vec::new();
             let mut cost = PlanCost::default();
             let mut value = 0.0;
-            for w in sp.waypoints.windows(2) {
-                let leg = self.leg(w[0], w[1], safety, objective)?;
-                let c = self.solver.cost(&leg, safety);
+            for w in waypoints.windows(2) {
+                let leg = match self.leg_under(w[0], w[1], memory, objective) {
+                    Ok(leg) => leg,
+                    Err(e @ SolveError::NoPlan { .. }) => {
+                        last_error = Some(e);
+                        continue 'plans;
+                    }
+                    Err(e) => return Err(e),
+                };
+                let c = self.solver.cost(&leg, memory);
                 value += objective_value(objective, &c);
                 cost.distance += c.distance;
                 cost.turns += c.turns;
@@ -253,7 +369,11 @@ impl<'m> Planner<'m> {
             }
             if best.as_ref().is_none_or(|b| value < b.objective - 1e-9) {
                 best = Some(ChosenPlan {
-                    service: sp,
+                    service: ServicePlan {
+                        pois: sp.pois[done.len()..].to_vec(),
+                        order: sp.order,
+                        waypoints,
+                    },
                     legs,
                     cost,
                     violations,
@@ -262,10 +382,33 @@ impl<'m> Planner<'m> {
                 });
             }
         }
-        best.ok_or(SolveError::NoPlan {
-            from: req.start,
+        best.ok_or(last_error.unwrap_or(SolveError::NoPlan {
+            from: at,
             to: req.destination,
             horizon: self.solver.max_horizon,
-        })
+        }))
     }
+
+    /// The best service plan of a request for a method, with merge safety `safety`.
+    pub fn plan(
+        &self,
+        req: &ResolvedRequest,
+        method: Method,
+        safety: &SafetyTable,
+    ) -> Result<ChosenPlan, SolveError> {
+        self.replan_service(req, method, req.start, &[], safety)
+    }
+}
+
+/// Risk percent of an estimate as the behavior layer counts it: 100 − round(100 μ).
+fn risk_percent(mu: f64) -> i64 {
+    100 - (mu.clamp(0.0, 1.0) * 100.0).round() as i64
+}
+
+/// Indices of the merges of `plan` that `memory` calls risky (risk percent > 0).
+fn risky_merges<'a>(plan: &'a [Step], memory: &'a SafetyTable) -> impl Iterator<Item = usize> + 'a {
+    plan.iter().enumerate().filter_map(move |(i, s)| {
+        let mu = memory.get(&(s.from, s.to))?;
+        (s.behavior.is_merge() && risk_percent(*mu) > 0).then_some(i)
+    })
 }

@@ -1,7 +1,8 @@
-//! The abstract simulation of the paper (Fig. 4): the ego executes its service plan leg by leg on
-//! the lane graph; every merge is jammed with probability λ; before a merge the method's perception
-//! gives a verdict and μ, the risk goes into that merge's cost and the leg is replanned from there;
-//! if the new plan still takes the merge and it is jammed, the ego collides.
+//! The abstract simulation of the paper (Fig. 4): the ego executes its service plan behavior by
+//! behavior on the lane graph; every merge is jammed with probability λ; before a merge the
+//! method's perception gives a verdict and μ, which is remembered for that merge, and the rest of
+//! the service is replanned with all remembered risks; if the new plan still takes the merge and it
+//! is jammed, the ego collides.
 //!
 //! Utility = −distance (m) − 300 · violated preferences − 15000 · [collision]. Every method sees the
 //! same jams in the same trial: whether a merge is jammed is a hash of (trial seed, merge, visit).
@@ -12,7 +13,9 @@ use serde::Serialize;
 
 use crate::map::LaneIdx;
 use crate::planner::safety::MergePerception;
-use crate::planner::{ChosenPlan, Method, Planner, SolveError};
+use crate::planner::{
+    Behavior, ChosenPlan, Method, Planner, ResolvedRequest, SafetyTable, SolveError,
+};
 use crate::trial::instance_seed;
 
 /// Weights of the evaluation utility.
@@ -73,20 +76,26 @@ fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> boo
     ((h >> 11) as f64 / (1u64 << 53) as f64) < lambda
 }
 
-/// Runs one trial of `method` from its initial plan.
+/// Runs one trial of `method` from its initial plan, as the authors' `main_abstract.py` does: the
+/// ego drives its plan behavior by behavior; at each merge a method that weighs safety perceives
+/// it, remembers μ for that merge for the rest of the trip (a later visit re-estimates and
+/// overwrites it) and replans the rest of the service (order and POIs of the remaining tasks)
+/// with everything it remembers. If the new plan still starts with the merge, the ego takes it,
+/// and a jammed merge taken is a collision; the ego then drives on to the destination (the
+/// distance counts), as in the authors' simulator.
 pub fn run_trial(
     planner: &Planner<'_>,
+    req: &ResolvedRequest,
     method: Method,
     initial: &ChosenPlan,
     perception: Option<&dyn MergePerception>,
     lambda: f64,
     seed: u64,
 ) -> Result<TrialResult, SolveError> {
-    let objective = method.objective();
     let mut rng = ChaCha8Rng::seed_from_u64(instance_seed(seed, method as u64 + 101));
     let mut r = TrialResult {
         distance: 0.0,
-        violations: initial.violations,
+        violations: 0,
         collision: false,
         merges: 0,
         replans: 0,
@@ -94,46 +103,49 @@ pub fn run_trial(
     };
     let mut visits: std::collections::HashMap<(LaneIdx, LaneIdx), u32> =
         std::collections::HashMap::new();
+    let mut memory = SafetyTable::new();
     let lengths = |l: LaneIdx| planner.map().graph.lanes[l].length as f64;
-    for (leg_index, leg) in initial.legs.iter().enumerate() {
-        let goal = initial.service.waypoints[leg_index + 1];
-        let mut plan = leg.clone();
-        let mut k = 0;
-        while k < plan.len() {
-            let step = plan[k];
-            if step.behavior.is_merge() {
-                let visit = visits.entry((step.from, step.to)).or_insert(0);
-                *visit += 1;
-                let jam = jammed(seed, step.from, step.to, *visit, lambda);
-                if r.replans >= MAX_REPLANS_PER_TRIAL {
-                    r.replan_capped = true;
-                }
-                if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception)
-                {
-                    let (_, mu) = p.perceive(jam, &mut rng);
-                    let replanned =
-                        planner.replan_at_merge(step.from, step.to, goal, mu, objective)?;
-                    if replanned.first() != Some(&step) {
-                        r.replans += 1;
-                        plan = replanned;
-                        k = 0;
-                        continue;
-                    }
-                }
-                r.merges += 1;
-                if jam {
-                    r.collision = true;
-                    return Ok(r);
-                }
-            } else if !matches!(
-                step.behavior,
-                crate::planner::Behavior::Park | crate::planner::Behavior::Stop
-            ) {
-                r.distance += lengths(step.to);
+    // Tasks done so far, in order; the plan being driven covers the rest.
+    let mut done: Vec<usize> = Vec::new();
+    let mut plan = initial.clone();
+    let (mut leg, mut k) = (0, 0);
+    while leg < plan.legs.len() {
+        let Some(&step) = plan.legs[leg].get(k) else {
+            // Arrived at this leg's waypoint: its task is done (the last leg ends at the destination).
+            if let Some(&task) = plan.service.order.get(done.len()) {
+                done.push(task);
             }
-            k += 1;
+            leg += 1;
+            k = 0;
+            continue;
+        };
+        if step.behavior.is_merge() {
+            let visit = visits.entry((step.from, step.to)).or_insert(0);
+            *visit += 1;
+            let jam = jammed(seed, step.from, step.to, *visit, lambda);
+            if r.replans >= MAX_REPLANS_PER_TRIAL {
+                r.replan_capped = true;
+            }
+            if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception) {
+                let (_, mu) = p.perceive(jam, &mut rng);
+                memory.insert((step.from, step.to), mu);
+                let replanned = planner.replan_service(req, method, step.from, &done, &memory)?;
+                let keeps_merge = replanned.legs[0].first() == Some(&step);
+                plan = replanned;
+                (leg, k) = (0, 0);
+                if !keeps_merge {
+                    r.replans += 1;
+                    continue;
+                }
+            }
+            r.merges += 1;
+            r.collision |= jam;
+        } else if !matches!(step.behavior, Behavior::Park | Behavior::Stop) {
+            r.distance += lengths(step.to);
         }
+        k += 1;
     }
+    r.violations = req.violations(&done).0;
     Ok(r)
 }
 
@@ -268,6 +280,7 @@ pub fn tmpud_confusion(
         name: format!("TMPUD target-lane gap < {gap_m} m ({trials} trials)"),
         risk_draw: Default::default(),
         histograms: None,
+        binned: None,
         tp,
         tn,
         fp,

@@ -57,6 +57,7 @@ pub fn run_abstract(
                         }
                         match run_trial(
                             planner,
+                            req,
                             method,
                             &initial,
                             perceptions.of(method),

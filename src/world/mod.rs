@@ -4,8 +4,10 @@
 pub mod idm;
 pub mod mobil;
 pub mod physics;
+pub mod tracking;
 pub mod traffic;
 pub mod vehicle;
 
+pub use tracking::{Pid, Tracker};
 pub use traffic::{Contact, Driver, LaneChange, SpawnSpec, Vehicle, VehicleId, World, WorldConfig};
 pub use vehicle::{CarModel, KinematicState, CAR_MODELS};

@@ -17,6 +17,7 @@ use serde::{Deserialize, Serialize};
 use super::idm::{IdmParams, Leader};
 use super::mobil::{MobilAccelerations, MobilParams};
 use super::physics::Physics;
+use super::tracking::Tracker;
 use super::vehicle::{lookahead, pure_pursuit, quintic, wheelbase, CarModel, KinematicState};
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::{LaneIdx, Map};
@@ -116,6 +117,11 @@ pub struct Vehicle {
     pub leaves_at_dead_end: bool,
     /// Lateral offset (m, left positive) it keeps from its lane's centre when not changing lanes.
     pub keep_offset: f32,
+    /// A trajectory tracker that steers it instead of pure pursuit along its lanes (the ego under
+    /// the planner's motion layer); its speed is then the lower of the tracker's and IDM's towards
+    /// the tracker's target speed, so it still brakes for a leader.
+    #[serde(skip)]
+    pub tracker: Option<Tracker>,
     #[serde(skip)]
     rng: ChaCha8Rng,
     #[serde(skip)]
@@ -244,6 +250,7 @@ impl<'m> World<'m> {
             active: true,
             leaves_at_dead_end: spec.leaves_at_dead_end,
             keep_offset: spec.t,
+            tracker: None,
             rng,
             mobil_timer,
             body,
@@ -256,6 +263,11 @@ impl<'m> World<'m> {
     /// Sets who controls a vehicle's speed.
     pub fn set_driver(&mut self, id: VehicleId, driver: Driver) {
         self.vehicles[id].driver = driver;
+    }
+
+    /// Hands a vehicle's steering to a trajectory tracker (or back to its lanes with `None`).
+    pub fn set_tracker(&mut self, id: VehicleId, tracker: Option<Tracker>) {
+        self.vehicles[id].tracker = tracker;
     }
 
     /// Replaces a vehicle's planned lanes after its current one (e.g. a planner's route); random
@@ -313,12 +325,31 @@ impl<'m> World<'m> {
             .filter(|v| v.active)
             .map(|v| v.id)
             .collect();
+        // 0. Trackers: their controls from the current state.
+        let tracked: Vec<Option<(f32, f32)>> = ids
+            .iter()
+            .map(|&id| {
+                let v = &mut self.vehicles[id];
+                let state = v.state;
+                v.tracker.as_mut().map(|t| t.control(&state))
+            })
+            .collect();
         // 1. Decide: accelerations and lane changes from the current state of everyone.
         let mut accs = Vec::with_capacity(ids.len());
         let mut changes = Vec::new();
         let mut decided = Vec::new();
-        for &id in &ids {
+        for (k, &id) in ids.iter().enumerate() {
             let v = &self.vehicles[id];
+            if let (Some((acc, _)), Some(t)) = (tracked[k], &v.tracker) {
+                let idm = self.config.idm.acceleration(
+                    v.model.length,
+                    v.state.speed,
+                    t.target_speed,
+                    self.leader_of(id),
+                );
+                accs.push(acc.min(idm));
+                continue;
+            }
             let acc = match v.driver {
                 Driver::Scripted => 0.0,
                 Driver::Idm { desired_speed, .. } => {
@@ -359,9 +390,11 @@ impl<'m> World<'m> {
             let offset = v.lane_change.map_or(v.keep_offset, |lc| {
                 lc.offset_in(ahead / v.state.speed.max(1.0))
             });
-            let target = self.path_point(id, ahead, offset);
             let wb = wheelbase(v.model.length);
-            let steer = pure_pursuit(&v.state, wb, target);
+            let steer = match tracked[k] {
+                Some((_, steer)) => steer,
+                None => pure_pursuit(&v.state, wb, self.path_point(id, ahead, offset)),
+            };
             let v = &mut self.vehicles[id];
             v.state.advance(wb, accs[k], steer, dt);
             v.mobil_timer -= dt;

@@ -1,0 +1,219 @@
+//! An exact search over the behavior layer's own model, for the simulations' inner loop: the same
+//! behaviors and preconditions as `behaviors.lp` over the same facts (`src/map/facts.rs`), the same
+//! horizons (12, then 24, then [`super::Solver::max_horizon`]), the same lexicographic objective
+//! (priority 1: metres of the lanes entered — rounded as the `length/2` facts are — + 25 per turn +
+//! the risk price × risk %, or MINI's per-behavior cost + risk; priority 0: the fewest behaviors,
+//! or MINI's metres) and the same `first`/`notfirst` constraints. Dijkstra over (lane, behaviors
+//! so far) finds the optimum; it is a simple path, as the ASP program requires, because removing a
+//! cycle never raises the cost and always lowers the behavior count. A test checks it against
+//! clingo's optimum on many legs and estimates.
+
+use std::cmp::Reverse;
+use std::collections::{BTreeMap, BinaryHeap};
+
+use super::asp::{Behavior, Objective, SolveError, Step};
+use crate::map::facts::{links, Link};
+use crate::map::{LaneGraph, LaneIdx};
+
+/// The behaviors available from each lane, as the ASP program's `can/3`.
+#[derive(Debug, Clone)]
+pub struct BehaviorGraph {
+    /// `moves[l]`: `(behavior, lane entered)` from lane `l` (empty for junction lanes).
+    moves: Vec<Vec<(Behavior, LaneIdx)>>,
+    /// Lane lengths rounded to whole metres, as the `length/2` facts.
+    metres: Vec<u64>,
+    /// Whether a lane is a `lane/1` fact (outside junctions).
+    planned: Vec<bool>,
+}
+
+impl BehaviorGraph {
+    /// The behaviors of a lane graph.
+    pub fn new(graph: &LaneGraph) -> Self {
+        let n = graph.lanes.len();
+        let mut moves = vec![Vec::new(); n];
+        for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
+            if let Some(left) = lane.left {
+                moves[lane.id].push((Behavior::MergeLeft, left));
+            }
+        }
+        // rightof is leftof read the other way round.
+        for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
+            if let Some(left) = lane.left {
+                moves[left].push((Behavior::MergeRight, lane.id));
+            }
+        }
+        for (a, b, link) in links(graph) {
+            let behavior = match link {
+                Link::LeftTurn => Behavior::TurnLeft,
+                Link::RightTurn => Behavior::TurnRight,
+                Link::PassSignal | Link::Next => Behavior::GoStraight,
+            };
+            if !moves[a].contains(&(behavior, b)) {
+                moves[a].push((behavior, b));
+            }
+        }
+        Self {
+            moves,
+            metres: graph
+                .lanes
+                .iter()
+                .map(|l| l.length.round() as u64)
+                .collect(),
+            planned: graph.lanes.iter().map(|l| l.junction.is_none()).collect(),
+        }
+    }
+
+    /// The optimal plan from `from` to `to` (see the module doc); `safety` holds μ per merge.
+    pub fn search(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+        max_horizon: u32,
+    ) -> Result<Vec<Step>, SolveError> {
+        if from == to {
+            return Ok(vec![Step {
+                behavior: Behavior::Park,
+                from,
+                to,
+            }]);
+        }
+        let mut horizon = 12;
+        loop {
+            if let Some(plan) = self.search_within(from, to, safety, objective, first, horizon) {
+                return Ok(plan);
+            }
+            if horizon >= max_horizon {
+                return Err(SolveError::NoPlan { from, to, horizon });
+            }
+            horizon = (horizon * 2).min(max_horizon);
+        }
+    }
+
+    /// The ASP program's value of a plan: `(priority 1, priority 0)` summed over its behaviors.
+    pub fn value(
+        &self,
+        plan: &[Step],
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+    ) -> (u64, u64) {
+        plan.iter()
+            .filter(|s| !matches!(s.behavior, Behavior::Park | Behavior::Stop))
+            .map(|s| self.step_cost(s.behavior, s.from, s.to, safety, objective))
+            .fold((0, 0), |a, c| (a.0 + c.0, a.1 + c.1))
+    }
+
+    /// `(priority 1, priority 0)` cost of one behavior from `at` into `next`.
+    fn step_cost(
+        &self,
+        behavior: Behavior,
+        at: LaneIdx,
+        next: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+    ) -> (u64, u64) {
+        let merge = behavior.is_merge();
+        let risk = if merge {
+            safety
+                .get(&(at, next))
+                .map_or(0, |&mu| 100 - (mu.clamp(0.0, 1.0) * 100.0).round() as u64)
+        } else {
+            0
+        };
+        let metres = if merge { 0 } else { self.metres[next] };
+        let turn = matches!(behavior, Behavior::TurnLeft | Behavior::TurnRight);
+        match objective {
+            Objective::Distance { risk_per_percent } => (
+                metres + if turn { 25 } else { 0 } + risk_per_percent as u64 * risk,
+                1,
+            ),
+            Objective::Behaviors {
+                per_behavior,
+                risk_per_percent,
+            } => (per_behavior as u64 + risk_per_percent as u64 * risk, metres),
+        }
+    }
+
+    fn search_within(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+        horizon: u32,
+    ) -> Option<Vec<Step>> {
+        let n = self.moves.len();
+        let h = horizon as usize;
+        // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
+        let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
+        let mut best: Vec<Option<(u64, u64)>> = vec![None; n * (h + 1)];
+        let mut back: Vec<(LaneIdx, Behavior)> = vec![(usize::MAX, Behavior::Stop); n * (h + 1)];
+        let mut heap = BinaryHeap::new();
+        if !self.planned[from] {
+            return None;
+        }
+        best[idx(from, 0)] = Some((0, 0));
+        heap.push(Reverse((0u64, 0u64, 0usize, from)));
+        let mut found: Option<(u64, u64, usize)> = None;
+        while let Some(Reverse((c1, c0, k, lane))) = heap.pop() {
+            if best[idx(lane, k)] != Some((c1, c0)) {
+                continue;
+            }
+            if let Some((f1, f0, _)) = found {
+                if (c1, c0) >= (f1, f0) {
+                    break;
+                }
+            }
+            if lane == to {
+                found = Some((c1, c0, k));
+                continue;
+            }
+            if k == h {
+                continue;
+            }
+            for &(behavior, next) in &self.moves[lane] {
+                if next == from || !self.planned[next] {
+                    continue;
+                }
+                if k == 0 {
+                    match first {
+                        Some((l, true)) if next != l => continue,
+                        Some((l, false)) if next == l => continue,
+                        _ => {}
+                    }
+                }
+                let (d1, d0) = self.step_cost(behavior, lane, next, safety, objective);
+                let cost = (c1 + d1, c0 + d0);
+                let s = idx(next, k + 1);
+                if best[s].is_none_or(|b| cost < b) {
+                    best[s] = Some(cost);
+                    back[s] = (lane, behavior);
+                    heap.push(Reverse((cost.0, cost.1, k + 1, next)));
+                }
+            }
+        }
+        let (_, _, k) = found?;
+        let mut steps = Vec::with_capacity(k + 1);
+        let (mut lane, mut at) = (to, k);
+        while at > 0 {
+            let (prev, behavior) = back[idx(lane, at)];
+            steps.push(Step {
+                behavior,
+                from: prev,
+                to: lane,
+            });
+            lane = prev;
+            at -= 1;
+        }
+        steps.reverse();
+        steps.push(Step {
+            behavior: Behavior::Park,
+            from: to,
+            to,
+        });
+        Some(steps)
+    }
+}
