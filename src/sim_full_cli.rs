@@ -189,6 +189,9 @@ pub fn run(a: FullArgs) -> Result<()> {
         );
     } else {
         println!(
+            "collide: a contact within 10 s of a merge (in the utility); junction: other contacts a trip (not)"
+        );
+        println!(
             "full simulation on {}: {} trials per method, {} vehicles, IMs at {size} px on {}, {seconds:.0} s",
             map.name,
             a.trials,
@@ -196,15 +199,15 @@ pub fn run(a: FullArgs) -> Result<()> {
             renderer.adapter()
         );
         println!(
-            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>8} {:>7} {:>8} {:>8}   paper (utility, cost, pref, safe)",
-            "method", "utility", "cost", "pref", "safe", "collide", "merges", "replans", "timeout"
+            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",
+            "method", "utility", "cost", "pref", "safe", "collide", "merges", "replans", "timeout", "junction"
         );
         for (r, (m, _)) in table.iter().zip(&methods) {
             let paper = authors_table_i(*m).map_or(String::new(), |(u, c, p, s)| {
                 format!("{u:.1}, {c:.1}, {p:.1}, {s:.1}")
             });
             println!(
-                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>8.3} {:>7.2} {:>8.2} {:>8.2}   {paper}",
+                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>8.3} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
                 r.method,
                 r.utility_mean,
                 r.utility_std,
@@ -214,7 +217,8 @@ pub fn run(a: FullArgs) -> Result<()> {
                 r.collision_rate,
                 r.merges_mean,
                 r.replans_mean,
-                r.timed_out_rate
+                r.timed_out_rate,
+                r.other_contacts_mean
             );
         }
     }

@@ -176,7 +176,7 @@ fn impossible_behaviors_are_refused() {
         to: a,
     };
     assert!(matches!(
-        plan_motion(&map, right, len - 6.0, &[merge]),
+        plan_motion(&map, right, len - 3.5, &[merge]),
         Err(MotionError::NoRoomToMerge { .. })
     ));
 }

@@ -21,6 +21,8 @@ use crate::world::{Contact, Tracker, VehicleId, World};
 
 /// Length (m) along the road over which a merge moves from one lane centre to the next.
 pub const MERGE_LENGTH_M: f32 = 25.0;
+/// The shortest stretch (m) a merge may take (a slow start from a POI near a lane's end).
+pub const MIN_MERGE_M: f32 = 3.0;
 /// Distance (m) driven on a lane after entering it before a merge starts.
 pub const MERGE_LEAD_M: f32 = 12.0;
 /// Spacing (m) of the trajectory's points.
@@ -218,12 +220,15 @@ pub fn plan_motion(
                         behavior: step.behavior.name(),
                     });
                 }
-                let lead_end = (s + MERGE_LEAD_M).min(lanes[lane].length);
+                // On a short stretch (leaving a POI near a lane's end) the lead and then the change
+                // itself shorten, down to MIN_MERGE_M.
+                let left = lanes[lane].length - s;
+                let lead = (left - MERGE_LENGTH_M - 1.0).clamp(0.0, MERGE_LEAD_M);
+                let lead_end = s + lead;
                 push_lane(map, lane, s, lead_end, &mut pts);
                 let start_m = arc_length(&pts);
-                let left = lanes[lane].length - lead_end;
-                let d = MERGE_LENGTH_M.min(left - 1.0);
-                if d < 8.0 {
+                let d = MERGE_LENGTH_M.min(left - lead - 1.0);
+                if d < MIN_MERGE_M {
                     return Err(MotionError::NoRoomToMerge { lane, left_m: left });
                 }
                 let (from_c, to_c) = (&lanes[lane].centre, &lanes[step.to].centre);

@@ -2,8 +2,11 @@
 //! world with the motion layer; before each merge a method that weighs safety perceives it — GLAD by
 //! rendering the IM (the ticks at offsets −10, −2, −1, 0, four cameras) and running an exported
 //! estimator on it, TMPUD from the target lane's vehicles — remembers μ for that merge and replans
-//! the rest of the service; a merge it keeps is driven for real, and a collision is a contact of
-//! the ego with another body at any time of the trip.
+//! the rest of the service; a merge it keeps is driven for real. A collision is a contact of the
+//! ego with another vehicle within 10 s of the ego beginning a merge — the window of the dataset's
+//! labels, so that the Safe term measures merge decisions. Contacts elsewhere (in the town's
+//! signal-free junctions, where crossing traffic goes first-come-first-served) are counted apart,
+//! as a property of the traffic model, and are not in the utility.
 //!
 //! Utility = −metres driven − 300 · violated preferences − 15000 · [collision], as in the abstract
 //! simulation. Every method meets the same traffic: the world of trial `t` is seeded from the trial
@@ -95,6 +98,21 @@ pub struct MergeEvent {
     pub taken: bool,
 }
 
+/// A contact of the ego with another vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CollisionEvent {
+    /// Where the ego was (m).
+    pub at: [f32; 2],
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// The other vehicle.
+    pub other: usize,
+    /// Whether it came within 10 s of the ego beginning a merge (the paper's window).
+    pub after_merge: bool,
+    /// Whether the ego was in a junction.
+    pub in_junction: bool,
+}
+
 /// The outcome of one full trial of one method.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FullTrialResult {
@@ -102,21 +120,26 @@ pub struct FullTrialResult {
     pub distance: f64,
     /// Preferences violated by the order driven.
     pub violations: u32,
-    /// Whether the ego touched another vehicle.
+    /// Whether the ego touched another vehicle within 10 s of beginning a merge.
     pub collision: bool,
+    /// Contacts of the ego outside those windows (junction traffic).
+    pub other_contacts: u32,
     /// Merges taken.
     pub merges: u32,
     /// Times a plan changed after an estimate.
     pub replans: u32,
     /// Simulated seconds.
     pub seconds: f64,
-    /// Whether the trip was abandoned at [`FullConfig::max_seconds`].
+    /// Whether the trip was abandoned at [`FullConfig::max_seconds`]; it is then charged the
+    /// metres its plan had left, as if it had driven them.
     pub timed_out: bool,
     /// The merges met, in order.
     pub merge_events: Vec<MergeEvent>,
+    /// The ego's contacts, in order.
+    pub collisions: Vec<CollisionEvent>,
     /// The ego's positions, one a second (m).
     pub track: Vec<[f32; 2]>,
-    /// The first plan's trajectory (m), for pictures.
+    /// The first service plan's trajectory, every leg (m), for pictures.
     pub first_trajectory: Vec<[f32; 2]>,
 }
 
@@ -224,6 +247,16 @@ pub fn run_full_trial(
     });
     world.spawn_random_traffic(cfg.vehicles, cfg.traffic_speeds_mps, 10.0, &mut rng);
     let mut plan = planner.plan(req, method, &SafetyTable::new())?;
+    let mut r_first = Vec::new();
+    for (k, leg) in plan.legs.iter().enumerate() {
+        let lane = plan.service.waypoints[k];
+        let s = map
+            .pois
+            .iter()
+            .find(|p| p.lane == lane)
+            .map_or(0.0, |p| p.s);
+        r_first.extend(plan_motion(map, lane, s, leg)?.points);
+    }
     let mut memory = SafetyTable::new();
     let mut done: Vec<usize> = Vec::new();
     let mut history: VecDeque<Vec<VehiclePose>> = VecDeque::with_capacity(12);
@@ -232,15 +265,18 @@ pub fn run_full_trial(
         distance: 0.0,
         violations: 0,
         collision: false,
+        other_contacts: 0,
         merges: 0,
         replans: 0,
         seconds: 0.0,
         timed_out: false,
         merge_events: Vec::new(),
+        collisions: Vec::new(),
         track: vec![world.vehicle(ego).state.position()],
-        first_trajectory: Vec::new(),
+        first_trajectory: r_first,
     };
     let mut last = world.vehicle(ego).state.position();
+    let mut last_merge_s: Option<f64> = None;
     // The behaviors of the current leg still to drive, from the ego's lane.
     let (mut leg, mut steps): (usize, Vec<Step>) = (0, plan.legs[0].clone());
     let mut from_lane = req.start;
@@ -250,9 +286,7 @@ pub fn run_full_trial(
             .project(world.vehicle(ego).state.position())
             .s;
         let motion = plan_motion(map, from_lane, s, &steps)?;
-        if r.first_trajectory.is_empty() {
-            r.first_trajectory = motion.points.clone();
-        }
+
         let mut drive = Drive::start(&mut world, ego, &motion, cfg.ego_speed_mps);
         // After a kept merge whose replanned rest differs: re-lay the rest once the merge is done.
         let mut relayout_after: Option<(usize, Vec<Step>)> = None;
@@ -296,6 +330,7 @@ pub fn run_full_trial(
                     taken,
                 });
                 r.merges += 1;
+                last_merge_s = Some(world.time());
                 drive.begin_merge(&mut world);
             }
             if let Some((next, rest)) = &relayout_after {
@@ -327,13 +362,39 @@ pub fn run_full_trial(
                 continue 'trip;
             }
             if world.time() > cfg.max_seconds {
+                let lanes = &map.graph.lanes;
+                let left: f64 = steps
+                    .iter()
+                    .filter(|s| {
+                        !s.behavior.is_merge() && s.behavior != crate::planner::Behavior::Park
+                    })
+                    .map(|s| lanes[s.to].length as f64)
+                    .sum::<f64>()
+                    + plan.legs[leg + 1..]
+                        .iter()
+                        .map(|l| planner.solver().cost(l, &SafetyTable::new()).distance)
+                        .sum::<f64>();
+                r.distance += left;
                 r.timed_out = true;
                 drive.stop(&mut world);
                 break 'trip;
             }
             for c in world.step_tick() {
                 if c.0 == ego || c.1 == ego {
-                    r.collision = true;
+                    let v = world.vehicle(ego);
+                    let e = CollisionEvent {
+                        at: v.state.position(),
+                        time_s: world.time(),
+                        other: if c.0 == ego { c.1 } else { c.0 },
+                        after_merge: last_merge_s.is_some_and(|t| world.time() - t <= 10.0),
+                        in_junction: map.graph.lanes[v.lane].junction.is_some(),
+                    };
+                    if e.after_merge {
+                        r.collision = true;
+                    } else {
+                        r.other_contacts += 1;
+                    }
+                    r.collisions.push(e);
                 }
             }
             let p = world.vehicle(ego).state.position();
@@ -377,6 +438,8 @@ pub struct FullMethodResult {
     pub replans_mean: f64,
     /// Share of trips abandoned at the time limit.
     pub timed_out_rate: f64,
+    /// Mean contacts a trip outside merge windows (junction traffic; not in the utility).
+    pub other_contacts_mean: f64,
     /// Mean simulated seconds a trip.
     pub seconds_mean: f64,
 }
@@ -403,6 +466,7 @@ pub fn summarise_full(
         merges_mean: avg(&|r| r.merges as f64),
         replans_mean: avg(&|r| r.replans as f64),
         timed_out_rate: avg(&|r| r.timed_out as u8 as f64),
+        other_contacts_mean: avg(&|r| r.other_contacts as f64),
         seconds_mean: avg(&|r| r.seconds),
     }
 }

@@ -8,6 +8,7 @@
 //! `enhanced-determinism`.
 
 use std::collections::HashMap;
+use std::f32::consts::FRAC_1_SQRT_2;
 
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -122,6 +123,8 @@ pub struct Vehicle {
     /// the tracker's target speed, so it still brakes for a leader.
     #[serde(skip)]
     pub tracker: Option<Tracker>,
+    /// World time (s) at which it entered the junction it is crossing; `None` outside junctions.
+    pub in_junction_since: Option<f64>,
     #[serde(skip)]
     rng: ChaCha8Rng,
     #[serde(skip)]
@@ -251,6 +254,7 @@ impl<'m> World<'m> {
             leaves_at_dead_end: spec.leaves_at_dead_end,
             keep_offset: spec.t,
             tracker: None,
+            in_junction_since: None,
             rng,
             mobil_timer,
             body,
@@ -492,6 +496,11 @@ impl<'m> World<'m> {
             // A lane change in progress carries over: its offset is relative to whichever lane the
             // vehicle follows, and successor lanes continue each other.
             v.lane = v.route.remove(0);
+            v.in_junction_since = match (lanes[v.lane].junction.is_some(), v.in_junction_since) {
+                (true, Some(t)) => Some(t),
+                (true, None) => Some(self.time),
+                (false, _) => None,
+            };
             self.extend_route(id);
         }
     }
@@ -540,6 +549,14 @@ impl<'m> World<'m> {
                 let l = &lanes[lane];
                 let st = l.centre.project(o.state.position());
                 if st.beyond > 0.0 || !overlaps_lane(o, l.width, st.t, l.centre.heading_at(st.s)) {
+                    continue;
+                }
+                // A vehicle crossing the corridor (its heading 45° or more off the lane's) is
+                // yielded to only when it is in a junction and entered its junction first: without
+                // signals, crossing vehicles that each wait for the other lock the junction.
+                let crossing =
+                    wrap_angle(o.state.yaw - l.centre.heading_at(st.s)).cos() < FRAC_1_SQRT_2;
+                if crossing && !has_right_of_way(o, v) {
                     continue;
                 }
                 let d = st.s + offset - v.s;
@@ -731,6 +748,16 @@ impl<'m> World<'m> {
 
 /// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
 /// overlaps a lane `width` metres wide.
+/// Whether crossing vehicle `o` goes before `v`: it is in a junction, and `v` is not or entered its
+/// junction later (the lower id first on a tie).
+fn has_right_of_way(o: &Vehicle, v: &Vehicle) -> bool {
+    match (o.in_junction_since, v.in_junction_since) {
+        (None, _) => false,
+        (Some(_), None) => true,
+        (Some(a), Some(b)) => a < b || (a == b && o.id < v.id),
+    }
+}
+
 fn overlaps_lane(o: &Vehicle, width: f32, t: f32, heading: f32) -> bool {
     let rel = wrap_angle(o.state.yaw - heading);
     let half_extent = 0.5 * (o.model.width * rel.cos().abs() + o.model.length * rel.sin().abs());

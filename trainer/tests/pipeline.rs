@@ -233,6 +233,67 @@ fn pretrain_features_curves_export_eval() {
         .sum();
         assert_eq!(h as usize, m.provenance.test_len);
     }
+    // The full simulation with the exported SE-ANN: the IM rendered before each merge at the
+    // bundle's 64 px, the estimate remembered and the service replanned; reproducible by seed.
+    {
+        use glad::planner::{LegSolver, Method, Planner, ServiceRequest};
+        use glad::sim::full::{run_full, FullConfig, FullPerception};
+        let map = glad::map::Map::builtin();
+        let req = ServiceRequest::paper().resolve(&map).unwrap();
+        let planner = Planner::with_risk_price(&map, 20).with_leg_solver(LegSolver::Search);
+        let device = glad::estimator::default_device();
+        let est = glad::estimator::bundle::EstimatorBundle::load(&bundles.join("se-ann"), &device)
+            .unwrap();
+        let renderer = glad::render::Renderer::new(
+            &map,
+            glad::render::CameraConfig {
+                image_size: 64,
+                ..Default::default()
+            },
+        )
+        .unwrap();
+        let cfg = FullConfig {
+            vehicles: 20,
+            max_seconds: 400.0,
+            ..Default::default()
+        };
+        let run = |threads| {
+            run_full(
+                &map,
+                &planner,
+                &req,
+                &[
+                    (
+                        Method::Glad,
+                        FullPerception::Vision {
+                            estimator: &est,
+                            renderer: &renderer,
+                        },
+                    ),
+                    (Method::Tpad, FullPerception::None),
+                ],
+                1,
+                5,
+                &cfg,
+                threads,
+                &|| {},
+            )
+            .unwrap()
+        };
+        let a = run(2);
+        let (glad_trip, tpad_trip) = (&a[0][0], &a[1][0]);
+        assert!(!glad_trip.merge_events.is_empty(), "{glad_trip:?}");
+        for e in &glad_trip.merge_events {
+            let mu = e.mu.expect("GLAD estimates every merge");
+            assert!((0.0..=1.0).contains(&mu));
+        }
+        assert!(tpad_trip
+            .merge_events
+            .iter()
+            .all(|e| e.mu.is_none() && e.taken));
+        assert!(glad_trip.distance > 300.0 && tpad_trip.distance > 300.0);
+        assert_eq!(a, run(1), "the full simulation is not reproducible");
+    }
 
     // The training notebook reads the run's curves, bundles and loss.
     let nb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../notebooks/02_training.ipynb");
