@@ -1,13 +1,15 @@
 //! Behavior-layer latency: clingo solves of single legs with `#minimize` (cold, no cache) as p50/p99,
-//! the same optima by enumerating every plan and scoring it in Rust (the authors' way), and warm
-//! replanning at a merge (cached). Prints a Markdown table for BENCHMARKS.md.
+//! the same optima by enumerating every plan and scoring it in Rust (the authors' way) and by the
+//! exact search (`src/planner/search.rs`), warm replanning at a merge (cached), and replanning the
+//! rest of the paper's service with remembered estimates (the GLAD loop's step), with each leg
+//! solver. Prints a Markdown table for BENCHMARKS.md.
 //!
 //! Run: `cargo bench --bench planner`.
 
 use std::time::Instant;
 
 use glad::map::Map;
-use glad::planner::{Objective, Planner, SafetyTable, Solver};
+use glad::planner::{LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest, Solver};
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -96,4 +98,73 @@ fn main() {
         percentile(&mut warm.clone(), 0.5),
         percentile(&mut warm, 0.99)
     );
+    // The exact search on the same cold legs, with the estimates of every other merge remembered.
+    let merges: Vec<(usize, usize)> = map
+        .merge_roads
+        .iter()
+        .flat_map(|r| {
+            r.lanes
+                .windows(2)
+                .flat_map(|w| [(w[0], w[1]), (w[1], w[0])])
+        })
+        .collect();
+    let memory: SafetyTable = merges
+        .iter()
+        .step_by(2)
+        .enumerate()
+        .map(|(i, &m)| (m, [0.1, 0.7, 0.9, 0.3][i % 4]))
+        .collect();
+    let (mut c_ms, mut s_us) = (Vec::new(), Vec::new());
+    for &(a, b) in &pairs {
+        let t = Instant::now();
+        let c = solver.solve(a, b, &memory, objective).unwrap();
+        c_ms.push(t.elapsed().as_secs_f64() * 1e3);
+        let t = Instant::now();
+        let x = solver
+            .search_constrained(a, b, &memory, objective, None)
+            .unwrap();
+        s_us.push(t.elapsed().as_secs_f64() * 1e6);
+        assert_eq!(
+            solver.asp_value(&c, &memory, objective),
+            solver.asp_value(&x, &memory, objective)
+        );
+    }
+    println!(
+        "| one leg with {} remembered estimates, cold: clingo vs exact search (same optimum on {}/{}) | p50 {:.1} ms vs {:.0} µs, p99 {:.1} ms vs {:.0} µs |",
+        memory.len(),
+        pairs.len(),
+        pairs.len(),
+        percentile(&mut c_ms.clone(), 0.5),
+        percentile(&mut s_us.clone(), 0.5),
+        percentile(&mut c_ms, 0.99),
+        percentile(&mut s_us, 0.99)
+    );
+    // Replanning the rest of the service with a growing memory, from merge lanes, cold caches.
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    for leg_solver in [LegSolver::Search, LegSolver::Clingo] {
+        let planner = Planner::with_risk_price(&map, 20).with_leg_solver(leg_solver);
+        let mut times = Vec::new();
+        let mut mem = SafetyTable::new();
+        for (k, &(from, to)) in merges
+            .iter()
+            .take(if leg_solver == LegSolver::Clingo {
+                12
+            } else {
+                60
+            })
+            .enumerate()
+        {
+            mem.insert((from, to), [0.95, 0.2, 0.85, 0.6][k % 4]);
+            let t = Instant::now();
+            let _ = planner.replan_service(&req, Method::Glad, from, &[], &mem);
+            times.push(t.elapsed().as_secs_f64() * 1e3);
+        }
+        println!(
+            "| replanning the rest of the paper's service (24 service plans) with 1–{} remembered estimates, {:?} | p50 {:.2} ms, p99 {:.2} ms |",
+            times.len(),
+            leg_solver,
+            percentile(&mut times.clone(), 0.5),
+            percentile(&mut times, 0.99)
+        );
+    }
 }

@@ -5,7 +5,8 @@
 #   features  every IM → its feature vector (2,048 at 96 px; 32,768 at 288 px)
 #   curves    SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, same-road and cross-road (F1 PNG + CSV)
 #   export    both estimators as bundles, scored on their test split and on the whole dataset
-#   plan      the paper's service request, and the abstract simulation with our estimators' μ
+#   plan      the paper's service request, the abstract simulation with our estimators' μ, and
+#             two trips of the full simulation (IMs rendered before merges, the bundles run on them)
 # Outputs: datasets/quick.h5, checkpoints/quick/{pretrain,features.h5,curves,bundles}, out/*.png.
 # The quick size is about plumbing: 240 instances are far too few for good estimators (see README).
 set -euo pipefail
@@ -27,4 +28,5 @@ $B/glad map --png out/map.png
 $B/glad trial --seed 10 --png out/trial.png
 $B/glad plan --png out/plan.png
 $B/glad sim abstract --trials 200 --estimator "$Q/bundles" --png out/abstract.png
-echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/abstract.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"
+$B/glad sim full --trials 2 --estimator "$Q/bundles" --png out/full.png
+echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/abstract.png out/full.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"

@@ -97,7 +97,18 @@ enum Command {
         /// Planning method.
         #[arg(long, value_enum, default_value = "glad")]
         method: glad::planner::Method,
-        /// Draw the chosen plan on the map here.
+        /// Drive the plan through traffic with the GLAD loop: an exported estimator (a bundle, or
+        /// `glad-train export`'s directory) on rendered IMs before each merge, or `oracle` (a copy
+        /// of the world runs each merge ahead).
+        #[arg(long)]
+        estimator: Option<String>,
+        /// Seed of the traffic for `--estimator`.
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// Other vehicles for `--estimator`.
+        #[arg(long, default_value_t = 120)]
+        vehicles: usize,
+        /// Draw the chosen plan on the map here (with `--estimator`: the trip driven).
         #[arg(long)]
         png: Option<PathBuf>,
         /// Print JSON instead of text.
@@ -203,7 +214,8 @@ enum SimKind {
         /// Print JSON.
         #[arg(long)]
         json: bool,
-        /// Write a Fig. 5-style picture of GLAD's first trip here.
+        /// Write a Fig. 5-style picture of GLAD's first trip here, and Table I as bars beside it
+        /// (`OUT-table.png`).
         #[arg(long)]
         png: Option<PathBuf>,
     },
@@ -387,6 +399,9 @@ fn run(cli: Cli) -> Result<()> {
             map,
             request,
             method,
+            estimator,
+            seed,
+            vehicles,
             png,
             json,
         } => {
@@ -400,6 +415,20 @@ fn run(cli: Cli) -> Result<()> {
             let start = Instant::now();
             let plan = planner.plan(&resolved, method, &Default::default())?;
             let seconds = start.elapsed().as_secs_f64();
+            if let Some(est) = &estimator {
+                return sim_full_cli::plan_trip(sim_full_cli::TripArgs {
+                    map: &map,
+                    req: &resolved,
+                    planner: &planner,
+                    method,
+                    estimator: est,
+                    seed,
+                    vehicles,
+                    json,
+                    png: png.as_deref(),
+                    plan: &plan,
+                });
+            }
             let names: Vec<&str> = plan
                 .service
                 .order

@@ -244,3 +244,136 @@ pub fn run(a: FullArgs) -> Result<()> {
     }
     Ok(())
 }
+
+/// Options of `glad plan --estimator`.
+pub struct TripArgs<'a> {
+    /// The map.
+    pub map: &'a glad::map::Map,
+    /// The request.
+    pub req: &'a glad::planner::ResolvedRequest,
+    /// The planner.
+    pub planner: &'a glad::planner::Planner<'a>,
+    /// The method.
+    pub method: glad::planner::Method,
+    /// A bundle directory, or `oracle`.
+    pub estimator: &'a str,
+    /// Traffic seed.
+    pub seed: u64,
+    /// Other vehicles.
+    pub vehicles: usize,
+    /// Print JSON.
+    pub json: bool,
+    /// Picture of the trip.
+    pub png: Option<&'a std::path::Path>,
+    /// The plan before any estimate.
+    pub plan: &'a glad::planner::ChosenPlan,
+}
+
+#[cfg(not(all(feature = "render", feature = "estimator")))]
+pub fn plan_trip(_: TripArgs<'_>) -> Result<()> {
+    anyhow::bail!(
+        "glad plan --estimator drives the plan with rendered IMs: build glad with \
+         `--features render,estimator` (the quickstart's build does)"
+    )
+}
+
+/// Drives the plan once through traffic with the GLAD loop and prints what happened.
+#[cfg(all(feature = "render", feature = "estimator"))]
+pub fn plan_trip(a: TripArgs<'_>) -> Result<()> {
+    use glad::sim::full::{run_full_trial, FullConfig, FullPerception};
+    let cfg = FullConfig {
+        vehicles: a.vehicles,
+        ..Default::default()
+    };
+    let device = glad::estimator::default_device();
+    let bundle;
+    let renderer;
+    let perception = if a.estimator == "oracle" {
+        FullPerception::Oracle
+    } else {
+        let dir = std::path::Path::new(a.estimator);
+        let (ann, svm) = load_bundles(dir, &device)?;
+        bundle = match a.method {
+            glad::planner::Method::GladSvm => svm.or(ann),
+            _ => ann.or(svm),
+        }
+        .expect("one bundle");
+        renderer = glad::render::Renderer::new(
+            a.map,
+            glad::render::CameraConfig {
+                image_size: bundle.manifest.image_size,
+                ..Default::default()
+            },
+        )?;
+        FullPerception::Vision {
+            estimator: &bundle,
+            renderer: &renderer,
+        }
+    };
+    let trip = run_full_trial(a.map, a.planner, a.req, a.method, &perception, &cfg, a.seed)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "plan": a.plan, "trip": trip }))?
+        );
+    } else {
+        let names = |order: &[usize]| -> Vec<String> {
+            order
+                .iter()
+                .map(|&t| a.req.request.tasks[t].name.clone())
+                .collect()
+        };
+        println!(
+            "{} plan before any estimate: {} ({}), {:.0} m",
+            a.method.label(),
+            names(&a.plan.service.order).join(" → "),
+            a.plan.service.pois.join(", "),
+            a.plan.cost.distance
+        );
+        println!(
+            "driven with {} among {} vehicles (seed {}):",
+            a.estimator, a.vehicles, a.seed
+        );
+        for m in &trip.merge_events {
+            println!(
+                "  {} {} → {}: μ {} → {}",
+                m.step.behavior.name(),
+                a.map.graph.lanes[m.step.from].name(),
+                a.map.graph.lanes[m.step.to].name(),
+                m.mu.map_or("—".into(), |x| format!("{x:.2}")),
+                if m.taken { "merged" } else { "replanned" }
+            );
+        }
+        println!(
+            "{:.0} m in {:.0} s, {} merges, {} replans, {} preference(s) violated, collision: {}{}",
+            trip.distance,
+            trip.seconds,
+            trip.merges,
+            trip.replans,
+            trip.violations,
+            trip.collision,
+            if trip.timed_out {
+                " (abandoned at the time limit)"
+            } else {
+                ""
+            }
+        );
+    }
+    if let Some(png) = a.png {
+        let caption = format!(
+            "{} with {} (seed {}), {} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
+             blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
+            a.method.label(),
+            a.estimator,
+            a.seed,
+            a.vehicles,
+            trip.distance,
+            trip.merges,
+            trip.replans,
+            trip.collision
+        );
+        glad::picture::draw_full_trip(a.map, &trip, &caption, png, 1600)?;
+        eprintln!("wrote {}", png.display());
+    }
+    Ok(())
+}

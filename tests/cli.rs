@@ -286,3 +286,55 @@ fn sim_abstract_reads_exported_estimators() {
         &["estimator.toml", "not an estimator manifest"],
     );
 }
+
+/// `glad plan --estimator oracle`: the plan driven through traffic, each merge looked ahead in a copy
+/// of the world; JSON with the plan and the trip, and the trip's picture.
+#[cfg(all(feature = "render", feature = "estimator"))]
+#[test]
+fn plan_drives_the_trip_with_the_oracle() {
+    let dir = tempfile::tempdir().unwrap();
+    let png = dir.path().join("trip.png");
+    let v = json(&glad(&[
+        "plan",
+        "--estimator",
+        "oracle",
+        "--vehicles",
+        "30",
+        "--json",
+        "--png",
+        png.to_str().unwrap(),
+    ]));
+    assert!(v["plan"]["legs"].as_array().unwrap().len() == 4);
+    let trip = &v["trip"];
+    assert!(trip["distance"].as_f64().unwrap() > 500.0);
+    let merges = trip["merge_events"].as_array().unwrap();
+    assert!(!merges.is_empty());
+    assert!(merges
+        .iter()
+        .all(|m| matches!(m["mu"].as_f64(), Some(x) if x == 0.0 || x == 1.0)));
+    assert!(png.exists());
+    // A bundle directory that is not one.
+    let o = glad(&["plan", "--estimator", dir.path().to_str().unwrap()]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("no estimator bundle"), "{}", stderr(&o));
+}
+
+/// `glad sim full` refuses a missing estimator directory with its name.
+#[cfg(all(feature = "render", feature = "estimator"))]
+#[test]
+fn sim_full_names_a_missing_estimator() {
+    let o = glad(&[
+        "sim",
+        "full",
+        "--estimator",
+        "/nonexistent/bundles",
+        "--trials",
+        "1",
+    ]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("/nonexistent/bundles"),
+        "{}",
+        stderr(&o)
+    );
+}

@@ -180,3 +180,55 @@ fn impossible_behaviors_are_refused() {
         Err(MotionError::NoRoomToMerge { .. })
     ));
 }
+
+#[test]
+fn a_fork_of_the_world_steps_as_the_world_does() {
+    let map = Map::builtin();
+    let mut world = World::new(&map, WorldConfig::default());
+    let mut rng = <rand_chacha::ChaCha8Rng as rand::SeedableRng>::seed_from_u64(4);
+    let ego = world.spawn(car(lane(&map, "1", -2), 20.0, 8.0, true));
+    world.spawn_random_traffic(40, (5.0, 8.0), 10.0, &mut rng);
+    for _ in 0..30 {
+        world.step_tick();
+    }
+    let mut fork = world.fork();
+    for _ in 0..50 {
+        assert_eq!(world.step_tick(), fork.step_tick());
+    }
+    let pos =
+        |w: &World| -> Vec<[f32; 2]> { w.vehicles().iter().map(|v| v.state.position()).collect() };
+    assert_eq!(pos(&world), pos(&fork));
+    assert_eq!(world.vehicle(ego).lane, fork.vehicle(ego).lane);
+}
+
+#[cfg(feature = "render")]
+#[test]
+fn the_oracle_sees_a_car_beside_and_an_empty_lane() {
+    use glad::sim::full::{perceive, FullConfig, FullPerception};
+    let map = Map::builtin();
+    let (left, right) = (lane(&map, "1", -1), lane(&map, "1", -2));
+    let step = glad::planner::Step {
+        behavior: Behavior::MergeLeft,
+        from: right,
+        to: left,
+    };
+    let history = std::collections::VecDeque::new();
+    let mu = |with_car: bool| {
+        let mut world = World::new(&map, WorldConfig::default());
+        let ego = world.spawn(car(right, 20.0, 8.0, true));
+        if with_car {
+            world.spawn(car(left, 20.0, 8.0, false));
+        }
+        perceive(
+            &FullPerception::Oracle,
+            &world,
+            ego,
+            step,
+            &history,
+            &FullConfig::default(),
+        )
+        .unwrap()
+    };
+    assert_eq!(mu(true), Some(0.0));
+    assert_eq!(mu(false), Some(1.0));
+}

@@ -69,6 +69,9 @@ pub enum FullPerception<'a> {
     TargetLaneGap,
     /// Never estimates (TPAD).
     None,
+    /// Perfect perception: a copy of the world runs the merge 10 s ahead and μ is 0 when the
+    /// paper's label calls it unsafe (a contact, or a body gap under 1 m), else 1 — an upper bound.
+    Oracle,
 }
 
 /// Why a full trial could not run.
@@ -175,7 +178,7 @@ fn poses(world: &World<'_>, ego: usize) -> Vec<VehiclePose> {
 
 /// μ of the merge `step` as `perception` sees it now; `history` holds the scenes of the last
 /// ticks, the newest last.
-fn perceive(
+pub fn perceive(
     perception: &FullPerception<'_>,
     world: &World<'_>,
     ego: usize,
@@ -185,6 +188,25 @@ fn perceive(
 ) -> Result<Option<f64>, FullSimError> {
     match perception {
         FullPerception::None => Ok(None),
+        FullPerception::Oracle => {
+            use crate::trial::monitor::MergeMonitor;
+            let mut ahead = world.fork();
+            let dur = crate::planner::motion::MERGE_LENGTH_M / cfg.ego_speed_mps.max(1.0);
+            ahead.start_lane_change(ego, step.to, dur);
+            let mut monitor = MergeMonitor::new(ego);
+            let dt = ahead.config().tick_s / ahead.config().substeps.max(1) as f32;
+            let params = crate::trial::TrialParams::default();
+            let steps = (params.window_s / dt).round() as u32;
+            for k in 0..steps {
+                let contacts = ahead.substep(dt);
+                monitor.observe(&ahead, &contacts, (k + 1) as f32 * dt);
+            }
+            Ok(Some(if monitor.labels(&params).paper {
+                0.0
+            } else {
+                1.0
+            }))
+        }
         FullPerception::TargetLaneGap => {
             let a = affordance::measure(world, ego, step.to).0;
             Ok(Some(if a[6] < cfg.tmpud_gap_m || a[8] < cfg.tmpud_gap_m {

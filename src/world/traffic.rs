@@ -126,6 +126,8 @@ pub struct Vehicle {
     /// World time (s) at which it entered the junction it is crossing; `None` outside junctions.
     pub in_junction_since: Option<f64>,
     #[serde(skip)]
+    report_contacts: bool,
+    #[serde(skip)]
     rng: ChaCha8Rng,
     #[serde(skip)]
     mobil_timer: f32,
@@ -192,6 +194,34 @@ impl<'m> World<'m> {
         }
     }
 
+    /// A copy of the world as it is now, to try something out (the oracle looks ahead with one):
+    /// the same vehicles, states, routes, drivers, trackers and RNG states, in fresh physics with
+    /// the bodies at their current poses. Stepping the copy gives what stepping this world would,
+    /// except that pairs touching at the moment of the copy report their contact again.
+    pub fn fork(&self) -> World<'m> {
+        let mut w = World::new(self.map, self.config);
+        w.time = self.time;
+        for v in &self.vehicles {
+            let (body, collider) = w.physics.add_vehicle(
+                v.state.x,
+                v.state.y,
+                v.state.yaw,
+                v.model.length,
+                v.model.width,
+                v.report_contacts,
+            );
+            if !v.active {
+                w.physics.remove_vehicle(body);
+            }
+            let mut copy = v.clone();
+            copy.body = body;
+            copy.collider = collider;
+            w.by_collider.insert(collider, copy.id);
+            w.vehicles.push(copy);
+        }
+        w
+    }
+
     /// The map.
     pub fn map(&self) -> &'m Map {
         self.map
@@ -255,6 +285,7 @@ impl<'m> World<'m> {
             keep_offset: spec.t,
             tracker: None,
             in_junction_since: None,
+            report_contacts: spec.report_contacts,
             rng,
             mobil_timer,
             body,
