@@ -413,7 +413,17 @@ fn run(cli: Cli) -> Result<()> {
             let resolved = req.resolve(&map)?;
             let planner = glad::planner::Planner::new(&map);
             let start = Instant::now();
-            let plan = planner.plan(&resolved, method, &Default::default())?;
+            let plan = planner
+                .plan(&resolved, method, &Default::default())
+                .map_err(|e| {
+                    anyhow::anyhow!(
+                        "{}: {}",
+                        request
+                            .as_deref()
+                            .map_or("the paper's request".into(), |p| p.display().to_string()),
+                        planner.describe(&e)
+                    )
+                })?;
             let seconds = start.elapsed().as_secs_f64();
             if let Some(est) = &estimator {
                 return sim_full_cli::plan_trip(sim_full_cli::TripArgs {

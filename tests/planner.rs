@@ -382,3 +382,25 @@ fn the_exact_search_finds_clingos_optimum() {
     assert!(checked >= 80, "{checked}");
     eprintln!("{checked} legs, {differs} with a different plan of the same value");
 }
+
+#[test]
+fn an_unreachable_lane_is_named() {
+    // A leg into a junction lane (never a `lane/1` fact) has no plan; the error names both lanes.
+    let map = Map::builtin();
+    let p = Planner::new(&map).with_leg_solver(LegSolver::Search);
+    let from = lane(&map, "1", -1);
+    let junction = map
+        .graph
+        .lanes
+        .iter()
+        .find(|l| l.junction.is_some())
+        .unwrap()
+        .id;
+    let e = p
+        .leg(from, junction, &SafetyTable::new(), DIST)
+        .unwrap_err();
+    let text = p.describe(&e);
+    assert!(text.contains("1:-1"), "{text}");
+    assert!(text.contains(&map.graph.lanes[junction].name()), "{text}");
+    assert!(text.contains("cannot be reached"), "{text}");
+}

@@ -204,6 +204,29 @@ impl<'m> Planner<'m> {
         self.leg_solver
     }
 
+    /// `e` with lanes named (`road:lane`) instead of numbered, and POIs where a lane has one.
+    pub fn describe(&self, e: &SolveError) -> String {
+        match e {
+            SolveError::NoPlan { from, to, horizon } => {
+                let name = |l: LaneIdx| {
+                    let lane = self.map.graph.lanes[l].name();
+                    match self.map.pois.iter().find(|p| p.lane == l) {
+                        Some(p) => format!("{lane} ({})", p.name),
+                        None => lane,
+                    }
+                };
+                format!(
+                    "no behavior plan from lane {} to lane {} within {horizon} behaviors: the second \
+                     cannot be reached from the first on {}",
+                    name(*from),
+                    name(*to),
+                    self.map.name
+                )
+            }
+            e => e.to_string(),
+        }
+    }
+
     /// The price of one percent of merge risk.
     pub fn risk_per_percent(&self) -> u32 {
         self.risk_per_percent
