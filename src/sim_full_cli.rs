@@ -223,6 +223,35 @@ pub fn run(a: FullArgs) -> Result<()> {
         }
     }
     if let Some(png) = &a.png {
+        // Table I as bars: our utility ± std beside the paper's, per method.
+        use glad::picture::bars::{draw_bars, BarGroup};
+        let groups: Vec<BarGroup> = table
+            .iter()
+            .zip(&methods)
+            .map(|(r, (m, _))| BarGroup {
+                label: r.method.clone(),
+                values: vec![
+                    (r.utility_mean, r.utility_std),
+                    (authors_table_i(*m).map_or(0.0, |t| t.0), 0.0),
+                ],
+            })
+            .collect();
+        let table_png = png.with_file_name(format!(
+            "{}-table.png",
+            png.file_stem()
+                .map_or("full".into(), |s| s.to_string_lossy())
+        ));
+        draw_bars(
+            &format!(
+                "Full simulation on {}: mean utility ± std ({} trips, {} vehicles)",
+                map.name, a.trials, a.vehicles
+            ),
+            "utility",
+            &["ours", "paper (Table I)"],
+            &groups,
+            &table_png,
+        )?;
+        eprintln!("wrote {}", table_png.display());
         let k = methods
             .iter()
             .position(|(m, _)| *m == Method::Glad)
