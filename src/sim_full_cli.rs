@@ -85,6 +85,13 @@ pub fn run(a: FullArgs) -> Result<()> {
     use glad::sim::full::{authors_table_i, run_full, summarise_full, FullConfig, FullPerception};
     use std::sync::atomic::{AtomicUsize, Ordering};
 
+    anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
+    anyhow::ensure!(
+        a.speed > 0.5 && a.speed.is_finite(),
+        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
+        a.speed
+    );
+    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
     let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
     let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
     let planner =

@@ -337,4 +337,10 @@ fn sim_full_names_a_missing_estimator() {
         "{}",
         stderr(&o)
     );
+    // Impossible settings are refused before anything is loaded.
+    for (flag, value) in [("--trials", "0"), ("--speed", "0")] {
+        let o = glad(&["sim", "full", "--estimator", "/nonexistent", flag, value]);
+        assert!(!o.status.success());
+        assert!(stderr(&o).contains(flag), "{}", stderr(&o));
+    }
 }

@@ -453,14 +453,7 @@ pub fn draw_plan(
             ))
             .map_err(e)?;
         }
-        for (k, line) in caption.lines().enumerate() {
-            root.draw(&Text::new(
-                line.to_owned(),
-                (10, 8 + 22 * k as i32),
-                ("sans-serif", 18.0).into_font().color(&BLACK),
-            ))
-            .map_err(e)?;
-        }
+        draw_caption(&root, caption).map_err(e)?;
         root.present().map_err(e)?;
     }
     Ok(())
@@ -541,15 +534,23 @@ pub fn draw_full_trip(
             ))
             .map_err(e)?;
         }
-        for (k, line) in caption.lines().enumerate() {
-            root.draw(&Text::new(
-                line.to_owned(),
-                (10, 8 + 22 * k as i32),
-                ("sans-serif", 18.0).into_font().color(&BLACK),
-            ))
-            .map_err(e)?;
-        }
+        draw_caption(&root, caption).map_err(e)?;
         root.present().map_err(e)?;
+    }
+    Ok(())
+}
+
+/// Writes `caption` top left, a line every 22 px.
+fn draw_caption<DB: DrawingBackend>(
+    root: &DrawingArea<DB, plotters::coord::Shift>,
+    caption: &str,
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+    for (k, line) in caption.lines().enumerate() {
+        root.draw(&Text::new(
+            line.to_owned(),
+            (10, 8 + 22 * k as i32),
+            ("sans-serif", 18.0).into_font().color(&BLACK),
+        ))?;
     }
     Ok(())
 }

@@ -128,6 +128,40 @@ pub enum SolveError {
 }
 
 /// The solver, holding the map's facts.
+/// The risk in percent of a merge estimated safe with probability `mu`: `100 − round(100 μ)`, as
+/// the ASP program's `risk/2` counts it.
+pub fn risk_percent(mu: f64) -> u32 {
+    100 - (mu.clamp(0.0, 1.0) * 100.0).round() as u32
+}
+
+/// The behavior layer's search schedule, shared by clingo and the exact search: a leg to itself is
+/// one park; otherwise `solve(horizon)` at horizons 12, 24, … up to `max_horizon` until one has a
+/// plan (the optimum within that horizon).
+pub(crate) fn deepen(
+    from: LaneIdx,
+    to: LaneIdx,
+    max_horizon: u32,
+    mut solve: impl FnMut(u32) -> Result<Option<Vec<Step>>, SolveError>,
+) -> Result<Vec<Step>, SolveError> {
+    if from == to {
+        return Ok(vec![Step {
+            behavior: Behavior::Park,
+            from,
+            to,
+        }]);
+    }
+    let mut horizon = 12;
+    loop {
+        if let Some(plan) = solve(horizon)? {
+            return Ok(plan);
+        }
+        if horizon >= max_horizon {
+            return Err(SolveError::NoPlan { from, to, horizon });
+        }
+        horizon = (horizon * 2).min(max_horizon);
+    }
+}
+
 pub struct Solver {
     map_facts: String,
     lengths: Vec<f64>,
@@ -268,8 +302,7 @@ impl Solver {
                 b if b.is_merge() => {
                     c.behaviors += 1;
                     if let Some(&mu) = safety.get(&(s.from, s.to)) {
-                        let pct = (mu.clamp(0.0, 1.0) * 100.0).round();
-                        c.risk += 100.0 - pct;
+                        c.risk += risk_percent(mu) as f64;
                     }
                 }
                 b => {
@@ -306,16 +339,8 @@ impl Solver {
         objective: Objective,
         first: Option<(LaneIdx, bool)>,
     ) -> Result<Vec<Step>, SolveError> {
-        if from == to {
-            return Ok(vec![Step {
-                behavior: Behavior::Park,
-                from,
-                to,
-            }]);
-        }
         let program = self.program(from, to, safety, Some(objective), first);
-        let mut horizon = 12;
-        loop {
+        deepen(from, to, self.max_horizon, |horizon| {
             let mut ctl = control(vec![format!("-c n={horizon}"), "--opt-mode=opt".into()])?;
             ctl.add("base", &[], &program)?;
             ctl.ground(&[Part::new("base", vec![])?])?;
@@ -329,14 +354,11 @@ impl Solver {
                 }
             }
             handle.close()?;
-            if let Some(symbols) = best {
-                return Ok(Self::steps_of(&symbols, from)?);
-            }
-            if horizon >= self.max_horizon {
-                return Err(SolveError::NoPlan { from, to, horizon });
-            }
-            horizon = (horizon * 2).min(self.max_horizon);
-        }
+            Ok(match best {
+                Some(symbols) => Some(Self::steps_of(&symbols, from)?),
+                None => None,
+            })
+        })
     }
 
     /// Every plan from `from` to `to` within `horizon` behaviors (simple paths), unscored.

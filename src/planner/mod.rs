@@ -14,7 +14,7 @@ use std::sync::Mutex;
 
 use serde::Serialize;
 
-pub use asp::{Behavior, Objective, PlanCost, SolveError, Solver, Step};
+pub use asp::{risk_percent, Behavior, Objective, PlanCost, SolveError, Solver, Step};
 pub use service::{RequestError, ResolvedRequest, ServicePlan, ServiceRequest};
 
 use crate::map::{LaneIdx, Map};
@@ -421,11 +421,6 @@ impl<'m> Planner<'m> {
     ) -> Result<ChosenPlan, SolveError> {
         self.replan_service(req, method, req.start, &[], safety)
     }
-}
-
-/// Risk percent of an estimate as the behavior layer counts it: 100 − round(100 μ).
-fn risk_percent(mu: f64) -> i64 {
-    100 - (mu.clamp(0.0, 1.0) * 100.0).round() as i64
 }
 
 /// Indices of the merges of `plan` that `memory` calls risky (risk percent > 0).

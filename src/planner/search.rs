@@ -73,23 +73,9 @@ impl BehaviorGraph {
         first: Option<(LaneIdx, bool)>,
         max_horizon: u32,
     ) -> Result<Vec<Step>, SolveError> {
-        if from == to {
-            return Ok(vec![Step {
-                behavior: Behavior::Park,
-                from,
-                to,
-            }]);
-        }
-        let mut horizon = 12;
-        loop {
-            if let Some(plan) = self.search_within(from, to, safety, objective, first, horizon) {
-                return Ok(plan);
-            }
-            if horizon >= max_horizon {
-                return Err(SolveError::NoPlan { from, to, horizon });
-            }
-            horizon = (horizon * 2).min(max_horizon);
-        }
+        super::asp::deepen(from, to, max_horizon, |horizon| {
+            Ok(self.search_within(from, to, safety, objective, first, horizon))
+        })
     }
 
     /// The ASP program's value of a plan: `(priority 1, priority 0)` summed over its behaviors.
@@ -118,7 +104,7 @@ impl BehaviorGraph {
         let risk = if merge {
             safety
                 .get(&(at, next))
-                .map_or(0, |&mu| 100 - (mu.clamp(0.0, 1.0) * 100.0).round() as u64)
+                .map_or(0, |&mu| super::asp::risk_percent(mu) as u64)
         } else {
             0
         };
