@@ -230,25 +230,11 @@ fn estimator_perceptions(
     glad::planner::safety::ConfusionModel,
     glad::planner::safety::ConfusionModel,
 )> {
-    use glad::estimator::manifest::{EstimatorKind, EstimatorManifest, MANIFEST_FILE};
+    use glad::estimator::manifest::{bundle_dirs, EstimatorKind, EstimatorManifest};
     use glad::planner::safety::ConfusionModel;
     let mut ann = ConfusionModel::authors_ann();
     let mut svm = ConfusionModel::authors_svm();
-    let dirs: Vec<PathBuf> = if dir.join(MANIFEST_FILE).exists() {
-        vec![dir.to_owned()]
-    } else {
-        ["se-ann", "se-svm"]
-            .iter()
-            .map(|h| dir.join(h))
-            .filter(|d| d.join(MANIFEST_FILE).exists())
-            .collect()
-    };
-    if dirs.is_empty() {
-        anyhow::bail!(
-            "{}: no estimator bundle here ({MANIFEST_FILE}, or se-ann/ and se-svm/ with one each)",
-            dir.display()
-        );
-    }
+    let dirs = bundle_dirs(dir)?;
     for d in dirs {
         let m = EstimatorManifest::load(&d)?;
         let name = format!("{} ({})", m.kind.as_str().to_uppercase(), d.display());

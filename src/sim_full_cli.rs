@@ -52,28 +52,14 @@ fn load_bundles(
     Option<glad::estimator::bundle::EstimatorBundle>,
 )> {
     use glad::estimator::bundle::EstimatorBundle;
-    use glad::estimator::manifest::{EstimatorKind, MANIFEST_FILE};
-    if dir.join(MANIFEST_FILE).exists() {
-        let b = EstimatorBundle::load(dir, device)?;
-        return Ok(match b.manifest.kind {
-            EstimatorKind::SeAnn => (Some(b), None),
-            EstimatorKind::SeSvm => (None, Some(b)),
-        });
-    }
-    let load = |h: &str| -> Result<Option<EstimatorBundle>> {
-        let d = dir.join(h);
-        Ok(if d.join(MANIFEST_FILE).exists() {
-            Some(EstimatorBundle::load(&d, device)?)
-        } else {
-            None
-        })
-    };
-    let (ann, svm) = (load("se-ann")?, load("se-svm")?);
-    if ann.is_none() && svm.is_none() {
-        anyhow::bail!(
-            "{}: no estimator bundle here ({MANIFEST_FILE}, or se-ann/ and se-svm/ with one each)",
-            dir.display()
-        );
+    use glad::estimator::manifest::{bundle_dirs, EstimatorKind};
+    let (mut ann, mut svm) = (None, None);
+    for d in bundle_dirs(dir)? {
+        let b = EstimatorBundle::load(&d, device)?;
+        match b.manifest.kind {
+            EstimatorKind::SeAnn => ann = Some(b),
+            EstimatorKind::SeSvm => svm = Some(b),
+        }
     }
     Ok((ann, svm))
 }

@@ -252,6 +252,29 @@ pub enum BundleError {
     },
 }
 
+/// The estimator bundles a directory names: the directory itself when it holds an
+/// `estimator.toml`, otherwise those of its `se-ann/` and `se-svm/` (what `glad-train export`
+/// writes) that hold one. An error when there is none.
+pub fn bundle_dirs(dir: &Path) -> Result<Vec<PathBuf>, BundleError> {
+    if dir.join(MANIFEST_FILE).exists() {
+        return Ok(vec![dir.to_owned()]);
+    }
+    let found: Vec<PathBuf> = ["se-ann", "se-svm"]
+        .iter()
+        .map(|head| dir.join(head))
+        .filter(|d| d.join(MANIFEST_FILE).exists())
+        .collect();
+    if found.is_empty() {
+        return Err(BundleError::Invalid {
+            path: dir.to_owned(),
+            reason: format!(
+                "no estimator bundle here ({MANIFEST_FILE}, or se-ann/ and se-svm/ with one each)"
+            ),
+        });
+    }
+    Ok(found)
+}
+
 impl EstimatorManifest {
     /// Reads and checks `DIR/estimator.toml`.
     pub fn load(dir: &Path) -> Result<Self, BundleError> {

@@ -357,6 +357,9 @@ impl<'m> Planner<'m> {
         let mut best: Option<ChosenPlan> = None;
         let mut last_error = None;
         let mut seen = std::collections::HashSet::new();
+        // Service plans share legs (24 plans, far fewer distinct waypoint pairs): solve each once.
+        let mut solved: std::collections::HashMap<(LaneIdx, LaneIdx), Option<Vec<Step>>> =
+            std::collections::HashMap::new();
         'plans: for sp in req.service_plans() {
             if !sp.order.starts_with(done) {
                 continue;
@@ -370,13 +373,23 @@ impl<'m> Planner<'m> {
             let mut cost = PlanCost::default();
             let mut value = 0.0;
             for w in waypoints.windows(2) {
-                let leg = match self.leg_under(w[0], w[1], memory, objective) {
-                    Ok(leg) => leg,
-                    Err(e @ SolveError::NoPlan { .. }) => {
-                        last_error = Some(e);
-                        continue 'plans;
+                let leg = match solved.get(&(w[0], w[1])) {
+                    Some(known) => known.clone(),
+                    None => {
+                        let leg = match self.leg_under(w[0], w[1], memory, objective) {
+                            Ok(leg) => Some(leg),
+                            Err(e @ SolveError::NoPlan { .. }) => {
+                                last_error = Some(e);
+                                None
+                            }
+                            Err(e) => return Err(e),
+                        };
+                        solved.insert((w[0], w[1]), leg.clone());
+                        leg
                     }
-                    Err(e) => return Err(e),
+                };
+                let Some(leg) = leg else {
+                    continue 'plans;
                 };
                 let c = self.solver.cost(&leg, memory);
                 value += objective_value(objective, &c);

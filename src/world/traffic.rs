@@ -558,6 +558,11 @@ impl<'m> World<'m> {
     /// The nearest vehicle ahead of `id` whose body overlaps one of the lanes it drives (its lane,
     /// the next planned lanes, and while changing lanes the lane it leaves), as IDM sees it.
     pub fn leader_of(&self, id: VehicleId) -> Option<Leader> {
+        self.leader_with_id(id).map(|(_, leader)| leader)
+    }
+
+    /// [`World::leader_of`] together with the leading vehicle's id: who `id` waits for.
+    pub fn leader_with_id(&self, id: VehicleId) -> Option<(VehicleId, Leader)> {
         let v = &self.vehicles[id];
         let lanes = &self.map.graph.lanes;
         // (lane, arc length at which the lane starts relative to the vehicle's own s)
@@ -571,7 +576,7 @@ impl<'m> World<'m> {
             let st = lanes[lc.from].centre.project(v.state.position());
             corridor.push((lc.from, v.s - st.s));
         }
-        let mut best: Option<Leader> = None;
+        let mut best: Option<(VehicleId, Leader)> = None;
         for o in self.vehicles.iter().filter(|o| o.active && o.id != id) {
             if dist(o.state.position(), v.state.position()) > self.config.perception_range_m {
                 continue;
@@ -594,15 +599,37 @@ impl<'m> World<'m> {
                 if d <= 0.0 {
                     continue;
                 }
+                // Two vehicles on converging lanes may each have the other ahead on its path; if
+                // both waited, neither would move. The one that goes first ignores the other.
+                if o.lane != lane && self.is_ahead_on_path(v, o) && goes_first(v, o) {
+                    continue;
+                }
                 let speed =
                     o.state.speed * wrap_angle(o.state.yaw - l.centre.heading_at(st.s)).cos();
-                if best.is_none_or(|b| d < b.distance) {
-                    best = Some(Leader { distance: d, speed });
+                if best.is_none_or(|b| d < b.1.distance) {
+                    best = Some((o.id, Leader { distance: d, speed }));
                 }
                 break;
             }
         }
         best
+    }
+
+    /// Whether `v`'s body overlaps `o`'s lane or the next lane of its route ahead of `o`'s centre.
+    fn is_ahead_on_path(&self, v: &Vehicle, o: &Vehicle) -> bool {
+        let lanes = &self.map.graph.lanes;
+        let path = [(o.lane, 0.0)]
+            .into_iter()
+            .chain(o.route.first().map(|&n| (n, lanes[o.lane].length)));
+        for (lane, offset) in path {
+            let l = &lanes[lane];
+            let st = l.centre.project(v.state.position());
+            if st.beyond > 0.0 || !overlaps_lane(v, l.width, st.t, l.centre.heading_at(st.s)) {
+                continue;
+            }
+            return st.s + offset > o.s;
+        }
+        false
     }
 
     /// The nearest vehicles ahead and behind `id` whose bodies overlap `lane`: `(ahead, behind)`,
@@ -777,8 +804,6 @@ impl<'m> World<'m> {
     }
 }
 
-/// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
-/// overlaps a lane `width` metres wide.
 /// Whether crossing vehicle `o` goes before `v`: it is in a junction, and `v` is not or entered its
 /// junction later (the lower id first on a tie).
 fn has_right_of_way(o: &Vehicle, v: &Vehicle) -> bool {
@@ -786,6 +811,19 @@ fn has_right_of_way(o: &Vehicle, v: &Vehicle) -> bool {
         (None, _) => false,
         (Some(_), None) => true,
         (Some(a), Some(b)) => a < b || (a == b && o.id < v.id),
+    }
+}
+
+/// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
+/// overlaps a lane `width` metres wide.
+/// A strict order between two vehicles that each have the other ahead: the one in a junction, or
+/// the one that entered its junction first, or (both outside junctions, or on a tie) the lower id.
+fn goes_first(a: &Vehicle, b: &Vehicle) -> bool {
+    match (a.in_junction_since, b.in_junction_since) {
+        (Some(_), None) => true,
+        (None, Some(_)) => false,
+        (Some(x), Some(y)) if x != y => x < y,
+        _ => a.id < b.id,
     }
 }
 
