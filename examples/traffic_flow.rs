@@ -125,10 +125,17 @@ fn main() {
                     .map(|&id| {
                         let v = world.vehicle(id);
                         let l = &lanes[v.lane];
+                        let gap = world
+                            .leader_with_id(id)
+                            .map_or(f32::NAN, |(_, l)| l.distance);
                         format!(
-                            "{id}@{}{}",
+                            "{id}@{}{} (s {:.1}/{:.1}, in since {}, leader at {gap:.1} m)",
                             v.lane,
-                            if l.junction.is_some() { "(J)" } else { "" }
+                            if l.junction.is_some() { "(J)" } else { "" },
+                            v.s,
+                            l.length,
+                            v.in_junction_since
+                                .map_or("-".into(), |t| format!("{t:.1}"))
                         )
                     })
                     .collect();
@@ -144,4 +151,31 @@ fn main() {
         })
         .count();
     println!("{cycles} waiting cycles; {no_leader} standing vehicles without a leader");
+    if std::env::var_os("GLAD_TRAFFIC_CHAINS").is_some() {
+        for start in (0..waits.len()).filter(|&i| waits[i].is_some()).take(8) {
+            let mut at = start;
+            let mut chain = Vec::new();
+            for _ in 0..6 {
+                let v = world.vehicle(at);
+                let l = &lanes[v.lane];
+                chain.push(format!(
+                    "{at}@{}{} s{:.1}/{:.1} v{:.1} in{:?}",
+                    v.lane,
+                    if l.junction.is_some() { "J" } else { "" },
+                    v.s,
+                    l.length,
+                    v.state.speed,
+                    v.in_junction_since.map(|t| t.round())
+                ));
+                match world.leader_with_id(at) {
+                    Some((o, lead)) => {
+                        chain.push(format!("-({:.1}m)->", lead.distance));
+                        at = o;
+                    }
+                    None => break,
+                }
+            }
+            println!("{}", chain.join(" "));
+        }
+    }
 }

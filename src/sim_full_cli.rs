@@ -7,6 +7,7 @@ use std::path::PathBuf;
 use anyhow::Result;
 
 /// Options of `glad sim full`.
+#[cfg_attr(not(all(feature = "render", feature = "estimator")), allow(dead_code))]
 pub struct FullArgs {
     /// Map (default: the built-in town).
     pub map: Option<PathBuf>,
@@ -268,6 +269,7 @@ pub fn run(a: FullArgs) -> Result<()> {
 }
 
 /// Options of `glad plan --estimator`.
+#[cfg_attr(not(all(feature = "render", feature = "estimator")), allow(dead_code))]
 pub struct TripArgs<'a> {
     /// The map.
     pub map: &'a glad::map::Map,

@@ -7,6 +7,7 @@
 //! # Ok::<(), glad::map::MapError>(())
 //! ```
 
+pub mod conflicts;
 mod error;
 pub mod facts;
 pub mod geometry;

@@ -3,6 +3,13 @@
 //! junctions. Each tick (0.1 s by default) runs a few substeps; each substep moves every body, steps
 //! rapier, and reports the pairs of bodies that started touching.
 //!
+//! Junctions have no signals. Right of way: a vehicle about to enter lets pass every vehicle in the
+//! junction whose path meets its own ([`crate::map::conflicts`]) and would reach the conflict zone
+//! within [`JUNCTION_GAP_S`] or is in it; inside a junction, vehicles follow the vehicle ahead on
+//! their path, yield to a crossing vehicle only if it entered first, and of two converging
+//! vehicles that each have the other ahead, the one that entered first goes (were both to wait,
+//! the town would lock up — it did, with 120 vehicles, before this rule).
+//!
 //! Determinism: a world is a pure function of the map, the config and the spawned vehicles (each with
 //! its own seeded RNG); hash maps serve lookups only, never iteration, and rapier runs with
 //! `enhanced-determinism`.
@@ -22,6 +29,11 @@ use super::tracking::Tracker;
 use super::vehicle::{lookahead, pure_pursuit, quintic, wheelbase, CarModel, KinematicState};
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::{LaneIdx, Map};
+
+/// Gap (s) a vehicle about to enter a junction accepts: it waits while a vehicle already in the
+/// junction would reach a conflict zone of its path within this time (at that vehicle's speed, at
+/// least 1 m/s) or is in one.
+pub const JUNCTION_GAP_S: f32 = 4.0;
 
 /// Index of a vehicle in [`World::vehicles`]; stable for the world's life.
 pub type VehicleId = usize;
@@ -601,7 +613,9 @@ impl<'m> World<'m> {
                 }
                 // Two vehicles on converging lanes may each have the other ahead on its path; if
                 // both waited, neither would move. The one that goes first ignores the other.
-                if o.lane != lane && self.is_ahead_on_path(v, o) && goes_first(v, o) {
+                if o.lane != lane
+                    && ((self.is_ahead_on_path(v, o) && goes_first(v, o)) || self.waits_for(o, v))
+                {
                     continue;
                 }
                 let speed =
@@ -612,7 +626,86 @@ impl<'m> World<'m> {
                 break;
             }
         }
-        best
+        match (best, self.junction_yield(v)) {
+            (Some(b), Some(y)) if y.1.distance < b.1.distance => Some(y),
+            (None, y) => y,
+            (b, _) => b,
+        }
+    }
+
+    /// Whether `o` is held back at a junction ([`World::junction_yield`]) while `v` goes first
+    /// ([`goes_first`]). `v` then ignores `o`'s body even where it overlaps `v`'s lane: `o` stands
+    /// back before a conflict zone, and waiting for it could close a ring of vehicles each waiting
+    /// for the next.
+    fn waits_for(&self, o: &Vehicle, v: &Vehicle) -> bool {
+        goes_first(v, o) && self.junction_yield(o).is_some()
+    }
+
+    /// Right of way at a signal-free junction: before entering, `v` lets pass every vehicle
+    /// already in the junction whose path through it meets `v`'s ([`crate::map::conflicts`]) and
+    /// has not cleared the conflict zone. As a leader: a standing obstacle placed so that IDM stops
+    /// `v`'s front 1 m before the junction. A vehicle that can no longer stop before the line (at
+    /// the hard braking limit) goes on, and one inside the junction never yields here: inside, the
+    /// order of following decides, and two orders (entry, following) could wait on each other.
+    fn junction_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
+        let lanes = &self.map.graph.lanes;
+        let junction = match v.route.first() {
+            Some(&n) if lanes[v.lane].junction.is_none() => lanes[n].junction.as_ref()?,
+            _ => return None,
+        };
+        let path_in = |first: LaneIdx, rest: &[LaneIdx]| -> Vec<LaneIdx> {
+            std::iter::once(first)
+                .chain(rest.iter().copied())
+                .take_while(|&l| lanes[l].junction.as_ref() == Some(junction))
+                .collect()
+        };
+        let mine = path_in(v.route[0], &v.route[1..]);
+        if mine.iter().all(|&l| self.map.graph.conflicts[l].is_empty()) {
+            return None;
+        }
+        let line = lanes[v.lane].length - v.s;
+        let front_to_line = line - v.model.length / 2.0;
+        let idm = &self.config.idm;
+        if front_to_line < v.state.speed * v.state.speed / (2.0 * idm.acc_max) {
+            return None; // committed
+        }
+        let conflicts = &self.map.graph.conflicts;
+        // Only vehicles on their path: one that has left its lane (|t| beyond the lane's width)
+        // is not where its lane says.
+        for o in self.vehicles.iter().filter(|o| {
+            o.active
+                && o.id != v.id
+                && lanes[o.lane].junction.as_ref() == Some(junction)
+                && o.t.abs() < lanes[o.lane].width
+        }) {
+            // Along o's path through the junction: does it reach a zone of `mine` within the
+            // gap time, or is it in one and not past it?
+            let mut start = -o.s; // arc length of the current lane's start, from o's centre
+            let mut blocks = false;
+            for &ol in &path_in(o.lane, &o.route) {
+                for c in conflicts[ol].iter().filter(|c| mine.contains(&c.other)) {
+                    let to_zone = start + c.enter_s - o.model.length / 2.0;
+                    let cleared = conflicts[c.other]
+                        .iter()
+                        .find(|d| d.other == ol)
+                        .is_some_and(|d| start + d.other_exit_s + o.model.length / 2.0 < 0.0);
+                    if !cleared && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0) {
+                        blocks = true;
+                    }
+                }
+                start += lanes[ol].length;
+            }
+            if blocks {
+                return Some((
+                    o.id,
+                    Leader {
+                        distance: line + idm.distance_wanted + v.model.length / 2.0 - 1.0,
+                        speed: 0.0,
+                    },
+                ));
+            }
+        }
+        None
     }
 
     /// Whether `v`'s body overlaps `o`'s lane or the next lane of its route ahead of `o`'s centre.
