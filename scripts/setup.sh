@@ -2,8 +2,9 @@
 # Installs what glad needs on a fresh Debian/Ubuntu machine (idempotent):
 # - Debian packages: a C toolchain, HDF5 (libhdf5-dev), Mesa's software Vulkan for rendering without
 #   a GPU (mesa-vulkan-drivers, libvulkan1), Python's venv;
-# - a Python virtual environment in .venv with h5py, matplotlib and Jupyter's nbconvert, for the
-#   interop tests and the notebooks.
+# - a Python virtual environment in .venv with h5py, matplotlib, Jupyter's nbconvert and
+#   scikit-learn, for the interop tests (h5py reads our files, SE-SVM agrees with scikit-learn's SVC)
+#   and the notebooks.
 # Needs a Rust toolchain (rustup).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -19,13 +20,13 @@ if [ ${#missing[@]} -gt 0 ]; then
   DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y --no-install-recommends "${missing[@]}"
 fi
 command -v cargo >/dev/null || { echo "error: cargo not found; install Rust with rustup (https://rustup.rs)" >&2; exit 1; }
-if [ ! -x .venv/bin/jupyter ] || ! .venv/bin/python -c "import h5py, matplotlib, nbformat" 2>/dev/null; then
+if [ ! -x .venv/bin/jupyter ] || ! .venv/bin/python -c "import h5py, matplotlib, nbformat, sklearn" 2>/dev/null; then
   python3 -m venv .venv
   .venv/bin/python -m pip install --quiet --upgrade pip
-  .venv/bin/python -m pip install --quiet --no-cache-dir h5py matplotlib nbconvert nbformat ipykernel
+  .venv/bin/python -m pip install --quiet --no-cache-dir h5py matplotlib nbconvert nbformat ipykernel scikit-learn
 fi
 # PyTorch and torchvision (CPU use of PyPI's wheels, ~3 GB with their CUDA libraries): only for the
 # PyTorch-import test and the benchmarks against PyTorch — `scripts/setup.sh --torch`.
-if [ "${1:-}" = "--torch" ] && ! .venv/bin/python -c "import torch, torchvision, sklearn" 2>/dev/null; then
-  .venv/bin/python -m pip install --quiet --no-cache-dir torch torchvision scikit-learn
+if [ "${1:-}" = "--torch" ] && ! .venv/bin/python -c "import torch, torchvision" 2>/dev/null; then
+  .venv/bin/python -m pip install --quiet --no-cache-dir torch torchvision
 fi

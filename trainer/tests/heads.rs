@@ -1,0 +1,151 @@
+//! The safety heads on synthetic features: training is a pure function of the seed (SE-ANN and
+//! SE-SVM, bit for bit), and SE-SVM's decision values and Platt probabilities agree with
+//! scikit-learn's `SVC(gamma='auto', probability=True)` after `StandardScaler` — the authors' model —
+//! on the same rows.
+
+use std::path::{Path, PathBuf};
+use std::process::Command;
+
+use rand::{Rng, SeedableRng};
+use trainer::features::Features;
+use trainer::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+
+/// `rows × width` features where the label shifts every eighth column.
+fn synthetic(rows: usize, width: usize, seed: u64) -> Features {
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+    let labels: Vec<u8> = (0..rows).map(|_| rng.random_bool(0.465) as u8).collect();
+    let mut data = Vec::with_capacity(rows * width);
+    for &l in &labels {
+        for k in 0..width {
+            let shift = if k % 8 == 0 { l as f32 * 0.6 } else { 0.0 };
+            data.push(rng.random::<f32>() + shift);
+        }
+    }
+    Features {
+        n: rows,
+        f: width,
+        data,
+        labels,
+        roads: vec![0; rows],
+        road_names: vec![],
+        encoder_sha256: String::new(),
+        image_size: 64,
+        source: "synthetic".into(),
+    }
+}
+
+fn python() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python")
+}
+
+#[test]
+fn training_the_heads_twice_with_one_seed_gives_the_same_bits() {
+    let feats = synthetic(200, 96, 3);
+    let train: Vec<usize> = (0..150).collect();
+    let test: Vec<usize> = (150..200).collect();
+    let cfg = AnnConfig {
+        hidden: 32,
+        epochs: 3,
+        ..AnnConfig::default()
+    };
+    let run_ann = || {
+        let model = fit_ann(&feats, &train, &cfg, |_, _| {}).unwrap();
+        ann_probabilities(&model, &feats, &test)
+    };
+    let (a, b) = (run_ann(), run_ann());
+    assert_eq!(
+        a.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
+        b.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
+        "SE-ANN"
+    );
+    let other = fit_ann(
+        &feats,
+        &train,
+        &AnnConfig { seed: 7, ..cfg },
+        |_, _| {},
+    )
+    .unwrap();
+    assert_ne!(
+        a,
+        ann_probabilities(&other, &feats, &test),
+        "another seed, another network"
+    );
+    let run_svm = || {
+        let (m, s) = fit_svm(&feats, &train, &SvmConfig::default()).unwrap();
+        svm_probabilities(&m, &s, &feats, &test)
+    };
+    assert_eq!(run_svm(), run_svm(), "SE-SVM");
+}
+
+#[test]
+fn se_svm_agrees_with_scikit_learn() {
+    let (rows, width, n_train) = (400, 64, 300);
+    let feats = synthetic(rows, width, 11);
+    let train: Vec<usize> = (0..n_train).collect();
+    let test: Vec<usize> = (n_train..rows).collect();
+    let (model, scalars) = fit_svm(&feats, &train, &SvmConfig::default()).unwrap();
+    let device = glad::estimator::default_device();
+    let ours_dec = model.decision(feats.batch(&test, &device), &scalars);
+    let ours_p = svm_probabilities(&model, &scalars, &feats, &test);
+
+    let dir = tempfile::tempdir().unwrap();
+    let raw: Vec<u8> = feats.data.iter().flat_map(|v| v.to_le_bytes()).collect();
+    std::fs::write(dir.path().join("x.f32"), raw).unwrap();
+    std::fs::write(dir.path().join("y.u8"), &feats.labels).unwrap();
+    let code = format!(
+        r#"
+import numpy as np
+from sklearn.preprocessing import StandardScaler
+from sklearn.svm import SVC
+d = {dir:?}
+x = np.fromfile(d + "/x.f32", dtype="<f4").reshape({rows}, {width}).astype(np.float64)
+y = np.fromfile(d + "/y.u8", dtype=np.uint8)
+sc = StandardScaler().fit(x[:{n_train}])
+clf = SVC(C=1.0, gamma="auto", tol=1e-3, probability=True, random_state=0)
+clf.fit(sc.transform(x[:{n_train}]), y[:{n_train}])
+xt = sc.transform(x[{n_train}:])
+np.savetxt(d + "/dec.txt", clf.decision_function(xt))
+np.savetxt(d + "/p.txt", clf.predict_proba(xt)[:, 1])
+"#,
+        dir = dir.path().display().to_string()
+    );
+    let out = Command::new(python()).args(["-c", &code]).output().unwrap();
+    assert!(
+        out.status.success(),
+        "scikit-learn (scripts/setup.sh installs it): {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let read = |f: &str| -> Vec<f64> {
+        std::fs::read_to_string(dir.path().join(f))
+            .unwrap()
+            .lines()
+            .map(|l| l.trim().parse().unwrap())
+            .collect()
+    };
+    let (sk_dec, sk_p) = (read("dec.txt"), read("p.txt"));
+    assert_eq!(sk_dec.len(), test.len());
+    // The same dual problem solved to the same tolerance: decision values within 2e-3.
+    let max_dec = ours_dec
+        .iter()
+        .zip(&sk_dec)
+        .map(|(a, b)| (a - b).abs())
+        .fold(0.0, f64::max);
+    eprintln!("SE-SVM vs scikit-learn: decision values differ by up to {max_dec:.2e}");
+    assert!(max_dec < 2e-3, "decision values differ by up to {max_dec}");
+    // Platt scaling from 5-fold cross-validation: the folds are drawn differently, so only close.
+    let mean_p = ours_p
+        .iter()
+        .zip(&sk_p)
+        .map(|(&a, b)| (a as f64 - b).abs())
+        .sum::<f64>()
+        / test.len() as f64;
+    eprintln!("P(unsafe) differs by {mean_p:.3} on average");
+    assert!(mean_p < 0.05, "probabilities differ by {mean_p} on average");
+    // And the verdicts at 0.5 nearly always agree.
+    let agree = ours_p
+        .iter()
+        .zip(&sk_p)
+        .filter(|(&a, &b)| (a >= 0.5) == (b >= 0.5))
+        .count();
+    assert!(agree * 100 >= test.len() * 95, "{agree}/{} verdicts agree", test.len());
+}
