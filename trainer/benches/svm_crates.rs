@@ -101,7 +101,9 @@ fn main() {
         .num_threads(2)
         .build_global()
         .ok();
-    println!("SE-SVM candidates, {width} features, C = 1, γ = 1/{width}, {n_test} test rows, 2 threads");
+    println!(
+        "SE-SVM candidates, {width} features, C = 1, γ = 1/{width}, {n_test} test rows, 2 threads"
+    );
     println!("| training rows | solver | fit (s) | test accuracy | verdicts as scikit-learn's |");
     println!("|---|---|---|---|---|");
     for &n_train in &sizes {
@@ -214,7 +216,11 @@ print(s)
             );
         };
         row("ours (Gram matmul + SMO, Platt 5-fold CV)", ours_s, &ours);
-        row("linfa-svm 0.8.1 (Platt on the training set)", linfa_s, &linfa);
+        row(
+            "linfa-svm 0.8.1 (Platt on the training set)",
+            linfa_s,
+            &linfa,
+        );
         match smart {
             Ok(Ok((s, v))) => row("smartcore 0.7.0 (no probabilities)", s, &v),
             Ok(Err(e)) => println!("| {n_train} | smartcore 0.7.0 | failed: {e} | | |"),

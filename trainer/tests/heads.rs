@@ -8,7 +8,9 @@ use std::process::Command;
 
 use rand::{Rng, SeedableRng};
 use trainer::features::Features;
-use trainer::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use trainer::heads::{
+    ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig,
+};
 
 /// `rows × width` features where the label shifts every eighth column.
 fn synthetic(rows: usize, width: usize, seed: u64) -> Features {
@@ -58,13 +60,7 @@ fn training_the_heads_twice_with_one_seed_gives_the_same_bits() {
         b.iter().map(|p| p.to_bits()).collect::<Vec<_>>(),
         "SE-ANN"
     );
-    let other = fit_ann(
-        &feats,
-        &train,
-        &AnnConfig { seed: 7, ..cfg },
-        |_, _| {},
-    )
-    .unwrap();
+    let other = fit_ann(&feats, &train, &AnnConfig { seed: 7, ..cfg }, |_, _| {}).unwrap();
     assert_ne!(
         a,
         ann_probabilities(&other, &feats, &test),
@@ -147,5 +143,9 @@ np.savetxt(d + "/p.txt", clf.predict_proba(xt)[:, 1])
         .zip(&sk_p)
         .filter(|(&a, &b)| (a >= 0.5) == (b >= 0.5))
         .count();
-    assert!(agree * 100 >= test.len() * 95, "{agree}/{} verdicts agree", test.len());
+    assert!(
+        agree * 100 >= test.len() * 95,
+        "{agree}/{} verdicts agree",
+        test.len()
+    );
 }
