@@ -17,12 +17,18 @@ pub mod encoder;
 pub mod svm;
 
 /// The device networks run on: a wgpu GPU when built with `estimator-gpu` and `GLAD_DEVICE=gpu`,
-/// otherwise burn's `flex` CPU backend.
+/// burn's ndarray CPU backend when built with `estimator-ndarray` and `GLAD_DEVICE=ndarray` (for
+/// measurements only: it is ~4× slower here), otherwise burn's `flex` CPU backend.
 #[cfg(feature = "estimator")]
 pub fn default_device() -> burn::prelude::Device {
     #[cfg(feature = "estimator-gpu")]
     if std::env::var("GLAD_DEVICE").as_deref() == Ok("gpu") {
         return burn::prelude::Device::wgpu(Default::default());
+    }
+    #[cfg(feature = "estimator-ndarray")]
+    if std::env::var("GLAD_DEVICE").as_deref() == Ok("ndarray") {
+        #[allow(deprecated)]
+        return burn::prelude::Device::ndarray();
     }
     burn::prelude::Device::flex()
 }

@@ -7,8 +7,11 @@
 //!
 //! `cargo bench -p trainer --bench svm_crates --features svm-crates --profile dev` (env:
 //! `BENCH_SVM_ROWS`, comma-separated training sizes, default 300,1000; `BENCH_SVM_FEATURES`,
-//! default 2048 — the width of 96 px features; the test set is 300 rows). Needs the project's
-//! `.venv` with scikit-learn (`scripts/setup.sh`). Prints a Markdown table for BENCHMARKS.md.
+//! default 2048 — the width of 96 px features; `BENCH_SVM_DATA=features.h5` takes the rows from a
+//! features file of `glad-train features` instead, in a seeded random order; the test set is 300
+//! rows; `BENCH_SVM_SMARTCORE_MAX`, default 1000: smartcore's fit grows fast, 48 s at 1,000 rows).
+//! Needs the project's `.venv` with scikit-learn (`scripts/setup.sh`). Prints a Markdown
+//! table for BENCHMARKS.md.
 
 use std::path::Path;
 use std::process::Command;
@@ -19,14 +22,15 @@ use rand::{Rng, SeedableRng};
 use trainer::features::Features;
 use trainer::heads::{fit_svm, svm_probabilities, SvmConfig};
 
-/// `rows × width` features where the label shifts every 32nd column (a weak, spread signal).
+/// `rows × width` features where the label shifts every 32nd column by 0.05 (a weak, spread
+/// signal: about 75 % accuracy is reachable, as on real features).
 fn synthetic(rows: usize, width: usize, seed: u64) -> Features {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
     let labels: Vec<u8> = (0..rows).map(|_| rng.random_bool(0.465) as u8).collect();
     let mut data = Vec::with_capacity(rows * width);
     for &l in &labels {
         for k in 0..width {
-            let shift = if k % 32 == 0 { l as f32 * 0.5 } else { 0.0 };
+            let shift = if k % 32 == 0 { l as f32 * 0.05 } else { 0.0 };
             data.push(rng.random::<f32>() + shift);
         }
     }
@@ -101,14 +105,45 @@ fn main() {
         .num_threads(2)
         .build_global()
         .ok();
+    let data = std::env::var_os("BENCH_SVM_DATA").map(|p| {
+        let f = Features::open(Path::new(&p)).expect("BENCH_SVM_DATA: a features file");
+        println!("rows from {} ({} × {})", Path::new(&p).display(), f.n, f.f);
+        f
+    });
+    let width = data.as_ref().map_or(width, |d| d.f);
     println!(
         "SE-SVM candidates, {width} features, C = 1, γ = 1/{width}, {n_test} test rows, 2 threads"
     );
     println!("| training rows | solver | fit (s) | test accuracy | verdicts as scikit-learn's |");
     println!("|---|---|---|---|---|");
+    // Quiet panics: smartcore's are expected and reported in the table.
+    std::panic::set_hook(Box::new(|_| {}));
     for &n_train in &sizes {
         let rows = n_train + n_test;
-        let feats = synthetic(rows, width, 5);
+        let feats = match &data {
+            Some(all) => {
+                use rand::seq::SliceRandom;
+                let mut order: Vec<usize> = (0..all.n).collect();
+                order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
+                assert!(rows <= all.n, "{rows} rows asked, {} in the file", all.n);
+                Features {
+                    n: rows,
+                    f: all.f,
+                    data: order[..rows]
+                        .iter()
+                        .flat_map(|&i| all.row(i).iter().copied())
+                        .collect(),
+                    labels: order[..rows].iter().map(|&i| all.labels[i]).collect(),
+                    roads: vec![0; rows],
+                    road_names: vec![],
+                    encoder_sha256: String::new(),
+                    image_size: all.image_size,
+                    source: "bench".into(),
+                }
+            }
+            None => synthetic(rows, width, 5),
+        };
+        let width = feats.f;
         let train: Vec<usize> = (0..n_train).collect();
         let test: Vec<usize> = (n_train..rows).collect();
         let test_labels = &feats.labels[n_train..];
@@ -200,10 +235,21 @@ print(s)
         let params = SVCParameters::default()
             .with_c(1.0)
             .with_kernel(Kernels::rbf().with_gamma(1.0 / width as f64));
+        let smart_max: usize = std::env::var("BENCH_SVM_SMARTCORE_MAX")
+            .ok()
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(1000);
         let t = Instant::now();
+        let mut smart_fit_s = None;
         let smart = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
+            if n_train > smart_max {
+                return Err(format!(
+                    "skipped above {smart_max} rows (BENCH_SVM_SMARTCORE_MAX)"
+                ));
+            }
             let m = SVC::fit(&sx_train, &sy, &params).map_err(|e| e.to_string())?;
             let s = t.elapsed().as_secs_f64();
+            smart_fit_s = Some(s);
             let p = m.predict(&sx_test).map_err(|e| e.to_string())?;
             Ok::<_, String>((s, p.iter().map(|&v| v > 0.0).collect::<Vec<bool>>()))
         }));
@@ -223,8 +269,13 @@ print(s)
         );
         match smart {
             Ok(Ok((s, v))) => row("smartcore 0.7.0 (no probabilities)", s, &v),
-            Ok(Err(e)) => println!("| {n_train} | smartcore 0.7.0 | failed: {e} | | |"),
-            Err(_) => println!("| {n_train} | smartcore 0.7.0 | panicked | | |"),
+            Ok(Err(e)) => println!("| {n_train} | smartcore 0.7.0 | {e} | | |"),
+            Err(_) => match smart_fit_s {
+                Some(s) => println!(
+                    "| {n_train} | smartcore 0.7.0 | {s:.2}, then panicked in predict (\"A and B should have the same shape\") | | |"
+                ),
+                None => println!("| {n_train} | smartcore 0.7.0 | panicked in fit | | |"),
+            },
         }
         row("scikit-learn SVC(probability=True)", sk_s, &sk);
     }
