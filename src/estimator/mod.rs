@@ -18,7 +18,8 @@ pub mod svm;
 
 /// The device networks run on: a wgpu GPU when built with `estimator-gpu` and `GLAD_DEVICE=gpu`,
 /// burn's ndarray CPU backend when built with `estimator-ndarray` and `GLAD_DEVICE=ndarray` (for
-/// measurements only: it is ~4× slower here), otherwise burn's `flex` CPU backend.
+/// measurements only: 4.3× slower than flex on the encoder here), otherwise burn's `flex` CPU
+/// backend.
 #[cfg(feature = "estimator")]
 pub fn default_device() -> burn::prelude::Device {
     #[cfg(feature = "estimator-gpu")]
