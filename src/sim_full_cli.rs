@@ -142,6 +142,7 @@ pub fn run(a: FullArgs) -> Result<()> {
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let total = methods.len() * a.trials;
     let done = AtomicUsize::new(0);
+    let tty = std::io::IsTerminal::is_terminal(&std::io::stderr());
     let start = std::time::Instant::now();
     let results = run_full(
         &map,
@@ -154,13 +155,20 @@ pub fn run(a: FullArgs) -> Result<()> {
         threads,
         &|| {
             let k = done.fetch_add(1, Ordering::Relaxed) + 1;
-            if !a.json {
-                eprint!("\rfull simulation: {k}/{total} trips");
+            if a.json {
+                return;
+            }
+            // On a terminal one line that updates; in a log a line every tenth of the run.
+            let secs = start.elapsed().as_secs_f64();
+            if tty {
+                eprint!("\rfull simulation: {k}/{total} trips, {secs:.0} s");
+            } else if k * 10 / total != (k - 1) * 10 / total || k == total {
+                eprintln!("full simulation: {k}/{total} trips, {secs:.0} s");
             }
         },
     )?;
     let seconds = start.elapsed().as_secs_f64();
-    if !a.json {
+    if !a.json && tty {
         eprintln!();
     }
     let w = UtilityWeights::default();
