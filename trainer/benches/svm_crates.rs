@@ -18,34 +18,8 @@ use std::process::Command;
 use std::time::Instant;
 
 use linfa::prelude::*;
-use rand::{Rng, SeedableRng};
 use trainer::features::Features;
 use trainer::heads::{fit_svm, svm_probabilities, SvmConfig};
-
-/// `rows × width` features where the label shifts every 32nd column by 0.05 (a weak, spread
-/// signal: about 75 % accuracy is reachable, as on real features).
-fn synthetic(rows: usize, width: usize, seed: u64) -> Features {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let labels: Vec<u8> = (0..rows).map(|_| rng.random_bool(0.465) as u8).collect();
-    let mut data = Vec::with_capacity(rows * width);
-    for &l in &labels {
-        for k in 0..width {
-            let shift = if k % 32 == 0 { l as f32 * 0.05 } else { 0.0 };
-            data.push(rng.random::<f32>() + shift);
-        }
-    }
-    Features {
-        n: rows,
-        f: width,
-        data,
-        labels,
-        roads: vec![0; rows],
-        road_names: vec![],
-        encoder_sha256: String::new(),
-        image_size: 96,
-        source: "bench".into(),
-    }
-}
 
 /// Rows standard-scaled with the training rows' mean and population deviation, as f64.
 fn scaled(feats: &Features, train: usize) -> Vec<f64> {
@@ -123,25 +97,14 @@ fn main() {
         let feats = match &data {
             Some(all) => {
                 use rand::seq::SliceRandom;
+                use rand::SeedableRng;
                 let mut order: Vec<usize> = (0..all.n).collect();
                 order.shuffle(&mut rand_chacha::ChaCha8Rng::seed_from_u64(5));
                 assert!(rows <= all.n, "{rows} rows asked, {} in the file", all.n);
-                Features {
-                    n: rows,
-                    f: all.f,
-                    data: order[..rows]
-                        .iter()
-                        .flat_map(|&i| all.row(i).iter().copied())
-                        .collect(),
-                    labels: order[..rows].iter().map(|&i| all.labels[i]).collect(),
-                    roads: vec![0; rows],
-                    road_names: vec![],
-                    encoder_sha256: String::new(),
-                    image_size: all.image_size,
-                    source: "bench".into(),
-                }
+                all.select(&order[..rows])
             }
-            None => synthetic(rows, width, 5),
+            // A weak, spread signal: about 75 % accuracy is reachable, as on real features.
+            None => Features::synthetic(rows, width, 32, 0.05, 5),
         };
         let width = feats.f;
         let train: Vec<usize> = (0..n_train).collect();

@@ -12,7 +12,6 @@ use std::time::Instant;
 
 use burn::prelude::*;
 use glad::estimator::encoder::Encoder;
-use rand::{Rng, SeedableRng};
 use trainer::features::Features;
 use trainer::heads::{fit_ann, fit_svm, AnnConfig, SvmConfig};
 
@@ -48,16 +47,9 @@ fn main() {
     }
     let enc_ips = (batch * repeats) as f64 / t.elapsed().as_secs_f64();
 
-    // Features with a learnable signal: the label shifts the mean of some columns.
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
-    let labels: Vec<u8> = (0..rows).map(|_| rng.random_bool(0.465) as u8).collect();
-    let mut data = Vec::with_capacity(rows * width);
-    for &l in &labels {
-        for k in 0..width {
-            let shift = if k % 64 == 0 { l as f32 * 0.5 } else { 0.0 };
-            data.push((rng.random::<f32>() + shift).max(0.0));
-        }
-    }
+    // Features with a learnable signal: the label shifts the mean of every 64th column.
+    let feats = Features::synthetic(rows, width, 64, 0.5, 7);
+    let (data, labels) = (&feats.data, &feats.labels);
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(
         dir.path().join("features.f32"),
@@ -68,17 +60,6 @@ fn main() {
     .unwrap();
     std::fs::write(dir.path().join("labels.u8"), &labels).unwrap();
     std::fs::write(dir.path().join("shape.txt"), format!("{rows} {width}")).unwrap();
-    let feats = Features {
-        n: rows,
-        f: width,
-        data,
-        labels,
-        roads: vec![0; rows],
-        road_names: vec![],
-        encoder_sha256: String::new(),
-        image_size: 288,
-        source: "bench".into(),
-    };
     let all: Vec<usize> = (0..rows).collect();
     let mut epoch_times = Vec::new();
     let mut last = Instant::now();

@@ -38,6 +38,55 @@ pub struct Features {
 }
 
 impl Features {
+    /// `rows × width` synthetic features for tests and benchmarks: uniform values in [0, 1), the
+    /// label (unsafe with probability 0.465, the paper's share) adding `shift` to every `every`-th
+    /// column — a signal a classifier can learn, the weaker the smaller `shift`. All on road 0.
+    pub fn synthetic(rows: usize, width: usize, every: usize, shift: f32, seed: u64) -> Self {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
+        let labels: Vec<u8> = (0..rows).map(|_| rng.random_bool(0.465) as u8).collect();
+        let mut data = Vec::with_capacity(rows * width);
+        for &l in &labels {
+            for k in 0..width {
+                let signal = if k % every == 0 {
+                    l as f32 * shift
+                } else {
+                    0.0
+                };
+                data.push(rng.random::<f32>() + signal);
+            }
+        }
+        Self {
+            n: rows,
+            f: width,
+            data,
+            labels,
+            roads: vec![0; rows],
+            road_names: vec![],
+            encoder_sha256: String::new(),
+            image_size: 0,
+            source: "synthetic".into(),
+        }
+    }
+
+    /// The rows `idx`, in that order, as features of their own.
+    pub fn select(&self, idx: &[usize]) -> Self {
+        Self {
+            n: idx.len(),
+            f: self.f,
+            data: idx
+                .iter()
+                .flat_map(|&i| self.row(i).iter().copied())
+                .collect(),
+            labels: idx.iter().map(|&i| self.labels[i]).collect(),
+            roads: idx.iter().map(|&i| self.roads[i]).collect(),
+            road_names: self.road_names.clone(),
+            encoder_sha256: self.encoder_sha256.clone(),
+            image_size: self.image_size,
+            source: self.source.clone(),
+        }
+    }
+
     /// Row `i`.
     pub fn row(&self, i: usize) -> &[f32] {
         &self.data[i * self.f..][..self.f]

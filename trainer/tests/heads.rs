@@ -6,7 +6,6 @@
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
-use rand::{Rng, SeedableRng};
 use trainer::features::Features;
 use trainer::heads::{
     ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig,
@@ -14,26 +13,7 @@ use trainer::heads::{
 
 /// `rows × width` features where the label shifts every eighth column.
 fn synthetic(rows: usize, width: usize, seed: u64) -> Features {
-    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(seed);
-    let labels: Vec<u8> = (0..rows).map(|_| rng.random_bool(0.465) as u8).collect();
-    let mut data = Vec::with_capacity(rows * width);
-    for &l in &labels {
-        for k in 0..width {
-            let shift = if k % 8 == 0 { l as f32 * 0.6 } else { 0.0 };
-            data.push(rng.random::<f32>() + shift);
-        }
-    }
-    Features {
-        n: rows,
-        f: width,
-        data,
-        labels,
-        roads: vec![0; rows],
-        road_names: vec![],
-        encoder_sha256: String::new(),
-        image_size: 64,
-        source: "synthetic".into(),
-    }
+    Features::synthetic(rows, width, 8, 0.6, seed)
 }
 
 fn python() -> PathBuf {
