@@ -19,7 +19,10 @@ fn main() {
     let seconds: f64 = args.get(1).map_or(600.0, |a| a.parse().expect("SECONDS"));
     let seed: u64 = args.get(2).map_or(1, |a| a.parse().expect("SEED"));
     let map = match args.get(3) {
-        Some(p) => Map::load(std::path::Path::new(p)).unwrap_or_else(|e| panic!("{e}")),
+        Some(p) => Map::load(std::path::Path::new(p)).unwrap_or_else(|e| {
+            eprintln!("error: {e}");
+            std::process::exit(2)
+        }),
         None => Map::builtin(),
     };
     let mut world = World::new(&map, WorldConfig::default());

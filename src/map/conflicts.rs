@@ -134,7 +134,6 @@ mod tests {
                 assert!(table[c.other].iter().any(|d| d.other == a.id));
             }
         }
-        eprintln!("{crossings} crossings, {merges} merges");
         assert!(crossings > 100, "{crossings} crossings");
         assert!(merges > 10, "{merges} merges");
         // Outside junctions there are none.

@@ -105,14 +105,10 @@ impl World<'_> {
     }
 }
 
-/// Whether crossing vehicle `o` goes before `v`: it is in a junction, and `v` is not or entered its
-/// junction later (the lower id first on a tie).
+/// Whether crossing vehicle `o` goes before `v`: it is in a junction and [`goes_first`] (`v` is
+/// not in one, or entered its junction later; the lower id on a tie).
 pub(super) fn has_right_of_way(o: &Vehicle, v: &Vehicle) -> bool {
-    match (o.in_junction_since, v.in_junction_since) {
-        (None, _) => false,
-        (Some(_), None) => true,
-        (Some(a), Some(b)) => a < b || (a == b && o.id < v.id),
-    }
+    o.in_junction_since.is_some() && goes_first(o, v)
 }
 
 /// A strict order between two vehicles that each have the other ahead: the one in a junction, or

@@ -90,6 +90,10 @@ fn main() {
     );
     println!("| training rows | solver | fit (s) | test accuracy | verdicts as scikit-learn's |");
     println!("|---|---|---|---|---|");
+    let smart_max: usize = std::env::var("BENCH_SVM_SMARTCORE_MAX")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(1000);
     // Quiet panics: smartcore's are expected and reported in the table.
     std::panic::set_hook(Box::new(|_| {}));
     for &n_train in &sizes {
@@ -198,10 +202,6 @@ print(s)
         let params = SVCParameters::default()
             .with_c(1.0)
             .with_kernel(Kernels::rbf().with_gamma(1.0 / width as f64));
-        let smart_max: usize = std::env::var("BENCH_SVM_SMARTCORE_MAX")
-            .ok()
-            .and_then(|v| v.parse().ok())
-            .unwrap_or(1000);
         let t = Instant::now();
         let mut smart_fit_s = None;
         let smart = std::panic::catch_unwind(std::panic::AssertUnwindSafe(|| {
