@@ -3,7 +3,7 @@
 //! when two vehicles inside a junction are in each other's way.
 
 use super::{overlaps_lane, Vehicle, VehicleId, World};
-use crate::map::LaneIdx;
+use crate::map::{Lane, LaneIdx};
 use crate::world::idm::Leader;
 
 /// Gap (s) a vehicle about to enter a junction accepts: it waits while a vehicle already in the
@@ -29,17 +29,12 @@ impl World<'_> {
     pub(super) fn junction_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         let lanes = &self.map.graph.lanes;
         let junction = match v.route.first() {
-            Some(&n) if lanes[v.lane].junction.is_none() => lanes[n].junction.as_ref()?,
+            Some(&n) if lanes[v.lane].junction.is_none() => lanes[n].junction.as_deref()?,
             _ => return None,
         };
-        let path_in = |first: LaneIdx, rest: &[LaneIdx]| -> Vec<LaneIdx> {
-            std::iter::once(first)
-                .chain(rest.iter().copied())
-                .take_while(|&l| lanes[l].junction.as_ref() == Some(junction))
-                .collect()
-        };
-        let mine = path_in(v.route[0], &v.route[1..]);
-        if mine.iter().all(|&l| self.map.graph.conflicts[l].is_empty()) {
+        let conflicts = &self.map.graph.conflicts;
+        let mine = || path_in(lanes, junction, v.route[0], &v.route[1..]);
+        if mine().all(|l| conflicts[l].is_empty()) {
             return None;
         }
         let line = lanes[v.lane].length - v.s;
@@ -48,21 +43,20 @@ impl World<'_> {
         if front_to_line < v.state.speed * v.state.speed / (2.0 * idm.acc_max) {
             return None; // committed
         }
-        let conflicts = &self.map.graph.conflicts;
         // Only vehicles on their path: one that has left its lane (|t| beyond the lane's width)
         // is not where its lane says.
         for o in self.vehicles.iter().filter(|o| {
             o.active
                 && o.id != v.id
-                && lanes[o.lane].junction.as_ref() == Some(junction)
+                && lanes[o.lane].junction.as_deref() == Some(junction)
                 && o.t.abs() < lanes[o.lane].width
         }) {
             // Along o's path through the junction: does it reach a zone of `mine` within the
             // gap time, or is it in one and not past it?
             let mut start = -o.s; // arc length of the current lane's start, from o's centre
             let mut blocks = false;
-            for &ol in &path_in(o.lane, &o.route) {
-                for c in conflicts[ol].iter().filter(|c| mine.contains(&c.other)) {
+            for ol in path_in(lanes, junction, o.lane, &o.route) {
+                for c in conflicts[ol].iter().filter(|c| mine().any(|l| l == c.other)) {
                     let to_zone = start + c.enter_s - o.model.length / 2.0;
                     let cleared = conflicts[c.other]
                         .iter()
@@ -103,6 +97,18 @@ impl World<'_> {
         }
         false
     }
+}
+
+/// A path through junction `junction`: the lanes from `first` on (then `rest`) while they are in it.
+fn path_in<'a>(
+    lanes: &'a [Lane],
+    junction: &'a str,
+    first: LaneIdx,
+    rest: &'a [LaneIdx],
+) -> impl Iterator<Item = LaneIdx> + 'a {
+    std::iter::once(first)
+        .chain(rest.iter().copied())
+        .take_while(move |&l| lanes[l].junction.as_deref() == Some(junction))
 }
 
 /// Whether crossing vehicle `o` goes before `v`: it is in a junction and [`goes_first`] (`v` is
