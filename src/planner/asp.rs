@@ -127,7 +127,6 @@ pub enum SolveError {
     },
 }
 
-/// The solver, holding the map's facts.
 /// The risk in percent of a merge estimated safe with probability `mu`: `100 − round(100 μ)`, as
 /// the ASP program's `risk/2` counts it.
 pub fn risk_percent(mu: f64) -> u32 {
@@ -162,6 +161,7 @@ pub(crate) fn deepen(
     }
 }
 
+/// The solver, holding the map's facts.
 pub struct Solver {
     map_facts: String,
     lengths: Vec<f64>,

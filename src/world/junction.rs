@@ -56,7 +56,10 @@ impl World<'_> {
             let mut start = -o.s; // arc length of the current lane's start, from o's centre
             let mut blocks = false;
             for ol in path_in(lanes, junction, o.lane, &o.route) {
-                for c in conflicts[ol].iter().filter(|c| mine().any(|l| l == c.other)) {
+                for c in conflicts[ol]
+                    .iter()
+                    .filter(|c| mine().any(|l| l == c.other))
+                {
                     let to_zone = start + c.enter_s - o.model.length / 2.0;
                     let cleared = conflicts[c.other]
                         .iter()
