@@ -2,9 +2,8 @@
 //! town (one and two threads), and world ticks per second with 120 vehicles driving on CARLA's Town05.
 //! Prints a Markdown table for BENCHMARKS.md.
 //!
-//! Run: `cargo bench --bench world` (set GLAD_TOWN05 if Town05 is not at ../shared/maps/Town05.xodr).
+//! Run: `cargo bench --bench world` (Town05 from `maps/Town05.xodr`).
 
-use std::path::PathBuf;
 use std::time::Instant;
 
 use glad::map::Map;
@@ -33,15 +32,8 @@ fn main() {
             println!("| merge trials/s, glad-town, {vehicles} other vehicles (11 s simulated each) | {threads} | {r:.1} |");
         }
     }
-    let path = std::env::var_os("GLAD_TOWN05")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../shared/maps/Town05.xodr"
-            ))
-        });
-    let town05 = Map::load(&path).expect("Town05 (set GLAD_TOWN05)");
+    let town05_path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr");
+    let town05 = Map::load(town05_path).expect("maps/Town05.xodr");
     let cfg = WorldConfig::default();
     let mut world = World::new(&town05, cfg);
     let mut rng = ChaCha8Rng::seed_from_u64(5);

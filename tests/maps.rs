@@ -1,30 +1,13 @@
 //! Lane graphs of the built-in town and of CARLA's Town05, and the shipped town against its
 //! generator.
 
-use std::path::PathBuf;
 
 use glad::map::{facts, town, Map, Turn};
 
-fn town05() -> Option<Map> {
-    let path = std::env::var_os("GLAD_TOWN05")
-        .map(PathBuf::from)
-        .unwrap_or_else(|| {
-            PathBuf::from(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../shared/maps/Town05.xodr"
-            ))
-        });
-    if !path.exists() && std::env::var_os("GLAD_SKIP_TOWN05").is_some() {
-        eprintln!(
-            "skipping: {} not found and GLAD_SKIP_TOWN05 is set",
-            path.display()
-        );
-        return None;
-    }
-    Some(
-        Map::load(&path)
-            .unwrap_or_else(|e| panic!("Town05 must load (set GLAD_TOWN05 to its path): {e}")),
-    )
+/// CARLA's Town05, shipped in `maps/` (see `maps/README.md`).
+fn town05() -> Map {
+    let path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr");
+    Map::load(path).unwrap_or_else(|e| panic!("{path} must load: {e}"))
 }
 
 /// Left/right links are mutual, stay in the lane section, and never join opposite directions.
@@ -112,7 +95,7 @@ fn glad_town_lane_graph() {
 
 #[test]
 fn town05_loads_with_enough_merge_roads() {
-    let Some(map) = town05() else { return };
+    let map = town05();
     let s = map.summary();
     assert!(s.merge_roads >= 24, "{} merge roads", s.merge_roads);
     assert!(s.lanes > 1000 && s.junctions > 10, "{s:?}");
