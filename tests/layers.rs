@@ -61,11 +61,13 @@ fn library_files(src: &Path) -> Vec<(PathBuf, ModPath)> {
     let mut out = Vec::new();
     walk(src, &Vec::new(), &mut out);
     // A binary's helper file beside lib.rs (not declared by it) is not part of the library.
-    out.retain(|(p, _)| p.parent() != Some(src) || p.file_name().unwrap() == "lib.rs" || {
-        let name = p.file_stem().unwrap().to_string_lossy().into_owned();
-        std::fs::read_to_string(src.join("lib.rs"))
-            .unwrap()
-            .contains(&format!("mod {name};"))
+    out.retain(|(p, _)| {
+        p.parent() != Some(src) || p.file_name().unwrap() == "lib.rs" || {
+            let name = p.file_stem().unwrap().to_string_lossy().into_owned();
+            std::fs::read_to_string(src.join("lib.rs"))
+                .unwrap()
+                .contains(&format!("mod {name};"))
+        }
     });
     out
 }
@@ -244,8 +246,16 @@ fn the_reader_sees_the_arrows_it_should() {
     std::fs::create_dir_all(src.join("map")).unwrap();
     std::fs::write(src.join("lib.rs"), "pub mod map;\npub mod world;\n").unwrap();
     std::fs::write(src.join("map/mod.rs"), "pub mod a;\npub mod b;\n").unwrap();
-    std::fs::write(src.join("map/a.rs"), "use super::b::X; // a comment: crate::world\n").unwrap();
-    std::fs::write(src.join("map/b.rs"), "use crate::map::a::Y;\nuse crate::world::Z;\n").unwrap();
+    std::fs::write(
+        src.join("map/a.rs"),
+        "use super::b::X; // a comment: crate::world\n",
+    )
+    .unwrap();
+    std::fs::write(
+        src.join("map/b.rs"),
+        "use crate::map::a::Y;\nuse crate::world::Z;\n",
+    )
+    .unwrap();
     std::fs::write(src.join("world.rs"), "use crate::map::Lane;\n").unwrap();
     let got = arrows(src);
     let p = |s: &str| s.split("::").map(str::to_owned).collect::<ModPath>();

@@ -1,7 +1,6 @@
 //! Lane graphs of the built-in town and of CARLA's Town05, and the shipped town against its
 //! generator.
 
-
 use glad::map::{facts, town, Map, Turn};
 
 /// CARLA's Town05, shipped in `maps/` (see `maps/README.md`).

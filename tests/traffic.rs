@@ -33,7 +33,7 @@ fn a_car_lets_a_crossing_car_in_the_junction_pass_first() {
     let (mine, c) = lanes
         .iter()
         .filter(|l| l.junction.is_some() && l.predecessors.len() == 1)
-        .flat_map(|l| map.graph.conflicts[l.id].iter().map(move |c| (l.id, *c)))
+        .flat_map(|l| map.conflicts[l.id].iter().map(move |c| (l.id, *c)))
         .find(|(l, c)| {
             let other = &lanes[c.other];
             !lanes[*l]

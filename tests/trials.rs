@@ -2,7 +2,7 @@
 //! protocol's numbers, and the unsafe share of the built-in town.
 
 use glad::map::Map;
-use glad::trial::{batch, run_trial, Behavior, TrialConfig, TrialSpec, FRAME_OFFSETS};
+use glad::trial::{batch, run_trial, MergeSide, TrialConfig, TrialSpec, FRAME_OFFSETS};
 
 #[test]
 fn a_trial_is_a_pure_function_of_its_seed() {
@@ -42,7 +42,7 @@ fn trials_follow_the_protocol() {
     let map = Map::builtin();
     let cfg = TrialConfig::default();
     for seed in 0..8 {
-        for behavior in [Behavior::Left, Behavior::Right] {
+        for behavior in [MergeSide::Left, MergeSide::Right] {
             let out = run_trial(
                 &map,
                 &cfg,

@@ -11,7 +11,8 @@ use sha2::{Digest, Sha256};
 use super::ann::SeAnn;
 use super::encoder::{feature_len, im_batch, Encoder};
 use super::manifest::{
-    BundleError, EstimatorKind, EstimatorManifest, ENCODER_FILE, HEAD_FILE, SAFETENSORS_FILE,
+    find_bundles, BundleError, EstimatorKind, EstimatorManifest, PerHead, ENCODER_FILE, HEAD_FILE,
+    SAFETENSORS_FILE,
 };
 use super::svm::{SvmModel, SvmScalars};
 
@@ -50,6 +51,25 @@ fn invalid(path: &Path, reason: impl Into<String>) -> BundleError {
     }
 }
 
+fn io_error(path: &Path) -> impl FnOnce(std::io::Error) -> BundleError + '_ {
+    move |source| BundleError::Io {
+        path: path.to_owned(),
+        source,
+    }
+}
+
+/// burn's store errors, kept as the source of a [`BundleError::Record`].
+fn record_error<'a, E: std::fmt::Display>(
+    path: &'a Path,
+    what: &'static str,
+) -> impl FnOnce(E) -> BundleError + 'a {
+    move |e| BundleError::Record {
+        path: path.to_owned(),
+        what,
+        source: e.to_string().into(),
+    }
+}
+
 /// Loads an encoder record (burnpack) into a fresh encoder, failing on any missing, extra or
 /// mis-shaped tensor.
 pub fn load_encoder(path: &Path, device: &Device) -> Result<Encoder, BundleError> {
@@ -62,7 +82,7 @@ pub fn load_encoder(path: &Path, device: &Device) -> Result<Encoder, BundleError
     let mut store = BurnpackStore::from_file(path).allow_partial(false);
     let result = encoder
         .load_from(&mut store)
-        .map_err(|e| invalid(path, format!("not an encoder record: {e}")))?;
+        .map_err(record_error(path, "not an encoder record"))?;
     if !result.errors.is_empty() || !result.missing.is_empty() {
         return Err(invalid(
             path,
@@ -103,6 +123,12 @@ pub struct EstimatorBundle {
 }
 
 impl EstimatorBundle {
+    /// Loads every bundle `dir` names ([`super::manifest::find_bundles`]: one bundle, or a
+    /// directory with `se-ann/` and `se-svm/`) on `device`, each in the slot of its kind.
+    pub fn load_all(dir: &Path, device: &Device) -> Result<PerHead<Self>, BundleError> {
+        find_bundles(dir)?.try_map(|(d, _)| Self::load(&d, device))
+    }
+
     /// Loads `dir` on `device`, checking that the encoder is the one the head was trained on and
     /// that every record is complete.
     pub fn load(dir: &Path, device: &Device) -> Result<Self, BundleError> {
@@ -142,7 +168,7 @@ impl EstimatorBundle {
         }
         let mut store = BurnpackStore::from_file(&head_path).allow_partial(false);
         let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
-            let r = r.map_err(|e| invalid(&head_path, format!("not a head record: {e}")))?;
+            let r = r.map_err(record_error(&head_path, "not a head record"))?;
             if !r.errors.is_empty() || !r.missing.is_empty() {
                 return Err(invalid(
                     &head_path,
@@ -206,15 +232,14 @@ pub fn save_bundle(
     encoder: &Encoder,
     head: &Head,
 ) -> Result<(), BundleError> {
-    std::fs::create_dir_all(dir).map_err(|e| invalid(dir, format!("cannot create: {e}")))?;
+    std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let _ = std::fs::remove_file(dir.join(super::manifest::MANIFEST_FILE));
     let enc_path = dir.join(ENCODER_FILE);
     let mut store = BurnpackStore::from_file(&enc_path).overwrite(true);
     encoder
         .save_into(&mut store)
-        .map_err(|e| invalid(&enc_path, e.to_string()))?;
-    manifest.encoder_sha256 =
-        file_sha256(&enc_path).map_err(|e| invalid(&enc_path, e.to_string()))?;
+        .map_err(record_error(&enc_path, "cannot write the encoder record"))?;
+    manifest.encoder_sha256 = file_sha256(&enc_path).map_err(io_error(&enc_path))?;
     let head_path = dir.join(HEAD_FILE);
     let mut store = BurnpackStore::from_file(&head_path).overwrite(true);
     let st_path = dir.join(SAFETENSORS_FILE);
@@ -226,7 +251,7 @@ pub fn save_bundle(
         Head::Ann(m) => m.save_into(&mut store),
         Head::Svm(m, _) => m.save_into(&mut store),
     }
-    .map_err(|e| invalid(&head_path, e.to_string()))?;
+    .map_err(record_error(&head_path, "cannot write the head record"))?;
     let (ann, svm) = match head {
         Head::Ann(m) => (Some(m.clone()), None),
         Head::Svm(m, _) => (None, Some(m.clone())),
@@ -237,16 +262,13 @@ pub fn save_bundle(
         svm,
     };
     all.save_into(&mut st)
-        .map_err(|e| invalid(&st_path, e.to_string()))?;
-    manifest
-        .save(dir)
-        .map_err(|e| invalid(dir, e.to_string()))?;
+        .map_err(record_error(&st_path, "cannot write the safetensors copy"))?;
+    manifest.save(dir).map_err(io_error(dir))?;
     Ok(())
 }
 
 /// The planner's view of a bundle: μ = 1 − P(unsafe) of one IM.
-#[cfg(feature = "planner")]
-impl crate::planner::safety::SafetyEstimator for EstimatorBundle {
+impl super::SafetyEstimator for EstimatorBundle {
     fn name(&self) -> &str {
         self.manifest.kind.as_str()
     }

@@ -242,13 +242,39 @@ pub enum BundleError {
         /// The path.
         path: PathBuf,
     },
-    /// Unreadable or inconsistent content.
+    /// Inconsistent content: a wrong schema, shapes that do not match, a foreign encoder.
     #[error("{path}: {reason}")]
     Invalid {
         /// The file.
         path: PathBuf,
         /// What is wrong.
         reason: String,
+    },
+    /// A file that exists but cannot be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file or directory.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// `estimator.toml` is not TOML of a manifest's shape.
+    #[error("{path}: not an estimator manifest: {}", source.message())]
+    Manifest {
+        /// The manifest.
+        path: PathBuf,
+        /// What the TOML parser said.
+        source: toml::de::Error,
+    },
+    /// A weight record that burn cannot read or write.
+    #[error("{path}: {what}: {source}")]
+    Record {
+        /// The record.
+        path: PathBuf,
+        /// What it should have been (`not an encoder record`, …).
+        what: &'static str,
+        /// What burn's store said.
+        source: Box<dyn std::error::Error + Send + Sync>,
     },
 }
 
@@ -275,15 +301,63 @@ pub fn bundle_dirs(dir: &Path) -> Result<Vec<PathBuf>, BundleError> {
     Ok(found)
 }
 
+/// One value per head kind: what a bundle directory holds for SE-ANN and for SE-SVM.
+#[derive(Debug, Clone)]
+pub struct PerHead<T> {
+    /// The SE-ANN slot.
+    pub se_ann: Option<T>,
+    /// The SE-SVM slot.
+    pub se_svm: Option<T>,
+}
+
+impl<T> Default for PerHead<T> {
+    fn default() -> Self {
+        Self {
+            se_ann: None,
+            se_svm: None,
+        }
+    }
+}
+
+impl<T> PerHead<T> {
+    /// Applies `f` to each filled slot, stopping at the first error.
+    pub fn try_map<U, E>(self, mut f: impl FnMut(T) -> Result<U, E>) -> Result<PerHead<U>, E> {
+        Ok(PerHead {
+            se_ann: self.se_ann.map(&mut f).transpose()?,
+            se_svm: self.se_svm.map(&mut f).transpose()?,
+        })
+    }
+}
+
+/// The bundles a directory names ([`bundle_dirs`]), each with its manifest, in the slot of its
+/// kind (read from the manifest, not from the folder's name; of two bundles of one kind the later
+/// wins). Every command that takes `--estimator DIR` walks the directory through this.
+pub fn find_bundles(dir: &Path) -> Result<PerHead<(PathBuf, EstimatorManifest)>, BundleError> {
+    let mut found = PerHead::default();
+    for d in bundle_dirs(dir)? {
+        let m = EstimatorManifest::load(&d)?;
+        match m.kind {
+            EstimatorKind::SeAnn => found.se_ann = Some((d, m)),
+            EstimatorKind::SeSvm => found.se_svm = Some((d, m)),
+        }
+    }
+    Ok(found)
+}
+
 impl EstimatorManifest {
     /// Reads and checks `DIR/estimator.toml`.
     pub fn load(dir: &Path) -> Result<Self, BundleError> {
         let path = dir.join(MANIFEST_FILE);
-        let text = std::fs::read_to_string(&path)
-            .map_err(|_| BundleError::Missing { path: path.clone() })?;
-        let m: Self = toml::from_str(&text).map_err(|e| BundleError::Invalid {
+        let text = std::fs::read_to_string(&path).map_err(|source| match source.kind() {
+            std::io::ErrorKind::NotFound => BundleError::Missing { path: path.clone() },
+            _ => BundleError::Io {
+                path: path.clone(),
+                source,
+            },
+        })?;
+        let m: Self = toml::from_str(&text).map_err(|source| BundleError::Manifest {
             path: path.clone(),
-            reason: format!("not an estimator manifest: {}", e.message()),
+            source,
         })?;
         let bad = |reason: String| BundleError::Invalid {
             path: path.clone(),

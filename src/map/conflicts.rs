@@ -107,7 +107,7 @@ mod tests {
     fn the_towns_crossings_and_merges_conflict_and_shared_entrances_do_not() {
         let map = Map::builtin();
         let lanes = &map.graph.lanes;
-        let table = &map.graph.conflicts;
+        let table = &map.conflicts;
         assert_eq!(table.len(), lanes.len());
         let mut crossings = 0;
         let mut merges = 0;

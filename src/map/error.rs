@@ -14,12 +14,12 @@ pub enum MapError {
         source: std::io::Error,
     },
     /// The OpenDRIVE importer rejected the document (not XML, not OpenDRIVE, broken records).
-    #[error("{path} is not a usable OpenDRIVE map: {reason}")]
+    #[error("{path} is not a usable OpenDRIVE map: {source}")]
     Import {
         /// The file.
         path: PathBuf,
         /// What the importer said.
-        reason: String,
+        source: xodr::ImportError,
     },
     /// The map parsed but has no driving lane to put a vehicle on.
     #[error(
@@ -29,7 +29,23 @@ pub enum MapError {
         /// The file.
         path: PathBuf,
     },
-    /// The POI file is unreadable, malformed, or names a lane the map does not have.
+    /// The POI file exists but cannot be read.
+    #[error("POI file {path}: {source}")]
+    PoiRead {
+        /// The POI file.
+        path: PathBuf,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The POI file is not valid TOML of the expected shape.
+    #[error("POI file {path}: {source}")]
+    PoiSyntax {
+        /// The POI file.
+        path: PathBuf,
+        /// What the TOML parser said.
+        source: toml::de::Error,
+    },
+    /// The POI file names a lane the map does not have, or a place off its lane.
     #[error("POI file {path}: {reason}")]
     Pois {
         /// The POI file.

@@ -91,8 +91,6 @@ pub struct LaneGraph {
     pub roads: usize,
     /// Number of OpenDRIVE junctions with at least one driving lane.
     pub junctions: usize,
-    /// Per lane, where its path meets other lanes of its junction ([`super::conflicts`]).
-    pub conflicts: Vec<Vec<super::conflicts::Conflict>>,
 }
 
 impl LaneGraph {
@@ -201,12 +199,10 @@ impl LaneGraph {
         junctions.sort_unstable();
         junctions.dedup();
         let (roads, junctions) = (roads.len(), junctions.len());
-        let conflicts = super::conflicts::junction_conflicts(&lanes);
         Self {
             lanes,
             roads,
             junctions,
-            conflicts,
         }
     }
 

@@ -21,6 +21,7 @@ use std::path::{Path, PathBuf};
 use serde::Serialize;
 use sha2::{Digest, Sha256};
 
+pub use conflicts::Conflict;
 pub use error::MapError;
 pub use geometry::{Centreline, Station, Vec2};
 pub use graph::{Lane, LaneGraph, LaneIdx, Turn};
@@ -49,6 +50,9 @@ pub struct Map {
     pub graph: LaneGraph,
     /// Merge roads, see [`merge`].
     pub merge_roads: Vec<MergeRoad>,
+    /// Per lane (indexed by [`LaneIdx`]), where its path meets other lanes of its junction; empty
+    /// outside junctions. See [`conflicts`].
+    pub conflicts: Vec<Vec<Conflict>>,
     /// Points of interest, empty when the map has no POI file.
     pub pois: Vec<Poi>,
 }
@@ -106,10 +110,11 @@ impl Map {
         let mut map = Self::from_xodr_text(&text, path, &stem)?;
         let poi_path = path.with_file_name(format!("{stem}.pois.toml"));
         if poi_path.exists() {
-            let poi_text = std::fs::read_to_string(&poi_path).map_err(|e| MapError::Pois {
-                path: poi_path.clone(),
-                reason: e.to_string(),
-            })?;
+            let poi_text =
+                std::fs::read_to_string(&poi_path).map_err(|source| MapError::PoiRead {
+                    path: poi_path.clone(),
+                    source,
+                })?;
             map.pois = pois::parse_pois(&poi_text, &poi_path, &map.graph)?;
         }
         Ok(map)
@@ -125,9 +130,9 @@ impl Map {
 
     /// Imports OpenDRIVE text; `path` and `name` only label the result and its errors.
     pub fn from_xodr_text(text: &str, path: &Path, name: &str) -> Result<Self, MapError> {
-        let network = xodr::load_str(text).map_err(|e| MapError::Import {
+        let network = xodr::load_str(text).map_err(|source| MapError::Import {
             path: path.to_owned(),
-            reason: e.to_string(),
+            source,
         })?;
         let graph = LaneGraph::from_network(&network);
         if graph.lanes.is_empty() {
@@ -136,6 +141,7 @@ impl Map {
             });
         }
         let merge_roads = merge::find_merge_roads(&graph);
+        let conflicts = conflicts::junction_conflicts(&graph.lanes);
         let sha256 = Sha256::digest(text.as_bytes())
             .iter()
             .map(|b| format!("{b:02x}"))
@@ -147,6 +153,7 @@ impl Map {
             network,
             graph,
             merge_roads,
+            conflicts,
             pois: Vec::new(),
         })
     }

@@ -50,7 +50,10 @@ pub fn parse_pois(text: &str, path: &Path, graph: &LaneGraph) -> Result<Vec<Poi>
         path: path.to_owned(),
         reason,
     };
-    let file: PoiFile = toml::from_str(text).map_err(|e| err(e.to_string()))?;
+    let file: PoiFile = toml::from_str(text).map_err(|source| MapError::PoiSyntax {
+        path: path.to_owned(),
+        source,
+    })?;
     let mut out = Vec::new();
     for rec in file.poi {
         let lane = graph.find(&rec.road, rec.lane, None).ok_or_else(|| {

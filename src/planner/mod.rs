@@ -8,14 +8,16 @@ pub mod motion;
 pub mod safety;
 pub mod search;
 pub mod service;
+pub mod vocab;
 
 use std::collections::{BTreeMap, HashMap};
 use std::sync::Mutex;
 
 use serde::Serialize;
 
-pub use asp::{risk_percent, Behavior, Objective, PlanCost, SolveError, Solver, Step};
+pub use asp::Solver;
 pub use service::{RequestError, ResolvedRequest, ServicePlan, ServiceRequest};
+pub use vocab::{risk_percent, Behavior, Objective, PlanCost, SolveError, Step};
 
 use crate::map::{LaneIdx, Map};
 
@@ -23,7 +25,8 @@ use crate::map::{LaneIdx, Map};
 pub type SafetyTable = BTreeMap<(LaneIdx, LaneIdx), f64>;
 
 /// Who solves a leg's behavior plan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum LegSolver {
     /// clingo, on the ASP program (`behaviors.lp`) and the map's facts.
@@ -35,7 +38,8 @@ pub enum LegSolver {
 }
 
 /// A planning method.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "kebab-case")]
 pub enum Method {
     /// GLAD with the SE-ANN estimator: cost + risk + preferences.

@@ -14,7 +14,7 @@ use std::collections::{BinaryHeap, HashMap};
 
 use serde::Serialize;
 
-use super::asp::{Behavior, Step};
+use super::vocab::{Behavior, Step};
 use crate::map::geometry::dist;
 use crate::map::{LaneGraph, LaneIdx, Map};
 use crate::world::{Contact, Tracker, VehicleId, World};

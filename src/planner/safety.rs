@@ -1,19 +1,13 @@
-//! Safety estimates for the planner. The planner sees perception only through these traits: a
-//! [`SafetyEstimator`] maps an IM (4 frames × 4 cameras) to μ, the probability that the merge is safe;
-//! a [`MergePerception`] is the abstract simulation's stand-in, drawing a verdict and μ from a
-//! confusion matrix given the ground truth.
+//! Safety estimates for the planner. The planner sees perception only through two traits: a
+//! [`SafetyEstimator`] (the estimator layer's) maps an IM (4 frames × 4 cameras) to μ, the
+//! probability that the merge is safe; a [`MergePerception`] is the abstract simulation's stand-in,
+//! drawing a verdict and μ from a confusion matrix given the ground truth.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
-/// An estimator of merge safety from images.
-pub trait SafetyEstimator: Send + Sync {
-    /// A short name for reports.
-    fn name(&self) -> &str;
-    /// μ ∈ [0, 1] for an IM: `[4 frames][4 cameras][size][size][3]` bytes.
-    fn estimate(&self, im: &[u8], size: u32) -> f64;
-}
+pub use crate::estimator::SafetyEstimator;
 
 /// Perception of one merge in the abstract simulation.
 pub trait MergePerception: Send + Sync {
@@ -25,7 +19,8 @@ pub trait MergePerception: Send + Sync {
 
 /// How the risk 1 − μ of a verdict is drawn when the estimator's own μ histograms (from its
 /// bundle) are not known.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum RiskDraw {
     /// The authors' binned histograms ([`BinnedRisk`]) where the model has them, else uniform.

@@ -11,7 +11,7 @@
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 
-use super::asp::{Behavior, Objective, SolveError, Step};
+use super::vocab::{deepen, risk_percent, Behavior, Objective, SolveError, Step};
 use crate::map::facts::{links, Link};
 use crate::map::{LaneGraph, LaneIdx};
 
@@ -73,7 +73,7 @@ impl BehaviorGraph {
         first: Option<(LaneIdx, bool)>,
         max_horizon: u32,
     ) -> Result<Vec<Step>, SolveError> {
-        super::asp::deepen(from, to, max_horizon, |horizon| {
+        deepen(from, to, max_horizon, |horizon| {
             Ok(self.search_within(from, to, safety, objective, first, horizon))
         })
     }
@@ -104,7 +104,7 @@ impl BehaviorGraph {
         let risk = if merge {
             safety
                 .get(&(at, next))
-                .map_or(0, |&mu| super::asp::risk_percent(mu) as u64)
+                .map_or(0, |&mu| risk_percent(mu) as u64)
         } else {
             0
         };

@@ -64,13 +64,21 @@ pub struct Preference {
 /// A request that cannot be served.
 #[derive(Debug, thiserror::Error)]
 pub enum RequestError {
-    /// Unreadable or malformed file.
-    #[error("service request {path}: {reason}")]
-    File {
+    /// The file cannot be read.
+    #[error("service request {path}: {source}")]
+    Read {
         /// The file.
         path: String,
-        /// What is wrong.
-        reason: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// Not TOML of a request's shape.
+    #[error("service request {path}: {source}")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// What the TOML parser said.
+        source: toml::de::Error,
     },
     /// A POI the map does not have.
     #[error("service request: unknown POI `{name}` (the map has: {known})")]
@@ -144,17 +152,17 @@ pub struct ServicePlan {
 impl ServiceRequest {
     /// Parses TOML; `path` names the source in errors.
     pub fn from_toml(text: &str, path: &str) -> Result<Self, RequestError> {
-        toml::from_str(text).map_err(|e| RequestError::File {
+        toml::from_str(text).map_err(|source| RequestError::Syntax {
             path: path.to_owned(),
-            reason: e.to_string(),
+            source,
         })
     }
 
     /// Reads a TOML file.
     pub fn load(path: &Path) -> Result<Self, RequestError> {
-        let text = std::fs::read_to_string(path).map_err(|e| RequestError::File {
+        let text = std::fs::read_to_string(path).map_err(|source| RequestError::Read {
             path: path.display().to_string(),
-            reason: e.to_string(),
+            source,
         })?;
         Self::from_toml(&text, &path.display().to_string())
     }

@@ -101,7 +101,15 @@ pub enum ConfigError {
         /// Why.
         source: std::io::Error,
     },
-    /// Not TOML, unknown keys, wrong types, or values out of range.
+    /// Not TOML, unknown keys or wrong types.
+    #[error("config {path}: {source}")]
+    Syntax {
+        /// The file.
+        path: std::path::PathBuf,
+        /// What the TOML parser said.
+        source: toml::de::Error,
+    },
+    /// Values out of range.
     #[error("config {path}: {reason}")]
     Invalid {
         /// The file.
@@ -123,9 +131,9 @@ impl TrialConfig {
 
     /// Parses TOML text; `path` only names it in errors.
     pub fn from_toml(text: &str, path: &Path) -> Result<Self, ConfigError> {
-        let cfg: Self = toml::from_str(text).map_err(|e| ConfigError::Invalid {
+        let cfg: Self = toml::from_str(text).map_err(|source| ConfigError::Syntax {
             path: path.to_owned(),
-            reason: e.to_string(),
+            source,
         })?;
         cfg.validate().map_err(|reason| ConfigError::Invalid {
             path: path.to_owned(),

@@ -25,31 +25,30 @@ use crate::world::{CarModel, Driver, World};
 use monitor::MergeMonitor;
 
 /// Which way the ego is forced to merge.
-#[derive(
-    Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize, clap::ValueEnum,
-)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, serde::Deserialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
-pub enum Behavior {
+pub enum MergeSide {
     /// Into the neighbour lane on the left (dataset code 0).
     Left,
     /// Into the neighbour lane on the right (dataset code 1).
     Right,
 }
 
-impl Behavior {
+impl MergeSide {
     /// The dataset code: 0 = mergeleft, 1 = mergeright.
     pub fn code(self) -> u8 {
         match self {
-            Behavior::Left => 0,
-            Behavior::Right => 1,
+            MergeSide::Left => 0,
+            MergeSide::Right => 1,
         }
     }
 
-    /// The behaviour's name in the planner, `mergeleft` or `mergeright`.
+    /// The name of the planner's behavior for this merge, `mergeleft` or `mergeright`.
     pub fn name(self) -> &'static str {
         match self {
-            Behavior::Left => "mergeleft",
-            Behavior::Right => "mergeright",
+            MergeSide::Left => "mergeleft",
+            MergeSide::Right => "mergeright",
         }
     }
 }
@@ -65,7 +64,7 @@ pub struct TrialSpec {
     /// Merge road index; drawn from the seed when `None`.
     pub road: Option<usize>,
     /// Merge direction; drawn from the seed when `None`.
-    pub behavior: Option<Behavior>,
+    pub behavior: Option<MergeSide>,
 }
 
 /// One vehicle's pose at a kept frame.
@@ -121,7 +120,7 @@ pub struct TrialOutcome {
     /// Merge road name.
     pub road: String,
     /// Merge direction.
-    pub behavior: Behavior,
+    pub behavior: MergeSide,
     /// The ego's lane before the merge.
     pub ego_lane: String,
     /// The merge's target lane.
@@ -214,20 +213,20 @@ pub fn run_trial(
         None => rng.random_range(0..map.merge_roads.len()),
     };
     let behavior = spec.behavior.unwrap_or(if rng.random_bool(0.5) {
-        Behavior::Left
+        MergeSide::Left
     } else {
-        Behavior::Right
+        MergeSide::Right
     });
     let road = &map.merge_roads[road_index];
     // Ego lane: one with a neighbour on the merge side (lanes are ordered left to right).
     let choices: &[LaneIdx] = match behavior {
-        Behavior::Left => &road.lanes[1..],
-        Behavior::Right => &road.lanes[..road.lanes.len() - 1],
+        MergeSide::Left => &road.lanes[1..],
+        MergeSide::Right => &road.lanes[..road.lanes.len() - 1],
     };
     let ego_lane = choices[rng.random_range(0..choices.len())];
     let target = match behavior {
-        Behavior::Left => map.graph.lanes[ego_lane].left,
-        Behavior::Right => map.graph.lanes[ego_lane].right,
+        MergeSide::Left => map.graph.lanes[ego_lane].left,
+        MergeSide::Right => map.graph.lanes[ego_lane].right,
     }
     .expect("merge-road lanes have neighbours on the inner sides");
 

@@ -32,7 +32,7 @@ impl World<'_> {
             Some(&n) if lanes[v.lane].junction.is_none() => lanes[n].junction.as_deref()?,
             _ => return None,
         };
-        let conflicts = &self.map.graph.conflicts;
+        let conflicts = &self.map.conflicts;
         let mine = || path_in(lanes, junction, v.route[0], &v.route[1..]);
         if mine().all(|l| conflicts[l].is_empty()) {
             return None;

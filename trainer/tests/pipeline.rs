@@ -208,7 +208,7 @@ fn pretrain_features_curves_export_eval() {
         assert_eq!(v["instances"].as_u64(), Some(48));
         // The core library loads the bundle as the planner's SafetyEstimator: μ = 1 − P(unsafe).
         {
-            use glad::planner::safety::SafetyEstimator;
+            use glad::estimator::SafetyEstimator;
             let device = glad::estimator::default_device();
             let est = glad::estimator::bundle::EstimatorBundle::load(&b, &device).unwrap();
             let file = glad::dataset::DatasetFile::open(&data).unwrap();

@@ -1,0 +1,97 @@
+//! The `glad` command line: parses the flags and dispatches to one file per subcommand. Maps,
+//! merge trials, the planner and its simulations; errors print as one line and exit 1.
+
+mod make_town;
+mod map;
+mod output;
+#[cfg(feature = "planner")]
+mod plan;
+#[cfg(feature = "planner")]
+mod sim_abstract;
+#[cfg(feature = "planner")]
+mod sim_full;
+mod trial;
+mod trials;
+
+use anyhow::Result;
+use clap::{Parser, Subcommand};
+
+#[derive(Parser)]
+#[command(
+    name = "glad",
+    version,
+    about = "GLAD merge-safety toolkit: maps, traffic, labelled merge trials"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Summarise a map: roads, lanes, junctions, merge roads, POIs.
+    Map(map::MapArgs),
+    /// Run one merge trial.
+    Trial(trial::TrialArgs),
+    /// Run N merge trials spread over the merge roads and report the unsafe share.
+    Trials(trials::TrialsArgs),
+    /// Plan a service request with the GLAD layered planner.
+    #[cfg(feature = "planner")]
+    Plan(plan::PlanArgs),
+    /// Simulations of GLAD and its baselines.
+    #[cfg(feature = "planner")]
+    Sim {
+        #[command(subcommand)]
+        kind: SimKind,
+    },
+    /// Print the default trial configuration as TOML.
+    DefaultConfig,
+    /// Regenerate the built-in town (`glad-town.xodr` and `glad-town.pois.toml`) into a folder.
+    MakeTown(make_town::MakeTownArgs),
+}
+
+#[cfg(feature = "planner")]
+#[derive(Subcommand)]
+enum SimKind {
+    /// The abstract simulation (paper Fig. 4): jammed merges with probability λ, perception from
+    /// confusion matrices (the authors' SE-ANN and SE-SVM counts), every method on the same seeds.
+    Abstract(sim_abstract::AbstractArgs),
+    /// The full simulation (paper Table I): the ego drives its plan through traffic with the
+    /// motion layer; GLAD renders the IM before each merge and runs the exported estimator on it.
+    Full(sim_full::FullArgs),
+}
+
+fn run(cli: Cli) -> Result<()> {
+    match cli.command {
+        Command::Map(a) => map::run(a),
+        Command::Trial(a) => trial::run(a),
+        Command::Trials(a) => trials::run(a),
+        #[cfg(feature = "planner")]
+        Command::Plan(a) => plan::run(a),
+        #[cfg(feature = "planner")]
+        Command::Sim {
+            kind: SimKind::Abstract(a),
+        } => sim_abstract::run(a),
+        #[cfg(feature = "planner")]
+        Command::Sim {
+            kind: SimKind::Full(a),
+        } => sim_full::run(a),
+        Command::DefaultConfig => {
+            print!("{}", glad::trial::TrialConfig::default().to_toml());
+            Ok(())
+        }
+        Command::MakeTown(a) => make_town::run(a),
+    }
+}
+
+fn main() {
+    // Die quietly on a closed pipe (`glad map --facts | head`), as command-line tools do.
+    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+    if let Err(e) = run(Cli::parse()) {
+        eprintln!("error: {e:#}");
+        std::process::exit(1);
+    }
+}

@@ -1,0 +1,314 @@
+//! The text the subcommands print: summaries, result lines and tables (JSON goes through serde in
+//! each subcommand). One place for every column layout.
+
+use glad::map::{Map, MapSummary};
+use glad::trial::batch::BatchSummary;
+use glad::trial::TrialOutcome;
+
+/// `glad map`: name, counts, the merge roads and the POIs.
+pub fn print_map(map: &Map, summary: &MapSummary) {
+    println!(
+        "map         {} (sha256 {})",
+        summary.name,
+        &summary.sha256[..16]
+    );
+    println!("roads       {}", summary.roads);
+    println!("lanes       {}", summary.lanes);
+    println!("junctions   {}", summary.junctions);
+    println!("merge roads {}", summary.merge_roads);
+    for r in &map.merge_roads {
+        println!(
+            "  M{:<3} {:<10} {} lanes, {:.0} m",
+            r.index,
+            r.name,
+            r.lanes.len(),
+            r.length
+        );
+    }
+    println!(
+        "pois        {}",
+        if summary.pois.is_empty() {
+            "none".into()
+        } else {
+            summary.pois.join(", ")
+        }
+    );
+}
+
+/// `glad trial`: one line with the outcome and the label.
+pub fn print_trial(out: &TrialOutcome) {
+    println!(
+        "seed {} road {} {} ({} → {}), {} vehicles: {}, min gap {:.2} m at t+{:.1} s, label {}",
+        out.seed,
+        out.road,
+        out.behavior.name(),
+        out.ego_lane,
+        out.target_lane,
+        out.vehicles,
+        if out.collision {
+            "collision"
+        } else {
+            "no collision"
+        },
+        out.min_gap,
+        out.min_gap_time_s,
+        if out.label { "UNSAFE" } else { "safe" }
+    );
+}
+
+/// `glad trials`: the shares over the run, then one line per merge road.
+pub fn print_trials(map: &Map, summary: &BatchSummary) {
+    println!(
+        "{} trials on {} ({} merge roads): unsafe share {:.3} (paper rule), {:.3} (centre 5 m), collisions {:.3}, {:.1} trials/s",
+        summary.count,
+        map.name,
+        map.merge_roads.len(),
+        summary.unsafe_share,
+        summary.unsafe_share_center5m,
+        summary.collision_share,
+        summary.trials_per_s
+    );
+    for r in &summary.per_road {
+        println!(
+            "  {:<10} {:>4} trials, unsafe {:.2}",
+            r.road, r.count, r.unsafe_share
+        );
+    }
+}
+
+#[cfg(feature = "planner")]
+pub use planner_tables::*;
+
+#[cfg(feature = "planner")]
+mod planner_tables {
+    use glad::map::Map;
+    use glad::planner::safety::ConfusionModel;
+    use glad::planner::{ChosenPlan, Method, ResolvedRequest, ServiceRequest};
+    use glad::sim::abstract_sim::{authors_result, MethodResult, MAX_REPLANS_PER_TRIAL};
+
+    /// `glad plan`: the chosen order, its cost and its legs, behavior by behavior.
+    pub fn print_plan(
+        map: &Map,
+        req: &ServiceRequest,
+        resolved: &ResolvedRequest,
+        method: Method,
+        plan: &ChosenPlan,
+        names: &[&str],
+        seconds: f64,
+    ) {
+        println!(
+            "{} on {}: {} service plans considered in {:.3} s",
+            method.label(),
+            map.name,
+            resolved.service_plans().len(),
+            seconds
+        );
+        println!(
+            "order: {} ({})",
+            names.join(" → "),
+            plan.service.pois.join(", ")
+        );
+        println!(
+            "cost {:.0} m + {} turns, {} preference(s) violated ({:.0}), objective {:.0}",
+            plan.cost.distance, plan.cost.turns, plan.violations, plan.penalty, plan.objective
+        );
+        for (k, leg) in plan.legs.iter().enumerate() {
+            let to = plan
+                .service
+                .pois
+                .get(k)
+                .map_or(req.destination.as_str(), |s| s.as_str());
+            let steps: Vec<String> = leg
+                .iter()
+                .map(|s| format!("{}→{}", s.behavior.name(), map.graph.lanes[s.to].name()))
+                .collect();
+            println!("  leg {} to {to}: {}", k + 1, steps.join(" "));
+        }
+    }
+
+    /// The perceptions the abstract simulation ran with.
+    pub struct AbstractPerceptions<'a> {
+        /// GLAD's (SE-ANN).
+        pub ann: &'a ConfusionModel,
+        /// GLAD-SVM's.
+        pub svm: &'a ConfusionModel,
+        /// TMPUD's non-visual one.
+        pub tmpud: &'a ConfusionModel,
+    }
+
+    /// `glad sim abstract`: the perceptions, then one row per method and λ beside the authors'.
+    pub fn print_abstract(
+        map: &Map,
+        trials: usize,
+        seconds: f64,
+        p: &AbstractPerceptions<'_>,
+        results: &[MethodResult],
+    ) {
+        println!(
+            "abstract simulation on {}: {trials} trials per method and λ in {seconds:.1} s",
+            map.name
+        );
+        println!(
+            "TMPUD perception: {} (F1 {:.3}); SE-ANN F1 {:.3}, SE-SVM F1 {:.3}",
+            p.tmpud.name,
+            p.tmpud.f1(),
+            p.ann.f1(),
+            p.svm.f1()
+        );
+        println!(
+            "{:<9} {:>6} {:>16} {:>10} {:>10} {:>10} {:>9} {:>14}",
+            "method", "λ", "utility", "cost", "pref", "safety", "collide", "authors (coll)"
+        );
+        for r in results {
+            let m = Method::ALL
+                .iter()
+                .find(|m| m.label() == r.method)
+                .copied()
+                .unwrap_or(Method::Glad);
+            let (au, ac) = authors_result(m, r.lambda);
+            println!(
+                "{:<9} {:>6.2} {:>8.0} ± {:<5.0} {:>10.0} {:>10.0} {:>10.0} {:>9.3} {:>8.0} {}",
+                r.method,
+                r.lambda,
+                r.utility_mean,
+                r.utility_std,
+                r.cost.mean,
+                r.preference.mean,
+                r.safety.mean,
+                r.collision_rate,
+                au,
+                ac.map_or(String::new(), |c| format!("({c:.3})"))
+            );
+        }
+        let capped: Vec<String> = results
+            .iter()
+            .filter(|r| r.replan_capped_rate > 0.0)
+            .map(|r| {
+                format!(
+                    "{} λ={} {:.1} %",
+                    r.method,
+                    r.lambda,
+                    100.0 * r.replan_capped_rate
+                )
+            })
+            .collect();
+        if !capped.is_empty() {
+            println!(
+                "trials that hit {} replans and drove on without estimates: {}",
+                MAX_REPLANS_PER_TRIAL,
+                capped.join(", ")
+            );
+        }
+    }
+}
+
+#[cfg(all(feature = "planner", feature = "render", feature = "estimator"))]
+pub use full_tables::*;
+
+#[cfg(all(feature = "planner", feature = "render", feature = "estimator"))]
+mod full_tables {
+    use glad::map::Map;
+    use glad::planner::{ChosenPlan, Method, ResolvedRequest};
+    use glad::sim::full::{authors_table_i, FullMethodResult, FullTrialResult};
+
+    /// What a full-simulation run was, for its table's heading.
+    pub struct FullRun<'a> {
+        /// The map.
+        pub map: &'a Map,
+        /// Trips per method.
+        pub trials: usize,
+        /// Other vehicles.
+        pub vehicles: usize,
+        /// IM size (px).
+        pub image_size: u32,
+        /// The renderer's adapter.
+        pub adapter: &'a str,
+        /// Wall time (s).
+        pub seconds: f64,
+    }
+
+    /// `glad sim full`: Table I, ours beside the paper's.
+    pub fn print_full(run: &FullRun<'_>, table: &[FullMethodResult], methods: &[Method]) {
+        println!(
+            "collide: a contact within 10 s of a merge (in the utility); junction: other contacts a trip (not)"
+        );
+        println!(
+            "full simulation on {}: {} trials per method, {} vehicles, IMs at {} px on {}, {:.0} s",
+            run.map.name, run.trials, run.vehicles, run.image_size, run.adapter, run.seconds
+        );
+        println!(
+            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",
+            "method", "utility", "cost", "pref", "safe", "collide", "merges", "replans", "timeout", "junction"
+        );
+        for (r, m) in table.iter().zip(methods) {
+            let paper = authors_table_i(*m).map_or(String::new(), |(u, c, p, s)| {
+                format!("{u:.1}, {c:.1}, {p:.1}, {s:.1}")
+            });
+            println!(
+                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>8.3} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
+                r.method,
+                r.utility_mean,
+                r.utility_std,
+                r.cost,
+                r.pref,
+                r.safe,
+                r.collision_rate,
+                r.merges_mean,
+                r.replans_mean,
+                r.timed_out_rate,
+                r.other_contacts_mean
+            );
+        }
+    }
+
+    /// `glad plan --estimator`: the plan before any estimate, each merge's μ and what came of it.
+    pub fn print_trip(
+        map: &Map,
+        req: &ResolvedRequest,
+        method: Method,
+        plan: &ChosenPlan,
+        estimator: &str,
+        vehicles: usize,
+        seed: u64,
+        trip: &FullTrialResult,
+    ) {
+        let names = |order: &[usize]| -> Vec<String> {
+            order
+                .iter()
+                .map(|&t| req.request.tasks[t].name.clone())
+                .collect()
+        };
+        println!(
+            "{} plan before any estimate: {} ({}), {:.0} m",
+            method.label(),
+            names(&plan.service.order).join(" → "),
+            plan.service.pois.join(", "),
+            plan.cost.distance
+        );
+        println!("driven with {estimator} among {vehicles} vehicles (seed {seed}):");
+        for m in &trip.merge_events {
+            println!(
+                "  {} {} → {}: μ {} → {}",
+                m.step.behavior.name(),
+                map.graph.lanes[m.step.from].name(),
+                map.graph.lanes[m.step.to].name(),
+                m.mu.map_or("—".into(), |x| format!("{x:.2}")),
+                if m.taken { "merged" } else { "replanned" }
+            );
+        }
+        println!(
+            "{:.0} m in {:.0} s, {} merges, {} replans, {} preference(s) violated, collision: {}{}",
+            trip.distance,
+            trip.seconds,
+            trip.merges,
+            trip.replans,
+            trip.violations,
+            trip.collision,
+            if trip.timed_out {
+                " (abandoned at the time limit)"
+            } else {
+                ""
+            }
+        );
+    }
+}

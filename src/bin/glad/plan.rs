@@ -1,0 +1,169 @@
+//! `glad plan`: plans a service request with the layered planner and prints or draws the plan; with
+//! `--estimator`, drives it once through traffic with the GLAD loop.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use glad::map::Map;
+use glad::planner::{ChosenPlan, Method, Planner, ResolvedRequest, ServiceRequest};
+
+/// Options of `glad plan`.
+#[derive(clap::Args)]
+pub struct PlanArgs {
+    /// OpenDRIVE file with a POI file beside it (default: the built-in town).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Service request TOML (default: the paper's request).
+    #[arg(long)]
+    request: Option<PathBuf>,
+    /// Planning method.
+    #[arg(long, value_enum, default_value = "glad")]
+    method: Method,
+    /// Drive the plan through traffic with the GLAD loop: an exported estimator (a bundle, or
+    /// `glad-train export`'s directory) on rendered IMs before each merge, or `oracle` (a copy
+    /// of the world runs each merge ahead).
+    #[arg(long)]
+    estimator: Option<String>,
+    /// Seed of the traffic for `--estimator`.
+    #[arg(long, default_value_t = 42)]
+    seed: u64,
+    /// Other vehicles for `--estimator`.
+    #[arg(long, default_value_t = 120)]
+    vehicles: usize,
+    /// Draw the chosen plan on the map here (with `--estimator`: the trip driven).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Print JSON instead of text.
+    #[arg(long)]
+    json: bool,
+}
+
+/// Runs `glad plan`.
+pub fn run(a: PlanArgs) -> Result<()> {
+    let map = Map::load_or_builtin(a.map.as_deref())?;
+    let req = match &a.request {
+        Some(p) => ServiceRequest::load(p)?,
+        None => ServiceRequest::paper(),
+    };
+    let request_name = a
+        .request
+        .as_deref()
+        .map_or("the paper's request".into(), |p| p.display().to_string());
+    let resolved = req.resolve(&map).with_context(|| request_name.clone())?;
+    let planner = Planner::new(&map);
+    let start = Instant::now();
+    let plan = planner
+        .plan(&resolved, a.method, &Default::default())
+        .map_err(|e| anyhow::anyhow!("{request_name}: {}", planner.describe(&e)))?;
+    let seconds = start.elapsed().as_secs_f64();
+    if let Some(est) = &a.estimator {
+        return drive(&a, &map, &resolved, &planner, est, &plan);
+    }
+    let names: Vec<&str> = plan
+        .service
+        .order
+        .iter()
+        .map(|&t| req.tasks[t].name.as_str())
+        .collect();
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&plan)?);
+    } else {
+        super::output::print_plan(&map, &req, &resolved, a.method, &plan, &names, seconds);
+    }
+    if let Some(png) = &a.png {
+        let caption = format!(
+            "{} on {}: {} → {} → {}\n{:.0} m, {} turns, {} preference(s) violated; colours: legs, rings: merges",
+            a.method.label(),
+            map.name,
+            req.start,
+            names.join(" → "),
+            req.destination,
+            plan.cost.distance,
+            plan.cost.turns,
+            plan.violations
+        );
+        glad::picture::draw_plan(&map, &plan, &caption, png, 1600)?;
+        eprintln!("wrote {}", png.display());
+    }
+    Ok(())
+}
+
+#[cfg(not(all(feature = "render", feature = "estimator")))]
+fn drive(
+    _: &PlanArgs,
+    _: &Map,
+    _: &ResolvedRequest,
+    _: &Planner<'_>,
+    _: &str,
+    _: &ChosenPlan,
+) -> Result<()> {
+    anyhow::bail!(
+        "glad plan --estimator drives the plan with rendered IMs: build glad with \
+         `--features render,estimator` (the quickstart's build does)"
+    )
+}
+
+/// Drives the plan once through traffic with the GLAD loop and prints what happened.
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn drive(
+    a: &PlanArgs,
+    map: &Map,
+    req: &ResolvedRequest,
+    planner: &Planner<'_>,
+    estimator: &str,
+    plan: &ChosenPlan,
+) -> Result<()> {
+    use glad::estimator::bundle::EstimatorBundle;
+    use glad::sim::full::{run_full_trial, FullConfig, FullPerception};
+    let cfg = FullConfig {
+        vehicles: a.vehicles,
+        ..Default::default()
+    };
+    let device = glad::estimator::default_device();
+    let bundle: EstimatorBundle;
+    let renderer;
+    let perception = if estimator == "oracle" {
+        FullPerception::Oracle
+    } else {
+        let found = EstimatorBundle::load_all(std::path::Path::new(estimator), &device)?;
+        bundle = match a.method {
+            Method::GladSvm => found.se_svm.or(found.se_ann),
+            _ => found.se_ann.or(found.se_svm),
+        }
+        .expect("one bundle");
+        renderer = super::sim_full::renderer_at(map, bundle.manifest.image_size)?;
+        FullPerception::Vision {
+            estimator: &bundle,
+            renderer: &renderer,
+        }
+    };
+    let trip = run_full_trial(map, planner, req, a.method, &perception, &cfg, a.seed)?;
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({ "plan": plan, "trip": trip }))?
+        );
+    } else {
+        super::output::print_trip(
+            map, req, a.method, plan, estimator, a.vehicles, a.seed, &trip,
+        );
+    }
+    if let Some(png) = &a.png {
+        let caption = format!(
+            "{} with {} (seed {}), {} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
+             blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
+            a.method.label(),
+            estimator,
+            a.seed,
+            a.vehicles,
+            trip.distance,
+            trip.merges,
+            trip.replans,
+            trip.collision
+        );
+        glad::picture::draw_full_trip(map, &trip, &caption, png, 1600)?;
+        eprintln!("wrote {}", png.display());
+    }
+    Ok(())
+}

@@ -1,0 +1,297 @@
+//! `glad sim full`: the full simulation — loads the exported estimators, renders at their image
+//! size, runs every method on the same traffic, and prints the paper's Table I (text or JSON) with a
+//! Fig. 5-style picture of one trip.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+use glad::planner::{LegSolver, Method, AUTHORS_RISK_PER_PERCENT};
+
+/// Options of `glad sim full`.
+#[derive(clap::Args)]
+#[cfg_attr(not(all(feature = "render", feature = "estimator")), allow(dead_code))]
+pub struct FullArgs {
+    /// OpenDRIVE file with POIs (default: the built-in town).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Trials per method.
+    #[arg(long, default_value_t = 100)]
+    trials: usize,
+    /// Other vehicles on the map.
+    #[arg(long, default_value_t = 120)]
+    vehicles: usize,
+    /// Who solves the legs when replanning: the exact search (the same optimum as clingo,
+    /// checked by the tests) or clingo itself (much slower).
+    #[arg(long, value_enum, default_value = "search")]
+    solver: LegSolver,
+    /// Price of one percent of merge risk in the planning objective (the authors' code: 500;
+    /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150).
+    #[arg(long, default_value_t = AUTHORS_RISK_PER_PERCENT)]
+    risk_per_percent: u32,
+    /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle.
+    #[arg(long)]
+    estimator: PathBuf,
+    /// Seed.
+    #[arg(long, default_value_t = 42)]
+    seed: u64,
+    /// The ego's cruise speed (m/s).
+    #[arg(long, default_value_t = 8.0)]
+    speed: f32,
+    /// Simulated seconds after which a trip is abandoned.
+    #[arg(long, default_value_t = 900.0)]
+    max_seconds: f64,
+    /// Methods to run (default: all).
+    #[arg(long, value_enum, value_delimiter = ',')]
+    methods: Vec<Method>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+    /// Write a Fig. 5-style picture of GLAD's first trip here, and Table I as bars beside it
+    /// (`OUT-table.png`).
+    #[arg(long)]
+    png: Option<PathBuf>,
+}
+
+#[cfg(not(all(feature = "render", feature = "estimator")))]
+pub fn run(_: FullArgs) -> Result<()> {
+    anyhow::bail!(
+        "glad sim full renders IMs and runs the exported estimators: build glad with \
+         `--features render,estimator` (the quickstart's `cargo build -p glad -p collector -p trainer` does)"
+    )
+}
+
+/// A renderer of the four cameras at `image_size` px on `map`.
+#[cfg(all(feature = "render", feature = "estimator"))]
+pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render::Renderer> {
+    Ok(glad::render::Renderer::new(
+        map,
+        glad::render::CameraConfig {
+            image_size,
+            ..Default::default()
+        },
+    )?)
+}
+
+/// Runs `glad sim full`.
+#[cfg(all(feature = "render", feature = "estimator"))]
+pub fn run(a: FullArgs) -> Result<()> {
+    use glad::estimator::bundle::EstimatorBundle;
+    use glad::sim::abstract_sim::UtilityWeights;
+    use glad::sim::full::{run_full, summarise_full, FullConfig, FullPerception};
+
+    anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
+    anyhow::ensure!(
+        a.speed > 0.5 && a.speed.is_finite(),
+        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
+        a.speed
+    );
+    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
+    let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
+    let planner =
+        glad::planner::Planner::with_risk_price(&map, a.risk_per_percent).with_leg_solver(a.solver);
+    let device = glad::estimator::default_device();
+    let found = EstimatorBundle::load_all(&a.estimator, &device)?;
+    let (ann, svm) = (found.se_ann, found.se_svm);
+    let size = ann
+        .as_ref()
+        .or(svm.as_ref())
+        .map(|b| b.manifest.image_size)
+        .expect("one bundle");
+    if let (Some(x), Some(y)) = (&ann, &svm) {
+        anyhow::ensure!(
+            x.manifest.image_size == y.manifest.image_size,
+            "{}: SE-ANN takes {} px IMs but SE-SVM {} px; export both from one features file",
+            a.estimator.display(),
+            x.manifest.image_size,
+            y.manifest.image_size
+        );
+    }
+    let renderer = renderer_at(&map, size)?;
+    let wanted = |m: Method| a.methods.is_empty() || a.methods.contains(&m);
+    let mut methods: Vec<(Method, FullPerception<'_>)> = Vec::new();
+    fn vision<'a>(
+        b: &'a Option<EstimatorBundle>,
+        renderer: &'a glad::render::Renderer,
+    ) -> Option<FullPerception<'a>> {
+        b.as_ref().map(|b| FullPerception::Vision {
+            estimator: b,
+            renderer,
+        })
+    }
+    for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
+        let p = match m {
+            Method::Glad | Method::Mini => vision(&ann, &renderer),
+            Method::GladSvm => vision(&svm, &renderer),
+            Method::Tmpud => Some(FullPerception::TargetLaneGap),
+            Method::Tpad => Some(FullPerception::None),
+        };
+        match p {
+            Some(p) => methods.push((m, p)),
+            None => eprintln!(
+                "{}: no bundle for it in {}",
+                m.label(),
+                a.estimator.display()
+            ),
+        }
+    }
+    let cfg = FullConfig {
+        vehicles: a.vehicles,
+        ego_speed_mps: a.speed,
+        max_seconds: a.max_seconds,
+        ..Default::default()
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let progress = Progress::new(methods.len() * a.trials, a.json);
+    let start = std::time::Instant::now();
+    let results = run_full(
+        &map,
+        &planner,
+        &req,
+        &methods,
+        a.trials,
+        a.seed,
+        &cfg,
+        threads,
+        &|| progress.tick(),
+    )?;
+    let seconds = start.elapsed().as_secs_f64();
+    progress.finish();
+    let w = UtilityWeights::default();
+    let table: Vec<_> = methods
+        .iter()
+        .zip(&results)
+        .map(|((m, _), r)| summarise_full(*m, r, &w))
+        .collect();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "results": table,
+                "trials": a.trials,
+                "vehicles": a.vehicles,
+                "image_size": size,
+                "seconds": seconds,
+                "renderer": renderer.adapter(),
+            }))?
+        );
+    } else {
+        let run = super::output::FullRun {
+            map: &map,
+            trials: a.trials,
+            vehicles: a.vehicles,
+            image_size: size,
+            adapter: &renderer.adapter(),
+            seconds,
+        };
+        let order: Vec<Method> = methods.iter().map(|(m, _)| *m).collect();
+        super::output::print_full(&run, &table, &order);
+    }
+    if let Some(png) = &a.png {
+        draw(&a, &map, &methods, &table, &results, png)?;
+    }
+    Ok(())
+}
+
+/// Trips done so far, on stderr: on a terminal one line that updates, in a log a line every tenth
+/// of the run; nothing with `--json`.
+#[cfg(all(feature = "render", feature = "estimator"))]
+struct Progress {
+    total: usize,
+    done: std::sync::atomic::AtomicUsize,
+    quiet: bool,
+    tty: bool,
+    start: std::time::Instant,
+}
+
+#[cfg(all(feature = "render", feature = "estimator"))]
+impl Progress {
+    fn new(total: usize, quiet: bool) -> Self {
+        Self {
+            total,
+            done: std::sync::atomic::AtomicUsize::new(0),
+            quiet,
+            tty: std::io::IsTerminal::is_terminal(&std::io::stderr()),
+            start: std::time::Instant::now(),
+        }
+    }
+
+    fn tick(&self) {
+        let k = self.done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+        if self.quiet {
+            return;
+        }
+        let (total, secs) = (self.total, self.start.elapsed().as_secs_f64());
+        if self.tty {
+            eprint!("\rfull simulation: {k}/{total} trips, {secs:.0} s");
+        } else if k * 10 / total != (k - 1) * 10 / total || k == total {
+            eprintln!("full simulation: {k}/{total} trips, {secs:.0} s");
+        }
+    }
+
+    fn finish(&self) {
+        if !self.quiet && self.tty {
+            eprintln!();
+        }
+    }
+}
+
+/// Table I as bars beside the paper's (`OUT-table.png`), and GLAD's first trip from above (`OUT`).
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn draw(
+    a: &FullArgs,
+    map: &glad::map::Map,
+    methods: &[(Method, glad::sim::full::FullPerception<'_>)],
+    table: &[glad::sim::full::FullMethodResult],
+    results: &[Vec<glad::sim::full::FullTrialResult>],
+    png: &std::path::Path,
+) -> Result<()> {
+    use glad::picture::bars::{draw_bars, BarGroup};
+    use glad::sim::full::authors_table_i;
+    let groups: Vec<BarGroup> = table
+        .iter()
+        .zip(methods)
+        .map(|(r, (m, _))| BarGroup {
+            label: r.method.clone(),
+            values: vec![
+                (r.utility_mean, r.utility_std),
+                (authors_table_i(*m).map_or(0.0, |t| t.0), 0.0),
+            ],
+        })
+        .collect();
+    let table_png = png.with_file_name(format!(
+        "{}-table.png",
+        png.file_stem()
+            .map_or("full".into(), |s| s.to_string_lossy())
+    ));
+    draw_bars(
+        &format!(
+            "Full simulation on {}: mean utility ± std ({} trips, {} vehicles)",
+            map.name, a.trials, a.vehicles
+        ),
+        "utility",
+        &["ours", "paper (Table I)"],
+        &groups,
+        &table_png,
+    )?;
+    eprintln!("wrote {}", table_png.display());
+    let k = methods
+        .iter()
+        .position(|(m, _)| *m == Method::Glad)
+        .unwrap_or(0);
+    let trip = &results[k][0];
+    let caption = format!(
+        "{} trip 0 (seed {}), {} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
+         blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
+        methods[k].0.label(),
+        a.seed,
+        a.vehicles,
+        trip.distance,
+        trip.merges,
+        trip.replans,
+        trip.collision
+    );
+    glad::picture::draw_full_trip(map, trip, &caption, png, 1600)?;
+    eprintln!("wrote {}", png.display());
+    Ok(())
+}

@@ -1,0 +1,157 @@
+//! The planner's shared vocabulary: driving behaviors and plan steps, how a plan is scored (objective,
+//! cost terms, risk in percent), the solver errors and the iterative-deepening schedule. The behavior
+//! layer's two solvers — clingo ([`super::asp`]) and the exact search ([`super::search`]) — both speak
+//! it, and neither needs the other for it.
+
+use clingo::ClingoError;
+use serde::Serialize;
+
+use crate::map::LaneIdx;
+
+/// A driving behavior.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Behavior {
+    /// Change into the lane on the left.
+    MergeLeft,
+    /// Change into the lane on the right.
+    MergeRight,
+    /// Turn left through a junction.
+    TurnLeft,
+    /// Turn right through a junction.
+    TurnRight,
+    /// Go straight on: across a junction or onto the next lane.
+    GoStraight,
+    /// Park at the goal.
+    Park,
+    /// Stop (the plan's end).
+    Stop,
+}
+
+impl Behavior {
+    /// The ASP name.
+    pub fn name(self) -> &'static str {
+        match self {
+            Behavior::MergeLeft => "mergeleft",
+            Behavior::MergeRight => "mergeright",
+            Behavior::TurnLeft => "turnleft",
+            Behavior::TurnRight => "turnright",
+            Behavior::GoStraight => "gostraight",
+            Behavior::Park => "park",
+            Behavior::Stop => "stop",
+        }
+    }
+
+    /// The behavior of an ASP name (`mergeleft` …), `None` for any other name.
+    pub fn parse(s: &str) -> Option<Self> {
+        Some(match s {
+            "mergeleft" => Behavior::MergeLeft,
+            "mergeright" => Behavior::MergeRight,
+            "turnleft" => Behavior::TurnLeft,
+            "turnright" => Behavior::TurnRight,
+            "gostraight" => Behavior::GoStraight,
+            "park" => Behavior::Park,
+            "stop" => Behavior::Stop,
+            _ => return None,
+        })
+    }
+
+    /// Whether it is a lane change.
+    pub fn is_merge(self) -> bool {
+        matches!(self, Behavior::MergeLeft | Behavior::MergeRight)
+    }
+}
+
+/// One step of a behavior plan.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
+pub struct Step {
+    /// The behavior.
+    pub behavior: Behavior,
+    /// The lane it starts in.
+    pub from: LaneIdx,
+    /// The lane it ends in.
+    pub to: LaneIdx,
+}
+
+/// How a plan is scored.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub enum Objective {
+    /// The authors' cost: metres driven + 25 per turn + `risk_per_percent` × risk (%).
+    Distance {
+        /// Price of one percent of merge risk (500 in the authors' code; 0 ignores safety, as
+        /// TPAD does).
+        risk_per_percent: u32,
+    },
+    /// MINI: `per_behavior` per behavior + `risk_per_percent` × risk (%).
+    Behaviors {
+        /// Cost of one behavior (80 in the paper).
+        per_behavior: u32,
+        /// Price of one percent of merge risk.
+        risk_per_percent: u32,
+    },
+}
+
+/// The cost terms of a behavior plan.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct PlanCost {
+    /// Metres driven on the lanes entered.
+    pub distance: f64,
+    /// Turns.
+    pub turns: u32,
+    /// Risk in percent, `100 − round(100 μ)`, summed over the plan's estimated merges.
+    pub risk: f64,
+    /// Behaviors (parking excluded).
+    pub behaviors: u32,
+}
+
+/// A solver failure.
+#[derive(Debug, thiserror::Error)]
+pub enum SolveError {
+    /// clingo itself failed.
+    #[error("clingo: {0}")]
+    Clingo(#[from] ClingoError),
+    /// No plan exists within the horizon.
+    #[error("no behavior plan from lane {from} to lane {to} within {horizon} behaviors")]
+    NoPlan {
+        /// Start lane.
+        from: LaneIdx,
+        /// Goal lane.
+        to: LaneIdx,
+        /// The horizon tried last.
+        horizon: u32,
+    },
+}
+
+/// The risk in percent of a merge estimated safe with probability `mu`: `100 − round(100 μ)`, as
+/// the ASP program's `risk/2` counts it.
+pub fn risk_percent(mu: f64) -> u32 {
+    100 - (mu.clamp(0.0, 1.0) * 100.0).round() as u32
+}
+
+/// The behavior layer's search schedule, shared by clingo and the exact search: a leg to itself is
+/// one park; otherwise `solve(horizon)` at horizons 12, 24, … up to `max_horizon` until one has a
+/// plan (the optimum within that horizon).
+pub(crate) fn deepen(
+    from: LaneIdx,
+    to: LaneIdx,
+    max_horizon: u32,
+    mut solve: impl FnMut(u32) -> Result<Option<Vec<Step>>, SolveError>,
+) -> Result<Vec<Step>, SolveError> {
+    if from == to {
+        return Ok(vec![Step {
+            behavior: Behavior::Park,
+            from,
+            to,
+        }]);
+    }
+    let mut horizon = 12;
+    loop {
+        if let Some(plan) = solve(horizon)? {
+            return Ok(plan);
+        }
+        if horizon >= max_horizon {
+            return Err(SolveError::NoPlan { from, to, horizon });
+        }
+        horizon = (horizon * 2).min(max_horizon);
+    }
+}
