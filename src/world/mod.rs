@@ -2,8 +2,14 @@
 //! IDM and MOBIL, with rapier2d bodies for contacts and gaps.
 
 pub mod idm;
+mod junction;
+mod lane_change;
 pub mod mobil;
 pub mod physics;
+mod queries;
+mod route;
+mod spawn;
+mod step;
 pub mod tracking;
 pub mod traffic;
 pub mod vehicle;

@@ -1,0 +1,133 @@
+//! The step loop: a tick of substeps, each deciding (trackers, IDM, MOBIL), acting (steering and
+//! the bicycle model) and stepping the physics for contacts.
+
+use super::traffic::{Contact, Driver, VehicleId, World};
+use super::vehicle::{lookahead, pure_pursuit, wheelbase};
+
+impl World<'_> {
+    /// Advances one tick; returns the contacts that started during it, in order.
+    pub fn step_tick(&mut self) -> Vec<Contact> {
+        let mut contacts = Vec::new();
+        let n = self.config.substeps.max(1);
+        let dt = self.config.tick_s / n as f32;
+        for _ in 0..n {
+            contacts.extend(self.substep(dt));
+        }
+        contacts
+    }
+
+    /// Advances one substep of `dt` seconds and reports contacts that started.
+    pub fn substep(&mut self, dt: f32) -> Vec<Contact> {
+        let ids: Vec<VehicleId> = self
+            .vehicles
+            .iter()
+            .filter(|v| v.active)
+            .map(|v| v.id)
+            .collect();
+        // 0. Trackers: their controls from the current state.
+        let tracked: Vec<Option<(f32, f32)>> = ids
+            .iter()
+            .map(|&id| {
+                let v = &mut self.vehicles[id];
+                let state = v.state;
+                v.tracker.as_mut().map(|t| t.control(&state))
+            })
+            .collect();
+        // 1. Decide: accelerations and lane changes from the current state of everyone.
+        let mut accs = Vec::with_capacity(ids.len());
+        let mut changes = Vec::new();
+        let mut decided = Vec::new();
+        for (k, &id) in ids.iter().enumerate() {
+            let v = &self.vehicles[id];
+            if let (Some((acc, _)), Some(t)) = (tracked[k], &v.tracker) {
+                let idm = self.config.idm.acceleration(
+                    v.model.length,
+                    v.state.speed,
+                    t.target_speed,
+                    self.leader_of(id),
+                );
+                accs.push(acc.min(idm));
+                continue;
+            }
+            let acc = match v.driver {
+                Driver::Scripted => 0.0,
+                Driver::Idm { desired_speed, .. } => {
+                    let leader = self.leader_of(id);
+                    self.config.idm.acceleration(
+                        v.model.length,
+                        v.state.speed,
+                        desired_speed,
+                        leader,
+                    )
+                }
+            };
+            accs.push(acc);
+            if let Driver::Idm {
+                desired_speed,
+                mobil: true,
+            } = v.driver
+            {
+                if v.lane_change.is_none() && v.mobil_timer <= 0.0 {
+                    decided.push(id);
+                    if let Some(target) = self.mobil_choice(id, desired_speed, acc) {
+                        changes.push((id, target));
+                    }
+                }
+            }
+        }
+        // Each vehicle decides once per decision period.
+        for id in decided {
+            self.vehicles[id].mobil_timer += self.config.mobil.decision_period_s;
+        }
+        for (id, target) in changes {
+            self.start_lane_change(id, target, self.config.mobil.change_duration_s);
+        }
+        // 2. Act: steer along the path and integrate the bicycle model.
+        for (k, &id) in ids.iter().enumerate() {
+            let v = &self.vehicles[id];
+            let ahead = lookahead(v.state.speed);
+            let offset = v.lane_change.map_or(v.keep_offset, |lc| {
+                lc.offset_in(ahead / v.state.speed.max(1.0))
+            });
+            let wb = wheelbase(v.model.length);
+            let steer = match tracked[k] {
+                Some((_, steer)) => steer,
+                None => pure_pursuit(&v.state, wb, self.path_point(id, ahead, offset)),
+            };
+            let v = &mut self.vehicles[id];
+            v.state.advance(wb, accs[k], steer, dt);
+            v.mobil_timer -= dt;
+            if let Some(lc) = &mut v.lane_change {
+                lc.elapsed += dt;
+                if lc.elapsed >= lc.duration {
+                    v.lane_change = None;
+                }
+            }
+            self.update_station(id);
+        }
+        // 3. Physics: move the bodies, collect contacts.
+        for &id in &ids {
+            let v = &self.vehicles[id];
+            if v.active {
+                self.physics
+                    .set_next_pose(v.body, v.state.x, v.state.y, v.state.yaw);
+            } else {
+                let body = v.body;
+                self.physics.remove_vehicle(body);
+            }
+        }
+        self.time += dt as f64;
+        let mut contacts: Vec<Contact> = self
+            .physics
+            .step()
+            .into_iter()
+            .filter_map(|(a, b)| {
+                let (a, b) = (*self.by_collider.get(&a)?, *self.by_collider.get(&b)?);
+                Some((a.min(b), a.max(b)))
+            })
+            .collect();
+        contacts.sort_unstable();
+        contacts.dedup();
+        contacts
+    }
+}
