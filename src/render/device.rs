@@ -21,18 +21,104 @@ pub(super) struct ObjectInstance {
     pub(super) tint: [f32; 4],
 }
 
-/// Opens the best adapter of Vulkan and GL for high performance, and a device with all of its
-/// limits; returns them with the adapter's description.
-fn open_device() -> Result<(wgpu::Device, wgpu::Queue, String), RenderError> {
-    let instance = wgpu::Instance::new(wgpu::InstanceDescriptor {
-        backends: wgpu::Backends::VULKAN | wgpu::Backends::GL,
-        ..wgpu::InstanceDescriptor::new_without_display_handle_from_env()
+/// The Vulkan instance extension that lets a program present to a Wayland compositor.
+const WAYLAND_SURFACE: &std::ffi::CStr = c"VK_KHR_wayland_surface";
+
+/// Whether libwayland-client's `wl_display_connect(NULL)` is sure to fail, and to print
+/// `error: XDG_RUNTIME_DIR is invalid or not set in the environment.` on stderr while failing: no
+/// `WAYLAND_SOCKET`, and neither `WAYLAND_DISPLAY` nor `XDG_RUNTIME_DIR` an absolute path (the
+/// checks of its `connect_to_socket`).
+fn wayland_unreachable() -> bool {
+    let absolute = |key: &str| {
+        std::env::var_os(key).is_some_and(|v| v.as_encoded_bytes().first() == Some(&b'/'))
+    };
+    std::env::var_os("WAYLAND_SOCKET").is_none()
+        && !absolute("WAYLAND_DISPLAY")
+        && !absolute("XDG_RUNTIME_DIR")
+}
+
+/// The Vulkan backend as [`wgpu::Instance::new`] creates it (same name, flags and options), except
+/// that `VK_KHR_wayland_surface` is left out where no Wayland display can be reached.
+///
+/// Why: Mesa's implicit Vulkan layer `VK_LAYER_MESA_device_select` (installed with
+/// mesa-vulkan-drivers, lavapipe's package) orders the physical devices in every
+/// `vkEnumeratePhysicalDevices`; when the program enabled `VK_KHR_wayland_surface`, it first asks
+/// the Wayland compositor which GPU it uses, through `wl_display_connect(NULL)`, and on a machine
+/// without a display libwayland-client prints `error: XDG_RUNTIME_DIR is invalid or not set in the
+/// environment.` (once per enumeration; wgpu enumerates twice, count then list). wgpu enables every
+/// window-system extension the loader offers, although the renderer never presents. Leaving the
+/// extension out only where that connection is sure to fail ([`wayland_unreachable`]) keeps the
+/// layer's device order, and so the adapter picked, exactly what it was; EGL (the GL backend) is not
+/// involved: without a display handle wgpu-hal opens Mesa's surfaceless platform, which never
+/// touches Wayland.
+fn vulkan_instance(desc: &wgpu::InstanceDescriptor) -> Result<wgpu::Instance, String> {
+    let hal_desc = wgpu::hal::InstanceDescriptor {
+        name: "wgpu",
+        flags: desc.flags,
+        memory_budget_thresholds: desc.memory_budget_thresholds,
+        backend_options: desc.backend_options.clone(),
+        telemetry: None,
+        display: None,
+    };
+    let skip_wayland = wayland_unreachable();
+    let callback: Box<wgpu::hal::vulkan::CreateInstanceCallback> = Box::new(move |args| {
+        if skip_wayland {
+            // wgpu-hal keeps this trimmed list as the instance's extensions, so a Wayland surface
+            // would be refused with an error rather than created on a disabled extension.
+            args.extensions.retain(|&ext| ext != WAYLAND_SURFACE);
+        }
     });
-    let adapter = pollster::block_on(instance.request_adapter(&wgpu::RequestAdapterOptions {
+    // SAFETY: the descriptor is the one wgpu-core builds for its own Vulkan backend, the callback
+    // only drops a window-system extension that nothing here uses (no surface is ever made), and the
+    // hal instance is handed whole to `from_hal`, which owns and destroys it.
+    let hal = unsafe { wgpu::hal::vulkan::Instance::init_with_callback(&hal_desc, Some(callback)) }
+        .map_err(|e| e.to_string())?;
+    // SAFETY: `hal` is a freshly created, valid Vulkan instance that nothing else holds.
+    Ok(unsafe { wgpu::Instance::from_hal::<wgpu::hal::api::Vulkan>(hal) })
+}
+
+/// wgpu's rank of a device type under [`wgpu::PowerPreference::HighPerformance`] (lower is
+/// preferred), as its `request_adapter` sorts the adapters of all backends.
+fn high_performance_rank(device_type: wgpu::DeviceType) -> u8 {
+    match device_type {
+        wgpu::DeviceType::DiscreteGpu => 1,
+        wgpu::DeviceType::IntegratedGpu => 2,
+        wgpu::DeviceType::Other => 3,
+        wgpu::DeviceType::VirtualGpu => 4,
+        wgpu::DeviceType::Cpu => 5,
+    }
+}
+
+/// Opens the adapter wgpu would pick from Vulkan and GL together for high performance, and a device
+/// with all of its limits; returns them with the adapter's description.
+///
+/// The two backends sit in two instances (see [`vulkan_instance`]), created and searched in wgpu's
+/// order (Vulkan, then GL); the best adapter of each is compared the way wgpu's stable sort compares
+/// them, so that a tie goes to Vulkan and GL wins only with a better device type.
+fn open_device() -> Result<(wgpu::Device, wgpu::Queue, String), RenderError> {
+    let desc = wgpu::InstanceDescriptor::new_without_display_handle_from_env();
+    let vulkan = vulkan_instance(&desc);
+    let gl = wgpu::Instance::new(wgpu::InstanceDescriptor {
+        backends: wgpu::Backends::GL,
+        ..desc
+    });
+    let options = wgpu::RequestAdapterOptions {
         power_preference: wgpu::PowerPreference::HighPerformance,
         ..Default::default()
-    }))
-    .map_err(|e| RenderError::NoAdapter(e.to_string()))?;
+    };
+    let from_vulkan = vulkan.and_then(|instance| {
+        pollster::block_on(instance.request_adapter(&options)).map_err(|e| e.to_string())
+    });
+    let from_gl = pollster::block_on(gl.request_adapter(&options));
+    let rank = |a: &wgpu::Adapter| high_performance_rank(a.get_info().device_type);
+    let adapter = match (from_vulkan, from_gl) {
+        (Ok(vk), Ok(gl)) if rank(&gl) < rank(&vk) => gl,
+        (Ok(vk), _) => vk,
+        (Err(_), Ok(gl)) => gl,
+        (Err(vk), Err(gl)) => {
+            return Err(RenderError::NoAdapter(format!("Vulkan: {vk}; GL: {gl}")));
+        }
+    };
     let info = adapter.get_info();
     let adapter_name = format!("{} ({:?}, {})", info.name, info.backend, info.driver);
     let (device, queue) = pollster::block_on(adapter.request_device(&wgpu::DeviceDescriptor {
