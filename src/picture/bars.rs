@@ -4,7 +4,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{err, PictureError};
+use super::{drawing_failed, PictureError};
 
 /// One bar group: a label and, per series, (mean, std or 0).
 pub struct BarGroup {
@@ -40,7 +40,7 @@ pub fn draw_bars(
         .fold(0.0f64, f64::max)
         .max(0.0);
     let root = BitMapBackend::new(out, (1100, 560)).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(out, e))?;
+    root.fill(&WHITE).map_err(|e| drawing_failed(out, e))?;
     let n = groups.len();
     let k = series.len().max(1);
     let mut chart = ChartBuilder::on(&root)
@@ -49,14 +49,14 @@ pub fn draw_bars(
         .x_label_area_size(36)
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..n as f64, lo..hi + (hi - lo) * 0.02)
-        .map_err(|e| err(out, e))?;
+        .map_err(|e| drawing_failed(out, e))?;
     chart
         .configure_mesh()
         .disable_x_mesh()
         .x_labels(0)
         .y_desc(y_label)
         .draw()
-        .map_err(|e| err(out, e))?;
+        .map_err(|e| drawing_failed(out, e))?;
     let width = 0.8 / k as f64;
     for (g, group) in groups.iter().enumerate() {
         for (s, &(mean, std)) in group.values.iter().enumerate() {
@@ -67,7 +67,7 @@ pub fn draw_bars(
                     [(x0, 0.0), (x0 + width * 0.9, mean)],
                     c.filled(),
                 )))
-                .map_err(|e| err(out, e))?;
+                .map_err(|e| drawing_failed(out, e))?;
             if std > 0.0 {
                 let xm = x0 + width * 0.45;
                 chart
@@ -75,7 +75,7 @@ pub fn draw_bars(
                         vec![(xm, mean - std), (xm, (mean + std).min(0.0))],
                         BLACK.stroke_width(1),
                     )))
-                    .map_err(|e| err(out, e))?;
+                    .map_err(|e| drawing_failed(out, e))?;
             }
         }
         chart
@@ -84,19 +84,19 @@ pub fn draw_bars(
                 (g as f64 + 0.3, lo * 0.97),
                 ("sans-serif", 16).into_font(),
             )))
-            .map_err(|e| err(out, e))?;
+            .map_err(|e| drawing_failed(out, e))?;
     }
     for (s, name) in series.iter().enumerate() {
         let c = colours[s % colours.len()];
         let y = 40 + 22 * s as i32;
         root.draw(&Rectangle::new([(900, y), (916, y + 14)], c.filled()))
-            .map_err(|e| err(out, e))?;
+            .map_err(|e| drawing_failed(out, e))?;
         root.draw(&Text::new(
             name.to_string(),
             (922, y),
             ("sans-serif", 14).into_font(),
         ))
-        .map_err(|e| err(out, e))?;
+        .map_err(|e| drawing_failed(out, e))?;
     }
-    root.present().map_err(|e| err(out, e))
+    root.present().map_err(|e| drawing_failed(out, e))
 }

@@ -5,7 +5,7 @@ use std::path::Path;
 
 use plotters::prelude::*;
 
-use super::{err, PictureError};
+use super::{drawing_failed, PictureError};
 
 /// One line of a chart.
 pub struct LineSeries {
@@ -66,38 +66,38 @@ pub fn draw_lines(
         (y0 - pad, y1 + pad)
     });
     let root = BitMapBackend::new(out, size).into_drawing_area();
-    root.fill(&WHITE).map_err(|e| err(out, e))?;
+    root.fill(&WHITE).map_err(|e| drawing_failed(out, e))?;
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 18))
         .margin(12)
         .x_label_area_size(40)
         .y_label_area_size(60)
         .build_cartesian_2d(x0..x1, y0..y1)
-        .map_err(|e| err(out, e))?;
+        .map_err(|e| drawing_failed(out, e))?;
     chart
         .configure_mesh()
         .x_desc(x_label)
         .y_desc(y_label)
         .draw()
-        .map_err(|e| err(out, e))?;
+        .map_err(|e| drawing_failed(out, e))?;
     for s in series {
         let colour = PALETTE[s.colour % PALETTE.len()];
         let style = ShapeStyle::from(&colour).stroke_width(2);
         let anno = if s.dashed {
             chart
                 .draw_series(DashedLineSeries::new(s.points.iter().copied(), 8, 5, style))
-                .map_err(|e| err(out, e))?
+                .map_err(|e| drawing_failed(out, e))?
         } else {
             chart
                 .draw_series(LineSeries_::new(s.points.iter().copied(), style))
-                .map_err(|e| err(out, e))?
+                .map_err(|e| drawing_failed(out, e))?
         };
         anno.label(s.name.clone())
             .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], style));
         if s.points.len() <= 12 {
             chart
                 .draw_series(s.points.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-                .map_err(|e| err(out, e))?;
+                .map_err(|e| drawing_failed(out, e))?;
         }
     }
     chart
@@ -106,8 +106,8 @@ pub fn draw_lines(
         .border_style(BLACK)
         .position(SeriesLabelPosition::LowerRight)
         .draw()
-        .map_err(|e| err(out, e))?;
-    root.present().map_err(|e| err(out, e))?;
+        .map_err(|e| drawing_failed(out, e))?;
+    root.present().map_err(|e| drawing_failed(out, e))?;
     Ok(())
 }
 

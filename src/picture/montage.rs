@@ -6,7 +6,7 @@ use std::path::Path;
 use image::RgbImage;
 use plotters::prelude::*;
 
-use super::{err, PictureError};
+use super::{drawing_failed, invalid, writing_failed, PictureError};
 
 /// Height (px) of the caption band above the grid.
 const CAPTION_PX: u32 = 56;
@@ -25,7 +25,7 @@ pub fn write_montage(
 ) -> Result<(), PictureError> {
     let s = size as usize;
     if rgb.len() != 16 * s * s * 3 {
-        return Err(err(
+        return Err(invalid(
             out,
             format!(
                 "expected 16 images of {size}×{size}, got {} bytes",
@@ -65,7 +65,7 @@ pub fn write_montage(
                 (8, 6 + 22 * k as i32),
                 font.clone(),
             ))
-            .map_err(|e| err(out, e))?;
+            .map_err(|e| drawing_failed(out, e))?;
         }
         for (cam, name) in cols.iter().enumerate() {
             let x = (label_w + cam as u32 * (tile + gap)) as i32 + 4;
@@ -74,15 +74,15 @@ pub fn write_montage(
                 (x, CAPTION_PX as i32),
                 font.clone(),
             ))
-            .map_err(|e| err(out, e))?;
+            .map_err(|e| drawing_failed(out, e))?;
         }
         for (frame, name) in rows.iter().enumerate() {
             let y = (CAPTION_PX + 18 + frame as u32 * (tile + gap) + tile / 2) as i32 - 8;
             root.draw(&Text::new(name.clone(), (6, y), font.clone()))
-                .map_err(|e| err(out, e))?;
+                .map_err(|e| drawing_failed(out, e))?;
         }
-        root.present().map_err(|e| err(out, e))?;
+        root.present().map_err(|e| drawing_failed(out, e))?;
     }
     let img = RgbImage::from_raw(width, height, buf).expect("buffer size");
-    img.save(out).map_err(|e| err(out, e))
+    img.save(out).map_err(|e| writing_failed(out, e))
 }
