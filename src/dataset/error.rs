@@ -1,0 +1,94 @@
+//! The error of reading or writing a dataset file: which file, what is wrong with it, and the
+//! underlying HDF5, I/O or shape error as its source where there is one.
+
+use std::path::{Path, PathBuf};
+
+use super::schema::SCHEMA;
+
+/// A dataset file that cannot be read or written.
+///
+/// Variants that wrap an underlying error keep it as [`std::error::Error::source`]; their message
+/// names the file and the problem, and `{:#}` (anyhow) appends the source's message.
+#[derive(Debug, thiserror::Error)]
+pub enum DatasetError {
+    /// Missing file.
+    #[error("{path}: no such file")]
+    Missing {
+        /// The file.
+        path: PathBuf,
+    },
+    /// Not HDF5, or truncated.
+    #[error("{path} is not a readable HDF5 file (truncated, or not HDF5)")]
+    NotHdf5 {
+        /// The file.
+        path: PathBuf,
+        /// What HDF5 said.
+        #[source]
+        source: hdf5::Error,
+    },
+    /// HDF5, but not an IM dataset of a schema this version reads.
+    #[error("{path} is not a glad IM dataset of schema {SCHEMA}: {reason}")]
+    WrongSchema {
+        /// The file.
+        path: PathBuf,
+        /// What is off.
+        reason: String,
+    },
+    /// HDF5, but an attribute of the schema cannot be read (missing, or of another type).
+    #[error("{path} is not a glad IM dataset of schema {SCHEMA}: attribute `{name}`")]
+    BadAttribute {
+        /// The file.
+        path: PathBuf,
+        /// The attribute.
+        name: String,
+        /// What HDF5 said.
+        #[source]
+        source: hdf5::Error,
+    },
+    /// An HDF5 call failed.
+    #[error("{path}: an HDF5 call failed")]
+    Hdf5 {
+        /// The file.
+        path: PathBuf,
+        /// What failed.
+        #[source]
+        source: hdf5::Error,
+    },
+    /// The instances pushed to a writer do not fit the file it was created for (their number, or
+    /// a segmentation chunk missing).
+    #[error("{path}: {reason}")]
+    Records {
+        /// The file.
+        path: PathBuf,
+        /// What does not fit.
+        reason: String,
+    },
+    /// The affordances of the instances do not fill `/affordance` `[N, 4, K]`.
+    #[error("{path}: affordance shape")]
+    AffordanceShape {
+        /// The file.
+        path: PathBuf,
+        /// What ndarray said.
+        #[source]
+        source: ndarray::ShapeError,
+    },
+    /// The finished temporary file cannot be renamed into place.
+    #[error("{path}: cannot rename {tmp} into place")]
+    Rename {
+        /// The file.
+        path: PathBuf,
+        /// The temporary file it was written as.
+        tmp: PathBuf,
+        /// What the rename said.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+/// Wraps an HDF5 error of a call on the file at `path`.
+pub(super) fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> DatasetError + '_ {
+    move |source| DatasetError::Hdf5 {
+        path: path.to_owned(),
+        source,
+    }
+}

@@ -1,0 +1,293 @@
+//! Reading a dataset file: [`DatasetFile`] opens and validates one, then reads its columns, its
+//! images (inflated by HDF5, or as stored chunks) and whole records for merging.
+
+use std::path::{Path, PathBuf};
+
+use super::error::{h5err, DatasetError};
+use super::raw;
+use super::schema::{read_str, DatasetMeta, InstanceRecord, SCALAR_COLUMNS, SCHEMA};
+
+/// An open dataset file.
+pub struct DatasetFile {
+    path: PathBuf,
+    file: hdf5::File,
+    meta: DatasetMeta,
+    len: usize,
+}
+
+impl DatasetFile {
+    /// Opens and validates a dataset file.
+    pub fn open(path: &Path) -> Result<Self, DatasetError> {
+        if !path.exists() {
+            return Err(DatasetError::Missing {
+                path: path.to_owned(),
+            });
+        }
+        let file = hdf5::File::open(path).map_err(|source| DatasetError::NotHdf5 {
+            path: path.to_owned(),
+            source,
+        })?;
+        let wrong = |reason: String| DatasetError::WrongSchema {
+            path: path.to_owned(),
+            reason,
+        };
+        let schema: u32 = file
+            .attr("schema")
+            .and_then(|a| a.read_scalar())
+            .map_err(|_| wrong("no `schema` attribute (not written by glad-collect)".into()))?;
+        if schema != SCHEMA {
+            return Err(wrong(format!(
+                "schema {schema}; this version reads schema {SCHEMA}"
+            )));
+        }
+        let bad_attribute = |name: &str, source: hdf5::Error| DatasetError::BadAttribute {
+            path: path.to_owned(),
+            name: name.to_owned(),
+            source,
+        };
+        let read = |name: &str| read_str(&file, name).map_err(|e| bad_attribute(name, e));
+        let image_size: u32 = file
+            .attr("image_size")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| bad_attribute("image_size", e))?;
+        let frame_offsets: Vec<i32> = file
+            .attr("frame_offsets")
+            .and_then(|a| a.read_raw())
+            .map_err(|e| bad_attribute("frame_offsets", e))?;
+        let run_seed: u64 = file
+            .attr("run_seed")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| bad_attribute("run_seed", e))?;
+        let run_count: u64 = file
+            .attr("run_count")
+            .and_then(|a| a.read_scalar())
+            .map_err(|e| bad_attribute("run_count", e))?;
+        let roads = read("roads")?;
+        let meta = DatasetMeta {
+            image_size,
+            frame_offsets,
+            cameras: read("cameras")?.split(',').map(str::to_owned).collect(),
+            label_rule: read("label_rule")?,
+            map_name: read("map_name")?,
+            map_sha256: read("map_sha256")?,
+            config: read("config")?,
+            generator: read("generator")?,
+            run_seed,
+            run_count,
+            roads: if roads.is_empty() {
+                Vec::new()
+            } else {
+                roads.split('\n').map(str::to_owned).collect()
+            },
+            segmentation: file.dataset("segmentation").is_ok(),
+            affordance_names: read("affordance_names")?
+                .split(',')
+                .map(str::to_owned)
+                .collect(),
+        };
+        let im = file
+            .dataset("im")
+            .map_err(|_| wrong("no /im dataset".into()))?;
+        let shape = im.shape();
+        let s = image_size as usize;
+        if shape.len() != 6 || shape[1..] != [4, 4, s, s, 3] {
+            return Err(wrong(format!(
+                "/im has shape {shape:?}, expected [N, 4, 4, {s}, {s}, 3]"
+            )));
+        }
+        let len = shape[0];
+        for name in SCALAR_COLUMNS {
+            let ds = file
+                .dataset(name)
+                .map_err(|_| wrong(format!("no /{name} dataset")))?;
+            if ds.shape() != [len] {
+                return Err(wrong(format!(
+                    "/{name} has shape {:?}, expected [{len}]",
+                    ds.shape()
+                )));
+            }
+        }
+        Ok(Self {
+            path: path.to_owned(),
+            file,
+            meta,
+            len,
+        })
+    }
+
+    /// The file's path.
+    pub fn path(&self) -> &Path {
+        &self.path
+    }
+
+    /// Its attributes.
+    pub fn meta(&self) -> &DatasetMeta {
+        &self.meta
+    }
+
+    /// Number of instances.
+    pub fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether it holds no instance.
+    pub fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    fn column<T: hdf5::H5Type>(&self, name: &str) -> Result<Vec<T>, DatasetError> {
+        self.file
+            .dataset(name)
+            .and_then(|d| d.read_raw())
+            .map_err(h5err(&self.path))
+    }
+
+    /// `/label` (1 = unsafe).
+    pub fn labels(&self) -> Result<Vec<u8>, DatasetError> {
+        self.column("label")
+    }
+    /// `/behavior` (0 = mergeleft).
+    pub fn behaviors(&self) -> Result<Vec<u8>, DatasetError> {
+        self.column("behavior")
+    }
+    /// `/road`.
+    pub fn roads(&self) -> Result<Vec<u16>, DatasetError> {
+        self.column("road")
+    }
+    /// `/seed`.
+    pub fn seeds(&self) -> Result<Vec<u64>, DatasetError> {
+        self.column("seed")
+    }
+    /// `/min_gap` (m).
+    pub fn min_gaps(&self) -> Result<Vec<f32>, DatasetError> {
+        self.column("min_gap")
+    }
+    /// `/collision`.
+    pub fn collisions(&self) -> Result<Vec<u8>, DatasetError> {
+        self.column("collision")
+    }
+    /// `/index`: each instance's index within its run.
+    pub fn indices(&self) -> Result<Vec<u64>, DatasetError> {
+        self.column("index")
+    }
+    /// `/affordance`, flattened `[N][4][K]`.
+    pub fn affordances(&self) -> Result<Vec<f32>, DatasetError> {
+        self.column("affordance")
+    }
+
+    /// The images of instance `i`: `[4 frames][4 cameras][H][W][3]` bytes.
+    pub fn read_im(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
+        let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
+        let a: ndarray::Array6<u8> = ds
+            .read_slice(ndarray::s![i..i + 1, .., .., .., .., ..])
+            .map_err(h5err(&self.path))?;
+        Ok(a.into_raw_vec_and_offset().0)
+    }
+
+    /// The segmentation of instance `i`: `[4][4][H][W]` class ids.
+    pub fn read_segmentation(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
+        let ds = self
+            .file
+            .dataset("segmentation")
+            .map_err(h5err(&self.path))?;
+        let a: ndarray::Array5<u8> = ds
+            .read_slice(ndarray::s![i..i + 1, .., .., .., ..])
+            .map_err(h5err(&self.path))?;
+        Ok(a.into_raw_vec_and_offset().0)
+    }
+
+    /// The compressed `/im` chunk of instance `i`, as stored (inflate with [`inflate_chunk`]; many
+    /// chunks can then be inflated in parallel, outside HDF5's lock).
+    pub fn read_im_chunk(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
+        let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
+        raw::read_chunk(&ds, i as u64).map_err(h5err(&self.path))
+    }
+
+    /// The compressed `/segmentation` chunk of instance `i`.
+    pub fn read_segmentation_chunk(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
+        let ds = self
+            .file
+            .dataset("segmentation")
+            .map_err(h5err(&self.path))?;
+        raw::read_chunk(&ds, i as u64).map_err(h5err(&self.path))
+    }
+
+    /// Instance `i` as a record with its chunks still compressed, for merging files.
+    pub fn record(&self, i: usize) -> Result<InstanceRecord, DatasetError> {
+        let e = h5err(&self.path);
+        let k = self.meta.affordance_names.len();
+        let one = |name: &str| self.file.dataset(name).map_err(&e);
+        macro_rules! at {
+            ($name:literal, $t:ty) => {{
+                let a: ndarray::Array1<$t> = one($name)?.read_slice_1d(i..i + 1).map_err(&e)?;
+                a[0]
+            }};
+        }
+        let aff: ndarray::Array3<f32> = one("affordance")?
+            .read_slice(ndarray::s![i..i + 1, .., ..])
+            .map_err(&e)?;
+        let seg = if self.meta.segmentation {
+            Some(raw::read_chunk(&one("segmentation")?, i as u64).map_err(&e)?)
+        } else {
+            None
+        };
+        let affordance = aff.into_raw_vec_and_offset().0;
+        debug_assert_eq!(affordance.len(), 4 * k);
+        Ok(InstanceRecord {
+            index: at!("index", u64),
+            label: at!("label", u8),
+            behavior: at!("behavior", u8),
+            road: at!("road", u16),
+            seed: at!("seed", u64),
+            min_gap: at!("min_gap", f32),
+            collision: at!("collision", u8),
+            affordance,
+            im_chunk: raw::read_chunk(&one("im")?, i as u64).map_err(&e)?,
+            seg_chunk: seg,
+        })
+    }
+
+    /// Every instance as a record with its chunks still compressed, for merging files.
+    pub fn records(&self) -> Result<Vec<InstanceRecord>, DatasetError> {
+        let e = h5err(&self.path);
+        let (labels, behaviors, roads, seeds) = (
+            self.labels()?,
+            self.behaviors()?,
+            self.roads()?,
+            self.seeds()?,
+        );
+        let (gaps, collisions, indices, aff) = (
+            self.min_gaps()?,
+            self.collisions()?,
+            self.indices()?,
+            self.affordances()?,
+        );
+        let k = self.meta.affordance_names.len();
+        let im = self.file.dataset("im").map_err(&e)?;
+        let seg = if self.meta.segmentation {
+            Some(self.file.dataset("segmentation").map_err(&e)?)
+        } else {
+            None
+        };
+        (0..self.len)
+            .map(|i| {
+                Ok(InstanceRecord {
+                    index: indices[i],
+                    label: labels[i],
+                    behavior: behaviors[i],
+                    road: roads[i],
+                    seed: seeds[i],
+                    min_gap: gaps[i],
+                    collision: collisions[i],
+                    affordance: aff[i * 4 * k..(i + 1) * 4 * k].to_vec(),
+                    im_chunk: raw::read_chunk(&im, i as u64).map_err(&e)?,
+                    seg_chunk: seg
+                        .as_ref()
+                        .map(|d| raw::read_chunk(d, i as u64))
+                        .transpose()
+                        .map_err(&e)?,
+                })
+            })
+            .collect()
+    }
+}

@@ -1,0 +1,94 @@
+//! What a dataset file holds: the schema version, the file's attributes ([`DatasetMeta`]), one
+//! instance's record ([`InstanceRecord`]), the scalar column names and how string attributes are stored.
+
+use hdf5::types::VarLenUnicode;
+use serde::{Deserialize, Serialize};
+
+/// The schema version this module writes and reads.
+pub const SCHEMA: u32 = 1;
+
+/// The one-value-per-instance columns, each of shape `[N]`, in the order they are checked on opening.
+pub(super) const SCALAR_COLUMNS: [&str; 7] = [
+    "label",
+    "behavior",
+    "road",
+    "seed",
+    "min_gap",
+    "collision",
+    "index",
+];
+
+/// Attributes of a dataset file: what it holds and how it was made.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DatasetMeta {
+    /// Width and height (px) of every image.
+    pub image_size: u32,
+    /// Tick offsets of the kept frames.
+    pub frame_offsets: Vec<i32>,
+    /// Camera names along the camera axis.
+    pub cameras: Vec<String>,
+    /// The labelling rule of `/label`.
+    pub label_rule: String,
+    /// Map name.
+    pub map_name: String,
+    /// SHA-256 of the map's OpenDRIVE text.
+    pub map_sha256: String,
+    /// The full configuration, TOML.
+    pub config: String,
+    /// `glad-collect <version>`.
+    pub generator: String,
+    /// The run seed instance seeds derive from.
+    pub run_seed: u64,
+    /// Instances of the whole run (a shard holds some of them).
+    pub run_count: u64,
+    /// Merge road names, indexed by `/road`.
+    pub roads: Vec<String>,
+    /// Whether `/segmentation` is present.
+    pub segmentation: bool,
+    /// Names of the affordance values along the last axis of `/affordance`.
+    pub affordance_names: Vec<String>,
+}
+
+/// One instance ready to be written: scalars and compressed image chunks.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InstanceRecord {
+    /// Index within the run.
+    pub index: u64,
+    /// 1 = unsafe.
+    pub label: u8,
+    /// 0 = mergeleft, 1 = mergeright.
+    pub behavior: u8,
+    /// Index into the `roads` attribute.
+    pub road: u16,
+    /// Seed that regenerates it.
+    pub seed: u64,
+    /// Smallest body gap (m) in the 10 s.
+    pub min_gap: f32,
+    /// 1 = a collision.
+    pub collision: u8,
+    /// Affordances `[4 frames][K]`.
+    pub affordance: Vec<f32>,
+    /// The `/im` chunk, deflated ([`compress_chunk`](super::compress_chunk)).
+    pub im_chunk: Vec<u8>,
+    /// The `/segmentation` chunk, deflated, when the file has one.
+    pub seg_chunk: Option<Vec<u8>>,
+}
+
+/// Writes the string attribute `name` (variable-length UTF-8, scalar).
+pub(super) fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
+    let v: VarLenUnicode = value
+        .parse()
+        .map_err(|e: hdf5::types::StringError| hdf5::Error::from(e.to_string()))?;
+    loc.new_attr::<VarLenUnicode>()
+        .create(name)?
+        .write_scalar(&v)
+}
+
+/// Reads the string attribute `name` written by [`str_attr`].
+pub(super) fn read_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
+    Ok(loc
+        .attr(name)?
+        .read_scalar::<VarLenUnicode>()?
+        .as_str()
+        .to_owned())
+}

@@ -1,0 +1,200 @@
+//! Writing a dataset file: [`DatasetWriter`] streams the image chunks to a temporary file, writes the
+//! columns and attributes at the end and renames the file into place; [`write_dataset`] does it all.
+
+use std::path::{Path, PathBuf};
+
+use super::chunks::DEFLATE_LEVEL;
+use super::error::{h5err, DatasetError};
+use super::raw;
+use super::schema::{str_attr, DatasetMeta, InstanceRecord, SCHEMA};
+
+/// Writes `records` (in this order) as a complete dataset file at `path`.
+pub fn write_dataset(
+    path: &Path,
+    meta: &DatasetMeta,
+    records: &[InstanceRecord],
+) -> Result<(), DatasetError> {
+    let mut w = DatasetWriter::create(path, meta, records.len())?;
+    for r in records {
+        w.push(r)?;
+    }
+    w.finish()
+}
+
+/// Writes a dataset file instance by instance: image chunks go to disk as they come, the small
+/// columns and the attributes at [`DatasetWriter::finish`]. The file is written under a temporary
+/// name and renamed into place when finished, so `path` is never a partial file.
+pub struct DatasetWriter {
+    path: PathBuf,
+    tmp: PathBuf,
+    meta: DatasetMeta,
+    file: hdf5::File,
+    im: hdf5::Dataset,
+    seg: Option<hdf5::Dataset>,
+    expected: usize,
+    scalars: Vec<InstanceRecord>,
+}
+
+impl DatasetWriter {
+    /// Starts a file for exactly `count` instances.
+    pub fn create(path: &Path, meta: &DatasetMeta, count: usize) -> Result<Self, DatasetError> {
+        let tmp = path.with_extension("h5.tmp");
+        let _ = std::fs::remove_file(&tmp);
+        let e = h5err(path);
+        let s = meta.image_size as usize;
+        let file = hdf5::File::with_options()
+            .with_fcpl(|p| p.obj_track_times(false))
+            .create(&tmp)
+            .map_err(&e)?;
+        let im = file
+            .new_dataset::<u8>()
+            .shape([count, 4, 4, s, s, 3])
+            .chunk([1, 4, 4, s, s, 3])
+            .deflate(DEFLATE_LEVEL as u8)
+            .obj_track_times(false)
+            .create("im")
+            .map_err(&e)?;
+        let seg = if meta.segmentation {
+            Some(
+                file.new_dataset::<u8>()
+                    .shape([count, 4, 4, s, s])
+                    .chunk([1, 4, 4, s, s])
+                    .deflate(DEFLATE_LEVEL as u8)
+                    .obj_track_times(false)
+                    .create("segmentation")
+                    .map_err(&e)?,
+            )
+        } else {
+            None
+        };
+        Ok(Self {
+            path: path.to_owned(),
+            tmp,
+            meta: meta.clone(),
+            file,
+            im,
+            seg,
+            expected: count,
+            scalars: Vec::with_capacity(count),
+        })
+    }
+
+    /// Appends the next instance.
+    pub fn push(&mut self, r: &InstanceRecord) -> Result<(), DatasetError> {
+        let i = self.scalars.len();
+        if i >= self.expected {
+            return Err(DatasetError::Records {
+                path: self.path.clone(),
+                reason: format!("more than the {} instances announced", self.expected),
+            });
+        }
+        let e = h5err(&self.path);
+        raw::write_chunk(&self.im, i as u64, &r.im_chunk).map_err(&e)?;
+        if let Some(seg) = &self.seg {
+            let chunk = r.seg_chunk.as_ref().ok_or_else(|| DatasetError::Records {
+                path: self.path.clone(),
+                reason: format!("instance {} has no segmentation", r.index),
+            })?;
+            raw::write_chunk(seg, i as u64, chunk).map_err(&e)?;
+        }
+        self.scalars.push(InstanceRecord {
+            im_chunk: Vec::new(),
+            seg_chunk: None,
+            ..r.clone()
+        });
+        Ok(())
+    }
+
+    /// Writes the columns and attributes, closes the file and renames it into place.
+    pub fn finish(self) -> Result<(), DatasetError> {
+        let Self {
+            path,
+            tmp,
+            meta,
+            file,
+            im,
+            seg,
+            expected,
+            scalars: records,
+        } = self;
+        let e = h5err(&path);
+        if records.len() != expected {
+            return Err(DatasetError::Records {
+                path: path.clone(),
+                reason: format!("{} of {expected} instances written", records.len()),
+            });
+        }
+        drop((im, seg));
+        let n = records.len();
+        let k = meta.affordance_names.len();
+        macro_rules! column {
+            ($name:literal, $t:ty, $f:expr) => {{
+                let data: Vec<$t> = records.iter().map($f).collect();
+                file.new_dataset_builder()
+                    .with_data(&data)
+                    .obj_track_times(false)
+                    .create($name)
+                    .map_err(&e)?;
+            }};
+        }
+        column!("label", u8, |r| r.label);
+        column!("behavior", u8, |r| r.behavior);
+        column!("road", u16, |r| r.road);
+        column!("seed", u64, |r| r.seed);
+        column!("min_gap", f32, |r| r.min_gap);
+        column!("collision", u8, |r| r.collision);
+        column!("index", u64, |r| r.index);
+        let aff: Vec<f32> = records
+            .iter()
+            .flat_map(|r| r.affordance.iter().copied())
+            .collect();
+        let aff = ndarray::Array3::from_shape_vec((n, 4, k), aff).map_err(|source| {
+            DatasetError::AffordanceShape {
+                path: path.clone(),
+                source,
+            }
+        })?;
+        file.new_dataset_builder()
+            .with_data(&aff)
+            .obj_track_times(false)
+            .create("affordance")
+            .map_err(&e)?;
+
+        let root: &hdf5::Location = &file;
+        root.new_attr::<u32>()
+            .create("schema")
+            .and_then(|a| a.write_scalar(&SCHEMA))
+            .map_err(&e)?;
+        root.new_attr::<u32>()
+            .create("image_size")
+            .and_then(|a| a.write_scalar(&meta.image_size))
+            .map_err(&e)?;
+        root.new_attr_builder()
+            .with_data(&meta.frame_offsets)
+            .create("frame_offsets")
+            .map_err(&e)?;
+        str_attr(root, "cameras", &meta.cameras.join(",")).map_err(&e)?;
+        str_attr(root, "label_rule", &meta.label_rule).map_err(&e)?;
+        str_attr(root, "map_name", &meta.map_name).map_err(&e)?;
+        str_attr(root, "map_sha256", &meta.map_sha256).map_err(&e)?;
+        str_attr(root, "config", &meta.config).map_err(&e)?;
+        str_attr(root, "generator", &meta.generator).map_err(&e)?;
+        str_attr(root, "roads", &meta.roads.join("\n")).map_err(&e)?;
+        str_attr(root, "affordance_names", &meta.affordance_names.join(",")).map_err(&e)?;
+        root.new_attr::<u64>()
+            .create("run_seed")
+            .and_then(|a| a.write_scalar(&meta.run_seed))
+            .map_err(&e)?;
+        root.new_attr::<u64>()
+            .create("run_count")
+            .and_then(|a| a.write_scalar(&meta.run_count))
+            .map_err(&e)?;
+        file.flush().map_err(&e)?;
+        drop(file);
+        std::fs::rename(&tmp, &path).map_err(|source| DatasetError::Rename {
+            path: path.clone(),
+            tmp: tmp.clone(),
+            source,
+        })
+    }
+}
