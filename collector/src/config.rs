@@ -3,6 +3,7 @@
 
 use std::path::Path;
 
+use anyhow::Context;
 use glad::render::CameraConfig;
 use glad::trial::{TrialConfig, TrialParams};
 use glad::world::WorldConfig;
@@ -105,14 +106,14 @@ impl CollectConfig {
     /// Reads a TOML file over a preset's defaults.
     pub fn load(path: &Path, preset: Preset) -> anyhow::Result<Self> {
         let text = std::fs::read_to_string(path)
-            .map_err(|e| anyhow::anyhow!("cannot read config {}: {e}", path.display()))?;
+            .with_context(|| format!("cannot read config {}", path.display()))?;
         let mut value: toml::Value = toml::Value::try_from(Self::preset(preset))?;
         let over: toml::Value =
-            toml::from_str(&text).map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+            toml::from_str(&text).with_context(|| format!("config {}", path.display()))?;
         merge(&mut value, over);
         let cfg: Self = value
             .try_into()
-            .map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
+            .with_context(|| format!("config {}", path.display()))?;
         cfg.validate()
             .map_err(|e| anyhow::anyhow!("config {}: {e}", path.display()))?;
         Ok(cfg)
