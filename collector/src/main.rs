@@ -230,11 +230,8 @@ fn run_cli(cli: Cli) -> Result<()> {
 }
 
 fn main() {
-    // Mesa's Vulkan loader looks for a Wayland/X runtime folder and complains on stderr when there is
-    // none (headless machines, CI); point it at the temporary folder before any thread starts.
-    if std::env::var_os("XDG_RUNTIME_DIR").is_none() {
-        std::env::set_var("XDG_RUNTIME_DIR", std::env::temp_dir());
-    }
+    // (No XDG_RUNTIME_DIR workaround: the renderer itself keeps Mesa's device-select layer from
+    // probing Wayland on a headless machine, see glad::render's device setup.)
     if let Err(e) = run_cli(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);

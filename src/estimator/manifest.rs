@@ -251,7 +251,7 @@ pub enum BundleError {
         reason: String,
     },
     /// A file that exists but cannot be read or written.
-    #[error("{path}: {source}")]
+    #[error("cannot read or write {path}")]
     Io {
         /// The file or directory.
         path: PathBuf,
@@ -259,7 +259,7 @@ pub enum BundleError {
         source: std::io::Error,
     },
     /// `estimator.toml` is not TOML of a manifest's shape.
-    #[error("{path}: not an estimator manifest: {}", source.message())]
+    #[error("{path}: not an estimator manifest")]
     Manifest {
         /// The manifest.
         path: PathBuf,
@@ -267,7 +267,7 @@ pub enum BundleError {
         source: toml::de::Error,
     },
     /// A weight record that burn cannot read or write.
-    #[error("{path}: {what}: {source}")]
+    #[error("{path}: {what}")]
     Record {
         /// The record.
         path: PathBuf,

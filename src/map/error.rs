@@ -6,7 +6,7 @@ use std::path::PathBuf;
 #[derive(Debug, thiserror::Error)]
 pub enum MapError {
     /// The file could not be read at all.
-    #[error("cannot read map {path}: {source}")]
+    #[error("cannot read map {path}")]
     Read {
         /// The file.
         path: PathBuf,
@@ -14,7 +14,7 @@ pub enum MapError {
         source: std::io::Error,
     },
     /// The OpenDRIVE importer rejected the document (not XML, not OpenDRIVE, broken records).
-    #[error("{path} is not a usable OpenDRIVE map: {source}")]
+    #[error("{path} is not a usable OpenDRIVE map")]
     Import {
         /// The file.
         path: PathBuf,
@@ -30,7 +30,7 @@ pub enum MapError {
         path: PathBuf,
     },
     /// The POI file exists but cannot be read.
-    #[error("POI file {path}: {source}")]
+    #[error("cannot read POI file {path}")]
     PoiRead {
         /// The POI file.
         path: PathBuf,
@@ -38,7 +38,7 @@ pub enum MapError {
         source: std::io::Error,
     },
     /// The POI file is not valid TOML of the expected shape.
-    #[error("POI file {path}: {source}")]
+    #[error("POI file {path} is not a list of [[poi]] tables (name, road, lane, s)")]
     PoiSyntax {
         /// The POI file.
         path: PathBuf,

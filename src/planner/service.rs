@@ -65,7 +65,7 @@ pub struct Preference {
 #[derive(Debug, thiserror::Error)]
 pub enum RequestError {
     /// The file cannot be read.
-    #[error("service request {path}: {source}")]
+    #[error("cannot read service request {path}")]
     Read {
         /// The file.
         path: String,
@@ -73,7 +73,7 @@ pub enum RequestError {
         source: std::io::Error,
     },
     /// Not TOML of a request's shape.
-    #[error("service request {path}: {source}")]
+    #[error("service request {path} is not a request in TOML")]
     Syntax {
         /// The file.
         path: String,

@@ -94,7 +94,7 @@ pub struct TrialConfig {
 #[derive(Debug, thiserror::Error)]
 pub enum ConfigError {
     /// Unreadable.
-    #[error("cannot read config {path}: {source}")]
+    #[error("cannot read config {path}")]
     Read {
         /// The file.
         path: std::path::PathBuf,
@@ -102,7 +102,7 @@ pub enum ConfigError {
         source: std::io::Error,
     },
     /// Not TOML, unknown keys or wrong types.
-    #[error("config {path}: {source}")]
+    #[error("config {path} is not a trial configuration")]
     Syntax {
         /// The file.
         path: std::path::PathBuf,
