@@ -8,6 +8,7 @@
 pub mod dataset;
 pub mod estimator;
 pub mod map;
+pub mod paper;
 pub mod picture;
 #[cfg(feature = "planner")]
 pub mod planner;

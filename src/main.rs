@@ -550,9 +550,9 @@ fn run(cli: Cli) -> Result<()> {
                 ),
                 Some(dir) => estimator_perceptions(dir)?,
             };
-            let perceptions = glad::sim::run::Perceptions { ann, svm, tmpud };
+            let perceptions = glad::sim::abstract_sim::Perceptions { ann, svm, tmpud };
             let start = Instant::now();
-            let results = glad::sim::run::run_abstract(
+            let results = glad::sim::abstract_sim::run_abstract(
                 &planner,
                 &resolved,
                 &perceptions,
@@ -617,7 +617,7 @@ fn run(cli: Cli) -> Result<()> {
                 if !capped.is_empty() {
                     println!(
                         "trials that hit {} replans and drove on without estimates: {}",
-                        glad::sim::abstract_sim::MAX_REPLANS_PER_TRIAL,
+                        glad::sim::abstract_sim::MAX_REPLANS_PER_TRIP,
                         capped.join(", ")
                     );
                 }

@@ -312,7 +312,7 @@ pub fn plan_trip(_: TripArgs<'_>) -> Result<()> {
 /// Drives the plan once through traffic with the GLAD loop and prints what happened.
 #[cfg(all(feature = "render", feature = "estimator"))]
 pub fn plan_trip(a: TripArgs<'_>) -> Result<()> {
-    use glad::sim::full::{run_full_trial, FullConfig, FullPerception};
+    use glad::sim::full::{run_trip, FullConfig, FullPerception};
     let cfg = FullConfig {
         vehicles: a.vehicles,
         ..Default::default()
@@ -342,7 +342,7 @@ pub fn plan_trip(a: TripArgs<'_>) -> Result<()> {
             renderer: &renderer,
         }
     };
-    let trip = run_full_trial(a.map, a.planner, a.req, a.method, &perception, &cfg, a.seed)?;
+    let trip = run_trip(a.map, a.planner, a.req, a.method, &perception, &cfg, a.seed)?;
     if a.json {
         println!(
             "{}",

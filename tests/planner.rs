@@ -5,7 +5,7 @@ use glad::map::Map;
 use glad::planner::safety::ConfusionModel;
 use glad::planner::{Behavior, LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest};
 use glad::sim::abstract_sim::UtilityWeights;
-use glad::sim::run::{run_abstract, Perceptions};
+use glad::sim::abstract_sim::{run_abstract, Perceptions};
 
 fn lane(map: &Map, road: &str, od: i32) -> usize {
     map.graph

@@ -465,7 +465,7 @@ pub fn draw_plan(
 #[cfg(all(feature = "planner", feature = "render"))]
 pub fn draw_full_trip(
     map: &Map,
-    trip: &crate::sim::full::FullTrialResult,
+    trip: &crate::sim::full::FullTripResult,
     caption: &str,
     out: &Path,
     size: u32,

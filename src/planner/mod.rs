@@ -102,9 +102,10 @@ impl Method {
     }
 }
 
-/// The authors' price of merge risk: 500 per percent (`risk_alpha × int(100 p)` in their code;
-/// the paper's Eq. 1 reads α₂ = 500 per unit of μ, i.e. 5 a percent).
-pub const AUTHORS_RISK_PER_PERCENT: u32 = 500;
+/// The authors' price of merge risk, [`crate::paper::RISK_PER_PERCENT`]: 500 per percent
+/// (`risk_alpha × int(100 p)` in their code; the paper's Eq. 1 reads α₂ = 500 per unit of μ, i.e.
+/// 5 a percent).
+pub const AUTHORS_RISK_PER_PERCENT: u32 = crate::paper::RISK_PER_PERCENT;
 
 /// The value of a leg plan under an objective.
 pub fn objective_value(objective: Objective, c: &PlanCost) -> f64 {

@@ -66,46 +66,22 @@ const fn bins(edges: [f64; 5], shares: [f64; 5]) -> [(f64, f64); 5] {
 }
 
 impl BinnedRisk {
-    /// The authors' SE-ANN histograms (`interaction/setting/{TP,TN,FP,FN}_{probs,bins}_ANN.npy`,
-    /// upper edges and shares to 4 places).
-    pub const AUTHORS_ANN: BinnedRisk = BinnedRisk {
-        tp: bins(
-            [0.6, 0.7, 0.8, 0.9, 1.0],
-            [0.0288, 0.0476, 0.0652, 0.0833, 0.7751],
-        ),
-        tn: bins(
-            [0.1, 0.199, 0.299, 0.398, 0.498],
-            [0.8729, 0.05, 0.0242, 0.0272, 0.0257],
-        ),
-        fp: bins(
-            [0.604, 0.703, 0.802, 0.901, 1.0],
-            [0.1403, 0.1835, 0.1655, 0.1655, 0.3453],
-        ),
-        fn_: bins(
-            [0.099, 0.199, 0.298, 0.398, 0.497],
-            [0.4844, 0.1556, 0.12, 0.1067, 0.1333],
-        ),
-    };
+    /// The binned risks of one of the authors' estimators ([`crate::paper::CellRiskBins`]).
+    const fn from_paper(c: &crate::paper::CellRiskBins) -> BinnedRisk {
+        BinnedRisk {
+            tp: bins(c.tp.edges, c.tp.shares),
+            tn: bins(c.tn.edges, c.tn.shares),
+            fp: bins(c.fp.edges, c.fp.shares),
+            fn_: bins(c.fn_.edges, c.fn_.shares),
+        }
+    }
 
-    /// The authors' SE-SVM histograms (`…_SVM.npy`).
-    pub const AUTHORS_SVM: BinnedRisk = BinnedRisk {
-        tp: bins(
-            [0.602, 0.699, 0.796, 0.893, 0.99],
-            [0.0828, 0.1089, 0.151, 0.3229, 0.3344],
-        ),
-        tn: bins(
-            [0.106, 0.203, 0.3, 0.397, 0.494],
-            [0.3984, 0.357, 0.1291, 0.0677, 0.0478],
-        ),
-        fp: bins(
-            [0.6, 0.695, 0.789, 0.884, 0.978],
-            [0.1878, 0.1667, 0.2196, 0.2725, 0.1534],
-        ),
-        fn_: bins(
-            [0.116, 0.21, 0.304, 0.399, 0.493],
-            [0.1605, 0.2247, 0.2272, 0.1827, 0.2049],
-        ),
-    };
+    /// The authors' SE-ANN histograms ([`crate::paper::SE_ANN_RISK_BINS`]:
+    /// `interaction/setting/{TP,TN,FP,FN}_{probs,bins}_ANN.npy`, upper edges and shares to 4 places).
+    pub const AUTHORS_ANN: BinnedRisk = BinnedRisk::from_paper(&crate::paper::SE_ANN_RISK_BINS);
+
+    /// The authors' SE-SVM histograms ([`crate::paper::SE_SVM_RISK_BINS`]: `…_SVM.npy`).
+    pub const AUTHORS_SVM: BinnedRisk = BinnedRisk::from_paper(&crate::paper::SE_SVM_RISK_BINS);
 
     /// The risk of the bin that `u` ∈ [0, 1) falls in, for a cell.
     pub fn draw(&self, truly_unsafe: bool, verdict_unsafe: bool, u: f64) -> f64 {
@@ -169,29 +145,31 @@ impl ConfusionModel {
         }
     }
 
-    /// The authors' SE-ANN test counts (DESIGN.md §2).
+    /// The authors' SE-ANN test counts ([`crate::paper::SE_ANN_CONFUSION`]).
     pub fn authors_ann() -> Self {
+        let c = crate::paper::SE_ANN_CONFUSION;
         Self {
             name: "SE-ANN (authors' counts)".into(),
             risk_draw: RiskDraw::Uniform,
-            tp: 1387,
-            tn: 1564,
-            fp: 252,
-            fn_: 257,
+            tp: c.tp,
+            tn: c.tn,
+            fp: c.fp,
+            fn_: c.fn_,
             histograms: None,
             binned: Some(BinnedRisk::AUTHORS_ANN),
         }
     }
 
-    /// The authors' SE-SVM test counts.
+    /// The authors' SE-SVM test counts ([`crate::paper::SE_SVM_CONFUSION`]).
     pub fn authors_svm() -> Self {
+        let c = crate::paper::SE_SVM_CONFUSION;
         Self {
             name: "SE-SVM (authors' counts)".into(),
             risk_draw: RiskDraw::Uniform,
-            tp: 1321,
-            tn: 1469,
-            fp: 318,
-            fn_: 352,
+            tp: c.tp,
+            tn: c.tn,
+            fp: c.fp,
+            fn_: c.fn_,
             histograms: None,
             binned: Some(BinnedRisk::AUTHORS_SVM),
         }

@@ -1,8 +1,25 @@
 //! Simulations of the planners: the abstract simulation (perception drawn from confusion matrices,
 //! jammed merges with probability λ) and the full simulation in the world (rendered IMs and exported
-//! estimators; feature `render`).
+//! estimators; feature `render`). One simulated service run of a method is a *trip*.
 
 pub mod abstract_sim;
 #[cfg(feature = "render")]
 pub mod full;
-pub mod run;
+
+/// The old home of the abstract simulation's run over methods and λ (now [`abstract_sim::run`]).
+pub mod run {
+    pub use super::abstract_sim::{run_abstract, Perceptions};
+}
+
+/// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
+pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {
+    use crate::paper::Method as Paper;
+    use crate::planner::Method;
+    match m {
+        Method::Glad => Paper::Glad,
+        Method::GladSvm => Paper::GladSvm,
+        Method::Tmpud => Paper::Tmpud,
+        Method::Tpad => Paper::Tpad,
+        Method::Mini => Paper::Mini,
+    }
+}

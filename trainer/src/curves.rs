@@ -14,29 +14,23 @@ use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
 use crate::splits::{Split, SplitKind};
 
-/// The authors' F1 at 1/6 … 6/6 (DESIGN.md §2): (head, split) → values.
+/// The authors' F1 at 1/6 … 6/6 (the paper's Fig. 3, [`glad::paper::F1_CURVES`]): (head, split) →
+/// values.
 pub const AUTHORS_F1: [(&str, SplitKind, [f64; 6]); 4] = [
-    (
-        "se-ann",
-        SplitKind::SameRoad,
-        [0.800, 0.827, 0.831, 0.838, 0.844, 0.845],
-    ),
-    (
-        "se-ann",
-        SplitKind::CrossRoad,
-        [0.775, 0.796, 0.803, 0.808, 0.813, 0.815],
-    ),
-    (
-        "se-svm",
-        SplitKind::SameRoad,
-        [0.773, 0.793, 0.810, 0.817, 0.825, 0.827],
-    ),
-    (
-        "se-svm",
-        SplitKind::CrossRoad,
-        [0.754, 0.767, 0.780, 0.791, 0.796, 0.798],
-    ),
+    authors_curve(glad::paper::F1_CURVES[0]),
+    authors_curve(glad::paper::F1_CURVES[1]),
+    authors_curve(glad::paper::F1_CURVES[2]),
+    authors_curve(glad::paper::F1_CURVES[3]),
 ];
+
+/// One of the authors' curves as (head label, split, F1 at k/6).
+const fn authors_curve(c: glad::paper::F1Curve) -> (&'static str, SplitKind, [f64; 6]) {
+    let split = match c.split {
+        glad::paper::Split::SameRoad => SplitKind::SameRoad,
+        glad::paper::Split::CrossRoad => SplitKind::CrossRoad,
+    };
+    (c.head.label(), split, c.f1)
+}
 
 /// One point of a learning curve.
 #[derive(Debug, Clone, Serialize)]

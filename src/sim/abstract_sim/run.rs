@@ -1,35 +1,15 @@
-//! Running the abstract simulation over methods, λ values and trials, on all cores.
+//! Running the abstract simulation over methods, λ values and trips, on all cores.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
 
-use super::abstract_sim::{run_trial, summarise, MethodResult, TrialResult, UtilityWeights};
-use crate::planner::safety::{ConfusionModel, MergePerception};
+use super::perception::Perceptions;
+use super::summary::{summarise, MethodResult};
+use super::trip::{run_trip, TripResult, UtilityWeights};
 use crate::planner::{Method, Planner, ResolvedRequest, SafetyTable, SolveError};
 use crate::trial::instance_seed;
 
-/// The perception each method uses.
-pub struct Perceptions {
-    /// GLAD's (SE-ANN).
-    pub ann: ConfusionModel,
-    /// GLAD-SVM's.
-    pub svm: ConfusionModel,
-    /// TMPUD's non-visual model; MINI uses SE-ANN.
-    pub tmpud: ConfusionModel,
-}
-
-impl Perceptions {
-    fn of(&self, m: Method) -> Option<&dyn MergePerception> {
-        match m {
-            Method::Glad | Method::Mini => Some(&self.ann),
-            Method::GladSvm => Some(&self.svm),
-            Method::Tmpud => Some(&self.tmpud),
-            Method::Tpad => None,
-        }
-    }
-}
-
-/// Runs `trials` trials of every method at every λ. Trial `t` uses seed `instance_seed(seed, t)`
+/// Runs `trials` trips of every method at every λ. Trip `t` uses seed `instance_seed(seed, t)`
 /// for every method, so all methods meet the same jams.
 pub fn run_abstract(
     planner: &Planner<'_>,
@@ -45,7 +25,7 @@ pub fn run_abstract(
     for &lambda in lambdas {
         for method in Method::ALL {
             let initial = planner.plan(req, method, &SafetyTable::new())?;
-            let results: Mutex<Vec<Option<TrialResult>>> = Mutex::new(vec![None; trials]);
+            let results: Mutex<Vec<Option<TripResult>>> = Mutex::new(vec![None; trials]);
             let next = AtomicUsize::new(0);
             let failure: Mutex<Option<SolveError>> = Mutex::new(None);
             std::thread::scope(|s| {
@@ -55,7 +35,7 @@ pub fn run_abstract(
                         if t >= trials {
                             return;
                         }
-                        match run_trial(
+                        match run_trip(
                             planner,
                             req,
                             method,
@@ -76,7 +56,7 @@ pub fn run_abstract(
             if let Some(e) = failure.into_inner().expect("lock") {
                 return Err(e);
             }
-            let results: Vec<TrialResult> = results
+            let results: Vec<TripResult> = results
                 .into_inner()
                 .expect("lock")
                 .into_iter()

@@ -1,0 +1,247 @@
+//! The authors' reference numbers, in one place: the paper "GLAD: Grounded Layered Autonomous
+//! Driving for Complex Service Tasks" (Ding et al.) and its public code (github.com/yding25/Test).
+//!
+//! Plain constants and small tables, keyed by this module's own [`Method`], [`Head`] and
+//! [`Split`] so that nothing here depends on the rest of the crate; the planner, the simulations
+//! and the trainer read them through thin wrappers of their own.
+
+/// A method of the paper's evaluation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Method {
+    /// GLAD with SE-ANN.
+    Glad,
+    /// GLAD with SE-SVM.
+    GladSvm,
+    /// TMPUD: task-motion planning with a non-visual safety model.
+    Tmpud,
+    /// TPAD: task planning that never estimates safety.
+    Tpad,
+    /// MINI: the fewest behaviors, with SE-ANN.
+    Mini,
+}
+
+/// A safety-estimator head of the paper.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Head {
+    /// SE-ANN.
+    SeAnn,
+    /// SE-SVM.
+    SeSvm,
+}
+
+impl Head {
+    /// `se-ann` / `se-svm`.
+    pub const fn label(self) -> &'static str {
+        match self {
+            Head::SeAnn => "se-ann",
+            Head::SeSvm => "se-svm",
+        }
+    }
+}
+
+/// How D_train and D_test are split in the paper's learning curves.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum Split {
+    /// Same roads in train and test (the paper's default).
+    SameRoad,
+    /// Different roads in train and test (the paper's "#").
+    CrossRoad,
+}
+
+/// One bar pair of the paper's Fig. 4 (abstract simulation) at one λ.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AbstractResult {
+    /// Mean utility, without the plotting offset of the figure.
+    pub utility: f64,
+    /// Share of trips with a collision; `None` where the paper gives none.
+    pub collision_rate: Option<f64>,
+}
+
+/// The paper's Fig. 4 (abstract simulation) for `method` at jam probability
+/// `lambda`: the figure has λ = 0.05 and λ = 0.08, and λ above 0.065 reads the 0.08 bars.
+pub fn fig4_abstract(method: Method, lambda: f64) -> AbstractResult {
+    let heavy = lambda > 0.065;
+    let (utility, collision_rate) = match (method, heavy) {
+        (Method::Glad, false) => (-3125.0, Some(0.058)),
+        (Method::Glad, true) => (-3618.0, Some(0.090)),
+        (Method::GladSvm, false) => (-3362.0, None),
+        (Method::GladSvm, true) => (-4180.0, None),
+        (Method::Tmpud, false) => (-3780.0, None),
+        (Method::Tmpud, true) => (-4858.0, None),
+        (Method::Tpad, false) => (-3847.0, None),
+        (Method::Tpad, true) => (-5519.0, None),
+        (Method::Mini, false) => (-4367.0, None),
+        (Method::Mini, true) => (-5197.0, None),
+    };
+    AbstractResult {
+        utility,
+        collision_rate,
+    }
+}
+
+/// One row of the paper's Table I (full simulation): the mean utility and its terms.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct TableIRow {
+    /// Mean utility.
+    pub utility: f64,
+    /// Cost term (−metres driven).
+    pub cost: f64,
+    /// Preference term (−300 · violated preferences).
+    pub pref: f64,
+    /// Safety term (−15000 · collision).
+    pub safe: f64,
+}
+
+/// The paper's Table I row of `method` (GLAD, TMPUD, TPAD, MINI); `None` for GLAD-SVM, which is
+/// not in the table.
+pub fn table_i(method: Method) -> Option<TableIRow> {
+    let row = |utility, cost, pref, safe| TableIRow {
+        utility,
+        cost,
+        pref,
+        safe,
+    };
+    match method {
+        Method::Glad => Some(row(-2415.7, -2265.7, 0.0, -150.0)),
+        Method::Tmpud => Some(row(-2569.2, -1936.2, -333.0, -300.0)),
+        Method::Tpad => Some(row(-2834.0, -1334.0, 0.0, -1500.0)),
+        Method::Mini => Some(row(-2993.0, -2543.0, -300.0, -150.0)),
+        Method::GladSvm => None,
+    }
+}
+
+/// The authors' price of merge risk: 500 per percent (`params_optm['risk_alpha']` in their
+/// `main_abstract.py`, charged as `risk_alpha × int(100 p)`; the paper's Eq. 1 reads α₂ = 500 per
+/// unit of μ, i.e. 5 a percent).
+pub const RISK_PER_PERCENT: u32 = 500;
+
+/// A confusion matrix of a safety estimator on its test set (counts; unsafe is the positive class).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct ConfusionCounts {
+    /// Unsafe merges called unsafe.
+    pub tp: u64,
+    /// Safe merges called safe.
+    pub tn: u64,
+    /// Safe merges called unsafe.
+    pub fp: u64,
+    /// Unsafe merges called safe.
+    pub fn_: u64,
+}
+
+/// The authors' SE-ANN test counts (`params_safety_estimator('ANN_100')` in their `utils.py`, of
+/// 3460 test instances).
+pub const SE_ANN_CONFUSION: ConfusionCounts = ConfusionCounts {
+    tp: 1387,
+    tn: 1564,
+    fp: 252,
+    fn_: 257,
+};
+
+/// The authors' SE-SVM test counts (`params_safety_estimator('SVM_100')` in their `utils.py`).
+pub const SE_SVM_CONFUSION: ConfusionCounts = ConfusionCounts {
+    tp: 1321,
+    tn: 1469,
+    fp: 318,
+    fn_: 352,
+};
+
+/// A binned histogram of the risk 1 − μ in one confusion cell: five bins.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RiskBins {
+    /// Upper bin edges (risk).
+    pub edges: [f64; 5],
+    /// Shares of the bins.
+    pub shares: [f64; 5],
+}
+
+/// An estimator's binned risk histograms, one per confusion cell. The authors' simulator
+/// (`utils.risk_TP` … in their `utils.py`) draws a bin by its share and takes its upper edge as
+/// the risk.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct CellRiskBins {
+    /// Unsafe merges called unsafe.
+    pub tp: RiskBins,
+    /// Safe merges called safe.
+    pub tn: RiskBins,
+    /// Safe merges called unsafe.
+    pub fp: RiskBins,
+    /// Unsafe merges called safe.
+    pub fn_: RiskBins,
+}
+
+/// The authors' SE-ANN histograms (`interaction/setting/{TP,TN,FP,FN}_{probs,bins}_ANN.npy`, as
+/// their `main_abstract.py` loads them: upper edges and shares to 4 places).
+pub const SE_ANN_RISK_BINS: CellRiskBins = CellRiskBins {
+    tp: RiskBins {
+        edges: [0.6, 0.7, 0.8, 0.9, 1.0],
+        shares: [0.0288, 0.0476, 0.0652, 0.0833, 0.7751],
+    },
+    tn: RiskBins {
+        edges: [0.1, 0.199, 0.299, 0.398, 0.498],
+        shares: [0.8729, 0.05, 0.0242, 0.0272, 0.0257],
+    },
+    fp: RiskBins {
+        edges: [0.604, 0.703, 0.802, 0.901, 1.0],
+        shares: [0.1403, 0.1835, 0.1655, 0.1655, 0.3453],
+    },
+    fn_: RiskBins {
+        edges: [0.099, 0.199, 0.298, 0.398, 0.497],
+        shares: [0.4844, 0.1556, 0.12, 0.1067, 0.1333],
+    },
+};
+
+/// The authors' SE-SVM histograms (`interaction/setting/…_SVM.npy`).
+pub const SE_SVM_RISK_BINS: CellRiskBins = CellRiskBins {
+    tp: RiskBins {
+        edges: [0.602, 0.699, 0.796, 0.893, 0.99],
+        shares: [0.0828, 0.1089, 0.151, 0.3229, 0.3344],
+    },
+    tn: RiskBins {
+        edges: [0.106, 0.203, 0.3, 0.397, 0.494],
+        shares: [0.3984, 0.357, 0.1291, 0.0677, 0.0478],
+    },
+    fp: RiskBins {
+        edges: [0.6, 0.695, 0.789, 0.884, 0.978],
+        shares: [0.1878, 0.1667, 0.2196, 0.2725, 0.1534],
+    },
+    fn_: RiskBins {
+        edges: [0.116, 0.21, 0.304, 0.399, 0.493],
+        shares: [0.1605, 0.2247, 0.2272, 0.1827, 0.2049],
+    },
+};
+
+/// One of the paper's learning curves: F1 of the unsafe class on D_test after training on
+/// 1/6 … 6/6 of D_train.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct F1Curve {
+    /// The head.
+    pub head: Head,
+    /// The split.
+    pub split: Split,
+    /// F1 at k/6 of D_train, k = 1 … 6.
+    pub f1: [f64; 6],
+}
+
+/// The paper's learning curves (Fig. 3).
+pub const F1_CURVES: [F1Curve; 4] = [
+    F1Curve {
+        head: Head::SeAnn,
+        split: Split::SameRoad,
+        f1: [0.800, 0.827, 0.831, 0.838, 0.844, 0.845],
+    },
+    F1Curve {
+        head: Head::SeAnn,
+        split: Split::CrossRoad,
+        f1: [0.775, 0.796, 0.803, 0.808, 0.813, 0.815],
+    },
+    F1Curve {
+        head: Head::SeSvm,
+        split: Split::SameRoad,
+        f1: [0.773, 0.793, 0.810, 0.817, 0.825, 0.827],
+    },
+    F1Curve {
+        head: Head::SeSvm,
+        split: Split::CrossRoad,
+        f1: [0.754, 0.767, 0.780, 0.791, 0.796, 0.798],
+    },
+];

@@ -1,0 +1,29 @@
+//! The abstract simulation of the paper (Fig. 4): the ego executes its service plan behavior by
+//! behavior on the lane graph; every merge is jammed with probability λ; before a merge the
+//! method's perception gives a verdict and μ, which is remembered for that merge, and the rest of
+//! the service is replanned with all remembered risks; if the new plan still takes the merge and it
+//! is jammed, the ego collides.
+//!
+//! Utility = −distance (m) − 300 · violated preferences − 15000 · \[collision\]. Every method
+//! sees the same jams in the same trip: whether a merge is jammed is a hash of (trip seed, merge,
+//! visit).
+//!
+//! [`trip`] runs one trip, [`summary`] sums trips up per method and λ, [`run`] runs them all on
+//! every core, and [`perception`] holds what each method perceives with.
+
+pub mod perception;
+pub mod run;
+pub mod summary;
+pub mod trip;
+
+pub use perception::{tmpud_confusion, Perceptions};
+pub use run::run_abstract;
+pub use summary::{authors_result, summarise, MeanStd, MethodResult};
+pub use trip::{run_trip, TripResult, UtilityWeights, MAX_REPLANS_PER_TRIP};
+
+/// The old name of [`run_trip`] (a simulated service run is a trip; a trial is a merge trial).
+pub use trip::run_trip as run_trial;
+/// The old name of [`TripResult`].
+pub use trip::TripResult as TrialResult;
+/// The old name of [`MAX_REPLANS_PER_TRIP`].
+pub use trip::MAX_REPLANS_PER_TRIP as MAX_REPLANS_PER_TRIAL;

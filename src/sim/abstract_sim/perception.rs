@@ -1,0 +1,62 @@
+//! The perception of each method in the abstract simulation: confusion matrices, and TMPUD's
+//! non-visual one measured on merge trials of the map.
+
+use crate::planner::safety::{ConfusionModel, MergePerception};
+use crate::planner::Method;
+
+/// The perception each method uses.
+pub struct Perceptions {
+    /// GLAD's (SE-ANN).
+    pub ann: ConfusionModel,
+    /// GLAD-SVM's.
+    pub svm: ConfusionModel,
+    /// TMPUD's non-visual model; MINI uses SE-ANN.
+    pub tmpud: ConfusionModel,
+}
+
+impl Perceptions {
+    /// The perception `m` uses; `None` for a method that never estimates (TPAD).
+    pub(super) fn of(&self, m: Method) -> Option<&dyn MergePerception> {
+        match m {
+            Method::Glad | Method::Mini => Some(&self.ann),
+            Method::GladSvm => Some(&self.svm),
+            Method::Tmpud => Some(&self.tmpud),
+            Method::Tpad => None,
+        }
+    }
+}
+
+/// TMPUD's non-visual perception as a confusion matrix, measured on merge trials of the map: a merge
+/// is called unsafe when, at the last kept frame, a vehicle in the target lane is within
+/// `gap_m` metres (body to body) ahead or behind.
+pub fn tmpud_confusion(
+    map: &crate::map::Map,
+    trials: usize,
+    seed: u64,
+    gap_m: f32,
+) -> Result<crate::planner::safety::ConfusionModel, crate::trial::TrialError> {
+    let cfg = crate::trial::TrialConfig::default();
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let out = crate::trial::batch::run_trials(map, &cfg, seed, trials, threads, &|_| {})?;
+    let (mut tp, mut tn, mut fp, mut fn_) = (0, 0, 0, 0);
+    for o in &out {
+        let a = o.affordance.last().expect("four frames").0;
+        let called_unsafe = a[6] < gap_m || a[8] < gap_m;
+        match (o.label, called_unsafe) {
+            (true, true) => tp += 1,
+            (true, false) => fn_ += 1,
+            (false, true) => fp += 1,
+            (false, false) => tn += 1,
+        }
+    }
+    Ok(crate::planner::safety::ConfusionModel {
+        name: format!("TMPUD target-lane gap < {gap_m} m ({trials} trials)"),
+        risk_draw: Default::default(),
+        histograms: None,
+        binned: None,
+        tp,
+        tn,
+        fp,
+        fn_,
+    })
+}

@@ -1,0 +1,101 @@
+//! Summaries of the abstract simulation: means and standard deviations of the utility terms per
+//! method and λ, and the authors' results beside them.
+
+use serde::Serialize;
+
+use super::trip::{TripResult, UtilityWeights};
+use crate::planner::Method;
+use crate::sim::paper_method;
+
+/// Mean and standard deviation.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MeanStd {
+    /// Mean.
+    pub mean: f64,
+    /// Standard deviation.
+    pub std: f64,
+}
+
+fn mean_std(v: &[f64]) -> MeanStd {
+    let n = v.len().max(1) as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    MeanStd {
+        mean,
+        std: var.sqrt(),
+    }
+}
+
+/// Results of one method at one λ.
+#[derive(Debug, Clone, Serialize)]
+pub struct MethodResult {
+    /// Method name.
+    pub method: String,
+    /// Jam probability.
+    pub lambda: f64,
+    /// Mean utility.
+    pub utility_mean: f64,
+    /// Its standard deviation.
+    pub utility_std: f64,
+    /// Cost term (−distance).
+    pub cost: MeanStd,
+    /// Preference term (−300 · violations).
+    pub preference: MeanStd,
+    /// Safety term (−15000 · collision).
+    pub safety: MeanStd,
+    /// Share of trips with a collision.
+    pub collision_rate: f64,
+    /// Mean merges taken.
+    pub merges_mean: f64,
+    /// Mean replans.
+    pub replans_mean: f64,
+    /// Share of trips that hit [`MAX_REPLANS_PER_TRIP`](super::MAX_REPLANS_PER_TRIP).
+    pub replan_capped_rate: f64,
+}
+
+/// Summarises the trips of one method at one λ.
+pub fn summarise(
+    method: Method,
+    lambda: f64,
+    results: &[TripResult],
+    w: &UtilityWeights,
+) -> MethodResult {
+    let u: Vec<f64> = results.iter().map(|r| r.utility(w)).collect();
+    let us = mean_std(&u);
+    let n = results.len().max(1) as f64;
+    MethodResult {
+        method: method.label().to_owned(),
+        lambda,
+        utility_mean: us.mean,
+        utility_std: us.std,
+        cost: mean_std(
+            &results
+                .iter()
+                .map(|r| -w.distance * r.distance)
+                .collect::<Vec<_>>(),
+        ),
+        preference: mean_std(
+            &results
+                .iter()
+                .map(|r| -w.violation * r.violations as f64)
+                .collect::<Vec<_>>(),
+        ),
+        safety: mean_std(
+            &results
+                .iter()
+                .map(|r| if r.collision { -w.collision } else { 0.0 })
+                .collect::<Vec<_>>(),
+        ),
+        collision_rate: results.iter().filter(|r| r.collision).count() as f64 / n,
+        merges_mean: results.iter().map(|r| r.merges as f64).sum::<f64>() / n,
+        replans_mean: results.iter().map(|r| r.replans as f64).sum::<f64>() / n,
+        replan_capped_rate: results.iter().filter(|r| r.replan_capped).count() as f64 / n,
+    }
+}
+
+/// The authors' abstract-simulation utilities (without their plotting offset) and collision rates
+/// at λ = 0.05 and 0.08 ([`crate::paper::fig4_abstract`]); `None` where the paper gives none.
+pub fn authors_result(method: Method, lambda: f64) -> (f64, Option<f64>) {
+    let r = crate::paper::fig4_abstract(paper_method(method), lambda);
+    (r.utility, r.collision_rate)
+}

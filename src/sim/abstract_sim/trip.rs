@@ -1,0 +1,144 @@
+//! One trip of the abstract simulation: the ego drives its service plan on the lane graph, meeting
+//! jammed merges; the utility weights and the outcome of a trip.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use serde::Serialize;
+
+use crate::map::LaneIdx;
+use crate::planner::safety::MergePerception;
+use crate::planner::{
+    Behavior, ChosenPlan, Method, Planner, ResolvedRequest, SafetyTable, SolveError,
+};
+use crate::trial::instance_seed;
+
+/// Weights of the evaluation utility.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct UtilityWeights {
+    /// Per metre driven.
+    pub distance: f64,
+    /// Per violated preference.
+    pub violation: f64,
+    /// For a collision.
+    pub collision: f64,
+}
+
+impl Default for UtilityWeights {
+    fn default() -> Self {
+        Self {
+            distance: 1.0,
+            violation: 300.0,
+            collision: 15_000.0,
+        }
+    }
+}
+
+/// The outcome of one trip of one method.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct TripResult {
+    /// Metres driven.
+    pub distance: f64,
+    /// Preferences violated by the executed order.
+    pub violations: u32,
+    /// Whether a jammed merge was taken.
+    pub collision: bool,
+    /// Merges taken.
+    pub merges: u32,
+    /// Times the plan changed after an estimate.
+    pub replans: u32,
+    /// Whether the trip hit [`MAX_REPLANS_PER_TRIP`] and drove the rest of its plan without
+    /// further estimates.
+    pub replan_capped: bool,
+}
+
+/// Replans a trip may make before it stops estimating and drives its plan as it stands. Without a
+/// bound a method that re-estimates every merge it meets (and assumes unseen merges safe) can wander
+/// for ever when every route to the goal merges and each estimate calls the merge risky.
+pub const MAX_REPLANS_PER_TRIP: u32 = 1000;
+
+impl TripResult {
+    /// The utility under `w`.
+    pub fn utility(&self, w: &UtilityWeights) -> f64 {
+        -w.distance * self.distance
+            - w.violation * self.violations as f64
+            - if self.collision { w.collision } else { 0.0 }
+    }
+}
+
+fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> bool {
+    let h = instance_seed(seed ^ ((from as u64) << 32 | to as u64), visit as u64 + 1);
+    ((h >> 11) as f64 / (1u64 << 53) as f64) < lambda
+}
+
+/// Runs one trip of `method` from its initial plan, as the authors' `main_abstract.py` does: the
+/// ego drives its plan behavior by behavior; at each merge a method that weighs safety perceives
+/// it, remembers μ for that merge for the rest of the trip (a later visit re-estimates and
+/// overwrites it) and replans the rest of the service (order and POIs of the remaining tasks)
+/// with everything it remembers. If the new plan still starts with the merge, the ego takes it,
+/// and a jammed merge taken is a collision; the ego then drives on to the destination (the
+/// distance counts), as in the authors' simulator.
+pub fn run_trip(
+    planner: &Planner<'_>,
+    req: &ResolvedRequest,
+    method: Method,
+    initial: &ChosenPlan,
+    perception: Option<&dyn MergePerception>,
+    lambda: f64,
+    seed: u64,
+) -> Result<TripResult, SolveError> {
+    let mut rng = ChaCha8Rng::seed_from_u64(instance_seed(seed, method as u64 + 101));
+    let mut r = TripResult {
+        distance: 0.0,
+        violations: 0,
+        collision: false,
+        merges: 0,
+        replans: 0,
+        replan_capped: false,
+    };
+    let mut visits: std::collections::HashMap<(LaneIdx, LaneIdx), u32> =
+        std::collections::HashMap::new();
+    let mut memory = SafetyTable::new();
+    let lengths = |l: LaneIdx| planner.map().graph.lanes[l].length as f64;
+    // Tasks done so far, in order; the plan being driven covers the rest.
+    let mut done: Vec<usize> = Vec::new();
+    let mut plan = initial.clone();
+    let (mut leg, mut k) = (0, 0);
+    while leg < plan.legs.len() {
+        let Some(&step) = plan.legs[leg].get(k) else {
+            // Arrived at this leg's waypoint: its task is done (the last leg ends at the destination).
+            if let Some(&task) = plan.service.order.get(done.len()) {
+                done.push(task);
+            }
+            leg += 1;
+            k = 0;
+            continue;
+        };
+        if step.behavior.is_merge() {
+            let visit = visits.entry((step.from, step.to)).or_insert(0);
+            *visit += 1;
+            let jam = jammed(seed, step.from, step.to, *visit, lambda);
+            if r.replans >= MAX_REPLANS_PER_TRIP {
+                r.replan_capped = true;
+            }
+            if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception) {
+                let (_, mu) = p.perceive(jam, &mut rng);
+                memory.insert((step.from, step.to), mu);
+                let replanned = planner.replan_service(req, method, step.from, &done, &memory)?;
+                let keeps_merge = replanned.legs[0].first() == Some(&step);
+                plan = replanned;
+                (leg, k) = (0, 0);
+                if !keeps_merge {
+                    r.replans += 1;
+                    continue;
+                }
+            }
+            r.merges += 1;
+            r.collision |= jam;
+        } else if !matches!(step.behavior, Behavior::Park | Behavior::Stop) {
+            r.distance += lengths(step.to);
+        }
+        k += 1;
+    }
+    r.violations = req.violations(&done).0;
+    Ok(r)
+}

@@ -1,0 +1,69 @@
+//! How the full simulation is set up: the trip settings, how each method perceives a merge, and
+//! why a trip can fail.
+
+use serde::Serialize;
+
+use crate::planner::motion::MotionError;
+use crate::planner::safety::SafetyEstimator;
+use crate::planner::SolveError;
+
+/// How a full trip is set up.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FullConfig {
+    /// Other vehicles spawned over the map (the paper: 120).
+    pub vehicles: usize,
+    /// The ego's cruise speed (m/s).
+    pub ego_speed_mps: f32,
+    /// Range of the traffic's desired speeds (m/s).
+    pub traffic_speeds_mps: (f32, f32),
+    /// Simulated seconds after which a trip is abandoned.
+    pub max_seconds: f64,
+    /// TMPUD's rule: a vehicle within this many metres (body to body) ahead or behind in the
+    /// target lane makes the merge unsafe.
+    pub tmpud_gap_m: f32,
+}
+
+impl Default for FullConfig {
+    fn default() -> Self {
+        Self {
+            vehicles: 120,
+            ego_speed_mps: 8.0,
+            traffic_speeds_mps: (5.0, 8.3),
+            max_seconds: 900.0,
+            tmpud_gap_m: 5.0,
+        }
+    }
+}
+
+/// How a method perceives a merge in the full simulation.
+pub enum FullPerception<'a> {
+    /// Renders the IM and runs an estimator on it.
+    Vision {
+        /// The estimator (an exported bundle).
+        estimator: &'a dyn SafetyEstimator,
+        /// The renderer, at the estimator's image size.
+        renderer: &'a crate::render::Renderer,
+    },
+    /// TMPUD's non-visual model: μ = 0 when a vehicle is within [`FullConfig::tmpud_gap_m`] in the
+    /// target lane, else 1.
+    TargetLaneGap,
+    /// Never estimates (TPAD).
+    None,
+    /// Perfect perception: a copy of the world runs the merge 10 s ahead and μ is 0 when the
+    /// paper's label calls it unsafe (a contact, or a body gap under 1 m), else 1 — an upper bound.
+    Oracle,
+}
+
+/// Why a full trip could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum FullSimError {
+    /// The behavior layer failed.
+    #[error(transparent)]
+    Solve(#[from] SolveError),
+    /// The motion layer could not lay out a plan.
+    #[error(transparent)]
+    Motion(#[from] MotionError),
+    /// Rendering the IM failed.
+    #[error(transparent)]
+    Render(#[from] crate::render::RenderError),
+}

@@ -1,0 +1,38 @@
+//! The full simulation (paper Table I): the ego drives its service plan through traffic in the
+//! world with the motion layer; before each merge a method that weighs safety perceives it — GLAD by
+//! rendering the IM (the ticks at offsets −10, −2, −1, 0, four cameras) and running an exported
+//! estimator on it, TMPUD from the target lane's vehicles — remembers μ for that merge and replans
+//! the rest of the service; a merge it keeps is driven for real. A collision is a contact of the
+//! ego with another vehicle within 10 s of the ego beginning a merge — the window of the dataset's
+//! labels, so that the Safe term measures merge decisions. Contacts elsewhere (in the town's
+//! signal-free junctions, where crossing traffic goes first-come-first-served) are counted apart,
+//! as a property of the traffic model, and are not in the utility.
+//!
+//! Utility = −metres driven − 300 · violated preferences − 15000 · \[collision\], as in the
+//! abstract simulation. Every method meets the same traffic: the world of trip `t` is seeded from
+//! the trip seed alone.
+//!
+//! [`config`] holds the settings and perceptions. [`trip`] runs one trip: [`setup`], then
+//! [`drive`], deciding each merge with [`merge`] (perceive, decide, replan); [`result`] is its
+//! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads.
+
+pub mod config;
+pub mod drive;
+pub mod merge;
+pub mod result;
+pub mod run;
+pub mod setup;
+pub mod summary;
+pub mod trip;
+
+pub use config::{FullConfig, FullPerception, FullSimError};
+pub use merge::perceive;
+pub use result::{CollisionEvent, FullTripResult, MergeEvent};
+pub use run::run_full;
+pub use summary::{authors_table_i, summarise_full, FullMethodResult};
+pub use trip::run_trip;
+
+/// The old name of [`FullTripResult`].
+pub use result::FullTripResult as FullTrialResult;
+/// The old name of [`run_trip`] (a simulated service run is a trip; a trial is a merge trial).
+pub use trip::run_trip as run_full_trial;

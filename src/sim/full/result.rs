@@ -1,0 +1,74 @@
+//! The outcome of a full trip: the merges it met, the ego's contacts, its track and its utility.
+
+use serde::Serialize;
+
+use crate::planner::Step;
+use crate::sim::abstract_sim::UtilityWeights;
+
+/// A merge met on the trip.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MergeEvent {
+    /// Where the ego was when it decided (m).
+    pub at: [f32; 2],
+    /// The merge.
+    pub step: Step,
+    /// μ, when estimated.
+    pub mu: Option<f64>,
+    /// Whether the ego took it.
+    pub taken: bool,
+}
+
+/// A contact of the ego with another vehicle.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct CollisionEvent {
+    /// Where the ego was (m).
+    pub at: [f32; 2],
+    /// Simulated time (s).
+    pub time_s: f64,
+    /// The other vehicle.
+    pub other: usize,
+    /// Whether it came within 10 s of the ego beginning a merge (the paper's window).
+    pub after_merge: bool,
+    /// Whether the ego was in a junction.
+    pub in_junction: bool,
+}
+
+/// The outcome of one full trip of one method.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct FullTripResult {
+    /// Metres driven.
+    pub distance: f64,
+    /// Preferences violated by the order driven.
+    pub violations: u32,
+    /// Whether the ego touched another vehicle within 10 s of beginning a merge.
+    pub collision: bool,
+    /// Contacts of the ego outside those windows (junction traffic).
+    pub other_contacts: u32,
+    /// Merges taken.
+    pub merges: u32,
+    /// Times a plan changed after an estimate.
+    pub replans: u32,
+    /// Simulated seconds.
+    pub seconds: f64,
+    /// Whether the trip was abandoned at
+    /// [`FullConfig::max_seconds`](super::FullConfig::max_seconds); it is then charged the
+    /// metres its plan had left, as if it had driven them.
+    pub timed_out: bool,
+    /// The merges met, in order.
+    pub merge_events: Vec<MergeEvent>,
+    /// The ego's contacts, in order.
+    pub collisions: Vec<CollisionEvent>,
+    /// The ego's positions, one a second (m).
+    pub track: Vec<[f32; 2]>,
+    /// The first service plan's trajectory, every leg (m), for pictures.
+    pub first_trajectory: Vec<[f32; 2]>,
+}
+
+impl FullTripResult {
+    /// The utility under `w`.
+    pub fn utility(&self, w: &UtilityWeights) -> f64 {
+        -w.distance * self.distance
+            - w.violation * self.violations as f64
+            - if self.collision { w.collision } else { 0.0 }
+    }
+}

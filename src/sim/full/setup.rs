@@ -1,0 +1,107 @@
+//! Setting a full trip up: the world with the ego at the start POI and its traffic, the method's
+//! first plan and its trajectory.
+
+use std::collections::VecDeque;
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+
+use super::config::{FullConfig, FullSimError};
+use super::merge::poses;
+use super::result::FullTripResult;
+use super::trip::{TripContext, TripState};
+use crate::map::Map;
+use crate::planner::motion::{plan_motion, MotionError};
+use crate::planner::{ChosenPlan, ResolvedRequest, SafetyTable, Step};
+use crate::trial::VehiclePose;
+use crate::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
+
+/// The world of a trip: the ego stopped at the start POI, scripted, and `cfg.vehicles` of traffic
+/// drawn from `seed`. Returns the world and the ego's id.
+fn spawn_world<'m>(
+    map: &'m Map,
+    req: &ResolvedRequest,
+    cfg: &FullConfig,
+    seed: u64,
+) -> (World<'m>, usize) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut world = World::new(map, WorldConfig::default());
+    let start_s = map
+        .pois
+        .iter()
+        .find(|p| p.lane == req.start)
+        .map_or(5.0, |p| p.s);
+    let ego = world.spawn(SpawnSpec {
+        model: CAR_MODELS[2],
+        colour: [200, 30, 30],
+        lane: req.start,
+        s: start_s,
+        t: 0.0,
+        speed: 0.0,
+        driver: Driver::Scripted,
+        seed,
+        report_contacts: true,
+        leaves_at_dead_end: false,
+    });
+    world.spawn_random_traffic(cfg.vehicles, cfg.traffic_speeds_mps, 10.0, &mut rng);
+    (world, ego)
+}
+
+/// The trajectory of every leg of `plan`, each from its waypoint's POI (m), for pictures.
+fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, MotionError> {
+    let mut r_first = Vec::new();
+    for (k, leg) in plan.legs.iter().enumerate() {
+        let lane = plan.service.waypoints[k];
+        let s = map
+            .pois
+            .iter()
+            .find(|p| p.lane == lane)
+            .map_or(0.0, |p| p.s);
+        r_first.extend(plan_motion(map, lane, s, leg)?.points);
+    }
+    Ok(r_first)
+}
+
+/// Sets the trip up: the world and the ego, the method's first plan (no estimates yet) and the
+/// first leg to drive from the start.
+pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a>, FullSimError> {
+    let (world, ego) = spawn_world(cx.map, cx.req, cx.cfg, seed);
+    let plan = cx.planner.plan(cx.req, cx.method, &SafetyTable::new())?;
+    let r_first = first_trajectory(cx.map, &plan)?;
+    let memory = SafetyTable::new();
+    let done: Vec<usize> = Vec::new();
+    let mut history: VecDeque<Vec<VehiclePose>> = VecDeque::with_capacity(12);
+    history.push_back(poses(&world, ego));
+    let r = FullTripResult {
+        distance: 0.0,
+        violations: 0,
+        collision: false,
+        other_contacts: 0,
+        merges: 0,
+        replans: 0,
+        seconds: 0.0,
+        timed_out: false,
+        merge_events: Vec::new(),
+        collisions: Vec::new(),
+        track: vec![world.vehicle(ego).state.position()],
+        first_trajectory: r_first,
+    };
+    let last = world.vehicle(ego).state.position();
+    let last_merge_s: Option<f64> = None;
+    let (leg, steps): (usize, Vec<Step>) = (0, plan.legs[0].clone());
+    let from_lane = cx.req.start;
+    Ok(TripState {
+        world,
+        ego,
+        plan,
+        memory,
+        done,
+        history,
+        r,
+        last,
+        last_merge_s,
+        leg,
+        steps,
+        from_lane,
+    })
+}

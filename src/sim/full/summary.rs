@@ -1,0 +1,71 @@
+//! Summaries of the full simulation: mean utility terms per method, and the paper's Table I
+//! beside them.
+
+use serde::Serialize;
+
+use super::result::FullTripResult;
+use crate::planner::Method;
+use crate::sim::abstract_sim::UtilityWeights;
+use crate::sim::paper_method;
+
+/// Mean results of one method.
+#[derive(Debug, Clone, Serialize)]
+pub struct FullMethodResult {
+    /// Method name.
+    pub method: String,
+    /// Mean utility.
+    pub utility_mean: f64,
+    /// Its standard deviation.
+    pub utility_std: f64,
+    /// Mean cost term (−metres).
+    pub cost: f64,
+    /// Mean preference term.
+    pub pref: f64,
+    /// Mean safety term.
+    pub safe: f64,
+    /// Share of trips with a collision.
+    pub collision_rate: f64,
+    /// Mean merges taken.
+    pub merges_mean: f64,
+    /// Mean replans.
+    pub replans_mean: f64,
+    /// Share of trips abandoned at the time limit.
+    pub timed_out_rate: f64,
+    /// Mean contacts a trip outside merge windows (junction traffic; not in the utility).
+    pub other_contacts_mean: f64,
+    /// Mean simulated seconds a trip.
+    pub seconds_mean: f64,
+}
+
+/// Summarises the trips of one method.
+pub fn summarise_full(
+    method: Method,
+    results: &[FullTripResult],
+    w: &UtilityWeights,
+) -> FullMethodResult {
+    let n = results.len().max(1) as f64;
+    let u: Vec<f64> = results.iter().map(|r| r.utility(w)).collect();
+    let mean = u.iter().sum::<f64>() / n;
+    let std = (u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let avg = |f: &dyn Fn(&FullTripResult) -> f64| results.iter().map(f).sum::<f64>() / n;
+    FullMethodResult {
+        method: method.label().to_owned(),
+        utility_mean: mean,
+        utility_std: std,
+        cost: avg(&|r| -w.distance * r.distance),
+        pref: avg(&|r| -w.violation * r.violations as f64),
+        safe: avg(&|r| if r.collision { -w.collision } else { 0.0 }),
+        collision_rate: avg(&|r| r.collision as u8 as f64),
+        merges_mean: avg(&|r| r.merges as f64),
+        replans_mean: avg(&|r| r.replans as f64),
+        timed_out_rate: avg(&|r| r.timed_out as u8 as f64),
+        other_contacts_mean: avg(&|r| r.other_contacts as f64),
+        seconds_mean: avg(&|r| r.seconds),
+    }
+}
+
+/// The paper's Table I utilities (GLAD, TMPUD, TPAD, MINI) as (utility, cost, pref, safe)
+/// ([`crate::paper::table_i`]); `None` for GLAD-SVM (not in the table).
+pub fn authors_table_i(method: Method) -> Option<(f64, f64, f64, f64)> {
+    crate::paper::table_i(paper_method(method)).map(|r| (r.utility, r.cost, r.pref, r.safe))
+}
