@@ -1,4 +1,4 @@
-//! Grouped bar charts with error bars, ours beside the authors' (the paper's Fig. 4 style).
+//! Grouped bar charts with error bars, ours beside the authors' (the style of the paper's Fig. 5, the abstract simulation).
 
 use std::path::Path;
 

@@ -1,4 +1,4 @@
-//! The full-trip figure of the full simulation (the paper's Fig. 5): first plan, driven route,
+//! The full-trip figure of the full simulation (the paper's Fig. 2, `fig:illustration`): first plan, driven route,
 //! merges taken or refused with μ, the POIs and a caption.
 
 use std::path::Path;
@@ -9,12 +9,12 @@ use super::roads::{draw_caption, draw_lanes, GROUND};
 use super::{drawing_failed, Canvas, PictureError};
 use crate::map::Map;
 
-/// Draws one trip of the full simulation in the style of the paper's Fig. 5: the first plan's
+/// Draws one trip of the full simulation in the style of the paper's Fig. 2: the first plan's
 /// trajectory (blue), the route the ego drove after replanning (orange), each merge it met (a green
 /// ring where it merged, a red cross where it replanned instead, with μ), the POIs, and a caption.
 pub fn draw_full_trip(
     map: &Map,
-    trip: &crate::sim::full::FullTrialResult,
+    trip: &crate::sim::full::FullTripResult,
     caption: &str,
     out: &Path,
     size: u32,

@@ -1,5 +1,5 @@
 //! Line charts: learning curves (ours solid, the authors' dashed, in the style of the paper's
-//! Fig. 3) and loss curves.
+//! Fig. 4) and loss curves.
 
 use std::path::Path;
 

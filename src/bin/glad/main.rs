@@ -53,7 +53,7 @@ enum Command {
 #[cfg(feature = "planner")]
 #[derive(Subcommand)]
 enum SimKind {
-    /// The abstract simulation (paper Fig. 4): jammed merges with probability λ, perception from
+    /// The abstract simulation (paper Fig. 5): jammed merges with probability λ, perception from
     /// confusion matrices (the authors' SE-ANN and SE-SVM counts), every method on the same seeds.
     Abstract(sim_abstract::AbstractArgs),
     /// The full simulation (paper Table I): the ego drives its plan through traffic with the

@@ -84,7 +84,7 @@ mod planner_tables {
     use glad::map::Map;
     use glad::planner::safety::ConfusionModel;
     use glad::planner::{ChosenPlan, Method, ResolvedRequest, ServiceRequest};
-    use glad::sim::abstract_sim::{authors_result, MethodResult, MAX_REPLANS_PER_TRIAL};
+    use glad::sim::abstract_sim::{authors_result, MethodResult, MAX_REPLANS_PER_TRIP};
 
     /// `glad plan`: the chosen order, its cost and its legs, behavior by behavior.
     pub fn print_plan(
@@ -195,7 +195,7 @@ mod planner_tables {
         if !capped.is_empty() {
             println!(
                 "trials that hit {} replans and drove on without estimates: {}",
-                MAX_REPLANS_PER_TRIAL,
+                MAX_REPLANS_PER_TRIP,
                 capped.join(", ")
             );
         }
@@ -209,7 +209,7 @@ pub use full_tables::*;
 mod full_tables {
     use glad::map::Map;
     use glad::planner::{ChosenPlan, Method, ResolvedRequest};
-    use glad::sim::full::{authors_table_i, FullMethodResult, FullTrialResult};
+    use glad::sim::full::{authors_table_i, FullMethodResult, FullTripResult};
 
     /// What a full-simulation run was, for its table's heading.
     pub struct FullRun<'a> {
@@ -270,7 +270,7 @@ mod full_tables {
         estimator: &str,
         vehicles: usize,
         seed: u64,
-        trip: &FullTrialResult,
+        trip: &FullTripResult,
     ) {
         let names = |order: &[usize]| -> Vec<String> {
             order

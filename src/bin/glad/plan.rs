@@ -115,7 +115,7 @@ fn drive(
     plan: &ChosenPlan,
 ) -> Result<()> {
     use glad::estimator::bundle::EstimatorBundle;
-    use glad::sim::full::{run_full_trial, FullConfig, FullPerception};
+    use glad::sim::full::{run_trip, FullConfig, FullPerception};
     let cfg = FullConfig {
         vehicles: a.vehicles,
         ..Default::default()
@@ -138,7 +138,7 @@ fn drive(
             renderer: &renderer,
         }
     };
-    let trip = run_full_trial(map, planner, req, a.method, &perception, &cfg, a.seed)?;
+    let trip = run_trip(map, planner, req, a.method, &perception, &cfg, a.seed)?;
     if a.json {
         println!(
             "{}",

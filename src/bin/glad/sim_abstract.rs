@@ -49,7 +49,7 @@ pub struct AbstractArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
-    /// Write the Fig. 4-style bar chart here.
+    /// Write the Fig. 5-style bar chart here.
     #[arg(long)]
     png: Option<PathBuf>,
 }
@@ -89,9 +89,9 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         ),
         Some(dir) => estimator_perceptions(dir)?,
     };
-    let perceptions = glad::sim::run::Perceptions { ann, svm, tmpud };
+    let perceptions = glad::sim::abstract_sim::Perceptions { ann, svm, tmpud };
     let start = Instant::now();
-    let results = glad::sim::run::run_abstract(
+    let results = glad::sim::abstract_sim::run_abstract(
         &planner,
         &resolved,
         &perceptions,

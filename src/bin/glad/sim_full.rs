@@ -1,6 +1,6 @@
 //! `glad sim full`: the full simulation — loads the exported estimators, renders at their image
 //! size, runs every method on the same traffic, and prints the paper's Table I (text or JSON) with a
-//! Fig. 5-style picture of one trip.
+//! Fig. 2-style picture of one trip.
 
 use std::path::PathBuf;
 
@@ -46,7 +46,7 @@ pub struct FullArgs {
     /// Print JSON.
     #[arg(long)]
     json: bool,
-    /// Write a Fig. 5-style picture of GLAD's first trip here, and Table I as bars beside it
+    /// Write a Fig. 2-style picture of GLAD's first trip here, and Table I as bars beside it
     /// (`OUT-table.png`).
     #[arg(long)]
     png: Option<PathBuf>,
@@ -243,7 +243,7 @@ fn draw(
     map: &glad::map::Map,
     methods: &[(Method, glad::sim::full::FullPerception<'_>)],
     table: &[glad::sim::full::FullMethodResult],
-    results: &[Vec<glad::sim::full::FullTrialResult>],
+    results: &[Vec<glad::sim::full::FullTripResult>],
     png: &std::path::Path,
 ) -> Result<()> {
     use glad::picture::bars::{draw_bars, BarGroup};
