@@ -6,7 +6,12 @@
 use clingo::ClingoError;
 use serde::Serialize;
 
+use std::collections::BTreeMap;
+
 use crate::map::LaneIdx;
+
+/// Safety estimates per merge: μ for (from lane, to lane).
+pub type SafetyTable = BTreeMap<(LaneIdx, LaneIdx), f64>;
 
 /// A driving behavior.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, PartialOrd, Ord, Serialize)]
@@ -153,5 +158,18 @@ pub(crate) fn deepen(
             return Err(SolveError::NoPlan { from, to, horizon });
         }
         horizon = (horizon * 2).min(max_horizon);
+    }
+}
+
+/// The value of a leg plan under an objective.
+pub fn objective_value(objective: Objective, c: &PlanCost) -> f64 {
+    match objective {
+        Objective::Distance { risk_per_percent } => {
+            c.distance + 25.0 * c.turns as f64 + risk_per_percent as f64 * c.risk
+        }
+        Objective::Behaviors {
+            per_behavior,
+            risk_per_percent,
+        } => per_behavior as f64 * c.behaviors as f64 + risk_per_percent as f64 * c.risk,
     }
 }

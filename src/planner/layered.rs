@@ -1,0 +1,341 @@
+//! The layered planner on one map: chooses the service plan (order and POIs) whose legs' behavior
+//! plans score best under a method's objective, and replans a service when a merge's μ changes. Leg
+//! plans are cached, so replanning the same situation twice costs one solve.
+
+use std::collections::HashMap;
+use std::sync::Mutex;
+
+use serde::Serialize;
+
+use super::method::{LegSolver, Method, AUTHORS_RISK_PER_PERCENT};
+use super::service::{ResolvedRequest, ServicePlan};
+use super::vocab::{
+    objective_value, risk_percent, Objective, PlanCost, SafetyTable, SolveError, Step,
+};
+use super::Solver;
+use crate::map::{LaneIdx, Map};
+
+/// A chosen service plan with its behavior plans.
+#[derive(Debug, Clone, Serialize)]
+pub struct ChosenPlan {
+    /// Order and POIs.
+    pub service: ServicePlan,
+    /// Behavior plan of each leg.
+    pub legs: Vec<Vec<Step>>,
+    /// Summed cost terms.
+    pub cost: PlanCost,
+    /// Preferences violated.
+    pub violations: u32,
+    /// Their penalty.
+    pub penalty: f64,
+    /// What the method minimised: leg objectives (+ penalty when it weighs preferences).
+    pub objective: f64,
+}
+
+type CacheKey = (
+    LaneIdx,
+    LaneIdx,
+    Vec<(LaneIdx, LaneIdx, i64)>,
+    (u32, u32, u32),
+    Option<(LaneIdx, bool)>,
+);
+
+/// The planner on one map. Leg plans are cached by (from, to, safety, objective), so replanning the
+/// same situation twice costs one solve.
+pub struct Planner<'m> {
+    map: &'m Map,
+    solver: Solver,
+    cache: Mutex<HashMap<CacheKey, Vec<Step>>>,
+    risk_per_percent: u32,
+    leg_solver: LegSolver,
+}
+
+fn key(
+    from: LaneIdx,
+    to: LaneIdx,
+    safety: &SafetyTable,
+    objective: Objective,
+    first: Option<(LaneIdx, bool)>,
+) -> CacheKey {
+    let s = safety
+        .iter()
+        .map(|(&(a, b), &mu)| (a, b, (mu.clamp(0.0, 1.0) * 100.0).round() as i64))
+        .collect();
+    let o = match objective {
+        Objective::Distance { risk_per_percent } => (0, 0, risk_per_percent),
+        Objective::Behaviors {
+            per_behavior,
+            risk_per_percent,
+        } => (1, per_behavior, risk_per_percent),
+    };
+    (from, to, s, o, first)
+}
+
+impl<'m> Planner<'m> {
+    /// A planner for `map` with the authors' price of risk.
+    pub fn new(map: &'m Map) -> Self {
+        Self::with_risk_price(map, AUTHORS_RISK_PER_PERCENT)
+    }
+
+    /// A planner for `map` whose service plans price each percent of merge risk at
+    /// `risk_per_percent` (for methods that weigh safety).
+    pub fn with_risk_price(map: &'m Map, risk_per_percent: u32) -> Self {
+        Self {
+            map,
+            solver: Solver::new(&map.graph),
+            cache: Mutex::new(HashMap::new()),
+            risk_per_percent,
+            leg_solver: LegSolver::Clingo,
+        }
+    }
+
+    /// The same planner with legs solved by `leg_solver`.
+    pub fn with_leg_solver(mut self, leg_solver: LegSolver) -> Self {
+        self.leg_solver = leg_solver;
+        self
+    }
+
+    /// Who solves the legs.
+    pub fn leg_solver(&self) -> LegSolver {
+        self.leg_solver
+    }
+
+    /// `e` with lanes named (`road:lane`) instead of numbered, and POIs where a lane has one.
+    pub fn describe(&self, e: &SolveError) -> String {
+        match e {
+            SolveError::NoPlan { from, to, horizon } => {
+                let name = |l: LaneIdx| {
+                    let lane = self.map.graph.lanes[l].name();
+                    match self.map.pois.iter().find(|p| p.lane == l) {
+                        Some(p) => format!("{lane} ({})", p.name),
+                        None => lane,
+                    }
+                };
+                format!(
+                    "no behavior plan from lane {} to lane {} within {horizon} behaviors: the second \
+                     cannot be reached from the first on {}",
+                    name(*from),
+                    name(*to),
+                    self.map.name
+                )
+            }
+            e => e.to_string(),
+        }
+    }
+
+    /// The price of one percent of merge risk.
+    pub fn risk_per_percent(&self) -> u32 {
+        self.risk_per_percent
+    }
+
+    /// The map.
+    pub fn map(&self) -> &'m Map {
+        self.map
+    }
+
+    /// The solver.
+    pub fn solver(&self) -> &Solver {
+        &self.solver
+    }
+
+    /// The optimal behavior plan of one leg.
+    pub fn leg(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &SafetyTable,
+        objective: Objective,
+    ) -> Result<Vec<Step>, SolveError> {
+        self.leg_constrained(from, to, safety, objective, None)
+    }
+
+    fn leg_constrained(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &SafetyTable,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+    ) -> Result<Vec<Step>, SolveError> {
+        let k = key(from, to, safety, objective, first);
+        if let Some(p) = self.cache.lock().expect("cache").get(&k) {
+            return Ok(p.clone());
+        }
+        let plan = match self.leg_solver {
+            LegSolver::Clingo => self
+                .solver
+                .solve_constrained(from, to, safety, objective, first)?,
+            LegSolver::Search => self
+                .solver
+                .search_constrained(from, to, safety, objective, first)?,
+        };
+        self.cache.lock().expect("cache").insert(k, plan.clone());
+        Ok(plan)
+    }
+
+    /// The optimal plan of one leg under the merge estimates remembered so far (`memory`: μ per
+    /// merge, as the authors' `lane_risk`). Exact, and nearly always without a new clingo solve:
+    /// the plan optimal without estimates is still optimal when it takes none of the risky
+    /// remembered merges (risk only raises the value of other plans); when its only risky merge is
+    /// its first behavior (the merge at hand), the best plan that avoids it (solved without
+    /// estimates, with `notfirst`) decides, as long as that one takes no risky merge either. Only
+    /// otherwise does clingo solve with the estimates. Keeps the merge on a tie.
+    pub fn leg_under(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        memory: &SafetyTable,
+        objective: Objective,
+    ) -> Result<Vec<Step>, SolveError> {
+        let none = SafetyTable::new();
+        let base = self.leg(from, to, &none, objective)?;
+        let risky: Vec<usize> = risky_merges(&base, memory).collect();
+        if risky.is_empty() {
+            return Ok(base);
+        }
+        let value = |plan: &[Step]| objective_value(objective, &self.solver.cost(plan, memory));
+        if risky == [0] {
+            match self.leg_constrained(from, to, &none, objective, Some((base[0].to, false))) {
+                Ok(avoid) if risky_merges(&avoid, memory).next().is_none() => {
+                    return Ok(if value(&avoid) < value(&base) {
+                        avoid
+                    } else {
+                        base
+                    });
+                }
+                Ok(_) => {}
+                Err(SolveError::NoPlan { .. }) => return Ok(base),
+                Err(e) => return Err(e),
+            }
+        }
+        let risky_memory: SafetyTable = memory
+            .iter()
+            .filter(|(_, &mu)| risk_percent(mu) > 0)
+            .map(|(&k, &mu)| (k, mu))
+            .collect();
+        self.leg_constrained(from, to, &risky_memory, objective, None)
+    }
+
+    /// Replans a leg at a merge whose safety was just estimated as `mu`, with no other estimate
+    /// remembered: [`Planner::leg_under`] with `{(from, merge_to): mu}`.
+    pub fn replan_at_merge(
+        &self,
+        from: LaneIdx,
+        merge_to: LaneIdx,
+        goal: LaneIdx,
+        mu: f64,
+        objective: Objective,
+    ) -> Result<Vec<Step>, SolveError> {
+        self.leg_under(
+            from,
+            goal,
+            &SafetyTable::from([((from, merge_to), mu)]),
+            objective,
+        )
+    }
+
+    /// The best rest of a service plan from lane `at`, once the tasks `done` (in the order they
+    /// were done) are behind (paper Algorithm 1's OptimalPlan): every remaining order and POI
+    /// choice, each leg from [`Planner::leg_under`] with the remembered estimates `memory`, the
+    /// penalty of the whole order (done + rest) when the method weighs preferences. In the result
+    /// `service.order` is the whole order; `service.pois`, `service.waypoints` (starting at `at`)
+    /// and `legs` cover what remains. Service plans with an unreachable leg are skipped; the error
+    /// is returned only when none is left.
+    pub fn replan_service(
+        &self,
+        req: &ResolvedRequest,
+        method: Method,
+        at: LaneIdx,
+        done: &[usize],
+        memory: &SafetyTable,
+    ) -> Result<ChosenPlan, SolveError> {
+        let objective = method.objective_with(self.risk_per_percent);
+        let mut best: Option<ChosenPlan> = None;
+        let mut last_error = None;
+        let mut seen = std::collections::HashSet::new();
+        // Service plans share legs (24 plans, far fewer distinct waypoint pairs): solve each once.
+        let mut solved: std::collections::HashMap<(LaneIdx, LaneIdx), Option<Vec<Step>>> =
+            std::collections::HashMap::new();
+        'plans: for sp in req.service_plans() {
+            if !sp.order.starts_with(done) {
+                continue;
+            }
+            let mut waypoints = vec![at];
+            waypoints.extend_from_slice(&sp.waypoints[done.len() + 1..]);
+            if !seen.insert((sp.order.clone(), waypoints.clone())) {
+                continue;
+            }
+            let mut legs = Vec::new();
+            let mut cost = PlanCost::default();
+            let mut value = 0.0;
+            for w in waypoints.windows(2) {
+                let leg = match solved.get(&(w[0], w[1])) {
+                    Some(known) => known.clone(),
+                    None => {
+                        let leg = match self.leg_under(w[0], w[1], memory, objective) {
+                            Ok(leg) => Some(leg),
+                            Err(e @ SolveError::NoPlan { .. }) => {
+                                last_error = Some(e);
+                                None
+                            }
+                            Err(e) => return Err(e),
+                        };
+                        solved.insert((w[0], w[1]), leg.clone());
+                        leg
+                    }
+                };
+                let Some(leg) = leg else {
+                    continue 'plans;
+                };
+                let c = self.solver.cost(&leg, memory);
+                value += objective_value(objective, &c);
+                cost.distance += c.distance;
+                cost.turns += c.turns;
+                cost.risk += c.risk;
+                cost.behaviors += c.behaviors;
+                legs.push(leg);
+            }
+            let (violations, penalty) = req.violations(&sp.order);
+            if method.uses_preferences() {
+                value += penalty;
+            }
+            if best.as_ref().is_none_or(|b| value < b.objective - 1e-9) {
+                best = Some(ChosenPlan {
+                    service: ServicePlan {
+                        pois: sp.pois[done.len()..].to_vec(),
+                        order: sp.order,
+                        waypoints,
+                    },
+                    legs,
+                    cost,
+                    violations,
+                    penalty,
+                    objective: value,
+                });
+            }
+        }
+        best.ok_or(last_error.unwrap_or(SolveError::NoPlan {
+            from: at,
+            to: req.destination,
+            horizon: self.solver.max_horizon,
+        }))
+    }
+
+    /// The best service plan of a request for a method, with merge safety `safety`.
+    pub fn plan(
+        &self,
+        req: &ResolvedRequest,
+        method: Method,
+        safety: &SafetyTable,
+    ) -> Result<ChosenPlan, SolveError> {
+        self.replan_service(req, method, req.start, &[], safety)
+    }
+}
+
+/// Indices of the merges of `plan` that `memory` calls risky (risk percent > 0).
+fn risky_merges<'a>(plan: &'a [Step], memory: &'a SafetyTable) -> impl Iterator<Item = usize> + 'a {
+    plan.iter().enumerate().filter_map(move |(i, s)| {
+        let mu = memory.get(&(s.from, s.to))?;
+        (s.behavior.is_merge() && risk_percent(*mu) > 0).then_some(i)
+    })
+}
