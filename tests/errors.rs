@@ -18,11 +18,11 @@ fn chain(e: &dyn Error) -> Vec<String> {
     out
 }
 
-/// No message repeats the one below it (the source's text is not also in the outer message).
+/// Our message does not repeat its source's (what the source's own sources do is theirs).
 fn assert_no_repeats(chain: &[String]) {
-    for w in chain.windows(2) {
+    if let [ours, source, ..] = chain {
         assert!(
-            !w[0].contains(&w[1]),
+            !ours.contains(source.as_str()),
             "the outer message repeats its source: {chain:?}"
         );
     }

@@ -1,13 +1,11 @@
 //! Safety estimates for the planner. The planner sees perception only through two traits: a
-//! [`SafetyEstimator`] (the estimator layer's) maps an IM (4 frames × 4 cameras) to μ, the
+//! [`SafetyEstimator`](crate::estimator::SafetyEstimator) (the estimator layer's) maps an IM (4 frames × 4 cameras) to μ, the
 //! probability that the merge is safe; a [`MergePerception`] is the abstract simulation's stand-in,
 //! drawing a verdict and μ from a confusion matrix given the ground truth.
 
 use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
-
-pub use crate::estimator::SafetyEstimator;
 
 /// Perception of one merge in the abstract simulation.
 pub trait MergePerception: Send + Sync {

@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::TrialParams;
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::LaneIdx;
-use crate::world::traffic::random_colour;
+use crate::world::random_colour;
 use crate::world::{Driver, SpawnSpec, VehicleId, World, CAR_MODELS};
 
 /// Spacing (m) of the candidate spawn points along each lane.

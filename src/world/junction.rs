@@ -2,8 +2,7 @@
 //! whom (gap acceptance on the conflict zones of [`crate::map::conflicts`]), and who goes first
 //! when two vehicles inside a junction are in each other's way.
 
-use super::queries::overlaps_lane;
-use super::traffic::{Vehicle, VehicleId, World};
+use super::traffic::{overlaps_lane, Vehicle, VehicleId, World};
 use crate::map::{Lane, LaneIdx};
 use crate::world::idm::Leader;
 

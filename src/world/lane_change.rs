@@ -1,34 +1,11 @@
-//! Lane changes: the manoeuvre in progress, starting one, and MOBIL's choice of a neighbour lane
+//! Lane changes: starting one, and MOBIL's choice of a neighbour lane
 //! from the world's vehicles (the MOBIL formula itself is in [`super::mobil`]).
-
-use serde::Serialize;
 
 use super::idm::Leader;
 use super::mobil::MobilAccelerations;
 use super::traffic::{Driver, VehicleId, World};
-use super::vehicle::quintic;
+use super::vehicle::LaneChange;
 use crate::map::LaneIdx;
-
-/// A lane change in progress: the vehicle already belongs to the target lane and its lateral offset
-/// from that lane's centre decays from `start_offset` to 0 along a quintic profile.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct LaneChange {
-    /// The lane it leaves.
-    pub from: LaneIdx,
-    /// Lateral offset (m, left positive) from the target lane's centre when the change began.
-    pub start_offset: f32,
-    /// Seconds since it began.
-    pub elapsed: f32,
-    /// Total duration (s).
-    pub duration: f32,
-}
-
-impl LaneChange {
-    /// Desired lateral offset (m) from the target lane's centre `dt` seconds from now.
-    pub fn offset_in(&self, dt: f32) -> f32 {
-        self.start_offset * (1.0 - quintic((self.elapsed + dt) / self.duration))
-    }
-}
 
 impl World<'_> {
     /// Starts a lane change of `id` into `target` (a neighbour of its lane) over `duration` seconds.

@@ -14,6 +14,8 @@ pub mod tracking;
 pub mod traffic;
 pub mod vehicle;
 
+pub use junction::JUNCTION_GAP_S;
+pub use spawn::{random_colour, SpawnSpec};
 pub use tracking::{Pid, Tracker};
-pub use traffic::{Contact, Driver, LaneChange, SpawnSpec, Vehicle, VehicleId, World, WorldConfig};
-pub use vehicle::{CarModel, KinematicState, CAR_MODELS};
+pub use traffic::{Contact, Driver, Vehicle, VehicleId, World, WorldConfig};
+pub use vehicle::{CarModel, KinematicState, LaneChange, CAR_MODELS};

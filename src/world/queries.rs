@@ -5,7 +5,7 @@ use std::f32::consts::FRAC_1_SQRT_2;
 
 use super::idm::Leader;
 use super::junction::{goes_first, has_right_of_way};
-use super::traffic::{Vehicle, VehicleId, World};
+use super::traffic::{overlaps_lane, VehicleId, World};
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::LaneIdx;
 
@@ -110,12 +110,4 @@ impl World<'_> {
         }
         (ahead, behind)
     }
-}
-
-/// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
-/// overlaps a lane `width` metres wide.
-pub(super) fn overlaps_lane(o: &Vehicle, width: f32, t: f32, heading: f32) -> bool {
-    let rel = wrap_angle(o.state.yaw - heading);
-    let half_extent = 0.5 * (o.model.width * rel.cos().abs() + o.model.length * rel.sin().abs());
-    t.abs() - half_extent < width / 2.0
 }

@@ -5,7 +5,7 @@
 //!
 //! Junctions have no signals. Right of way: a vehicle about to enter lets pass every vehicle in the
 //! junction whose path meets its own ([`crate::map::conflicts`]) and would reach the conflict zone
-//! within [`JUNCTION_GAP_S`] or is in it; inside a junction, vehicles follow the vehicle ahead on
+//! within [`JUNCTION_GAP_S`](super::JUNCTION_GAP_S) or is in it; inside a junction, vehicles follow the vehicle ahead on
 //! their path, yield to a crossing vehicle only if it entered first, and of two converging
 //! vehicles that each have the other ahead, the one that entered first goes (were both to wait,
 //! the town would lock up — it did, with 120 vehicles, before this rule).
@@ -24,15 +24,12 @@ use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{ColliderHandle, RigidBodyHandle};
 use serde::{Deserialize, Serialize};
 
-pub use super::junction::JUNCTION_GAP_S;
-pub use super::lane_change::LaneChange;
-pub use super::spawn::{random_colour, SpawnSpec};
-
 use super::idm::IdmParams;
 use super::mobil::MobilParams;
 use super::physics::Physics;
 use super::tracking::Tracker;
-use super::vehicle::{CarModel, KinematicState};
+use super::vehicle::{CarModel, KinematicState, LaneChange};
+use crate::map::geometry::wrap_angle;
 use crate::map::{LaneIdx, Map};
 
 /// Index of a vehicle in [`World::vehicles`]; stable for the world's life.
@@ -229,4 +226,12 @@ impl<'m> World<'m> {
         self.physics
             .gap(self.vehicles[a].collider, self.vehicles[b].collider)
     }
+}
+
+/// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
+/// overlaps a lane `width` metres wide.
+pub(super) fn overlaps_lane(o: &Vehicle, width: f32, t: f32, heading: f32) -> bool {
+    let rel = wrap_angle(o.state.yaw - heading);
+    let half_extent = 0.5 * (o.model.width * rel.cos().abs() + o.model.length * rel.sin().abs());
+    t.abs() - half_extent < width / 2.0
 }

@@ -4,6 +4,7 @@
 use serde::Serialize;
 
 use crate::map::geometry::wrap_angle;
+use crate::map::LaneIdx;
 
 /// A car model: its footprint, for the collider and for the renderer.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -150,5 +151,26 @@ mod tests {
         assert_eq!(quintic(1.0), 1.0);
         assert!((quintic(0.5) - 0.5).abs() < 1e-6);
         assert!(quintic(0.01) < 1e-5);
+    }
+}
+
+/// A lane change in progress: the vehicle already belongs to the target lane and its lateral offset
+/// from that lane's centre decays from `start_offset` to 0 along a quintic profile.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct LaneChange {
+    /// The lane it leaves.
+    pub from: LaneIdx,
+    /// Lateral offset (m, left positive) from the target lane's centre when the change began.
+    pub start_offset: f32,
+    /// Seconds since it began.
+    pub elapsed: f32,
+    /// Total duration (s).
+    pub duration: f32,
+}
+
+impl LaneChange {
+    /// Desired lateral offset (m) from the target lane's centre `dt` seconds from now.
+    pub fn offset_in(&self, dt: f32) -> f32 {
+        self.start_offset * (1.0 - quintic((self.elapsed + dt) / self.duration))
     }
 }

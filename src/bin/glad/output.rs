@@ -261,6 +261,16 @@ mod full_tables {
         }
     }
 
+    /// The caption of a trip's picture: `head` (the method and what it ran with), the traffic, and
+    /// what came of the trip, over the legend.
+    pub fn trip_caption(head: &str, seed: u64, vehicles: usize, trip: &FullTripResult) -> String {
+        format!(
+            "{head} (seed {seed}), {vehicles} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
+             blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
+            trip.distance, trip.merges, trip.replans, trip.collision
+        )
+    }
+
     /// `glad plan --estimator`: the plan before any estimate, each merge's μ and what came of it.
     pub fn print_trip(
         map: &Map,

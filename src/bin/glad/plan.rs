@@ -150,18 +150,8 @@ fn drive(
         );
     }
     if let Some(png) = &a.png {
-        let caption = format!(
-            "{} with {} (seed {}), {} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
-             blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
-            a.method.label(),
-            estimator,
-            a.seed,
-            a.vehicles,
-            trip.distance,
-            trip.merges,
-            trip.replans,
-            trip.collision
-        );
+        let head = format!("{} with {estimator}", a.method.label());
+        let caption = super::output::trip_caption(&head, a.seed, a.vehicles, &trip);
         glad::picture::draw_full_trip(map, &trip, &caption, png, 1600)?;
         eprintln!("wrote {}", png.display());
     }

@@ -280,17 +280,8 @@ fn draw(
         .position(|(m, _)| *m == Method::Glad)
         .unwrap_or(0);
     let trip = &results[k][0];
-    let caption = format!(
-        "{} trip 0 (seed {}), {} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
-         blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
-        methods[k].0.label(),
-        a.seed,
-        a.vehicles,
-        trip.distance,
-        trip.merges,
-        trip.replans,
-        trip.collision
-    );
+    let head = format!("{} trip 0", methods[k].0.label());
+    let caption = super::output::trip_caption(&head, a.seed, a.vehicles, trip);
     glad::picture::draw_full_trip(map, trip, &caption, png, 1600)?;
     eprintln!("wrote {}", png.display());
     Ok(())

@@ -3,8 +3,8 @@
 
 use serde::Serialize;
 
+use crate::estimator::SafetyEstimator;
 use crate::planner::motion::MotionError;
-use crate::planner::safety::SafetyEstimator;
 use crate::planner::SolveError;
 
 /// How a full trip is set up.

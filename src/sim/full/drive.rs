@@ -4,7 +4,7 @@
 use super::config::FullSimError;
 use super::merge::{decide_at_merge, poses, MergeDecision};
 use super::result::{CollisionEvent, MergeEvent};
-use super::trip::{LayoutEnd, TripContext, TripState};
+use super::state::{LayoutEnd, TripContext, TripState};
 use crate::map::Map;
 use crate::planner::motion::{plan_motion, Drive, MotionPlan};
 use crate::planner::{SafetyTable, Step};

@@ -5,7 +5,7 @@
 use std::collections::VecDeque;
 
 use super::config::{FullConfig, FullPerception, FullSimError};
-use super::trip::{TripContext, TripState};
+use super::state::{TripContext, TripState};
 use crate::planner::{ChosenPlan, Step};
 use crate::sim::abstract_sim::MAX_REPLANS_PER_TRIP;
 use crate::trial::affordance::{self, Affordance, AFFORDANCE_LEN};

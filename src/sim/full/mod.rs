@@ -12,7 +12,8 @@
 //! abstract simulation. Every method meets the same traffic: the world of trip `t` is seeded from
 //! the trip seed alone.
 //!
-//! [`config`] holds the settings and perceptions. [`trip`] runs one trip: [`setup`], then
+//! [`config`] holds the settings and perceptions. [`trip`] runs one trip on its state (`state`):
+//! [`setup`], then
 //! [`drive`], deciding each merge with [`merge`] (perceive, decide, replan); [`result`] is its
 //! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads.
 
@@ -22,6 +23,7 @@ pub mod merge;
 pub mod result;
 pub mod run;
 pub mod setup;
+mod state;
 pub mod summary;
 pub mod trip;
 

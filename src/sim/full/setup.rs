@@ -9,7 +9,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::{FullConfig, FullSimError};
 use super::merge::poses;
 use super::result::FullTripResult;
-use super::trip::{TripContext, TripState};
+use super::state::{TripContext, TripState};
 use crate::map::Map;
 use crate::planner::motion::{plan_motion, MotionError};
 use crate::planner::{ChosenPlan, ResolvedRequest, SafetyTable, Step};

@@ -1,0 +1,65 @@
+//! What a trip of the full simulation holds: what stays fixed over it ([`TripContext`]) and what it
+//! carries from tick to tick ([`TripState`]). The trip's phases — setup, drive, merge — all work on
+//! these.
+
+use std::collections::VecDeque;
+
+use super::config::{FullConfig, FullPerception};
+use super::result::FullTripResult;
+use crate::map::{LaneIdx, Map};
+use crate::planner::{ChosenPlan, Method, Planner, ResolvedRequest, SafetyTable, Step};
+use crate::trial::VehiclePose;
+use crate::world::World;
+
+/// What stays fixed over a trip: the map, the planner, the request, the method and how it
+/// perceives.
+pub(super) struct TripContext<'a> {
+    /// The map.
+    pub map: &'a Map,
+    /// The planner.
+    pub planner: &'a Planner<'a>,
+    /// The service request.
+    pub req: &'a ResolvedRequest,
+    /// The method driving.
+    pub method: Method,
+    /// How it perceives a merge.
+    pub perception: &'a FullPerception<'a>,
+    /// The trip's settings.
+    pub cfg: &'a FullConfig,
+}
+
+/// What a trip carries from tick to tick.
+pub(super) struct TripState<'m> {
+    /// The ego and its traffic.
+    pub world: World<'m>,
+    /// The ego's id.
+    pub ego: usize,
+    /// The service plan being driven.
+    pub plan: ChosenPlan,
+    /// μ remembered per merge.
+    pub memory: SafetyTable,
+    /// Tasks done so far, in order.
+    pub done: Vec<usize>,
+    /// The scenes of the last ticks (at most 11), the newest last.
+    pub history: VecDeque<Vec<VehiclePose>>,
+    /// The outcome so far.
+    pub r: FullTripResult,
+    /// The ego's position at the last tick (m).
+    pub last: [f32; 2],
+    /// Simulated time (s) at which the ego last began a merge.
+    pub last_merge_s: Option<f64>,
+    /// The leg of `plan` being driven.
+    pub leg: usize,
+    /// The behaviors of the current leg still to drive, from `from_lane`.
+    pub steps: Vec<Step>,
+    /// The lane `steps` start from.
+    pub from_lane: LaneIdx,
+}
+
+/// How the drive of one motion layout ended.
+pub(super) enum LayoutEnd {
+    /// Lay out `TripState::steps` again from `TripState::from_lane` and drive on.
+    Relayout,
+    /// The trip is over (arrived, or abandoned at the time limit).
+    TripOver,
+}
