@@ -1,4 +1,4 @@
-//! IM datasets in HDF5, schema 1 (DESIGN.md §4; `datasets/README.md` documents it for Python users).
+//! IM datasets in HDF5, schema 1 (ARCHITECTURE.md, *Data contracts*; `datasets/README.md` documents it for Python users).
 //!
 //! ```text
 //! /im           u8  [N, 4 frames, 4 cameras, H, W, 3]  one chunk per instance, deflate

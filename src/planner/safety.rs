@@ -24,7 +24,7 @@ pub enum RiskDraw {
     /// The authors' binned histograms ([`BinnedRisk`]) where the model has them, else uniform.
     #[default]
     Authors,
-    /// Uniform in the clamped range of the cell (DESIGN.md §2): [0.7, 1] unsafe, [0, 0.3] safe.
+    /// Uniform in the clamped range of the cell (ARCHITECTURE.md, *Reference numbers*): [0.7, 1] unsafe, [0, 0.3] safe.
     Uniform,
     /// A fully confident estimator: risk 1 for an unsafe verdict, 0 for a safe one (a bound, for
     /// sensitivity checks).
@@ -113,7 +113,7 @@ pub struct ConfusionModel {
     /// Unsafe merges called safe.
     pub fn_: u64,
     /// The estimator's P(unsafe) histograms per cell, from its bundle: when present, μ is drawn from
-    /// them (clamped as DESIGN.md §2: risk ≥ 0.7 for an unsafe verdict, ≤ 0.3 for a safe one) and
+    /// them (clamped as the authors clamp them, ARCHITECTURE.md *Reference numbers*: risk ≥ 0.7 for an unsafe verdict, ≤ 0.3 for a safe one) and
     /// `risk_draw` is not used.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub histograms: Option<crate::estimator::manifest::RiskHistograms>,

@@ -7,7 +7,7 @@
 //! asynchronous: [`Renderer::submit`] returns at once with a [`PendingBatch`]; [`Renderer::finish`]
 //! waits for the copies and unpacks them, so a caller can prepare the next batch meanwhile.
 //!
-//! Cameras (DESIGN.md §2): front 1.5 m ahead of the centre, back 1.5 m behind, left and right at the
+//! Cameras (the authors', ARCHITECTURE.md *Reference numbers*): front 1.5 m ahead of the centre, back 1.5 m behind, left and right at the
 //! body's sides, all 2.4 m high, horizontal field of view 100°, square images (288 × 288 by default).
 //!
 //! Files: `device` opens the adapter and builds the pipeline ([`Renderer::new`]), `camera` holds the

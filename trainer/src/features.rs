@@ -1,5 +1,5 @@
 //! Features files: every IM of a dataset through the encoder Ψ, `/features f32 [N, F]` with
-//! `/label`, `/road` and the encoder's identity (DESIGN.md §4), written to a temporary file and
+//! `/label`, `/road` and the encoder's identity (ARCHITECTURE.md, *Data contracts*), written to a temporary file and
 //! renamed into place when complete.
 
 use std::path::Path;
@@ -205,6 +205,8 @@ pub fn extract(
     let device = glad::estimator::default_device();
     let encoder = encoder.valid();
     let (n, s) = (data.len(), data.image_size());
+    glad::estimator::encoder::check_image_size(s)
+        .with_context(|| format!("{}: cannot extract features", data.file.path().display()))?;
     let f = feature_len(s);
     let tmp = out.with_extension("h5.tmp");
     let _ = std::fs::remove_file(&tmp);

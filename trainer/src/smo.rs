@@ -6,7 +6,7 @@
 //! Why our own: scikit-learn's SE-SVM spends its time in the kernel, not the solver; with the Gram
 //! matrix from one matrix product the solve is seconds. linfa-svm 0.8 only builds its kernel with a
 //! per-pair loop (hours at 9,660 × 32,768) and keeps its precomputed-kernel entry points private;
-//! smartcore 0.7's SVC truncates features when N < D (DESIGN.md §7).
+//! smartcore 0.7's SVC truncates features when N < D and panics on prediction (BENCHMARKS.md, *Which SVM*).
 
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
