@@ -34,6 +34,26 @@ pub fn trunk_map_size(image_size: usize) -> usize {
     s
 }
 
+/// The smallest image side (px) the encoder takes: five halvings must leave a trunk map of at least
+/// 2 × 2 for the 2 × 2 reduction (at 32 px they leave 1 × 1).
+pub const MIN_IMAGE_SIZE: usize = 33;
+
+/// Images too small for the encoder.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, thiserror::Error)]
+#[error("{image_size} px images are too small for the encoder: it needs at least {MIN_IMAGE_SIZE} px (its trunk halves an image five times and the reduction needs a 2×2 map); collect at 64 px or more")]
+pub struct ImageTooSmall {
+    /// The image side (px) refused.
+    pub image_size: usize,
+}
+
+/// Refuses an image side the encoder cannot take, before any tensor is made.
+pub fn check_image_size(image_size: usize) -> Result<(), ImageTooSmall> {
+    if image_size < MIN_IMAGE_SIZE {
+        return Err(ImageTooSmall { image_size });
+    }
+    Ok(())
+}
+
 /// Side (px) of the reduced map per camera: the 2×2 stride-2 convolution without padding.
 pub fn reduced_map_size(image_size: usize) -> usize {
     trunk_map_size(image_size) / 2
@@ -254,6 +274,14 @@ pub fn im_batch(ims: &[&[u8]], image_size: usize, device: &Device) -> Tensor<5> 
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn the_smallest_image_leaves_a_reducible_map() {
+        assert_eq!(reduced_map_size(MIN_IMAGE_SIZE), 1);
+        assert_eq!(reduced_map_size(MIN_IMAGE_SIZE - 1), 0);
+        assert!(check_image_size(MIN_IMAGE_SIZE).is_ok());
+        assert_eq!(check_image_size(32), Err(ImageTooSmall { image_size: 32 }));
+    }
 
     #[test]
     fn sizes_match_the_design() {

@@ -10,6 +10,7 @@ use glad::estimator::manifest::{Confusion, Metrics};
 use glad::picture::lines::{draw_lines, LineSeries};
 use serde::Serialize;
 
+use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel, CEILING_HEAD};
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
 use crate::splits::{Split, SplitKind};
@@ -70,6 +71,8 @@ pub struct CurvesConfig {
     pub sixths: Vec<usize>,
     /// Which splits.
     pub splits: Vec<SplitKind>,
+    /// The model of the perception ceiling, when the curves draw it.
+    pub ceiling: CeilingModel,
 }
 
 /// Verdict threshold on P(unsafe) of the curves and of exported bundles.
@@ -80,9 +83,25 @@ pub fn verdicts(p: &[f32], threshold: f32) -> Vec<u8> {
     p.iter().map(|&v| (v >= threshold) as u8).collect()
 }
 
-/// Runs the curves and writes the outputs into `out`.
-pub fn run_curves(feats: &Features, cfg: &CurvesConfig, out: &Path) -> Result<Vec<CurvePoint>> {
+/// Runs the curves and writes the outputs into `out`; with `ceiling` (the affordance inputs of the
+/// same instances, [`crate::ceiling::affordance_features`]) the perception ceiling is scored on the
+/// same splits and sixths and drawn beside the heads.
+pub fn run_curves(
+    feats: &Features,
+    ceiling: Option<&Features>,
+    cfg: &CurvesConfig,
+    out: &Path,
+) -> Result<Vec<CurvePoint>> {
     std::fs::create_dir_all(out)?;
+    let ceiling_cfg = CeilingConfig {
+        model: cfg.ceiling,
+        svm: cfg.svm.clone(),
+        ann: cfg.ann.clone(),
+        seed: cfg.seed,
+        train_share: cfg.train_share,
+        sixths: cfg.sixths.clone(),
+        splits: cfg.splits.clone(),
+    };
     let mut points = Vec::new();
     for &kind in &cfg.splits {
         let split = Split::new(kind, &feats.roads, cfg.train_share, cfg.seed);
@@ -129,6 +148,14 @@ pub fn run_curves(feats: &Features, cfg: &CurvesConfig, out: &Path) -> Result<Ve
                 eprintln!(
                     "  {head} {k}/6 ({} rows): F1 {:.3} (authors {:.3}), precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
                     train.len(), point.metrics.f1, authors, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
+                );
+                points.push(point);
+            }
+            if let Some(aff) = ceiling {
+                let point = ceiling_point(aff, &split, k, &ceiling_cfg)?;
+                eprintln!(
+                    "  {CEILING_HEAD} {k}/6 ({} rows, ground-truth affordances): F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
+                    point.train_len, point.metrics.f1, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
                 );
                 points.push(point);
             }
@@ -191,6 +218,24 @@ fn write_outputs(points: &[CurvePoint], out: &Path) -> Result<()> {
             colour: c,
             dashed: true,
         });
+    }
+    for (c, kind) in [SplitKind::SameRoad, SplitKind::CrossRoad]
+        .iter()
+        .enumerate()
+    {
+        let ceiling: Vec<(f64, f64)> = points
+            .iter()
+            .filter(|p| p.head == CEILING_HEAD && p.split == kind.as_str())
+            .map(|p| (p.sixths as f64 / 6.0, p.metrics.f1))
+            .collect();
+        if !ceiling.is_empty() {
+            series.push(LineSeries {
+                name: format!("ceiling {} (ground-truth affordances)", kind.as_str()),
+                points: ceiling,
+                colour: AUTHORS_F1.len() + c,
+                dashed: false,
+            });
+        }
     }
     draw_lines(
         "F1 of the unsafe class vs share of D_train",

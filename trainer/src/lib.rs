@@ -3,9 +3,11 @@
 //! same-road and cross-road splits, and exports estimator bundles for the planner.
 //!
 //! Modules by stage: [`data`] (IM batches) → [`pretrain`] → [`features`] → [`heads`] ([`adadelta`],
-//! [`smo`]) → [`splits`] / [`curves`] → [`export`]; [`torch`] imports PyTorch weights.
+//! [`smo`]) → [`splits`] / [`curves`] (with the perception [`ceiling`]) → [`export`]; [`torch`]
+//! imports PyTorch weights.
 
 pub mod adadelta;
+pub mod ceiling;
 pub mod curves;
 pub mod data;
 pub mod export;

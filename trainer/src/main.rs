@@ -1,5 +1,5 @@
 //! `glad-train`, the command line over the trainer library: `pretrain`, `import-torch`,
-//! `features`, `curves`, `export`, `eval`.
+//! `features`, `curves`, `ceiling`, `export`, `eval`.
 
 use std::path::PathBuf;
 
@@ -7,6 +7,9 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand};
 use glad::estimator::bundle::{file_sha256, load_encoder};
 use glad::estimator::manifest::EstimatorKind;
+use trainer::ceiling::{
+    affordance_features, check_rows_match, run_ceiling, CeilingConfig, CeilingModel, CEILING_HEAD,
+};
 use trainer::curves::{run_curves, CurvesConfig};
 use trainer::data::ImData;
 use trainer::export::{eval, export};
@@ -123,6 +126,39 @@ enum Command {
         /// Splits to run.
         #[arg(long, value_delimiter = ',', default_value = "same-road,cross-road")]
         splits: Vec<SplitKind>,
+        /// The IM dataset the features came from, for the perception ceiling drawn beside the
+        /// heads (default: the features file's `source`, when it exists).
+        #[arg(long)]
+        data: Option<PathBuf>,
+        /// The ceiling's model.
+        #[arg(long, value_enum, default_value = "svm")]
+        ceiling_model: CeilingModel,
+        /// Leave the perception ceiling out.
+        #[arg(long)]
+        no_ceiling: bool,
+        #[command(flatten)]
+        ann: AnnArgs,
+    },
+    /// The perception ceiling: F1 from the ground-truth affordances and the merge direction (what
+    /// a perfect encoder would give the heads), on the curves' splits and sixths.
+    Ceiling {
+        /// IM dataset (only `/affordance`, `/behavior`, `/label` and `/road` are read).
+        #[arg(long)]
+        data: PathBuf,
+        /// The model.
+        #[arg(long, value_enum, default_value = "svm")]
+        model: CeilingModel,
+        #[arg(long, default_value_t = 42)]
+        seed: u64,
+        /// Fractions k of k/6 to run (comma-separated).
+        #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
+        sixths: Vec<usize>,
+        /// Splits to run.
+        #[arg(long, value_delimiter = ',', default_value = "same-road,cross-road")]
+        splits: Vec<SplitKind>,
+        /// Print JSON.
+        #[arg(long)]
+        json: bool,
         #[command(flatten)]
         ann: AnnArgs,
     },
@@ -160,6 +196,14 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// Refuses a fraction k/6 outside 1..=6.
+fn check_sixths(sixths: &[usize]) -> Result<()> {
+    if let Some(k) = sixths.iter().find(|&&k| k == 0 || k > 6) {
+        anyhow::bail!("--sixths: {k} is not in 1..=6");
+    }
+    Ok(())
 }
 
 fn main() {
@@ -224,12 +268,27 @@ fn run() -> Result<()> {
             seed,
             sixths,
             splits,
+            data,
+            ceiling_model,
+            no_ceiling,
             ann,
         } => {
             let f = Features::open(&features)?;
-            if let Some(k) = sixths.iter().find(|&&k| k == 0 || k > 6) {
-                anyhow::bail!("--sixths: {k} is not in 1..=6");
-            }
+            check_sixths(&sixths)?;
+            let source = data.unwrap_or_else(|| PathBuf::from(&f.source));
+            let ceiling = if no_ceiling {
+                None
+            } else if source.exists() {
+                let aff = affordance_features(&ImData::open(&source)?)?;
+                check_rows_match(&aff, &f, &source)?;
+                Some(aff)
+            } else {
+                eprintln!(
+                    "no perception ceiling: {} not found (pass --data, or --no-ceiling)",
+                    source.display()
+                );
+                None
+            };
             let cfg = CurvesConfig {
                 ann: ann.config(seed),
                 svm: SvmConfig {
@@ -240,12 +299,61 @@ fn run() -> Result<()> {
                 train_share: 0.7,
                 sixths,
                 splits,
+                ceiling: ceiling_model,
             };
-            run_curves(&f, &cfg, &out)?;
+            run_curves(&f, ceiling.as_ref(), &cfg, &out)?;
             println!(
                 "curves: {}/curves.csv, curves.json, f1-curves.png",
                 out.display()
             );
+        }
+        Command::Ceiling {
+            data,
+            model,
+            seed,
+            sixths,
+            splits,
+            json,
+            ann,
+        } => {
+            check_sixths(&sixths)?;
+            let aff = affordance_features(&ImData::open(&data)?)?;
+            let cfg = CeilingConfig {
+                model,
+                svm: SvmConfig {
+                    seed,
+                    ..SvmConfig::default()
+                },
+                ann: ann.config(seed),
+                seed,
+                train_share: 0.7,
+                sixths,
+                splits,
+            };
+            let points = run_ceiling(&aff, &cfg)?;
+            if json {
+                println!(
+                    "{}",
+                    serde_json::to_string_pretty(&serde_json::json!({
+                        "data": data,
+                        "model": model,
+                        "inputs": aff.f,
+                        "points": points,
+                    }))?
+                );
+            } else {
+                println!(
+                    "{CEILING_HEAD} ({model:?}, {} inputs: ground-truth affordances + direction) on {}:",
+                    aff.f,
+                    data.display()
+                );
+                for p in &points {
+                    println!(
+                        "  {:<10} {}/6 ({} train / {} test): F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3}",
+                        p.split, p.sixths, p.train_len, p.test_len, p.metrics.f1, p.metrics.precision, p.metrics.recall, p.metrics.accuracy
+                    );
+                }
+            }
         }
         Command::Export {
             features,

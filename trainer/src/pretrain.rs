@@ -190,6 +190,8 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let device = glad::estimator::default_device().autodiff();
     device.seed(cfg.seed);
     let s = data.image_size();
+    glad::estimator::encoder::check_image_size(s)
+        .with_context(|| format!("{}: cannot pretrain on it", data.file.path().display()))?;
     let n = if cfg.max_instances == 0 {
         data.len()
     } else {
