@@ -4,9 +4,9 @@
 //! own and the target lane) and the merge direction. Scored on the same splits and sixths as the
 //! heads' learning curves, it says how much of the learnable signal an encoder recovers.
 //!
-//! The model is an RBF SVM on the standardised numbers (our SE-SVM solver) by default; an MLP
-//! (SE-ANN's architecture and training) is the alternative. `BENCHMARKS.md` has the measurement
-//! that chose between them.
+//! The model is gradient-boosted trees (forust-ml, XGBoost's algorithm) by default; SE-ANN's MLP and
+//! an RBF SVM (our SE-SVM solver) are the alternatives. `BENCHMARKS.md` has the measurement that
+//! chose between them.
 
 use std::path::Path;
 use std::time::Instant;
@@ -28,11 +28,54 @@ pub const CEILING_HEAD: &str = "ceiling";
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum CeilingModel {
-    /// RBF SVM on the standardised numbers (γ = 1 / inputs), Platt probabilities.
+    /// Gradient-boosted trees: [`GBDT_TREES`] trees of depth ≤ [`GBDT_DEPTH`], learning rate
+    /// [`GBDT_LEARNING_RATE`], log loss, one thread (the same bits whatever the machine).
     #[default]
+    Gbdt,
+    /// RBF SVM on the standardised numbers (γ = 1 / inputs), Platt probabilities.
     Svm,
     /// SE-ANN's MLP (1024 hidden units, Adadelta) on the raw numbers.
     Ann,
+}
+
+/// Trees of the gradient-boosting ceiling.
+pub const GBDT_TREES: usize = 200;
+/// Their largest depth.
+pub const GBDT_DEPTH: usize = 6;
+/// Their learning rate.
+pub const GBDT_LEARNING_RATE: f32 = 0.1;
+
+/// Fits gradient-boosted trees on rows `train` and returns P(unsafe) of rows `test`.
+fn gbdt_probabilities(
+    aff: &Features,
+    train: &[usize],
+    test: &[usize],
+    seed: u64,
+) -> Result<Vec<f32>> {
+    use forust_ml::{GradientBooster, Matrix};
+    // forust reads column-major f64 matrices.
+    let columns = |rows: &[usize]| -> Vec<f64> {
+        (0..aff.f)
+            .flat_map(|c| rows.iter().map(move |&i| aff.row(i)[c] as f64))
+            .collect()
+    };
+    let x_train = columns(train);
+    let y: Vec<f64> = train.iter().map(|&i| aff.labels[i] as f64).collect();
+    let mut model = GradientBooster::default()
+        .set_iterations(GBDT_TREES)
+        .set_max_depth(GBDT_DEPTH)
+        .set_learning_rate(GBDT_LEARNING_RATE)
+        .set_parallel(false)
+        .set_seed(seed);
+    model
+        .fit_unweighted(&Matrix::new(&x_train, train.len(), aff.f), &y, None)
+        .map_err(|e| anyhow::anyhow!("gradient boosting: {e}"))?;
+    let x_test = columns(test);
+    Ok(model
+        .predict(&Matrix::new(&x_test, test.len(), aff.f), false)
+        .into_iter()
+        .map(|log_odds| (1.0 / (1.0 + (-log_odds).exp())) as f32)
+        .collect())
 }
 
 /// Options of a ceiling run.
@@ -110,6 +153,7 @@ fn fit_and_score(
     cfg: &CeilingConfig,
 ) -> Result<Vec<f32>> {
     Ok(match cfg.model {
+        CeilingModel::Gbdt => gbdt_probabilities(aff, train, test, cfg.seed)?,
         CeilingModel::Svm => {
             let (m, s) = fit_svm(aff, train, &cfg.svm)?;
             svm_probabilities(&m, &s, aff, test)

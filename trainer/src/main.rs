@@ -131,7 +131,7 @@ enum Command {
         #[arg(long)]
         data: Option<PathBuf>,
         /// The ceiling's model.
-        #[arg(long, value_enum, default_value = "svm")]
+        #[arg(long, value_enum, default_value = "gbdt")]
         ceiling_model: CeilingModel,
         /// Leave the perception ceiling out.
         #[arg(long)]
@@ -146,7 +146,7 @@ enum Command {
         #[arg(long)]
         data: PathBuf,
         /// The model.
-        #[arg(long, value_enum, default_value = "svm")]
+        #[arg(long, value_enum, default_value = "gbdt")]
         model: CeilingModel,
         #[arg(long, default_value_t = 42)]
         seed: u64,
@@ -251,6 +251,8 @@ fn run() -> Result<()> {
             batch,
         } => {
             let d = ImData::open(&data)?;
+            glad::estimator::encoder::check_image_size(d.image_size())
+                .with_context(|| format!("{}: cannot extract features", data.display()))?;
             let device = glad::estimator::default_device();
             let enc = load_encoder(&encoder, &device)?;
             let sha = file_sha256(&encoder)?;

@@ -153,7 +153,23 @@ fn pretrain_features_curves_export_eval() {
         serde_json::from_str(&std::fs::read_to_string(curves.join("curves.json")).unwrap())
             .unwrap();
     let points = json["points"].as_array().unwrap();
-    assert_eq!(points.len(), 8);
+    // 2 heads × 2 splits × 2 fractions, and the perception ceiling on the same splits and
+    // fractions (the features' source dataset is found and its affordances read).
+    assert_eq!(points.len(), 12);
+    let ceiling: Vec<_> = points.iter().filter(|p| p["head"] == "ceiling").collect();
+    assert_eq!(ceiling.len(), 4);
+    for p in &ceiling {
+        let head_point = points
+            .iter()
+            .find(|q| {
+                q["head"] == "se-svm" && q["split"] == p["split"] && q["sixths"] == p["sixths"]
+            })
+            .unwrap();
+        assert_eq!(
+            p["test_len"], head_point["test_len"],
+            "one split serves both"
+        );
+    }
     for p in points {
         let f1 = p["f1"].as_f64().unwrap();
         assert!((0.0..=1.0).contains(&f1));
@@ -405,6 +421,75 @@ fn pretrain_features_curves_export_eval() {
         err.contains("not the one the features were extracted with"),
         "{err}"
     );
+}
+
+/// The perception ceiling alone: every split and sixth, JSON with F1 in range, from the affordances
+/// of a dataset whose images are too small for the encoder — which `pretrain` and `features` refuse
+/// up front, naming the smallest size.
+#[test]
+fn the_ceiling_reads_affordances_and_small_images_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let mut cfg = CollectConfig::preset(Preset::Quick);
+    cfg.collect.count = 60;
+    cfg.collect.seed = 5;
+    cfg.collect.segmentation = true;
+    cfg.camera.image_size = 32;
+    let map = glad::map::Map::builtin();
+    let data = dir.path().join("small.h5");
+    run(RunOptions {
+        map: &map,
+        config: &cfg,
+        out: &data,
+        shard: Shard::WHOLE,
+        threads: 2,
+        resume: false,
+        progress: false,
+        stop_after_parts: None,
+    })
+    .unwrap();
+    let data_s = data.to_str().unwrap();
+    let out = ok(train(&["ceiling", "--data", data_s, "--json"]));
+    let json: serde_json::Value =
+        serde_json::from_str(&out[out.find('{').unwrap()..=out.rfind('}').unwrap()]).unwrap();
+    assert_eq!(json["inputs"], 41, "40 affordances and the direction");
+    let points = json["points"].as_array().unwrap();
+    assert_eq!(points.len(), 12);
+    for p in points {
+        let f1 = p["f1"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&f1), "{p}");
+        assert_eq!(p["head"], "ceiling");
+    }
+    for model in ["ann", "svm"] {
+        ok(train(&[
+            "ceiling", "--data", data_s, "--model", model, "--sixths", "6", "--epochs", "2",
+            "--hidden", "16",
+        ]));
+    }
+
+    let err = fails(train(&[
+        "pretrain",
+        "--data",
+        data_s,
+        "--out",
+        dir.path().join("p").to_str().unwrap(),
+        "--epochs",
+        "1",
+    ]));
+    assert!(
+        err.contains("small.h5") && err.contains("32 px") && err.contains("at least 33 px"),
+        "{err}"
+    );
+    assert!(!err.contains("panicked"), "{err}");
+    let err = fails(train(&[
+        "features",
+        "--data",
+        data_s,
+        "--encoder",
+        "x.bpk",
+        "--out",
+        dir.path().join("f.h5").to_str().unwrap(),
+    ]));
+    assert!(err.contains("at least 33 px"), "{err}");
 }
 
 #[test]
