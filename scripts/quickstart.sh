@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The main job at its small default size, from a fresh machine, end to end:
-#   collect   the quick IM dataset of the built-in town (240 instances, 4 frames × 4 cameras, 96 px)
-#   pretrain  the ResNet-18 encoder on the simulator's segmentation and affordances (2 epochs)
+#   collect   the quick IM dataset of the built-in town (240 instances, 4 frames × 4 cameras, 96 px),
+#             and a second one with another seed for the encoder alone
+#   pretrain  the ResNet-18 encoder on the simulator's segmentation and affordances (2 epochs) of the
+#             second set, the scored set's instances and cross-road test roads held out
 #   features  every IM → its feature vector (2,048 at 96 px; 32,768 at 288 px)
 #   curves    SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, same-road and cross-road (F1 PNG + CSV)
 #   export    both estimators as bundles, scored on their test split and on the whole dataset
@@ -16,10 +18,11 @@ cargo build -p glad -p collector -p trainer   # the dev profile: shared with the
 B=./target/debug
 Q=checkpoints/quick
 mkdir -p out datasets "$Q"
-rm -f datasets/quick.h5
+rm -f datasets/quick.h5 datasets/quick-pretrain.h5
 $B/glad-collect --preset quick --out datasets/quick.h5 --resume
+$B/glad-collect --preset quick --seed 1042 --out datasets/quick-pretrain.h5 --resume
 $B/glad-collect inspect datasets/quick.h5 --index 0 --png out/instance-0.png
-$B/glad-train pretrain --data datasets/quick.h5 --out "$Q/pretrain" --epochs 2 --resume
+$B/glad-train pretrain --data datasets/quick-pretrain.h5 --held-out datasets/quick.h5 --out "$Q/pretrain" --epochs 2 --resume
 $B/glad-train features --data datasets/quick.h5 --encoder "$Q/pretrain/encoder.bpk" --out "$Q/features.h5"
 $B/glad-train curves --features "$Q/features.h5" --out "$Q/curves" --epochs 20
 $B/glad-train export --features "$Q/features.h5" --encoder "$Q/pretrain/encoder.bpk" --out "$Q/bundles" --epochs 20

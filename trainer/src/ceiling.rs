@@ -128,6 +128,9 @@ pub fn affordance_features(data: &ImData) -> Result<Features> {
         encoder_sha256: String::new(),
         image_size: data.image_size() as u32,
         source: data.file.path().display().to_string(),
+        map_sha256: data.file.meta().map_sha256.clone(),
+        seeds: data.file.seeds()?,
+        encoder_provenance: None,
     })
 }
 

@@ -13,6 +13,7 @@ use serde::Serialize;
 use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel, CEILING_HEAD};
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::provenance::Leak;
 use crate::splits::{Split, SplitKind};
 
 /// The authors' F1 at 1/6 … 6/6 (the paper's Fig. 4, [`glad::paper::F1_CURVES`]): (head, split) →
@@ -73,6 +74,9 @@ pub struct CurvesConfig {
     pub splits: Vec<SplitKind>,
     /// The model of the perception ceiling, when the curves draw it.
     pub ceiling: CeilingModel,
+    /// What the encoder's pretraining shares with the scored rows, when the user let it score
+    /// anyway (`--allow-leak`): recorded in `curves.json`.
+    pub allowed_leak: Option<Leak>,
 }
 
 /// Verdict threshold on P(unsafe) of the curves and of exported bundles.
@@ -161,11 +165,11 @@ pub fn run_curves(
             }
         }
     }
-    write_outputs(&points, out)?;
+    write_outputs(&points, cfg.allowed_leak.as_ref(), out)?;
     Ok(points)
 }
 
-fn write_outputs(points: &[CurvePoint], out: &Path) -> Result<()> {
+fn write_outputs(points: &[CurvePoint], leak: Option<&Leak>, out: &Path) -> Result<()> {
     let mut csv = String::from("head,split,sixths,train_len,test_len,f1,precision,recall,accuracy,tp,tn,fp,fn,authors_f1,fit_seconds\n");
     for p in points {
         csv += &format!(
@@ -190,7 +194,7 @@ fn write_outputs(points: &[CurvePoint], out: &Path) -> Result<()> {
     std::fs::write(out.join("curves.csv"), csv)?;
     std::fs::write(
         out.join("curves.json"),
-        serde_json::to_string_pretty(&serde_json::json!({ "points": points }))?,
+        serde_json::to_string_pretty(&serde_json::json!({ "points": points, "leak": leak }))?,
     )?;
     let mut series = Vec::new();
     for (c, (head, kind, authors)) in AUTHORS_F1.iter().enumerate() {

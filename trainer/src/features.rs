@@ -11,6 +11,7 @@ use hdf5::types::VarLenUnicode;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::data::ImData;
+use crate::provenance::{leak, EncoderProvenance, Leak, ScoredSet};
 
 /// Value of the `kind` attribute of a features file.
 pub const FEATURES_KIND: &str = "glad-features";
@@ -35,6 +36,12 @@ pub struct Features {
     pub image_size: u32,
     /// The dataset the features came from.
     pub source: String,
+    /// SHA-256 of that dataset's map (empty when not recorded).
+    pub map_sha256: String,
+    /// Trial seed per row (empty in files written before seeds were kept).
+    pub seeds: Vec<u64>,
+    /// What the encoder was pretrained on, when it recorded it.
+    pub encoder_provenance: Option<EncoderProvenance>,
 }
 
 impl Features {
@@ -66,6 +73,9 @@ impl Features {
             encoder_sha256: String::new(),
             image_size: 0,
             source: "synthetic".into(),
+            map_sha256: String::new(),
+            seeds: Vec::new(),
+            encoder_provenance: None,
         }
     }
 
@@ -84,6 +94,13 @@ impl Features {
             encoder_sha256: self.encoder_sha256.clone(),
             image_size: self.image_size,
             source: self.source.clone(),
+            map_sha256: self.map_sha256.clone(),
+            seeds: if self.seeds.is_empty() {
+                Vec::new()
+            } else {
+                idx.iter().map(|&i| self.seeds[i]).collect()
+            },
+            encoder_provenance: self.encoder_provenance.clone(),
         }
     }
 
@@ -166,6 +183,24 @@ impl Features {
             bail!("{}: /label or /road does not have {n} rows", path.display());
         }
         let names = s("roads")?;
+        let seeds: Vec<u64> = match file.dataset("seed") {
+            Ok(d) => d
+                .read_raw()
+                .with_context(|| format!("{}: /seed", path.display()))?,
+            Err(_) => Vec::new(),
+        };
+        if !seeds.is_empty() && seeds.len() != n {
+            bail!("{}: /seed does not have {n} rows", path.display());
+        }
+        let encoder_provenance = match s("encoder_provenance") {
+            Ok(text) => Some(toml::from_str(&text).with_context(|| {
+                format!(
+                    "{}: the encoder_provenance attribute is not a provenance record",
+                    path.display()
+                )
+            })?),
+            Err(_) => None,
+        };
         Ok(Self {
             n,
             f,
@@ -180,6 +215,9 @@ impl Features {
             encoder_sha256: s("encoder_sha256")?,
             image_size,
             source: s("source")?,
+            map_sha256: s("source_map_sha256").unwrap_or_default(),
+            seeds,
+            encoder_provenance,
         })
     }
 }
@@ -199,6 +237,7 @@ pub fn extract(
     data: &ImData,
     encoder: &Encoder,
     encoder_sha256: &str,
+    provenance: Option<&EncoderProvenance>,
     batch: usize,
     out: &Path,
 ) -> Result<()> {
@@ -245,6 +284,12 @@ pub fn extract(
     file.new_dataset_builder()
         .with_data(&data.roads)
         .create("road")?;
+    file.new_dataset_builder()
+        .with_data(&data.file.seeds()?)
+        .create("seed")?;
+    if let Some(p) = provenance {
+        str_attr(&file, "encoder_provenance", &toml::to_string(p)?)?;
+    }
     str_attr(&file, "kind", FEATURES_KIND)?;
     str_attr(&file, "encoder_sha256", encoder_sha256)?;
     str_attr(&file, "source", &data.file.path().display().to_string())?;
@@ -261,4 +306,63 @@ pub fn extract(
     std::fs::rename(&tmp, out)
         .with_context(|| format!("cannot move {} into place", tmp.display()))?;
     Ok(())
+}
+
+impl Features {
+    /// What the encoder's pretraining shares with these rows (the split's `train_share` and `seed`
+    /// decide the cross-road test roads); `None` when the encoder recorded no provenance or the file
+    /// no seeds.
+    pub fn leak(&self, train_share: f64, seed: u64) -> Option<Leak> {
+        let prov = self.encoder_provenance.as_ref()?;
+        if self.seeds.is_empty() {
+            return None;
+        }
+        Some(leak(
+            prov,
+            &ScoredSet {
+                map_sha256: &self.map_sha256,
+                seeds: &self.seeds,
+                roads: &self.roads,
+                road_names: &self.road_names,
+            },
+            train_share,
+            seed,
+        ))
+    }
+
+    /// The leak-free protocol before scoring: refuses (`allow_leak` false) or loudly flags an
+    /// encoder whose pretraining shares instances or cross-road test roads with these rows, and
+    /// warns when that cannot be checked. Returns the leak found, if any.
+    pub fn guard_leak(
+        &self,
+        path: &Path,
+        train_share: f64,
+        seed: u64,
+        allow_leak: bool,
+    ) -> Result<Option<Leak>> {
+        match self.leak(train_share, seed) {
+            None => {
+                eprintln!(
+                    "warning: {}: the encoder's pretraining set is not recorded; cannot check that it never saw a scored instance",
+                    path.display()
+                );
+                Ok(None)
+            }
+            Some(l) if !l.any() => Ok(None),
+            Some(l) if allow_leak => {
+                eprintln!(
+                    "WARNING: {}: scores are not leak-free: {} (--allow-leak)",
+                    path.display(),
+                    l.describe()
+                );
+                Ok(Some(l))
+            }
+            Some(l) => bail!(
+                "{}: the encoder saw what it would be scored on: {}; pretrain on another collection seed with `--held-out {}` (or pass --allow-leak to score anyway, flagged)",
+                path.display(),
+                l.describe(),
+                self.source
+            ),
+        }
+    }
 }

@@ -15,6 +15,7 @@ pub mod features;
 pub mod heads;
 pub mod plot;
 pub mod pretrain;
+pub mod provenance;
 pub mod smo;
 pub mod splits;
 pub mod torch;

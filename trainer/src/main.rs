@@ -16,6 +16,7 @@ use trainer::export::{eval, export};
 use trainer::features::{extract, Features};
 use trainer::heads::{AnnConfig, SvmConfig};
 use trainer::pretrain::{pretrain, PretrainConfig};
+use trainer::provenance::EncoderProvenance;
 use trainer::splits::SplitKind;
 
 #[derive(Parser)]
@@ -82,6 +83,11 @@ enum Command {
         max_instances: usize,
         #[arg(long, default_value_t = 42)]
         seed: u64,
+        /// The dataset the encoder will be scored on: its instances and the test roads of its
+        /// cross-road split are left out of pretraining (the leak-free protocol; recorded in
+        /// OUT/encoder.toml).
+        #[arg(long)]
+        held_out: Option<PathBuf>,
         /// Continue from the newest checkpoint in --out.
         #[arg(long)]
         resume: bool,
@@ -136,6 +142,10 @@ enum Command {
         /// Leave the perception ceiling out.
         #[arg(long)]
         no_ceiling: bool,
+        /// Score even when the encoder saw scored instances or cross-road test roads in
+        /// pretraining (flagged on stderr and in curves.json).
+        #[arg(long)]
+        allow_leak: bool,
         #[command(flatten)]
         ann: AnnArgs,
     },
@@ -179,6 +189,10 @@ enum Command {
         split: SplitKind,
         #[arg(long, default_value_t = 42)]
         seed: u64,
+        /// Export even when the encoder saw scored instances or cross-road test roads in
+        /// pretraining (flagged on stderr).
+        #[arg(long)]
+        allow_leak: bool,
         #[command(flatten)]
         ann: AnnArgs,
     },
@@ -223,6 +237,7 @@ fn run() -> Result<()> {
             lr,
             max_instances,
             seed,
+            held_out,
             resume,
         } => {
             let d = ImData::open(&data)?;
@@ -232,6 +247,7 @@ fn run() -> Result<()> {
                 lr,
                 max_instances,
                 seed,
+                held_out: held_out.map(|p| p.display().to_string()),
             };
             let enc = pretrain(&d, &cfg, &out, resume)?;
             println!("encoder: {} (sha256 {})", enc.display(), file_sha256(&enc)?);
@@ -256,7 +272,8 @@ fn run() -> Result<()> {
             let device = glad::estimator::default_device();
             let enc = load_encoder(&encoder, &device)?;
             let sha = file_sha256(&encoder)?;
-            extract(&d, &enc, &sha, batch, &out)?;
+            let provenance = EncoderProvenance::load_for(&encoder)?;
+            extract(&d, &enc, &sha, provenance.as_ref(), batch, &out)?;
             println!(
                 "features: {} ({} × {})",
                 out.display(),
@@ -273,10 +290,12 @@ fn run() -> Result<()> {
             data,
             ceiling_model,
             no_ceiling,
+            allow_leak,
             ann,
         } => {
             let f = Features::open(&features)?;
             check_sixths(&sixths)?;
+            let leak = f.guard_leak(&features, 0.7, seed, allow_leak)?;
             let source = data.unwrap_or_else(|| PathBuf::from(&f.source));
             let ceiling = if no_ceiling {
                 None
@@ -302,6 +321,7 @@ fn run() -> Result<()> {
                 sixths,
                 splits,
                 ceiling: ceiling_model,
+                allowed_leak: leak,
             };
             run_curves(&f, ceiling.as_ref(), &cfg, &out)?;
             println!(
@@ -364,9 +384,11 @@ fn run() -> Result<()> {
             out,
             split,
             seed,
+            allow_leak,
             ann,
         } => {
             let f = Features::open(&features)?;
+            f.guard_leak(&features, 0.7, seed, allow_leak)?;
             for h in &heads {
                 let kind = match h.as_str() {
                     "se-ann" | "ann" => EstimatorKind::SeAnn,

@@ -31,6 +31,13 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::ImData;
 use crate::plot;
+use crate::provenance::{rows_outside, EncoderProvenance};
+
+/// The split of the held-out dataset whose test roads pretraining avoids: the curves' and
+/// exports' defaults (70 % training, seed 42).
+pub const HELD_OUT_TRAIN_SHARE: f64 = 0.7;
+/// Its seed.
+pub const HELD_OUT_SPLIT_SEED: u64 = 42;
 
 /// Semantic classes the renderer writes.
 pub const SEG_CLASSES: usize = 6;
@@ -166,6 +173,10 @@ pub struct PretrainConfig {
     pub max_instances: usize,
     /// Shuffling and initialisation seed.
     pub seed: u64,
+    /// The dataset to be scored later whose instances and cross-road test roads pretraining must
+    /// not see (the leak-free protocol, [`crate::provenance`]); `None` uses every instance.
+    #[serde(default)]
+    pub held_out: Option<String>,
 }
 
 /// What is kept after each epoch.
@@ -192,11 +203,29 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let s = data.image_size();
     glad::estimator::encoder::check_image_size(s)
         .with_context(|| format!("{}: cannot pretrain on it", data.file.path().display()))?;
-    let n = if cfg.max_instances == 0 {
-        data.len()
-    } else {
-        cfg.max_instances.min(data.len())
+    let mut rows: Vec<usize> = match &cfg.held_out {
+        None => (0..data.len()).collect(),
+        Some(h) => {
+            let held = ImData::open(Path::new(h))?;
+            let rows = rows_outside(data, &held, HELD_OUT_TRAIN_SHARE, HELD_OUT_SPLIT_SEED)?;
+            if rows.is_empty() {
+                bail!(
+                    "{}: no instance lies on the training roads of {h}'s cross-road split outside its instances",
+                    data.file.path().display()
+                );
+            }
+            eprintln!(
+                "pretraining on {} of {} instances: {h}'s instances and cross-road test roads held out",
+                rows.len(),
+                data.len()
+            );
+            rows
+        }
     };
+    if cfg.max_instances > 0 {
+        rows.truncate(cfg.max_instances);
+    }
+    let n = rows.len();
     if cfg.batch == 0 || cfg.epochs == 0 {
         bail!("pretrain: --batch and --epochs must be at least 1");
     }
@@ -248,7 +277,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let mse = MseLoss::new();
     let batches_per_epoch = n.div_ceil(cfg.batch);
     for epoch in state.epochs_done + 1..=cfg.epochs {
-        let mut order: Vec<usize> = (0..n).collect();
+        let mut order = rows.clone();
         order.shuffle(&mut ChaCha8Rng::seed_from_u64(
             cfg.seed ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
         ));
@@ -318,6 +347,9 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         write_loss_csv(&out.join("loss.csv"), &state)?;
     }
     let enc_path = out.join("encoder.bpk");
+    // The record of what it saw first: an encoder.bpk is only there once its provenance is.
+    EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
+        .save_for(&enc_path)?;
     let tmp = out.join("encoder.bpk.tmp");
     let mut store = BurnpackStore::from_file(&tmp).overwrite(true);
     model

@@ -134,10 +134,27 @@ fn pretrain_features_curves_export_eval() {
         String::from_utf8_lossy(&o.stdout)
     );
 
-    // Curves at two fractions, tiny SE-ANN.
+    // The encoder was pretrained on the very instances it would be scored on: refused, then
+    // scored anyway with --allow-leak, flagged.
     let curves = d.join("curves");
+    let err = fails(train(&[
+        "curves",
+        "--features",
+        feats.to_str().unwrap(),
+        "--out",
+        curves.to_str().unwrap(),
+    ]));
+    assert!(
+        err.contains("the encoder saw what it would be scored on")
+            && err.contains("48 scored instances"),
+        "{err}"
+    );
+    assert!(!curves.join("curves.json").exists());
+
+    // Curves at two fractions, tiny SE-ANN.
     ok(train(&[
         "curves",
+        "--allow-leak",
         "--features",
         feats.to_str().unwrap(),
         "--out",
@@ -181,11 +198,16 @@ fn pretrain_features_curves_export_eval() {
         assert_eq!(total, p["test_len"].as_u64().unwrap());
     }
     assert!(curves.join("f1-curves.png").exists() && curves.join("curves.csv").exists());
+    assert_eq!(
+        json["leak"]["shared_instances"], 48,
+        "the allowed leak is recorded"
+    );
 
     // Export both heads and score them.
     let bundles = d.join("bundles");
     ok(train(&[
         "export",
+        "--allow-leak",
         "--features",
         feats.to_str().unwrap(),
         "--encoder",
@@ -410,6 +432,7 @@ fn pretrain_features_curves_export_eval() {
     // Features from a dataset whose encoder differs from the one given to export.
     let err = fails(train(&[
         "export",
+        "--allow-leak",
         "--features",
         feats.to_str().unwrap(),
         "--encoder",
@@ -421,6 +444,88 @@ fn pretrain_features_curves_export_eval() {
         err.contains("not the one the features were extracted with"),
         "{err}"
     );
+}
+
+/// The leak-free protocol end to end: pretraining on another collection seed with `--held-out`
+/// leaves out the scored dataset's instances and its cross-road test roads, records it, and the
+/// curves then score without a flag.
+#[test]
+fn pretraining_held_out_from_the_scored_dataset_scores_cleanly() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let scored = tiny_dataset(d);
+    let mut cfg = CollectConfig::preset(Preset::Quick);
+    cfg.collect.count = 48;
+    cfg.collect.seed = 1003;
+    cfg.collect.segmentation = true;
+    cfg.camera.image_size = 64;
+    let own = d.join("pretrain-set.h5");
+    run(RunOptions {
+        map: &glad::map::Map::builtin(),
+        config: &cfg,
+        out: &own,
+        shard: Shard::WHOLE,
+        threads: 2,
+        resume: false,
+        progress: false,
+        stop_after_parts: None,
+    })
+    .unwrap();
+    let pre = d.join("pretrain");
+    let log = ok(train(&[
+        "pretrain",
+        "--data",
+        own.to_str().unwrap(),
+        "--held-out",
+        scored.to_str().unwrap(),
+        "--out",
+        pre.to_str().unwrap(),
+        "--epochs",
+        "1",
+        "--batch",
+        "8",
+    ]));
+    assert!(log.contains("held out"), "{log}");
+    let record = std::fs::read_to_string(pre.join("encoder.toml")).unwrap();
+    assert!(
+        record.contains("held_out") && record.contains("tiny.h5"),
+        "{record}"
+    );
+    let feats = d.join("features.h5");
+    let enc = pre.join("encoder.bpk");
+    ok(train(&[
+        "features",
+        "--data",
+        scored.to_str().unwrap(),
+        "--encoder",
+        enc.to_str().unwrap(),
+        "--out",
+        feats.to_str().unwrap(),
+    ]));
+    let curves = d.join("curves");
+    let out = ok(train(&[
+        "curves",
+        "--features",
+        feats.to_str().unwrap(),
+        "--out",
+        curves.to_str().unwrap(),
+        "--sixths",
+        "6",
+        "--epochs",
+        "1",
+        "--hidden",
+        "8",
+        "--no-ceiling",
+    ]));
+    assert!(
+        !out.contains("WARNING") && !out.contains("warning"),
+        "{out}"
+    );
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(curves.join("curves.json")).unwrap())
+            .unwrap();
+    assert!(json["leak"].is_null());
+    assert_eq!(json["points"].as_array().unwrap().len(), 4);
 }
 
 /// The perception ceiling alone: every split and sixth, JSON with F1 in range, from the affordances
