@@ -1,6 +1,6 @@
 //! Export and evaluation of estimator bundles: train a head on the full D_train of a split, score
-//! it on D_test (confusion matrix, metrics, P(unsafe) histograms per cell) and write the bundle;
-//! score any bundle on any dataset.
+//! it on D_test (confusion matrix, metrics, P(unsafe) histograms per cell, calibration) and write
+//! the bundle; score any bundle on any dataset.
 
 use std::path::{Path, PathBuf};
 
@@ -14,6 +14,7 @@ use glad::estimator::manifest::{
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+use crate::calibration::{calibration, draw_reliability, Calibration, CALIBRATION_BINS};
 use crate::curves::{verdicts, THRESHOLD};
 use crate::data::ImData;
 use crate::features::Features;
@@ -102,6 +103,30 @@ pub fn export(
         },
     };
     save_bundle(out, &mut manifest, &encoder, &head)?;
+    // Calibration of P(unsafe) on the test split, beside the bundle (the loader ignores them).
+    let cal = calibration(&labels, &p, CALIBRATION_BINS);
+    std::fs::write(
+        out.join("calibration.json"),
+        serde_json::to_string_pretty(&cal)?,
+    )?;
+    draw_reliability(
+        &cal,
+        &format!(
+            "{} reliability on the {} test split ({} rows)",
+            kind.as_str().to_uppercase(),
+            split_kind.as_str(),
+            cal.rows
+        ),
+        &out.join("reliability.png"),
+    )?;
+    eprintln!(
+        "{}: P(unsafe) on the test split: Brier {:.3}, ECE {:.3} ({} bins) — {}/calibration.json, reliability.png",
+        kind.as_str(),
+        cal.brier,
+        cal.ece,
+        CALIBRATION_BINS,
+        out.display()
+    );
     Ok(manifest)
 }
 
@@ -124,6 +149,8 @@ pub struct EvalReport {
     pub accuracy: f64,
     /// Confusion matrix.
     pub confusion: Confusion,
+    /// Calibration of P(unsafe) on the dataset.
+    pub calibration: Calibration,
 }
 
 /// Runs a bundle over every IM of a dataset.
@@ -173,5 +200,6 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
         recall,
         accuracy,
         confusion,
+        calibration: calibration(&data.labels, &p, CALIBRATION_BINS),
     })
 }

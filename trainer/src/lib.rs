@@ -7,6 +7,7 @@
 //! imports PyTorch weights.
 
 pub mod adadelta;
+pub mod calibration;
 pub mod ceiling;
 pub mod curves;
 pub mod data;

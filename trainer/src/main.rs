@@ -428,9 +428,9 @@ fn run() -> Result<()> {
                 println!("{}", serde_json::to_string_pretty(&r)?);
             } else {
                 println!(
-                    "{} on {} ({} instances): F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3} (TP {} TN {} FP {} FN {})",
+                    "{} on {} ({} instances): F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3} (TP {} TN {} FP {} FN {}); Brier {:.3}, ECE {:.3}",
                     r.estimator.display(), r.data.display(), r.instances, r.f1, r.precision, r.recall, r.accuracy,
-                    r.confusion.tp, r.confusion.tn, r.confusion.fp, r.confusion.fn_
+                    r.confusion.tp, r.confusion.tn, r.confusion.fp, r.confusion.fn_, r.calibration.brier, r.calibration.ece
                 );
             }
         }

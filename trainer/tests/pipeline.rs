@@ -226,9 +226,17 @@ fn pretrain_features_curves_export_eval() {
             "encoder.bpk",
             "head.bpk",
             "weights.safetensors",
+            "calibration.json",
+            "reliability.png",
         ] {
             assert!(b.join(f).exists(), "{head}/{f} missing");
         }
+        let cal: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(b.join("calibration.json")).unwrap())
+                .unwrap();
+        let brier = cal["brier"].as_f64().unwrap();
+        assert!((0.0..=1.0).contains(&brier), "{cal}");
+        assert_eq!(cal["bins"].as_array().unwrap().len(), 10);
         let out = ok(train(&[
             "eval",
             "--estimator",
