@@ -86,6 +86,21 @@ pub struct VehiclePose {
     pub speed: f32,
 }
 
+impl VehiclePose {
+    /// The pose of a world vehicle now.
+    pub fn of(v: &crate::world::Vehicle) -> Self {
+        Self {
+            id: v.id,
+            model: v.model,
+            colour: v.colour,
+            x: v.state.x,
+            y: v.state.y,
+            yaw: v.state.yaw,
+            speed: v.state.speed,
+        }
+    }
+}
+
 /// The scene at one kept frame: every active vehicle, the ego first.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Frame {
@@ -272,15 +287,7 @@ pub fn run_trial(
                 .vehicles()
                 .iter()
                 .filter(|v| v.active)
-                .map(|v| VehiclePose {
-                    id: v.id,
-                    model: v.model,
-                    colour: v.colour,
-                    x: v.state.x,
-                    y: v.state.y,
-                    yaw: v.state.yaw,
-                    speed: v.state.speed,
-                })
+                .map(VehiclePose::of)
                 .collect();
             let affordance = affordance::measure(&world, ego, target);
             frames.push(Frame {

@@ -19,7 +19,7 @@ use crate::curves::{verdicts, THRESHOLD};
 use crate::data::ImData;
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
-use crate::splits::{Split, SplitKind};
+use crate::splits::{Split, SplitKind, TRAIN_SHARE};
 
 /// Bins of the μ histograms.
 pub const HISTOGRAM_BINS: usize = 20;
@@ -48,7 +48,7 @@ pub fn export(
     }
     let device = glad::estimator::default_device();
     let encoder = load_encoder(encoder_path, &device)?;
-    let split = Split::new(split_kind, &feats.roads, 0.7, seed);
+    let split = Split::new(split_kind, &feats.roads, TRAIN_SHARE, seed);
     let labels: Vec<u8> = split.test.iter().map(|&i| feats.labels[i]).collect();
     let (head, p, hidden, svm_m) = match kind {
         EstimatorKind::SeAnn => {

@@ -17,7 +17,7 @@ use trainer::features::{extract, Features};
 use trainer::heads::{AnnConfig, SvmConfig};
 use trainer::pretrain::{pretrain, PretrainConfig};
 use trainer::provenance::EncoderProvenance;
-use trainer::splits::SplitKind;
+use trainer::splits::{SplitKind, TRAIN_SHARE};
 
 #[derive(Parser)]
 #[command(
@@ -57,6 +57,30 @@ impl AnnArgs {
             seed,
             ..AnnConfig::default()
         }
+    }
+}
+
+/// The splits and fractions of D_train a scoring run covers, shared by `curves` and `ceiling`.
+#[derive(clap::Args, Clone)]
+struct CurveArgs {
+    /// Split seed (also seeds the heads).
+    #[arg(long, default_value_t = 42)]
+    seed: u64,
+    /// Fractions k of k/6 to run (comma-separated).
+    #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
+    sixths: Vec<usize>,
+    /// Splits to run.
+    #[arg(long, value_delimiter = ',', default_value = "same-road,cross-road")]
+    splits: Vec<SplitKind>,
+}
+
+impl CurveArgs {
+    /// Refuses a fraction k/6 outside 1..=6.
+    fn checked(self) -> Result<Self> {
+        if let Some(k) = self.sixths.iter().find(|&&k| k == 0 || k > 6) {
+            anyhow::bail!("--sixths: {k} is not in 1..=6");
+        }
+        Ok(self)
     }
 }
 
@@ -124,14 +148,8 @@ enum Command {
         /// Output directory (curves.csv, curves.json, f1-curves.png).
         #[arg(long)]
         out: PathBuf,
-        #[arg(long, default_value_t = 42)]
-        seed: u64,
-        /// Fractions k of k/6 to run (comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
-        sixths: Vec<usize>,
-        /// Splits to run.
-        #[arg(long, value_delimiter = ',', default_value = "same-road,cross-road")]
-        splits: Vec<SplitKind>,
+        #[command(flatten)]
+        scoring: CurveArgs,
         /// The IM dataset the features came from, for the perception ceiling drawn beside the
         /// heads (default: the features file's `source`, when it exists).
         #[arg(long)]
@@ -158,14 +176,8 @@ enum Command {
         /// The model.
         #[arg(long, value_enum, default_value = "gbdt")]
         model: CeilingModel,
-        #[arg(long, default_value_t = 42)]
-        seed: u64,
-        /// Fractions k of k/6 to run (comma-separated).
-        #[arg(long, value_delimiter = ',', default_value = "1,2,3,4,5,6")]
-        sixths: Vec<usize>,
-        /// Splits to run.
-        #[arg(long, value_delimiter = ',', default_value = "same-road,cross-road")]
-        splits: Vec<SplitKind>,
+        #[command(flatten)]
+        scoring: CurveArgs,
         /// Print JSON.
         #[arg(long)]
         json: bool,
@@ -210,14 +222,6 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
-}
-
-/// Refuses a fraction k/6 outside 1..=6.
-fn check_sixths(sixths: &[usize]) -> Result<()> {
-    if let Some(k) = sixths.iter().find(|&&k| k == 0 || k > 6) {
-        anyhow::bail!("--sixths: {k} is not in 1..=6");
-    }
-    Ok(())
 }
 
 fn main() {
@@ -284,18 +288,20 @@ fn run() -> Result<()> {
         Command::Curves {
             features,
             out,
-            seed,
-            sixths,
-            splits,
+            scoring,
             data,
             ceiling_model,
             no_ceiling,
             allow_leak,
             ann,
         } => {
+            let CurveArgs {
+                seed,
+                sixths,
+                splits,
+            } = scoring.checked()?;
             let f = Features::open(&features)?;
-            check_sixths(&sixths)?;
-            let leak = f.guard_leak(&features, 0.7, seed, allow_leak)?;
+            let leak = f.guard_leak(&features, TRAIN_SHARE, seed, allow_leak)?;
             let source = data.unwrap_or_else(|| PathBuf::from(&f.source));
             let ceiling = if no_ceiling {
                 None
@@ -317,7 +323,7 @@ fn run() -> Result<()> {
                     ..SvmConfig::default()
                 },
                 seed,
-                train_share: 0.7,
+                train_share: TRAIN_SHARE,
                 sixths,
                 splits,
                 ceiling: ceiling_model,
@@ -332,13 +338,15 @@ fn run() -> Result<()> {
         Command::Ceiling {
             data,
             model,
-            seed,
-            sixths,
-            splits,
+            scoring,
             json,
             ann,
         } => {
-            check_sixths(&sixths)?;
+            let CurveArgs {
+                seed,
+                sixths,
+                splits,
+            } = scoring.checked()?;
             let aff = affordance_features(&ImData::open(&data)?)?;
             let cfg = CeilingConfig {
                 model,
@@ -348,7 +356,7 @@ fn run() -> Result<()> {
                 },
                 ann: ann.config(seed),
                 seed,
-                train_share: 0.7,
+                train_share: TRAIN_SHARE,
                 sixths,
                 splits,
             };
@@ -388,7 +396,7 @@ fn run() -> Result<()> {
             ann,
         } => {
             let f = Features::open(&features)?;
-            f.guard_leak(&features, 0.7, seed, allow_leak)?;
+            f.guard_leak(&features, TRAIN_SHARE, seed, allow_leak)?;
             for h in &heads {
                 let kind = match h.as_str() {
                     "se-ann" | "ann" => EstimatorKind::SeAnn,

@@ -32,11 +32,10 @@ use serde::{Deserialize, Serialize};
 use crate::data::ImData;
 use crate::plot;
 use crate::provenance::{rows_outside, EncoderProvenance};
+use crate::splits::TRAIN_SHARE;
 
-/// The split of the held-out dataset whose test roads pretraining avoids: the curves' and
-/// exports' defaults (70 % training, seed 42).
-pub const HELD_OUT_TRAIN_SHARE: f64 = 0.7;
-/// Its seed.
+/// The seed of the held-out dataset's cross-road split whose test roads pretraining avoids: the
+/// curves' and exports' default (`--seed 42`); scoring with another split seed is checked again.
 pub const HELD_OUT_SPLIT_SEED: u64 = 42;
 
 /// Semantic classes the renderer writes.
@@ -207,7 +206,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         None => (0..data.len()).collect(),
         Some(h) => {
             let held = ImData::open(Path::new(h))?;
-            let rows = rows_outside(data, &held, HELD_OUT_TRAIN_SHARE, HELD_OUT_SPLIT_SEED)?;
+            let rows = rows_outside(data, &held, TRAIN_SHARE, HELD_OUT_SPLIT_SEED)?;
             if rows.is_empty() {
                 bail!(
                     "{}: no instance lies on the training roads of {h}'s cross-road split outside its instances",

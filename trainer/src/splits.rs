@@ -7,6 +7,9 @@ use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+/// The share of a dataset in D_train (the authors' 70/30), for every split the trainer makes.
+pub const TRAIN_SHARE: f64 = 0.7;
+
 /// Which split.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]

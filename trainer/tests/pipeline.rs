@@ -39,17 +39,17 @@ fn fails(o: Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// 48 instances at 64 px with segmentation, collected for real.
-fn tiny_dataset(dir: &Path) -> PathBuf {
+/// `count` instances at `image_size` px with segmentation, collection seed `seed`, collected for
+/// real into `dir/name`.
+fn collect(dir: &Path, name: &str, count: u64, seed: u64, image_size: u32) -> PathBuf {
     let mut cfg = CollectConfig::preset(Preset::Quick);
-    cfg.collect.count = 48;
-    cfg.collect.seed = 3;
+    cfg.collect.count = count;
+    cfg.collect.seed = seed;
     cfg.collect.segmentation = true;
-    cfg.camera.image_size = 64;
-    let map = glad::map::Map::builtin();
-    let out = dir.join("tiny.h5");
+    cfg.camera.image_size = image_size;
+    let out = dir.join(name);
     run(RunOptions {
-        map: &map,
+        map: &glad::map::Map::builtin(),
         config: &cfg,
         out: &out,
         shard: Shard::WHOLE,
@@ -60,6 +60,11 @@ fn tiny_dataset(dir: &Path) -> PathBuf {
     })
     .unwrap();
     out
+}
+
+/// 48 instances at 64 px, collection seed 3.
+fn tiny_dataset(dir: &Path) -> PathBuf {
+    collect(dir, "tiny.h5", 48, 3, 64)
 }
 
 fn python() -> PathBuf {
@@ -462,23 +467,7 @@ fn pretraining_held_out_from_the_scored_dataset_scores_cleanly() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
     let scored = tiny_dataset(d);
-    let mut cfg = CollectConfig::preset(Preset::Quick);
-    cfg.collect.count = 48;
-    cfg.collect.seed = 1003;
-    cfg.collect.segmentation = true;
-    cfg.camera.image_size = 64;
-    let own = d.join("pretrain-set.h5");
-    run(RunOptions {
-        map: &glad::map::Map::builtin(),
-        config: &cfg,
-        out: &own,
-        shard: Shard::WHOLE,
-        threads: 2,
-        resume: false,
-        progress: false,
-        stop_after_parts: None,
-    })
-    .unwrap();
+    let own = collect(d, "pretrain-set.h5", 48, 1003, 64);
     let pre = d.join("pretrain");
     let log = ok(train(&[
         "pretrain",
@@ -542,24 +531,7 @@ fn pretraining_held_out_from_the_scored_dataset_scores_cleanly() {
 #[test]
 fn the_ceiling_reads_affordances_and_small_images_are_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let mut cfg = CollectConfig::preset(Preset::Quick);
-    cfg.collect.count = 60;
-    cfg.collect.seed = 5;
-    cfg.collect.segmentation = true;
-    cfg.camera.image_size = 32;
-    let map = glad::map::Map::builtin();
-    let data = dir.path().join("small.h5");
-    run(RunOptions {
-        map: &map,
-        config: &cfg,
-        out: &data,
-        shard: Shard::WHOLE,
-        threads: 2,
-        resume: false,
-        progress: false,
-        stop_after_parts: None,
-    })
-    .unwrap();
+    let data = collect(dir.path(), "small.h5", 60, 5, 32);
     let data_s = data.to_str().unwrap();
     let out = ok(train(&["ceiling", "--data", data_s, "--json"]));
     let json: serde_json::Value =

@@ -14,22 +14,13 @@ use crate::world::World;
 
 /// The scene now: the ego first, then every other active vehicle.
 pub(super) fn poses(world: &World<'_>, ego: usize) -> Vec<VehiclePose> {
-    let pose = |v: &crate::world::Vehicle| VehiclePose {
-        id: v.id,
-        model: v.model,
-        colour: v.colour,
-        x: v.state.x,
-        y: v.state.y,
-        yaw: v.state.yaw,
-        speed: v.state.speed,
-    };
-    let mut out = vec![pose(world.vehicle(ego))];
+    let mut out = vec![VehiclePose::of(world.vehicle(ego))];
     out.extend(
         world
             .vehicles()
             .iter()
             .filter(|v| v.active && v.id != ego)
-            .map(pose),
+            .map(VehiclePose::of),
     );
     out
 }
