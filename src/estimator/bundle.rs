@@ -175,7 +175,7 @@ impl EstimatorBundle {
                     format!(
                         "not a {} record for {} features: {} tensors missing, {} mis-shaped",
                         manifest.kind.as_str(),
-                        manifest.feature_len,
+                        manifest.head_input_len(),
                         r.missing.len(),
                         r.errors.len()
                     ),
@@ -186,7 +186,7 @@ impl EstimatorBundle {
         let head = match manifest.kind {
             EstimatorKind::SeAnn => {
                 let mut m = SeAnn::new(
-                    manifest.feature_len,
+                    manifest.head_input_len(),
                     manifest.hidden_units.unwrap_or(1024),
                     device,
                 );
@@ -195,7 +195,7 @@ impl EstimatorBundle {
             }
             EstimatorKind::SeSvm => {
                 let s = manifest.svm.expect("checked by the manifest");
-                let mut m = SvmModel::zeros(manifest.feature_len, s.support_len, device);
+                let mut m = SvmModel::zeros(manifest.head_input_len(), s.support_len, device);
                 check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
                 Head::Svm(
                     m.valid(),
@@ -217,10 +217,30 @@ impl EstimatorBundle {
         })
     }
 
-    /// P(unsafe) of IMs, each `[4 frames][4 cameras][S][S][3]` bytes at the bundle's image size.
-    pub fn unsafe_probability(&self, ims: &[&[u8]]) -> Vec<f32> {
+    /// P(unsafe) of IMs, each `[4 frames][4 cameras][S][S][3]` bytes at the bundle's image size,
+    /// for the merges `sides` (one per IM; dataset codes 0 = mergeleft, 1 = mergeright). The sides
+    /// reach the head only when the bundle takes the direction.
+    ///
+    /// # Panics
+    /// When `sides` and `ims` differ in length.
+    pub fn unsafe_probability(&self, ims: &[&[u8]], sides: &[u8]) -> Vec<f32> {
+        assert_eq!(ims.len(), sides.len(), "one merge side per IM");
         let x = im_batch(ims, self.manifest.image_size as usize, &self.device);
-        self.head.unsafe_probability(self.encoder.features(x))
+        let features = self.encoder.features(x);
+        let input = if self.manifest.direction_input {
+            let one_hot: Vec<f32> = sides
+                .iter()
+                .flat_map(|&s| super::direction_one_hot(s))
+                .collect();
+            let d = Tensor::<2>::from_data(
+                TensorData::new(one_hot, [sides.len(), super::DIRECTION_COLUMNS]),
+                &self.device,
+            );
+            Tensor::cat(vec![features, d], 1)
+        } else {
+            features
+        };
+        self.head.unsafe_probability(input)
     }
 }
 
@@ -275,12 +295,12 @@ impl super::SafetyEstimator for EstimatorBundle {
 
     /// # Panics
     /// When `size` is not the bundle's image size (the caller renders at the bundle's size).
-    fn estimate(&self, im: &[u8], size: u32) -> f64 {
+    fn estimate(&self, im: &[u8], size: u32, side: crate::trial::MergeSide) -> f64 {
         assert_eq!(
             size, self.manifest.image_size,
             "IM of {size} px for an estimator of {} px",
             self.manifest.image_size
         );
-        1.0 - self.unsafe_probability(&[im])[0] as f64
+        1.0 - self.unsafe_probability(&[im], &[side.code()])[0] as f64
     }
 }

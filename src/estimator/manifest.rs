@@ -207,8 +207,13 @@ pub struct EstimatorManifest {
     pub kind: EstimatorKind,
     /// Image side (px) the encoder expects.
     pub image_size: u32,
-    /// Length of the feature vector.
+    /// Length of the encoder's feature vector.
     pub feature_len: usize,
+    /// Whether the head's input is the features followed by the merge direction as a one-hot
+    /// pair `[mergeleft, mergeright]` (`feature_len + 2` inputs); bundles written before the
+    /// direction was an input have none.
+    #[serde(default)]
+    pub direction_input: bool,
     /// Input layout, in words.
     pub input_layout: String,
     /// Camera order in the feature vector.
@@ -345,6 +350,17 @@ pub fn find_bundles(dir: &Path) -> Result<PerHead<(PathBuf, EstimatorManifest)>,
 }
 
 impl EstimatorManifest {
+    /// Inputs of the head: the encoder's features, then the direction one-hot when the bundle
+    /// takes it.
+    pub fn head_input_len(&self) -> usize {
+        self.feature_len
+            + if self.direction_input {
+                super::DIRECTION_COLUMNS
+            } else {
+                0
+            }
+    }
+
     /// Reads and checks `DIR/estimator.toml`.
     pub fn load(dir: &Path) -> Result<Self, BundleError> {
         let path = dir.join(MANIFEST_FILE);

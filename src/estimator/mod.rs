@@ -8,13 +8,30 @@
 
 pub mod manifest;
 
+use crate::trial::MergeSide;
+
 /// An estimator of merge safety from images: what the planner asks before a merge.
 pub trait SafetyEstimator: Send + Sync {
     /// A short name for reports.
     fn name(&self) -> &str;
-    /// μ ∈ [0, 1], the probability that the merge is safe, for an IM:
-    /// `[4 frames][4 cameras][size][size][3]` bytes (RGB, `size` px square).
-    fn estimate(&self, im: &[u8], size: u32) -> f64;
+    /// μ ∈ [0, 1], the probability that the merge to `side` is safe, for an IM:
+    /// `[4 frames][4 cameras][size][size][3]` bytes (RGB, `size` px square). The side is the
+    /// question: from the middle lane both merges see the same pictures.
+    fn estimate(&self, im: &[u8], size: u32, side: MergeSide) -> f64;
+}
+
+/// Columns the merge direction adds to a head's input when its bundle takes it
+/// ([`manifest::EstimatorManifest::direction_input`]).
+pub const DIRECTION_COLUMNS: usize = 2;
+
+/// The merge direction as the heads see it: the one-hot `[mergeleft, mergeright]` of a dataset
+/// code (0 = mergeleft, 1 = mergeright, [`MergeSide::code`]).
+pub fn direction_one_hot(code: u8) -> [f32; DIRECTION_COLUMNS] {
+    if code == 0 {
+        [1.0, 0.0]
+    } else {
+        [0.0, 1.0]
+    }
 }
 
 #[cfg(feature = "estimator")]

@@ -65,6 +65,14 @@ impl Behavior {
     pub fn is_merge(self) -> bool {
         matches!(self, Behavior::MergeLeft | Behavior::MergeRight)
     }
+    /// The side of a merge behavior; `None` for the others.
+    pub fn merge_side(self) -> Option<crate::trial::MergeSide> {
+        match self {
+            Behavior::MergeLeft => Some(crate::trial::MergeSide::Left),
+            Behavior::MergeRight => Some(crate::trial::MergeSide::Right),
+            _ => None,
+        }
+    }
 }
 
 /// One step of a behavior plan.

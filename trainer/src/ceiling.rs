@@ -124,6 +124,9 @@ pub fn affordance_features(data: &ImData) -> Result<Features> {
         data: values,
         labels: data.labels.clone(),
         roads: data.roads.clone(),
+        // The direction is already the last column (one 0/1 value, not the heads' one-hot).
+        behaviors: behaviors.clone(),
+        direction: false,
         road_names: data.file.meta().roads.clone(),
         encoder_sha256: String::new(),
         image_size: data.image_size() as u32,

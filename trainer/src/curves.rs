@@ -165,11 +165,16 @@ pub fn run_curves(
             }
         }
     }
-    write_outputs(&points, cfg.allowed_leak.as_ref(), out)?;
+    write_outputs(&points, cfg.allowed_leak.as_ref(), feats, out)?;
     Ok(points)
 }
 
-fn write_outputs(points: &[CurvePoint], leak: Option<&Leak>, out: &Path) -> Result<()> {
+fn write_outputs(
+    points: &[CurvePoint],
+    leak: Option<&Leak>,
+    feats: &Features,
+    out: &Path,
+) -> Result<()> {
     let mut csv = String::from("head,split,sixths,train_len,test_len,f1,precision,recall,accuracy,tp,tn,fp,fn,authors_f1,fit_seconds\n");
     for p in points {
         csv += &format!(
@@ -194,7 +199,17 @@ fn write_outputs(points: &[CurvePoint], leak: Option<&Leak>, out: &Path) -> Resu
     std::fs::write(out.join("curves.csv"), csv)?;
     std::fs::write(
         out.join("curves.json"),
-        serde_json::to_string_pretty(&serde_json::json!({ "points": points, "leak": leak }))?,
+        serde_json::to_string_pretty(&serde_json::json!({
+            "points": points,
+            "leak": leak,
+            "input": {
+                "encoder_features": feats.encoder_len(),
+                "direction": feats.direction,
+                "rows": feats.n,
+                "image_size": feats.image_size,
+                "source": feats.source,
+            },
+        }))?,
     )?;
     let mut series = Vec::new();
     for (c, (head, kind, authors)) in AUTHORS_F1.iter().enumerate() {

@@ -84,8 +84,13 @@ pub fn export(
         schema: BUNDLE_SCHEMA,
         kind,
         image_size: feats.image_size,
-        feature_len: feats.f,
-        input_layout: "IM u8 [4 frames][4 cameras: front, back, left, right][S][S][RGB]; per camera the frames stacked as 12 channels ÷ 255".into(),
+        feature_len: feats.encoder_len(),
+        direction_input: feats.direction,
+        input_layout: format!(
+            "IM u8 [4 frames][4 cameras: front, back, left, right][S][S][RGB]; per camera the frames stacked as 12 channels ÷ 255; head input: {} encoder features{}",
+            feats.encoder_len(),
+            if feats.direction { " then the merge direction one-hot [mergeleft, mergeright]" } else { "" }
+        ),
         feature_cameras: FEATURE_CAMERA_ORDER.iter().map(|&c| cams[c].to_owned()).collect(),
         encoder_sha256: String::new(),
         threshold: THRESHOLD as f64,
@@ -173,11 +178,16 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
             .progress_chars("=> "),
     );
     let all: Vec<usize> = (0..data.len()).collect();
+    let sides = data
+        .file
+        .behaviors()
+        .with_context(|| format!("{}: /behavior", data_path.display()))?;
     let mut p = Vec::with_capacity(data.len());
     for chunk in all.chunks(batch.max(1)) {
         let ims = data.ims(chunk)?;
         let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
-        p.extend(bundle.unsafe_probability(&refs));
+        let chunk_sides: Vec<u8> = chunk.iter().map(|&i| sides[i]).collect();
+        p.extend(bundle.unsafe_probability(&refs, &chunk_sides));
         bar.inc(chunk.len() as u64);
     }
     bar.finish_and_clear();

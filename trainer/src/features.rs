@@ -16,6 +16,9 @@ use crate::provenance::{leak, EncoderProvenance, Leak, ScoredSet};
 /// Value of the `kind` attribute of a features file.
 pub const FEATURES_KIND: &str = "glad-features";
 
+/// Columns the merge direction adds to a head's input: the one-hot `[mergeleft, mergeright]`.
+pub const DIRECTION_COLUMNS: usize = glad::estimator::DIRECTION_COLUMNS;
+
 /// A features file in memory.
 pub struct Features {
     /// Rows.
@@ -28,6 +31,12 @@ pub struct Features {
     pub labels: Vec<u8>,
     /// Road index per row.
     pub roads: Vec<u16>,
+    /// Merge direction per row (`/behavior`: 0 = mergeleft, 1 = mergeright); empty in files
+    /// written before the direction was kept.
+    pub behaviors: Vec<u8>,
+    /// Whether the last [`DIRECTION_COLUMNS`] columns are the direction one-hot
+    /// ([`Features::with_direction`]) rather than encoder features.
+    pub direction: bool,
     /// Road names.
     pub road_names: Vec<String>,
     /// SHA-256 of the encoder record.
@@ -69,6 +78,8 @@ impl Features {
             data,
             labels,
             roads: vec![0; rows],
+            behaviors: Vec::new(),
+            direction: false,
             road_names: vec![],
             encoder_sha256: String::new(),
             image_size: 0,
@@ -90,6 +101,12 @@ impl Features {
                 .collect(),
             labels: idx.iter().map(|&i| self.labels[i]).collect(),
             roads: idx.iter().map(|&i| self.roads[i]).collect(),
+            behaviors: if self.behaviors.is_empty() {
+                Vec::new()
+            } else {
+                idx.iter().map(|&i| self.behaviors[i]).collect()
+            },
+            direction: self.direction,
             road_names: self.road_names.clone(),
             encoder_sha256: self.encoder_sha256.clone(),
             image_size: self.image_size,
@@ -192,6 +209,21 @@ impl Features {
         if !seeds.is_empty() && seeds.len() != n {
             bail!("{}: /seed does not have {n} rows", path.display());
         }
+        let behaviors: Vec<u8> = match file.dataset("behavior") {
+            Ok(d) => d
+                .read_raw()
+                .with_context(|| format!("{}: /behavior", path.display()))?,
+            Err(_) => Vec::new(),
+        };
+        if !behaviors.is_empty() && behaviors.len() != n {
+            bail!("{}: /behavior does not have {n} rows", path.display());
+        }
+        if let Some(b) = behaviors.iter().find(|&&b| b > 1) {
+            bail!(
+                "{}: /behavior holds {b}; expected 0 (mergeleft) or 1 (mergeright)",
+                path.display()
+            );
+        }
         let encoder_provenance = match s("encoder_provenance") {
             Ok(text) => Some(toml::from_str(&text).with_context(|| {
                 format!(
@@ -207,6 +239,8 @@ impl Features {
             data,
             labels,
             roads,
+            behaviors,
+            direction: false,
             road_names: names
                 .split('\n')
                 .filter(|s| !s.is_empty())
@@ -287,6 +321,9 @@ pub fn extract(
     file.new_dataset_builder()
         .with_data(&data.file.seeds()?)
         .create("seed")?;
+    file.new_dataset_builder()
+        .with_data(&data.file.behaviors()?)
+        .create("behavior")?;
     if let Some(p) = provenance {
         str_attr(&file, "encoder_provenance", &toml::to_string(p)?)?;
     }
@@ -309,6 +346,61 @@ pub fn extract(
 }
 
 impl Features {
+    /// Columns that came from the encoder (without the direction one-hot).
+    pub fn encoder_len(&self) -> usize {
+        self.f - if self.direction { DIRECTION_COLUMNS } else { 0 }
+    }
+
+    /// Takes the merge direction of every row from the dataset the features came from, for files
+    /// extracted before `/behavior` was kept (the rows must be that dataset's, in its order).
+    pub fn fill_behaviors_from(&mut self, dataset: &Path) -> Result<()> {
+        let file = glad::dataset::DatasetFile::open(dataset)?;
+        let behaviors = file
+            .behaviors()
+            .with_context(|| format!("{}: /behavior", dataset.display()))?;
+        if behaviors.len() != self.n {
+            bail!(
+                "{}: {} instances, but the features hold {} rows",
+                dataset.display(),
+                behaviors.len(),
+                self.n
+            );
+        }
+        self.behaviors = behaviors;
+        Ok(())
+    }
+
+    /// The heads' input with the question asked: every row followed by the merge direction as a
+    /// one-hot pair `[mergeleft, mergeright]` (`[n, f]` → `[n, f + 2]`). The images alone do not
+    /// say which merge is asked about (a car in the middle lane sees the same pictures for both).
+    pub fn with_direction(&self) -> Result<Self> {
+        if self.direction {
+            return Ok(self.select(&(0..self.n).collect::<Vec<_>>()));
+        }
+        if self.behaviors.len() != self.n {
+            bail!(
+                "the features of {} hold no merge direction (/behavior): extract them again, or pass --no-direction",
+                self.source
+            );
+        }
+        let f = self.f + DIRECTION_COLUMNS;
+        let mut data = Vec::with_capacity(self.n * f);
+        for (i, &b) in self.behaviors.iter().enumerate() {
+            data.extend_from_slice(self.row(i));
+            data.extend_from_slice(&glad::estimator::direction_one_hot(b));
+        }
+        let mut out = self.select(&[]);
+        out.n = self.n;
+        out.f = f;
+        out.data = data;
+        out.labels = self.labels.clone();
+        out.roads = self.roads.clone();
+        out.behaviors = self.behaviors.clone();
+        out.seeds = self.seeds.clone();
+        out.direction = true;
+        Ok(out)
+    }
+
     /// What the encoder's pretraining shares with these rows (the split's `train_share` and `seed`
     /// decide the cross-road test roads); `None` when the encoder recorded no provenance or the file
     /// no seeds.

@@ -160,6 +160,10 @@ enum Command {
         /// Leave the perception ceiling out.
         #[arg(long)]
         no_ceiling: bool,
+        /// Heads on the image features alone, without the merge direction (to measure what
+        /// the direction adds).
+        #[arg(long)]
+        no_direction: bool,
         /// Score even when the encoder saw scored instances or cross-road test roads in
         /// pretraining (flagged on stderr and in curves.json).
         #[arg(long)]
@@ -205,6 +209,9 @@ enum Command {
         /// pretraining (flagged on stderr).
         #[arg(long)]
         allow_leak: bool,
+        /// A head on the image features alone, without the merge direction.
+        #[arg(long)]
+        no_direction: bool,
         #[command(flatten)]
         ann: AnnArgs,
     },
@@ -222,6 +229,18 @@ enum Command {
         #[arg(long)]
         json: bool,
     },
+}
+
+/// The heads' input from a features file: with the merge direction appended (taking it from the
+/// source dataset when the file predates `/behavior`), or the image features alone.
+fn head_input(mut f: Features, no_direction: bool, source: &std::path::Path) -> Result<Features> {
+    if no_direction {
+        return Ok(f);
+    }
+    if f.behaviors.len() != f.n && source.exists() {
+        f.fill_behaviors_from(source)?;
+    }
+    f.with_direction()
 }
 
 fn main() {
@@ -292,6 +311,7 @@ fn run() -> Result<()> {
             data,
             ceiling_model,
             no_ceiling,
+            no_direction,
             allow_leak,
             ann,
         } => {
@@ -303,6 +323,7 @@ fn run() -> Result<()> {
             let f = Features::open(&features)?;
             let leak = f.guard_leak(&features, TRAIN_SHARE, seed, allow_leak)?;
             let source = data.unwrap_or_else(|| PathBuf::from(&f.source));
+            let f = head_input(f, no_direction, &source)?;
             let ceiling = if no_ceiling {
                 None
             } else if source.exists() {
@@ -329,6 +350,15 @@ fn run() -> Result<()> {
                 ceiling: ceiling_model,
                 allowed_leak: leak,
             };
+            eprintln!(
+                "heads' input: {} encoder features{}",
+                f.encoder_len(),
+                if f.direction {
+                    " + the merge direction (one-hot)"
+                } else {
+                    " (no direction)"
+                }
+            );
             run_curves(&f, ceiling.as_ref(), &cfg, &out)?;
             println!(
                 "curves: {}/curves.csv, curves.json, f1-curves.png",
@@ -393,10 +423,13 @@ fn run() -> Result<()> {
             split,
             seed,
             allow_leak,
+            no_direction,
             ann,
         } => {
             let f = Features::open(&features)?;
             f.guard_leak(&features, TRAIN_SHARE, seed, allow_leak)?;
+            let source = PathBuf::from(&f.source);
+            let f = head_input(f, no_direction, &source)?;
             for h in &heads {
                 let kind = match h.as_str() {
                     "se-ann" | "ann" => EstimatorKind::SeAnn,

@@ -129,3 +129,50 @@ np.savetxt(d + "/p.txt", clf.predict_proba(xt)[:, 1])
         test.len()
     );
 }
+
+/// The question in the input: when the label is the merge direction itself and the features say
+/// nothing (no shift), a head that gets the direction one-hot learns it and a head without it
+/// cannot — and `with_direction` lays the pair after the features, `[mergeleft, mergeright]`.
+#[test]
+fn the_direction_one_hot_reaches_the_heads() {
+    let mut feats = Features::synthetic(240, 32, 8, 0.0, 5);
+    feats.behaviors = feats.labels.clone();
+    let with = feats.with_direction().unwrap();
+    assert_eq!((with.f, with.encoder_len(), with.direction), (34, 32, true));
+    for i in 0..with.n {
+        let row = with.row(i);
+        assert_eq!(&row[..32], feats.row(i));
+        let expected = if feats.behaviors[i] == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
+        assert_eq!(&row[32..], &expected);
+    }
+    let train: Vec<usize> = (0..180).collect();
+    let test: Vec<usize> = (180..240).collect();
+    let accuracy = |f: &Features, p: &[f32]| {
+        test.iter()
+            .zip(p)
+            .filter(|(&i, &p)| (p >= 0.5) == (f.labels[i] == 1))
+            .count() as f64
+            / test.len() as f64
+    };
+    let (m, s) = fit_svm(&with, &train, &SvmConfig::default()).unwrap();
+    let svm_with = accuracy(&with, &svm_probabilities(&m, &s, &with, &test));
+    let (m, s) = fit_svm(&feats, &train, &SvmConfig::default()).unwrap();
+    let svm_without = accuracy(&feats, &svm_probabilities(&m, &s, &feats, &test));
+    let cfg = AnnConfig {
+        hidden: 16,
+        epochs: 30,
+        lr: 1.0,
+        ..AnnConfig::default()
+    };
+    let m = fit_ann(&with, &train, &cfg, |_, _| {}).unwrap();
+    let ann_with = accuracy(&with, &ann_probabilities(&m, &with, &test));
+    assert!(
+        svm_with >= 0.95 && ann_with >= 0.95,
+        "with the direction: SVM {svm_with}, ANN {ann_with}"
+    );
+    assert!(svm_without <= 0.75, "without it: SVM {svm_without}");
+    let mut old = feats.select(&(0..feats.n).collect::<Vec<_>>());
+    old.behaviors.clear();
+    let err = old.with_direction().err().expect("refused").to_string();
+    assert!(err.contains("no merge direction"), "{err}");
+}

@@ -128,13 +128,13 @@ fn pretrain_features_curves_export_eval() {
         "16",
     ]));
     let code = format!(
-        "import h5py; f = h5py.File('{}', 'r'); print(f['features'].shape, f['label'].shape, f.attrs['encoder_sha256'][:8])",
+        "import h5py; f = h5py.File('{}', 'r'); print(f['features'].shape, f['label'].shape, f['behavior'].shape, f.attrs['encoder_sha256'][:8])",
         feats.display()
     );
     let o = Command::new(python()).args(["-c", &code]).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
-        String::from_utf8_lossy(&o.stdout).starts_with("(48, 2048) (48,)"),
+        String::from_utf8_lossy(&o.stdout).starts_with("(48, 2048) (48,) (48,)"),
         "{}",
         String::from_utf8_lossy(&o.stdout)
     );
@@ -207,6 +207,8 @@ fn pretrain_features_curves_export_eval() {
         json["leak"]["shared_instances"], 48,
         "the allowed leak is recorded"
     );
+    assert_eq!(json["input"]["direction"], true, "the heads get the direction");
+    assert_eq!(json["input"]["encoder_features"], 2048);
 
     // Export both heads and score them.
     let bundles = d.join("bundles");
@@ -264,13 +266,25 @@ fn pretrain_features_curves_export_eval() {
             let est = glad::estimator::bundle::EstimatorBundle::load(&b, &device).unwrap();
             let file = glad::dataset::DatasetFile::open(&data).unwrap();
             let im = file.read_im(0).unwrap();
-            let mu = est.estimate(&im, 64);
-            let p = est.unsafe_probability(&[&im])[0] as f64;
+            let side = file.behaviors().unwrap()[0];
+            let merge_side = if side == 0 {
+                glad::trial::MergeSide::Left
+            } else {
+                glad::trial::MergeSide::Right
+            };
+            let mu = est.estimate(&im, 64, merge_side);
+            let p = est.unsafe_probability(&[&im], &[side])[0] as f64;
             assert!(
                 (0.0..=1.0).contains(&mu) && (mu - (1.0 - p)).abs() < 1e-9,
                 "{mu} {p}"
             );
             assert_eq!(est.name(), head);
+            // The merge direction is an input: the same pictures, asked about the other side,
+            // reach the head as another input (the head's first layer sees the one-hot).
+            assert!(est.manifest.direction_input);
+            assert_eq!(est.manifest.head_input_len(), est.manifest.feature_len + 2);
+            let other = est.unsafe_probability(&[&im], &[1 - side])[0] as f64;
+            assert!(other.is_finite() && (0.0..=1.0).contains(&other));
         }
         let m = glad::estimator::manifest::EstimatorManifest::load(&b).unwrap();
         let h: u64 = [

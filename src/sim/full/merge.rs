@@ -79,9 +79,15 @@ pub fn perceive(
                 })
                 .collect();
             let im = renderer.render(&[&frames])?;
-            Ok(Some(
-                estimator.estimate(&im[0].rgb, renderer.config().image_size),
-            ))
+            let side = step
+                .behavior
+                .merge_side()
+                .expect("perceive is asked about merges only");
+            Ok(Some(estimator.estimate(
+                &im[0].rgb,
+                renderer.config().image_size,
+                side,
+            )))
         }
     }
 }

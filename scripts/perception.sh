@@ -1,0 +1,104 @@
+#!/usr/bin/env bash
+# The perception run: the largest leak-free pipeline this machine finishes, step by step, resumable.
+#
+#   collect    the scored dataset (paper preset, SCORED instances at SIZE px, seed SEED) and the
+#              encoder's own dataset (PRETRAIN instances, seed SEED + 1000)
+#   pretrain   the ResNet-18 encoder on segmentation + affordances of the encoder's dataset, the
+#              scored set's instances and cross-road test roads held out, in stages of EPOCHS
+#              (each stage's encoder is kept: encoder-eK.bpk)
+#   features   the scored set through each stage's encoder
+#   curves     SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, both splits, with the merge direction,
+#              the perception ceiling beside them; for the last stage also without the direction
+#   export     both heads of the last stage as bundles (same-road split), with calibration
+#   summary    RUN/summary.json: F1 / precision / recall per head, split and sixth, the ceiling, the
+#              pretraining set, F1 at 6/6 against the pretraining budget, wall time per step
+#
+# Every step leaves RUN/steps/NAME.done (its wall seconds) and is skipped when that exists: rerun
+# the same command after an interruption. Settings (environment):
+#   RUN=runs/perception SIZE=96 SCORED=6000 PRETRAIN=6000 EPOCHS="1 2 3" BATCH=8 SEED=7
+#   HEAD_EPOCHS=50 (SE-ANN epochs, the authors' 50)  STOP_AFTER=<step> (collect|pretrain|…)
+#   GLAD_DEVICE (the trainer's backend: unset = flex; tch when built with --features tch)
+#   BIN=./target/debug (the binaries; built here with the dev profile unless NO_BUILD=1)
+set -euo pipefail
+cd "$(dirname "$0")/.."
+RUN=${RUN:-runs/perception}
+SIZE=${SIZE:-96}
+SCORED=${SCORED:-6000}
+PRETRAIN=${PRETRAIN:-6000}
+EPOCHS=${EPOCHS:-"1 2 3"}
+BATCH=${BATCH:-8}
+SEED=${SEED:-7}
+HEAD_EPOCHS=${HEAD_EPOCHS:-50}
+STOP_AFTER=${STOP_AFTER:-}
+BIN=${BIN:-./target/debug}
+FEATURES=${TRAIN_FEATURES:-}
+
+if [ "${NO_BUILD:-0}" != 1 ]; then
+  bash scripts/setup.sh
+  cargo build -p collector -p trainer ${FEATURES:+--features "$FEATURES"}
+fi
+mkdir -p "$RUN/steps"
+echo "run: $RUN (size $SIZE px, scored $SCORED, pretrain $PRETRAIN, epoch stages: $EPOCHS, backend ${GLAD_DEVICE:-flex})"
+
+# step NAME COMMAND…: runs COMMAND once, recording its wall time; skipped when already done.
+step() {
+  local name=$1
+  shift
+  if [ -f "$RUN/steps/$name.done" ]; then
+    echo "== $name: done ($(cat "$RUN/steps/$name.done") s), skipped"
+    return
+  fi
+  echo "== $name: $*"
+  local t0
+  t0=$(date +%s.%N)
+  "$@"
+  python3 -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.1f}')" "$t0" "$(date +%s.%N)" \
+    > "$RUN/steps/$name.done"
+  echo "== $name: $(cat "$RUN/steps/$name.done") s"
+}
+stop_after() { if [ "$STOP_AFTER" = "$1" ]; then echo "stopped after $1 (STOP_AFTER)"; exit 0; fi; }
+
+SCORED_H5="$RUN/scored.h5"
+PRETRAIN_H5="$RUN/pretrain.h5"
+step collect-scored "$BIN/glad-collect" --preset paper --count "$SCORED" --image-size "$SIZE" \
+  --seed "$SEED" --out "$SCORED_H5" --resume
+step collect-pretrain "$BIN/glad-collect" --preset paper --count "$PRETRAIN" --image-size "$SIZE" \
+  --seed "$((SEED + 1000))" --out "$PRETRAIN_H5" --resume
+stop_after collect
+
+# Pretraining in stages: each stage trains on to its epoch count (--resume continues from the
+# newest checkpoint) and keeps that stage's encoder and its provenance record.
+for e in $EPOCHS; do
+  stage() {
+    "$BIN/glad-train" pretrain --data "$PRETRAIN_H5" --held-out "$SCORED_H5" --out "$RUN/pretrain" \
+      --epochs "$e" --batch "$BATCH" --seed "$SEED" --resume
+    cp "$RUN/pretrain/encoder.bpk" "$RUN/encoder-e$e.bpk"
+    cp "$RUN/pretrain/encoder.toml" "$RUN/encoder-e$e.toml"
+  }
+  step "pretrain-e$e" stage
+done
+stop_after pretrain
+
+LAST=${EPOCHS##* }
+for e in $EPOCHS; do
+  step "features-e$e" "$BIN/glad-train" features --data "$SCORED_H5" --encoder "$RUN/encoder-e$e.bpk" \
+    --out "$RUN/features-e$e.h5"
+done
+stop_after features
+
+for e in $EPOCHS; do
+  step "curves-e$e" "$BIN/glad-train" curves --features "$RUN/features-e$e.h5" --out "$RUN/curves-e$e" \
+    --epochs "$HEAD_EPOCHS" --seed "$SEED"
+done
+step "curves-e$LAST-no-direction" "$BIN/glad-train" curves --features "$RUN/features-e$LAST.h5" \
+  --out "$RUN/curves-e$LAST-no-direction" --epochs "$HEAD_EPOCHS" --seed "$SEED" --no-direction --no-ceiling
+stop_after curves
+
+step export "$BIN/glad-train" export --features "$RUN/features-e$LAST.h5" --encoder "$RUN/encoder-e$LAST.bpk" \
+  --out "$RUN/bundles" --epochs "$HEAD_EPOCHS" --seed "$SEED"
+stop_after export
+
+python3 scripts/perception_summary.py "$RUN" "$EPOCHS" > "$RUN/summary.json.tmp"
+mv "$RUN/summary.json.tmp" "$RUN/summary.json"
+python3 scripts/perception_summary.py --table "$RUN" "$EPOCHS"
+echo "summary: $RUN/summary.json · curves: $RUN/curves-e$LAST/f1-curves.png · bundles: $RUN/bundles"
