@@ -45,13 +45,19 @@ pub mod svm;
 
 /// The device networks run on: a wgpu GPU when built with `estimator-gpu` and `GLAD_DEVICE=gpu`,
 /// burn's ndarray CPU backend when built with `estimator-ndarray` and `GLAD_DEVICE=ndarray` (for
-/// measurements only: 4.3× slower than flex on the encoder here), otherwise burn's `flex` CPU
-/// backend.
+/// measurements only: 4.3× slower than flex on the encoder here), burn's LibTorch backend on the
+/// CPU when built with `estimator-tch` and `GLAD_DEVICE=tch` (PyTorch's kernels), otherwise burn's
+/// `flex` CPU backend.
 #[cfg(feature = "estimator")]
 pub fn default_device() -> burn::prelude::Device {
     #[cfg(feature = "estimator-gpu")]
     if std::env::var("GLAD_DEVICE").as_deref() == Ok("gpu") {
         return burn::prelude::Device::wgpu(Default::default());
+    }
+    #[cfg(feature = "estimator-tch")]
+    if std::env::var("GLAD_DEVICE").as_deref() == Ok("tch") {
+        #[allow(deprecated)]
+        return burn::prelude::Device::libtorch();
     }
     #[cfg(feature = "estimator-ndarray")]
     if std::env::var("GLAD_DEVICE").as_deref() == Ok("ndarray") {

@@ -1,19 +1,63 @@
 //! The trainer against its peers, side by side in one run on the same threads: ResNet-18 encoder
-//! images/s at 288 × 288 (batch 16) vs PyTorch/torchvision, SE-ANN seconds per epoch vs PyTorch,
-//! SE-SVM fit seconds (scaling, RBF SVC, Platt CV) vs scikit-learn, on the same features.
+//! images/s at 288 × 288 (batch 16) vs PyTorch/torchvision, a pretraining step (the encoder with
+//! its segmentation and affordance heads, forward + backward + Adam, 96 × 96, 8 instances = 32
+//! camera stacks) vs the same network in PyTorch, SE-ANN seconds per epoch vs PyTorch, SE-SVM fit
+//! seconds (scaling, RBF SVC, Platt CV) vs scikit-learn, on the same features. The peer also counts
+//! the FLOPs of the encoder and of the training step (torch's FlopCounterMode) and measures the
+//! machine's reachable peak (a 4096² fp32 matrix product on the same threads), so both sides are
+//! also shown as a share of that peak.
 //!
 //! `cargo bench -p trainer --bench train` (env: `BENCH_ROWS` rows of features, default 1000;
-//! `BENCH_FEATURES` their width, default 32768; `BENCH_THREADS`, default 2). Needs the project's
-//! `.venv` with torch, torchvision and scikit-learn (`scripts/setup.sh --torch`).
+//! `BENCH_FEATURES` their width, default 32768; `BENCH_THREADS`, default 2; `GLAD_DEVICE=tch` with
+//! `--features tch` for burn's LibTorch backend). Needs the project's `.venv` with torch,
+//! torchvision and scikit-learn (`scripts/setup.sh --torch`).
 
 use std::path::Path;
 use std::process::Command;
 use std::time::Instant;
 
+use burn::nn::loss::{CrossEntropyLossConfig, MseLoss, Reduction};
+use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use glad::estimator::encoder::Encoder;
 use trainer::features::Features;
 use trainer::heads::{fit_ann, fit_svm, AnnConfig, SvmConfig};
+use trainer::pretrain::{PretrainNet, SEG_CLASSES, SEG_STRIDE};
+
+/// Image side (px) and instances per batch of the pretraining-step measure.
+const STEP_SIZE: usize = 96;
+const STEP_BATCH: usize = 8;
+/// Affordance values per frame.
+const AFFORDANCES: usize = 10;
+
+/// Instances per second of pretraining steps: forward, both losses, backward, Adam.
+fn pretrain_steps_per_s(repeats: usize) -> f64 {
+    let device = glad::estimator::default_device().autodiff();
+    device.seed(0);
+    let mut net = PretrainNet::new(STEP_SIZE, AFFORDANCES, &device);
+    let mut optim: ModuleOptimizer = AdamConfig::new().init();
+    let uniform = burn::tensor::Distribution::Uniform(0.0, 1.0);
+    let x = Tensor::<5>::random([STEP_BATCH, 4, 12, STEP_SIZE, STEP_SIZE], uniform, &device);
+    let cells = STEP_BATCH * 4 * 4 * (STEP_SIZE / SEG_STRIDE).pow(2);
+    let seg: Vec<i64> = (0..cells).map(|i| (i * 7 % SEG_CLASSES) as i64).collect();
+    let seg = Tensor::<1, Int>::from_data(TensorData::new(seg, [cells]), &device);
+    let aff = Tensor::<2>::random([STEP_BATCH, 4 * AFFORDANCES], uniform, &device);
+    let ce = CrossEntropyLossConfig::new().init(&device);
+    let mut step = |net: PretrainNet| {
+        let (s, a) = net.forward(x.clone());
+        let loss = ce.forward(s, seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
+        let grads = GradientsParams::from_grads(loss.backward(), &net);
+        let net = optim.step(1e-3, net, grads);
+        let _ = loss.into_scalar::<f32>();
+        net
+    };
+    net = step(net);
+    let t = Instant::now();
+    for _ in 0..repeats {
+        net = step(net);
+    }
+    (STEP_BATCH * repeats) as f64 / t.elapsed().as_secs_f64()
+}
 
 fn env(name: &str, default: usize) -> usize {
     std::env::var(name)
@@ -46,6 +90,7 @@ fn main() {
         let _ = enc.maps(x.clone()).1.into_data();
     }
     let enc_ips = (batch * repeats) as f64 / t.elapsed().as_secs_f64();
+    let step_ips = pretrain_steps_per_s(repeats);
 
     // Features with a learnable signal: the label shifts the mean of every 64th column.
     let feats = Features::synthetic(rows, width, 64, 0.5, 7);
@@ -90,6 +135,8 @@ fn main() {
             size.to_string(),
             batch.to_string(),
             repeats.to_string(),
+            STEP_SIZE.to_string(),
+            STEP_BATCH.to_string(),
         ])
         .env("OMP_NUM_THREADS", threads.to_string())
         .output()
@@ -100,15 +147,26 @@ fn main() {
         String::from_utf8_lossy(&peer.stderr)
     );
     let v: serde_json::Value = serde_json::from_slice(&peer.stdout).unwrap();
-    let (p_enc, p_ann, p_svm) = (
-        v["encoder_images_per_s"].as_f64().unwrap(),
-        v["ann_epoch_s"].as_f64().unwrap(),
-        v["svm_fit_s"].as_f64().unwrap(),
+    let num = |k: &str| v[k].as_f64().unwrap();
+    let (p_enc, p_step, p_ann, p_svm) = (
+        num("encoder_images_per_s"),
+        num("pretrain_instances_per_s"),
+        num("ann_epoch_s"),
+        num("svm_fit_s"),
     );
-    println!("trainer vs peers, {threads} threads, {rows} × {width} features");
-    println!("| measure | glad (burn flex / own SMO) | peer | glad ÷ peer speed |");
+    // Share of the reachable peak: FLOPs per image (or instance) × rate ÷ the GEMM rate.
+    let (peak, enc_flops, step_flops) = (
+        num("peak_gflops"),
+        num("encoder_gflop_per_image"),
+        num("pretrain_gflop_per_instance"),
+    );
+    let share = |gflop: f64, rate: f64| 100.0 * gflop * rate / peak;
+    let backend = std::env::var("GLAD_DEVICE").unwrap_or_else(|_| "flex".into());
+    println!("trainer vs peers, {threads} threads, {rows} × {width} features; burn backend {backend}; reachable peak (fp32 GEMM 4096², PyTorch) {peak:.0} GFLOP/s");
+    println!("| measure | glad (burn {backend} / own SMO) | peer | glad ÷ peer speed |");
     println!("|---|---|---|---|");
-    println!("| encoder, 288², batch {batch} (images/s, higher is better) | {enc_ips:.1} | {p_enc:.1} (PyTorch) | {:.2}× |", enc_ips / p_enc);
+    println!("| encoder, 288², batch {batch} (images/s, higher is better; {enc_flops:.2} GFLOP an image) | {enc_ips:.1} ({:.0} % of peak) | {p_enc:.1} (PyTorch, {:.0} %) | {:.2}× |", share(enc_flops, enc_ips), share(enc_flops, p_enc), enc_ips / p_enc);
+    println!("| pretraining step, {STEP_SIZE}², {STEP_BATCH} instances (instances/s; {step_flops:.2} GFLOP an instance) | {step_ips:.2} ({:.0} % of peak) | {p_step:.2} (PyTorch, {:.0} %) | {:.2}× |", share(step_flops, step_ips), share(step_flops, p_step), step_ips / p_step);
     println!("| SE-ANN epoch, batch 16 (s, lower is better) | {ann_s:.2} | {p_ann:.2} (PyTorch) | {:.2}× |", p_ann / ann_s);
     println!("| SE-SVM fit incl. Platt CV (s, lower is better) | {svm_s:.2} | {p_svm:.2} (scikit-learn) | {:.2}× |", p_svm / svm_s);
 }
