@@ -7,8 +7,9 @@
 #              scored set's instances and cross-road test roads held out, in stages of EPOCHS
 #              (each stage's encoder is kept: encoder-eK.bpk)
 #   features   the scored set through each stage's encoder
-#   curves     SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, both splits, with the merge direction,
-#              the perception ceiling beside them; for the last stage also without the direction
+#   curves     SE-ANN and SE-SVM on 1/6 … 6/6 of D_train (earlier stages: 6/6 only), both splits,
+#              with the merge direction, the perception ceiling beside them; for the last stage
+#              also without the direction
 #   export     both heads of the last stage as bundles (same-road split), with calibration
 #   summary    RUN/summary.json: F1 / precision / recall per head, split and sixth, the ceiling, the
 #              pretraining set, F1 at 6/6 against the pretraining budget, wall time per step
@@ -17,6 +18,7 @@
 # the same command after an interruption. Settings (environment):
 #   RUN=runs/perception SIZE=96 SCORED=6000 PRETRAIN=6000 EPOCHS="1 2 3" BATCH=8 SEED=7
 #   HEAD_EPOCHS=50 (SE-ANN epochs, the authors' 50)  STOP_AFTER=<step> (collect|pretrain|…)
+#   (curves and export split with seed 42, the split whose cross-road test roads pretraining holds out)
 #   GLAD_DEVICE (the trainer's backend: unset = flex; tch when built with --features tch)
 #   BIN=./target/debug (the binaries; built here with the dev profile unless NO_BUILD=1)
 set -euo pipefail
@@ -86,16 +88,19 @@ for e in $EPOCHS; do
 done
 stop_after features
 
+# The last stage gets the whole curves (1/6 … 6/6); the earlier ones 6/6 only, for the budget table.
 for e in $EPOCHS; do
+  sixths=6
+  [ "$e" = "$LAST" ] && sixths=1,2,3,4,5,6
   step "curves-e$e" "$BIN/glad-train" curves --features "$RUN/features-e$e.h5" --out "$RUN/curves-e$e" \
-    --epochs "$HEAD_EPOCHS" --seed "$SEED"
+    --epochs "$HEAD_EPOCHS" --sixths "$sixths"
 done
 step "curves-e$LAST-no-direction" "$BIN/glad-train" curves --features "$RUN/features-e$LAST.h5" \
-  --out "$RUN/curves-e$LAST-no-direction" --epochs "$HEAD_EPOCHS" --seed "$SEED" --no-direction --no-ceiling
+  --out "$RUN/curves-e$LAST-no-direction" --epochs "$HEAD_EPOCHS" --no-direction --no-ceiling
 stop_after curves
 
 step export "$BIN/glad-train" export --features "$RUN/features-e$LAST.h5" --encoder "$RUN/encoder-e$LAST.bpk" \
-  --out "$RUN/bundles" --epochs "$HEAD_EPOCHS" --seed "$SEED"
+  --out "$RUN/bundles" --epochs "$HEAD_EPOCHS"
 stop_after export
 
 python3 scripts/perception_summary.py "$RUN" "$EPOCHS" > "$RUN/summary.json.tmp"

@@ -1,7 +1,8 @@
 //! Adadelta (Zeiler 2012) as PyTorch implements it — the optimizer the authors trained SE-ANN with
 //! (lr 0.05): `v ← ρv + (1−ρ)g²`, `Δ = √(u+ε)/√(v+ε)·g`, `u ← ρu + (1−ρ)Δ²`, `θ ← θ − lr·Δ`,
 //! with PyTorch's defaults ρ = 0.9, ε = 1e-6. burn 0.22 has no Adadelta; this plugs into its
-//! module optimizer.
+//! module optimizer, as one fused pass per parameter on the host (the parameter and its gradient
+//! come out of the backend, are updated in place on all cores, and go back).
 
 use burn::config::Config;
 use burn::optim::{LearningRate, ModuleOptimizer, Optimizer, RecordState, StateSink, StateSource};
@@ -26,24 +27,60 @@ pub struct Adadelta {
 }
 
 /// Per-parameter running averages of squared gradients (`square_avg`) and squared updates
-/// (`acc_delta`).
+/// (`acc_delta`), kept in host memory beside the parameter's shape: the step updates them in
+/// place.
 #[derive(Clone)]
 pub struct AdadeltaState<const D: usize> {
-    square_avg: Tensor<D>,
-    acc_delta: Tensor<D>,
+    shape: Shape,
+    square_avg: Vec<f32>,
+    acc_delta: Vec<f32>,
 }
 
 impl<const D: usize> RecordState for AdadeltaState<D> {
     fn state_flatten(&self, prefix: &str, out: &mut StateSink) {
-        out.push_tensor(prefix, "square_avg", self.square_avg.to_data());
-        out.push_tensor(prefix, "acc_delta", self.acc_delta.to_data());
+        for (name, v) in [("square_avg", &self.square_avg), ("acc_delta", &self.acc_delta)] {
+            out.push_tensor(prefix, name, TensorData::new(v.clone(), self.shape.clone()));
+        }
     }
 
-    fn state_unflatten(prefix: &str, src: &mut StateSource, device: &Device) -> Option<Self> {
+    fn state_unflatten(prefix: &str, src: &mut StateSource, _device: &Device) -> Option<Self> {
+        let square_avg = src.take_tensor(prefix, "square_avg")?;
+        let acc_delta = src.take_tensor(prefix, "acc_delta")?;
+        if square_avg.shape() != acc_delta.shape() {
+            return None;
+        }
         Some(Self {
-            square_avg: Tensor::from_data(src.take_tensor(prefix, "square_avg")?, device),
-            acc_delta: Tensor::from_data(src.take_tensor(prefix, "acc_delta")?, device),
+            shape: square_avg.shape().clone(),
+            square_avg: square_avg.try_into_vec::<f32>().ok()?,
+            acc_delta: acc_delta.try_into_vec::<f32>().ok()?,
         })
+    }
+}
+
+/// Elements per parallel task of the fused step.
+const CHUNK: usize = 1 << 16;
+
+impl Adadelta {
+    /// One fused pass over a parameter: reads θ, g, v, u once and writes θ, v, u once (the seven
+    /// tensor operations of the textbook form each make a pass over all 33.5 M weights of SE-ANN's
+    /// first layer; this step is bound by that memory traffic alone).
+    fn fused_step(&self, lr: f32, w: &mut [f32], g: &[f32], v: &mut [f32], u: &mut [f32]) {
+        use rayon::prelude::*;
+        let (rho, eps) = (self.rho as f32, self.epsilon as f32);
+        w.par_chunks_mut(CHUNK)
+            .zip(v.par_chunks_mut(CHUNK))
+            .zip(u.par_chunks_mut(CHUNK))
+            .zip(g.par_chunks(CHUNK))
+            .for_each(|(((w, v), u), g)| {
+                for i in 0..w.len() {
+                    let gi = g[i];
+                    let vi = rho * v[i] + (1.0 - rho) * gi * gi;
+                    let delta = ((u[i] + eps).sqrt() / (vi + eps).sqrt()) * gi;
+                    u[i] = rho * u[i] + (1.0 - rho) * delta * delta;
+                    v[i] = vi;
+                    w[i] -= lr * delta;
+                }
+            });
     }
 }
 
@@ -57,29 +94,40 @@ impl Optimizer for Adadelta {
         grad: Tensor<D>,
         state: Option<Self::State<D>>,
     ) -> (Tensor<D>, Option<Self::State<D>>) {
-        let (square_avg, acc_delta) = match state {
-            Some(s) => (s.square_avg, s.acc_delta),
-            None => (grad.zeros_like(), grad.zeros_like()),
+        let (shape, device) = (tensor.shape(), tensor.device());
+        let mut w: Vec<f32> = tensor
+            .into_data()
+            .convert::<f32>()
+            .try_into_vec::<f32>()
+            .expect("f32 parameters");
+        let g: Vec<f32> = grad
+            .into_data()
+            .convert::<f32>()
+            .try_into_vec::<f32>()
+            .expect("f32 gradients");
+        let mut state = match state {
+            Some(s) if s.square_avg.len() == w.len() => s,
+            _ => AdadeltaState {
+                shape: shape.clone(),
+                square_avg: vec![0.0; w.len()],
+                acc_delta: vec![0.0; w.len()],
+            },
         };
-        let square_avg = square_avg * self.rho + grad.clone().powi_scalar(2) * (1.0 - self.rho);
-        let delta = (acc_delta.clone().add_scalar(self.epsilon).sqrt()
-            / square_avg.clone().add_scalar(self.epsilon).sqrt())
-            * grad;
-        let acc_delta = acc_delta * self.rho + delta.clone().powi_scalar(2) * (1.0 - self.rho);
+        self.fused_step(
+            lr as f32,
+            &mut w,
+            &g,
+            &mut state.square_avg,
+            &mut state.acc_delta,
+        );
         (
-            tensor - delta * lr,
-            Some(AdadeltaState {
-                square_avg,
-                acc_delta,
-            }),
+            Tensor::from_data(TensorData::new(w, shape), &device),
+            Some(state),
         )
     }
 
-    fn to_device<const D: usize>(state: Self::State<D>, device: &Device) -> Self::State<D> {
-        AdadeltaState {
-            square_avg: state.square_avg.to_device(device),
-            acc_delta: state.acc_delta.to_device(device),
-        }
+    fn to_device<const D: usize>(state: Self::State<D>, _device: &Device) -> Self::State<D> {
+        state
     }
 }
 
