@@ -232,6 +232,11 @@ pub struct EstimatorManifest {
     pub metrics: Metrics,
     /// Test confusion matrix.
     pub confusion: Confusion,
+    /// The perception ceiling on the same test rows: gradient-boosted trees on the ground-truth
+    /// affordances and the merge direction, trained on the same D_train (absent when the dataset
+    /// was not at hand at export).
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub ceiling: Option<Metrics>,
     /// Test P(unsafe) histograms per cell.
     pub histograms: RiskHistograms,
     /// Where it was trained.

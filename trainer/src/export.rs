@@ -14,6 +14,7 @@ use glad::estimator::manifest::{
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
+use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel};
 use crate::calibration::{calibration, draw_reliability, Calibration, CALIBRATION_BINS};
 use crate::curves::{verdicts, THRESHOLD};
 use crate::data::ImData;
@@ -34,6 +35,7 @@ pub fn export(
     seed: u64,
     ann: &AnnConfig,
     svm: &SvmConfig,
+    ceiling: Option<&Features>,
     out: &Path,
 ) -> Result<EstimatorManifest> {
     let sha = file_sha256(encoder_path)
@@ -79,6 +81,21 @@ pub fn export(
         }
     };
     let confusion = Confusion::from_pairs(&labels, &verdicts(&p, THRESHOLD));
+    let ceiling = match ceiling {
+        Some(aff) => {
+            let cfg = CeilingConfig {
+                model: CeilingModel::Gbdt,
+                svm: svm.clone(),
+                ann: ann.clone(),
+                seed,
+                train_share: TRAIN_SHARE,
+                sixths: vec![6],
+                splits: vec![split_kind],
+            };
+            Some(ceiling_point(aff, &split, 6, &cfg)?.metrics)
+        }
+        None => None,
+    };
     let cams = ["front", "back", "left", "right"];
     let mut manifest = EstimatorManifest {
         schema: BUNDLE_SCHEMA,
@@ -98,6 +115,7 @@ pub fn export(
         svm: svm_m,
         metrics: confusion.metrics(),
         confusion,
+        ceiling,
         histograms: RiskHistograms::from_scores(&labels, &p, THRESHOLD, HISTOGRAM_BINS),
         provenance: Provenance {
             dataset: feats.source.clone(),
@@ -156,6 +174,11 @@ pub struct EvalReport {
     pub confusion: Confusion,
     /// Calibration of P(unsafe) on the dataset.
     pub calibration: Calibration,
+    /// The bundle's own scores on its test split and the perception ceiling on the same rows, from
+    /// its manifest (what the encoder recovers of the learnable signal).
+    pub test_split: Metrics,
+    /// The ceiling on that test split, when it was measured at export.
+    pub test_split_ceiling: Option<Metrics>,
 }
 
 /// Runs a bundle over every IM of a dataset.
@@ -211,5 +234,7 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
         accuracy,
         confusion,
         calibration: calibration(&data.labels, &p, CALIBRATION_BINS),
+        test_split: bundle.manifest.metrics,
+        test_split_ceiling: bundle.manifest.ceiling,
     })
 }

@@ -430,6 +430,17 @@ fn run() -> Result<()> {
             f.guard_leak(&features, TRAIN_SHARE, seed, allow_leak)?;
             let source = PathBuf::from(&f.source);
             let f = head_input(f, no_direction, &source)?;
+            let ceiling = if source.exists() {
+                let aff = affordance_features(&ImData::open(&source)?)?;
+                check_rows_match(&aff, &f, &source)?;
+                Some(aff)
+            } else {
+                eprintln!(
+                    "no perception ceiling in the bundles: {} not found",
+                    source.display()
+                );
+                None
+            };
             for h in &heads {
                 let kind = match h.as_str() {
                     "se-ann" | "ann" => EstimatorKind::SeAnn,
@@ -448,6 +459,7 @@ fn run() -> Result<()> {
                         seed,
                         ..SvmConfig::default()
                     },
+                    ceiling.as_ref(),
                     &dir,
                 )
                 .with_context(|| format!("exporting {}", kind.as_str()))?;
@@ -473,6 +485,16 @@ fn run() -> Result<()> {
                     r.estimator.display(), r.data.display(), r.instances, r.f1, r.precision, r.recall, r.accuracy,
                     r.confusion.tp, r.confusion.tn, r.confusion.fp, r.confusion.fn_, r.calibration.brier, r.calibration.ece
                 );
+                match r.test_split_ceiling {
+                    Some(c) => println!(
+                        "on its test split at export: F1 {:.3}; the perception ceiling (ground-truth affordances) on the same rows: F1 {:.3} — the encoder recovers {:.0} % of it",
+                        r.test_split.f1, c.f1, 100.0 * r.test_split.f1 / c.f1.max(1e-9)
+                    ),
+                    None => println!(
+                        "on its test split at export: F1 {:.3} (no ceiling recorded)",
+                        r.test_split.f1
+                    ),
+                }
             }
         }
     }
