@@ -2,7 +2,9 @@
 //! enumeration, the baselines' defining behaviour, and the abstract simulation's reproducibility.
 
 use glad::map::Map;
-use glad::planner::safety::ConfusionModel;
+use glad::planner::safety::{
+    verdict_posterior, ConfusionModel, RiskPricing, POSTERIOR_RISK_PER_PERCENT,
+};
 use glad::planner::{Behavior, LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest};
 use glad::sim::abstract_sim::UtilityWeights;
 use glad::sim::abstract_sim::{run_abstract, Perceptions};
@@ -136,6 +138,7 @@ fn the_abstract_simulation_is_reproducible() {
     let p = Planner::new(&map).with_leg_solver(LegSolver::Search);
     let req = ServiceRequest::paper().resolve(&map).unwrap();
     let perceptions = Perceptions {
+        pricing: RiskPricing::Authors,
         ann: ConfusionModel::authors_ann(),
         svm: ConfusionModel::authors_svm(),
         tmpud: ConfusionModel::authors_svm(),
@@ -267,6 +270,7 @@ fn glad_avoids_jams_and_the_loop_ends() {
     let p = Planner::new(&map).with_leg_solver(LegSolver::Search);
     let req = ServiceRequest::paper().resolve(&map).unwrap();
     let perceptions = Perceptions {
+        pricing: RiskPricing::Authors,
         ann: ConfusionModel::authors_ann(),
         svm: ConfusionModel::authors_svm(),
         tmpud: ConfusionModel::authors_svm(),
@@ -403,4 +407,43 @@ fn an_unreachable_lane_is_named() {
     assert!(text.contains("1:-1"), "{text}");
     assert!(text.contains(&map.graph.lanes[junction].name()), "{text}");
     assert!(text.contains("cannot be reached"), "{text}");
+}
+
+/// The principled price of risk on hand-computed numbers: with the authors' SE-ANN test counts
+/// (TP 1,387, TN 1,564, FP 252, FN 257) at a jam rate λ = 0.05, Bayes' rule puts P(jam | "unsafe")
+/// at 0.2424 and P(jam | "safe") at 0.00946 (not the 0.7–1.0 and 0–0.3 of the clamped
+/// histograms), and at λ = 0.08 at 0.3458 and 0.01554; a plan then pays 150 a percent of it, the
+/// evaluation's 15,000 for a collision.
+#[test]
+fn the_posterior_price_is_bayes_at_the_deployment_prior() {
+    let (tp, tn, fp, fn_) = (1387, 1564, 252, 257);
+    let close = |a: f64, b: f64| (a - b).abs() < 1e-4;
+    assert!(close(
+        verdict_posterior(tp, tn, fp, fn_, true, 0.05),
+        0.24242
+    ));
+    assert!(close(
+        verdict_posterior(tp, tn, fp, fn_, false, 0.05),
+        0.009463
+    ));
+    assert!(close(
+        verdict_posterior(tp, tn, fp, fn_, true, 0.08),
+        0.34584
+    ));
+    assert!(close(
+        verdict_posterior(tp, tn, fp, fn_, false, 0.08),
+        0.015539
+    ));
+    // At the training set's own prior the posterior is the test set's precision / false omission
+    // rate.
+    let prior = (tp + fn_) as f64 / (tp + tn + fp + fn_) as f64;
+    assert!(close(
+        verdict_posterior(tp, tn, fp, fn_, true, prior),
+        tp as f64 / (tp + fp) as f64
+    ));
+    assert_eq!(POSTERIOR_RISK_PER_PERCENT, 150);
+    assert_eq!(
+        RiskPricing::Posterior.default_risk_per_percent(),
+        POSTERIOR_RISK_PER_PERCENT
+    );
 }

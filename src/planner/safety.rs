@@ -13,6 +13,83 @@ pub trait MergePerception: Send + Sync {
     fn name(&self) -> &str;
     /// `(verdict_unsafe, μ)` for a merge that is `jammed` or not.
     fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64);
+    /// P(the merge is unsafe | the verdict) where a share `prior` of merges is unsafe (the
+    /// deployment's jam rate λ): Bayes' rule on the estimator's test confusion rates.
+    fn posterior_unsafe(&self, verdict_unsafe: bool, prior: f64) -> f64;
+}
+
+/// How the planner prices the risk of a perceived merge.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
+#[serde(rename_all = "lowercase")]
+pub enum RiskPricing {
+    /// The expected collision cost: μ = 1 − P(unsafe | verdict) at the deployment's prior
+    /// ([`MergePerception::posterior_unsafe`]), priced at the evaluation's collision cost
+    /// ([`POSTERIOR_RISK_PER_PERCENT`] a percent). No tuned constant.
+    #[default]
+    Posterior,
+    /// The authors' protocol: the estimator's μ as drawn (clamped histograms, calibrated to the
+    /// training set's 46.5 % unsafe share), priced at 500 a percent
+    /// ([`super::AUTHORS_RISK_PER_PERCENT`]).
+    Authors,
+}
+
+impl RiskPricing {
+    /// The price of one percent of risk this pricing implies.
+    pub fn default_risk_per_percent(self) -> u32 {
+        match self {
+            RiskPricing::Posterior => POSTERIOR_RISK_PER_PERCENT,
+            RiskPricing::Authors => super::AUTHORS_RISK_PER_PERCENT,
+        }
+    }
+
+    /// The μ the planner is given for a merge perceived as `(verdict_unsafe, mu)` by `p` where a
+    /// share `prior` of merges is unsafe.
+    pub fn planner_mu(
+        self,
+        p: &dyn MergePerception,
+        verdict_unsafe: bool,
+        mu: f64,
+        prior: f64,
+    ) -> f64 {
+        match self {
+            RiskPricing::Posterior => 1.0 - p.posterior_unsafe(verdict_unsafe, prior),
+            RiskPricing::Authors => mu,
+        }
+    }
+}
+
+/// The evaluation utility's collision cost (15,000) per percent of P(unsafe): a plan then pays
+/// the expected collision cost of each merge it takes.
+pub const POSTERIOR_RISK_PER_PERCENT: u32 = 150;
+
+/// P(unsafe | verdict) by Bayes' rule from confusion counts, at a deployment where a share
+/// `prior` of merges is unsafe: with TPR = TP / (TP + FN) and FPR = FP / (FP + TN),
+/// `P(unsafe | "unsafe") = π·TPR / (π·TPR + (1 − π)·FPR)` and
+/// `P(unsafe | "safe") = π·(1 − TPR) / (π·(1 − TPR) + (1 − π)·(1 − FPR))`.
+pub fn verdict_posterior(
+    tp: u64,
+    tn: u64,
+    fp: u64,
+    fn_: u64,
+    verdict_unsafe: bool,
+    prior: f64,
+) -> f64 {
+    let tpr = tp as f64 / (tp + fn_).max(1) as f64;
+    let fpr = fp as f64 / (fp + tn).max(1) as f64;
+    let (hit, false_alarm) = if verdict_unsafe {
+        (tpr, fpr)
+    } else {
+        (1.0 - tpr, 1.0 - fpr)
+    };
+    let num = prior * hit;
+    let den = num + (1.0 - prior) * false_alarm;
+    if den <= 0.0 {
+        // A verdict the counts never produce: fall back on the prior.
+        prior
+    } else {
+        num / den
+    }
 }
 
 /// How the risk 1 − μ of a verdict is drawn when the estimator's own μ histograms (from its
@@ -214,6 +291,10 @@ impl MergePerception for ConfusionModel {
         };
         (unsafe_verdict, 1.0 - risk)
     }
+
+    fn posterior_unsafe(&self, verdict_unsafe: bool, prior: f64) -> f64 {
+        verdict_posterior(self.tp, self.tn, self.fp, self.fn_, verdict_unsafe, prior)
+    }
 }
 
 /// Perfect perception: jammed merges get μ = 0, others μ = 1.
@@ -226,5 +307,12 @@ impl MergePerception for Oracle {
     }
     fn perceive(&self, jammed: bool, _: &mut ChaCha8Rng) -> (bool, f64) {
         (jammed, if jammed { 0.0 } else { 1.0 })
+    }
+    fn posterior_unsafe(&self, verdict_unsafe: bool, _: f64) -> f64 {
+        if verdict_unsafe {
+            1.0
+        } else {
+            0.0
+        }
     }
 }

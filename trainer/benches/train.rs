@@ -45,7 +45,8 @@ fn pretrain_steps_per_s(repeats: usize) -> f64 {
     let ce = CrossEntropyLossConfig::new().init(&device);
     let mut step = |net: PretrainNet| {
         let (s, a) = net.forward(x.clone());
-        let loss = ce.forward(s, seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
+        let loss =
+            ce.forward(s, seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
         let grads = GradientsParams::from_grads(loss.backward(), &net);
         let net = optim.step(1e-3, net, grads);
         let _ = loss.into_scalar::<f32>();

@@ -38,7 +38,10 @@ pub struct AdadeltaState<const D: usize> {
 
 impl<const D: usize> RecordState for AdadeltaState<D> {
     fn state_flatten(&self, prefix: &str, out: &mut StateSink) {
-        for (name, v) in [("square_avg", &self.square_avg), ("acc_delta", &self.acc_delta)] {
+        for (name, v) in [
+            ("square_avg", &self.square_avg),
+            ("acc_delta", &self.acc_delta),
+        ] {
             out.push_tensor(prefix, name, TensorData::new(v.clone(), self.shape.clone()));
         }
     }

@@ -14,8 +14,8 @@ use glad::estimator::manifest::{
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
-use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel};
 use crate::calibration::{calibration, draw_reliability, Calibration, CALIBRATION_BINS};
+use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel};
 use crate::curves::{verdicts, THRESHOLD};
 use crate::data::ImData;
 use crate::features::Features;

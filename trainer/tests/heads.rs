@@ -142,7 +142,11 @@ fn the_direction_one_hot_reaches_the_heads() {
     for i in 0..with.n {
         let row = with.row(i);
         assert_eq!(&row[..32], feats.row(i));
-        let expected = if feats.behaviors[i] == 0 { [1.0, 0.0] } else { [0.0, 1.0] };
+        let expected = if feats.behaviors[i] == 0 {
+            [1.0, 0.0]
+        } else {
+            [0.0, 1.0]
+        };
         assert_eq!(&row[32..], &expected);
     }
     let train: Vec<usize> = (0..180).collect();

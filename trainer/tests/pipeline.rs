@@ -97,6 +97,24 @@ fn pretrain_features_curves_export_eval() {
     ] {
         assert!(pre.join(f).exists(), "{f} missing");
     }
+    // Same seed, same bits: another run's first epoch writes the same model record.
+    let again = d.join("pretrain-again");
+    ok(train(&[
+        "pretrain",
+        "--data",
+        data_s,
+        "--out",
+        again.to_str().unwrap(),
+        "--epochs",
+        "1",
+        "--batch",
+        "8",
+    ]));
+    let record = |dir: &Path| std::fs::read(dir.join("epoch-001/model.bpk")).unwrap();
+    assert!(
+        record(&pre) == record(&again),
+        "pretraining is not a function of its seed"
+    );
     let log = ok(train(&[
         "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "3", "--batch", "8", "--resume",
     ]));
@@ -207,7 +225,10 @@ fn pretrain_features_curves_export_eval() {
         json["leak"]["shared_instances"], 48,
         "the allowed leak is recorded"
     );
-    assert_eq!(json["input"]["direction"], true, "the heads get the direction");
+    assert_eq!(
+        json["input"]["direction"], true,
+        "the heads get the direction"
+    );
     assert_eq!(json["input"]["encoder_features"], 2048);
 
     // Export both heads and score them.

@@ -7,8 +7,8 @@ use std::time::Instant;
 use anyhow::Result;
 use glad::estimator::manifest::EstimatorManifest;
 use glad::map::Map;
-use glad::planner::safety::{ConfusionModel, RiskDraw};
-use glad::planner::{LegSolver, Method, Planner, ServiceRequest, AUTHORS_RISK_PER_PERCENT};
+use glad::planner::safety::{ConfusionModel, RiskDraw, RiskPricing};
+use glad::planner::{LegSolver, Method, Planner, ServiceRequest};
 use glad::sim::abstract_sim::{authors_result, tmpud_confusion, UtilityWeights};
 
 /// Options of `glad sim abstract`.
@@ -38,10 +38,15 @@ pub struct AbstractArgs {
     /// checked by the tests) or clingo itself (much slower).
     #[arg(long, value_enum, default_value = "search")]
     solver: LegSolver,
-    /// Price of one percent of merge risk in the planning objective (the authors' code: 500;
-    /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150).
-    #[arg(long, default_value_t = AUTHORS_RISK_PER_PERCENT)]
-    risk_per_percent: u32,
+    /// How a perceived merge is priced: `posterior` — P(jam | verdict) by Bayes' rule at the
+    /// jam rate λ, priced at the evaluation's collision cost (150 a percent); `authors` — the
+    /// estimator's μ as drawn, at the authors' 500 a percent.
+    #[arg(long, value_enum, default_value = "posterior")]
+    pricing: RiskPricing,
+    /// Price of one percent of merge risk in the planning objective, overriding the pricing's
+    /// own (posterior: 150, the evaluation's collision cost; authors: 500; the paper's Eq. 1: 5).
+    #[arg(long)]
+    risk_per_percent: Option<u32>,
     /// Exported estimators (`glad-train export --out DIR`: DIR/se-ann and DIR/se-svm, or one
     /// bundle): their test confusion matrices and μ histograms replace the authors' counts.
     #[arg(long)]
@@ -75,7 +80,10 @@ fn estimator_perceptions(dir: &std::path::Path) -> Result<(ConfusionModel, Confu
 pub fn run(a: AbstractArgs) -> Result<()> {
     let map = Map::load_or_builtin(a.map.as_deref())?;
     let resolved = ServiceRequest::paper().resolve(&map)?;
-    let planner = Planner::with_risk_price(&map, a.risk_per_percent).with_leg_solver(a.solver);
+    let risk_per_percent = a
+        .risk_per_percent
+        .unwrap_or(a.pricing.default_risk_per_percent());
+    let planner = Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let with = |mut m: ConfusionModel| {
         m.risk_draw = a.risk_draw;
@@ -89,7 +97,12 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         ),
         Some(dir) => estimator_perceptions(dir)?,
     };
-    let perceptions = glad::sim::abstract_sim::Perceptions { ann, svm, tmpud };
+    let perceptions = glad::sim::abstract_sim::Perceptions {
+        pricing: a.pricing,
+        ann,
+        svm,
+        tmpud,
+    };
     let start = Instant::now();
     let results = glad::sim::abstract_sim::run_abstract(
         &planner,
@@ -110,6 +123,8 @@ pub fn run(a: AbstractArgs) -> Result<()> {
                 "results": results,
                 "trials": trials,
                 "seconds": seconds,
+                "pricing": a.pricing,
+                "risk_per_percent": risk_per_percent,
                 "perception": { "glad": perceptions.ann, "glad_svm": perceptions.svm, "tmpud": perceptions.tmpud },
             }))?
         );
@@ -119,6 +134,14 @@ pub fn run(a: AbstractArgs) -> Result<()> {
             svm: &perceptions.svm,
             tmpud: &perceptions.tmpud,
         };
+        println!(
+            "pricing: {} ({} a percent of risk)",
+            match a.pricing {
+                RiskPricing::Posterior => "P(jam | verdict) at λ, the expected collision cost",
+                RiskPricing::Authors => "the estimator's μ as drawn, the authors' price",
+            },
+            risk_per_percent
+        );
         super::output::print_abstract(&map, trials, seconds, &p, &results);
     }
     if let Some(png) = a.png {

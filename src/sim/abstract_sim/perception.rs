@@ -1,11 +1,13 @@
 //! The perception of each method in the abstract simulation: confusion matrices, and TMPUD's
 //! non-visual one measured on merge trials of the map.
 
-use crate::planner::safety::{ConfusionModel, MergePerception};
+use crate::planner::safety::{ConfusionModel, MergePerception, RiskPricing};
 use crate::planner::Method;
 
-/// The perception each method uses.
+/// The perception each method uses, and how the planner prices what it perceives.
 pub struct Perceptions {
+    /// How a perceived merge's risk reaches the planner (the posterior at λ, or the authors' μ).
+    pub pricing: RiskPricing,
     /// GLAD's (SE-ANN).
     pub ann: ConfusionModel,
     /// GLAD-SVM's.

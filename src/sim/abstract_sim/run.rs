@@ -41,6 +41,7 @@ pub fn run_abstract(
                             method,
                             &initial,
                             perceptions.of(method),
+                            perceptions.pricing,
                             lambda,
                             instance_seed(seed, t as u64),
                         ) {

@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use crate::map::LaneIdx;
-use crate::planner::safety::MergePerception;
+use crate::planner::safety::{MergePerception, RiskPricing};
 use crate::planner::{
     Behavior, ChosenPlan, Method, Planner, ResolvedRequest, SafetyTable, SolveError,
 };
@@ -74,7 +74,8 @@ fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> boo
 /// ego drives its plan behavior by behavior; at each merge a method that weighs safety perceives
 /// it, remembers μ for that merge for the rest of the trip (a later visit re-estimates and
 /// overwrites it) and replans the rest of the service (order and POIs of the remaining tasks)
-/// with everything it remembers. If the new plan still starts with the merge, the ego takes it,
+/// with everything it remembers — μ as `pricing` turns the verdict into the planner's input (the
+/// posterior P(safe | verdict) at the jam rate λ by default). If the new plan still starts with the merge, the ego takes it,
 /// and a jammed merge taken is a collision; the ego then drives on to the destination (the
 /// distance counts), as in the authors' simulator.
 pub fn run_trip(
@@ -83,6 +84,7 @@ pub fn run_trip(
     method: Method,
     initial: &ChosenPlan,
     perception: Option<&dyn MergePerception>,
+    pricing: RiskPricing,
     lambda: f64,
     seed: u64,
 ) -> Result<TripResult, SolveError> {
@@ -121,8 +123,11 @@ pub fn run_trip(
                 r.replan_capped = true;
             }
             if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception) {
-                let (_, mu) = p.perceive(jam, &mut rng);
-                memory.insert((step.from, step.to), mu);
+                let (verdict, mu) = p.perceive(jam, &mut rng);
+                memory.insert(
+                    (step.from, step.to),
+                    pricing.planner_mu(p, verdict, mu, lambda),
+                );
                 let replanned = planner.replan_service(req, method, step.from, &done, &memory)?;
                 let keeps_merge = replanned.legs[0].first() == Some(&step);
                 plan = replanned;
