@@ -16,7 +16,7 @@
 #
 # Every step leaves RUN/steps/NAME.done (its wall seconds) and is skipped when that exists: rerun
 # the same command after an interruption. Settings (environment):
-#   RUN=runs/perception SIZE=96 SCORED=6000 PRETRAIN=6000 EPOCHS="1 2 3" BATCH=8 SEED=7
+#   RUN=runs/perception SIZE=96 SCORED=6000 PRETRAIN=6000 EPOCHS="1 2 4" BATCH=8 SEED=7
 #   HEAD_EPOCHS=50 (SE-ANN epochs, the authors' 50)  STOP_AFTER=<step> (collect|pretrain|…)
 #   (curves and export split with seed 42, the split whose cross-road test roads pretraining holds out)
 #   GLAD_DEVICE (the trainer's backend: unset = flex; tch when built with --features tch)
@@ -27,7 +27,7 @@ RUN=${RUN:-runs/perception}
 SIZE=${SIZE:-96}
 SCORED=${SCORED:-6000}
 PRETRAIN=${PRETRAIN:-6000}
-EPOCHS=${EPOCHS:-"1 2 3"}
+EPOCHS=${EPOCHS:-"1 2 4"}
 BATCH=${BATCH:-8}
 SEED=${SEED:-7}
 HEAD_EPOCHS=${HEAD_EPOCHS:-50}
@@ -99,9 +99,14 @@ step "curves-e$LAST-no-direction" "$BIN/glad-train" curves --features "$RUN/feat
   --out "$RUN/curves-e$LAST-no-direction" --epochs "$HEAD_EPOCHS" --no-direction --no-ceiling
 stop_after curves
 
-step export "$BIN/glad-train" export --features "$RUN/features-e$LAST.h5" --encoder "$RUN/encoder-e$LAST.bpk" \
+step "export-e$LAST" "$BIN/glad-train" export --features "$RUN/features-e$LAST.h5" --encoder "$RUN/encoder-e$LAST.bpk" \
   --out "$RUN/bundles" --epochs "$HEAD_EPOCHS"
 stop_after export
+# SE-ANN's bundle on the whole scored set, with its test-split F1 and the ceiling on the same rows.
+evaluate() {
+  "$BIN/glad-train" eval --estimator "$RUN/bundles/se-ann" --data "$SCORED_H5" --json > "$RUN/eval-se-ann.json"
+}
+step "eval-e$LAST" evaluate
 
 python3 scripts/perception_summary.py "$RUN" "$EPOCHS" > "$RUN/summary.json.tmp"
 mv "$RUN/summary.json.tmp" "$RUN/summary.json"
