@@ -5,6 +5,7 @@
 pub mod abstract_sim;
 #[cfg(feature = "render")]
 pub mod full;
+pub mod paired;
 
 /// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
 pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {

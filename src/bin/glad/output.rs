@@ -180,6 +180,11 @@ mod planner_tables {
                 ac.map_or(String::new(), |c| format!("({c:.3})"))
             );
         }
+        super::print_paired(
+            results
+                .iter()
+                .map(|r| (r.method.as_str(), Some(r.lambda), r.glad_minus_this)),
+        );
         let capped: Vec<String> = results
             .iter()
             .filter(|r| r.replan_capped_rate > 0.0)
@@ -199,6 +204,45 @@ mod planner_tables {
                 capped.join(", ")
             );
         }
+    }
+}
+
+/// GLAD's margin over each method, trip by trip on the same seeds: mean, 95 % interval and the
+/// shares of trips GLAD did better and worse; rows are `(method, λ, difference)`.
+#[cfg(feature = "planner")]
+pub fn print_paired<'a>(
+    rows: impl Iterator<
+        Item = (
+            &'a str,
+            Option<f64>,
+            Option<glad::sim::paired::PairedDifference>,
+        ),
+    >,
+) {
+    let mut header = false;
+    for (method, lambda, d) in rows {
+        let Some(d) = d else { continue };
+        if !header {
+            println!("GLAD − method, paired over the same trips (95 % interval; shares of trips GLAD did better / worse):");
+            header = true;
+        }
+        println!(
+            "  GLAD − {:<9}{} {:>8.1} [{:>8.1}, {:>8.1}]  better {:>5.1} %  worse {:>5.1} %{}",
+            method,
+            lambda.map_or(String::new(), |l| format!(" λ {l:.2}")),
+            d.mean,
+            d.ci95_low,
+            d.ci95_high,
+            100.0 * d.better_share,
+            100.0 * d.worse_share,
+            if d.a_better() {
+                "  GLAD ahead"
+            } else if d.ci95_high < 0.0 {
+                "  GLAD behind"
+            } else {
+                "  within chance"
+            }
+        );
     }
 }
 
@@ -259,6 +303,11 @@ mod full_tables {
                 r.other_contacts_mean
             );
         }
+        super::print_paired(
+            table
+                .iter()
+                .map(|r| (r.method.as_str(), None, r.glad_minus_this)),
+        );
     }
 
     /// The caption of a trip's picture: `head` (the method and what it ran with), the traffic, and

@@ -77,7 +77,7 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
 pub fn run(a: FullArgs) -> Result<()> {
     use glad::estimator::bundle::EstimatorBundle;
     use glad::sim::abstract_sim::UtilityWeights;
-    use glad::sim::full::{run_full, summarise_full, FullConfig, FullPerception};
+    use glad::sim::full::{run_full, summarise_full_all, FullConfig, FullPerception};
 
     anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
     anyhow::ensure!(
@@ -158,11 +158,12 @@ pub fn run(a: FullArgs) -> Result<()> {
     let seconds = start.elapsed().as_secs_f64();
     progress.finish();
     let w = UtilityWeights::default();
-    let table: Vec<_> = methods
+    let runs: Vec<(Method, &[glad::sim::full::FullTripResult])> = methods
         .iter()
         .zip(&results)
-        .map(|((m, _), r)| summarise_full(*m, r, &w))
+        .map(|((m, _), r)| (*m, r.as_slice()))
         .collect();
+    let table = summarise_full_all(&runs, &w);
     if a.json {
         println!(
             "{}",

@@ -23,6 +23,7 @@ pub fn run_abstract(
 ) -> Result<Vec<MethodResult>, SolveError> {
     let mut out = Vec::new();
     for &lambda in lambdas {
+        let mut glad_utilities: Option<Vec<f64>> = None;
         for method in Method::ALL {
             let initial = planner.plan(req, method, &SafetyTable::new())?;
             let results: Mutex<Vec<Option<TripResult>>> = Mutex::new(vec![None; trials]);
@@ -63,7 +64,17 @@ pub fn run_abstract(
                 .into_iter()
                 .map(|r| r.expect("ran"))
                 .collect();
-            out.push(summarise(method, lambda, &results, weights));
+            let mut summary = summarise(method, lambda, &results, weights);
+            let utilities: Vec<f64> = results.iter().map(|r| r.utility(weights)).collect();
+            match &glad_utilities {
+                None if method == Method::Glad => glad_utilities = Some(utilities),
+                Some(glad) => {
+                    summary.glad_minus_this =
+                        Some(crate::sim::paired::paired_difference(glad, &utilities))
+                }
+                None => {}
+            }
+            out.push(summary);
         }
     }
     Ok(out)

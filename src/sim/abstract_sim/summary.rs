@@ -51,6 +51,11 @@ pub struct MethodResult {
     pub replans_mean: f64,
     /// Share of trips that hit [`MAX_REPLANS_PER_TRIP`](super::MAX_REPLANS_PER_TRIP).
     pub replan_capped_rate: f64,
+    /// Standard error of the mean utility.
+    pub utility_se: f64,
+    /// GLAD's utility minus this method's, trip by trip on the same seeds (`None` for GLAD).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub glad_minus_this: Option<crate::sim::paired::PairedDifference>,
 }
 
 /// Summarises the trips of one method at one λ.
@@ -90,6 +95,8 @@ pub fn summarise(
         merges_mean: results.iter().map(|r| r.merges as f64).sum::<f64>() / n,
         replans_mean: results.iter().map(|r| r.replans as f64).sum::<f64>() / n,
         replan_capped_rate: results.iter().filter(|r| r.replan_capped).count() as f64 / n,
+        utility_se: us.std / n.sqrt(),
+        glad_minus_this: None,
     }
 }
 

@@ -31,5 +31,5 @@ pub use config::{FullConfig, FullPerception, FullSimError};
 pub use merge::perceive;
 pub use result::{CollisionEvent, FullTripResult, MergeEvent};
 pub use run::run_full;
-pub use summary::{authors_table_i, summarise_full, FullMethodResult};
+pub use summary::{authors_table_i, summarise_full, summarise_full_all, FullMethodResult};
 pub use trip::run_trip;

@@ -35,6 +35,34 @@ pub struct FullMethodResult {
     pub other_contacts_mean: f64,
     /// Mean simulated seconds a trip.
     pub seconds_mean: f64,
+    /// Standard error of the mean utility.
+    pub utility_se: f64,
+    /// GLAD's utility minus this method's, trip by trip on the same traffic (`None` for GLAD, or
+    /// when GLAD did not run).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub glad_minus_this: Option<crate::sim::paired::PairedDifference>,
+}
+
+/// Summaries of every method's trips, GLAD's paired differences against each other method filled
+/// in (trip `t` of every method ran on the same seed).
+pub fn summarise_full_all(
+    runs: &[(Method, &[FullTripResult])],
+    w: &UtilityWeights,
+) -> Vec<FullMethodResult> {
+    let glad: Option<Vec<f64>> = runs
+        .iter()
+        .find(|(m, _)| *m == Method::Glad)
+        .map(|(_, r)| r.iter().map(|t| t.utility(w)).collect());
+    runs.iter()
+        .map(|(m, r)| {
+            let mut s = summarise_full(*m, r, w);
+            if let (Some(g), false) = (&glad, *m == Method::Glad) {
+                let u: Vec<f64> = r.iter().map(|t| t.utility(w)).collect();
+                s.glad_minus_this = Some(crate::sim::paired::paired_difference(g, &u));
+            }
+            s
+        })
+        .collect()
 }
 
 /// Summarises the trips of one method.
@@ -61,6 +89,8 @@ pub fn summarise_full(
         timed_out_rate: avg(&|r| r.timed_out as u8 as f64),
         other_contacts_mean: avg(&|r| r.other_contacts as f64),
         seconds_mean: avg(&|r| r.seconds),
+        utility_se: std / n.sqrt(),
+        glad_minus_this: None,
     }
 }
 
