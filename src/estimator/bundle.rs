@@ -303,4 +303,11 @@ impl super::SafetyEstimator for EstimatorBundle {
         );
         1.0 - self.unsafe_probability(&[im], &[side.code()])[0] as f64
     }
+
+    /// The unsafe share of the bundle's test split (its split keeps the dataset's share).
+    fn calibration_prior(&self) -> Option<f64> {
+        let c = &self.manifest.confusion;
+        let n = c.tp + c.tn + c.fp + c.fn_;
+        (n > 0).then(|| (c.tp + c.fn_) as f64 / n as f64)
+    }
 }

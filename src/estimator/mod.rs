@@ -18,6 +18,29 @@ pub trait SafetyEstimator: Send + Sync {
     /// `[4 frames][4 cameras][size][size][3]` bytes (RGB, `size` px square). The side is the
     /// question: from the middle lane both merges see the same pictures.
     fn estimate(&self, im: &[u8], size: u32, side: MergeSide) -> f64;
+    /// The unsafe share of the set the estimator's P(unsafe) is calibrated to (its training
+    /// data's prior), when known: [`shift_prior`] moves its estimates to another deployment.
+    fn calibration_prior(&self) -> Option<f64> {
+        None
+    }
+}
+
+/// P(unsafe) of an estimator calibrated where a share `from` of merges is unsafe, moved to a
+/// deployment where a share `to` is (Bayes' rule on the odds, the likelihood ratio unchanged):
+/// `p' = p·(to/from) / (p·(to/from) + (1 − p)·((1 − to)/(1 − from)))`.
+pub fn shift_prior(p: f64, from: f64, to: f64) -> f64 {
+    let (p, from, to) = (
+        p.clamp(0.0, 1.0),
+        from.clamp(1e-9, 1.0 - 1e-9),
+        to.clamp(0.0, 1.0),
+    );
+    let a = p * to / from;
+    let b = (1.0 - p) * (1.0 - to) / (1.0 - from);
+    if a + b <= 0.0 {
+        to
+    } else {
+        a / (a + b)
+    }
 }
 
 /// Columns the merge direction adds to a head's input when its bundle takes it
@@ -65,4 +88,26 @@ pub fn default_device() -> burn::prelude::Device {
         return burn::prelude::Device::ndarray();
     }
     burn::prelude::Device::flex()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::shift_prior;
+
+    /// Odds scale by (to / from) / ((1 − to) / (1 − from)): from a training prior of 0.5 to 0.03,
+    /// a P(unsafe) of 0.5 becomes 0.03 and 0.9 becomes 0.27 / (0.27 + 0.097) = 0.2178; the same
+    /// prior leaves it unchanged; 0 and 1 stay put.
+    #[test]
+    fn shifting_the_prior_on_hand_computed_numbers() {
+        assert!((shift_prior(0.5, 0.5, 0.03) - 0.03).abs() < 1e-12);
+        assert!(
+            (shift_prior(0.9, 0.5, 0.03) - 0.9 * 0.03 / (0.9 * 0.03 + 0.1 * 0.97)).abs() < 1e-12
+        );
+        assert!((shift_prior(0.9, 0.5, 0.03) - 0.2177).abs() < 1e-3);
+        assert!((shift_prior(0.37, 0.465, 0.465) - 0.37).abs() < 1e-12);
+        assert_eq!(
+            (shift_prior(0.0, 0.4, 0.1), shift_prior(1.0, 0.4, 0.1)),
+            (0.0, 1.0)
+        );
+    }
 }

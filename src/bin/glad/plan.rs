@@ -116,8 +116,10 @@ fn drive(
 ) -> Result<()> {
     use glad::estimator::bundle::EstimatorBundle;
     use glad::sim::full::{run_trip, FullConfig, FullPerception};
+    // `glad plan` plans at the authors' price (Planner::new): the estimates reach it as estimated.
     let cfg = FullConfig {
         vehicles: a.vehicles,
+        pricing: glad::planner::safety::RiskPricing::Authors,
         ..Default::default()
     };
     let device = glad::estimator::default_device();

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use glad::planner::{LegSolver, Method, AUTHORS_RISK_PER_PERCENT};
+use glad::planner::{LegSolver, Method};
 
 /// Options of `glad sim full`.
 #[derive(clap::Args)]
@@ -24,10 +24,19 @@ pub struct FullArgs {
     /// checked by the tests) or clingo itself (much slower).
     #[arg(long, value_enum, default_value = "search")]
     solver: LegSolver,
-    /// Price of one percent of merge risk in the planning objective (the authors' code: 500;
-    /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150).
-    #[arg(long, default_value_t = AUTHORS_RISK_PER_PERCENT)]
-    risk_per_percent: u32,
+    /// How an estimate is priced: `posterior` — the estimator's P(unsafe) moved from its
+    /// training prior to the world's share of merges that end in contact
+    /// (`--merge-unsafe-prior`), at the collision cost (150 a percent); `authors` — μ as
+    /// estimated, at 500 a percent.
+    #[arg(long, value_enum, default_value = "posterior")]
+    pricing: glad::planner::safety::RiskPricing,
+    /// The world's share of merges that end in contact (default: measured at 120 vehicles).
+    #[arg(long, default_value_t = glad::sim::MERGE_CONTACT_SHARE_120)]
+    merge_unsafe_prior: f64,
+    /// Price of one percent of merge risk in the planning objective, overriding the pricing's
+    /// own (posterior: 150; authors: 500; the paper's Eq. 1: 5).
+    #[arg(long)]
+    risk_per_percent: Option<u32>,
     /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle.
     #[arg(long)]
     estimator: PathBuf,
@@ -86,10 +95,18 @@ pub fn run(a: FullArgs) -> Result<()> {
         a.speed
     );
     anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    anyhow::ensure!(
+        (0.0..1.0).contains(&a.merge_unsafe_prior),
+        "--merge-unsafe-prior {}: a share in [0, 1)",
+        a.merge_unsafe_prior
+    );
+    let risk_per_percent = a
+        .risk_per_percent
+        .unwrap_or(a.pricing.default_risk_per_percent());
     let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
     let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
     let planner =
-        glad::planner::Planner::with_risk_price(&map, a.risk_per_percent).with_leg_solver(a.solver);
+        glad::planner::Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
     let device = glad::estimator::default_device();
     let found = EstimatorBundle::load_all(&a.estimator, &device)?;
     let (ann, svm) = (found.se_ann, found.se_svm);
@@ -139,6 +156,8 @@ pub fn run(a: FullArgs) -> Result<()> {
         vehicles: a.vehicles,
         ego_speed_mps: a.speed,
         max_seconds: a.max_seconds,
+        pricing: a.pricing,
+        merge_unsafe_prior: a.merge_unsafe_prior,
         ..Default::default()
     };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());

@@ -5,6 +5,7 @@ use serde::Serialize;
 
 use crate::estimator::SafetyEstimator;
 use crate::planner::motion::MotionError;
+use crate::planner::safety::RiskPricing;
 use crate::planner::SolveError;
 
 /// How a full trip is set up.
@@ -21,7 +22,17 @@ pub struct FullConfig {
     /// TMPUD's rule: a vehicle within this many metres (body to body) ahead or behind in the
     /// target lane makes the merge unsafe.
     pub tmpud_gap_m: f32,
+    /// How an estimate reaches the planner: [`RiskPricing::Posterior`] moves the estimator's
+    /// P(unsafe) from its training prior to [`FullConfig::merge_unsafe_prior`]
+    /// ([`crate::estimator::shift_prior`]) and the planner prices it at the collision cost;
+    /// [`RiskPricing::Authors`] passes μ as estimated.
+    pub pricing: RiskPricing,
+    /// The world's own share of merges that end in contact at this traffic density:
+    /// [`MERGE_CONTACT_SHARE_120`] at 120 vehicles.
+    pub merge_unsafe_prior: f64,
 }
+
+pub use crate::sim::MERGE_CONTACT_SHARE_120;
 
 impl Default for FullConfig {
     fn default() -> Self {
@@ -31,6 +42,8 @@ impl Default for FullConfig {
             traffic_speeds_mps: (5.0, 8.3),
             max_seconds: 900.0,
             tmpud_gap_m: 5.0,
+            pricing: RiskPricing::Posterior,
+            merge_unsafe_prior: MERGE_CONTACT_SHARE_120,
         }
     }
 }

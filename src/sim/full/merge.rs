@@ -2,6 +2,7 @@
 //! rendered from, μ as each method perceives it, whether the replanned service still takes the
 //! merge, and the trip's plan replaced by the replanned one.
 
+use crate::planner::safety::RiskPricing;
 use std::collections::VecDeque;
 
 use super::config::{FullConfig, FullPerception, FullSimError};
@@ -83,11 +84,13 @@ pub fn perceive(
                 .behavior
                 .merge_side()
                 .expect("perceive is asked about merges only");
-            Ok(Some(estimator.estimate(
-                &im[0].rgb,
-                renderer.config().image_size,
-                side,
-            )))
+            let mu = estimator.estimate(&im[0].rgb, renderer.config().image_size, side);
+            Ok(Some(match (cfg.pricing, estimator.calibration_prior()) {
+                (RiskPricing::Posterior, Some(trained)) => {
+                    1.0 - crate::estimator::shift_prior(1.0 - mu, trained, cfg.merge_unsafe_prior)
+                }
+                _ => mu,
+            }))
         }
     }
 }

@@ -27,7 +27,7 @@ mod state;
 pub mod summary;
 pub mod trip;
 
-pub use config::{FullConfig, FullPerception, FullSimError};
+pub use config::{FullConfig, FullPerception, FullSimError, MERGE_CONTACT_SHARE_120};
 pub use merge::perceive;
 pub use result::{CollisionEvent, FullTripResult, MergeEvent};
 pub use run::run_full;
