@@ -10,6 +10,8 @@ mod plan;
 mod sim_abstract;
 #[cfg(feature = "planner")]
 mod sim_full;
+#[cfg(feature = "planner")]
+mod sim_merge;
 mod trial;
 mod trials;
 
@@ -59,6 +61,8 @@ enum SimKind {
     /// The full simulation (paper Table I): the ego drives its plan through traffic with the
     /// motion layer; GLAD renders the IM before each merge and runs the exported estimator on it.
     Full(sim_full::FullArgs),
+    /// Put the shard files of one `glad sim full --shard I/N` run together into its table.
+    MergeFull(sim_merge::MergeArgs),
 }
 
 fn run(cli: Cli) -> Result<()> {
@@ -76,6 +80,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Sim {
             kind: SimKind::Full(a),
         } => sim_full::run(a),
+        #[cfg(feature = "planner")]
+        Command::Sim {
+            kind: SimKind::MergeFull(a),
+        } => sim_merge::run(a),
         Command::DefaultConfig => {
             print!("{}", glad::trial::TrialConfig::default().to_toml());
             Ok(())

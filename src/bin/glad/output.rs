@@ -257,8 +257,8 @@ mod full_tables {
 
     /// What a full-simulation run was, for its table's heading.
     pub struct FullRun<'a> {
-        /// The map.
-        pub map: &'a Map,
+        /// The map's name.
+        pub map_name: &'a str,
         /// Trips per method.
         pub trials: usize,
         /// Other vehicles.
@@ -278,7 +278,7 @@ mod full_tables {
         );
         println!(
             "full simulation on {}: {} trials per method, {} vehicles, IMs at {} px on {}, {:.0} s",
-            run.map.name, run.trials, run.vehicles, run.image_size, run.adapter, run.seconds
+            run.map_name, run.trials, run.vehicles, run.image_size, run.adapter, run.seconds
         );
         println!(
             "{:<9} {:>16} {:>8} {:>7} {:>8} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",

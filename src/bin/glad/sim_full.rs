@@ -59,6 +59,33 @@ pub struct FullArgs {
     /// (`OUT-table.png`).
     #[arg(long)]
     png: Option<PathBuf>,
+    /// Run shard I of N only (0-based): a contiguous block of the trips, each on its seed of the
+    /// whole run; needs --shard-out. `glad sim merge-full` puts the shard files together.
+    #[arg(long, value_parser = parse_shard)]
+    shard: Option<glad_shard::Shard>,
+    /// Where a shard writes its trips (JSON).
+    #[arg(long)]
+    shard_out: Option<PathBuf>,
+}
+
+#[cfg(all(feature = "render", feature = "estimator"))]
+use glad::sim::full as glad_shard;
+/// Stand-in so the options parse in builds without the full simulation.
+#[cfg(not(all(feature = "render", feature = "estimator")))]
+mod glad_shard {
+    /// A shard `I/N`.
+    #[derive(Clone, Copy, Debug)]
+    pub struct Shard;
+}
+
+fn parse_shard(s: &str) -> Result<glad_shard::Shard, String> {
+    #[cfg(all(feature = "render", feature = "estimator"))]
+    return glad::sim::full::Shard::parse(s);
+    #[cfg(not(all(feature = "render", feature = "estimator")))]
+    {
+        let _ = s;
+        Ok(glad_shard::Shard)
+    }
 }
 
 #[cfg(not(all(feature = "render", feature = "estimator")))]
@@ -86,7 +113,7 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
 pub fn run(a: FullArgs) -> Result<()> {
     use glad::estimator::bundle::EstimatorBundle;
     use glad::sim::abstract_sim::UtilityWeights;
-    use glad::sim::full::{run_full, summarise_full_all, FullConfig, FullPerception};
+    use glad::sim::full::{run_full_trips, summarise_full_all, FullConfig, FullPerception};
 
     anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
     anyhow::ensure!(
@@ -95,6 +122,12 @@ pub fn run(a: FullArgs) -> Result<()> {
         a.speed
     );
     anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    let shard = a.shard.unwrap_or(glad::sim::full::Shard::WHOLE);
+    anyhow::ensure!(
+        a.shard.is_none() || a.shard_out.is_some(),
+        "--shard needs --shard-out FILE (where the shard's trips go, for glad sim merge-full)"
+    );
+    let trips = shard.trips(a.trials);
     anyhow::ensure!(
         (0.0..1.0).contains(&a.merge_unsafe_prior),
         "--merge-unsafe-prior {}: a share in [0, 1)",
@@ -161,14 +194,14 @@ pub fn run(a: FullArgs) -> Result<()> {
         ..Default::default()
     };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let progress = Progress::new(methods.len() * a.trials, a.json);
+    let progress = Progress::new(methods.len() * trips.len(), a.json);
     let start = std::time::Instant::now();
-    let results = run_full(
+    let results = run_full_trips(
         &map,
         &planner,
         &req,
         &methods,
-        a.trials,
+        trips.clone(),
         a.seed,
         &cfg,
         threads,
@@ -183,12 +216,58 @@ pub fn run(a: FullArgs) -> Result<()> {
         .map(|((m, _), r)| (*m, r.as_slice()))
         .collect();
     let table = summarise_full_all(&runs, &w);
+    if let Some(out) = &a.shard_out {
+        let mut settings = glad::sim::full::shard::RunSettings::new();
+        for (k, v) in [
+            ("map", serde_json::json!(map.name)),
+            (
+                "estimator",
+                serde_json::json!(a.estimator.display().to_string()),
+            ),
+            ("image_size", serde_json::json!(size)),
+            ("renderer", serde_json::json!(renderer.adapter())),
+            ("vehicles", serde_json::json!(a.vehicles)),
+            ("seed", serde_json::json!(a.seed)),
+            ("speed", serde_json::json!(a.speed)),
+            ("max_seconds", serde_json::json!(a.max_seconds)),
+            ("solver", serde_json::json!(a.solver)),
+            ("pricing", serde_json::json!(a.pricing)),
+            (
+                "merge_unsafe_prior",
+                serde_json::json!(a.merge_unsafe_prior),
+            ),
+            ("risk_per_percent", serde_json::json!(risk_per_percent)),
+        ] {
+            settings.insert(k.into(), v);
+        }
+        let file = glad::sim::full::ShardFile::new(
+            shard,
+            a.trials,
+            settings,
+            methods.iter().map(|(m, _)| m.label().to_owned()).collect(),
+            &results,
+            seconds,
+        );
+        let tmp = out.with_extension("json.tmp");
+        std::fs::write(&tmp, serde_json::to_string_pretty(&file)?)
+            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", tmp.display()))?;
+        std::fs::rename(&tmp, out)?;
+        eprintln!(
+            "shard {}/{}: trips {}..{} of {} → {}",
+            shard.index,
+            shard.count,
+            trips.start,
+            trips.end,
+            a.trials,
+            out.display()
+        );
+    }
     if a.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "results": table,
-                "trials": a.trials,
+                "trials": trips.len(),
                 "vehicles": a.vehicles,
                 "image_size": size,
                 "seconds": seconds,
@@ -197,8 +276,8 @@ pub fn run(a: FullArgs) -> Result<()> {
         );
     } else {
         let run = super::output::FullRun {
-            map: &map,
-            trials: a.trials,
+            map_name: &map.name,
+            trials: trips.len(),
             vehicles: a.vehicles,
             image_size: size,
             adapter: &renderer.adapter(),

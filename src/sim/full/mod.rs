@@ -15,7 +15,8 @@
 //! [`config`] holds the settings and perceptions. [`trip`] runs one trip on its state (`state`):
 //! [`setup`], then
 //! [`drive`], deciding each merge with [`merge`] (perceive, decide, replan); [`result`] is its
-//! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads.
+//! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads;
+//! [`shard`] cuts a run into blocks of trips and merges their files.
 
 pub mod config;
 pub mod drive;
@@ -23,6 +24,7 @@ pub mod merge;
 pub mod result;
 pub mod run;
 pub mod setup;
+pub mod shard;
 mod state;
 pub mod summary;
 pub mod trip;
@@ -30,6 +32,7 @@ pub mod trip;
 pub use config::{FullConfig, FullPerception, FullSimError, MERGE_CONTACT_SHARE_120};
 pub use merge::perceive;
 pub use result::{CollisionEvent, FullTripResult, MergeEvent};
-pub use run::run_full;
+pub use run::{run_full, run_full_trips};
+pub use shard::{merge_shards, Shard, ShardFile};
 pub use summary::{authors_table_i, summarise_full, summarise_full_all, FullMethodResult};
 pub use trip::run_trip;

@@ -21,6 +21,35 @@ pub fn run_full(
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec<FullTripResult>>, FullSimError> {
+    run_full_trips(
+        map,
+        planner,
+        req,
+        methods,
+        0..trials,
+        seed,
+        cfg,
+        threads,
+        progress,
+    )
+}
+
+/// [`run_full`] for the trips `trips` only (a shard, [`super::shard::Shard::trips`]): trip `t`
+/// runs on seed `instance_seed(seed, t)` as in the whole run, so the shards of a run give the
+/// same trips as the run itself.
+#[allow(clippy::too_many_arguments)]
+pub fn run_full_trips(
+    map: &Map,
+    planner: &Planner<'_>,
+    req: &ResolvedRequest,
+    methods: &[(Method, FullPerception<'_>)],
+    trips: std::ops::Range<usize>,
+    seed: u64,
+    cfg: &FullConfig,
+    threads: usize,
+    progress: &(dyn Fn() + Sync),
+) -> Result<Vec<Vec<FullTripResult>>, FullSimError> {
+    let (first, trials) = (trips.start, trips.len());
     use std::sync::atomic::{AtomicUsize, Ordering};
     use std::sync::Mutex;
     let jobs = methods.len() * trials;
@@ -36,7 +65,7 @@ pub fn run_full(
                 }
                 let (m, t) = (j / trials, j % trials);
                 let (method, perception) = &methods[m];
-                let trip_seed = crate::trial::instance_seed(seed, t as u64);
+                let trip_seed = crate::trial::instance_seed(seed, (first + t) as u64);
                 match run_trip(map, planner, req, *method, perception, cfg, trip_seed) {
                     Ok(r) => slots.lock().expect("lock")[j] = Some(r),
                     Err(e) => {

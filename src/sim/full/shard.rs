@@ -1,0 +1,317 @@
+//! The full simulation in shards: `glad sim full --shard I/N` runs a contiguous block of the
+//! trips (trip `t` keeps its seed `instance_seed(seed, t)` whatever the shard), writes what the
+//! summaries need of each trip to a shard file, and [`merge_shards`] puts the shard files of one
+//! run back together into the table a single run gives — for a SLURM array or a Kubernetes indexed
+//! Job, one shard a task.
+
+use std::ops::Range;
+use std::path::{Path, PathBuf};
+
+use serde::{Deserialize, Serialize};
+
+use super::result::FullTripResult;
+
+/// Value of a shard file's `kind`.
+pub const SHARD_KIND: &str = "glad-sim-full-shard";
+
+/// Shard `index` of `count` (0-based): `I/N` on the command line.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which shard, `0 ≤ index < count`.
+    pub index: usize,
+    /// How many shards the run is cut into.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole run as one shard.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `I/N`.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
+        let (index, count) = (
+            i.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("--shard {s}: I is not a number"))?,
+            n.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("--shard {s}: N is not a number"))?,
+        );
+        if count == 0 || index >= count {
+            return Err(format!("--shard {s}: needs 0 ≤ I < N"));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// The trips of this shard out of `trials`: a contiguous block, the blocks of all shards
+    /// covering `0..trials` once.
+    pub fn trips(self, trials: usize) -> Range<usize> {
+        self.index * trials / self.count..(self.index + 1) * trials / self.count
+    }
+}
+
+/// What the summaries need of one trip (the events, track and trajectory stay behind).
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+pub struct TripRecord {
+    /// Metres driven.
+    pub distance: f64,
+    /// Preferences violated.
+    pub violations: u32,
+    /// A contact within 10 s of a merge.
+    pub collision: bool,
+    /// Other contacts.
+    pub other_contacts: u32,
+    /// Merges taken.
+    pub merges: u32,
+    /// Replans.
+    pub replans: u32,
+    /// Simulated seconds.
+    pub seconds: f64,
+    /// Abandoned at the time limit.
+    pub timed_out: bool,
+}
+
+impl TripRecord {
+    /// The record of a trip.
+    pub fn of(r: &FullTripResult) -> Self {
+        Self {
+            distance: r.distance,
+            violations: r.violations,
+            collision: r.collision,
+            other_contacts: r.other_contacts,
+            merges: r.merges,
+            replans: r.replans,
+            seconds: r.seconds,
+            timed_out: r.timed_out,
+        }
+    }
+
+    /// A trip result with these numbers and no events, for the summaries.
+    pub fn to_result(self) -> FullTripResult {
+        FullTripResult {
+            distance: self.distance,
+            violations: self.violations,
+            collision: self.collision,
+            other_contacts: self.other_contacts,
+            merges: self.merges,
+            replans: self.replans,
+            seconds: self.seconds,
+            timed_out: self.timed_out,
+            merge_events: Vec::new(),
+            collisions: Vec::new(),
+            track: Vec::new(),
+            first_trajectory: Vec::new(),
+        }
+    }
+}
+
+/// The settings every shard of one run must share, as written by the command (free-form
+/// key/values: the map, the bundles, vehicles, seed, pricing, …).
+pub type RunSettings = serde_json::Map<String, serde_json::Value>;
+
+/// One shard's file.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ShardFile {
+    /// [`SHARD_KIND`].
+    pub kind: String,
+    /// Which shard.
+    pub shard: Shard,
+    /// Trips per method of the whole run.
+    pub trials: usize,
+    /// The first trip of this shard.
+    pub first_trip: usize,
+    /// Settings of the run (equal in every shard).
+    pub settings: RunSettings,
+    /// Method names, in run order.
+    pub methods: Vec<String>,
+    /// Per method (in `methods` order), its trips of this shard in trip order.
+    pub trips: Vec<Vec<TripRecord>>,
+    /// Wall seconds this shard took.
+    pub seconds: f64,
+}
+
+/// A shard file that cannot be merged.
+#[derive(Debug, thiserror::Error)]
+pub enum ShardError {
+    /// Unreadable.
+    #[error("{path}: cannot read")]
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: std::io::Error,
+    },
+    /// Not a shard file.
+    #[error("{path}: not a glad sim full shard file")]
+    Format {
+        /// The file.
+        path: PathBuf,
+        /// Why.
+        source: serde_json::Error,
+    },
+    /// Inconsistent with the others or incomplete.
+    #[error("{path}: {reason}")]
+    Mismatch {
+        /// The file.
+        path: PathBuf,
+        /// What.
+        reason: String,
+    },
+    /// The shards do not cover the run.
+    #[error("the shards cover {covered} of {trials} trips: {missing}")]
+    Incomplete {
+        /// Trips covered.
+        covered: usize,
+        /// Trips in the run.
+        trials: usize,
+        /// Which shards are missing.
+        missing: String,
+    },
+}
+
+impl ShardFile {
+    /// The shard file of trips `results` (per method, in trip order) of `shard`.
+    pub fn new(
+        shard: Shard,
+        trials: usize,
+        settings: RunSettings,
+        methods: Vec<String>,
+        results: &[Vec<FullTripResult>],
+        seconds: f64,
+    ) -> Self {
+        Self {
+            kind: SHARD_KIND.into(),
+            shard,
+            trials,
+            first_trip: shard.trips(trials).start,
+            settings,
+            methods,
+            trips: results
+                .iter()
+                .map(|r| r.iter().map(TripRecord::of).collect())
+                .collect(),
+            seconds,
+        }
+    }
+
+    /// Reads and checks a shard file.
+    pub fn load(path: &Path) -> Result<Self, ShardError> {
+        let text = std::fs::read_to_string(path).map_err(|source| ShardError::Io {
+            path: path.to_owned(),
+            source,
+        })?;
+        let f: ShardFile = serde_json::from_str(&text).map_err(|source| ShardError::Format {
+            path: path.to_owned(),
+            source,
+        })?;
+        let mismatch = |reason: String| ShardError::Mismatch {
+            path: path.to_owned(),
+            reason,
+        };
+        if f.kind != SHARD_KIND {
+            return Err(mismatch(format!(
+                "kind `{}`, expected `{SHARD_KIND}`",
+                f.kind
+            )));
+        }
+        let range = f.shard.trips(f.trials);
+        if f.first_trip != range.start || f.trips.len() != f.methods.len() {
+            return Err(mismatch("its header and trips disagree".into()));
+        }
+        if let Some(t) = f.trips.iter().find(|t| t.len() != range.len()) {
+            return Err(mismatch(format!(
+                "shard {}/{} of {} trials should hold {} trips a method, it holds {}",
+                f.shard.index,
+                f.shard.count,
+                f.trials,
+                range.len(),
+                t.len()
+            )));
+        }
+        Ok(f)
+    }
+}
+
+/// The merged run: method names and, per method, every trip in trip order.
+pub struct MergedRun {
+    /// Settings shared by the shards.
+    pub settings: RunSettings,
+    /// Trips per method.
+    pub trials: usize,
+    /// Method names.
+    pub methods: Vec<String>,
+    /// Per method, all trips in trip order.
+    pub trips: Vec<Vec<FullTripResult>>,
+    /// Wall seconds summed over the shards.
+    pub seconds: f64,
+}
+
+/// Puts the shards of one run together (any order): they must share settings, trials and
+/// methods and cover every shard of `0/N … N−1/N` exactly once.
+pub fn merge_shards(files: &[(PathBuf, ShardFile)]) -> Result<MergedRun, ShardError> {
+    let Some((first_path, first)) = files.first() else {
+        return Err(ShardError::Incomplete {
+            covered: 0,
+            trials: 0,
+            missing: "no shard files given".into(),
+        });
+    };
+    let mut by_index: Vec<Option<&ShardFile>> = vec![None; first.shard.count];
+    for (path, f) in files {
+        let mismatch = |reason: String| ShardError::Mismatch {
+            path: path.clone(),
+            reason: format!("{reason} (against {})", first_path.display()),
+        };
+        if f.shard.count != first.shard.count || f.trials != first.trials {
+            return Err(mismatch(format!(
+                "shard {}/{} of {} trials belongs to another run",
+                f.shard.index, f.shard.count, f.trials
+            )));
+        }
+        if f.methods != first.methods || f.settings != first.settings {
+            return Err(mismatch("other methods or settings".into()));
+        }
+        if by_index[f.shard.index].replace(f).is_some() {
+            return Err(mismatch(format!(
+                "shard {}/{} given twice",
+                f.shard.index, f.shard.count
+            )));
+        }
+    }
+    let missing: Vec<String> = by_index
+        .iter()
+        .enumerate()
+        .filter(|(_, s)| s.is_none())
+        .map(|(i, _)| format!("{i}/{}", first.shard.count))
+        .collect();
+    if !missing.is_empty() {
+        let covered = by_index
+            .iter()
+            .flatten()
+            .map(|s| s.shard.trips(s.trials).len())
+            .sum();
+        return Err(ShardError::Incomplete {
+            covered,
+            trials: first.trials,
+            missing: format!("missing shards {}", missing.join(", ")),
+        });
+    }
+    let mut trips = vec![Vec::with_capacity(first.trials); first.methods.len()];
+    let mut seconds = 0.0;
+    for s in by_index.into_iter().flatten() {
+        seconds += s.seconds;
+        for (m, t) in s.trips.iter().enumerate() {
+            trips[m].extend(t.iter().map(|r| r.to_result()));
+        }
+    }
+    Ok(MergedRun {
+        settings: first.settings.clone(),
+        trials: first.trials,
+        methods: first.methods.clone(),
+        trips,
+        seconds,
+    })
+}
