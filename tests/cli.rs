@@ -344,3 +344,61 @@ fn sim_full_names_a_missing_estimator() {
         assert!(stderr(&o).contains(flag), "{}", stderr(&o));
     }
 }
+
+/// A shard without its output file, an unreadable shard file and a bad `--shard` are refused
+/// before anything runs, naming the problem.
+#[test]
+fn sharded_full_simulation_options_are_checked() {
+    let o = glad(&["sim", "full", "--estimator", "none", "--shard", "0/2"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("--shard needs --shard-out"), "{e}");
+    let o = glad(&["sim", "full", "--estimator", "none", "--shard", "2/2"]);
+    assert!(
+        !o.status.success() && stderr(&o).contains("0 ≤ I < N"),
+        "{}",
+        stderr(&o)
+    );
+    let o = glad(&["sim", "merge-full", "/nonexistent/full.shard-0.json"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("/nonexistent/full.shard-0.json") && e.contains("cannot read"),
+        "{e}"
+    );
+}
+
+/// The principled pricing is the default and the JSON says so, with GLAD's paired margins.
+#[test]
+fn abstract_simulation_reports_pricing_and_paired_margins() {
+    let v = json(&glad(&[
+        "sim",
+        "abstract",
+        "--trials",
+        "40",
+        "--tmpud-trials",
+        "20",
+        "--json",
+    ]));
+    assert_eq!(v["pricing"], "posterior");
+    assert_eq!(v["risk_per_percent"], 150);
+    let results = v["results"].as_array().unwrap();
+    let tpad = results.iter().find(|r| r["method"] == "TPAD").unwrap();
+    let d = &tpad["glad_minus_this"];
+    assert!(d["ci95_low"].as_f64().unwrap() <= d["mean"].as_f64().unwrap());
+    assert_eq!(d["trips"], 40);
+    let glad_row = results.iter().find(|r| r["method"] == "GLAD").unwrap();
+    assert!(glad_row.get("glad_minus_this").is_none());
+    let v = json(&glad(&[
+        "sim",
+        "abstract",
+        "--trials",
+        "10",
+        "--tmpud-trials",
+        "20",
+        "--pricing",
+        "authors",
+        "--json",
+    ]));
+    assert_eq!(v["risk_per_percent"], 500);
+}
