@@ -4,6 +4,7 @@
 //! weigh ([`Method`]).
 
 pub mod asp;
+pub mod authors;
 pub mod layered;
 pub mod method;
 pub mod motion;
