@@ -245,3 +245,203 @@ pub const F1_CURVES: [F1Curve; 4] = [
         f1: [0.754, 0.767, 0.780, 0.791, 0.796, 0.798],
     },
 ];
+
+/// The authors' SE-ANN histograms at full precision: the float64 upper edges and shares of their
+/// `interaction/setting/{TP,TN,FP,FN}_{bins,probs}_ANN.npy` (edges after `[1:]`), written as the
+/// shortest decimals that read back to the same doubles. Their simulator takes
+/// `int(100 · clamp(edge))` as the risk percent, so the exact edges matter: ANN TN's first edge is
+/// 9 %, not 10 % ([`SE_ANN_RISK_BINS`] rounds it to 0.1).
+pub const SE_ANN_RISK_BINS_EXACT: CellRiskBins = CellRiskBins {
+    tp: RiskBins {
+        edges: [
+            0.6004149913787842,
+            0.7003108263015747,
+            0.8002066612243652,
+            0.9001024961471558,
+            0.9999983310699463,
+        ],
+        shares: [
+            0.02882205513784461,
+            0.047619047619047616,
+            0.06516290726817042,
+            0.08333333333333333,
+            0.775062656641604,
+        ],
+    },
+    tn: RiskBins {
+        edges: [
+            0.09952324628829956,
+            0.19904649257659912,
+            0.2985697388648987,
+            0.39809298515319824,
+            0.4976162314414978,
+        ],
+        shares: [
+            0.8728875826598089,
+            0.04996326230712711,
+            0.024246877296105803,
+            0.02718589272593681,
+            0.025716385011021307,
+        ],
+    },
+    fp: RiskBins {
+        edges: [
+            0.6037874460220337,
+            0.702811348438263,
+            0.8018352508544921,
+            0.9008591532707214,
+            0.9998830556869507,
+        ],
+        shares: [
+            0.14028776978417265,
+            0.18345323741007194,
+            0.16546762589928057,
+            0.16546762589928057,
+            0.34532374100719426,
+        ],
+    },
+    fn_: RiskBins {
+        edges: [
+            0.09945075511932373,
+            0.19890151023864747,
+            0.2983522653579712,
+            0.39780302047729493,
+            0.49725377559661865,
+        ],
+        shares: [
+            0.48444444444444446,
+            0.15555555555555556,
+            0.12,
+            0.10666666666666667,
+            0.13333333333333333,
+        ],
+    },
+};
+
+/// The authors' SE-SVM histograms at full precision (`…_SVM.npy`), as [`SE_ANN_RISK_BINS_EXACT`].
+pub const SE_SVM_RISK_BINS_EXACT: CellRiskBins = CellRiskBins {
+    tp: RiskBins {
+        edges: [
+            0.6023425265094169,
+            0.6991376642911722,
+            0.7959328020729274,
+            0.8927279398546826,
+            0.9895230776364378,
+        ],
+        shares: [
+            0.08280254777070063,
+            0.1089171974522293,
+            0.15095541401273885,
+            0.32292993630573247,
+            0.3343949044585987,
+        ],
+    },
+    tn: RiskBins {
+        edges: [
+            0.10649022787256915,
+            0.20342430857891763,
+            0.30035838928526615,
+            0.3972924699916146,
+            0.49422655069796306,
+        ],
+        shares: [
+            0.3984251968503937,
+            0.3569553805774278,
+            0.12913385826771653,
+            0.06771653543307087,
+            0.047769028871391075,
+        ],
+    },
+    fp: RiskBins {
+        edges: [
+            0.5999372819726437,
+            0.6945051806425576,
+            0.7890730793124716,
+            0.8836409779823855,
+            0.9782088766522995,
+        ],
+        shares: [
+            0.18783068783068782,
+            0.16666666666666666,
+            0.21957671957671956,
+            0.2724867724867725,
+            0.15343915343915343,
+        ],
+    },
+    fn_: RiskBins {
+        edges: [
+            0.11578991141719557,
+            0.21006532741652315,
+            0.3043407434158507,
+            0.3986161594151783,
+            0.4928915754145059,
+        ],
+        shares: [
+            0.16049382716049382,
+            0.22469135802469137,
+            0.2271604938271605,
+            0.18271604938271604,
+            0.20493827160493827,
+        ],
+    },
+};
+
+/// The number of test instances the authors' confusion counts are shares of (`x / 3460.` in their
+/// `utils.params_safety_estimator`).
+pub const AUTHORS_TEST_INSTANCES: f64 = 3460.0;
+
+/// Batches of one point of their Fig. 5 (`params_eva['batch']` in every results folder's
+/// `parameters.txt`).
+pub const AUTHORS_BATCHES: usize = 20;
+
+/// Trials a batch (`params_eva['epoch']`).
+pub const AUTHORS_EPOCHS: usize = 100;
+
+/// Trials per point of their Fig. 5: 20 batches × 100 (MINI's folders hold two such runs). The
+/// paper's text says 6,400.
+pub const AUTHORS_TRIALS_PER_POINT: usize = AUTHORS_BATCHES * AUTHORS_EPOCHS;
+
+/// The authors' per-point results of the abstract simulation, recomputed from their result folders
+/// (`results/5/`, `results/8/`): what each bar of [`fig4_abstract`] is the mean of.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct AuthorsAbstractPoint {
+    /// Mean utility −cost − pref − 15000 · \[collision\], without the plot's +7000.
+    pub utility: f64,
+    /// Their error bar: the standard deviation of the per-index batch means, halved.
+    pub error_bar: f64,
+    /// Mean cost (waypoints ≈ m).
+    pub cost: f64,
+    /// Mean preference penalty.
+    pub pref: f64,
+    /// Share of trials with a collision.
+    pub collision_rate: f64,
+    /// Trials.
+    pub trials: usize,
+}
+
+/// [`AuthorsAbstractPoint`] of `method` at `lambda` (0.05, or 0.08 for λ above 0.065). Folders:
+/// GLAD `test_ANN_100_*_nonew`, GLAD-SVM `test_SVM_100_*_nonew`, TPAD `nosafe_ANN_*`, TMPUD
+/// `nopref_ANN_*`, MINI `nocost_ANN_*` (their `plots/utility_bar_plot.py`).
+pub fn authors_abstract_point(method: Method, lambda: f64) -> AuthorsAbstractPoint {
+    let heavy = lambda > 0.065;
+    let p = |utility, error_bar, cost, pref, collision_rate, trials| AuthorsAbstractPoint {
+        utility,
+        error_bar,
+        cost,
+        pref,
+        collision_rate,
+        trials,
+    };
+    match (method, heavy) {
+        (Method::Glad, false) => p(-3124.8, 401.5, 2262.3, 0.0, 0.0575, 2000),
+        (Method::Glad, true) => p(-3618.2, 449.3, 2260.7, 0.0, 0.0905, 2000),
+        (Method::GladSvm, false) => p(-3361.8, 495.5, 2109.3, 0.0, 0.0835, 2000),
+        (Method::GladSvm, true) => p(-4179.9, 632.0, 2102.4, 0.0, 0.1385, 2000),
+        (Method::Tpad, false) => p(-3846.5, 646.0, 1334.0, 0.0, 0.1675, 2000),
+        (Method::Tpad, true) => p(-5519.0, 679.5, 1334.0, 0.0, 0.279, 2000),
+        (Method::Tmpud, false) => p(-3779.6, 506.5, 1938.3, 326.2, 0.101, 2000),
+        (Method::Tmpud, true) => p(-4857.8, 573.0, 1941.5, 328.8, 0.1725, 2000),
+        (Method::Mini, false) => p(-4367.4, 332.7, 2546.9, 290.6, 0.102, 4000),
+        (Method::Mini, true) => p(-5196.9, 388.0, 2549.2, 288.9, 0.1572, 4000),
+    }
+}
