@@ -344,3 +344,64 @@ fn sim_full_names_a_missing_estimator() {
         assert!(stderr(&o).contains(flag), "{}", stderr(&o));
     }
 }
+
+/// `glad sim abstract --protocol authors`: every method at both λ beside the authors' points, and
+/// the project's options refused with it (and its own refused without it).
+#[test]
+fn sim_abstract_authors_protocol() {
+    let v = json(&glad(&[
+        "sim",
+        "abstract",
+        "--protocol",
+        "authors",
+        "--batches",
+        "1",
+        "--epochs",
+        "5",
+        "--json",
+    ]));
+    assert_eq!(v["protocol"], "authors");
+    assert_eq!(v["trials"], 5);
+    let results = v["results"].as_array().unwrap();
+    assert_eq!(results.len(), 10);
+    let methods: std::collections::BTreeSet<&str> = results
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(methods.len(), 5);
+    for r in results {
+        for key in [
+            "utility_mean",
+            "utility_err_fig",
+            "utility_se",
+            "cost",
+            "pref",
+            "collision_rate",
+            "first_batch",
+            "paper_utility",
+            "approximation",
+        ] {
+            assert!(r.get(key).is_some(), "missing {key}");
+        }
+        assert!(r["cost"].as_f64().unwrap() > 1000.0);
+    }
+    let o = glad(&["sim", "abstract", "--protocol", "authors", "--map", "x.xodr"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--map"), "{}", stderr(&o));
+    let o = glad(&["sim", "abstract", "--batches", "2"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("--batches"), "{}", stderr(&o));
+    let dir = tempfile::tempdir().unwrap();
+    let bad = dir.path().join("legs.txt");
+    std::fs::write(&bad, "37 17: 37 21 17\n").unwrap();
+    let o = glad(&[
+        "sim",
+        "abstract",
+        "--protocol",
+        "authors",
+        "--leg-order",
+        bad.to_str().unwrap(),
+    ]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("legs.txt"), "{}", stderr(&o));
+}

@@ -84,6 +84,7 @@ mod planner_tables {
     use glad::map::Map;
     use glad::planner::safety::ConfusionModel;
     use glad::planner::{ChosenPlan, Method, ResolvedRequest, ServiceRequest};
+    use glad::sim::abstract_sim::authors::{AuthorsConfig, AuthorsSummary, MAX_LANE_MOVES};
     use glad::sim::abstract_sim::{authors_result, MethodResult, MAX_REPLANS_PER_TRIP};
 
     /// `glad plan`: the chosen order, its cost and its legs, behavior by behavior.
@@ -197,6 +198,54 @@ mod planner_tables {
                 "trials that hit {} replans and drove on without estimates: {}",
                 MAX_REPLANS_PER_TRIP,
                 capped.join(", ")
+            );
+        }
+    }
+
+    /// `glad sim abstract --protocol authors`: ours (mean utility ± their error bar, standard
+    /// error, cost, pref, collisions) beside their recomputed points.
+    pub fn print_authors_abstract(
+        cfg: &AuthorsConfig,
+        order: &str,
+        seconds: f64,
+        results: &[AuthorsSummary],
+    ) {
+        println!(
+            "authors' protocol on their Town05 graph: {} × {} trials per method and λ, {:?} requests, {order}, seed {}, {seconds:.1} s",
+            cfg.batches, cfg.epochs, cfg.requests, cfg.seed
+        );
+        println!(
+            "utility = −cost − pref − 15000·[collision]; ± is their error bar (std of the per-index batch means / 2), se the standard error"
+        );
+        println!(
+            "{:<10} {:>5} {:>17} {:>6} {:>7} {:>6} {:>7} {:>6} | {:>17} {:>7} {:>6} {:>7}",
+            "method", "λ", "utility ± bar", "se", "cost", "pref", "collide", "avoid",
+            "authors", "cost", "pref", "collide"
+        );
+        for r in results {
+            println!(
+                "{:<10} {:>5.2} {:>8.1} ± {:<6.1} {:>6.1} {:>7.1} {:>6.1} {:>7.4} {:>6.3} | {:>8.1} ± {:<6.1} {:>7.1} {:>6.1} {:>7.4}{}",
+                r.method,
+                r.lambda,
+                r.utility_mean,
+                r.utility_err_fig,
+                r.utility_se,
+                r.cost,
+                r.pref,
+                r.collision_rate,
+                r.avoided_mean,
+                r.paper_utility,
+                r.paper_err_fig,
+                r.paper_cost,
+                r.paper_pref,
+                r.paper_collision_rate,
+                if r.approximation { "  approximation (authors' code unpublished)" } else { "" }
+            );
+        }
+        let stalled: usize = results.iter().map(|r| r.stalled).sum();
+        if stalled > 0 {
+            println!(
+                "{stalled} trials stopped after {MAX_LANE_MOVES} lanes without reaching home (their code has no bound and would loop on); their cost so far is in the means"
             );
         }
     }

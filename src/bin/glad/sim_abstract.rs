@@ -4,54 +4,117 @@
 use std::path::PathBuf;
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{bail, Context, Result};
 use glad::estimator::manifest::EstimatorManifest;
 use glad::map::Map;
 use glad::planner::safety::{ConfusionModel, RiskDraw};
 use glad::planner::{LegSolver, Method, Planner, ServiceRequest, AUTHORS_RISK_PER_PERCENT};
+use glad::planner::authors::{AuthorsGraph, LegOrder};
+use glad::sim::abstract_sim::authors::{run_authors, summarise_authors, AuthorsConfig, Requests};
 use glad::sim::abstract_sim::{authors_result, tmpud_confusion, UtilityWeights};
+
+/// Which protocol `glad sim abstract` follows.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
+pub enum Protocol {
+    /// The project's: its own map, optimal legs, per-trial jams shared by all methods.
+    #[default]
+    Project,
+    /// The authors' `main_abstract.py`: their 156-lane Town05 graph (`maps/Town05.authors.toml`),
+    /// enumerated leg plans under their 9,999 cap, numpy's random stream, 20 × 100 trials a point.
+    Authors,
+}
 
 /// Options of `glad sim abstract`.
 #[derive(clap::Args)]
 pub struct AbstractArgs {
+    /// The protocol: the project's own, or the authors' (`--protocol authors`; then `--map`,
+    /// `--trials`, `--tmpud-trials`, `--risk-draw`, `--solver`, `--risk-per-percent` and
+    /// `--estimator` do not apply).
+    #[arg(long, value_enum, default_value = "project")]
+    protocol: Protocol,
     /// OpenDRIVE file with POIs (default: the built-in town).
     #[arg(long)]
     map: Option<PathBuf>,
-    /// Trials per method and λ.
-    #[arg(long, default_value_t = 6400)]
-    trials: usize,
+    /// Trials per method and λ [default: 6400].
+    #[arg(long)]
+    trials: Option<usize>,
     /// Jam probabilities.
     #[arg(long, value_delimiter = ',', default_value = "0.05,0.08")]
     lambda: Vec<f64>,
     /// Seed.
     #[arg(long, default_value_t = 42)]
     seed: u64,
-    /// Merge trials run to measure TMPUD's non-visual perception.
-    #[arg(long, default_value_t = 400)]
-    tmpud_trials: usize,
+    /// Merge trials run to measure TMPUD's non-visual perception [default: 400].
+    #[arg(long)]
+    tmpud_trials: Option<usize>,
     /// How μ is drawn within a confusion cell without an estimator's own histograms: the
     /// authors' binned SE-ANN/SE-SVM histograms (their public code), uniform in the clamped
-    /// range, or fully confident.
-    #[arg(long, value_enum, default_value = "authors")]
-    risk_draw: RiskDraw,
+    /// range, or fully confident [default: authors].
+    #[arg(long, value_enum)]
+    risk_draw: Option<RiskDraw>,
     /// Who solves the legs when replanning: the exact search (the same optimum as clingo,
-    /// checked by the tests) or clingo itself (much slower).
-    #[arg(long, value_enum, default_value = "search")]
-    solver: LegSolver,
+    /// checked by the tests) or clingo itself (much slower) [default: search].
+    #[arg(long, value_enum)]
+    solver: Option<LegSolver>,
     /// Price of one percent of merge risk in the planning objective (the authors' code: 500;
-    /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150).
-    #[arg(long, default_value_t = AUTHORS_RISK_PER_PERCENT)]
-    risk_per_percent: u32,
+    /// the paper's Eq. 1: 5; the evaluation utility's own collision price: 150) [default: 500].
+    #[arg(long)]
+    risk_per_percent: Option<u32>,
     /// Exported estimators (`glad-train export --out DIR`: DIR/se-ann and DIR/se-svm, or one
     /// bundle): their test confusion matrices and μ histograms replace the authors' counts.
     #[arg(long)]
     estimator: Option<PathBuf>,
+    /// Authors' protocol: batches per point [default: 20].
+    #[arg(long)]
+    batches: Option<usize>,
+    /// Authors' protocol: trials per batch [default: 100].
+    #[arg(long)]
+    epochs: Option<usize>,
+    /// Authors' protocol: their figure's fixed request, or six random POI lanes per trial
+    /// [default: fixed].
+    #[arg(long, value_enum)]
+    requests: Option<Requests>,
+    /// Authors' protocol: list each pair's leg plans in this file's order (`src dst: lane lane …`
+    /// a line; `scripts/authors-leg-order.py` writes their stored order from a clone of their
+    /// repository) instead of the enumerator's.
+    #[arg(long)]
+    leg_order: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
     /// Write the Fig. 5-style bar chart here.
     #[arg(long)]
     png: Option<PathBuf>,
+}
+
+impl AbstractArgs {
+    /// The options given that `protocol` does not use, as their flags.
+    fn misplaced(&self) -> Vec<&'static str> {
+        let given = |set: bool, flag: &'static str| set.then_some(flag);
+        match self.protocol {
+            Protocol::Authors => [
+                given(self.map.is_some(), "--map"),
+                given(self.trials.is_some(), "--trials"),
+                given(self.tmpud_trials.is_some(), "--tmpud-trials"),
+                given(self.risk_draw.is_some(), "--risk-draw"),
+                given(self.solver.is_some(), "--solver"),
+                given(self.risk_per_percent.is_some(), "--risk-per-percent"),
+                given(self.estimator.is_some(), "--estimator"),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
+            Protocol::Project => [
+                given(self.batches.is_some(), "--batches"),
+                given(self.epochs.is_some(), "--epochs"),
+                given(self.requests.is_some(), "--requests"),
+                given(self.leg_order.is_some(), "--leg-order"),
+            ]
+            .into_iter()
+            .flatten()
+            .collect(),
+        }
+    }
 }
 
 /// SE-ANN and SE-SVM perceptions from exported bundles: `dir` is one bundle or holds `se-ann/`
@@ -73,15 +136,34 @@ fn estimator_perceptions(dir: &std::path::Path) -> Result<(ConfusionModel, Confu
 
 /// Runs `glad sim abstract`.
 pub fn run(a: AbstractArgs) -> Result<()> {
+    let misplaced = a.misplaced();
+    if !misplaced.is_empty() {
+        let (this, other) = match a.protocol {
+            Protocol::Authors => ("--protocol authors (it runs on maps/Town05.authors.toml with the authors' own perception and planner)", "the project protocol"),
+            Protocol::Project => ("the project protocol", "--protocol authors"),
+        };
+        bail!(
+            "{} {} not apply to {this}; {} only for {other}",
+            misplaced.join(", "),
+            if misplaced.len() == 1 { "does" } else { "do" },
+            if misplaced.len() == 1 { "it is" } else { "they are" },
+        );
+    }
+    if a.protocol == Protocol::Authors {
+        return run_authors_protocol(a);
+    }
     let map = Map::load_or_builtin(a.map.as_deref())?;
     let resolved = ServiceRequest::paper().resolve(&map)?;
-    let planner = Planner::with_risk_price(&map, a.risk_per_percent).with_leg_solver(a.solver);
+    let planner = Planner::with_risk_price(&map, a.risk_per_percent.unwrap_or(AUTHORS_RISK_PER_PERCENT))
+        .with_leg_solver(a.solver.unwrap_or(LegSolver::Search));
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let risk_draw = a.risk_draw.unwrap_or_default();
     let with = |mut m: ConfusionModel| {
-        m.risk_draw = a.risk_draw;
+        m.risk_draw = risk_draw;
         m
     };
-    let tmpud = with(tmpud_confusion(&map, a.tmpud_trials, a.seed, 5.0)?);
+    let trials = a.trials.unwrap_or(6400);
+    let tmpud = with(tmpud_confusion(&map, a.tmpud_trials.unwrap_or(400), a.seed, 5.0)?);
     let (ann, svm) = match &a.estimator {
         None => (
             with(ConfusionModel::authors_ann()),
@@ -96,13 +178,12 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         &resolved,
         &perceptions,
         &a.lambda,
-        a.trials,
+        trials,
         a.seed,
         threads,
         &UtilityWeights::default(),
     )?;
     let seconds = start.elapsed().as_secs_f64();
-    let trials = a.trials;
     if a.json {
         println!(
             "{}",
@@ -149,6 +230,89 @@ pub fn run(a: AbstractArgs) -> Result<()> {
             &format!(
                 "Abstract simulation on {}: mean utility ± std ({trials} trials)",
                 map.name
+            ),
+            "utility",
+            &series,
+            &groups,
+            &png,
+        )?;
+        eprintln!("wrote {}", png.display());
+    }
+    Ok(())
+}
+
+/// `glad sim abstract --protocol authors`.
+fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
+    let g = AuthorsGraph::builtin();
+    let seed = u32::try_from(a.seed)
+        .context("--protocol authors seeds numpy's RandomState, which takes a seed below 2^32")?;
+    let leg_order = a.leg_order.as_deref().map(LegOrder::load).transpose()?;
+    let cfg = AuthorsConfig {
+        lambdas: a.lambda.clone(),
+        batches: a.batches.unwrap_or(glad::paper::AUTHORS_BATCHES),
+        epochs: a.epochs.unwrap_or(glad::paper::AUTHORS_EPOCHS),
+        seed,
+        requests: a.requests.unwrap_or_default(),
+        leg_order,
+        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+    };
+    if cfg.batches == 0 || cfg.epochs == 0 {
+        bail!("--batches and --epochs must be at least 1");
+    }
+    let order = match &a.leg_order {
+        Some(p) => format!("leg order of {}", p.display()),
+        None => "leg order of glad's enumerator".to_owned(),
+    };
+    let start = Instant::now();
+    let runs = run_authors(&g, &cfg)?;
+    let seconds = start.elapsed().as_secs_f64();
+    let results: Vec<_> = runs.iter().map(|r| summarise_authors(r, cfg.epochs)).collect();
+    if a.json {
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "protocol": "authors",
+                "results": results,
+                "batches": cfg.batches,
+                "epochs": cfg.epochs,
+                "trials": cfg.batches * cfg.epochs,
+                "requests": cfg.requests,
+                "leg_order": order,
+                "seed": cfg.seed,
+                "seconds": seconds,
+            }))?
+        );
+    } else {
+        super::output::print_authors_abstract(&cfg, &order, seconds, &results);
+    }
+    if let Some(png) = a.png {
+        use glad::picture::bars::{draw_bars, BarGroup};
+        let mut groups = Vec::new();
+        for m in Method::ALL {
+            let mut values = Vec::new();
+            for &l in &a.lambda {
+                let r = results
+                    .iter()
+                    .find(|r| r.method == m.label() && r.lambda == l)
+                    .expect("result");
+                values.push((r.utility_mean, r.utility_err_fig));
+                values.push((r.paper_utility, r.paper_err_fig));
+            }
+            groups.push(BarGroup {
+                label: m.label().to_owned(),
+                values,
+            });
+        }
+        let series: Vec<String> = a
+            .lambda
+            .iter()
+            .flat_map(|l| [format!("ours λ={l}"), format!("authors λ={l}")])
+            .collect();
+        let series: Vec<&str> = series.iter().map(|s| s.as_str()).collect();
+        draw_bars(
+            &format!(
+                "Authors' protocol: mean utility ± their error bar ({} trials, {order})",
+                cfg.batches * cfg.epochs
             ),
             "utility",
             &series,

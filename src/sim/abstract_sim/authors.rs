@@ -36,8 +36,10 @@ use crate::planner::authors::{
 use crate::planner::Method;
 use crate::trial::instance_seed;
 
-/// Lanes a trial may enter before it is stopped as stalled.
-pub const MAX_LANE_MOVES: u32 = 10_000;
+/// Lanes a trial may enter before it is stopped as stalled (a trip of the fixed request enters
+/// about 25). Their code has no such bound: with some random requests a method can replan round a
+/// loop of its library for ever. A stalled trial keeps the cost it has driven so far.
+pub const MAX_LANE_MOVES: u32 = 1_000;
 
 /// Collision price of the evaluation utility.
 pub const COLLISION_PRICE: f64 = 15_000.0;
