@@ -25,7 +25,11 @@ fn every_authors_lane_is_a_town05_lane_costing_its_road_length() {
             .graph
             .find(&l.road, l.od_lane, None)
             .unwrap_or_else(|| panic!("lane {} = {}:{} not in Town05", l.n, l.road, l.od_lane));
-        assert!(map.graph.lanes[idx].junction.is_none(), "lane {} in a junction", l.n);
+        assert!(
+            map.graph.lanes[idx].junction.is_none(),
+            "lane {} in a junction",
+            l.n
+        );
         // The cost is the waypoint count of their waypoint file, about one a metre of the road.
         let len = map
             .network
@@ -40,7 +44,11 @@ fn every_authors_lane_is_a_town05_lane_costing_its_road_length() {
             l.n,
             l.cost
         );
-        assert!(seen.insert((l.road.clone(), l.od_lane)), "lane {} repeated", l.n);
+        assert!(
+            seen.insert((l.road.clone(), l.od_lane)),
+            "lane {} repeated",
+            l.n
+        );
     }
     // leftof: OpenDRIVE neighbours on Town05 too.
     for &[left, right] in &g.leftof {
@@ -48,7 +56,11 @@ fn every_authors_lane_is_a_town05_lane_costing_its_road_length() {
             let l = &g.lanes[n as usize - 1];
             map.graph.find(&l.road, l.od_lane, None).unwrap()
         };
-        assert_eq!(map.graph.lanes[f(right)].left, Some(f(left)), "leftof({left}, {right})");
+        assert_eq!(
+            map.graph.lanes[f(right)].left,
+            Some(f(left)),
+            "leftof({left}, {right})"
+        );
     }
 }
 
@@ -82,7 +94,10 @@ fn batch_one_in_our_order_matches_their_program() {
     let g = AuthorsGraph::builtin();
     let lib = Library::build(&g, &g.request);
     // Their main_abstract.py, λ = 0.08, SE-ANN, on a library in our enumerator's order.
-    assert_eq!(batch1(&lib, Method::Glad, 0.08), totals(223_389, 11_400, 25, 114, 30));
+    assert_eq!(
+        batch1(&lib, Method::Glad, 0.08),
+        totals(223_389, 11_400, 25, 114, 30)
+    );
 }
 
 #[test]

@@ -385,7 +385,14 @@ fn sim_abstract_authors_protocol() {
         }
         assert!(r["cost"].as_f64().unwrap() > 1000.0);
     }
-    let o = glad(&["sim", "abstract", "--protocol", "authors", "--map", "x.xodr"]);
+    let o = glad(&[
+        "sim",
+        "abstract",
+        "--protocol",
+        "authors",
+        "--map",
+        "x.xodr",
+    ]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--map"), "{}", stderr(&o));
     let o = glad(&["sim", "abstract", "--batches", "2"]);

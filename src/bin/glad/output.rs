@@ -219,8 +219,18 @@ mod planner_tables {
         );
         println!(
             "{:<10} {:>5} {:>17} {:>6} {:>7} {:>6} {:>7} {:>6} | {:>17} {:>7} {:>6} {:>7}",
-            "method", "λ", "utility ± bar", "se", "cost", "pref", "collide", "avoid",
-            "authors", "cost", "pref", "collide"
+            "method",
+            "λ",
+            "utility ± bar",
+            "se",
+            "cost",
+            "pref",
+            "collide",
+            "avoid",
+            "authors",
+            "cost",
+            "pref",
+            "collide"
         );
         for r in results {
             println!(

@@ -7,9 +7,9 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use glad::estimator::manifest::EstimatorManifest;
 use glad::map::Map;
+use glad::planner::authors::{AuthorsGraph, LegOrder};
 use glad::planner::safety::{ConfusionModel, RiskDraw};
 use glad::planner::{LegSolver, Method, Planner, ServiceRequest, AUTHORS_RISK_PER_PERCENT};
-use glad::planner::authors::{AuthorsGraph, LegOrder};
 use glad::sim::abstract_sim::authors::{run_authors, summarise_authors, AuthorsConfig, Requests};
 use glad::sim::abstract_sim::{authors_result, tmpud_confusion, UtilityWeights};
 
@@ -146,7 +146,11 @@ pub fn run(a: AbstractArgs) -> Result<()> {
             "{} {} not apply to {this}; {} only for {other}",
             misplaced.join(", "),
             if misplaced.len() == 1 { "does" } else { "do" },
-            if misplaced.len() == 1 { "it is" } else { "they are" },
+            if misplaced.len() == 1 {
+                "it is"
+            } else {
+                "they are"
+            },
         );
     }
     if a.protocol == Protocol::Authors {
@@ -154,8 +158,9 @@ pub fn run(a: AbstractArgs) -> Result<()> {
     }
     let map = Map::load_or_builtin(a.map.as_deref())?;
     let resolved = ServiceRequest::paper().resolve(&map)?;
-    let planner = Planner::with_risk_price(&map, a.risk_per_percent.unwrap_or(AUTHORS_RISK_PER_PERCENT))
-        .with_leg_solver(a.solver.unwrap_or(LegSolver::Search));
+    let planner =
+        Planner::with_risk_price(&map, a.risk_per_percent.unwrap_or(AUTHORS_RISK_PER_PERCENT))
+            .with_leg_solver(a.solver.unwrap_or(LegSolver::Search));
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let risk_draw = a.risk_draw.unwrap_or_default();
     let with = |mut m: ConfusionModel| {
@@ -163,7 +168,12 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         m
     };
     let trials = a.trials.unwrap_or(6400);
-    let tmpud = with(tmpud_confusion(&map, a.tmpud_trials.unwrap_or(400), a.seed, 5.0)?);
+    let tmpud = with(tmpud_confusion(
+        &map,
+        a.tmpud_trials.unwrap_or(400),
+        a.seed,
+        5.0,
+    )?);
     let (ann, svm) = match &a.estimator {
         None => (
             with(ConfusionModel::authors_ann()),
@@ -266,7 +276,10 @@ fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
     let start = Instant::now();
     let runs = run_authors(&g, &cfg)?;
     let seconds = start.elapsed().as_secs_f64();
-    let results: Vec<_> = runs.iter().map(|r| summarise_authors(r, cfg.epochs)).collect();
+    let results: Vec<_> = runs
+        .iter()
+        .map(|r| summarise_authors(r, cfg.epochs))
+        .collect();
     if a.json {
         println!(
             "{}",

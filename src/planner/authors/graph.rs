@@ -394,10 +394,14 @@ mod tests {
     fn bad_files_are_named() {
         let text = BUILTIN_AUTHORS_GRAPH.replace("start = 37", "start = 999");
         let e = AuthorsGraph::parse(&text, Path::new("x.toml")).unwrap_err();
-        assert!(e.to_string().contains("x.toml") && e.to_string().contains("999"), "{e}");
+        assert!(
+            e.to_string().contains("x.toml") && e.to_string().contains("999"),
+            "{e}"
+        );
         let e = AuthorsGraph::parse("lanes = 3", Path::new("y.toml")).unwrap_err();
         assert!(e.to_string().contains("y.toml"), "{e}");
-        let text = BUILTIN_AUTHORS_GRAPH.replacen("passsignal = [\n", "passsignal = [\n  [37, 1],\n", 1);
+        let text =
+            BUILTIN_AUTHORS_GRAPH.replacen("passsignal = [\n", "passsignal = [\n  [37, 1],\n", 1);
         let e = AuthorsGraph::parse(&text, Path::new("z.toml")).unwrap_err();
         assert!(e.to_string().contains("two Forward successors"), "{e}");
     }

@@ -11,8 +11,8 @@
 //! - The first leg's candidates are the library plans from the first milestone that **contain the
 //!   current lane** anywhere (not plans that start there); their cost includes a prefix that may
 //!   never have been driven. Later legs take all plans of their pair.
-//! - Each leg is chosen by [`super::select::min_cost_risk`]. The plan's score is −(Σ cost + Σ risk
-//!   + preference penalty), starting from −99,999, and a plan replaces the best when its score is
+//! - Each leg is chosen by [`super::select::min_cost_risk`]. The plan's score is
+//!   −(Σ cost + Σ risk + preference penalty), starting from −99,999, and a plan replaces the best when its score is
 //!   **at least** the best's (`<=`): ties go to the later plan, and a plan scoring below −99,999 is
 //!   never taken.
 //! - The preference penalty is computed on the names of all milestones of the sequence, the first
@@ -239,6 +239,9 @@ fn milestone_sequences(req: &AuthorsRequest, visited: &[LaneNo]) -> Vec<Vec<Lane
     out
 }
 
+/// A chosen leg: the selector's verdict and the plan.
+type Chosen<'a> = (Pick, &'a LegPlan);
+
 /// The best remaining service plan from `curr` (see the module doc); `lane_risk` is indexed by
 /// lane number, in percent.
 pub fn get_taskplan(
@@ -250,8 +253,8 @@ pub fn get_taskplan(
     w: &Weights,
 ) -> Option<TaskPlan> {
     // Picks per (from, to, first leg), shared by the sequences of this call.
-    let mut memo: Vec<((LaneNo, LaneNo, bool), Option<(Pick, &LegPlan)>)> = Vec::new();
-    let mut pick_leg = |a: LaneNo, b: LaneNo, first: bool| -> Option<(Pick, &LegPlan)> {
+    let mut memo: Vec<((LaneNo, LaneNo, bool), Option<Chosen<'_>>)> = Vec::new();
+    let mut pick_leg = |a: LaneNo, b: LaneNo, first: bool| -> Option<Chosen<'_>> {
         if let Some((_, p)) = memo.iter().find(|(k, _)| *k == (a, b, first)) {
             return *p;
         }
@@ -266,7 +269,8 @@ pub fn get_taskplan(
         r
     };
     let mut best_value: i64 = -99_999;
-    let mut best: Option<(Vec<LaneNo>, Vec<(Pick, &LegPlan)>, u64)> = None;
+    // (milestones, legs, preference penalty)
+    let mut best: Option<(Vec<LaneNo>, Vec<Chosen<'_>>, u64)> = None;
     for ms in milestone_sequences(req, visited) {
         let mut legs = Vec::with_capacity(ms.len() - 1);
         for k in 0..ms.len() - 1 {
@@ -382,10 +386,22 @@ mod tests {
     #[test]
     fn penalties() {
         use PoiName::*;
-        assert_eq!(compute_penalty(&[Init, Gas1, School, Grocery2, Home], 300), 0);
-        assert_eq!(compute_penalty(&[Init, School, Gas2, Grocery1, Home], 300), 300);
-        assert_eq!(compute_penalty(&[Init, Grocery1, Gas1, School, Home], 300), 300);
-        assert_eq!(compute_penalty(&[Init, Grocery1, School, Gas1, Home], 300), 600);
+        assert_eq!(
+            compute_penalty(&[Init, Gas1, School, Grocery2, Home], 300),
+            0
+        );
+        assert_eq!(
+            compute_penalty(&[Init, School, Gas2, Grocery1, Home], 300),
+            300
+        );
+        assert_eq!(
+            compute_penalty(&[Init, Grocery1, Gas1, School, Home], 300),
+            300
+        );
+        assert_eq!(
+            compute_penalty(&[Init, Grocery1, School, Gas1, Home], 300),
+            600
+        );
         let req = AuthorsGraph::builtin().request;
         assert_eq!(visited_penalty(&req, &[60, 17, 138], 300), 0);
         assert_eq!(visited_penalty(&req, &[17, 72, 107], 300), 300);

@@ -62,8 +62,7 @@ impl AuthorsPerception {
     pub fn new(name: &str, c: &ConfusionCounts, bins: &CellRiskBins) -> Self {
         let cell = |b: &RiskBins, positive: bool| {
             let mut out = [(0u32, 0.0f64); 5];
-            for k in 0..5 {
-                let e = b.edges[k];
+            for (o, (&e, &share)) in out.iter_mut().zip(b.edges.iter().zip(&b.shares)) {
                 let p = if positive {
                     if e <= 0.7 {
                         0.7
@@ -75,7 +74,7 @@ impl AuthorsPerception {
                 } else {
                     e
                 };
-                out[k] = ((p * 100.0) as u32, b.shares[k]);
+                *o = ((p * 100.0) as u32, share);
             }
             out
         };
@@ -217,11 +216,11 @@ pub fn run_authors_trial(
     let mut flag = flags[0];
     // take_action: drop the head of the site, enter the next lane, record a milestone visit.
     let advance = |site: &[LaneNo],
-                       flags: &[bool],
-                       at: &mut usize,
-                       milestones: &[LaneNo],
-                       visited: &mut Vec<LaneNo>,
-                       t: &mut AuthorsTrial|
+                   flags: &[bool],
+                   at: &mut usize,
+                   milestones: &[LaneNo],
+                   visited: &mut Vec<LaneNo>,
+                   t: &mut AuthorsTrial|
      -> (LaneNo, bool) {
         *at += 1;
         let l = site[*at];
@@ -511,7 +510,8 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
         .map(|e| (0..batches).map(|b| u[b * epochs + e]).sum::<f64>() / batches as f64)
         .collect();
     let im = idx_means.iter().sum::<f64>() / idx_means.len().max(1) as f64;
-    let iv = idx_means.iter().map(|x| (x - im).powi(2)).sum::<f64>() / idx_means.len().max(1) as f64;
+    let iv =
+        idx_means.iter().map(|x| (x - im).powi(2)).sum::<f64>() / idx_means.len().max(1) as f64;
     let pm = crate::sim::paper_method(run.method);
     let paper = paper::authors_abstract_point(pm, run.lambda);
     let mean_of = |f: &dyn Fn(&AuthorsTrial) -> f64| t.iter().map(f).sum::<f64>() / n;
