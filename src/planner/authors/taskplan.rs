@@ -408,9 +408,8 @@ mod tests {
     }
 
     #[test]
-    fn ties_between_service_plans_go_to_the_later() {
-        // With no risk, gas 1 and gas 2 orders tie only if their costs tie; check the rule itself
-        // on the sequence list: the last of equal scores is kept.
+    fn milestone_sequences_in_their_order() {
+        // g_taskplan order, then gas 1 before gas 2, grocery 1 before grocery 2.
         let req = AuthorsGraph::builtin().request;
         let seqs = milestone_sequences(&req, &[]);
         assert_eq!(seqs.len(), 24);
