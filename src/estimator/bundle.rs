@@ -254,17 +254,23 @@ pub fn save_bundle(
 ) -> Result<(), BundleError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let _ = std::fs::remove_file(dir.join(super::manifest::MANIFEST_FILE));
+
     let enc_path = dir.join(ENCODER_FILE);
-    let mut store = BurnpackStore::from_file(&enc_path).overwrite(true);
+    let mut store = BurnpackStore::from_file(&enc_path)
+        .overwrite(true)
+        .with_to_adapter(super::WithoutParamIds);
     encoder
         .save_into(&mut store)
         .map_err(record_error(&enc_path, "cannot write the encoder record"))?;
     manifest.encoder_sha256 = file_sha256(&enc_path).map_err(io_error(&enc_path))?;
     let head_path = dir.join(HEAD_FILE);
-    let mut store = BurnpackStore::from_file(&head_path).overwrite(true);
+    let mut store = BurnpackStore::from_file(&head_path)
+        .overwrite(true)
+        .with_to_adapter(super::WithoutParamIds);
     let st_path = dir.join(SAFETENSORS_FILE);
     let mut st = SafetensorsStore::from_file(st_path.clone())
         .overwrite(true)
+        .with_to_adapter(super::WithoutParamIds)
         .metadata("kind", manifest.kind.as_str())
         .metadata("encoder_sha256", manifest.encoder_sha256.clone());
     match head {

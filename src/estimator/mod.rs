@@ -111,3 +111,27 @@ mod tests {
         );
     }
 }
+
+/// A store adapter that writes no parameter ids: burn gives every parameter (and BatchNorm's
+/// running statistics) a random id and burnpack keeps it, so without this two records of the same
+/// weights differ in bytes. For finished artefacts — an encoder, a bundle — not for training
+/// checkpoints, whose optimizer state is keyed by the ids in use. Loading one gives fresh ids.
+#[cfg(feature = "estimator")]
+#[derive(Debug, Clone, Copy, Default)]
+pub struct WithoutParamIds;
+
+#[cfg(feature = "estimator")]
+impl burn::store::ModuleAdapter for WithoutParamIds {
+    fn adapt(
+        &self,
+        mut tensor: burn::store::burn_pack::Tensor,
+        _: burn::store::ModuleContext<'_>,
+    ) -> burn::store::burn_pack::Tensor {
+        tensor.param_id = None;
+        tensor
+    }
+
+    fn clone_box(&self) -> Box<dyn burn::store::ModuleAdapter> {
+        Box::new(*self)
+    }
+}

@@ -350,7 +350,10 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
         .save_for(&enc_path)?;
     let tmp = out.join("encoder.bpk.tmp");
-    let mut store = BurnpackStore::from_file(&tmp).overwrite(true);
+    // No random parameter ids: the same weights give the same encoder.bpk bytes (and SHA-256).
+    let mut store = BurnpackStore::from_file(&tmp)
+        .overwrite(true)
+        .with_to_adapter(glad::estimator::WithoutParamIds);
     model
         .encoder
         .valid()

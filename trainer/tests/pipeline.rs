@@ -97,22 +97,25 @@ fn pretrain_features_curves_export_eval() {
     ] {
         assert!(pre.join(f).exists(), "{f} missing");
     }
-    // Same seed, same bits: another run's first epoch writes the same model record.
-    let again = d.join("pretrain-again");
-    ok(train(&[
-        "pretrain",
-        "--data",
-        data_s,
-        "--out",
-        again.to_str().unwrap(),
-        "--epochs",
-        "1",
-        "--batch",
-        "8",
-    ]));
-    let record = |dir: &Path| std::fs::read(dir.join("epoch-001/model.bpk")).unwrap();
+    // Same seed, same bytes: two fresh one-epoch runs write the same encoder record (burn's
+    // random parameter ids are replaced by stable ones in finished artefacts).
+    let encoder_of_a_run = |name: &str| {
+        let out = d.join(name);
+        ok(train(&[
+            "pretrain",
+            "--data",
+            data_s,
+            "--out",
+            out.to_str().unwrap(),
+            "--epochs",
+            "1",
+            "--batch",
+            "8",
+        ]));
+        std::fs::read(out.join("encoder.bpk")).unwrap()
+    };
     assert!(
-        record(&pre) == record(&again),
+        encoder_of_a_run("again-1") == encoder_of_a_run("again-2"),
         "pretraining is not a function of its seed"
     );
     let log = ok(train(&[
