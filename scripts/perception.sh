@@ -10,7 +10,8 @@
 #   curves     SE-ANN and SE-SVM on 1/6 … 6/6 of D_train (earlier stages: 6/6 only), both splits,
 #              with the merge direction, the perception ceiling beside them; for the last stage
 #              also without the direction
-#   export     both heads of the last stage as bundles (same-road split), with calibration
+#   export     both heads of the last stage as bundles (same-road split), with calibration and the
+#              perception ceiling on the same test rows (`glad-train eval --estimator` reports both)
 #   summary    RUN/summary.json: F1 / precision / recall per head, split and sixth, the ceiling, the
 #              pretraining set, F1 at 6/6 against the pretraining budget, wall time per step
 #
@@ -95,18 +96,14 @@ for e in $EPOCHS; do
   step "curves-e$e" "$BIN/glad-train" curves --features "$RUN/features-e$e.h5" --out "$RUN/curves-e$e" \
     --epochs "$HEAD_EPOCHS" --sixths "$sixths"
 done
+# The same heads without the merge direction, on the same features (6/6: what the direction adds).
 step "curves-e$LAST-no-direction" "$BIN/glad-train" curves --features "$RUN/features-e$LAST.h5" \
-  --out "$RUN/curves-e$LAST-no-direction" --epochs "$HEAD_EPOCHS" --no-direction --no-ceiling
+  --out "$RUN/curves-e$LAST-no-direction" --epochs "$HEAD_EPOCHS" --no-direction --no-ceiling --sixths 6
 stop_after curves
 
 step "export-e$LAST" "$BIN/glad-train" export --features "$RUN/features-e$LAST.h5" --encoder "$RUN/encoder-e$LAST.bpk" \
   --out "$RUN/bundles" --epochs "$HEAD_EPOCHS"
 stop_after export
-# SE-ANN's bundle on the whole scored set, with its test-split F1 and the ceiling on the same rows.
-evaluate() {
-  "$BIN/glad-train" eval --estimator "$RUN/bundles/se-ann" --data "$SCORED_H5" --json > "$RUN/eval-se-ann.json"
-}
-step "eval-e$LAST" evaluate
 
 python3 scripts/perception_summary.py "$RUN" "$EPOCHS" > "$RUN/summary.json.tmp"
 mv "$RUN/summary.json.tmp" "$RUN/summary.json"
