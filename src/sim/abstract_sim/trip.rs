@@ -78,6 +78,7 @@ fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> boo
 /// posterior P(safe | verdict) at the jam rate λ by default). If the new plan still starts with the merge, the ego takes it,
 /// and a jammed merge taken is a collision; the ego then drives on to the destination (the
 /// distance counts), as in the authors' simulator.
+#[allow(clippy::too_many_arguments)]
 pub fn run_trip(
     planner: &Planner<'_>,
     req: &ResolvedRequest,
