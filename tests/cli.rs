@@ -470,3 +470,25 @@ fn sim_abstract_authors_protocol() {
     assert!(!o.status.success());
     assert!(stderr(&o).contains("legs.txt"), "{}", stderr(&o));
 }
+
+/// Both protocols draw their bar chart (one shared drawing routine).
+#[test]
+fn sim_abstract_draws_its_bars_in_both_protocols() {
+    let dir = tempfile::tempdir().unwrap();
+    for (name, args) in [
+        ("project.png", vec!["--trials", "5", "--tmpud-trials", "20"]),
+        (
+            "authors.png",
+            vec!["--protocol", "authors", "--batches", "1", "--epochs", "5"],
+        ),
+    ] {
+        let png = dir.path().join(name);
+        let mut all = vec!["sim", "abstract"];
+        all.extend(args);
+        all.extend(["--png", png.to_str().unwrap()]);
+        let o = glad(&all);
+        assert!(o.status.success(), "{}", stderr(&o));
+        let bytes = std::fs::read(&png).unwrap();
+        assert!(bytes.starts_with(b"\x89PNG"), "{name} is not a PNG");
+    }
+}

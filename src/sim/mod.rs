@@ -8,8 +8,11 @@ pub mod full;
 pub mod paired;
 
 /// Share of merges that end in contact in the full simulation at 120 vehicles on the built-in
-/// town, measured on TPAD (which takes every merge it meets): 12 contacts in 400 merges of 100
-/// trips (`glad sim full --methods tpad --trials 100`, BENCHMARKS.md *Full simulation*).
+/// town, from TPAD (which takes every merge it meets) in the Table I run of BENCHMARKS.md *Full
+/// simulation* (`glad sim full --estimator runs/mid/bundles --trials 100 --risk-per-percent 20`):
+/// 12 of its 100 trips had a contact within 10 s of a merge, over 4.0 merges a trip — about 12 in
+/// 400 (a trip with two such merges would count once, so this is a lower bound). Measured with the
+/// world of that version; `--merge-unsafe-prior` takes a new measurement.
 pub const MERGE_CONTACT_SHARE_120: f64 = 0.03;
 
 /// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].

@@ -179,6 +179,9 @@ pub struct EvalReport {
     pub test_split: Metrics,
     /// The ceiling on that test split, when it was measured at export.
     pub test_split_ceiling: Option<Metrics>,
+    /// Whether the dataset is the one the bundle was trained on: its scores then include the
+    /// training rows (only `test_split` is a held-out score).
+    pub includes_training_rows: bool,
 }
 
 /// Runs a bundle over every IM of a dataset.
@@ -193,6 +196,20 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
             data.image_size(),
             bundle_dir.display(),
             bundle.manifest.image_size
+        );
+    }
+    let same_file = |a: &Path, b: &Path| match (a.canonicalize(), b.canonicalize()) {
+        (Ok(x), Ok(y)) => x == y,
+        _ => false,
+    };
+    let includes_training_rows =
+        same_file(data_path, Path::new(&bundle.manifest.provenance.dataset));
+    if includes_training_rows {
+        eprintln!(
+            "warning: {} is the dataset {} was trained on: these scores include its {} training rows; its held-out score is the test-split F1 below",
+            data_path.display(),
+            bundle_dir.display(),
+            bundle.manifest.provenance.train_len
         );
     }
     let bar = ProgressBar::new(data.len() as u64).with_style(
@@ -236,5 +253,6 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
         calibration: calibration(&data.labels, &p, CALIBRATION_BINS),
         test_split: bundle.manifest.metrics,
         test_split_ceiling: bundle.manifest.ceiling,
+        includes_training_rows,
     })
 }

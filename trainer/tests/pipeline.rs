@@ -284,6 +284,10 @@ fn pretrain_features_curves_export_eval() {
         }
         assert_eq!(v["instances"].as_u64(), Some(48));
         // eval reports the perception ceiling measured at export on the bundle's test rows.
+        assert_eq!(
+            v["includes_training_rows"], true,
+            "the bundle's own dataset is flagged"
+        );
         let c = v["test_split_ceiling"]["f1"].as_f64().expect("a ceiling");
         assert!((0.0..=1.0).contains(&c), "{v}");
         // The core library loads the bundle as the planner's SafetyEstimator: μ = 1 − P(unsafe).

@@ -237,40 +237,24 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         super::output::print_abstract(&map, trials, seconds, &p, &results);
     }
     if let Some(png) = a.png {
-        use glad::picture::bars::{draw_bars, BarGroup};
-        let mut groups = Vec::new();
-        for m in Method::ALL {
-            let mut values = Vec::new();
-            for &l in &a.lambda {
-                let r = results
-                    .iter()
-                    .find(|r| r.method == m.label() && r.lambda == l)
-                    .expect("result");
-                values.push((r.utility_mean, r.utility_std));
-                values.push((authors_result(m, l).0, 0.0));
-            }
-            groups.push(BarGroup {
-                label: m.label().to_owned(),
-                values,
-            });
-        }
-        let series: Vec<String> = a
-            .lambda
-            .iter()
-            .flat_map(|l| [format!("ours λ={l}"), format!("authors λ={l}")])
-            .collect();
-        let series: Vec<&str> = series.iter().map(|s| s.as_str()).collect();
-        draw_bars(
+        draw_utility_bars(
             &format!(
                 "Abstract simulation on {}: mean utility ± std ({trials} trials)",
                 map.name
             ),
-            "utility",
-            &series,
-            &groups,
+            &a.lambda,
             &png,
+            |m, l| {
+                let r = results
+                    .iter()
+                    .find(|r| r.method == m.label() && r.lambda == l)
+                    .expect("result");
+                (
+                    (r.utility_mean, r.utility_std),
+                    (authors_result(m, l).0, 0.0),
+                )
+            },
         )?;
-        eprintln!("wrote {}", png.display());
     }
     Ok(())
 }
@@ -323,40 +307,56 @@ fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
         super::output::print_authors_abstract(&cfg, &order, seconds, &results);
     }
     if let Some(png) = a.png {
-        use glad::picture::bars::{draw_bars, BarGroup};
-        let mut groups = Vec::new();
-        for m in Method::ALL {
-            let mut values = Vec::new();
-            for &l in &a.lambda {
-                let r = results
-                    .iter()
-                    .find(|r| r.method == m.label() && r.lambda == l)
-                    .expect("result");
-                values.push((r.utility_mean, r.utility_err_fig));
-                values.push((r.paper_utility, r.paper_err_fig));
-            }
-            groups.push(BarGroup {
-                label: m.label().to_owned(),
-                values,
-            });
-        }
-        let series: Vec<String> = a
-            .lambda
-            .iter()
-            .flat_map(|l| [format!("ours λ={l}"), format!("authors λ={l}")])
-            .collect();
-        let series: Vec<&str> = series.iter().map(|s| s.as_str()).collect();
-        draw_bars(
+        draw_utility_bars(
             &format!(
                 "Authors' protocol: mean utility ± their error bar ({} trials, {order})",
                 cfg.batches * cfg.epochs
             ),
-            "utility",
-            &series,
-            &groups,
+            &a.lambda,
             &png,
+            |m, l| {
+                let r = results
+                    .iter()
+                    .find(|r| r.method == m.label() && r.lambda == l)
+                    .expect("result");
+                (
+                    (r.utility_mean, r.utility_err_fig),
+                    (r.paper_utility, r.paper_err_fig),
+                )
+            },
         )?;
-        eprintln!("wrote {}", png.display());
     }
+    Ok(())
+}
+
+/// The Fig. 5-style bar chart of either protocol: per method, per λ, ours then the authors', each
+/// `(mean utility, its bar)` from `value(method, λ)`.
+fn draw_utility_bars(
+    title: &str,
+    lambdas: &[f64],
+    png: &std::path::Path,
+    value: impl Fn(Method, f64) -> ((f64, f64), (f64, f64)),
+) -> Result<()> {
+    use glad::picture::bars::{draw_bars, BarGroup};
+    let groups: Vec<BarGroup> = Method::ALL
+        .into_iter()
+        .map(|m| BarGroup {
+            label: m.label().to_owned(),
+            values: lambdas
+                .iter()
+                .flat_map(|&l| {
+                    let (ours, authors) = value(m, l);
+                    [ours, authors]
+                })
+                .collect(),
+        })
+        .collect();
+    let series: Vec<String> = lambdas
+        .iter()
+        .flat_map(|l| [format!("ours λ={l}"), format!("authors λ={l}")])
+        .collect();
+    let series: Vec<&str> = series.iter().map(|s| s.as_str()).collect();
+    draw_bars(title, "utility", &series, &groups, png)?;
+    eprintln!("wrote {}", png.display());
     Ok(())
 }

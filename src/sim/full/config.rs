@@ -27,7 +27,8 @@ pub struct FullConfig {
     /// ([`crate::estimator::shift_prior`]) and the planner prices it at the collision cost;
     /// [`RiskPricing::Authors`] passes μ as estimated.
     pub pricing: RiskPricing,
-    /// The world's own share of merges that end in contact at this traffic density:
+    /// The world's own share of merges that end in contact at this traffic density (an
+    /// estimate, see the constant):
     /// [`MERGE_CONTACT_SHARE_120`] at 120 vehicles.
     pub merge_unsafe_prior: f64,
 }
