@@ -5,15 +5,37 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
+use std::sync::{Mutex, MutexGuard};
 
 use collector::config::{CollectConfig, Preset};
 use collector::run::{run, RunOptions, Shard};
 
+/// Held while this test process has an HDF5 file open, and while it forks a child.
+///
+/// HDF5 opens its files without `O_CLOEXEC` and locks them with `flock`: a child spawned by one
+/// test while another test's collection is writing inherits that descriptor, and with it the
+/// lock, for as long as the child runs, so the writing test's own `glad-train` then finds its
+/// dataset locked (EAGAIN). Tests run on parallel threads, so fork and in-process HDF5 take turns.
+static HDF5_OR_FORK: Mutex<()> = Mutex::new(());
+
+fn hdf5_or_fork() -> MutexGuard<'static, ()> {
+    HDF5_OR_FORK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+}
+
+/// Runs `cmd` to completion; only its spawn waits for in-process HDF5 work to finish.
+fn output(cmd: &mut Command) -> Output {
+    let child = {
+        let _turn = hdf5_or_fork();
+        cmd.stdout(std::process::Stdio::piped())
+            .stderr(std::process::Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {cmd:?}: {e}"))
+    };
+    child.wait_with_output().unwrap()
+}
+
 fn train(args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_glad-train"))
-        .args(args)
-        .output()
-        .unwrap()
+    output(Command::new(env!("CARGO_BIN_EXE_glad-train")).args(args))
 }
 
 fn ok(o: Output) -> String {
@@ -48,6 +70,7 @@ fn collect(dir: &Path, name: &str, count: u64, seed: u64, image_size: u32) -> Pa
     cfg.collect.segmentation = true;
     cfg.camera.image_size = image_size;
     let out = dir.join(name);
+    let _turn = hdf5_or_fork();
     run(RunOptions {
         map: &glad::map::Map::builtin(),
         config: &cfg,
@@ -152,7 +175,7 @@ fn pretrain_features_curves_export_eval() {
         "import h5py; f = h5py.File('{}', 'r'); print(f['features'].shape, f['label'].shape, f['behavior'].shape, f.attrs['encoder_sha256'][:8])",
         feats.display()
     );
-    let o = Command::new(python()).args(["-c", &code]).output().unwrap();
+    let o = output(Command::new(python()).args(["-c", &code]));
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert!(
         String::from_utf8_lossy(&o.stdout).starts_with("(48, 2048) (48,) (48,)"),
@@ -394,8 +417,8 @@ fn pretrain_features_curves_export_eval() {
     // The training notebook reads the run's curves, bundles and loss.
     let nb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../notebooks/02_training.ipynb");
     let executed = d.join("executed.ipynb");
-    let o = Command::new(python().with_file_name("jupyter"))
-        .args([
+    let o = output(
+        Command::new(python().with_file_name("jupyter")).args([
             "nbconvert",
             "--to",
             "notebook",
@@ -405,9 +428,8 @@ fn pretrain_features_curves_export_eval() {
         ])
         .arg(&executed)
         .arg(&nb)
-        .env("GLAD_RUN", d)
-        .output()
-        .expect("jupyter (run scripts/setup.sh)");
+        .env("GLAD_RUN", d),
+    );
     assert!(
         o.status.success(),
         "notebook failed:\n{}",
@@ -461,6 +483,7 @@ fn pretrain_features_curves_export_eval() {
     // A features file of the wrong width.
     let bad = d.join("bad.h5");
     {
+        let _turn = hdf5_or_fork();
         let f = hdf5::File::create(&bad).unwrap();
         f.new_dataset_builder()
             .with_data(&ndarray::Array2::<f32>::zeros((4, 100)))
