@@ -2,6 +2,9 @@
 //! town (one and two threads), and world ticks per second with 120 vehicles driving on CARLA's Town05.
 //! Prints a Markdown table for BENCHMARKS.md.
 //!
+//! Then the world's cost per tick against the vehicle count (10 to 240), and SUMO and highway-env
+//! side by side when `scripts/setup.sh --traffic-peers` installed them (`benches/traffic_peer.py`).
+//!
 //! Run: `cargo bench --bench world` (Town05 from `maps/Town05.xodr`).
 
 use std::time::Instant;
@@ -35,25 +38,147 @@ fn main() {
     let town05_path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr");
     let town05 = Map::load(town05_path).expect("maps/Town05.xodr");
     let cfg = WorldConfig::default();
-    let mut world = World::new(&town05, cfg);
-    let mut rng = ChaCha8Rng::seed_from_u64(5);
-    let placed = world.spawn_random_traffic(120, (4.0, 8.0), 12.0, &mut rng);
-    assert_eq!(placed, 120);
-    for _ in 0..50 {
-        world.step_tick(); // warm up: let traffic settle
+    println!();
+    println!("World ticks on CARLA's Town05 ({} substeps a tick, {} s a tick), one thread, {WARM_UP_TICKS} warm-up ticks then {TIMED_TICKS} timed:", cfg.substeps, cfg.tick_s);
+    println!();
+    println!("| vehicles spawned | on the map at the end | ticks/s | µs a tick | µs a vehicle-tick | vehicle updates/s | × real time |");
+    println!("|---|---|---|---|---|---|---|");
+    let mut ours = Vec::new();
+    for vehicles in [10, 20, 30, 60, 120, 240] {
+        let m = measure_world(&town05, cfg, vehicles);
+        println!(
+            "| {vehicles} | {} | {:.0} | {:.1} | {:.2} | {:.0} | {:.0} |",
+            m.on_map_at_end,
+            m.ticks_per_s,
+            1e6 / m.ticks_per_s,
+            1e6 / m.updates_per_s,
+            m.updates_per_s,
+            m.ticks_per_s * cfg.tick_s as f64
+        );
+        ours.push((vehicles, m));
     }
-    let ticks = 1000;
+    peers(town05_path, &town05, cfg, &ours);
+}
+
+const WARM_UP_TICKS: usize = 50;
+const TIMED_TICKS: usize = 1000;
+
+/// One timed run of the world.
+struct WorldRun {
+    ticks_per_s: f64,
+    /// Active vehicles summed over the timed ticks, per second.
+    updates_per_s: f64,
+    on_map_at_end: usize,
+}
+
+/// `vehicles` IDM/MOBIL vehicles on `map` (seed 5): warm-up, then timed ticks.
+fn measure_world(map: &Map, cfg: WorldConfig, vehicles: usize) -> WorldRun {
+    let mut world = World::new(map, cfg);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    let placed = world.spawn_random_traffic(vehicles, (4.0, 8.0), 12.0, &mut rng);
+    assert_eq!(placed, vehicles, "{} should fit {vehicles} vehicles", map.name);
+    for _ in 0..WARM_UP_TICKS {
+        world.step_tick();
+    }
+    let mut updates = 0usize;
     let start = Instant::now();
-    for _ in 0..ticks {
+    for _ in 0..TIMED_TICKS {
+        updates += world.vehicles().iter().filter(|v| v.active).count();
         world.step_tick();
     }
     let secs = start.elapsed().as_secs_f64();
-    let active = world.vehicles().iter().filter(|v| v.active).count();
-    println!(
-        "| world ticks/s, Town05, 120 vehicles spawned ({active} still on the map), {} substeps a tick | 1 | {:.0} ({:.0} rapier steps/s, {:.0}× real time) |",
-        cfg.substeps,
-        ticks as f64 / secs,
-        ticks as f64 * cfg.substeps as f64 / secs,
-        ticks as f64 * cfg.tick_s as f64 / secs
-    );
+    WorldRun {
+        ticks_per_s: TIMED_TICKS as f64 / secs,
+        updates_per_s: updates as f64 / secs,
+        on_map_at_end: world.vehicles().iter().filter(|v| v.active).count(),
+    }
+}
+
+/// Traffic–traffic contacts over the timed span of [`measure_world`]'s run (untimed here): pairs
+/// of bodies that start touching, each counted once per contact.
+fn contacts(map: &Map, cfg: WorldConfig, vehicles: usize) -> usize {
+    let mut world = World::new(map, cfg);
+    let mut rng = ChaCha8Rng::seed_from_u64(5);
+    world.spawn_random_traffic(vehicles, (4.0, 8.0), 12.0, &mut rng);
+    let (mut touching, mut started) = (std::collections::BTreeSet::new(), 0);
+    for tick in 0..WARM_UP_TICKS + TIMED_TICKS {
+        world.step_tick();
+        let vs = world.vehicles();
+        let mut now = std::collections::BTreeSet::new();
+        for a in vs.iter().filter(|v| v.active) {
+            for b in vs[a.id + 1..].iter().filter(|v| v.active) {
+                if glad::map::geometry::dist(a.state.position(), b.state.position()) < 7.0
+                    && world.body_gap(a.id, b.id) <= 0.0
+                {
+                    now.insert((a.id, b.id));
+                }
+            }
+        }
+        if tick >= WARM_UP_TICKS {
+            started += now.difference(&touching).count();
+        }
+        touching = now;
+    }
+    started
+}
+
+/// SUMO (and highway-env) through `benches/traffic_peer.py` in the project's venv, side by side
+/// with our runs at the vehicle counts both measured; skipped with a note when the peers are not
+/// installed (`scripts/setup.sh --traffic-peers`).
+fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
+    let python = std::env::var("GLAD_PYTHON")
+        .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python").into());
+    let counts = [20usize, 60, 120, 240];
+    let seconds = TIMED_TICKS as f64 * cfg.tick_s as f64;
+    let out = std::process::Command::new(&python)
+        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/benches/traffic_peer.py"))
+        .args(["--map", xodr, "--seconds", &seconds.to_string(), "--vehicles"])
+        .args(counts.iter().map(|c| c.to_string()))
+        .output();
+    let peer: serde_json::Value = match out {
+        Ok(o) if o.status.success() => serde_json::from_slice(&o.stdout).expect("peer JSON"),
+        Ok(o) => {
+            println!("\n(peers failed: {})", String::from_utf8_lossy(&o.stderr).trim());
+            return;
+        }
+        Err(e) => {
+            println!("\n(no peers: {python}: {e}; scripts/setup.sh --traffic-peers)");
+            return;
+        }
+    };
+    println!();
+    println!("Side by side on Town05, {seconds} simulated s at 0.1 s steps after a warm-up, one thread each (SUMO keeps the count by replacing arrived vehicles with new random routes; ours drive random turns until a dead end; highway-env's straight 4-lane highway):");
+    println!();
+    println!("| vehicles | glad updates/s | glad × real time | glad contacts | SUMO updates/s | SUMO × real time | SUMO collisions / teleports | glad ÷ SUMO | highway-env updates/s | glad ÷ highway-env |");
+    println!("|---|---|---|---|---|---|---|---|---|---|");
+    let row = |side: &serde_json::Value, n: usize| -> Option<serde_json::Value> {
+        side.as_array()?.iter().find(|r| r["vehicles"] == n).cloned()
+    };
+    for n in counts {
+        let Some((_, m)) = ours.iter().find(|(v, _)| *v == n) else { continue };
+        let touches = contacts(map, cfg, n);
+        let cell = |r: &Option<serde_json::Value>, key: &str| {
+            r.as_ref().and_then(|r| r[key].as_f64())
+        };
+        let (sumo, hw) = (row(&peer["sumo"], n), row(&peer["highway_env"], n));
+        let fmt = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{x:.0}"));
+        let ratio = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{:.2}×", m.updates_per_s / x));
+        println!(
+            "| {n} | {:.0} | {:.0} | {touches} | {} | {} | {} / {} | {} | {} | {} |",
+            m.updates_per_s,
+            m.ticks_per_s * cfg.tick_s as f64,
+            fmt(cell(&sumo, "vehicle_updates_per_s")),
+            fmt(cell(&sumo, "real_time_factor")),
+            fmt(cell(&sumo, "collisions")),
+            fmt(cell(&sumo, "teleports")),
+            ratio(cell(&sumo, "vehicle_updates_per_s")),
+            fmt(cell(&hw, "vehicle_updates_per_s")),
+            ratio(cell(&hw, "vehicle_updates_per_s")),
+        );
+    }
+    for (name, side) in [("SUMO", &peer["sumo"]), ("highway-env", &peer["highway_env"])] {
+        if let Some(why) = side.as_str() {
+            println!("\n{name}: {why}");
+        }
+    }
 }

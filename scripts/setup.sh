@@ -5,6 +5,8 @@
 # - a Python virtual environment in .venv with h5py, matplotlib, Jupyter's nbconvert and
 #   scikit-learn, for the interop tests (h5py reads our files, SE-SVM agrees with scikit-learn's SVC)
 #   and the notebooks.
+# Options: --torch (PyTorch, for its benchmarks and import test), --traffic-peers (SUMO and
+# highway-env, for the world benchmark).
 # Needs a Rust toolchain (rustup).
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -29,4 +31,9 @@ fi
 # PyTorch-import test and the benchmarks against PyTorch — `scripts/setup.sh --torch`.
 if [ "${1:-}" = "--torch" ] && ! .venv/bin/python -c "import torch, torchvision" 2>/dev/null; then
   .venv/bin/python -m pip install --quiet --no-cache-dir torch torchvision
+fi
+# The traffic-simulation peers of `cargo bench --bench world` (benches/traffic_peer.py): SUMO with
+# its netconvert and libsumo (PyPI's eclipse-sumo, libsumo) and highway-env — `scripts/setup.sh --traffic-peers`.
+if [ "${1:-}" = "--traffic-peers" ] && ! .venv/bin/python -c "import libsumo, highway_env" 2>/dev/null; then
+  .venv/bin/python -m pip install --quiet --no-cache-dir eclipse-sumo libsumo highway-env
 fi

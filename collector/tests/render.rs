@@ -144,3 +144,66 @@ fn bad_batches_are_refused() {
     )
     .is_err());
 }
+
+/// Frustum culling leaves every pixel as drawing the whole static scene gives, on glad-town and
+/// on Town05, for egos on lanes all over each map with a car ahead and one behind; and each view
+/// draws well under the whole scene.
+#[test]
+fn culling_leaves_every_pixel_as_it_was() {
+    let town05 = Map::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../maps/Town05.xodr")).unwrap();
+    for map in [Map::builtin(), town05] {
+        let mut r = Renderer::new(
+            &map,
+            CameraConfig {
+                image_size: SIZE as u32,
+                ..CameraConfig::default()
+            },
+        )
+        .unwrap();
+        let lanes = &map.graph.lanes;
+        let picked: Vec<usize> = (0..lanes.len()).step_by((lanes.len() / 12).max(1)).collect();
+        let instances: Vec<Vec<Frame>> = picked
+            .iter()
+            .map(|&l| {
+                let c = &lanes[l].centre;
+                let s = c.length() / 2.0;
+                let at = |ds: f32| {
+                    let p = c.point_at(s + ds);
+                    (p, c.heading_at(s + ds))
+                };
+                let ((p, h), (q, hq), (b, hb)) = (at(0.0), at(9.0), at(-8.0));
+                let frame = |offset| Frame {
+                    offset,
+                    vehicles: vec![
+                        pose(0, p[0], p[1], h, [30, 80, 220]),
+                        pose(1, q[0], q[1], hq, [220, 20, 20]),
+                        pose(2, b[0], b[1], hb, [20, 200, 20]),
+                    ],
+                    affordance: Affordance([0.0; 10]),
+                };
+                vec![frame(-10), frame(-2), frame(-1), frame(0)]
+            })
+            .collect();
+        let batch: Vec<&[Frame]> = instances.iter().map(|f| f.as_slice()).collect();
+        let culled = r.render(&batch).unwrap();
+        r.set_frustum_culling(false);
+        let whole = r.render(&batch).unwrap();
+        for (k, (a, b)) in culled.iter().zip(&whole).enumerate() {
+            assert!(a == b, "{}: instance {k} (lane {}) differs when culled", map.name, picked[k]);
+        }
+        let (mut drawn, mut total) = (0u64, 0u64);
+        for frames in &instances {
+            let ego = &frames[0].vehicles[0];
+            for cam in 0..4 {
+                let (d, t) = r.static_triangles_in_view(ego.x, ego.y, ego.yaw, cam);
+                drawn += d as u64;
+                total += t as u64;
+            }
+        }
+        assert!(
+            drawn * 2 < total,
+            "{}: views draw {drawn} of {total} static triangles",
+            map.name
+        );
+    }
+}

@@ -25,6 +25,39 @@ pub struct Centreline {
     pub points: Vec<Vec2>,
     /// Arc length (m) from the first vertex to each vertex; `s[0] == 0`.
     pub s: Vec<f32>,
+    /// Bounding boxes of runs of [`SEGMENTS_PER_BOX`] segments (box `k` holds segments
+    /// `k·SEGMENTS_PER_BOX ..`): [`Centreline::project`] skips a run whose box is farther than the
+    /// nearest foot point found so far.
+    #[serde(skip)]
+    boxes: Vec<Aabb>,
+    /// The box of the whole line.
+    #[serde(skip)]
+    bounds: Aabb,
+    /// Cosine of the sharpest turn (rad) between two consecutive segments: how much a projection's
+    /// lateral offset can fall short of the point's distance to the line ([`Centreline::lateral_lower_bound`]).
+    #[serde(skip)]
+    cos_sharpest_turn: f32,
+}
+
+/// Segments per bounding box of a [`Centreline`].
+pub const SEGMENTS_PER_BOX: usize = 8;
+
+/// An axis-aligned box `[min x, min y, max x, max y]` (m).
+pub type Aabb = [f32; 4];
+
+/// Squared distance (m²) from `p` to box `b`; 0 inside it.
+fn box_distance2(b: &Aabb, p: Vec2) -> f32 {
+    let dx = (b[0] - p[0]).max(p[0] - b[2]).max(0.0);
+    let dy = (b[1] - p[1]).max(p[1] - b[3]).max(0.0);
+    dx * dx + dy * dy
+}
+
+/// The box of `points`.
+fn bounding_box(points: &[Vec2]) -> Aabb {
+    points.iter().fold(
+        [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY],
+        |b, p| [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])],
+    )
 }
 
 /// Where a point lies relative to a centreline.
@@ -59,7 +92,42 @@ impl Centreline {
             acc += dist(w[0], w[1]);
             s.push(acc);
         }
-        Some(Self { points, s })
+        // Box k spans vertices k·N ..= (k+1)·N: its segments and their ends.
+        let boxes = (0..points.len() - 1)
+            .step_by(SEGMENTS_PER_BOX)
+            .map(|first| bounding_box(&points[first..(first + SEGMENTS_PER_BOX + 1).min(points.len())]))
+            .collect();
+        let cos_sharpest_turn = points
+            .windows(3)
+            .map(|w| {
+                let (a, b) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [w[2][0] - w[1][0], w[2][1] - w[1][1]]);
+                (a[0] * b[0] + a[1] * b[1]) / (dist(w[0], w[1]) * dist(w[1], w[2]))
+            })
+            .fold(1.0f32, f32::min);
+        Some(Self {
+            bounds: bounding_box(&points),
+            points,
+            s,
+            boxes,
+            cos_sharpest_turn,
+        })
+    }
+
+    /// The box (m) that holds the whole line.
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// A lower bound (m) on `|project(p).t|` wherever `project(p).beyond == 0`: no point nearer
+    /// the line than this is missed by a test "lateral offset below this bound" made without
+    /// projecting. The point's distance to the line's box, shortened where the line turns sharply
+    /// (at a vertex the offset is measured from the incoming segment's line, at least the distance
+    /// times the cosine of the turn); 0 for lines with a turn of 80° or more.
+    pub fn lateral_lower_bound(&self, p: Vec2) -> f32 {
+        if self.cos_sharpest_turn < 0.17 {
+            return 0.0;
+        }
+        (box_distance2(&self.bounds, p).sqrt() * self.cos_sharpest_turn - 1e-3).max(0.0)
     }
 
     /// Total arc length (m).
@@ -104,17 +172,38 @@ impl Centreline {
     }
 
     /// Projects `p` on the line: the nearest foot point over all segments.
+    ///
+    /// The first segment of those nearest wins (as a scan in travel order finds it); runs of
+    /// segments whose box lies farther than the best foot point so far are skipped, the nearest
+    /// run first, which gives the scan's answer bit for bit at a fraction of its cost.
     pub fn project(&self, p: Vec2) -> Station {
-        let mut best = (f32::INFINITY, 0usize, 0.0f32);
-        for i in 0..self.points.len() - 1 {
-            let (a, b) = (self.points[i], self.points[i + 1]);
-            let ab = [b[0] - a[0], b[1] - a[1]];
-            let len2 = ab[0] * ab[0] + ab[1] * ab[1];
-            let u = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0);
-            let f = [a[0] + ab[0] * u, a[1] + ab[1] * u];
-            let d = dist(f, p);
-            if d < best.0 {
-                best = (d, i, u);
+        let segments = self.points.len() - 1;
+        // (distance, segment, parameter along it)
+        let mut best = (f32::INFINITY, usize::MAX, 0.0f32);
+        let scan_run = |k: usize, best: &mut (f32, usize, f32)| {
+            for i in k * SEGMENTS_PER_BOX..((k + 1) * SEGMENTS_PER_BOX).min(segments) {
+                let (a, b) = (self.points[i], self.points[i + 1]);
+                let ab = [b[0] - a[0], b[1] - a[1]];
+                let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+                let u = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0);
+                let f = [a[0] + ab[0] * u, a[1] + ab[1] * u];
+                let d = dist(f, p);
+                if d < best.0 || (d == best.0 && i < best.1) {
+                    *best = (d, i, u);
+                }
+            }
+        };
+        let nearest_run = (0..self.boxes.len())
+            .min_by(|&a, &b| {
+                box_distance2(&self.boxes[a], p).total_cmp(&box_distance2(&self.boxes[b], p))
+            })
+            .expect("at least one segment");
+        scan_run(nearest_run, &mut best);
+        for k in (0..self.boxes.len()).filter(|&k| k != nearest_run) {
+            // A foot point in the box is at least the box's distance away (less a rounding margin).
+            let reach = best.0 + 1e-3;
+            if box_distance2(&self.boxes[k], p) <= reach * reach {
+                scan_run(k, &mut best);
             }
         }
         let (_, i, u) = best;
@@ -160,6 +249,77 @@ mod tests {
         let p = c.offset_point(5.0, 2.0);
         assert!((p[0] - 5.0).abs() < 1e-5 && (p[1] - 2.0).abs() < 1e-5);
         assert!((c.heading_at(15.0) - std::f32::consts::FRAC_PI_2).abs() < 1e-6);
+    }
+
+    /// The projection as a plain scan of every segment in travel order (the first nearest wins).
+    fn project_by_scan(c: &Centreline, p: Vec2) -> Station {
+        let mut best = (f32::INFINITY, 0usize, 0.0f32);
+        for i in 0..c.points.len() - 1 {
+            let (a, b) = (c.points[i], c.points[i + 1]);
+            let ab = [b[0] - a[0], b[1] - a[1]];
+            let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+            let u = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0);
+            let d = dist([a[0] + ab[0] * u, a[1] + ab[1] * u], p);
+            if d < best.0 {
+                best = (d, i, u);
+            }
+        }
+        let (_, i, u) = best;
+        let (a, b) = (c.points[i], c.points[i + 1]);
+        let ab = [b[0] - a[0], b[1] - a[1]];
+        let seg_len = c.s[i + 1] - c.s[i];
+        let raw_u = ((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / (seg_len * seg_len);
+        let mut beyond = 0.0;
+        if i == 0 && raw_u < 0.0 {
+            beyond = -raw_u * seg_len;
+        } else if i == c.points.len() - 2 && raw_u > 1.0 {
+            beyond = (raw_u - 1.0) * seg_len;
+        }
+        Station {
+            s: c.s[i] + u * seg_len,
+            t: (ab[0] * (p[1] - a[1]) - ab[1] * (p[0] - a[0])) / seg_len,
+            beyond,
+        }
+    }
+
+    /// Random wandering lines (gentle curves, hairpins, loops that come back on themselves) and
+    /// random points near and far: the boxed projection gives the scan's station bit for bit, and
+    /// the lateral lower bound never exceeds a projection's offset.
+    #[test]
+    fn boxed_projection_matches_the_scan_and_the_lateral_bound_holds() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
+        let mut bounded = 0;
+        for line in 0..300 {
+            let n = rng.random_range(2..90);
+            let max_turn = [0.02f32, 0.2, 1.0, 3.0][line % 4];
+            let (mut p, mut h) = ([0.0f32, 0.0], rng.random_range(-3.0..3.0f32));
+            let pts: Vec<Vec2> = (0..n)
+                .map(|_| {
+                    let q = p;
+                    h += rng.random_range(-max_turn..=max_turn);
+                    let step = rng.random_range(0.3..4.0f32);
+                    p = [p[0] + step * h.cos(), p[1] + step * h.sin()];
+                    q
+                })
+                .collect();
+            let Some(c) = Centreline::new(pts) else { continue };
+            let b = c.bounds();
+            for _ in 0..200 {
+                let q = [
+                    rng.random_range(b[0] - 30.0..b[2] + 30.0),
+                    rng.random_range(b[1] - 30.0..b[3] + 30.0),
+                ];
+                let (fast, slow) = (c.project(q), project_by_scan(&c, q));
+                assert_eq!(fast, slow, "line {line} point {q:?}");
+                if fast.beyond == 0.0 {
+                    let lb = c.lateral_lower_bound(q);
+                    assert!(lb <= fast.t.abs() + 1e-4, "line {line} {q:?}: {lb} > |{}|", fast.t);
+                    bounded += (lb > 0.0) as usize;
+                }
+            }
+        }
+        assert!(bounded > 1000, "the bound should bite: {bounded}");
     }
 
     #[test]

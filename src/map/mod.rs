@@ -180,10 +180,10 @@ impl Map {
     pub fn bounds(&self) -> (Vec2, Vec2) {
         let mut lo = [f32::INFINITY; 2];
         let mut hi = [f32::NEG_INFINITY; 2];
-        for p in self.graph.lanes.iter().flat_map(|l| l.centre.points.iter()) {
+        for b in self.graph.lanes.iter().map(|l| l.centre.bounds()) {
             for k in 0..2 {
-                lo[k] = lo[k].min(p[k]);
-                hi[k] = hi[k].max(p[k]);
+                lo[k] = lo[k].min(b[k]);
+                hi[k] = hi[k].max(b[k + 2]);
             }
         }
         (lo, hi)

@@ -86,6 +86,8 @@ impl Renderer {
         let mut cameras = Vec::with_capacity(n as usize * 16);
         let mut objects = Vec::new();
         let mut ranges = Vec::with_capacity(n as usize * 4);
+        // Per view: the index ranges of the static scene it draws.
+        let mut static_draws: Vec<Vec<std::ops::Range<u32>>> = Vec::with_capacity(n as usize * 16);
         for frames in instances {
             for frame in frames.iter() {
                 let start = objects.len() as u32;
@@ -112,6 +114,13 @@ impl Renderer {
                 let ego = &frame.vehicles[0];
                 for cam in 0..4 {
                     let (vp, eye) = self.camera(ego.x, ego.y, ego.yaw, cam);
+                    let mut draws = Vec::new();
+                    if self.cull {
+                        self.static_clusters.visible(&vp, &mut draws);
+                    } else {
+                        draws.push(0..self.static_indices);
+                    }
+                    static_draws.push(draws);
                     cameras.push(CameraUniform {
                         view_proj: vp.to_cols_array_2d(),
                         eye: [eye.x, eye.y, eye.z, 1.0],
@@ -233,7 +242,9 @@ impl Renderer {
                     pass.set_vertex_buffer(0, self.static_vb.slice(..));
                     pass.set_vertex_buffer(1, self.identity.slice(..));
                     pass.set_index_buffer(self.static_ib.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..self.static_indices, 0, 0..1);
+                    for draw in &static_draws[view as usize] {
+                        pass.draw_indexed(draw.clone(), 0, 0..1);
+                    }
                     pass.set_vertex_buffer(0, self.car_vb.slice(..));
                     pass.set_vertex_buffer(1, object_buf.slice(..));
                     pass.set_index_buffer(self.car_ib.slice(..), wgpu::IndexFormat::Uint32);

@@ -5,6 +5,7 @@ use glam::Mat4;
 use wgpu::util::DeviceExt;
 
 use super::camera::{CameraConfig, CameraUniform};
+use super::culling::Clusters;
 use super::scene::{car_mesh, static_scene, MeshData, Vertex};
 use super::{RenderError, Renderer};
 use crate::map::Map;
@@ -274,8 +275,9 @@ impl Renderer {
         }
         let (device, queue, adapter_name) = open_device()?;
         let (pipeline, camera_layout) = create_pipeline(&device);
-        let (static_vb, static_ib, static_indices) =
-            upload(&device, "static scene", &static_scene(map));
+        let scene = static_scene(map);
+        let static_clusters = Clusters::new(&scene);
+        let (static_vb, static_ib, static_indices) = upload(&device, "static scene", &scene);
         let (car_vb, car_ib, car_indices) = upload(&device, "car", &car_mesh());
         let identity = device.create_buffer_init(&wgpu::util::BufferInitDescriptor {
             label: Some("identity instance"),
@@ -293,6 +295,8 @@ impl Renderer {
             static_vb,
             static_ib,
             static_indices,
+            static_clusters,
+            cull: true,
             identity,
             car_vb,
             car_ib,

@@ -11,10 +11,12 @@
 //! body's sides, all 2.4 m high, horizontal field of view 100°, square images (288 × 288 by default).
 //!
 //! Files: `device` opens the adapter and builds the pipeline ([`Renderer::new`]), `camera` holds the
-//! camera setup and poses, `batch` draws and reads back batches, `scene` builds the meshes.
+//! camera setup and poses, `batch` draws and reads back batches, `scene` builds the meshes,
+//! `culling` keeps each view to the parts of the static scene its frustum meets.
 
 mod batch;
 mod camera;
+pub mod culling;
 mod device;
 pub mod scene;
 
@@ -47,6 +49,10 @@ pub struct Renderer {
     static_vb: wgpu::Buffer,
     static_ib: wgpu::Buffer,
     static_indices: u32,
+    /// The static scene in clusters, for per-view frustum culling.
+    static_clusters: culling::Clusters,
+    /// Whether views draw only the clusters their frustum meets (the default) or the whole scene.
+    cull: bool,
     identity: wgpu::Buffer,
     car_vb: wgpu::Buffer,
     car_ib: wgpu::Buffer,
@@ -64,5 +70,28 @@ impl Renderer {
     /// The camera setup.
     pub fn config(&self) -> &CameraConfig {
         &self.config
+    }
+
+    /// Sets whether each view draws only the parts of the static scene its frustum meets (on by
+    /// default; the pixels are the same either way, culling only saves the work).
+    pub fn set_frustum_culling(&mut self, on: bool) {
+        self.cull = on;
+    }
+
+    /// Clusters the static scene is cut into for culling.
+    pub fn static_clusters(&self) -> usize {
+        self.static_clusters.len()
+    }
+
+    /// Triangles of the static scene that camera `cam` on a body at `(x, y, yaw)` draws, and the
+    /// scene's total.
+    pub fn static_triangles_in_view(&self, x: f32, y: f32, yaw: f32, cam: usize) -> (u32, u32) {
+        let (view_proj, _) = self.camera(x, y, yaw, cam);
+        let mut draws = Vec::new();
+        self.static_clusters.visible(&view_proj, &mut draws);
+        (
+            culling::Clusters::triangles(&draws),
+            self.static_indices / 3,
+        )
     }
 }

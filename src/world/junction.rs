@@ -2,7 +2,7 @@
 //! whom (gap acceptance on the conflict zones of [`crate::map::conflicts`]), and who goes first
 //! when two vehicles inside a junction are in each other's way.
 
-use super::traffic::{overlaps_lane, Vehicle, VehicleId, World};
+use super::traffic::{may_overlap, overlaps_lane, Vehicle, VehicleId, World};
 use crate::map::{Lane, LaneIdx};
 use crate::world::idm::Leader;
 
@@ -92,6 +92,9 @@ impl World<'_> {
             .chain(o.route.first().map(|&n| (n, lanes[o.lane].length)));
         for (lane, offset) in path {
             let l = &lanes[lane];
+            if !may_overlap(v, l) {
+                continue;
+            }
             let st = l.centre.project(v.state.position());
             if st.beyond > 0.0 || !overlaps_lane(v, l.width, st.t, l.centre.heading_at(st.s)) {
                 continue;

@@ -1,6 +1,7 @@
 //! The traffic world: vehicles on a map's lane graph, moved by the kinematic bicycle model, driven by
 //! IDM and MOBIL, with rapier2d bodies for contacts and gaps.
 
+mod grid;
 pub mod idm;
 mod junction;
 mod lane_change;
@@ -15,6 +16,7 @@ pub mod traffic;
 pub mod vehicle;
 
 pub use junction::JUNCTION_GAP_S;
+pub use queries::Neighbour;
 pub use spawn::{random_colour, SpawnSpec};
 pub use tracking::{Pid, Tracker};
 pub use traffic::{Contact, Driver, Vehicle, VehicleId, World, WorldConfig};

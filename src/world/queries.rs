@@ -5,11 +5,37 @@ use std::f32::consts::FRAC_1_SQRT_2;
 
 use super::idm::Leader;
 use super::junction::{goes_first, has_right_of_way};
-use super::traffic::{overlaps_lane, VehicleId, World};
+use super::traffic::{may_overlap, overlaps_lane, VehicleId, World};
 use crate::map::geometry::{dist, wrap_angle};
-use crate::map::LaneIdx;
+use crate::map::{Lane, LaneIdx};
+
+/// How a search finds the vehicles near the one asking.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Search {
+    /// From the world's grid, skipping lanes a body cannot overlap without projecting on them.
+    Indexed,
+    /// A walk of every vehicle, projecting each on every lane: the reference the grid is tested
+    /// against.
+    Walk,
+}
 
 impl World<'_> {
+    /// The active vehicles other than `id` within its perception range, ascending by id.
+    fn candidates(&self, id: VehicleId, search: Search) -> Vec<VehicleId> {
+        match search {
+            Search::Indexed => self.near(id),
+            Search::Walk => {
+                let p = self.vehicles[id].state.position();
+                self.vehicles
+                    .iter()
+                    .filter(|o| o.active && o.id != id)
+                    .filter(|o| dist(o.state.position(), p) <= self.config.perception_range_m)
+                    .map(|o| o.id)
+                    .collect()
+            }
+        }
+    }
+
     /// The nearest vehicle ahead of `id` whose body overlaps one of the lanes it drives (its lane,
     /// the next planned lanes, and while changing lanes the lane it leaves), as IDM sees it.
     pub fn leader_of(&self, id: VehicleId) -> Option<Leader> {
@@ -18,6 +44,15 @@ impl World<'_> {
 
     /// [`World::leader_of`] together with the leading vehicle's id: who `id` waits for.
     pub fn leader_with_id(&self, id: VehicleId) -> Option<(VehicleId, Leader)> {
+        self.leader_searched(id, Search::Indexed)
+    }
+
+    /// [`World::leader_with_id`], finding the candidates by `search`.
+    pub(super) fn leader_searched(
+        &self,
+        id: VehicleId,
+        search: Search,
+    ) -> Option<(VehicleId, Leader)> {
         let v = &self.vehicles[id];
         let lanes = &self.map.graph.lanes;
         // (lane, arc length at which the lane starts relative to the vehicle's own s)
@@ -32,12 +67,12 @@ impl World<'_> {
             corridor.push((lc.from, v.s - st.s));
         }
         let mut best: Option<(VehicleId, Leader)> = None;
-        for o in self.vehicles.iter().filter(|o| o.active && o.id != id) {
-            if dist(o.state.position(), v.state.position()) > self.config.perception_range_m {
-                continue;
-            }
+        for o in self.candidates(id, search).into_iter().map(|o| &self.vehicles[o]) {
             for &(lane, offset) in &corridor {
                 let l = &lanes[lane];
+                if !may_overlap_by(search, o, l) {
+                    continue;
+                }
                 let st = l.centre.project(o.state.position());
                 if st.beyond > 0.0 || !overlaps_lane(o, l.width, st.t, l.centre.heading_at(st.s)) {
                     continue;
@@ -78,20 +113,23 @@ impl World<'_> {
 
     /// The nearest vehicles ahead and behind `id` whose bodies overlap `lane`: `(ahead, behind)`,
     /// each `(vehicle, centre distance along the lane (m), speed along the lane (m/s))`.
-    pub fn neighbours_in_lane(
+    pub fn neighbours_in_lane(&self, id: VehicleId, lane: LaneIdx) -> (Neighbour, Neighbour) {
+        self.neighbours_searched(id, lane, Search::Indexed)
+    }
+
+    /// [`World::neighbours_in_lane`], finding the candidates by `search`.
+    pub(super) fn neighbours_searched(
         &self,
         id: VehicleId,
         lane: LaneIdx,
-    ) -> (Option<(VehicleId, f32, f32)>, Option<(VehicleId, f32, f32)>) {
+        search: Search,
+    ) -> (Neighbour, Neighbour) {
         let v = &self.vehicles[id];
         let l = &self.map.graph.lanes[lane];
         let s_me = l.centre.project(v.state.position()).s;
-        let (mut ahead, mut behind): (
-            Option<(VehicleId, f32, f32)>,
-            Option<(VehicleId, f32, f32)>,
-        ) = (None, None);
-        for o in self.vehicles.iter().filter(|o| o.active && o.id != id) {
-            if dist(o.state.position(), v.state.position()) > self.config.perception_range_m {
+        let (mut ahead, mut behind): (Neighbour, Neighbour) = (None, None);
+        for o in self.candidates(id, search).into_iter().map(|o| &self.vehicles[o]) {
+            if !may_overlap_by(search, o, l) {
                 continue;
             }
             let st = l.centre.project(o.state.position());
@@ -109,5 +147,75 @@ impl World<'_> {
             }
         }
         (ahead, behind)
+    }
+}
+
+/// A neighbour in a lane, if any: `(vehicle, centre distance along the lane (m), speed along the
+/// lane (m/s))`.
+pub type Neighbour = Option<(VehicleId, f32, f32)>;
+
+/// [`may_overlap`] for an indexed search; a walk projects on every lane.
+fn may_overlap_by(search: Search, o: &super::traffic::Vehicle, l: &Lane) -> bool {
+    search == Search::Walk || may_overlap(o, l)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::map::Map;
+    use crate::world::WorldConfig;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// Every active vehicle's leader, and its neighbours in its own and both adjacent lanes, by
+    /// `search`.
+    type Answers = Vec<(Option<(VehicleId, Leader)>, Vec<(Neighbour, Neighbour)>)>;
+
+    fn answers(world: &World, search: Search) -> Answers {
+        let lanes = &world.map.graph.lanes;
+        world
+            .vehicles
+            .iter()
+            .filter(|v| v.active)
+            .map(|v| {
+                let l = &lanes[v.lane];
+                let neighbours = [Some(v.lane), l.left, l.right]
+                    .into_iter()
+                    .flatten()
+                    .map(|lane| world.neighbours_searched(v.id, lane, search))
+                    .collect();
+                (world.leader_searched(v.id, search), neighbours)
+            })
+            .collect()
+    }
+
+    /// Random scenes (random spawns on glad-town and on Town05, at 40 to 240 vehicles, then
+    /// traffic left to drive, change lanes and cross junctions): the grid search finds the same
+    /// leaders and neighbours, bit for bit, as a walk of every vehicle.
+    #[test]
+    fn the_grid_finds_what_a_walk_of_every_vehicle_finds() {
+        let town05 = Map::load(concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr"))
+            .expect("maps/Town05.xodr");
+        let glad_town = Map::builtin();
+        let mut compared = 0;
+        for (map, count, seed) in [
+            (&glad_town, 40, 1),
+            (&glad_town, 120, 2),
+            (&town05, 120, 3),
+            (&town05, 240, 4),
+        ] {
+            let mut world = World::new(map, WorldConfig::default());
+            let mut rng = ChaCha8Rng::seed_from_u64(seed);
+            world.spawn_random_traffic(count, (4.0, 9.0), 8.0, &mut rng);
+            for ticks in [0, 15, 60] {
+                for _ in 0..ticks {
+                    world.step_tick();
+                }
+                let (indexed, walked) = (answers(&world, Search::Indexed), answers(&world, Search::Walk));
+                assert_eq!(indexed, walked, "{} with {count} vehicles, seed {seed}", map.name);
+                compared += indexed.iter().filter(|a| a.0.is_some()).count();
+            }
+        }
+        assert!(compared > 300, "too few leaders to compare: {compared}");
     }
 }

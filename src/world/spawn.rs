@@ -81,6 +81,7 @@ impl World<'_> {
             collider,
         });
         self.extend_route(id);
+        self.grid.insert(id, self.vehicles[id].state.position());
         id
     }
 

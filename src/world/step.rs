@@ -105,6 +105,7 @@ impl World<'_> {
             }
             self.update_station(id);
         }
+        self.refile();
         // 3. Physics: move the bodies, collect contacts.
         for &id in &ids {
             let v = &self.vehicles[id];

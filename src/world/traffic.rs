@@ -24,6 +24,7 @@ use rand_chacha::ChaCha8Rng;
 use rapier2d::prelude::{ColliderHandle, RigidBodyHandle};
 use serde::{Deserialize, Serialize};
 
+use super::grid::VehicleGrid;
 use super::idm::IdmParams;
 use super::mobil::MobilParams;
 use super::physics::Physics;
@@ -141,12 +142,15 @@ pub struct World<'m> {
     pub(super) physics: Physics,
     pub(super) by_collider: HashMap<ColliderHandle, VehicleId>,
     pub(super) time: f64,
+    /// Where the active vehicles are now: refiled after every move (a substep's act phase, a spawn).
+    pub(super) grid: VehicleGrid,
 }
 
 impl<'m> World<'m> {
     /// An empty world on `map`.
     pub fn new(map: &'m Map, config: WorldConfig) -> Self {
         let physics = Physics::new(config.tick_s / config.substeps.max(1) as f32);
+        let (lo, hi) = map.bounds();
         Self {
             map,
             config,
@@ -154,6 +158,7 @@ impl<'m> World<'m> {
             physics,
             by_collider: HashMap::new(),
             time: 0.0,
+            grid: VehicleGrid::new([lo[0], lo[1], hi[0], hi[1]], config.perception_range_m),
         }
     }
 
@@ -182,6 +187,7 @@ impl<'m> World<'m> {
             w.by_collider.insert(collider, copy.id);
             w.vehicles.push(copy);
         }
+        w.refile();
         w
     }
 
@@ -220,12 +226,43 @@ impl<'m> World<'m> {
         self.vehicles[id].tracker = tracker;
     }
 
+    /// Files every active vehicle in the grid where it is now.
+    pub(super) fn refile(&mut self) {
+        self.grid.rebuild(
+            self.vehicles
+                .iter()
+                .filter(|v| v.active)
+                .map(|v| (v.id, v.state.position())),
+        );
+    }
+
+    /// The active vehicles other than `id` whose centres lie within the perception range of its
+    /// centre, ascending by id.
+    pub(super) fn near(&self, id: VehicleId) -> Vec<VehicleId> {
+        let mut out = Vec::new();
+        self.grid.within(
+            |o| self.vehicles[o].state.position(),
+            self.vehicles[id].state.position(),
+            self.config.perception_range_m,
+            &mut out,
+        );
+        out.retain(|&o| o != id);
+        out
+    }
+
     /// Body-to-body distance (m) between two vehicles at their current poses, from rapier's
     /// distance query; 0 when they touch.
     pub fn body_gap(&self, a: VehicleId, b: VehicleId) -> f32 {
         self.physics
             .gap(self.vehicles[a].collider, self.vehicles[b].collider)
     }
+}
+
+/// Whether `o`'s body may overlap `lane`, judged without projecting on it: false only where
+/// [`overlaps_lane`] of its projection would be false too (or the projection lies past an end).
+pub(super) fn may_overlap(o: &Vehicle, lane: &crate::map::Lane) -> bool {
+    let half_diagonal = 0.5 * o.model.length.hypot(o.model.width);
+    lane.centre.lateral_lower_bound(o.state.position()) < lane.width / 2.0 + half_diagonal
 }
 
 /// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
