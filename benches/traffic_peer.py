@@ -24,6 +24,8 @@ import sys
 import tempfile
 import time
 
+CHECK_JUNCTIONS = os.environ.get("SUMO_CHECK_JUNCTIONS", "true")
+
 
 def sumo_network(xodr: str, workdir: str) -> str:
     """Town05 as a SUMO network (netconvert's OpenDRIVE import), written under `workdir`."""
@@ -49,7 +51,7 @@ def bench_sumo(net: str, vehicles: int, seconds: float, warmup_s: float, seed: i
             "--no-step-log", "true",
             "--no-warnings", "true",
             "--collision.action", "warn",
-            "--collision.check-junctions", "true",
+            "--collision.check-junctions", CHECK_JUNCTIONS,
             "--seed", str(seed),
         ]
     )

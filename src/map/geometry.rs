@@ -39,6 +39,9 @@ pub struct Centreline {
     cos_sharpest_turn: f32,
 }
 
+/// Below this cosine of its sharpest turn (80°), a line gets no lateral lower bound.
+pub const SHARP_TURN_COS: f32 = 0.17;
+
 /// Segments per bounding box of a [`Centreline`].
 pub const SEGMENTS_PER_BOX: usize = 8;
 
@@ -118,16 +121,31 @@ impl Centreline {
         self.bounds
     }
 
-    /// A lower bound (m) on `|project(p).t|` wherever `project(p).beyond == 0`: no point nearer
-    /// the line than this is missed by a test "lateral offset below this bound" made without
-    /// projecting. The point's distance to the line's box, shortened where the line turns sharply
-    /// (at a vertex the offset is measured from the incoming segment's line, at least the distance
-    /// times the cosine of the turn); 0 for lines with a turn of 80° or more.
+    /// The boxes (m) of the line's runs of [`SEGMENTS_PER_BOX`] segments, in travel order.
+    pub fn boxes(&self) -> &[Aabb] {
+        &self.boxes
+    }
+
+    /// Cosine of the sharpest turn between two consecutive segments (1 for a straight line).
+    pub fn cos_sharpest_turn(&self) -> f32 {
+        self.cos_sharpest_turn
+    }
+
+    /// A lower bound (m) on `|project(p).t|` wherever `project(p).beyond == 0`, found without
+    /// projecting: the point's distance to the nearest box of the line, shortened where the line
+    /// turns sharply (at a vertex the offset is measured from the incoming segment's line: at least
+    /// the distance times the cosine of the turn); 0 for lines with a turn of 80° or more
+    /// ([`SHARP_TURN_COS`]). [`crate::map::lane_index`] rests on it.
     pub fn lateral_lower_bound(&self, p: Vec2) -> f32 {
-        if self.cos_sharpest_turn < 0.17 {
+        if self.cos_sharpest_turn < SHARP_TURN_COS {
             return 0.0;
         }
-        (box_distance2(&self.bounds, p).sqrt() * self.cos_sharpest_turn - 1e-3).max(0.0)
+        let nearest = self
+            .boxes
+            .iter()
+            .map(|b| box_distance2(b, p))
+            .fold(f32::INFINITY, f32::min);
+        (nearest.sqrt() * self.cos_sharpest_turn - 1e-3).max(0.0)
     }
 
     /// Total arc length (m).

@@ -114,6 +114,7 @@ impl LaneGraph {
             if lane.direction == xodr::Direction::Backward {
                 pts.reverse();
             }
+            trim_end_hooks(&mut pts);
             let Some(centre) = Centreline::new(pts) else {
                 continue;
             };
@@ -259,4 +260,46 @@ fn nearest(
     } else {
         cur
     })
+}
+
+/// Turns sharper than this (cosine of 60°) between an end segment of a lane's centreline and the
+/// next segment in mark the end segment as a tessellation hook.
+const HOOK_COS: f32 = 0.5;
+
+/// Drops the end vertices of a centreline that hook off sideways: where a lane section ends, the
+/// importer's last (or first) sample of some junction lanes lies one lane width to the side, at a
+/// right angle to the lane (on Town05, 33 of 1,524 lanes), while the neighbouring lane connects at
+/// the sample before. The hook is no road: a vehicle would swerve into it, and a point far off
+/// along the segment before it would project onto the lane with no lateral offset. Vertices
+/// closer than 1 mm are merged first, as [`Centreline::new`] does, so their zero-length segments
+/// hide no turn.
+fn trim_end_hooks(pts: &mut Vec<[f32; 2]>) {
+    pts.dedup_by(|b, a| ((b[0] - a[0]).powi(2) + (b[1] - a[1]).powi(2)).sqrt() <= 1e-4);
+    let cos = |a: [f32; 2], b: [f32; 2], c: [f32; 2]| {
+        let (u, v) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
+        (u[0] * v[0] + u[1] * v[1]) / (u[0].hypot(u[1]) * v[0].hypot(v[1]))
+    };
+    while pts.len() > 2 && cos(pts[pts.len() - 3], pts[pts.len() - 2], pts[pts.len() - 1]) < HOOK_COS {
+        pts.pop();
+    }
+    while pts.len() > 2 && cos(pts[0], pts[1], pts[2]) < HOOK_COS {
+        pts.remove(0);
+    }
+}
+
+#[cfg(test)]
+mod hook_tests {
+    use super::*;
+
+    /// A lane heading west whose last sample jumps 3.5 m south, and one whose first sample
+    /// comes in from the side: both hooks go, a gentle bend stays.
+    #[test]
+    fn end_hooks_are_trimmed_and_bends_kept() {
+        let mut pts = vec![[0.0, 0.0], [-1.0, 0.0], [-2.0, 0.0], [-2.0, -3.5]];
+        trim_end_hooks(&mut pts);
+        assert_eq!(pts, vec![[0.0, 0.0], [-1.0, 0.0], [-2.0, 0.0]]);
+        let mut pts = vec![[0.0, 3.5], [0.0, 0.0], [1.0, 0.0], [2.0, 0.1], [3.0, 0.3]];
+        trim_end_hooks(&mut pts);
+        assert_eq!(pts, vec![[0.0, 0.0], [1.0, 0.0], [2.0, 0.1], [3.0, 0.3]]);
+    }
 }

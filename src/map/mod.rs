@@ -12,6 +12,7 @@ mod error;
 pub mod facts;
 pub mod geometry;
 pub mod graph;
+pub mod lane_index;
 pub mod merge;
 pub mod pois;
 pub mod town;
@@ -55,6 +56,8 @@ pub struct Map {
     pub conflicts: Vec<Vec<Conflict>>,
     /// Points of interest, empty when the map has no POI file.
     pub pois: Vec<Poi>,
+    /// Which lanes a body may overlap, by where it is (for the world's lane searches).
+    pub lane_index: lane_index::LaneIndex,
 }
 
 /// A summary of a map, as `glad map --json` prints it.
@@ -142,6 +145,7 @@ impl Map {
         }
         let merge_roads = merge::find_merge_roads(&graph);
         let conflicts = conflicts::junction_conflicts(&graph.lanes);
+        let lane_index = lane_index::LaneIndex::new(&graph.lanes);
         let sha256 = Sha256::digest(text.as_bytes())
             .iter()
             .map(|b| format!("{b:02x}"))
@@ -155,6 +159,7 @@ impl Map {
             merge_roads,
             conflicts,
             pois: Vec::new(),
+            lane_index,
         })
     }
 

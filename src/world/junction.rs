@@ -2,7 +2,7 @@
 //! whom (gap acceptance on the conflict zones of [`crate::map::conflicts`]), and who goes first
 //! when two vehicles inside a junction are in each other's way.
 
-use super::traffic::{may_overlap, overlaps_lane, Vehicle, VehicleId, World};
+use super::traffic::{Search, Vehicle, VehicleId, World};
 use crate::map::{Lane, LaneIdx};
 use crate::world::idm::Leader;
 
@@ -85,21 +85,15 @@ impl World<'_> {
     }
 
     /// Whether `v`'s body overlaps `o`'s lane or the next lane of its route ahead of `o`'s centre.
-    pub(super) fn is_ahead_on_path(&self, v: &Vehicle, o: &Vehicle) -> bool {
+    pub(super) fn is_ahead_on_path(&self, v: &Vehicle, o: &Vehicle, search: Search) -> bool {
         let lanes = &self.map.graph.lanes;
         let path = [(o.lane, 0.0)]
             .into_iter()
             .chain(o.route.first().map(|&n| (n, lanes[o.lane].length)));
         for (lane, offset) in path {
-            let l = &lanes[lane];
-            if !may_overlap(v, l) {
-                continue;
+            if let Some((st, _)) = self.station_on(v, lane, search) {
+                return st.s + offset > o.s;
             }
-            let st = l.centre.project(v.state.position());
-            if st.beyond > 0.0 || !overlaps_lane(v, l.width, st.t, l.centre.heading_at(st.s)) {
-                continue;
-            }
-            return st.s + offset > o.s;
         }
         false
     }

@@ -5,21 +5,68 @@ use std::f32::consts::FRAC_1_SQRT_2;
 
 use super::idm::Leader;
 use super::junction::{goes_first, has_right_of_way};
-use super::traffic::{may_overlap, overlaps_lane, VehicleId, World};
+use super::traffic::{overlaps_lane, Overlap, Search, Vehicle, VehicleId, World};
 use crate::map::geometry::{dist, wrap_angle};
-use crate::map::{Lane, LaneIdx};
-
-/// How a search finds the vehicles near the one asking.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Search {
-    /// From the world's grid, skipping lanes a body cannot overlap without projecting on them.
-    Indexed,
-    /// A walk of every vehicle, projecting each on every lane: the reference the grid is tested
-    /// against.
-    Walk,
-}
+use crate::map::lane_index::MAX_HALF_DIAGONAL_M;
+use crate::map::{LaneIdx, Station};
 
 impl World<'_> {
+    /// The lanes `v`'s body overlaps where it is now, ascending: those of the map's lane index
+    /// near its centre (every lane for a body too large for the index, or off its box) whose
+    /// centreline it projects on within the ends and whose width its body reaches into.
+    pub(super) fn overlaps_of(&self, v: &Vehicle) -> Vec<Overlap> {
+        if !v.active {
+            return Vec::new();
+        }
+        let lanes = &self.map.graph.lanes;
+        let p = v.state.position();
+        let overlap = |lane: LaneIdx| self.overlap_on(v, lane);
+        let near = self
+            .map
+            .lane_index
+            .lanes_near(p)
+            .filter(|_| 0.5 * v.model.length.hypot(v.model.width) <= MAX_HALF_DIAGONAL_M);
+        let mut out: Vec<Overlap> = match near {
+            Some((cell, everywhere)) => cell
+                .iter()
+                .chain(everywhere)
+                .filter_map(|&l| overlap(l))
+                .collect(),
+            None => (0..lanes.len()).filter_map(overlap).collect(),
+        };
+        out.sort_unstable_by_key(|o| o.lane);
+        out
+    }
+
+    /// `v`'s station on `lane` if its body overlaps the lane there (projected within the ends).
+    fn overlap_on(&self, v: &Vehicle, lane: LaneIdx) -> Option<Overlap> {
+        let l = &self.map.graph.lanes[lane];
+        let station = l.centre.project(v.state.position());
+        let heading = l.centre.heading_at(station.s);
+        (station.beyond <= 0.0 && overlaps_lane(v, l.width, station.t, heading)).then_some(
+            Overlap {
+                lane,
+                station,
+                heading,
+            },
+        )
+    }
+
+    /// `o`'s station on `lane` and the lane's heading there, if its body overlaps the lane:
+    /// looked up in what was refiled after its last move, or (walking) projected afresh.
+    pub(super) fn station_on(
+        &self,
+        o: &Vehicle,
+        lane: LaneIdx,
+        search: Search,
+    ) -> Option<(Station, f32)> {
+        let found = match search {
+            Search::Indexed => self.overlaps[o.id].iter().find(|x| x.lane == lane).copied(),
+            Search::Walk => self.overlap_on(o, lane),
+        };
+        found.map(|x| (x.station, x.heading))
+    }
+
     /// The active vehicles other than `id` within its perception range, ascending by id.
     fn candidates(&self, id: VehicleId, search: Search) -> Vec<VehicleId> {
         match search {
@@ -69,19 +116,13 @@ impl World<'_> {
         let mut best: Option<(VehicleId, Leader)> = None;
         for o in self.candidates(id, search).into_iter().map(|o| &self.vehicles[o]) {
             for &(lane, offset) in &corridor {
-                let l = &lanes[lane];
-                if !may_overlap_by(search, o, l) {
+                let Some((st, heading)) = self.station_on(o, lane, search) else {
                     continue;
-                }
-                let st = l.centre.project(o.state.position());
-                if st.beyond > 0.0 || !overlaps_lane(o, l.width, st.t, l.centre.heading_at(st.s)) {
-                    continue;
-                }
+                };
                 // A vehicle crossing the corridor (its heading 45° or more off the lane's) is
                 // yielded to only when it is in a junction and entered its junction first: without
                 // signals, crossing vehicles that each wait for the other lock the junction.
-                let crossing =
-                    wrap_angle(o.state.yaw - l.centre.heading_at(st.s)).cos() < FRAC_1_SQRT_2;
+                let crossing = wrap_angle(o.state.yaw - heading).cos() < FRAC_1_SQRT_2;
                 if crossing && !has_right_of_way(o, v) {
                     continue;
                 }
@@ -92,12 +133,12 @@ impl World<'_> {
                 // Two vehicles on converging lanes may each have the other ahead on its path; if
                 // both waited, neither would move. The one that goes first ignores the other.
                 if o.lane != lane
-                    && ((self.is_ahead_on_path(v, o) && goes_first(v, o)) || self.waits_for(o, v))
+                    && ((self.is_ahead_on_path(v, o, search) && goes_first(v, o))
+                        || self.waits_for(o, v))
                 {
                     continue;
                 }
-                let speed =
-                    o.state.speed * wrap_angle(o.state.yaw - l.centre.heading_at(st.s)).cos();
+                let speed = o.state.speed * wrap_angle(o.state.yaw - heading).cos();
                 if best.is_none_or(|b| d < b.1.distance) {
                     best = Some((o.id, Leader { distance: d, speed }));
                 }
@@ -129,15 +170,11 @@ impl World<'_> {
         let s_me = l.centre.project(v.state.position()).s;
         let (mut ahead, mut behind): (Neighbour, Neighbour) = (None, None);
         for o in self.candidates(id, search).into_iter().map(|o| &self.vehicles[o]) {
-            if !may_overlap_by(search, o, l) {
+            let Some((st, heading)) = self.station_on(o, lane, search) else {
                 continue;
-            }
-            let st = l.centre.project(o.state.position());
-            if st.beyond > 0.0 || !overlaps_lane(o, l.width, st.t, l.centre.heading_at(st.s)) {
-                continue;
-            }
+            };
             let d = st.s - s_me;
-            let speed = o.state.speed * wrap_angle(o.state.yaw - l.centre.heading_at(st.s)).cos();
+            let speed = o.state.speed * wrap_angle(o.state.yaw - heading).cos();
             if d >= 0.0 {
                 if ahead.is_none_or(|a| d < a.1) {
                     ahead = Some((o.id, d, speed));
@@ -153,11 +190,6 @@ impl World<'_> {
 /// A neighbour in a lane, if any: `(vehicle, centre distance along the lane (m), speed along the
 /// lane (m/s))`.
 pub type Neighbour = Option<(VehicleId, f32, f32)>;
-
-/// [`may_overlap`] for an indexed search; a walk projects on every lane.
-fn may_overlap_by(search: Search, o: &super::traffic::Vehicle, l: &Lane) -> bool {
-    search == Search::Walk || may_overlap(o, l)
-}
 
 #[cfg(test)]
 mod tests {

@@ -81,7 +81,7 @@ impl World<'_> {
             collider,
         });
         self.extend_route(id);
-        self.grid.insert(id, self.vehicles[id].state.position());
+        self.file_new(id);
         id
     }
 

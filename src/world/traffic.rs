@@ -31,7 +31,7 @@ use super::physics::Physics;
 use super::tracking::Tracker;
 use super::vehicle::{CarModel, KinematicState, LaneChange};
 use crate::map::geometry::wrap_angle;
-use crate::map::{LaneIdx, Map};
+use crate::map::{LaneIdx, Map, Station};
 
 /// Index of a vehicle in [`World::vehicles`]; stable for the world's life.
 pub type VehicleId = usize;
@@ -144,6 +144,31 @@ pub struct World<'m> {
     pub(super) time: f64,
     /// Where the active vehicles are now: refiled after every move (a substep's act phase, a spawn).
     pub(super) grid: VehicleGrid,
+    /// Per vehicle, the lanes its body overlaps where it is now (empty for inactive vehicles),
+    /// ascending by lane: refiled with the grid.
+    pub(super) overlaps: Vec<Vec<Overlap>>,
+}
+
+/// A lane a vehicle's body overlaps, with the vehicle's station on it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Overlap {
+    /// The lane.
+    pub(super) lane: LaneIdx,
+    /// The vehicle's centre projected on the lane's centreline (`beyond` is 0).
+    pub(super) station: Station,
+    /// The lane's heading (rad) at the station.
+    pub(super) heading: f32,
+}
+
+/// How a search finds the vehicles near the one asking and the lanes their bodies overlap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Search {
+    /// From the world's grid, and each vehicle's lanes as refiled after its last move.
+    Indexed,
+    /// A walk of every vehicle, projecting each on every lane asked about: the reference the
+    /// indexed search is tested against.
+    #[cfg_attr(not(test), allow(dead_code))]
+    Walk,
 }
 
 impl<'m> World<'m> {
@@ -159,6 +184,7 @@ impl<'m> World<'m> {
             by_collider: HashMap::new(),
             time: 0.0,
             grid: VehicleGrid::new([lo[0], lo[1], hi[0], hi[1]], config.perception_range_m),
+            overlaps: Vec::new(),
         }
     }
 
@@ -226,7 +252,7 @@ impl<'m> World<'m> {
         self.vehicles[id].tracker = tracker;
     }
 
-    /// Files every active vehicle in the grid where it is now.
+    /// Files every active vehicle in the grid where it is now, with the lanes its body overlaps.
     pub(super) fn refile(&mut self) {
         self.grid.rebuild(
             self.vehicles
@@ -234,6 +260,15 @@ impl<'m> World<'m> {
                 .filter(|v| v.active)
                 .map(|v| (v.id, v.state.position())),
         );
+        let overlaps = self.vehicles.iter().map(|v| self.overlaps_of(v)).collect();
+        self.overlaps = overlaps;
+    }
+
+    /// Files a vehicle that was just spawned.
+    pub(super) fn file_new(&mut self, id: VehicleId) {
+        self.grid.insert(id, self.vehicles[id].state.position());
+        let overlaps = self.overlaps_of(&self.vehicles[id]);
+        self.overlaps.push(overlaps);
     }
 
     /// The active vehicles other than `id` whose centres lie within the perception range of its
@@ -256,13 +291,6 @@ impl<'m> World<'m> {
         self.physics
             .gap(self.vehicles[a].collider, self.vehicles[b].collider)
     }
-}
-
-/// Whether `o`'s body may overlap `lane`, judged without projecting on it: false only where
-/// [`overlaps_lane`] of its projection would be false too (or the projection lies past an end).
-pub(super) fn may_overlap(o: &Vehicle, lane: &crate::map::Lane) -> bool {
-    let half_diagonal = 0.5 * o.model.length.hypot(o.model.width);
-    lane.centre.lateral_lower_bound(o.state.position()) < lane.width / 2.0 + half_diagonal
 }
 
 /// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,

@@ -1,0 +1,66 @@
+//! The renderer with and without per-view frustum culling, side by side in one run: the same
+//! batches of real merge instances (the paper preset's trials on glad-town, 4 frames × 4 cameras
+//! at 288 × 288), drawn whole and culled, as views per second, with the static triangles a view
+//! draws. Checks that both give the same pixels. Prints a Markdown table for BENCHMARKS.md.
+//!
+//! Run: `cargo bench -p collector --bench render` (Mesa's lavapipe on a machine without a GPU).
+
+use std::time::Instant;
+
+use glad::map::Map;
+use glad::render::{CameraConfig, Renderer};
+use glad::trial::{batch, TrialConfig};
+
+/// Instances per batch (the collector's default batch) and batches timed per mode.
+const BATCH: usize = 16;
+const BATCHES: usize = 4;
+
+fn main() {
+    println!("| map | static triangles | drawn a view, culled (share) | clusters | views/s, whole scene | views/s, culled | speed-up |");
+    println!("|---|---|---|---|---|---|---|");
+    for (name, map) in [
+        ("glad-town", Map::builtin()),
+        (
+            "Town05",
+            Map::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../maps/Town05.xodr")).unwrap(),
+        ),
+    ] {
+        let trials = batch::run_trials(&map, &TrialConfig::default(), 7, BATCH * BATCHES, 2, &|_| {})
+            .expect("trials");
+        let mut r = Renderer::new(&map, CameraConfig::default()).expect("an adapter");
+        let batches: Vec<Vec<&[glad::trial::Frame]>> = trials
+            .chunks(BATCH)
+            .map(|c| c.iter().map(|t| t.frames.as_slice()).collect())
+            .collect();
+        let (mut drawn, mut views) = (0u64, 0u64);
+        let mut total = 0;
+        for t in &trials {
+            let ego = &t.frames[0].vehicles[0];
+            for cam in 0..4 {
+                let (d, all) = r.static_triangles_in_view(ego.x, ego.y, ego.yaw, cam);
+                drawn += d as u64;
+                total = all;
+                views += 1;
+            }
+        }
+        let _ = r.render(&batches[0]).unwrap(); // warm up: shaders, buffers
+        let mut timed = |cull: bool, r: &mut Renderer| {
+            r.set_frustum_culling(cull);
+            let start = Instant::now();
+            let out: Vec<_> = batches.iter().map(|b| r.render(b).unwrap()).collect();
+            (start.elapsed().as_secs_f64(), out)
+        };
+        let (whole_s, whole) = timed(false, &mut r);
+        let (culled_s, culled) = timed(true, &mut r);
+        assert!(whole == culled, "{name}: culling changed pixels");
+        let n_views = (BATCH * BATCHES * 16) as f64;
+        println!("| {name} | {total} | {:.0} ({:.0} %) | {} | {:.0} | {:.0} | {:.2}× |",
+            drawn as f64 / views as f64,
+            100.0 * drawn as f64 / views as f64 / total as f64,
+            r.static_clusters(),
+            n_views / whole_s,
+            n_views / culled_s,
+            whole_s / culled_s
+        );
+    }
+}
