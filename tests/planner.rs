@@ -447,3 +447,44 @@ fn the_posterior_price_is_bayes_at_the_deployment_prior() {
         POSTERIOR_RISK_PER_PERCENT
     );
 }
+
+/// Grounding a leg on its corridor (the lanes within the horizon from the start and to the goal)
+/// gives the plans the whole town's facts give: the optimum's value for every POI-to-POI leg of
+/// glad-town, without estimates and with every merge risky, and every plan within 5 behaviors.
+#[test]
+fn the_corridor_gives_the_whole_towns_plans() {
+    use glad::planner::Solver;
+    let map = Map::builtin();
+    let corridor = Solver::new(&map.graph);
+    let mut whole = Solver::new(&map.graph);
+    whole.set_corridor(false);
+    let risky: SafetyTable = merges_of(&map)
+        .into_iter()
+        .enumerate()
+        .map(|(k, m)| (m, [0.1, 0.5, 0.9][k % 3]))
+        .collect();
+    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
+    let mut legs = 0;
+    for &a in &lanes {
+        for &b in lanes.iter().filter(|&&b| b != a) {
+            for safety in [&SafetyTable::new(), &risky] {
+                // The same optimum (clingo may pick another of several equally good plans).
+                let (c, w) = (
+                    corridor.solve(a, b, safety, DIST).unwrap(),
+                    whole.solve(a, b, safety, DIST).unwrap(),
+                );
+                assert_eq!(
+                    corridor.asp_value(&c, safety, DIST),
+                    whole.asp_value(&w, safety, DIST),
+                    "leg {a} → {b}: {c:?} vs {w:?}"
+                );
+            }
+            let (mut c, mut w) = (corridor.enumerate(a, b, 5).unwrap(), whole.enumerate(a, b, 5).unwrap());
+            c.sort_by_key(|p| format!("{p:?}"));
+            w.sort_by_key(|p| format!("{p:?}"));
+            assert_eq!(c, w, "plans of leg {a} → {b} within 5 behaviors");
+            legs += 1;
+        }
+    }
+    assert!(legs >= 20, "{legs} legs");
+}

@@ -9,7 +9,6 @@
 //! - `next(L1, L2).` L2 continues L1 directly, without a junction (a road or section boundary).
 
 use std::collections::BTreeSet;
-use std::fmt::Write;
 
 use super::graph::{LaneGraph, LaneIdx, Turn};
 
@@ -66,17 +65,25 @@ pub fn links(graph: &LaneGraph) -> BTreeSet<(LaneIdx, LaneIdx, Link)> {
 
 /// The facts as clingo source text, one fact a line, in a stable order.
 pub fn asp_facts(graph: &LaneGraph) -> String {
-    let mut s = String::new();
+    asp_fact_lines(graph).into_iter().map(|(_, line)| line).collect()
+}
+
+/// The facts of [`asp_facts`], each line (with its newline) beside the lanes it names, in the
+/// same order: a program can keep only the facts of the lanes it needs.
+pub fn asp_fact_lines(graph: &LaneGraph) -> Vec<(Vec<LaneIdx>, String)> {
+    let mut out = Vec::new();
     for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
-        let _ = writeln!(
-            s,
-            "lane(l{}). length(l{}, {}).",
-            lane.id,
-            lane.id,
-            lane.length.round() as i64
-        );
+        out.push((
+            vec![lane.id],
+            format!(
+                "lane(l{}). length(l{}, {}).\n",
+                lane.id,
+                lane.id,
+                lane.length.round() as i64
+            ),
+        ));
         if let Some(left) = lane.left {
-            let _ = writeln!(s, "leftof(l{left}, l{}).", lane.id);
+            out.push((vec![left, lane.id], format!("leftof(l{left}, l{}).\n", lane.id)));
         }
     }
     for (a, b, link) in links(graph) {
@@ -86,7 +93,7 @@ pub fn asp_facts(graph: &LaneGraph) -> String {
             Link::LeftTurn => "lturn",
             Link::RightTurn => "rturn",
         };
-        let _ = writeln!(s, "{pred}(l{a}, l{b}).");
+        out.push((vec![a, b], format!("{pred}(l{a}, l{b}).\n")));
     }
-    s
+    out
 }

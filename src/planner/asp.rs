@@ -16,8 +16,17 @@ use crate::map::{facts, LaneGraph, LaneIdx};
 pub const BEHAVIOR_RULES: &str = include_str!("behaviors.lp");
 
 /// The solver, holding the map's facts.
+///
+/// A leg's program holds only the facts of its *corridor* at the horizon tried: the lanes whose
+/// fewest behaviors from the start plus fewest behaviors to the goal fit the horizon. Every lane
+/// of a plan within the horizon is such a lane, so the plans — and the optimum — are the same as
+/// with the whole town's facts; grounding shrinks from the town to the corridor.
 pub struct Solver {
     map_facts: String,
+    /// The facts line by line with the lanes each names.
+    fact_lines: Vec<(Vec<LaneIdx>, String)>,
+    /// Whether legs are grounded on their corridor (the default) or on the whole town.
+    corridor: bool,
     lengths: Vec<f64>,
     /// Largest horizon tried (behaviors).
     pub max_horizon: u32,
@@ -36,8 +45,11 @@ fn lane_of(sym: &Symbol) -> Result<LaneIdx, ClingoError> {
 impl Solver {
     /// A solver for the lane graph's facts.
     pub fn new(graph: &LaneGraph) -> Self {
+        let fact_lines = facts::asp_fact_lines(graph);
         Self {
-            map_facts: facts::asp_facts(graph),
+            map_facts: fact_lines.iter().map(|(_, l)| l.as_str()).collect(),
+            fact_lines,
+            corridor: true,
             lengths: graph.lanes.iter().map(|l| l.length as f64).collect(),
             max_horizon: 40,
             behaviors: BehaviorGraph::new(graph),
@@ -69,6 +81,43 @@ impl Solver {
             .search(from, to, safety, objective, first, self.max_horizon)
     }
 
+    /// Sets whether a leg's program holds only its corridor's facts (on by default; the plans
+    /// are the same either way) or the whole town's.
+    pub fn set_corridor(&mut self, on: bool) {
+        self.corridor = on;
+    }
+
+    /// The map's facts for a leg at `horizon`: the corridor's (`within` holds the lanes kept),
+    /// or all of them.
+    fn facts_for(&self, within: Option<&[bool]>) -> std::borrow::Cow<'_, str> {
+        match within {
+            None => std::borrow::Cow::Borrowed(&self.map_facts),
+            Some(keep) => std::borrow::Cow::Owned(
+                self.fact_lines
+                    .iter()
+                    .filter(|(lanes, _)| lanes.iter().all(|&l| keep[l]))
+                    .map(|(_, line)| line.as_str())
+                    .collect(),
+            ),
+        }
+    }
+
+    /// Per lane, whether it lies on the corridor from `from` to `to` within `horizon` behaviors;
+    /// `None` with the corridor off.
+    fn corridor(&self, from: LaneIdx, to: LaneIdx, horizon: u32) -> Option<Vec<bool>> {
+        if !self.corridor {
+            return None;
+        }
+        let (a, b) = (self.behaviors.steps_from(from), self.behaviors.steps_to(to));
+        Some(
+            a.iter()
+                .zip(&b)
+                .map(|(&x, &y)| x != u32::MAX && y != u32::MAX && x + y <= horizon)
+                .collect(),
+        )
+    }
+
+    #[allow(clippy::too_many_arguments)]
     fn program(
         &self,
         from: LaneIdx,
@@ -76,10 +125,12 @@ impl Solver {
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Option<Objective>,
         first: Option<(LaneIdx, bool)>,
+        within: Option<&[bool]>,
     ) -> String {
-        let mut p = String::with_capacity(self.map_facts.len() + 2048);
+        let facts = self.facts_for(within);
+        let mut p = String::with_capacity(facts.len() + BEHAVIOR_RULES.len() + 2048);
         p.push_str(BEHAVIOR_RULES);
-        p.push_str(&self.map_facts);
+        p.push_str(&facts);
         let _ = writeln!(p, "start({}). goal({}).", atom(from), atom(to));
         match first {
             Some((l, true)) => {
@@ -193,8 +244,24 @@ impl Solver {
         objective: Objective,
         first: Option<(LaneIdx, bool)>,
     ) -> Result<Vec<Step>, SolveError> {
-        let program = self.program(from, to, safety, Some(objective), first);
+        // Fewest behaviors to each lane and from each lane to the goal, once per leg.
+        let (steps_from, steps_to) = if self.corridor {
+            (self.behaviors.steps_from(from), self.behaviors.steps_to(to))
+        } else {
+            (Vec::new(), Vec::new())
+        };
         deepen(from, to, self.max_horizon, |horizon| {
+            let within: Option<Vec<bool>> = self.corridor.then(|| {
+                steps_from
+                    .iter()
+                    .zip(&steps_to)
+                    .map(|(&x, &y)| x != u32::MAX && y != u32::MAX && x + y <= horizon)
+                    .collect()
+            });
+            if within.as_ref().is_some_and(|w| !w[from]) {
+                return Ok(None); // the goal is farther than the horizon: no plan fits
+            }
+            let program = self.program(from, to, safety, Some(objective), first, within.as_deref());
             let mut ctl = control(vec![format!("-c n={horizon}"), "--opt-mode=opt".into()])?;
             ctl.add("base", &[], &program)?;
             ctl.ground(&[Part::new("base", vec![])?])?;
@@ -222,7 +289,8 @@ impl Solver {
         to: LaneIdx,
         horizon: u32,
     ) -> Result<Vec<Vec<Step>>, SolveError> {
-        let program = self.program(from, to, &BTreeMap::new(), None, None);
+        let within = self.corridor(from, to, horizon);
+        let program = self.program(from, to, &BTreeMap::new(), None, None, within.as_deref());
         let mut ctl = control(vec![format!("-c n={horizon}"), "0".into()])?;
         ctl.add("base", &[], &program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;

@@ -63,6 +63,44 @@ impl BehaviorGraph {
         }
     }
 
+    /// Fewest behaviors from `from` to each lane (`u32::MAX` where none leads).
+    pub fn steps_from(&self, from: LaneIdx) -> Vec<u32> {
+        let mut steps = vec![u32::MAX; self.moves.len()];
+        steps[from] = 0;
+        let mut queue = std::collections::VecDeque::from([from]);
+        while let Some(l) = queue.pop_front() {
+            for &(_, next) in &self.moves[l] {
+                if steps[next] == u32::MAX {
+                    steps[next] = steps[l] + 1;
+                    queue.push_back(next);
+                }
+            }
+        }
+        steps
+    }
+
+    /// Fewest behaviors from each lane to `to` (`u32::MAX` where none leads there).
+    pub fn steps_to(&self, to: LaneIdx) -> Vec<u32> {
+        let mut into: Vec<Vec<LaneIdx>> = vec![Vec::new(); self.moves.len()];
+        for (l, moves) in self.moves.iter().enumerate() {
+            for &(_, next) in moves {
+                into[next].push(l);
+            }
+        }
+        let mut steps = vec![u32::MAX; self.moves.len()];
+        steps[to] = 0;
+        let mut queue = std::collections::VecDeque::from([to]);
+        while let Some(l) = queue.pop_front() {
+            for &prev in &into[l] {
+                if steps[prev] == u32::MAX {
+                    steps[prev] = steps[l] + 1;
+                    queue.push_back(prev);
+                }
+            }
+        }
+        steps
+    }
+
     /// The optimal plan from `from` to `to` (see the module doc); `safety` holds μ per merge.
     pub fn search(
         &self,
