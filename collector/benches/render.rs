@@ -44,7 +44,7 @@ fn main() {
             }
         }
         let _ = r.render(&batches[0]).unwrap(); // warm up: shaders, buffers
-        let mut timed = |cull: bool, r: &mut Renderer| {
+        let timed = |cull: bool, r: &mut Renderer| {
             r.set_frustum_culling(cull);
             let start = Instant::now();
             let out: Vec<_> = batches.iter().map(|b| r.render(b).unwrap()).collect();
