@@ -36,13 +36,27 @@ fn main() {
         solver.solve(a, b, &none, objective).expect("a plan");
         cold.push(t.elapsed().as_secs_f64() * 1e3);
     }
+    // The same legs grounded on the whole town's facts instead of each leg's corridor.
+    let mut whole_town = Solver::new(&map.graph);
+    whole_town.set_corridor(false);
+    let mut whole = Vec::new();
+    for &(a, b) in &pairs {
+        let t = Instant::now();
+        whole_town.solve(a, b, &none, objective).expect("a plan");
+        whole.push(t.elapsed().as_secs_f64() * 1e3);
+    }
     println!("| measurement | result |");
     println!("|---|---|");
     println!(
-        "| clingo `#minimize`, one leg, cold ({} POI-to-POI legs) | p50 {:.1} ms, p99 {:.1} ms |",
+        "| clingo `#minimize`, one leg, cold ({} POI-to-POI legs), grounded on the leg's corridor | p50 {:.1} ms, p99 {:.1} ms |",
         pairs.len(),
         percentile(&mut cold.clone(), 0.5),
         percentile(&mut cold, 0.99)
+    );
+    println!(
+        "| the same legs grounded on the whole town's facts (same run) | p50 {:.1} ms, p99 {:.1} ms |",
+        percentile(&mut whole.clone(), 0.5),
+        percentile(&mut whole, 0.99)
     );
     // Enumerate-and-score on the short legs (enumeration grows exponentially with the horizon).
     let (mut enum_ms, mut opt_ms, mut same, mut tried) = (0.0, 0.0, 0, 0);
