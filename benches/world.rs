@@ -76,7 +76,11 @@ fn measure_world(map: &Map, cfg: WorldConfig, vehicles: usize) -> WorldRun {
     let mut world = World::new(map, cfg);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let placed = world.spawn_random_traffic(vehicles, (4.0, 8.0), 12.0, &mut rng);
-    assert_eq!(placed, vehicles, "{} should fit {vehicles} vehicles", map.name);
+    assert_eq!(
+        placed, vehicles,
+        "{} should fit {vehicles} vehicles",
+        map.name
+    );
     for _ in 0..WARM_UP_TICKS {
         world.step_tick();
     }
@@ -131,14 +135,26 @@ fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
     let counts = [20usize, 60, 120, 240];
     let seconds = TIMED_TICKS as f64 * cfg.tick_s as f64;
     let out = std::process::Command::new(&python)
-        .arg(concat!(env!("CARGO_MANIFEST_DIR"), "/benches/traffic_peer.py"))
-        .args(["--map", xodr, "--seconds", &seconds.to_string(), "--vehicles"])
+        .arg(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/benches/traffic_peer.py"
+        ))
+        .args([
+            "--map",
+            xodr,
+            "--seconds",
+            &seconds.to_string(),
+            "--vehicles",
+        ])
         .args(counts.iter().map(|c| c.to_string()))
         .output();
     let peer: serde_json::Value = match out {
         Ok(o) if o.status.success() => serde_json::from_slice(&o.stdout).expect("peer JSON"),
         Ok(o) => {
-            println!("\n(peers failed: {})", String::from_utf8_lossy(&o.stderr).trim());
+            println!(
+                "\n(peers failed: {})",
+                String::from_utf8_lossy(&o.stderr).trim()
+            );
             return;
         }
         Err(e) => {
@@ -152,17 +168,25 @@ fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
     println!("| vehicles | glad updates/s | glad × real time | glad contacts | SUMO updates/s | SUMO × real time | SUMO collisions / teleports | glad ÷ SUMO | highway-env updates/s | glad ÷ highway-env |");
     println!("|---|---|---|---|---|---|---|---|---|---|");
     let row = |side: &serde_json::Value, n: usize| -> Option<serde_json::Value> {
-        side.as_array()?.iter().find(|r| r["vehicles"] == n).cloned()
+        side.as_array()?
+            .iter()
+            .find(|r| r["vehicles"] == n)
+            .cloned()
     };
     for n in counts {
-        let Some((_, m)) = ours.iter().find(|(v, _)| *v == n) else { continue };
-        let touches = contacts(map, cfg, n);
-        let cell = |r: &Option<serde_json::Value>, key: &str| {
-            r.as_ref().and_then(|r| r[key].as_f64())
+        let Some((_, m)) = ours.iter().find(|(v, _)| *v == n) else {
+            continue;
         };
+        let touches = contacts(map, cfg, n);
+        let cell =
+            |r: &Option<serde_json::Value>, key: &str| r.as_ref().and_then(|r| r[key].as_f64());
         let (sumo, hw) = (row(&peer["sumo"], n), row(&peer["highway_env"], n));
         let fmt = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{x:.0}"));
-        let ratio = |x: Option<f64>| x.map_or("–".to_string(), |x| format!("{:.2}×", m.updates_per_s / x));
+        let ratio = |x: Option<f64>| {
+            x.map_or("–".to_string(), |x| {
+                format!("{:.2}×", m.updates_per_s / x)
+            })
+        };
         println!(
             "| {n} | {:.0} | {:.0} | {touches} | {} | {} | {} / {} | {} | {} | {} |",
             m.updates_per_s,
@@ -176,7 +200,10 @@ fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
             ratio(cell(&hw, "vehicle_updates_per_s")),
         );
     }
-    for (name, side) in [("SUMO", &peer["sumo"]), ("highway-env", &peer["highway_env"])] {
+    for (name, side) in [
+        ("SUMO", &peer["sumo"]),
+        ("highway-env", &peer["highway_env"]),
+    ] {
         if let Some(why) = side.as_str() {
             println!("\n{name}: {why}");
         }

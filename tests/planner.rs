@@ -479,7 +479,10 @@ fn the_corridor_gives_the_whole_towns_plans() {
                     "leg {a} → {b}: {c:?} vs {w:?}"
                 );
             }
-            let (mut c, mut w) = (corridor.enumerate(a, b, 5).unwrap(), whole.enumerate(a, b, 5).unwrap());
+            let (mut c, mut w) = (
+                corridor.enumerate(a, b, 5).unwrap(),
+                whole.enumerate(a, b, 5).unwrap(),
+            );
             c.sort_by_key(|p| format!("{p:?}"));
             w.sort_by_key(|p| format!("{p:?}"));
             assert_eq!(c, w, "plans of leg {a} → {b} within 5 behaviors");

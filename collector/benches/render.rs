@@ -25,8 +25,15 @@ fn main() {
             Map::load(concat!(env!("CARGO_MANIFEST_DIR"), "/../maps/Town05.xodr")).unwrap(),
         ),
     ] {
-        let trials = batch::run_trials(&map, &TrialConfig::default(), 7, BATCH * BATCHES, 2, &|_| {})
-            .expect("trials");
+        let trials = batch::run_trials(
+            &map,
+            &TrialConfig::default(),
+            7,
+            BATCH * BATCHES,
+            2,
+            &|_| {},
+        )
+        .expect("trials");
         let mut r = Renderer::new(&map, CameraConfig::default()).expect("an adapter");
         let batches: Vec<Vec<&[glad::trial::Frame]>> = trials
             .chunks(BATCH)
@@ -54,7 +61,8 @@ fn main() {
         let (culled_s, culled) = timed(true, &mut r);
         assert!(whole == culled, "{name}: culling changed pixels");
         let n_views = (BATCH * BATCHES * 16) as f64;
-        println!("| {name} | {total} | {:.0} ({:.0} %) | {} | {:.0} | {:.0} | {:.2}× |",
+        println!(
+            "| {name} | {total} | {:.0} ({:.0} %) | {} | {:.0} | {:.0} | {:.2}× |",
             drawn as f64 / views as f64,
             100.0 * drawn as f64 / views as f64 / total as f64,
             r.static_clusters(),

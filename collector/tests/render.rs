@@ -161,7 +161,9 @@ fn culling_leaves_every_pixel_as_it_was() {
         )
         .unwrap();
         let lanes = &map.graph.lanes;
-        let picked: Vec<usize> = (0..lanes.len()).step_by((lanes.len() / 12).max(1)).collect();
+        let picked: Vec<usize> = (0..lanes.len())
+            .step_by((lanes.len() / 12).max(1))
+            .collect();
         let instances: Vec<Vec<Frame>> = picked
             .iter()
             .map(|&l| {
@@ -189,7 +191,12 @@ fn culling_leaves_every_pixel_as_it_was() {
         r.set_frustum_culling(false);
         let whole = r.render(&batch).unwrap();
         for (k, (a, b)) in culled.iter().zip(&whole).enumerate() {
-            assert!(a == b, "{}: instance {k} (lane {}) differs when culled", map.name, picked[k]);
+            assert!(
+                a == b,
+                "{}: instance {k} (lane {}) differs when culled",
+                map.name,
+                picked[k]
+            );
         }
         let (mut drawn, mut total) = (0u64, 0u64);
         for frames in &instances {

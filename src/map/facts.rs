@@ -65,7 +65,10 @@ pub fn links(graph: &LaneGraph) -> BTreeSet<(LaneIdx, LaneIdx, Link)> {
 
 /// The facts as clingo source text, one fact a line, in a stable order.
 pub fn asp_facts(graph: &LaneGraph) -> String {
-    asp_fact_lines(graph).into_iter().map(|(_, line)| line).collect()
+    asp_fact_lines(graph)
+        .into_iter()
+        .map(|(_, line)| line)
+        .collect()
 }
 
 /// The facts of [`asp_facts`], each line (with its newline) beside the lanes it names, in the
@@ -83,7 +86,10 @@ pub fn asp_fact_lines(graph: &LaneGraph) -> Vec<(Vec<LaneIdx>, String)> {
             ),
         ));
         if let Some(left) = lane.left {
-            out.push((vec![left, lane.id], format!("leftof(l{left}, l{}).\n", lane.id)));
+            out.push((
+                vec![left, lane.id],
+                format!("leftof(l{left}, l{}).\n", lane.id),
+            ));
         }
     }
     for (a, b, link) in links(graph) {

@@ -58,8 +58,20 @@ fn box_distance2(b: &Aabb, p: Vec2) -> f32 {
 /// The box of `points`.
 fn bounding_box(points: &[Vec2]) -> Aabb {
     points.iter().fold(
-        [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY],
-        |b, p| [b[0].min(p[0]), b[1].min(p[1]), b[2].max(p[0]), b[3].max(p[1])],
+        [
+            f32::INFINITY,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NEG_INFINITY,
+        ],
+        |b, p| {
+            [
+                b[0].min(p[0]),
+                b[1].min(p[1]),
+                b[2].max(p[0]),
+                b[3].max(p[1]),
+            ]
+        },
     )
 }
 
@@ -98,12 +110,17 @@ impl Centreline {
         // Box k spans vertices k·N ..= (k+1)·N: its segments and their ends.
         let boxes = (0..points.len() - 1)
             .step_by(SEGMENTS_PER_BOX)
-            .map(|first| bounding_box(&points[first..(first + SEGMENTS_PER_BOX + 1).min(points.len())]))
+            .map(|first| {
+                bounding_box(&points[first..(first + SEGMENTS_PER_BOX + 1).min(points.len())])
+            })
             .collect();
         let cos_sharpest_turn = points
             .windows(3)
             .map(|w| {
-                let (a, b) = ([w[1][0] - w[0][0], w[1][1] - w[0][1]], [w[2][0] - w[1][0], w[2][1] - w[1][1]]);
+                let (a, b) = (
+                    [w[1][0] - w[0][0], w[1][1] - w[0][1]],
+                    [w[2][0] - w[1][0], w[2][1] - w[1][1]],
+                );
                 (a[0] * b[0] + a[1] * b[1]) / (dist(w[0], w[1]) * dist(w[1], w[2]))
             })
             .fold(1.0f32, f32::min);
@@ -321,7 +338,9 @@ mod tests {
                     q
                 })
                 .collect();
-            let Some(c) = Centreline::new(pts) else { continue };
+            let Some(c) = Centreline::new(pts) else {
+                continue;
+            };
             let b = c.bounds();
             for _ in 0..200 {
                 let q = [
@@ -332,7 +351,11 @@ mod tests {
                 assert_eq!(fast, slow, "line {line} point {q:?}");
                 if fast.beyond == 0.0 {
                     let lb = c.lateral_lower_bound(q);
-                    assert!(lb <= fast.t.abs() + 1e-4, "line {line} {q:?}: {lb} > |{}|", fast.t);
+                    assert!(
+                        lb <= fast.t.abs() + 1e-4,
+                        "line {line} {q:?}: {lb} > |{}|",
+                        fast.t
+                    );
                     bounded += (lb > 0.0) as usize;
                 }
             }

@@ -279,7 +279,9 @@ fn trim_end_hooks(pts: &mut Vec<[f32; 2]>) {
         let (u, v) = ([b[0] - a[0], b[1] - a[1]], [c[0] - b[0], c[1] - b[1]]);
         (u[0] * v[0] + u[1] * v[1]) / (u[0].hypot(u[1]) * v[0].hypot(v[1]))
     };
-    while pts.len() > 2 && cos(pts[pts.len() - 3], pts[pts.len() - 2], pts[pts.len() - 1]) < HOOK_COS {
+    while pts.len() > 2
+        && cos(pts[pts.len() - 3], pts[pts.len() - 2], pts[pts.len() - 1]) < HOOK_COS
+    {
         pts.pop();
     }
     while pts.len() > 2 && cos(pts[0], pts[1], pts[2]) < HOOK_COS {

@@ -40,9 +40,19 @@ pub struct LaneIndex {
 impl LaneIndex {
     /// Indexes `lanes`.
     pub fn new(lanes: &[Lane]) -> Self {
-        let mut bounds = [f32::INFINITY, f32::INFINITY, f32::NEG_INFINITY, f32::NEG_INFINITY];
+        let mut bounds = [
+            f32::INFINITY,
+            f32::INFINITY,
+            f32::NEG_INFINITY,
+            f32::NEG_INFINITY,
+        ];
         for b in lanes.iter().map(|l| l.centre.bounds()) {
-            bounds = [bounds[0].min(b[0]), bounds[1].min(b[1]), bounds[2].max(b[2]), bounds[3].max(b[3])];
+            bounds = [
+                bounds[0].min(b[0]),
+                bounds[1].min(b[1]),
+                bounds[2].max(b[2]),
+                bounds[3].max(b[3]),
+            ];
         }
         if lanes.is_empty() {
             bounds = [0.0; 4];
@@ -81,9 +91,8 @@ impl LaneIndex {
 
     /// The column and row of `p`, clamped to the grid.
     fn cell_of(&self, p: Vec2) -> (usize, usize) {
-        let index = |x: f32, lo: f32, n: usize| {
-            (((x - lo) / CELL_M).floor().max(0.0) as usize).min(n - 1)
-        };
+        let index =
+            |x: f32, lo: f32, n: usize| (((x - lo) / CELL_M).floor().max(0.0) as usize).min(n - 1);
         (
             index(p[0], self.bounds[0], self.cols),
             index(p[1], self.bounds[1], self.rows),
@@ -93,7 +102,10 @@ impl LaneIndex {
     /// Whether `p` lies in the grid's box (outside it, clamping to a border cell would not be
     /// exact: ask every lane).
     fn covers(&self, p: Vec2) -> bool {
-        p[0] >= self.bounds[0] && p[0] <= self.bounds[2] && p[1] >= self.bounds[1] && p[1] <= self.bounds[3]
+        p[0] >= self.bounds[0]
+            && p[0] <= self.bounds[2]
+            && p[1] >= self.bounds[1]
+            && p[1] <= self.bounds[3]
     }
 
     /// The lanes a body centred at `p` (half diagonal up to [`MAX_HALF_DIAGONAL_M`]) may overlap:
@@ -126,7 +138,12 @@ mod tests {
             let index = LaneIndex::new(lanes);
             // No lane hooks off sideways (the graph trims the importer's hooks), so none needs
             // listing everywhere.
-            assert!(index.everywhere.is_empty(), "{}: {:?}", map.name, index.everywhere);
+            assert!(
+                index.everywhere.is_empty(),
+                "{}: {:?}",
+                map.name,
+                index.everywhere
+            );
             let (mut listed, mut asked) = (0usize, 0usize);
             for _ in 0..3000 {
                 let b = index.bounds;
@@ -146,7 +163,11 @@ mod tests {
                     );
                 }
             }
-            assert!(listed * 10 < asked, "{}: {listed} of {asked} lanes listed", map.name);
+            assert!(
+                listed * 10 < asked,
+                "{}: {listed} of {asked} lanes listed",
+                map.name
+            );
         }
     }
 }

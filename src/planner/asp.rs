@@ -102,19 +102,14 @@ impl Solver {
         }
     }
 
-    /// Per lane, whether it lies on the corridor from `from` to `to` within `horizon` behaviors;
-    /// `None` with the corridor off.
-    fn corridor(&self, from: LaneIdx, to: LaneIdx, horizon: u32) -> Option<Vec<bool>> {
-        if !self.corridor {
-            return None;
-        }
-        let (a, b) = (self.behaviors.steps_from(from), self.behaviors.steps_to(to));
-        Some(
-            a.iter()
-                .zip(&b)
-                .map(|(&x, &y)| x != u32::MAX && y != u32::MAX && x + y <= horizon)
-                .collect(),
-        )
+    /// Per lane, whether it lies on the corridor within `horizon` behaviors, from the fewest
+    /// behaviors from the start (`steps_from`) and to the goal (`steps_to`) of each lane.
+    fn corridor(steps_from: &[u32], steps_to: &[u32], horizon: u32) -> Vec<bool> {
+        steps_from
+            .iter()
+            .zip(steps_to)
+            .map(|(&x, &y)| x != u32::MAX && y != u32::MAX && x + y <= horizon)
+            .collect()
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -251,13 +246,9 @@ impl Solver {
             (Vec::new(), Vec::new())
         };
         deepen(from, to, self.max_horizon, |horizon| {
-            let within: Option<Vec<bool>> = self.corridor.then(|| {
-                steps_from
-                    .iter()
-                    .zip(&steps_to)
-                    .map(|(&x, &y)| x != u32::MAX && y != u32::MAX && x + y <= horizon)
-                    .collect()
-            });
+            let within = self
+                .corridor
+                .then(|| Self::corridor(&steps_from, &steps_to, horizon));
             if within.as_ref().is_some_and(|w| !w[from]) {
                 return Ok(None); // the goal is farther than the horizon: no plan fits
             }
@@ -289,7 +280,10 @@ impl Solver {
         to: LaneIdx,
         horizon: u32,
     ) -> Result<Vec<Vec<Step>>, SolveError> {
-        let within = self.corridor(from, to, horizon);
+        let within = self.corridor.then(|| {
+            let (a, b) = (self.behaviors.steps_from(from), self.behaviors.steps_to(to));
+            Self::corridor(&a, &b, horizon)
+        });
         let program = self.program(from, to, &BTreeMap::new(), None, None, within.as_deref());
         let mut ctl = control(vec![format!("-c n={horizon}"), "0".into()])?;
         ctl.add("base", &[], &program)?;

@@ -31,7 +31,8 @@ impl VehicleGrid {
     /// An empty grid over `bounds` (m) with cells `cell_m` metres wide.
     pub fn new(bounds: Aabb, cell_m: f32) -> Self {
         let cell_m = cell_m.max(1.0);
-        let span = |lo: f32, hi: f32| (((hi - lo).max(0.0) / cell_m).floor() as usize + 1).min(4096);
+        let span =
+            |lo: f32, hi: f32| (((hi - lo).max(0.0) / cell_m).floor() as usize + 1).min(4096);
         let (cols, rows) = (span(bounds[0], bounds[2]), span(bounds[1], bounds[3]));
         Self {
             bounds,

@@ -114,7 +114,11 @@ impl World<'_> {
             corridor.push((lc.from, v.s - st.s));
         }
         let mut best: Option<(VehicleId, Leader)> = None;
-        for o in self.candidates(id, search).into_iter().map(|o| &self.vehicles[o]) {
+        for o in self
+            .candidates(id, search)
+            .into_iter()
+            .map(|o| &self.vehicles[o])
+        {
             for &(lane, offset) in &corridor {
                 let Some((st, heading)) = self.station_on(o, lane, search) else {
                     continue;
@@ -169,7 +173,11 @@ impl World<'_> {
         let l = &self.map.graph.lanes[lane];
         let s_me = l.centre.project(v.state.position()).s;
         let (mut ahead, mut behind): (Neighbour, Neighbour) = (None, None);
-        for o in self.candidates(id, search).into_iter().map(|o| &self.vehicles[o]) {
+        for o in self
+            .candidates(id, search)
+            .into_iter()
+            .map(|o| &self.vehicles[o])
+        {
             let Some((st, heading)) = self.station_on(o, lane, search) else {
                 continue;
             };
@@ -243,8 +251,15 @@ mod tests {
                 for _ in 0..ticks {
                     world.step_tick();
                 }
-                let (indexed, walked) = (answers(&world, Search::Indexed), answers(&world, Search::Walk));
-                assert_eq!(indexed, walked, "{} with {count} vehicles, seed {seed}", map.name);
+                let (indexed, walked) = (
+                    answers(&world, Search::Indexed),
+                    answers(&world, Search::Walk),
+                );
+                assert_eq!(
+                    indexed, walked,
+                    "{} with {count} vehicles, seed {seed}",
+                    map.name
+                );
                 compared += indexed.iter().filter(|a| a.0.is_some()).count();
             }
         }

@@ -19,7 +19,9 @@ use collector::run::{run, RunOptions, Shard};
 static HDF5_OR_FORK: Mutex<()> = Mutex::new(());
 
 fn hdf5_or_fork() -> MutexGuard<'static, ()> {
-    HDF5_OR_FORK.lock().unwrap_or_else(|poisoned| poisoned.into_inner())
+    HDF5_OR_FORK
+        .lock()
+        .unwrap_or_else(|poisoned| poisoned.into_inner())
 }
 
 /// Runs `cmd` to completion; only its spawn waits for in-process HDF5 work to finish.
@@ -418,17 +420,18 @@ fn pretrain_features_curves_export_eval() {
     let nb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../notebooks/02_training.ipynb");
     let executed = d.join("executed.ipynb");
     let o = output(
-        Command::new(python().with_file_name("jupyter")).args([
-            "nbconvert",
-            "--to",
-            "notebook",
-            "--execute",
-            "--ExecutePreprocessor.timeout=300",
-            "--output",
-        ])
-        .arg(&executed)
-        .arg(&nb)
-        .env("GLAD_RUN", d),
+        Command::new(python().with_file_name("jupyter"))
+            .args([
+                "nbconvert",
+                "--to",
+                "notebook",
+                "--execute",
+                "--ExecutePreprocessor.timeout=300",
+                "--output",
+            ])
+            .arg(&executed)
+            .arg(&nb)
+            .env("GLAD_RUN", d),
     );
     assert!(
         o.status.success(),
