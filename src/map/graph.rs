@@ -6,7 +6,7 @@ use std::collections::HashMap;
 
 use serde::Serialize;
 
-use super::geometry::{wrap_angle, Centreline};
+use super::geometry::{dist, wrap_angle, Centreline};
 
 /// Index of a lane in [`LaneGraph::lanes`].
 pub type LaneIdx = usize;
@@ -59,6 +59,9 @@ pub struct Lane {
     pub width: f32,
     /// Centreline in the travel direction.
     pub centre: Centreline,
+    /// Height of the road surface along the centreline: what tells a bridge from the street it
+    /// crosses, which share the plane the world moves in.
+    pub elevation: Elevation,
     /// For a junction lane, how it turns; `None` outside junctions.
     pub turn: Option<Turn>,
     /// Lanes reachable off the exit end.
@@ -79,6 +82,73 @@ impl Lane {
         } else {
             format!("{}@{}:{}", self.road, self.section, self.od_lane)
         }
+    }
+}
+
+/// Height difference (m) between two road surfaces above which bodies on them are on different
+/// levels (a bridge and the street under it) and cannot touch: a car is about 1.5 m tall and a
+/// road bridge clears at least 4 m.
+pub const LEVEL_SEPARATION_M: f32 = 3.0;
+
+/// The height (m) of a lane's surface against arc length along its centreline, from the
+/// importer's 3-D samples; one entry for a flat lane.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct Elevation {
+    /// `(arc length (m), height (m))`, ascending by arc length; at least one entry.
+    samples: Vec<[f32; 2]>,
+}
+
+impl Elevation {
+    /// The same height everywhere.
+    pub fn flat(z: f32) -> Self {
+        Self {
+            samples: vec![[0.0, z]],
+        }
+    }
+
+    /// The profile of 3-D samples `(point, height)` projected on `centre` (in any order and
+    /// direction; samples closer than 1 cm of arc length merge). Flat (to 1 cm) becomes one entry.
+    pub fn along(centre: &Centreline, samples: impl IntoIterator<Item = ([f32; 2], f32)>) -> Self {
+        let mut out: Vec<[f32; 2]> = samples
+            .into_iter()
+            .map(|(p, z)| [centre.project(p).s, z])
+            .collect();
+        out.sort_by(|a, b| a[0].total_cmp(&b[0]));
+        out.dedup_by(|b, a| b[0] - a[0] < 0.01);
+        let (lo, hi) = out
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[1]), hi.max(p[1]))
+            });
+        if out.is_empty() {
+            return Self::flat(0.0);
+        }
+        if hi - lo < 0.01 {
+            return Self::flat(out[0][1]);
+        }
+        Self { samples: out }
+    }
+
+    /// Height (m) at arc length `s` (m): linear between samples, held beyond the ends.
+    pub fn at(&self, s: f32) -> f32 {
+        let k = self.samples.partition_point(|p| p[0] <= s);
+        match k {
+            0 => self.samples[0][1],
+            k if k == self.samples.len() => self.samples[k - 1][1],
+            k => {
+                let (a, b) = (self.samples[k - 1], self.samples[k]);
+                a[1] + (b[1] - a[1]) * (s - a[0]) / (b[0] - a[0])
+            }
+        }
+    }
+
+    /// The lowest and highest height (m).
+    pub fn range(&self) -> (f32, f32) {
+        self.samples
+            .iter()
+            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
+                (lo.min(p[1]), hi.max(p[1]))
+            })
     }
 }
 
@@ -118,6 +188,10 @@ impl LaneGraph {
             let Some(centre) = Centreline::new(pts) else {
                 continue;
             };
+            let elevation = Elevation::along(
+                &centre,
+                lane.center.points().iter().map(|p| ([p.x, p.y], p.z)),
+            );
             let id = lanes.len();
             index.insert(lane.id, id);
             raw_links.push((lane.successors.clone(), lane.neighbors.clone()));
@@ -131,6 +205,7 @@ impl LaneGraph {
                 length: centre.length(),
                 width: lane.width,
                 centre,
+                elevation,
                 turn: None,
                 successors: Vec::new(),
                 predecessors: Vec::new(),
@@ -138,15 +213,17 @@ impl LaneGraph {
                 right: None,
             });
         }
-        for (id, (succ, nbrs)) in raw_links.into_iter().enumerate() {
-            let mut successors: Vec<LaneIdx> =
-                succ.iter().filter_map(|l| index.get(l).copied()).collect();
-            successors.sort_unstable();
-            successors.dedup();
+        let raw_successors: Vec<Vec<LaneIdx>> = raw_links
+            .iter()
+            .map(|(succ, _)| succ.iter().filter_map(|l| index.get(l).copied()).collect())
+            .collect();
+        for (id, successors) in close_links(&lanes, &raw_successors).into_iter().enumerate() {
             for &s in &successors {
                 lanes[s].predecessors.push(id);
             }
             lanes[id].successors = successors;
+        }
+        for (id, (_, nbrs)) in raw_links.into_iter().enumerate() {
             for n in nbrs.iter().filter_map(|l| index.get(l).copied()) {
                 // Which side: the sign of the cross product of the travel direction with the offset
                 // to the neighbour's centre at mid-length.
@@ -167,6 +244,7 @@ impl LaneGraph {
             lane.predecessors.sort_unstable();
             lane.predecessors.dedup();
         }
+        unlink_dead_junction_lanes(&mut lanes);
         // A junction path may be split over several lanes (lane sections, chained connecting roads):
         // classify each junction lane by the heading change over its whole chain, first entry to last
         // exit, following the first predecessor and successor inside the junction.
@@ -260,6 +338,82 @@ fn nearest(
     } else {
         cur
     })
+}
+
+/// Largest distance (m) between a lane's end and a successor's start for the link to be kept.
+/// The importer links a few of Town05's lanes to successors that start elsewhere: 28 junction
+/// lanes to a lane one lane width (3.5 m) to the side (lane sections whose lane numbering shifts),
+/// 4 to lanes 50 m away; a vehicle on such a link would cut across everything between. Every
+/// other link of Town05 (1,607) and every link of glad-town closes to within 0.5 m.
+pub const MAX_LINK_GAP_M: f32 = 1.0;
+
+/// The successor links (by lane) that close, from the importer's: a link whose successor starts
+/// more than [`MAX_LINK_GAP_M`] from the lane's end is dropped, and where it passed through a
+/// short stub lane (the importer's sideways lane at a shifted lane section, 3.5 m long), the
+/// link that bypasses the stub is made instead: the lane to the stub's successor, or the stub's
+/// predecessor to the lane's successor, when those close. Sorted, without repeats.
+fn close_links(lanes: &[Lane], raw: &[Vec<LaneIdx>]) -> Vec<Vec<LaneIdx>> {
+    let closes = |a: LaneIdx, b: LaneIdx| {
+        dist(
+            lanes[a].centre.point_at(lanes[a].length),
+            lanes[b].centre.point_at(0.0),
+        ) <= MAX_LINK_GAP_M
+    };
+    let mut raw_predecessors = vec![Vec::new(); lanes.len()];
+    for (a, succ) in raw.iter().enumerate() {
+        for &b in succ {
+            raw_predecessors[b].push(a);
+        }
+    }
+    let mut out: Vec<Vec<LaneIdx>> = vec![Vec::new(); lanes.len()];
+    for (a, succ) in raw.iter().enumerate() {
+        for &b in succ {
+            if closes(a, b) {
+                out[a].push(b);
+                continue;
+            }
+            for &c in raw[b].iter().filter(|&&c| closes(a, c)) {
+                out[a].push(c);
+            }
+            for &p in raw_predecessors[a].iter().filter(|&&p| closes(p, b)) {
+                out[p].push(b);
+            }
+        }
+    }
+    for succ in &mut out {
+        succ.sort_unstable();
+        succ.dedup();
+    }
+    out
+}
+
+/// Unlinks junction lanes that lead nowhere or that nothing leads into (after the links of
+/// [`MAX_LINK_GAP_M`] were dropped), until none is left: a junction lane only connects roads, and
+/// a route into a dead junction lane would end inside the junction. Lane indices stay as they are;
+/// the lanes are merely unreachable.
+fn unlink_dead_junction_lanes(lanes: &mut [Lane]) {
+    loop {
+        let dead: Vec<LaneIdx> = lanes
+            .iter()
+            .filter(|l| {
+                l.junction.is_some()
+                    && (l.successors.is_empty() || l.predecessors.is_empty())
+                    && !(l.successors.is_empty() && l.predecessors.is_empty())
+            })
+            .map(|l| l.id)
+            .collect();
+        if dead.is_empty() {
+            return;
+        }
+        for id in dead {
+            for p in std::mem::take(&mut lanes[id].predecessors) {
+                lanes[p].successors.retain(|&s| s != id);
+            }
+            for s in std::mem::take(&mut lanes[id].successors) {
+                lanes[s].predecessors.retain(|&p| p != id);
+            }
+        }
+    }
 }
 
 /// Turns sharper than this (cosine of 60°) between an end segment of a lane's centreline and the

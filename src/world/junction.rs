@@ -1,87 +1,202 @@
-//! Right of way at signal-free junctions, for the world's traffic: who waits before a junction for
-//! whom (gap acceptance on the conflict zones of [`crate::map::conflicts`]), and who goes first
-//! when two vehicles inside a junction are in each other's way.
+//! Right of way at signal-free junctions, for the world's traffic: who waits before a junction, or
+//! before a conflict zone inside one ([`crate::map::conflicts`]), for whom.
+//!
+//! One strict order decides every pair ([`goes_first`]): a vehicle in a junction before one that
+//! approaches it, one that approaches before the rest; within each rank the earlier time (entry into
+//! the junction, or arrival within [`APPROACH_M`] of its line) first, then the lower id. Because the
+//! order is total and never inverted by a rule, the first vehicle of any group waits for none of
+//! the others, and no ring of vehicles can each wait for the next. The rules:
+//!
+//! - **Entering.** Before the line, a vehicle waits for every vehicle whose path through the
+//!   junction meets its own and that is in the junction and has not cleared the zone (it is in it,
+//!   or reaches it within [`JUNCTION_GAP_S`]), or approaches with an earlier place in the order and
+//!   reaches the line within [`JUNCTION_GAP_S`]: two cars arriving together no longer both go.
+//! - **Inside.** Before each conflict zone still ahead on its path, a vehicle in a junction waits
+//!   for a vehicle that occupies the zone, and for one earlier in the order that reaches the zone
+//!   within [`JUNCTION_GAP_S`].
+//! - **Committed.** A vehicle that can no longer stop before the line, or the zone, at the hard
+//!   braking limit goes on; the rules above make that rare (everyone else saw it coming).
 
 use super::traffic::{Search, Vehicle, VehicleId, World};
-use crate::map::{Lane, LaneIdx};
+use crate::map::{Conflict, Lane, LaneIdx};
 use crate::world::idm::Leader;
 
-/// Gap (s) a vehicle about to enter a junction accepts: it waits while a vehicle already in the
-/// junction would reach a conflict zone of its path within this time (at that vehicle's speed, at
-/// least 1 m/s) or is in one.
+/// Gap (s) a vehicle accepts before a junction or a conflict zone: it waits while a vehicle with
+/// the right of way would reach the zone (or, approaching, the junction's line) within this time,
+/// at that vehicle's speed (at least 1 m/s).
 pub const JUNCTION_GAP_S: f32 = 4.0;
 
+/// Distance (m) of a vehicle's front from a junction's line within which it has a place in the
+/// junction's order: far enough that a car at town speed (8.3 m/s) is in the order
+/// [`JUNCTION_GAP_S`] before it gets there.
+pub const APPROACH_M: f32 = 40.0;
+
+/// Margin (m) around a conflict zone: a front this close to the zone counts as in it, a rear this
+/// close past its end has not cleared it. The zones are where the centrelines come within
+/// [`crate::map::conflicts::CONFLICT_DISTANCE_M`]; a crossing car's front reaches the other lane's
+/// body about this much earlier.
+const ZONE_MARGIN_M: f32 = 2.0;
+
+/// A lane of a vehicle's path through a junction and where it starts: the arc length (m) from the
+/// vehicle's centre to the lane's start along the path (negative once the vehicle is on it).
+type PathLane = (LaneIdx, f32);
+
 impl World<'_> {
-    /// Whether `o` is held back at a junction ([`World::junction_yield`]) while `v` goes first
-    /// ([`goes_first`]). `v` then ignores `o`'s body even where it overlaps `v`'s lane: `o` stands
-    /// back before a conflict zone, and waiting for it could close a ring of vehicles each waiting
+    /// Whether `o` is held back before a junction's line ([`World::entry_yield`]) while `v` goes
+    /// first ([`goes_first`]). `v` then ignores `o`'s body even where it overlaps `v`'s lane: `o`
+    /// stands back before the line, and waiting for it could close a ring of vehicles each waiting
     /// for the next.
     pub(super) fn waits_for(&self, o: &Vehicle, v: &Vehicle) -> bool {
-        goes_first(v, o) && self.junction_yield(o).is_some()
+        goes_first(v, o) && self.entry_yield(o).is_some()
     }
 
-    /// Right of way at a signal-free junction: before entering, `v` lets pass every vehicle
-    /// already in the junction whose path through it meets `v`'s ([`crate::map::conflicts`]) and
-    /// has not cleared the conflict zone. As a leader: a standing obstacle placed so that IDM stops
-    /// `v`'s front 1 m before the junction. A vehicle that can no longer stop before the line (at
-    /// the hard braking limit) goes on, and one inside the junction never yields here: inside, the
-    /// order of following decides, and two orders (entry, following) could wait on each other.
+    /// Right of way at a signal-free junction for `v`: before it, the entry rule
+    /// ([`World::entry_yield`]); inside, the zone rule ([`World::zone_yield`]).
+    /// As a leader: a standing obstacle placed so that IDM stops `v`'s front before the line or
+    /// zone.
     pub(super) fn junction_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
+        if self.map.graph.lanes[v.lane].junction.is_some() {
+            self.zone_yield(v)
+        } else {
+            self.entry_yield(v)
+        }
+    }
+
+    /// Before the line: `v` (outside a junction, its next lane in one) waits for every vehicle in
+    /// the junction whose path meets its own and has not cleared the zone, and every vehicle that
+    /// approaches with the right of way ([`goes_first`]) on a path that meets its own and reaches
+    /// the line within [`JUNCTION_GAP_S`]. Stops `v`'s front 1 m before the line.
+    pub(super) fn entry_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         let lanes = &self.map.graph.lanes;
         let junction = match v.route.first() {
             Some(&n) if lanes[v.lane].junction.is_none() => lanes[n].junction.as_deref()?,
             _ => return None,
         };
         let conflicts = &self.map.conflicts;
-        let mine = || path_in(lanes, junction, v.route[0], &v.route[1..]);
-        if mine().all(|l| conflicts[l].is_empty()) {
+        let mine = self.junction_path(v, junction);
+        if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
             return None;
         }
         let line = lanes[v.lane].length - v.s;
-        let front_to_line = line - v.model.length / 2.0;
-        let idm = &self.config.idm;
-        if front_to_line < v.state.speed * v.state.speed / (2.0 * idm.acc_max) {
+        if !self.can_stop_within(v, line - v.model.length / 2.0) {
             return None; // committed
         }
-        // Only vehicles on their path: one that has left its lane (|t| beyond the lane's width)
-        // is not where its lane says.
-        for o in self.vehicles.iter().filter(|o| {
-            o.active
-                && o.id != v.id
-                && lanes[o.lane].junction.as_deref() == Some(junction)
-                && o.t.abs() < lanes[o.lane].width
-        }) {
-            // Along o's path through the junction: does it reach a zone of `mine` within the
-            // gap time, or is it in one and not past it?
-            let mut start = -o.s; // arc length of the current lane's start, from o's centre
-            let mut blocks = false;
-            for ol in path_in(lanes, junction, o.lane, &o.route) {
-                for c in conflicts[ol]
-                    .iter()
-                    .filter(|c| mine().any(|l| l == c.other))
-                {
-                    let to_zone = start + c.enter_s - o.model.length / 2.0;
-                    let cleared = conflicts[c.other]
-                        .iter()
-                        .find(|d| d.other == ol)
-                        .is_some_and(|d| start + d.other_exit_s + o.model.length / 2.0 < 0.0);
-                    if !cleared && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0) {
-                        blocks = true;
-                    }
-                }
-                start += lanes[ol].length;
+        let meets = |l: LaneIdx| mine.iter().any(|&(m, _)| m == l);
+        let blocks = |o: &Vehicle| -> bool {
+            if o.active && in_junction(lanes, o, junction) {
+                // In the junction: has it not cleared a zone of `mine`, and is it in it or
+                // reaching it within the gap time?
+                return self.junction_path(o, junction).iter().any(|&(ol, start)| {
+                    conflicts[ol].iter().filter(|c| meets(c.other)).any(|c| {
+                        let (enter, exit) = zone_on(conflicts, ol, c);
+                        let to_zone = start + enter - o.model.length / 2.0 - ZONE_MARGIN_M;
+                        !cleared(o, start + exit)
+                            && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0)
+                    })
+                });
             }
-            if blocks {
-                return Some((
-                    o.id,
-                    Leader {
-                        distance: line + idm.distance_wanted + v.model.length / 2.0 - 1.0,
-                        speed: 0.0,
-                    },
-                ));
+            // Approaching it too, ahead of `v` in the order, on a path that meets `mine`, and at
+            // the line within the gap time?
+            let approaching = o.active
+                && lanes[o.lane].junction.is_none()
+                && o.route.first().and_then(|&n| lanes[n].junction.as_deref()) == Some(junction);
+            if !approaching || !goes_first(o, v) {
+                return false;
+            }
+            let to_line = lanes[o.lane].length - o.s - o.model.length / 2.0;
+            to_line < JUNCTION_GAP_S * o.state.speed.max(1.0)
+                && self
+                    .junction_path(o, junction)
+                    .iter()
+                    .any(|&(ol, _)| conflicts[ol].iter().any(|c| meets(c.other)))
+        };
+        let first = self
+            .near(v.id)
+            .into_iter()
+            .find(|&o| blocks(&self.vehicles[o]))?;
+        Some((first, self.stop_before(v, line - 1.0)))
+    }
+
+    /// Inside a junction: before each conflict zone still ahead on its path that it can still stop
+    /// for, `v` waits for a vehicle in the junction that occupies the zone, or that goes first
+    /// ([`goes_first`]) and reaches the zone within [`JUNCTION_GAP_S`]. Stops `v`'s front
+    /// [`ZONE_MARGIN_M`] before the nearest such zone.
+    pub(super) fn zone_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
+        let lanes = &self.map.graph.lanes;
+        let junction = lanes[v.lane].junction.as_deref()?;
+        let conflicts = &self.map.conflicts;
+        let mine = self.junction_path(v, junction);
+        if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
+            return None;
+        }
+        let others: Vec<(&Vehicle, Vec<PathLane>)> = self
+            .near(v.id)
+            .into_iter()
+            .map(|o| &self.vehicles[o])
+            .filter(|o| in_junction(lanes, o, junction))
+            .map(|o| (o, self.junction_path(o, junction)))
+            .collect();
+        let mut best: Option<(VehicleId, f32)> = None;
+        for &(ml, start) in &mine {
+            for c in &conflicts[ml] {
+                // Where `v`'s front stops for this zone, from its centre; past it, or unable to
+                // stop there, `v` goes on.
+                let stop_at = start + c.enter_s - ZONE_MARGIN_M;
+                if best.is_some_and(|b| b.1 <= stop_at)
+                    || !self.can_stop_within(v, stop_at - v.model.length / 2.0)
+                {
+                    continue;
+                }
+                let blocker = others.iter().find_map(|(o, path)| {
+                    let &(ol, o_start) = path.iter().find(|p| p.0 == c.other)?;
+                    let theirs = conflicts[ol].iter().find(|d| d.other == ml)?;
+                    let (enter, exit) = zone_on(conflicts, ol, theirs);
+                    if cleared(o, o_start + exit) {
+                        return None;
+                    }
+                    let to_zone = o_start + enter - o.model.length / 2.0 - ZONE_MARGIN_M;
+                    let occupies = to_zone <= 0.0;
+                    let coming =
+                        goes_first(o, v) && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0);
+                    (occupies || coming).then_some(o.id)
+                });
+                if let Some(o) = blocker {
+                    best = Some((o, stop_at));
+                }
             }
         }
-        None
+        best.map(|(o, stop_at)| (o, self.stop_before(v, stop_at)))
+    }
+
+    /// The lanes of `v`'s path (its lane, then its route) that lie in `junction`, each with the arc
+    /// length from `v`'s centre to its start.
+    fn junction_path(&self, v: &Vehicle, junction: &str) -> Vec<PathLane> {
+        let lanes = &self.map.graph.lanes;
+        let mut start = -v.s;
+        let mut out = Vec::new();
+        for l in std::iter::once(v.lane).chain(v.route.iter().copied()) {
+            if lanes[l].junction.as_deref() == Some(junction) {
+                out.push((l, start));
+            } else if !out.is_empty() {
+                break;
+            }
+            start += lanes[l].length;
+        }
+        out
+    }
+
+    /// Whether `v` can stop its front within `distance` metres at the hard braking limit.
+    fn can_stop_within(&self, v: &Vehicle, distance: f32) -> bool {
+        distance >= v.state.speed * v.state.speed / (2.0 * self.config.idm.acc_max)
+    }
+
+    /// A standing obstacle as IDM's leader, placed so that `v` comes to rest with its front
+    /// `front_stop` metres (along its path, from its centre) ahead of its centre now.
+    fn stop_before(&self, v: &Vehicle, front_stop: f32) -> Leader {
+        Leader {
+            distance: front_stop + self.config.idm.distance_wanted + v.model.length / 2.0,
+            speed: 0.0,
+        }
     }
 
     /// Whether `v`'s body overlaps `o`'s lane or the next lane of its route ahead of `o`'s centre.
@@ -97,33 +212,68 @@ impl World<'_> {
         }
         false
     }
+
+    /// Updates `id`'s place in the order of the junction ahead ([`Vehicle::approach_since`]):
+    /// taken when its front comes within [`APPROACH_M`] of the line, kept while it stays that close
+    /// (a lane change to a neighbour lane before the same junction keeps it), dropped otherwise.
+    pub(super) fn update_approach(&mut self, id: VehicleId) {
+        let lanes = &self.map.graph.lanes;
+        let v = &self.vehicles[id];
+        let approaching = v.active
+            && lanes[v.lane].junction.is_none()
+            && v.route
+                .first()
+                .is_some_and(|&n| lanes[n].junction.is_some())
+            && lanes[v.lane].length - v.s - v.model.length / 2.0 <= APPROACH_M;
+        let now = self.time;
+        let v = &mut self.vehicles[id];
+        v.approach_since = match (approaching, v.approach_since) {
+            (true, Some(t)) => Some(t),
+            (true, None) => Some(now),
+            (false, _) => None,
+        };
+    }
 }
 
-/// A path through junction `junction`: the lanes from `first` on (then `rest`) while they are in it.
-fn path_in<'a>(
-    lanes: &'a [Lane],
-    junction: &'a str,
-    first: LaneIdx,
-    rest: &'a [LaneIdx],
-) -> impl Iterator<Item = LaneIdx> + 'a {
-    std::iter::once(first)
-        .chain(rest.iter().copied())
-        .take_while(move |&l| lanes[l].junction.as_deref() == Some(junction))
+/// Whether `o` is in `junction`, on its path there: one that has left its lane (|t| beyond the
+/// lane's width) is not where its lane says.
+fn in_junction(lanes: &[Lane], o: &Vehicle, junction: &str) -> bool {
+    o.active
+        && lanes[o.lane].junction.as_deref() == Some(junction)
+        && o.t.abs() < lanes[o.lane].width
 }
 
-/// Whether crossing vehicle `o` goes before `v`: it is in a junction and [`goes_first`] (`v` is
-/// not in one, or entered its junction later; the lower id on a tie).
+/// The conflict zone of lane `lane` with `c.other`, as arc lengths (m) on `lane`: `(enter, exit)`.
+fn zone_on(conflicts: &[Vec<Conflict>], lane: LaneIdx, c: &Conflict) -> (f32, f32) {
+    let exit = conflicts[c.other]
+        .iter()
+        .find(|d| d.other == lane)
+        .map_or(c.enter_s, |d| d.other_exit_s);
+    (c.enter_s, exit)
+}
+
+/// Whether `o`'s rear is more than [`ZONE_MARGIN_M`] past the point `exit_from_centre` metres
+/// ahead of its centre along its path.
+fn cleared(o: &Vehicle, exit_from_centre: f32) -> bool {
+    exit_from_centre + o.model.length / 2.0 + ZONE_MARGIN_M < 0.0
+}
+
+/// Whether crossing vehicle `o` goes before `v`: it is in a junction and [`goes_first`].
 pub(super) fn has_right_of_way(o: &Vehicle, v: &Vehicle) -> bool {
     o.in_junction_since.is_some() && goes_first(o, v)
 }
 
-/// A strict order between two vehicles that each have the other ahead: the one in a junction, or
-/// the one that entered its junction first, or (both outside junctions, or on a tie) the lower id.
+/// The junction order: whether `a` goes before `b`. By rank (in a junction, approaching one, the
+/// rest), then by the time of entry or approach, then by the lower id: a strict total order.
 pub(super) fn goes_first(a: &Vehicle, b: &Vehicle) -> bool {
-    match (a.in_junction_since, b.in_junction_since) {
-        (Some(_), None) => true,
-        (None, Some(_)) => false,
-        (Some(x), Some(y)) if x != y => x < y,
-        _ => a.id < b.id,
+    order_key(a) < order_key(b)
+}
+
+/// `(rank, time (s), id)`, compared lexicographically by [`goes_first`].
+fn order_key(v: &Vehicle) -> (u8, f64, VehicleId) {
+    match (v.in_junction_since, v.approach_since) {
+        (Some(t), _) => (0, t, v.id),
+        (None, Some(t)) => (1, t, v.id),
+        (None, None) => (2, 0.0, v.id),
     }
 }

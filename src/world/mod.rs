@@ -15,7 +15,7 @@ pub mod tracking;
 pub mod traffic;
 pub mod vehicle;
 
-pub use junction::JUNCTION_GAP_S;
+pub use junction::{APPROACH_M, JUNCTION_GAP_S};
 pub use queries::Neighbour;
 pub use spawn::{random_colour, SpawnSpec};
 pub use tracking::{Pid, Tracker};

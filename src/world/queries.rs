@@ -8,7 +8,7 @@ use super::junction::{goes_first, has_right_of_way};
 use super::traffic::{overlaps_lane, Overlap, Search, Vehicle, VehicleId, World};
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::lane_index::MAX_HALF_DIAGONAL_M;
-use crate::map::{LaneIdx, Station};
+use crate::map::{LaneIdx, Station, LEVEL_SEPARATION_M};
 
 impl World<'_> {
     /// The lanes `v`'s body overlaps where it is now, ascending: those of the map's lane index
@@ -43,13 +43,14 @@ impl World<'_> {
         let l = &self.map.graph.lanes[lane];
         let station = l.centre.project(v.state.position());
         let heading = l.centre.heading_at(station.s);
-        (station.beyond <= 0.0 && overlaps_lane(v, l.width, station.t, heading)).then_some(
-            Overlap {
+        (station.beyond <= 0.0
+            && overlaps_lane(v, l.width, station.t, heading)
+            && (l.elevation.at(station.s) - self.height_of(v)).abs() <= LEVEL_SEPARATION_M)
+            .then_some(Overlap {
                 lane,
                 station,
                 heading,
-            },
-        )
+            })
     }
 
     /// `o`'s station on `lane` and the lane's heading there, if its body overlaps the lane:

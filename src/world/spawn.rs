@@ -74,6 +74,7 @@ impl World<'_> {
             keep_offset: spec.t,
             tracker: None,
             in_junction_since: None,
+            approach_since: None,
             report_contacts: spec.report_contacts,
             rng,
             mobil_timer,

@@ -124,7 +124,7 @@ impl World<'_> {
             .into_iter()
             .filter_map(|(a, b)| {
                 let (a, b) = (*self.by_collider.get(&a)?, *self.by_collider.get(&b)?);
-                Some((a.min(b), a.max(b)))
+                (!self.levels_apart(a, b)).then_some((a.min(b), a.max(b)))
             })
             .collect();
         contacts.sort_unstable();

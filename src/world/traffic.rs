@@ -114,6 +114,10 @@ pub struct Vehicle {
     pub tracker: Option<Tracker>,
     /// World time (s) at which it entered the junction it is crossing; `None` outside junctions.
     pub in_junction_since: Option<f64>,
+    /// World time (s) at which its front came within [`APPROACH_M`](super::junction::APPROACH_M)
+    /// of the line of the junction it is about to enter: its place in that junction's order;
+    /// `None` when no junction is that close ahead, and inside one.
+    pub approach_since: Option<f64>,
     /// Whether its collider reports contacts.
     #[serde(skip)]
     pub(super) report_contacts: bool,
@@ -262,6 +266,9 @@ impl<'m> World<'m> {
         );
         let overlaps = self.vehicles.iter().map(|v| self.overlaps_of(v)).collect();
         self.overlaps = overlaps;
+        for id in 0..self.vehicles.len() {
+            self.update_approach(id);
+        }
     }
 
     /// Files a vehicle that was just spawned.
@@ -269,6 +276,7 @@ impl<'m> World<'m> {
         self.grid.insert(id, self.vehicles[id].state.position());
         let overlaps = self.overlaps_of(&self.vehicles[id]);
         self.overlaps.push(overlaps);
+        self.update_approach(id);
     }
 
     /// The active vehicles other than `id` whose centres lie within the perception range of its
@@ -286,10 +294,27 @@ impl<'m> World<'m> {
     }
 
     /// Body-to-body distance (m) between two vehicles at their current poses, from rapier's
-    /// distance query; 0 when they touch.
+    /// distance query; 0 when they touch, infinite when they are on different levels (a bridge
+    /// and the street under it, [`World::levels_apart`]).
     pub fn body_gap(&self, a: VehicleId, b: VehicleId) -> f32 {
+        if self.levels_apart(a, b) {
+            return f32::INFINITY;
+        }
         self.physics
             .gap(self.vehicles[a].collider, self.vehicles[b].collider)
+    }
+
+    /// Height (m) of the road surface under a vehicle: its lane's elevation at its station.
+    pub fn height_of(&self, v: &Vehicle) -> f32 {
+        self.map.graph.lanes[v.lane].elevation.at(v.s)
+    }
+
+    /// Whether two vehicles drive on surfaces more than
+    /// [`LEVEL_SEPARATION_M`](crate::map::LEVEL_SEPARATION_M) apart in height: their bodies share
+    /// the world's plane but cannot touch.
+    pub fn levels_apart(&self, a: VehicleId, b: VehicleId) -> bool {
+        let (a, b) = (&self.vehicles[a], &self.vehicles[b]);
+        (self.height_of(a) - self.height_of(b)).abs() > crate::map::LEVEL_SEPARATION_M
     }
 }
 
