@@ -114,3 +114,106 @@ fn town05_loads_with_enough_merge_roads() {
         assert!(text.lines().any(|l| l.starts_with(pred)), "no {pred} facts");
     }
 }
+
+/// Every successor link closes (the lane's end lies within `MAX_LINK_GAP_M` of the successor's
+/// start), on both maps; on Town05 the importer's sideways stub lanes are bypassed (the lane
+/// before the stub links to the lane after it) and no junction lane is left half-linked.
+#[test]
+fn every_link_closes_and_town05_stubs_are_bypassed() {
+    use glad::map::geometry::dist;
+    use glad::map::graph::MAX_LINK_GAP_M;
+    for map in [Map::builtin(), town05()] {
+        let lanes = &map.graph.lanes;
+        for l in lanes {
+            for &s in &l.successors {
+                let gap = dist(l.centre.point_at(l.length), lanes[s].centre.point_at(0.0));
+                assert!(
+                    gap <= MAX_LINK_GAP_M,
+                    "{} → {}: {gap} m",
+                    l.name(),
+                    lanes[s].name()
+                );
+                assert!(lanes[s].predecessors.contains(&l.id));
+            }
+            if l.junction.is_some() {
+                assert_eq!(
+                    l.successors.is_empty(),
+                    l.predecessors.is_empty(),
+                    "{} is linked on one side only",
+                    l.name()
+                );
+            }
+        }
+    }
+    let map = town05();
+    let g = &map.graph;
+    // Road 84, section 3, lane 1 ran into a 3.5 m sideways stub (section 2, lane 2) before lane 1
+    // of section 2's neighbour; it now links past it, and the stub is unreachable.
+    let (before, stub) = (
+        g.find("84", 1, Some(3)).unwrap(),
+        g.find("84", 2, Some(2)).unwrap(),
+    );
+    assert!(g.lanes[stub].predecessors.is_empty() && g.lanes[stub].successors.is_empty());
+    let after = g.lanes[before].successors.clone();
+    assert_eq!(after.len(), 1, "{after:?}");
+    assert!(g.lanes[after[0]].length > 3.5);
+    // Most of Town05's junction lanes still connect.
+    let linked = g
+        .lanes
+        .iter()
+        .filter(|l| l.junction.is_some() && !l.successors.is_empty())
+        .count();
+    assert!(linked > 1200, "{linked} linked junction lanes");
+}
+
+/// Town05's elevated highway carries its height: its lanes rise several metres above the streets
+/// they cross, and a car on the bridge and a car on the street under it never touch.
+#[test]
+fn a_bridge_and_the_street_under_it_never_touch() {
+    use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
+    let map = town05();
+    let lanes = &map.graph.lanes;
+    // A street lane (at ground level) crossed by a lane 4 m or more above it.
+    let (high, s_high, low, s_low) = lanes
+        .iter()
+        .filter(|l| l.junction.is_none() && l.elevation.range().0 > 4.0)
+        .find_map(|h| {
+            (0..(h.length as usize)).find_map(|k| {
+                let p = h.centre.point_at(k as f32);
+                lanes
+                    .iter()
+                    .filter(|g| g.junction.is_none() && g.elevation.range().1 < 1.0)
+                    .find_map(|g| {
+                        let st = g.centre.project(p);
+                        (st.beyond == 0.0 && st.t.abs() < 0.5)
+                            .then_some((h.id, k as f32, g.id, st.s))
+                    })
+            })
+        })
+        .expect("Town05 has a bridge over a street");
+    assert!(lanes[high].elevation.at(s_high) - lanes[low].elevation.at(s_low) > 4.0);
+    let mut world = World::new(&map, WorldConfig::default());
+    let spec = |lane, s| SpawnSpec {
+        model: CAR_MODELS[0],
+        colour: [200, 200, 200],
+        lane,
+        s,
+        t: 0.0,
+        speed: 0.0,
+        driver: Driver::Scripted,
+        seed: 1,
+        report_contacts: true,
+        leaves_at_dead_end: false,
+    };
+    let (a, b) = (
+        world.spawn(spec(high, s_high)),
+        world.spawn(spec(low, s_low)),
+    );
+    assert!(world.levels_apart(a, b));
+    assert_eq!(world.body_gap(a, b), f32::INFINITY);
+    for _ in 0..5 {
+        assert!(world.step_tick().is_empty(), "a contact across levels");
+    }
+    // Neither counts the other as being on its lane.
+    assert!(world.leader_of(b).is_none_or(|l| l.distance > 10.0));
+}

@@ -37,6 +37,10 @@ pub const APPROACH_M: f32 = 40.0;
 /// body about this much earlier.
 const ZONE_MARGIN_M: f32 = 2.0;
 
+/// A front this close (m) to a conflict zone occupies it: less than [`ZONE_MARGIN_M`], so that a
+/// car standing at its stop point before the zone does not.
+const OCCUPY_MARGIN_M: f32 = 0.5;
+
 /// A lane of a vehicle's path through a junction and where it starts: the arc length (m) from the
 /// vehicle's centre to the lane's start along the path (negative once the vehicle is on it).
 type PathLane = (LaneIdx, f32);
@@ -68,16 +72,12 @@ impl World<'_> {
     /// the line within [`JUNCTION_GAP_S`]. Stops `v`'s front 1 m before the line.
     pub(super) fn entry_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         let lanes = &self.map.graph.lanes;
-        let junction = match v.route.first() {
-            Some(&n) if lanes[v.lane].junction.is_none() => lanes[n].junction.as_deref()?,
-            _ => return None,
-        };
+        let (junction, line) = self.junction_ahead(v)?;
         let conflicts = &self.map.conflicts;
         let mine = self.junction_path(v, junction);
         if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
             return None;
         }
-        let line = lanes[v.lane].length - v.s;
         if !self.can_stop_within(v, line - v.model.length / 2.0) {
             return None; // committed
         }
@@ -97,13 +97,13 @@ impl World<'_> {
             }
             // Approaching it too, ahead of `v` in the order, on a path that meets `mine`, and at
             // the line within the gap time?
-            let approaching = o.active
-                && lanes[o.lane].junction.is_none()
-                && o.route.first().and_then(|&n| lanes[n].junction.as_deref()) == Some(junction);
-            if !approaching || !goes_first(o, v) {
+            let Some((theirs, o_line)) = self.junction_ahead(o).filter(|_| o.active) else {
+                return false;
+            };
+            if theirs != junction || !goes_first(o, v) {
                 return false;
             }
-            let to_line = lanes[o.lane].length - o.s - o.model.length / 2.0;
+            let to_line = o_line - o.model.length / 2.0;
             to_line < JUNCTION_GAP_S * o.state.speed.max(1.0)
                 && self
                     .junction_path(o, junction)
@@ -118,8 +118,9 @@ impl World<'_> {
     }
 
     /// Inside a junction: before each conflict zone still ahead on its path that it can still stop
-    /// for, `v` waits for a vehicle in the junction that occupies the zone, or that goes first
-    /// ([`goes_first`]) and reaches the zone within [`JUNCTION_GAP_S`]. Stops `v`'s front
+    /// for, `v` waits for a vehicle in the junction that crosses first ([`World::crosses_first`]:
+    /// it occupies a zone of `v`'s path, or goes first in the order) and occupies the zone or
+    /// reaches it within [`JUNCTION_GAP_S`]. Stops `v`'s front
     /// [`ZONE_MARGIN_M`] before the nearest such zone.
     pub(super) fn zone_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         let lanes = &self.map.graph.lanes;
@@ -129,21 +130,25 @@ impl World<'_> {
         if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
             return None;
         }
+        // Each with its path and whether it crosses before `v` ([`World::crosses_first`]): one
+        // answer per pair, so that two vehicles whose paths cross twice cannot each hold a zone
+        // the other waits before.
         let others: Vec<(&Vehicle, Vec<PathLane>)> = self
             .near(v.id)
             .into_iter()
             .map(|o| &self.vehicles[o])
-            .filter(|o| in_junction(lanes, o, junction))
+            .filter(|o| in_junction(lanes, o, junction) && self.crosses_first(o, v))
             .map(|o| (o, self.junction_path(o, junction)))
             .collect();
         let mut best: Option<(VehicleId, f32)> = None;
         for &(ml, start) in &mine {
             for c in &conflicts[ml] {
-                // Where `v`'s front stops for this zone, from its centre; past it, or unable to
-                // stop there, `v` goes on.
+                // Where `v`'s front stops for this zone, from its centre: the margin before it.
+                // With its front in the zone, or unable to stop before it, `v` goes on (the
+                // margin keeps a car that crept up to its stop point from counting as committed).
                 let stop_at = start + c.enter_s - ZONE_MARGIN_M;
                 if best.is_some_and(|b| b.1 <= stop_at)
-                    || !self.can_stop_within(v, stop_at - v.model.length / 2.0)
+                    || !self.can_stop_within(v, stop_at + ZONE_MARGIN_M - v.model.length / 2.0)
                 {
                     continue;
                 }
@@ -154,10 +159,10 @@ impl World<'_> {
                     if cleared(o, o_start + exit) {
                         return None;
                     }
-                    let to_zone = o_start + enter - o.model.length / 2.0 - ZONE_MARGIN_M;
-                    let occupies = to_zone <= 0.0;
+                    let front_to_zone = o_start + enter - o.model.length / 2.0;
+                    let occupies = front_to_zone <= OCCUPY_MARGIN_M;
                     let coming =
-                        goes_first(o, v) && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0);
+                        front_to_zone - ZONE_MARGIN_M < JUNCTION_GAP_S * o.state.speed.max(1.0);
                     (occupies || coming).then_some(o.id)
                 });
                 if let Some(o) = blocker {
@@ -166,6 +171,64 @@ impl World<'_> {
             }
         }
         best.map(|(o, stop_at)| (o, self.stop_before(v, stop_at)))
+    }
+
+    /// The junction `v` is about to enter and the distance (m) from its centre to the line: the
+    /// first junction lane on its route, when `v` is outside a junction and its front is within
+    /// [`APPROACH_M`] of that line (through any short lanes before it: on Town05 some roads end in
+    /// a lane a metre long before their junction).
+    pub(super) fn junction_ahead(&self, v: &Vehicle) -> Option<(&str, f32)> {
+        let lanes = &self.map.graph.lanes;
+        if lanes[v.lane].junction.is_some() {
+            return None;
+        }
+        let mut line = lanes[v.lane].length - v.s;
+        for &l in &v.route {
+            if line - v.model.length / 2.0 > APPROACH_M {
+                return None;
+            }
+            if let Some(j) = lanes[l].junction.as_deref() {
+                return Some((j, line));
+            }
+            line += lanes[l].length;
+        }
+        None
+    }
+
+    /// Whether `a`'s front is in (within [`OCCUPY_MARGIN_M`] of) a conflict zone of its path
+    /// through its junction that `b`'s path there shares, and its rear has not cleared it.
+    fn occupies_shared_zone(&self, a: &Vehicle, b: &Vehicle) -> bool {
+        let lanes = &self.map.graph.lanes;
+        let Some(junction) = lanes[a.lane].junction.as_deref() else {
+            return false;
+        };
+        let conflicts = &self.map.conflicts;
+        let theirs = self.junction_path(b, junction);
+        self.junction_path(a, junction).iter().any(|&(al, start)| {
+            conflicts[al]
+                .iter()
+                .filter(|c| theirs.iter().any(|&(bl, _)| bl == c.other))
+                .any(|c| {
+                    let (enter, exit) = zone_on(conflicts, al, c);
+                    start + enter - a.model.length / 2.0 <= OCCUPY_MARGIN_M
+                        && !cleared(a, start + exit)
+                })
+        })
+    }
+
+    /// Whether `o` goes before `v` where their paths through the junction they are both in cross:
+    /// the one occupying the shared zone ([`World::occupies_shared_zone`]) when only one does,
+    /// otherwise the junction order ([`goes_first`]). Antisymmetric, so the two never wait for
+    /// each other; the leader search asks it about a crossing body, as the zone rule does.
+    pub(super) fn crosses_first(&self, o: &Vehicle, v: &Vehicle) -> bool {
+        match (
+            self.occupies_shared_zone(o, v),
+            self.occupies_shared_zone(v, o),
+        ) {
+            (true, false) => true,
+            (false, true) => false,
+            _ => goes_first(o, v),
+        }
     }
 
     /// The lanes of `v`'s path (its lane, then its route) that lie in `junction`, each with the arc
@@ -217,14 +280,8 @@ impl World<'_> {
     /// taken when its front comes within [`APPROACH_M`] of the line, kept while it stays that close
     /// (a lane change to a neighbour lane before the same junction keeps it), dropped otherwise.
     pub(super) fn update_approach(&mut self, id: VehicleId) {
-        let lanes = &self.map.graph.lanes;
         let v = &self.vehicles[id];
-        let approaching = v.active
-            && lanes[v.lane].junction.is_none()
-            && v.route
-                .first()
-                .is_some_and(|&n| lanes[n].junction.is_some())
-            && lanes[v.lane].length - v.s - v.model.length / 2.0 <= APPROACH_M;
+        let approaching = v.active && self.junction_ahead(v).is_some();
         let now = self.time;
         let v = &mut self.vehicles[id];
         v.approach_since = match (approaching, v.approach_since) {

@@ -20,4 +20,4 @@ pub use queries::Neighbour;
 pub use spawn::{random_colour, SpawnSpec};
 pub use tracking::{Pid, Tracker};
 pub use traffic::{Contact, Driver, Vehicle, VehicleId, World, WorldConfig};
-pub use vehicle::{CarModel, KinematicState, LaneChange, CAR_MODELS};
+pub use vehicle::{CarModel, KinematicState, LaneChange, CAR_MODELS, LANE_CHANGE_FULL_PACE_MPS};

@@ -128,7 +128,14 @@ impl World<'_> {
                 // yielded to only when it is in a junction and entered its junction first: without
                 // signals, crossing vehicles that each wait for the other lock the junction.
                 let crossing = wrap_angle(o.state.yaw - heading).cos() < FRAC_1_SQRT_2;
-                if crossing && !has_right_of_way(o, v) {
+                let same_junction = lanes[v.lane].junction.is_some()
+                    && lanes[v.lane].junction == lanes[o.lane].junction;
+                let yields = if same_junction {
+                    self.crosses_first(o, v)
+                } else {
+                    has_right_of_way(o, v)
+                };
+                if crossing && !yields {
                     continue;
                 }
                 let d = st.s + offset - v.s;

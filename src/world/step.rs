@@ -98,7 +98,7 @@ impl World<'_> {
             v.state.advance(wb, accs[k], steer, dt);
             v.mobil_timer -= dt;
             if let Some(lc) = &mut v.lane_change {
-                lc.elapsed += dt;
+                lc.advance(dt, v.state.speed);
                 if lc.elapsed >= lc.duration {
                     v.lane_change = None;
                 }

@@ -162,13 +162,24 @@ pub struct LaneChange {
     pub from: LaneIdx,
     /// Lateral offset (m, left positive) from the target lane's centre when the change began.
     pub start_offset: f32,
-    /// Seconds since it began.
+    /// Seconds of the change done since it began: the clock runs at the pace of the vehicle's
+    /// motion, fully from [`LANE_CHANGE_FULL_PACE_MPS`] up and not at all at a standstill (a car
+    /// moves sideways only by driving on), so a change that began at speed and stalled in a queue
+    /// resumes where it was instead of ending with the car still in the lane it left.
     pub elapsed: f32,
     /// Total duration (s).
     pub duration: f32,
 }
 
+/// Speed (m/s) from which a lane change's clock runs at full pace; below it, in proportion.
+pub const LANE_CHANGE_FULL_PACE_MPS: f32 = 2.0;
+
 impl LaneChange {
+    /// Advances the change's clock by `dt` seconds at speed `speed` (m/s).
+    pub fn advance(&mut self, dt: f32, speed: f32) {
+        self.elapsed += dt * (speed / LANE_CHANGE_FULL_PACE_MPS).clamp(0.0, 1.0);
+    }
+
     /// Desired lateral offset (m) from the target lane's centre `dt` seconds from now.
     pub fn offset_in(&self, dt: f32) -> f32 {
         self.start_offset * (1.0 - quintic((self.elapsed + dt) / self.duration))
