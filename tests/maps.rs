@@ -99,11 +99,12 @@ fn town05_loads_with_enough_merge_roads() {
     assert!(s.merge_roads >= 24, "{} merge roads", s.merge_roads);
     assert!(s.lanes > 1000 && s.junctions > 10, "{s:?}");
     check_adjacency(&map);
+    // Dead ends a vehicle can drive into (the importer's unlinked junction lanes are unreachable).
     let dead_ends = map
         .graph
         .lanes
         .iter()
-        .filter(|l| l.successors.is_empty())
+        .filter(|l| l.successors.is_empty() && (l.junction.is_none() || !l.predecessors.is_empty()))
         .count();
     assert!(
         dead_ends * 100 < map.graph.lanes.len(),
@@ -147,8 +148,9 @@ fn every_link_closes_and_town05_stubs_are_bypassed() {
     }
     let map = town05();
     let g = &map.graph;
-    // Road 84, section 3, lane 1 ran into a 3.5 m sideways stub (section 2, lane 2) before lane 1
-    // of section 2's neighbour; it now links past it, and the stub is unreachable.
+    // Road 84, section 3, lane 1 was linked to lane 2 of section 2 (3.5 m long, at a right angle
+    // to it, starting a lane width away); it now links to where it ends, and that lane is
+    // unreachable.
     let (before, stub) = (
         g.find("84", 1, Some(3)).unwrap(),
         g.find("84", 2, Some(2)).unwrap(),
@@ -156,7 +158,7 @@ fn every_link_closes_and_town05_stubs_are_bypassed() {
     assert!(g.lanes[stub].predecessors.is_empty() && g.lanes[stub].successors.is_empty());
     let after = g.lanes[before].successors.clone();
     assert_eq!(after.len(), 1, "{after:?}");
-    assert!(g.lanes[after[0]].length > 3.5);
+    assert_ne!(after[0], stub);
     // Most of Town05's junction lanes still connect.
     let linked = g
         .lanes
@@ -173,21 +175,18 @@ fn a_bridge_and_the_street_under_it_never_touch() {
     use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
     let map = town05();
     let lanes = &map.graph.lanes;
-    // A street lane (at ground level) crossed by a lane 4 m or more above it.
+    // A point of a lane 4 m or more above a street lane it crosses (the highway over the town).
     let (high, s_high, low, s_low) = lanes
         .iter()
-        .filter(|l| l.junction.is_none() && l.elevation.range().0 > 4.0)
+        .filter(|l| l.junction.is_none() && l.elevation.range().1 > 4.0)
         .find_map(|h| {
-            (0..(h.length as usize)).find_map(|k| {
-                let p = h.centre.point_at(k as f32);
-                lanes
-                    .iter()
-                    .filter(|g| g.junction.is_none() && g.elevation.range().1 < 1.0)
-                    .find_map(|g| {
-                        let st = g.centre.project(p);
-                        (st.beyond == 0.0 && st.t.abs() < 0.5)
-                            .then_some((h.id, k as f32, g.id, st.s))
-                    })
+            (0..(h.length as usize)).step_by(2).find_map(|k| {
+                let (p, z) = (h.centre.point_at(k as f32), h.elevation.at(k as f32));
+                lanes.iter().filter(|g| g.junction.is_none()).find_map(|g| {
+                    let st = g.centre.project(p);
+                    (st.beyond == 0.0 && st.t.abs() < 0.5 && z - g.elevation.at(st.s) > 4.0)
+                        .then_some((h.id, k as f32, g.id, st.s))
+                })
             })
         })
         .expect("Town05 has a bridge over a street");

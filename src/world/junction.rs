@@ -14,8 +14,9 @@
 //! - **Inside.** Before each conflict zone still ahead on its path, a vehicle in a junction waits
 //!   for a vehicle that occupies the zone, and for one earlier in the order that reaches the zone
 //!   within [`JUNCTION_GAP_S`].
-//! - **Committed.** A vehicle that can no longer stop before the line, or the zone, at the hard
-//!   braking limit goes on; the rules above make that rare (everyone else saw it coming).
+//! - **Committed.** A vehicle that can no longer stop before the first conflict zone of its path
+//!   at the hard braking limit goes on; the rules above make that rare (everyone else saw it
+//!   coming).
 
 use super::traffic::{Search, Vehicle, VehicleId, World};
 use crate::map::{Conflict, Lane, LaneIdx};
@@ -78,8 +79,14 @@ impl World<'_> {
         if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
             return None;
         }
-        if !self.can_stop_within(v, line - v.model.length / 2.0) {
-            return None; // committed
+        // Committed: it cannot stop before the first conflict zone of its path any more (a car
+        // that crept past its stop point at walking pace can still stop short of the zones).
+        let first_zone = mine
+            .iter()
+            .flat_map(|&(l, start)| conflicts[l].iter().map(move |c| start + c.enter_s))
+            .fold(f32::INFINITY, f32::min);
+        if !self.can_stop_within(v, first_zone - v.model.length / 2.0) {
+            return None;
         }
         let meets = |l: LaneIdx| mine.iter().any(|&(m, _)| m == l);
         let blocks = |o: &Vehicle| -> bool {
