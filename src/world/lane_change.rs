@@ -8,6 +8,11 @@ use super::vehicle::{LaneChange, LANE_CHANGE_FULL_PACE_MPS};
 use crate::map::geometry::wrap_angle;
 use crate::map::LaneIdx;
 
+/// Distance (m) from a lane's start within which MOBIL does not change lanes: on Town05 the last
+/// lane-change contacts were changes just past a junction, into a lane that a car still coming
+/// out of the junction, accelerating, was about to enter.
+pub const NO_CHANGE_AFTER_START_M: f32 = 15.0;
+
 /// Bumper-to-bumper distance (m) a lane change keeps from every body along the target lane,
 /// from its start to its end ([`World::change_is_clear`]).
 pub const CHANGE_CLEARANCE_M: f32 = 1.0;
@@ -48,8 +53,10 @@ impl World<'_> {
             return None;
         }
         let p = &self.config.mobil;
-        if v.state.speed < LANE_CHANGE_FULL_PACE_MPS {
-            return None; // a standing car does not move sideways
+        if v.state.speed < LANE_CHANGE_FULL_PACE_MPS || v.s < NO_CHANGE_AFTER_START_M {
+            // A standing car does not move sideways; just past a junction, cars still coming out
+            // of it behind are accelerating into the lane.
+            return None;
         }
         let needed = v.state.speed * p.change_duration_s + 10.0;
         if lane.length - v.s < needed {
