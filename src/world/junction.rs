@@ -119,7 +119,8 @@ impl World<'_> {
         };
         let first = self
             .near(v.id)
-            .into_iter()
+            .iter()
+            .copied()
             .find(|&o| blocks(&self.vehicles[o]))?;
         Some((first, self.stop_before(v, line - 1.0)))
     }
@@ -142,7 +143,8 @@ impl World<'_> {
         // the other waits before.
         let others: Vec<(&Vehicle, Vec<PathLane>)> = self
             .near(v.id)
-            .into_iter()
+            .iter()
+            .copied()
             .map(|o| &self.vehicles[o])
             .filter(|o| in_junction(lanes, o, junction) && self.crosses_first(o, v))
             .map(|o| (o, self.junction_path(o, junction)))

@@ -144,7 +144,7 @@ impl World<'_> {
             .chain(t.predecessors.iter().map(|&p| (p, -lanes[p].length)))
             .chain(t.successors.iter().map(|&n| (n, t.length)))
             .collect();
-        self.near(id).into_iter().all(|o| {
+        self.near(id).iter().all(|&o| {
             let o = &self.vehicles[o];
             let Some((d, speed)) = path.iter().find_map(|&(lane, offset)| {
                 let (st, heading) = self.station_on(o, lane, Search::Indexed)?;

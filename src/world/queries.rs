@@ -41,6 +41,11 @@ impl World<'_> {
     /// `v`'s station on `lane` if its body overlaps the lane there (projected within the ends).
     fn overlap_on(&self, v: &Vehicle, lane: LaneIdx) -> Option<Overlap> {
         let l = &self.map.graph.lanes[lane];
+        // Out of reach without projecting: no point of the body can be on the lane.
+        let half_diagonal = 0.5 * v.model.length.hypot(v.model.width);
+        if l.centre.lateral_lower_bound(v.state.position()) > l.width / 2.0 + half_diagonal {
+            return None;
+        }
         let station = l.centre.project(v.state.position());
         let heading = l.centre.heading_at(station.s);
         (station.beyond <= 0.0
@@ -71,7 +76,7 @@ impl World<'_> {
     /// The active vehicles other than `id` within its perception range, ascending by id.
     fn candidates(&self, id: VehicleId, search: Search) -> Vec<VehicleId> {
         match search {
-            Search::Indexed => self.near(id),
+            Search::Indexed => self.near(id).to_vec(),
             Search::Walk => {
                 let p = self.vehicles[id].state.position();
                 self.vehicles

@@ -151,6 +151,9 @@ pub struct World<'m> {
     /// Per vehicle, the lanes its body overlaps where it is now (empty for inactive vehicles),
     /// ascending by lane: refiled with the grid.
     pub(super) overlaps: Vec<Vec<Overlap>>,
+    /// Per vehicle, the vehicles within its perception range ([`World::near`]): refiled with the
+    /// grid.
+    pub(super) near_lists: Vec<Vec<VehicleId>>,
 }
 
 /// A lane a vehicle's body overlaps, with the vehicle's station on it.
@@ -189,6 +192,7 @@ impl<'m> World<'m> {
             time: 0.0,
             grid: VehicleGrid::new([lo[0], lo[1], hi[0], hi[1]], config.perception_range_m),
             overlaps: Vec::new(),
+            near_lists: Vec::new(),
         }
     }
 
@@ -264,6 +268,7 @@ impl<'m> World<'m> {
                 .filter(|v| v.active)
                 .map(|v| (v.id, v.state.position())),
         );
+        self.refile_near_lists();
         let overlaps = self.vehicles.iter().map(|v| self.overlaps_of(v)).collect();
         self.overlaps = overlaps;
         for id in 0..self.vehicles.len() {
@@ -274,23 +279,36 @@ impl<'m> World<'m> {
     /// Files a vehicle that was just spawned.
     pub(super) fn file_new(&mut self, id: VehicleId) {
         self.grid.insert(id, self.vehicles[id].state.position());
+        self.refile_near_lists();
         let overlaps = self.overlaps_of(&self.vehicles[id]);
         self.overlaps.push(overlaps);
         self.update_approach(id);
     }
 
     /// The active vehicles other than `id` whose centres lie within the perception range of its
-    /// centre, ascending by id.
-    pub(super) fn near(&self, id: VehicleId) -> Vec<VehicleId> {
-        let mut out = Vec::new();
-        self.grid.within(
-            |o| self.vehicles[o].state.position(),
-            self.vehicles[id].state.position(),
-            self.config.perception_range_m,
-            &mut out,
-        );
-        out.retain(|&o| o != id);
-        out
+    /// centre, ascending by id: as refiled after the last move (empty for an inactive vehicle).
+    pub(super) fn near(&self, id: VehicleId) -> &[VehicleId] {
+        self.near_lists.get(id).map_or(&[], Vec::as_slice)
+    }
+
+    /// Recomputes every vehicle's [`World::near`] list from the grid.
+    fn refile_near_lists(&mut self) {
+        let mut lists = std::mem::take(&mut self.near_lists);
+        lists.resize_with(self.vehicles.len(), Vec::new);
+        for (id, out) in lists.iter_mut().enumerate() {
+            out.clear();
+            if !self.vehicles[id].active {
+                continue;
+            }
+            self.grid.within(
+                |o| self.vehicles[o].state.position(),
+                self.vehicles[id].state.position(),
+                self.config.perception_range_m,
+                out,
+            );
+            out.retain(|&o| o != id);
+        }
+        self.near_lists = lists;
     }
 
     /// Body-to-body distance (m) between two vehicles at their current poses, from rapier's
