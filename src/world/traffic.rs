@@ -154,6 +154,9 @@ pub struct World<'m> {
     /// Per vehicle, the vehicles within its perception range ([`World::near`]): refiled with the
     /// grid.
     pub(super) near_lists: Vec<Vec<VehicleId>>,
+    /// Per vehicle, the pose `[x, y, yaw]` its [`World::overlaps`] were computed at (`None` when
+    /// inactive): a vehicle that has not moved keeps them.
+    pub(super) overlap_poses: Vec<Option<[f32; 3]>>,
 }
 
 /// A lane a vehicle's body overlaps, with the vehicle's station on it.
@@ -193,6 +196,7 @@ impl<'m> World<'m> {
             grid: VehicleGrid::new([lo[0], lo[1], hi[0], hi[1]], config.perception_range_m),
             overlaps: Vec::new(),
             near_lists: Vec::new(),
+            overlap_poses: Vec::new(),
         }
     }
 
@@ -269,7 +273,17 @@ impl<'m> World<'m> {
                 .map(|v| (v.id, v.state.position())),
         );
         self.refile_near_lists();
-        let overlaps = self.vehicles.iter().map(|v| self.overlaps_of(v)).collect();
+        // A vehicle standing where it stood (queued, waiting) overlaps what it overlapped.
+        let mut overlaps = std::mem::take(&mut self.overlaps);
+        overlaps.resize_with(self.vehicles.len(), Vec::new);
+        self.overlap_poses.resize(self.vehicles.len(), None);
+        for v in &self.vehicles {
+            let pose = v.active.then_some([v.state.x, v.state.y, v.state.yaw]);
+            if pose.is_none() || pose != self.overlap_poses[v.id] {
+                overlaps[v.id] = self.overlaps_of(v);
+                self.overlap_poses[v.id] = pose;
+            }
+        }
         self.overlaps = overlaps;
         for id in 0..self.vehicles.len() {
             self.update_approach(id);
@@ -282,6 +296,9 @@ impl<'m> World<'m> {
         self.refile_near_lists();
         let overlaps = self.overlaps_of(&self.vehicles[id]);
         self.overlaps.push(overlaps);
+        let v = &self.vehicles[id];
+        self.overlap_poses
+            .push(v.active.then_some([v.state.x, v.state.y, v.state.yaw]));
         self.update_approach(id);
     }
 
