@@ -52,7 +52,9 @@ impl World<'_> {
     /// stands back before the line, and waiting for it could close a ring of vehicles each waiting
     /// for the next.
     pub(super) fn waits_for(&self, o: &Vehicle, v: &Vehicle) -> bool {
-        goes_first(v, o) && self.entry_yield(o).is_some()
+        goes_first(v, o)
+            && self.map.graph.lanes[o.lane].junction.is_none()
+            && self.junction_yield(o).is_some()
     }
 
     /// Right of way at a signal-free junction for `v`: before it, the entry rule
@@ -60,6 +62,14 @@ impl World<'_> {
     /// As a leader: a standing obstacle placed so that IDM stops `v`'s front before the line or
     /// zone.
     pub(super) fn junction_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
+        match &self.yield_cache {
+            Some(cache) => cache[v.id],
+            None => self.junction_yield_now(v),
+        }
+    }
+
+    /// [`World::junction_yield`] computed from the world as it is (what the cache holds).
+    pub(super) fn junction_yield_now(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         if self.map.graph.lanes[v.lane].junction.is_some() {
             self.zone_yield(v)
         } else {

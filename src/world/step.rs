@@ -33,7 +33,14 @@ impl World<'_> {
                 v.tracker.as_mut().map(|t| t.control(&state))
             })
             .collect();
-        // 1. Decide: accelerations and lane changes from the current state of everyone.
+        // 1. Decide: accelerations and lane changes from the current state of everyone (nothing
+        // moves until every vehicle has decided, so the junction yields are computed once).
+        let yields = self
+            .vehicles
+            .iter()
+            .map(|v| v.active.then(|| self.junction_yield_now(v)).flatten())
+            .collect();
+        self.yield_cache = Some(yields);
         let mut accs = Vec::with_capacity(ids.len());
         let mut changes = Vec::new();
         let mut decided = Vec::new();
@@ -75,6 +82,7 @@ impl World<'_> {
                 }
             }
         }
+        self.yield_cache = None;
         // Each vehicle decides once per decision period.
         for id in decided {
             self.vehicles[id].mobil_timer += self.config.mobil.decision_period_s;

@@ -157,6 +157,11 @@ pub struct World<'m> {
     /// Per vehicle, the pose `[x, y, yaw]` its [`World::overlaps`] were computed at (`None` when
     /// inactive): a vehicle that has not moved keeps them.
     pub(super) overlap_poses: Vec<Option<[f32; 3]>>,
+    /// Every vehicle's junction yield ([`World::junction_yield`]), computed once at the start of a
+    /// substep's decide phase, while nothing moves, and dropped at its end: each vehicle's own
+    /// leader search needs it, and so do the searches of the vehicles that meet it (through
+    /// `waits_for`). `None` outside the decide phase, where it is computed afresh.
+    pub(super) yield_cache: Option<Vec<Option<(VehicleId, crate::world::idm::Leader)>>>,
 }
 
 /// A lane a vehicle's body overlaps, with the vehicle's station on it.
@@ -197,6 +202,7 @@ impl<'m> World<'m> {
             overlaps: Vec::new(),
             near_lists: Vec::new(),
             overlap_poses: Vec::new(),
+            yield_cache: None,
         }
     }
 
