@@ -11,7 +11,7 @@ use std::time::Instant;
 
 use glad::map::Map;
 use glad::trial::{batch, TrialConfig};
-use glad::world::{World, WorldConfig};
+use glad::world::{ContactLog, World, WorldConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -104,24 +104,13 @@ fn contacts(map: &Map, cfg: WorldConfig, vehicles: usize) -> usize {
     let mut world = World::new(map, cfg);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     world.spawn_random_traffic(vehicles, (4.0, 8.0), 12.0, &mut rng);
-    let (mut touching, mut started) = (std::collections::BTreeSet::new(), 0);
+    let (mut log, mut started) = (ContactLog::new(), 0);
     for tick in 0..WARM_UP_TICKS + TIMED_TICKS {
         world.step_tick();
-        let vs = world.vehicles();
-        let mut now = std::collections::BTreeSet::new();
-        for a in vs.iter().filter(|v| v.active) {
-            for b in vs[a.id + 1..].iter().filter(|v| v.active) {
-                if glad::map::geometry::dist(a.state.position(), b.state.position()) < 7.0
-                    && world.body_gap(a.id, b.id) <= 0.0
-                {
-                    now.insert((a.id, b.id));
-                }
-            }
-        }
+        let new = log.started(&world).len();
         if tick >= WARM_UP_TICKS {
-            started += now.difference(&touching).count();
+            started += new;
         }
-        touching = now;
     }
     started
 }

@@ -9,7 +9,7 @@
 //! (defaults 120, 600, 1, the built-in glad-town).
 
 use glad::map::Map;
-use glad::world::{World, WorldConfig};
+use glad::world::{ContactLog, World, WorldConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -44,32 +44,21 @@ fn main() {
     println!("| t (s) | on map | standing | in junction | at entrance | elsewhere | mean speed (m/s) | new contacts in junctions | elsewhere |");
     println!("|---|---|---|---|---|---|---|---|---|");
     let lanes = &map.graph.lanes;
-    let (mut touching, mut contacts_junction, mut contacts_road) =
-        (std::collections::BTreeSet::new(), 0usize, 0usize);
+    let (mut log, mut contacts_junction, mut contacts_road) = (ContactLog::new(), 0usize, 0usize);
     let ticks_per_report = (30.0 / world.config().tick_s as f64).round() as usize;
     let mut tick = 0usize;
     while world.time() < seconds - 1e-6 {
         world.step_tick();
         tick += 1;
-        // Pairs of bodies touching now; a pair counts once per contact.
-        let vs = world.vehicles();
-        let mut now = std::collections::BTreeSet::new();
-        for a in vs.iter().filter(|v| v.active) {
-            for b in vs[a.id + 1..].iter().filter(|v| v.active) {
-                let d = glad::map::geometry::dist(a.state.position(), b.state.position());
-                if d < 7.0 && world.body_gap(a.id, b.id) <= 0.0 {
-                    now.insert((a.id, b.id));
-                    if !touching.contains(&(a.id, b.id)) {
-                        if lanes[a.lane].junction.is_some() || lanes[b.lane].junction.is_some() {
-                            contacts_junction += 1;
-                        } else {
-                            contacts_road += 1;
-                        }
-                    }
-                }
+        // Pairs of bodies that started touching; a pair counts once per contact.
+        for (a, b) in log.started(&world) {
+            let (a, b) = (world.vehicle(a), world.vehicle(b));
+            if lanes[a.lane].junction.is_some() || lanes[b.lane].junction.is_some() {
+                contacts_junction += 1;
+            } else {
+                contacts_road += 1;
             }
         }
-        touching = now;
         if tick % ticks_per_report != 0 {
             continue;
         }

@@ -172,7 +172,7 @@ fn every_link_closes_and_town05_stubs_are_bypassed() {
 /// they cross, and a car on the bridge and a car on the street under it never touch.
 #[test]
 fn a_bridge_and_the_street_under_it_never_touch() {
-    use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
+    use glad::world::{Driver, SpawnSpec, World, WorldConfig};
     let map = town05();
     let lanes = &map.graph.lanes;
     // A point of a lane 4 m or more above a street lane it crosses (the highway over the town).
@@ -193,16 +193,8 @@ fn a_bridge_and_the_street_under_it_never_touch() {
     assert!(lanes[high].elevation.at(s_high) - lanes[low].elevation.at(s_low) > 4.0);
     let mut world = World::new(&map, WorldConfig::default());
     let spec = |lane, s| SpawnSpec {
-        model: CAR_MODELS[0],
-        colour: [200, 200, 200],
-        lane,
-        s,
-        t: 0.0,
-        speed: 0.0,
         driver: Driver::Scripted,
-        seed: 1,
-        report_contacts: true,
-        leaves_at_dead_end: false,
+        ..SpawnSpec::idm_car(lane, s, 0.0, 0.0, false, 1)
     };
     let (a, b) = (
         world.spawn(spec(high, s_high)),

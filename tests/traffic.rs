@@ -4,26 +4,12 @@
 //! cars that each waited for the other), and neither town's traffic ever touches.
 
 use glad::map::{LaneIdx, Map};
-use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
+use glad::world::{ContactLog, SpawnSpec, World, WorldConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
 fn spec(lane: LaneIdx, s: f32, speed: f32, seed: u64) -> SpawnSpec {
-    SpawnSpec {
-        model: CAR_MODELS[0],
-        colour: [200, 200, 200],
-        lane,
-        s,
-        t: 0.0,
-        speed,
-        driver: Driver::Idm {
-            desired_speed: speed,
-            mobil: false,
-        },
-        seed,
-        report_contacts: true,
-        leaves_at_dead_end: false,
-    }
+    SpawnSpec::idm_car(lane, s, speed, speed, false, seed)
 }
 
 #[test]
@@ -146,21 +132,6 @@ fn two_cars_converging_on_a_junction_never_overlap() {
     }
 }
 
-/// Pairs of vehicles whose bodies touch now (by rapier's distance query, on the same level).
-fn touching(world: &World) -> std::collections::BTreeSet<(usize, usize)> {
-    let vs = world.vehicles();
-    let mut out = std::collections::BTreeSet::new();
-    for a in vs.iter().filter(|v| v.active) {
-        for b in vs[a.id + 1..].iter().filter(|v| v.active) {
-            let d = glad::map::geometry::dist(a.state.position(), b.state.position());
-            if d < 7.0 && world.body_gap(a.id, b.id) <= 0.0 {
-                out.insert((a.id, b.id));
-            }
-        }
-    }
-    out
-}
-
 /// 120 vehicles on Town05 for 400 s: no two bodies ever touch, and traffic keeps moving.
 #[test]
 fn town05_traffic_is_collision_free_for_400_s() {
@@ -168,13 +139,10 @@ fn town05_traffic_is_collision_free_for_400_s() {
     let mut world = World::new(&map, WorldConfig::default());
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     world.spawn_random_traffic(120, (5.0, 8.3), 10.0, &mut rng);
-    let mut contacts = Vec::new();
-    let mut before = std::collections::BTreeSet::new();
+    let (mut log, mut contacts) = (ContactLog::new(), Vec::new());
     for tick in 1..=4000 {
         world.step_tick();
-        let now = touching(&world);
-        contacts.extend(now.difference(&before).map(|&p| (tick, p)));
-        before = now;
+        contacts.extend(log.started(&world).into_iter().map(|p| (tick, p)));
     }
     assert!(contacts.is_empty(), "contacts (tick, pair): {contacts:?}");
     let vs = world.vehicles();
@@ -199,13 +167,10 @@ fn the_town_keeps_moving_with_120_vehicles() {
     // Earlier versions had every vehicle standing by 540 s and most by 300 s, and before the
     // junction order and the swept lane-change check about 20 contacts a 100 s.
     let mut standing_share = Vec::new();
-    let mut contacts = Vec::new();
-    let mut before = std::collections::BTreeSet::new();
+    let (mut log, mut contacts) = (ContactLog::new(), Vec::new());
     for tick in 1..=4000 {
         world.step_tick();
-        let now = touching(&world);
-        contacts.extend(now.difference(&before).map(|&p| (tick, p)));
-        before = now;
+        contacts.extend(log.started(&world).into_iter().map(|p| (tick, p)));
         if tick % 500 == 0 {
             let vs = world.vehicles();
             let standing = vs

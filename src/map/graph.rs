@@ -115,18 +115,15 @@ impl Elevation {
             .collect();
         out.sort_by(|a, b| a[0].total_cmp(&b[0]));
         out.dedup_by(|b, a| b[0] - a[0] < 0.01);
-        let (lo, hi) = out
-            .iter()
-            .fold((f32::INFINITY, f32::NEG_INFINITY), |(lo, hi), p| {
-                (lo.min(p[1]), hi.max(p[1]))
-            });
         if out.is_empty() {
             return Self::flat(0.0);
         }
+        let profile = Self { samples: out };
+        let (lo, hi) = profile.range();
         if hi - lo < 0.01 {
-            return Self::flat(out[0][1]);
+            return Self::flat(lo);
         }
-        Self { samples: out }
+        profile
     }
 
     /// Height (m) at arc length `s` (m): linear between samples, held beyond the ends.

@@ -171,21 +171,7 @@ mod tests {
     use crate::world::{SpawnSpec, WorldConfig, CAR_MODELS};
 
     fn car(lane: LaneIdx, s: f32, speed: f32, desired: f32, seed: u64) -> SpawnSpec {
-        SpawnSpec {
-            model: CAR_MODELS[0],
-            colour: [200, 200, 200],
-            lane,
-            s,
-            t: 0.0,
-            speed,
-            driver: Driver::Idm {
-                desired_speed: desired,
-                mobil: true,
-            },
-            seed,
-            report_contacts: true,
-            leaves_at_dead_end: false,
-        }
+        SpawnSpec::idm_car(lane, s, speed, desired, true, seed)
     }
 
     /// A car stuck behind a slow one wants the neighbour lane; with a faster car coming up from

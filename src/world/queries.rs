@@ -1,6 +1,7 @@
 //! Lane queries: the leader IDM follows along a vehicle's lanes (with junction right of way), and
 //! the nearest vehicles ahead and behind in a given lane.
 
+use std::borrow::Cow;
 use std::f32::consts::FRAC_1_SQRT_2;
 
 use super::idm::Leader;
@@ -74,9 +75,9 @@ impl World<'_> {
     }
 
     /// The active vehicles other than `id` within its perception range, ascending by id.
-    fn candidates(&self, id: VehicleId, search: Search) -> Vec<VehicleId> {
+    fn candidates(&self, id: VehicleId, search: Search) -> Cow<'_, [VehicleId]> {
         match search {
-            Search::Indexed => self.near(id).to_vec(),
+            Search::Indexed => Cow::Borrowed(self.near(id)),
             Search::Walk => {
                 let p = self.vehicles[id].state.position();
                 self.vehicles
@@ -84,7 +85,8 @@ impl World<'_> {
                     .filter(|o| o.active && o.id != id)
                     .filter(|o| dist(o.state.position(), p) <= self.config.perception_range_m)
                     .map(|o| o.id)
-                    .collect()
+                    .collect::<Vec<_>>()
+                    .into()
             }
         }
     }
@@ -122,8 +124,8 @@ impl World<'_> {
         let mut best: Option<(VehicleId, Leader)> = None;
         for o in self
             .candidates(id, search)
-            .into_iter()
-            .map(|o| &self.vehicles[o])
+            .iter()
+            .map(|&o| &self.vehicles[o])
         {
             for &(lane, offset) in &corridor {
                 let Some((st, heading)) = self.station_on(o, lane, search) else {
@@ -188,8 +190,8 @@ impl World<'_> {
         let (mut ahead, mut behind): (Neighbour, Neighbour) = (None, None);
         for o in self
             .candidates(id, search)
-            .into_iter()
-            .map(|o| &self.vehicles[o])
+            .iter()
+            .map(|&o| &self.vehicles[o])
         {
             let Some((st, heading)) = self.station_on(o, lane, search) else {
                 continue;

@@ -35,6 +35,36 @@ pub struct SpawnSpec {
     pub leaves_at_dead_end: bool,
 }
 
+impl SpawnSpec {
+    /// A grey car of the first model on `lane`, `s` metres along it, at `speed` (m/s), driven by
+    /// IDM towards `desired_speed` (m/s) (with MOBIL lane changes when `mobil`), reporting its
+    /// contacts and staying on the map at a dead end: the car hand-built scenes and tests place.
+    pub fn idm_car(
+        lane: LaneIdx,
+        s: f32,
+        speed: f32,
+        desired_speed: f32,
+        mobil: bool,
+        seed: u64,
+    ) -> Self {
+        Self {
+            model: super::CAR_MODELS[0],
+            colour: [200, 200, 200],
+            lane,
+            s,
+            t: 0.0,
+            speed,
+            driver: Driver::Idm {
+                desired_speed,
+                mobil,
+            },
+            seed,
+            report_contacts: true,
+            leaves_at_dead_end: false,
+        }
+    }
+}
+
 impl World<'_> {
     /// Spawns a vehicle on a lane, heading along it.
     pub fn spawn(&mut self, spec: SpawnSpec) -> VehicleId {
