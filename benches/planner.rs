@@ -36,22 +36,38 @@ fn main() {
         solver.solve(a, b, &none, objective).expect("a plan");
         cold.push(t.elapsed().as_secs_f64() * 1e3);
     }
-    // The same legs grounded on the whole town's facts instead of each leg's corridor.
+    // The same legs grounded on the whole town's facts instead of each leg's corridor, on the
+    // time steps (the encoding before corridors and relaxation).
     let mut whole_town = Solver::new(&map.graph);
     whole_town.set_corridor(false);
+    whole_town.set_relaxation(false);
     let mut whole = Vec::new();
     for &(a, b) in &pairs {
         let t = Instant::now();
         whole_town.solve(a, b, &none, objective).expect("a plan");
         whole.push(t.elapsed().as_secs_f64() * 1e3);
     }
+    // The same legs on the time steps only (without the path relaxation first).
+    let mut steps_only = Solver::new(&map.graph);
+    steps_only.set_relaxation(false);
+    let mut steps = Vec::new();
+    for &(a, b) in &pairs {
+        let t = Instant::now();
+        steps_only.solve(a, b, &none, objective).expect("a plan");
+        steps.push(t.elapsed().as_secs_f64() * 1e3);
+    }
     println!("| measurement | result |");
     println!("|---|---|");
     println!(
-        "| clingo `#minimize`, one leg, cold ({} POI-to-POI legs), grounded on the leg's corridor | p50 {:.1} ms, p99 {:.1} ms |",
+        "| clingo `#minimize`, one leg, cold ({} POI-to-POI legs), grounded on the leg's corridor, path relaxation first | p50 {:.1} ms, p99 {:.1} ms |",
         pairs.len(),
         percentile(&mut cold.clone(), 0.5),
         percentile(&mut cold, 0.99)
+    );
+    println!(
+        "| the same legs on the time steps only, without the path relaxation (same run) | p50 {:.1} ms, p99 {:.1} ms |",
+        percentile(&mut steps.clone(), 0.5),
+        percentile(&mut steps, 0.99)
     );
     println!(
         "| the same legs grounded on the whole town's facts (same run) | p50 {:.1} ms, p99 {:.1} ms |",

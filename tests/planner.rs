@@ -491,3 +491,58 @@ fn the_corridor_gives_the_whole_towns_plans() {
     }
     assert!(legs >= 20, "{legs} legs");
 }
+
+/// The path relaxation (`paths.lp`, no time steps) gives the time-stepped model's optimum: on every
+/// POI-to-POI leg of glad-town, without estimates and with every merge risky, at horizons so tight
+/// (the leg's fewest behaviors, and one more) that the relaxation's own optimum often takes more
+/// behaviors than the horizon allows — the solver must then fall back to the time steps.
+#[test]
+fn the_path_relaxation_gives_the_time_steps_optimum() {
+    use glad::planner::Solver;
+    let map = Map::builtin();
+    let mut relaxed = Solver::new(&map.graph);
+    let mut steps = Solver::new(&map.graph);
+    steps.set_relaxation(false);
+    let fewest = Objective::Behaviors {
+        per_behavior: 80,
+        risk_per_percent: 0,
+    };
+    let risky: SafetyTable = merges_of(&map)
+        .into_iter()
+        .enumerate()
+        .map(|(k, m)| (m, [0.1, 0.5, 0.9][k % 3]))
+        .collect();
+    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
+    let behaviors = |plan: &[glad::planner::Step]| {
+        plan.iter().filter(|s| s.behavior != Behavior::Park).count() as u32
+    };
+    let (mut legs, mut binding) = (0, 0);
+    for &a in &lanes {
+        for &b in lanes.iter().filter(|&&b| b != a) {
+            relaxed.max_horizon = 40;
+            let least = behaviors(&relaxed.solve(a, b, &SafetyTable::new(), fewest).unwrap());
+            for safety in [&SafetyTable::new(), &risky] {
+                relaxed.max_horizon = 40;
+                let free = behaviors(&relaxed.solve(a, b, safety, DIST).unwrap());
+                for horizon in [least, least + 1] {
+                    relaxed.max_horizon = horizon;
+                    steps.max_horizon = horizon;
+                    let (r, s) = (
+                        relaxed.solve(a, b, safety, DIST).unwrap(),
+                        steps.solve(a, b, safety, DIST).unwrap(),
+                    );
+                    assert!(behaviors(&r) <= horizon, "leg {a} → {b} at {horizon}: {r:?}");
+                    assert_eq!(
+                        relaxed.asp_value(&r, safety, DIST),
+                        steps.asp_value(&s, safety, DIST),
+                        "leg {a} → {b} at horizon {horizon}: {r:?} vs {s:?}"
+                    );
+                    binding += usize::from(free > horizon);
+                    legs += 1;
+                }
+            }
+        }
+    }
+    assert!(legs >= 80, "{legs} legs");
+    assert!(binding >= 5, "the horizon bound the relaxation on {binding} legs only");
+}

@@ -1,7 +1,9 @@
-//! The behavior layer's solver: the ASP rules of `behaviors.lp`, the map's lane facts and a problem,
-//! solved by clingo. The objective is added per method (`#minimize` over cost facts), so the optimum
-//! comes out of clingo's branch-and-bound; [`Solver::enumerate`] lists every plan instead, for the
-//! authors' enumerate-and-score approach and for checking optimality.
+//! The behavior layer's solver: the ASP rules (`actions.lp` with the plan as time steps,
+//! `behaviors.lp`), the map's lane facts and a problem, solved by clingo. The objective is added per
+//! method (`#minimize` over cost facts), so the optimum comes out of clingo's branch-and-bound;
+//! [`Solver::enumerate`] lists every plan instead, for the authors' enumerate-and-score approach and
+//! for checking optimality. A leg is first solved on its relaxation without time steps
+//! (`paths.lp`), whose optimum is the model's whenever it fits the horizon.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
@@ -12,25 +14,76 @@ use super::search::BehaviorGraph;
 use super::vocab::{deepen, risk_percent, Behavior, Objective, PlanCost, SolveError, Step};
 use crate::map::{facts, LaneGraph, LaneIdx};
 
-/// The rules, kept in the project as ASP source.
+/// The behaviors and their preconditions, kept in the project as ASP source.
+pub const ACTION_RULES: &str = include_str!("actions.lp");
+/// The plan as time steps, one behavior a step up to the horizon (the model; joined with
+/// [`ACTION_RULES`]).
 pub const BEHAVIOR_RULES: &str = include_str!("behaviors.lp");
+/// The plan as a simple path without time steps or horizon (the model's relaxation; joined with
+/// [`ACTION_RULES`]).
+pub const PATH_RULES: &str = include_str!("paths.lp");
+
+/// Which plan encoding a program uses.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+enum Encoding {
+    /// `behaviors.lp`: `do(A, L2, I)` at step `I`, at most the horizon's steps.
+    Steps,
+    /// `paths.lp`: `move(A, L1, L2)`, any number of behaviors (the relaxation).
+    Path,
+}
 
 /// The solver, holding the map's facts.
 ///
 /// A leg's program holds only the facts of its *corridor* at the horizon tried: the lanes whose
 /// fewest behaviors from the start plus fewest behaviors to the goal fit the horizon. Every lane
 /// of a plan within the horizon is such a lane, so the plans — and the optimum — are the same as
-/// with the whole town's facts; grounding shrinks from the town to the corridor.
+/// with the whole town's facts; grounding shrinks from the town to the corridor. Each corridor
+/// lane also gets a *window*, the steps at which a plan can be in it (see [`Windows`]), so the
+/// time-stepped rules are grounded only there.
 pub struct Solver {
     map_facts: String,
     /// The facts line by line with the lanes each names.
     fact_lines: Vec<(Vec<LaneIdx>, String)>,
     /// Whether legs are grounded on their corridor (the default) or on the whole town.
     corridor: bool,
+    /// Whether a leg is first solved on the path relaxation (the default).
+    relaxation: bool,
     lengths: Vec<f64>,
     /// Largest horizon tried (behaviors).
     pub max_horizon: u32,
     behaviors: BehaviorGraph,
+}
+
+/// Where a leg's program lets the ego be, step by step.
+enum Windows {
+    /// Every lane at every step 0..=horizon (no pruning: the reference the corridor is tested
+    /// against).
+    WholeTown,
+    /// Per lane, the steps `(lo, hi)` at which a plan of at most `horizon` behaviors can be in it:
+    /// `lo` = the fewest behaviors from the start to the lane, `hi` = the horizon minus the fewest
+    /// from the lane to the goal; `None` where `lo > hi` (the lane is off the corridor).
+    Corridor(Vec<Option<(u32, u32)>>),
+}
+
+impl Windows {
+    /// The windows from the fewest behaviors from the start (`steps_from`) and to the goal
+    /// (`steps_to`) of each lane (`u32::MAX` where there is no way).
+    fn corridor(steps_from: &[u32], steps_to: &[u32], horizon: u32) -> Self {
+        Windows::Corridor(
+            steps_from
+                .iter()
+                .zip(steps_to)
+                .map(|(&x, &y)| {
+                    (x != u32::MAX && y != u32::MAX && x + y <= horizon).then(|| (x, horizon - y))
+                })
+                .collect(),
+        )
+    }
+}
+
+/// The behaviors of a plan (its final park not counted).
+fn behaviors_of(plan: &[Step]) -> usize {
+    plan.iter().filter(|s| s.behavior != Behavior::Park).count()
 }
 
 fn atom(l: LaneIdx) -> String {
@@ -50,6 +103,7 @@ impl Solver {
             map_facts: fact_lines.iter().map(|(_, l)| l.as_str()).collect(),
             fact_lines,
             corridor: true,
+            relaxation: true,
             lengths: graph.lanes.iter().map(|l| l.length as f64).collect(),
             max_horizon: 40,
             behaviors: BehaviorGraph::new(graph),
@@ -87,29 +141,34 @@ impl Solver {
         self.corridor = on;
     }
 
-    /// The map's facts for a leg at `horizon`: the corridor's (`within` holds the lanes kept),
-    /// or all of them.
-    fn facts_for(&self, within: Option<&[bool]>) -> std::borrow::Cow<'_, str> {
-        match within {
-            None => std::borrow::Cow::Borrowed(&self.map_facts),
-            Some(keep) => std::borrow::Cow::Owned(
+    /// Sets whether a leg is first solved on the path relaxation (`paths.lp`, on by default; the
+    /// optimum is the same either way) or only on the time steps (`behaviors.lp`).
+    pub fn set_relaxation(&mut self, on: bool) {
+        self.relaxation = on;
+    }
+
+    /// The map's facts for a leg: the corridor's (the lanes with a window), or all of them.
+    fn facts_for(&self, windows: &Windows) -> std::borrow::Cow<'_, str> {
+        match windows {
+            Windows::WholeTown => std::borrow::Cow::Borrowed(&self.map_facts),
+            Windows::Corridor(w) => std::borrow::Cow::Owned(
                 self.fact_lines
                     .iter()
-                    .filter(|(lanes, _)| lanes.iter().all(|&l| keep[l]))
+                    .filter(|(lanes, _)| lanes.iter().all(|&l| w[l].is_some()))
                     .map(|(_, line)| line.as_str())
                     .collect(),
             ),
         }
     }
 
-    /// Per lane, whether it lies on the corridor within `horizon` behaviors, from the fewest
-    /// behaviors from the start (`steps_from`) and to the goal (`steps_to`) of each lane.
-    fn corridor(steps_from: &[u32], steps_to: &[u32], horizon: u32) -> Vec<bool> {
-        steps_from
-            .iter()
-            .zip(steps_to)
-            .map(|(&x, &y)| x != u32::MAX && y != u32::MAX && x + y <= horizon)
-            .collect()
+    /// The windows of a leg at `horizon`: per lane, the steps at which a plan of at most
+    /// `horizon` behaviors can be in it (see [`Windows`]).
+    fn windows(&self, from: LaneIdx, to: LaneIdx, horizon: u32) -> Windows {
+        if !self.corridor {
+            return Windows::WholeTown;
+        }
+        let (steps_from, steps_to) = (self.behaviors.steps_from(from), self.behaviors.steps_to(to));
+        Windows::corridor(&steps_from, &steps_to, horizon)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -120,12 +179,32 @@ impl Solver {
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Option<Objective>,
         first: Option<(LaneIdx, bool)>,
-        within: Option<&[bool]>,
+        windows: &Windows,
+        horizon: u32,
+        encoding: Encoding,
     ) -> String {
-        let facts = self.facts_for(within);
-        let mut p = String::with_capacity(facts.len() + BEHAVIOR_RULES.len() + 2048);
-        p.push_str(BEHAVIOR_RULES);
+        let facts = self.facts_for(windows);
+        let mut p = String::with_capacity(2 * facts.len() + BEHAVIOR_RULES.len() + 4096);
+        p.push_str(ACTION_RULES);
+        p.push_str(match encoding {
+            Encoding::Steps => BEHAVIOR_RULES,
+            Encoding::Path => PATH_RULES,
+        });
         p.push_str(&facts);
+        match windows {
+            Windows::WholeTown => {
+                for l in 0..self.lengths.len() {
+                    let _ = writeln!(p, "window({}, 0, {horizon}).", atom(l));
+                }
+            }
+            Windows::Corridor(w) => {
+                for (l, window) in w.iter().enumerate() {
+                    if let Some((lo, hi)) = window {
+                        let _ = writeln!(p, "window({}, {lo}, {hi}).", atom(l));
+                    }
+                }
+            }
+        }
         let _ = writeln!(p, "start({}). goal({}).", atom(from), atom(to));
         match first {
             Some((l, true)) => {
@@ -140,26 +219,35 @@ impl Solver {
             let pct = (mu.clamp(0.0, 1.0) * 100.0).round() as i64;
             let _ = writeln!(p, "safety({}, {}, {pct}).", atom(a), atom(b));
         }
+        // The cost atoms are keyed by the step (time steps) or by the lane entered (path); a
+        // behavior is `do(_, _, I)` or `move(_, _, L)`.
+        let (k, behavior) = match encoding {
+            Encoding::Steps => ("I", "do(_, _, I)"),
+            Encoding::Path => ("L", "move(_, _, L)"),
+        };
         match objective {
             Some(Objective::Distance { risk_per_percent }) => {
-                let _ = writeln!(p, "#minimize {{ M@1, I, d : drive(I, M) ; 25@1, I, t : turned(I) ; {risk_per_percent} * R@1, I, r : risk(I, R) }}.");
+                let _ = writeln!(p, "#minimize {{ M@1, {k}, d : drive({k}, M) ; 25@1, {k}, t : turned({k}) ; {risk_per_percent} * R@1, {k}, r : risk({k}, R) }}.");
                 // Among equally cheap plans, the one with the fewest behaviors (no needless merges).
-                let _ = writeln!(p, "#minimize {{ 1@0, I, b : do(_, _, I) }}.");
+                let _ = writeln!(p, "#minimize {{ 1@0, {k}, b : {behavior} }}.");
             }
             Some(Objective::Behaviors {
                 per_behavior,
                 risk_per_percent,
             }) => {
-                let _ = writeln!(p, "#minimize {{ {per_behavior}@1, I, b : do(_, _, I) ; {risk_per_percent} * R@1, I, r : risk(I, R) }}.");
-                let _ = writeln!(p, "#minimize {{ M@0, I, d : drive(I, M) }}.");
+                let _ = writeln!(p, "#minimize {{ {per_behavior}@1, {k}, b : {behavior} ; {risk_per_percent} * R@1, {k}, r : risk({k}, R) }}.");
+                let _ = writeln!(p, "#minimize {{ M@0, {k}, d : drive({k}, M) }}.");
             }
             None => {}
         }
         p
     }
 
+    /// The plan of a model: `do(A, L2, I)` and `park(I)` (time steps), or `move(A, L1, L2)` (a
+    /// path from `from`, parked at its end).
     fn steps_of(symbols: &[Symbol], from: LaneIdx) -> Result<Vec<Step>, ClingoError> {
         let mut dos: Vec<(i32, Behavior, LaneIdx)> = Vec::new();
+        let mut moves: BTreeMap<LaneIdx, (Behavior, LaneIdx)> = BTreeMap::new();
         let mut park = None;
         for s in symbols {
             match s.name()? {
@@ -168,9 +256,28 @@ impl Solver {
                     let behavior = Behavior::parse(a[0].name()?).unwrap_or(Behavior::Stop);
                     dos.push((a[2].number()?, behavior, lane_of(&a[1])?));
                 }
+                "move" => {
+                    let a = s.arguments()?;
+                    let behavior = Behavior::parse(a[0].name()?).unwrap_or(Behavior::Stop);
+                    moves.insert(lane_of(&a[1])?, (behavior, lane_of(&a[2])?));
+                }
                 "park" => park = Some(s.arguments()?[0].number()?),
                 _ => {}
             }
+        }
+        if !moves.is_empty() {
+            // A simple path: follow it from the start (each lane has one move out).
+            let mut at = from;
+            let mut i = 0;
+            while let Some(&(behavior, to)) = moves.get(&at) {
+                dos.push((i, behavior, to));
+                at = to;
+                i += 1;
+                if i as usize > moves.len() {
+                    break;
+                }
+            }
+            park = Some(i);
         }
         dos.sort_by_key(|d| d.0);
         let mut steps = Vec::with_capacity(dos.len() + 1);
@@ -246,30 +353,61 @@ impl Solver {
             (Vec::new(), Vec::new())
         };
         deepen(from, to, self.max_horizon, |horizon| {
-            let within = self
-                .corridor
-                .then(|| Self::corridor(&steps_from, &steps_to, horizon));
-            if within.as_ref().is_some_and(|w| !w[from]) {
-                return Ok(None); // the goal is farther than the horizon: no plan fits
-            }
-            let program = self.program(from, to, safety, Some(objective), first, within.as_deref());
-            let mut ctl = control(vec![format!("-c n={horizon}"), "--opt-mode=opt".into()])?;
-            ctl.add("base", &[], &program)?;
-            ctl.ground(&[Part::new("base", vec![])?])?;
-            let mut handle = ctl.solve(SolveMode::YIELD, &[])?;
-            let mut best: Option<Vec<Symbol>> = None;
-            loop {
-                handle.resume()?;
-                match handle.model()? {
-                    Some(model) => best = Some(model.symbols(ShowType::SHOWN)?),
-                    None => break,
+            let windows = if self.corridor {
+                Windows::corridor(&steps_from, &steps_to, horizon)
+            } else {
+                Windows::WholeTown
+            };
+            if let Windows::Corridor(w) = &windows {
+                if w[from].is_none() {
+                    return Ok(None); // the goal is farther than the horizon: no plan fits
                 }
             }
-            handle.close()?;
-            Ok(match best {
-                Some(symbols) => Some(Self::steps_of(&symbols, from)?),
-                None => None,
-            })
+            let solve = |encoding| {
+                let program = self.program(
+                    from,
+                    to,
+                    safety,
+                    Some(objective),
+                    first,
+                    &windows,
+                    horizon,
+                    encoding,
+                );
+                Self::optimum(&program, horizon, from)
+            };
+            if self.relaxation {
+                // The relaxation's optimum is the model's when it fits the horizon; when the
+                // relaxation has no plan, neither has the model.
+                match solve(Encoding::Path)? {
+                    None => return Ok(None),
+                    Some(plan) if behaviors_of(&plan) <= horizon as usize => return Ok(Some(plan)),
+                    Some(_) => {}
+                }
+            }
+            solve(Encoding::Steps)
+        })
+    }
+
+    /// The last (optimal) model of `program` at horizon `n`, as a plan from `from`; `None` when
+    /// it has no model.
+    fn optimum(program: &str, n: u32, from: LaneIdx) -> Result<Option<Vec<Step>>, SolveError> {
+        let mut ctl = control(vec![format!("-c n={n}"), "--opt-mode=opt".into()])?;
+        ctl.add("base", &[], program)?;
+        ctl.ground(&[Part::new("base", vec![])?])?;
+        let mut handle = ctl.solve(SolveMode::YIELD, &[])?;
+        let mut best: Option<Vec<Symbol>> = None;
+        loop {
+            handle.resume()?;
+            match handle.model()? {
+                Some(model) => best = Some(model.symbols(ShowType::SHOWN)?),
+                None => break,
+            }
+        }
+        handle.close()?;
+        Ok(match best {
+            Some(symbols) => Some(Self::steps_of(&symbols, from)?),
+            None => None,
         })
     }
 
@@ -280,11 +418,17 @@ impl Solver {
         to: LaneIdx,
         horizon: u32,
     ) -> Result<Vec<Vec<Step>>, SolveError> {
-        let within = self.corridor.then(|| {
-            let (a, b) = (self.behaviors.steps_from(from), self.behaviors.steps_to(to));
-            Self::corridor(&a, &b, horizon)
-        });
-        let program = self.program(from, to, &BTreeMap::new(), None, None, within.as_deref());
+        let windows = self.windows(from, to, horizon);
+        let program = self.program(
+            from,
+            to,
+            &BTreeMap::new(),
+            None,
+            None,
+            &windows,
+            horizon,
+            Encoding::Steps,
+        );
         let mut ctl = control(vec![format!("-c n={horizon}"), "0".into()])?;
         ctl.add("base", &[], &program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;

@@ -1,32 +1,25 @@
-% GLAD behavior layer: the driving behaviors as actions with preconditions and effects over the lane
-% facts of a map (src/map/facts.rs) and a problem (start lane, goal lane, horizon n, merge safety).
+% GLAD behavior layer, the plan as time steps (joined with actions.lp): at each step one behavior,
+% its effect being in the lane it reaches, until the goal; a problem (start lane, goal lane, horizon
+% n, merge safety) over the map's facts.
 %
-% Map facts:  lane(L).  length(L, M).  leftof(L2, L1).  lturn(L1, L2).  rturn(L1, L2).
-%             passsignal(L1, L2).  next(L1, L2).
 % Problem:    start(L).  goal(L).  #const n = horizon.  first(L) / notfirst(L), optional.
+%             window(L, Lo, Hi): the ego can be in lane L only at steps Lo..Hi (the fewest behaviors
+%             from the start to L, and n minus the fewest from L to the goal); a lane without a
+%             window is never entered. Windows only cut steps no plan within n can use.
 %             safety(L1, L2, P): the estimated probability (percent) that merging from L1 into L2 is
 %             safe now; a merge without a safety fact is taken as safe (P = 100).
 % Output:     do(A, L2, I): at step I behavior A takes the ego into lane L2.
 %             park(I): the ego parks at the goal at step I.
 
-behavior(mergeleft; mergeright; turnleft; turnright; gostraight).
-merge(mergeleft; mergeright).
-turn(turnleft; turnright).
-
-% Preconditions: which lane a behavior can reach from which (its effect is to be in that lane).
-can(mergeleft, L1, L2)  :- leftof(L2, L1).
-can(mergeright, L1, L2) :- leftof(L1, L2).
-can(turnleft, L1, L2)   :- lturn(L1, L2).
-can(turnright, L1, L2)  :- rturn(L1, L2).
-can(gostraight, L1, L2) :- passsignal(L1, L2).
-can(gostraight, L1, L2) :- next(L1, L2).
-
 step(0..n-1).
 inlane(L, 0) :- start(L).
 arrived(I) :- inlane(L, I), goal(L).
 
+% The steps at which each lane can be occupied.
+open(L, Lo..Hi) :- window(L, Lo, Hi).
+
 % One behavior a step until the goal is reached; then the ego stays and parks once.
-1 { do(A, L2, I) : can(A, L1, L2) } 1 :- inlane(L1, I), step(I), not arrived(I).
+1 { do(A, L2, I) : can(A, L1, L2), open(L2, I + 1) } 1 :- inlane(L1, I), step(I), not arrived(I).
 inlane(L2, I + 1) :- do(_, L2, I).
 inlane(L, I + 1) :- inlane(L, I), arrived(I), step(I).
 park(I) :- arrived(I), not arrived(I - 1).

@@ -142,8 +142,9 @@ pub fn risk_percent(mu: f64) -> u32 {
 }
 
 /// The behavior layer's search schedule, shared by clingo and the exact search: a leg to itself is
-/// one park; otherwise `solve(horizon)` at horizons 12, 24, … up to `max_horizon` until one has a
-/// plan (the optimum within that horizon).
+/// one park; otherwise `solve(horizon)` at horizons 12, 24, … up to `max_horizon` (the first is
+/// `max_horizon` itself where that is below 12) until one has a plan (the optimum within that
+/// horizon).
 pub(crate) fn deepen(
     from: LaneIdx,
     to: LaneIdx,
@@ -157,7 +158,7 @@ pub(crate) fn deepen(
             to,
         }]);
     }
-    let mut horizon = 12;
+    let mut horizon = 12.min(max_horizon);
     loop {
         if let Some(plan) = solve(horizon)? {
             return Ok(plan);
