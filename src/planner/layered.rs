@@ -303,7 +303,7 @@ impl<'m> Planner<'m> {
                 best = Some(ChosenPlan {
                     service: ServicePlan {
                         pois: sp.pois[done.len()..].to_vec(),
-                        order: sp.order,
+                        order: sp.order.clone(),
                         waypoints,
                     },
                     legs,

@@ -15,6 +15,31 @@ use super::vocab::{deepen, risk_percent, Behavior, Objective, SolveError, Step};
 use crate::map::facts::{links, Link};
 use crate::map::{LaneGraph, LaneIdx};
 
+/// A search's buffers, kept per thread between searches (the simulations run thousands).
+#[derive(Default)]
+struct Scratch {
+    /// Per state `(lane, behaviors so far)`: the search that last reached it, its best cost
+    /// there, and the lane and behavior it was reached from. An entry of an earlier search
+    /// counts as unreached, so the buffers are never cleared.
+    states: Vec<(u64, (u64, u64), (LaneIdx, Behavior))>,
+    /// This search's number.
+    search: u64,
+    /// Open states by cost.
+    heap: BinaryHeap<Reverse<(u64, u64, usize, LaneIdx)>>,
+}
+
+impl Scratch {
+    /// The best cost of state `s` in this search, if reached.
+    fn best(&self, s: usize) -> Option<(u64, u64)> {
+        let (search, cost, _) = self.states[s];
+        (search == self.search).then_some(cost)
+    }
+}
+
+thread_local! {
+    static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
+}
+
 /// The behaviors available from each lane, as the ASP program's `can/3`.
 #[derive(Debug, Clone)]
 pub struct BehaviorGraph {
@@ -169,21 +194,47 @@ impl BehaviorGraph {
         first: Option<(LaneIdx, bool)>,
         horizon: u32,
     ) -> Option<Vec<Step>> {
+        if !self.planned[from] {
+            return None;
+        }
+        SCRATCH.with_borrow_mut(|scratch| {
+            self.search_in(scratch, from, to, safety, objective, first, horizon)
+        })
+    }
+
+    /// [`BehaviorGraph::search_within`] on reused buffers.
+    ///
+    /// A state `(lane, k)` is skipped when the same lane was reached in at most `k` behaviors at
+    /// no higher cost: every continuation of it is open to that one (as much horizon left or
+    /// more) at no higher cost, so it is on no optimal plan with the fewest behaviors — the plan
+    /// returned, its value and its back pointers are those of the search without the rule.
+    #[allow(clippy::too_many_arguments)]
+    fn search_in(
+        &self,
+        scratch: &mut Scratch,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+        horizon: u32,
+    ) -> Option<Vec<Step>> {
         let n = self.moves.len();
         let h = horizon as usize;
         // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
         let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
-        let mut best: Vec<Option<(u64, u64)>> = vec![None; n * (h + 1)];
-        let mut back: Vec<(LaneIdx, Behavior)> = vec![(usize::MAX, Behavior::Stop); n * (h + 1)];
-        let mut heap = BinaryHeap::new();
-        if !self.planned[from] {
-            return None;
+        scratch.search += 1;
+        let size = n * (h + 1);
+        if scratch.states.len() < size {
+            scratch.states.resize(size, (0, (0, 0), (usize::MAX, Behavior::Stop)));
         }
-        best[idx(from, 0)] = Some((0, 0));
-        heap.push(Reverse((0u64, 0u64, 0usize, from)));
+        scratch.heap.clear();
+        let this = scratch.search;
+        scratch.states[idx(from, 0)] = (this, (0, 0), (usize::MAX, Behavior::Stop));
+        scratch.heap.push(Reverse((0u64, 0u64, 0usize, from)));
         let mut found: Option<(u64, u64, usize)> = None;
-        while let Some(Reverse((c1, c0, k, lane))) = heap.pop() {
-            if best[idx(lane, k)] != Some((c1, c0)) {
+        while let Some(Reverse((c1, c0, k, lane))) = scratch.heap.pop() {
+            if scratch.best(idx(lane, k)) != Some((c1, c0)) {
                 continue;
             }
             if let Some((f1, f0, _)) = found {
@@ -212,10 +263,10 @@ impl BehaviorGraph {
                 let (d1, d0) = self.step_cost(behavior, lane, next, safety, objective);
                 let cost = (c1 + d1, c0 + d0);
                 let s = idx(next, k + 1);
-                if best[s].is_none_or(|b| cost < b) {
-                    best[s] = Some(cost);
-                    back[s] = (lane, behavior);
-                    heap.push(Reverse((cost.0, cost.1, k + 1, next)));
+                let dominated = (idx(next, 0)..s).any(|e| scratch.best(e).is_some_and(|b| b <= cost));
+                if !dominated && scratch.best(s).is_none_or(|b| cost < b) {
+                    scratch.states[s] = (this, cost, (lane, behavior));
+                    scratch.heap.push(Reverse((cost.0, cost.1, k + 1, next)));
                 }
             }
         }
@@ -223,7 +274,7 @@ impl BehaviorGraph {
         let mut steps = Vec::with_capacity(k + 1);
         let (mut lane, mut at) = (to, k);
         while at > 0 {
-            let (prev, behavior) = back[idx(lane, at)];
+            let (_, _, (prev, behavior)) = scratch.states[idx(lane, at)];
             steps.push(Step {
                 behavior,
                 from: prev,

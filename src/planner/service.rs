@@ -136,6 +136,8 @@ pub struct ResolvedRequest {
     pub tasks: Vec<Vec<(String, LaneIdx)>>,
     /// Preferences as (first task, then task, penalty).
     pub preferences: Vec<(usize, usize, f64)>,
+    /// The service plans, listed on first use (the simulations replan thousands of times).
+    plans: std::sync::OnceLock<Vec<ServicePlan>>,
 }
 
 /// One service plan: an order of the tasks and a POI for each.
@@ -230,13 +232,19 @@ impl ServiceRequest {
             destination,
             tasks,
             preferences,
+            plans: std::sync::OnceLock::new(),
         })
     }
 }
 
 impl ResolvedRequest {
-    /// Every service plan: each order of the tasks with each choice of POI.
-    pub fn service_plans(&self) -> Vec<ServicePlan> {
+    /// Every service plan: each order of the tasks with each choice of POI (listed once, on the
+    /// first call).
+    pub fn service_plans(&self) -> &[ServicePlan] {
+        self.plans.get_or_init(|| self.list_service_plans())
+    }
+
+    fn list_service_plans(&self) -> Vec<ServicePlan> {
         let n = self.tasks.len();
         let mut orders = Vec::new();
         permutations(&mut (0..n).collect::<Vec<_>>(), 0, &mut orders);
