@@ -32,35 +32,28 @@ pub struct ChosenPlan {
     pub objective: f64,
 }
 
-type CacheKey = (
-    LaneIdx,
-    LaneIdx,
-    Vec<(LaneIdx, LaneIdx, i64)>,
-    (u32, u32, u32),
-    Option<(LaneIdx, bool)>,
-);
+/// The caches' hasher: fast on small integer keys, and the same in every run.
+type FastHash = foldhash::fast::FixedState;
 
-/// The planner on one map. Leg plans are cached by (from, to, safety, objective), so replanning the
-/// same situation twice costs one solve.
-pub struct Planner<'m> {
-    map: &'m Map,
-    solver: Solver,
-    cache: Mutex<HashMap<CacheKey, Vec<Step>>>,
-    risk_per_percent: u32,
-    leg_solver: LegSolver,
+/// A leg and how it is asked for: (from, to, objective as (kind, per behavior, risk price),
+/// first-behavior constraint).
+type LegKey = (LaneIdx, LaneIdx, (u32, u32, u32), Option<(LaneIdx, bool)>);
+
+/// The estimates a leg was solved under: (merge from, merge to, μ in percent), sorted.
+type Estimates = Vec<(LaneIdx, LaneIdx, i64)>;
+
+thread_local! {
+    /// The estimates of the leg being looked up (reused: a lookup allocates nothing).
+    static ESTIMATES: std::cell::RefCell<Estimates> = const { std::cell::RefCell::new(Vec::new()) };
 }
 
-fn key(
+/// The part of the cache key that does not depend on the estimates.
+fn leg_key(
     from: LaneIdx,
     to: LaneIdx,
-    safety: &SafetyTable,
     objective: Objective,
     first: Option<(LaneIdx, bool)>,
-) -> CacheKey {
-    let s = safety
-        .iter()
-        .map(|(&(a, b), &mu)| (a, b, (mu.clamp(0.0, 1.0) * 100.0).round() as i64))
-        .collect();
+) -> LegKey {
     let o = match objective {
         Objective::Distance { risk_per_percent } => (0, 0, risk_per_percent),
         Objective::Behaviors {
@@ -68,7 +61,63 @@ fn key(
             risk_per_percent,
         } => (1, per_behavior, risk_per_percent),
     };
-    (from, to, s, o, first)
+    (from, to, o, first)
+}
+
+/// Solved legs by how they were asked for and the estimates they were solved under.
+#[derive(Default)]
+struct LegCache {
+    legs: HashMap<LegKey, HashMap<Estimates, Vec<Step>, FastHash>, FastHash>,
+    /// Plans held.
+    plans: usize,
+}
+
+/// Plans a [`LegCache`] holds before it forgets those solved under estimates (a simulation's
+/// trip rarely meets another trip's estimates; the legs without estimates are kept).
+const LEG_CACHE_PLANS: usize = 200_000;
+
+impl LegCache {
+    fn get(&self, leg: &LegKey, estimates: &[(LaneIdx, LaneIdx, i64)]) -> Option<&Vec<Step>> {
+        self.legs.get(leg)?.get(estimates)
+    }
+
+    fn insert(&mut self, leg: LegKey, estimates: Estimates, plan: Vec<Step>) {
+        if self.plans >= LEG_CACHE_PLANS {
+            for plans in self.legs.values_mut() {
+                plans.retain(|e, _| e.is_empty());
+            }
+            self.plans = self.legs.values().map(HashMap::len).sum();
+        }
+        if self
+            .legs
+            .entry(leg)
+            .or_default()
+            .insert(estimates, plan)
+            .is_none()
+        {
+            self.plans += 1;
+        }
+    }
+}
+
+/// `safety` as cache-key estimates, into `out`.
+fn estimates_into(safety: &SafetyTable, out: &mut Estimates) {
+    out.clear();
+    out.extend(
+        safety
+            .iter()
+            .map(|(&(a, b), &mu)| (a, b, (mu.clamp(0.0, 1.0) * 100.0).round() as i64)),
+    );
+}
+
+/// The planner on one map. Leg plans are cached by (from, to, safety, objective), so replanning the
+/// same situation twice costs one solve.
+pub struct Planner<'m> {
+    map: &'m Map,
+    solver: Solver,
+    cache: Mutex<LegCache>,
+    risk_per_percent: u32,
+    leg_solver: LegSolver,
 }
 
 impl<'m> Planner<'m> {
@@ -83,7 +132,7 @@ impl<'m> Planner<'m> {
         Self {
             map,
             solver: Solver::new(&map.graph),
-            cache: Mutex::new(HashMap::new()),
+            cache: Mutex::new(LegCache::default()),
             risk_per_percent,
             leg_solver: LegSolver::Clingo,
         }
@@ -157,9 +206,14 @@ impl<'m> Planner<'m> {
         objective: Objective,
         first: Option<(LaneIdx, bool)>,
     ) -> Result<Vec<Step>, SolveError> {
-        let k = key(from, to, safety, objective, first);
-        if let Some(p) = self.cache.lock().expect("cache").get(&k) {
-            return Ok(p.clone());
+        let leg = leg_key(from, to, objective, first);
+        let known = ESTIMATES.with_borrow_mut(|estimates| {
+            estimates_into(safety, estimates);
+            let cache = self.cache.lock().expect("cache");
+            cache.get(&leg, estimates).cloned()
+        });
+        if let Some(plan) = known {
+            return Ok(plan);
         }
         let plan = match self.leg_solver {
             LegSolver::Clingo => self
@@ -169,7 +223,12 @@ impl<'m> Planner<'m> {
                 .solver
                 .search_constrained(from, to, safety, objective, first)?,
         };
-        self.cache.lock().expect("cache").insert(k, plan.clone());
+        let mut estimates = Estimates::new();
+        estimates_into(safety, &mut estimates);
+        self.cache
+            .lock()
+            .expect("cache")
+            .insert(leg, estimates, plan.clone());
         Ok(plan)
     }
 
@@ -207,6 +266,9 @@ impl<'m> Planner<'m> {
                 Err(SolveError::NoPlan { .. }) => return Ok(base),
                 Err(e) => return Err(e),
             }
+        }
+        if memory.values().all(|&mu| risk_percent(mu) > 0) {
+            return self.leg_constrained(from, to, memory, objective, None);
         }
         let risky_memory: SafetyTable = memory
             .iter()
@@ -250,71 +312,77 @@ impl<'m> Planner<'m> {
         memory: &SafetyTable,
     ) -> Result<ChosenPlan, SolveError> {
         let objective = method.objective_with(self.risk_per_percent);
-        let mut best: Option<ChosenPlan> = None;
+        // The best so far: its service plan, waypoints, summed cost, violations, penalty, value.
+        let mut best: Option<(&ServicePlan, Vec<LaneIdx>, PlanCost, u32, f64, f64)> = None;
         let mut last_error = None;
         let mut seen = std::collections::HashSet::new();
-        // Service plans share legs (24 plans, far fewer distinct waypoint pairs): solve each once.
-        let mut solved: std::collections::HashMap<(LaneIdx, LaneIdx), Option<Vec<Step>>> =
-            std::collections::HashMap::new();
+        // Service plans share legs (24 plans, far fewer distinct waypoint pairs): solve and cost
+        // each once.
+        type Leg = Option<(Vec<Step>, PlanCost, f64)>;
+        let mut solved: HashMap<(LaneIdx, LaneIdx), Leg, FastHash> = HashMap::default();
         'plans: for sp in req.service_plans() {
             if !sp.order.starts_with(done) {
                 continue;
             }
             let mut waypoints = vec![at];
             waypoints.extend_from_slice(&sp.waypoints[done.len() + 1..]);
-            if !seen.insert((sp.order.clone(), waypoints.clone())) {
+            if !seen.insert((&sp.order, waypoints.clone())) {
                 continue;
             }
-            let mut legs = Vec::new();
             let mut cost = PlanCost::default();
             let mut value = 0.0;
             for w in waypoints.windows(2) {
-                let leg = match solved.get(&(w[0], w[1])) {
-                    Some(known) => known.clone(),
-                    None => {
-                        let leg = match self.leg_under(w[0], w[1], memory, objective) {
-                            Ok(leg) => Some(leg),
-                            Err(e @ SolveError::NoPlan { .. }) => {
-                                last_error = Some(e);
-                                None
-                            }
-                            Err(e) => return Err(e),
-                        };
-                        solved.insert((w[0], w[1]), leg.clone());
-                        leg
-                    }
-                };
-                let Some(leg) = leg else {
+                if !solved.contains_key(&(w[0], w[1])) {
+                    let leg = match self.leg_under(w[0], w[1], memory, objective) {
+                        Ok(leg) => {
+                            let c = self.solver.cost(&leg, memory);
+                            let v = objective_value(objective, &c);
+                            Some((leg, c, v))
+                        }
+                        Err(e @ SolveError::NoPlan { .. }) => {
+                            last_error = Some(e);
+                            None
+                        }
+                        Err(e) => return Err(e),
+                    };
+                    solved.insert((w[0], w[1]), leg);
+                }
+                let Some((_, c, v)) = &solved[&(w[0], w[1])] else {
                     continue 'plans;
                 };
-                let c = self.solver.cost(&leg, memory);
-                value += objective_value(objective, &c);
+                value += v;
                 cost.distance += c.distance;
                 cost.turns += c.turns;
                 cost.risk += c.risk;
                 cost.behaviors += c.behaviors;
-                legs.push(leg);
             }
             let (violations, penalty) = req.violations(&sp.order);
             if method.uses_preferences() {
                 value += penalty;
             }
-            if best.as_ref().is_none_or(|b| value < b.objective - 1e-9) {
-                best = Some(ChosenPlan {
-                    service: ServicePlan {
-                        pois: sp.pois[done.len()..].to_vec(),
-                        order: sp.order.clone(),
-                        waypoints,
-                    },
-                    legs,
-                    cost,
-                    violations,
-                    penalty,
-                    objective: value,
-                });
+            if best.as_ref().is_none_or(|b| value < b.5 - 1e-9) {
+                best = Some((sp, waypoints, cost, violations, penalty, value));
             }
         }
-        best.ok_or(last_error.unwrap_or(SolveError::NoPlan {
+        if let Some((sp, waypoints, cost, violations, penalty, value)) = best {
+            let legs = waypoints
+                .windows(2)
+                .map(|w| solved[&(w[0], w[1])].as_ref().expect("solved").0.clone())
+                .collect();
+            return Ok(ChosenPlan {
+                service: ServicePlan {
+                    pois: sp.pois[done.len()..].to_vec(),
+                    order: sp.order.clone(),
+                    waypoints,
+                },
+                legs,
+                cost,
+                violations,
+                penalty,
+                objective: value,
+            });
+        }
+        Err(last_error.unwrap_or(SolveError::NoPlan {
             from: at,
             to: req.destination,
             horizon: self.solver.max_horizon,

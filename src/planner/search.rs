@@ -4,7 +4,7 @@
 //! (priority 1: metres of the lanes entered — rounded as the `length/2` facts are — + 25 per turn +
 //! the risk price × risk %, or MINI's per-behavior cost + risk; priority 0: the fewest behaviors,
 //! or MINI's metres) and the same `first`/`notfirst` constraints. Dijkstra over (lane, behaviors
-//! so far) finds the optimum; it is a simple path, as the ASP program requires, because removing a
+//! so far) finds the optimum (A*, on a lower bound per goal); it is a simple path, as the ASP program requires, because removing a
 //! cycle never raises the cost and always lowers the behavior count. A test checks it against
 //! clingo's optimum on many legs and estimates.
 
@@ -49,6 +49,28 @@ pub struct BehaviorGraph {
     metres: Vec<u64>,
     /// Whether a lane is a `lane/1` fact (outside junctions).
     planned: Vec<bool>,
+    /// Per goal and objective, each lane's lower bound on the cost still to pay (A*'s
+    /// heuristic), computed on first use.
+    bounds: BoundCache,
+}
+
+/// Which lower bound: per goal lane, for the distance objective or for MINI's per-behavior cost.
+type BoundKey = (LaneIdx, Option<u32>);
+
+/// Lower bounds by goal and objective, shared between threads; a clone starts empty.
+#[derive(Default)]
+struct BoundCache(std::sync::Mutex<std::collections::HashMap<BoundKey, std::sync::Arc<Vec<u64>>>>);
+
+impl Clone for BoundCache {
+    fn clone(&self) -> Self {
+        Self::default()
+    }
+}
+
+impl std::fmt::Debug for BoundCache {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("BoundCache")
+    }
 }
 
 impl BehaviorGraph {
@@ -85,6 +107,7 @@ impl BehaviorGraph {
                 .map(|l| l.length.round() as u64)
                 .collect(),
             planned: graph.lanes.iter().map(|l| l.junction.is_none()).collect(),
+            bounds: BoundCache::default(),
         }
     }
 
@@ -185,6 +208,61 @@ impl BehaviorGraph {
         }
     }
 
+    /// Per lane, a lower bound on the priority-1 cost from it to `to` (`u64::MAX` where `to`
+    /// cannot be reached): the distance objective's metres and turns without risk (risk only
+    /// adds), or MINI's per-behavior cost times the fewest behaviors. Consistent — no behavior
+    /// costs less than the drop of the bound across it — so A* on it finds Dijkstra's optimum.
+    fn lower_bounds(&self, to: LaneIdx, objective: Objective) -> std::sync::Arc<Vec<u64>> {
+        let key = match objective {
+            Objective::Distance { .. } => (to, None),
+            Objective::Behaviors { per_behavior, .. } => (to, Some(per_behavior)),
+        };
+        if let Some(b) = self.bounds.0.lock().expect("bounds").get(&key) {
+            return b.clone();
+        }
+        let n = self.moves.len();
+        let mut into: Vec<Vec<(Behavior, LaneIdx)>> = vec![Vec::new(); n];
+        for (l, moves) in self.moves.iter().enumerate() {
+            for &(behavior, next) in moves {
+                if self.planned[next] {
+                    into[next].push((behavior, l));
+                }
+            }
+        }
+        let riskless = match objective {
+            Objective::Distance { .. } => Objective::Distance {
+                risk_per_percent: 0,
+            },
+            Objective::Behaviors { per_behavior, .. } => Objective::Behaviors {
+                per_behavior,
+                risk_per_percent: 0,
+            },
+        };
+        let none = BTreeMap::new();
+        let mut bound = vec![u64::MAX; n];
+        bound[to] = 0;
+        let mut heap = BinaryHeap::from([Reverse((0u64, to))]);
+        while let Some(Reverse((c, lane))) = heap.pop() {
+            if c != bound[lane] {
+                continue;
+            }
+            for &(behavior, prev) in &into[lane] {
+                let d = self.step_cost(behavior, prev, lane, &none, riskless).0;
+                if c + d < bound[prev] {
+                    bound[prev] = c + d;
+                    heap.push(Reverse((c + d, prev)));
+                }
+            }
+        }
+        let bound = std::sync::Arc::new(bound);
+        self.bounds
+            .0
+            .lock()
+            .expect("bounds")
+            .insert(key, bound.clone());
+        bound
+    }
+
     fn search_within(
         &self,
         from: LaneIdx,
@@ -221,7 +299,14 @@ impl BehaviorGraph {
     ) -> Option<Vec<Step>> {
         let n = self.moves.len();
         let h = horizon as usize;
-        // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
+        let bound = self.lower_bounds(to, objective);
+        if bound[from] == u64::MAX {
+            return None;
+        }
+        // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers. Open
+        // states are ordered by cost plus the lower bound still to pay (A*), then behaviors,
+        // then lane; on a tie of cost a state keeps the cheaper, then lower-numbered, lane it
+        // came from — the order in which Dijkstra would have reached it first.
         let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
         scratch.search += 1;
         let size = n * (h + 1);
@@ -231,14 +316,17 @@ impl BehaviorGraph {
         scratch.heap.clear();
         let this = scratch.search;
         scratch.states[idx(from, 0)] = (this, (0, 0), (usize::MAX, Behavior::Stop));
-        scratch.heap.push(Reverse((0u64, 0u64, 0usize, from)));
+        scratch.heap.push(Reverse((bound[from], 0u64, 0usize, from)));
         let mut found: Option<(u64, u64, usize)> = None;
-        while let Some(Reverse((c1, c0, k, lane))) = scratch.heap.pop() {
-            if scratch.best(idx(lane, k)) != Some((c1, c0)) {
+        while let Some(Reverse((e1, e0, k, lane))) = scratch.heap.pop() {
+            let Some((c1, c0)) = scratch.best(idx(lane, k)) else {
                 continue;
+            };
+            if (c1 + bound[lane], c0) != (e1, e0) {
+                continue; // reached more cheaply since this entry was pushed
             }
             if let Some((f1, f0, _)) = found {
-                if (c1, c0) >= (f1, f0) {
+                if (e1, e0) >= (f1, f0) {
                     break;
                 }
             }
@@ -260,13 +348,31 @@ impl BehaviorGraph {
                         _ => {}
                     }
                 }
+                if bound[next] == u64::MAX {
+                    continue;
+                }
                 let (d1, d0) = self.step_cost(behavior, lane, next, safety, objective);
                 let cost = (c1 + d1, c0 + d0);
                 let s = idx(next, k + 1);
-                let dominated = (idx(next, 0)..s).any(|e| scratch.best(e).is_some_and(|b| b <= cost));
-                if !dominated && scratch.best(s).is_none_or(|b| cost < b) {
-                    scratch.states[s] = (this, cost, (lane, behavior));
-                    scratch.heap.push(Reverse((cost.0, cost.1, k + 1, next)));
+                let dominated =
+                    (idx(next, 0)..s).any(|e| scratch.best(e).is_some_and(|b| b <= cost));
+                if dominated {
+                    continue;
+                }
+                match scratch.best(s) {
+                    Some(b) if b < cost => {}
+                    Some(b) if b == cost => {
+                        // A tie: keep the cheaper (then lower-numbered) lane it came from.
+                        let (_, _, (prev, _)) = scratch.states[s];
+                        let prev_cost = scratch.best(idx(prev, k)).expect("reached");
+                        if ((c1, c0), lane) < (prev_cost, prev) {
+                            scratch.states[s].2 = (lane, behavior);
+                        }
+                    }
+                    _ => {
+                        scratch.states[s] = (this, cost, (lane, behavior));
+                        scratch.heap.push(Reverse((cost.0 + bound[next], cost.1, k + 1, next)));
+                    }
                 }
             }
         }
