@@ -3,10 +3,11 @@
 //! horizons (12, then 24, then [`super::Solver::max_horizon`]), the same lexicographic objective
 //! (priority 1: metres of the lanes entered — rounded as the `length/2` facts are — + 25 per turn +
 //! the risk price × risk %, or MINI's per-behavior cost + risk; priority 0: the fewest behaviors,
-//! or MINI's metres) and the same `first`/`notfirst` constraints. Dijkstra over (lane, behaviors
-//! so far) finds the optimum (A*, on a lower bound per goal); it is a simple path, as the ASP program requires, because removing a
-//! cycle never raises the cost and always lowers the behavior count. A test checks it against
-//! clingo's optimum on many legs and estimates.
+//! or MINI's metres) and the same `first`/`notfirst` constraints. A shortest-path search over
+//! (lane, behaviors so far) finds the optimum — A* on a riskless lower bound per goal, with ties
+//! broken as Dijkstra's would be; it is a simple path, as the ASP program requires, because
+//! removing a cycle never raises the cost and always lowers the behavior count. A test checks it
+//! against clingo's optimum on many legs and estimates.
 
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
