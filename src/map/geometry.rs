@@ -45,6 +45,11 @@ pub const SHARP_TURN_COS: f32 = 0.17;
 /// Segments per bounding box of a [`Centreline`].
 pub const SEGMENTS_PER_BOX: usize = 8;
 
+thread_local! {
+    /// Squared box distances of the projection under way (reused between projections).
+    static BOX_DISTANCES: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
+}
+
 /// An axis-aligned box `[min x, min y, max x, max y]` (m).
 pub type Aabb = [f32; 4];
 
@@ -154,15 +159,12 @@ impl Centreline {
     /// the distance times the cosine of the turn); 0 for lines with a turn of 80° or more
     /// ([`SHARP_TURN_COS`]). [`crate::map::lane_index`] rests on it.
     pub fn lateral_lower_bound(&self, p: Vec2) -> f32 {
-        if self.cos_sharpest_turn < SHARP_TURN_COS {
-            return 0.0;
-        }
         let nearest = self
             .boxes
             .iter()
             .map(|b| box_distance2(b, p))
             .fold(f32::INFINITY, f32::min);
-        (nearest.sqrt() * self.cos_sharpest_turn - 1e-3).max(0.0)
+        self.lateral_bound_from(nearest)
     }
 
     /// Total arc length (m).
@@ -212,6 +214,38 @@ impl Centreline {
     /// segments whose box lies farther than the best foot point so far are skipped, the nearest
     /// run first, which gives the scan's answer bit for bit at a fraction of its cost.
     pub fn project(&self, p: Vec2) -> Station {
+        BOX_DISTANCES.with_borrow_mut(|d2| {
+            self.box_distances(p, d2);
+            self.project_with(p, d2)
+        })
+    }
+
+    /// [`Centreline::project`], or `None` without projecting when [`Centreline::lateral_lower_bound`]
+    /// already puts `p` farther than `reach` (m) from the line (the box distances serve both).
+    pub fn project_within(&self, p: Vec2, reach: f32) -> Option<Station> {
+        BOX_DISTANCES.with_borrow_mut(|d2| {
+            let nearest = self.box_distances(p, d2);
+            (self.lateral_bound_from(nearest) <= reach).then(|| self.project_with(p, d2))
+        })
+    }
+
+    /// The squared distance (m²) from `p` to each box, into `d2`; returns the smallest.
+    fn box_distances(&self, p: Vec2, d2: &mut Vec<f32>) -> f32 {
+        d2.clear();
+        d2.extend(self.boxes.iter().map(|b| box_distance2(b, p)));
+        d2.iter().copied().fold(f32::INFINITY, f32::min)
+    }
+
+    /// The lateral lower bound (m) from the smallest squared box distance.
+    fn lateral_bound_from(&self, nearest_d2: f32) -> f32 {
+        if self.cos_sharpest_turn < SHARP_TURN_COS {
+            return 0.0;
+        }
+        (nearest_d2.sqrt() * self.cos_sharpest_turn - 1e-3).max(0.0)
+    }
+
+    /// The projection of `p`, given its squared distance to each box (`d2`).
+    fn project_with(&self, p: Vec2, d2: &[f32]) -> Station {
         let segments = self.points.len() - 1;
         // (distance, segment, parameter along it)
         let mut best = (f32::INFINITY, usize::MAX, 0.0f32);
@@ -228,16 +262,18 @@ impl Centreline {
                 }
             }
         };
-        let nearest_run = (0..self.boxes.len())
-            .min_by(|&a, &b| {
-                box_distance2(&self.boxes[a], p).total_cmp(&box_distance2(&self.boxes[b], p))
-            })
-            .expect("at least one segment");
+        // The first box of the nearest (as `min_by` picks it).
+        let mut nearest_run = 0;
+        for k in 1..d2.len() {
+            if d2[k].total_cmp(&d2[nearest_run]).is_lt() {
+                nearest_run = k;
+            }
+        }
         scan_run(nearest_run, &mut best);
-        for k in (0..self.boxes.len()).filter(|&k| k != nearest_run) {
+        for (k, &dk) in d2.iter().enumerate().filter(|&(k, _)| k != nearest_run) {
             // A foot point in the box is at least the box's distance away (less a rounding margin).
             let reach = best.0 + 1e-3;
-            if box_distance2(&self.boxes[k], p) <= reach * reach {
+            if dk <= reach * reach {
                 scan_run(k, &mut best);
             }
         }

@@ -44,10 +44,9 @@ impl World<'_> {
         let l = &self.map.graph.lanes[lane];
         // Out of reach without projecting: no point of the body can be on the lane.
         let half_diagonal = 0.5 * v.model.length.hypot(v.model.width);
-        if l.centre.lateral_lower_bound(v.state.position()) > l.width / 2.0 + half_diagonal {
-            return None;
-        }
-        let station = l.centre.project(v.state.position());
+        let station = l
+            .centre
+            .project_within(v.state.position(), l.width / 2.0 + half_diagonal)?;
         let heading = l.centre.heading_at(station.s);
         (station.beyond <= 0.0
             && overlaps_lane(v, l.width, station.t, heading)
