@@ -531,7 +531,10 @@ fn the_path_relaxation_gives_the_time_steps_optimum() {
                         relaxed.solve(a, b, safety, DIST).unwrap(),
                         steps.solve(a, b, safety, DIST).unwrap(),
                     );
-                    assert!(behaviors(&r) <= horizon, "leg {a} → {b} at {horizon}: {r:?}");
+                    assert!(
+                        behaviors(&r) <= horizon,
+                        "leg {a} → {b} at {horizon}: {r:?}"
+                    );
                     assert_eq!(
                         relaxed.asp_value(&r, safety, DIST),
                         steps.asp_value(&s, safety, DIST),
@@ -544,5 +547,8 @@ fn the_path_relaxation_gives_the_time_steps_optimum() {
         }
     }
     assert!(legs >= 80, "{legs} legs");
-    assert!(binding >= 5, "the horizon bound the relaxation on {binding} legs only");
+    assert!(
+        binding >= 5,
+        "the horizon bound the relaxation on {binding} legs only"
+    );
 }

@@ -312,12 +312,16 @@ impl BehaviorGraph {
         scratch.search += 1;
         let size = n * (h + 1);
         if scratch.states.len() < size {
-            scratch.states.resize(size, (0, (0, 0), (usize::MAX, Behavior::Stop)));
+            scratch
+                .states
+                .resize(size, (0, (0, 0), (usize::MAX, Behavior::Stop)));
         }
         scratch.heap.clear();
         let this = scratch.search;
         scratch.states[idx(from, 0)] = (this, (0, 0), (usize::MAX, Behavior::Stop));
-        scratch.heap.push(Reverse((bound[from], 0u64, 0usize, from)));
+        scratch
+            .heap
+            .push(Reverse((bound[from], 0u64, 0usize, from)));
         let mut found: Option<(u64, u64, usize)> = None;
         while let Some(Reverse((e1, e0, k, lane))) = scratch.heap.pop() {
             let Some((c1, c0)) = scratch.best(idx(lane, k)) else {
@@ -372,7 +376,9 @@ impl BehaviorGraph {
                     }
                     _ => {
                         scratch.states[s] = (this, cost, (lane, behavior));
-                        scratch.heap.push(Reverse((cost.0 + bound[next], cost.1, k + 1, next)));
+                        scratch
+                            .heap
+                            .push(Reverse((cost.0 + bound[next], cost.1, k + 1, next)));
                     }
                 }
             }
@@ -397,5 +403,149 @@ impl BehaviorGraph {
             to,
         });
         Some(steps)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The search before A* and the dominance rule: plain Dijkstra over (lane, behaviors so
+    /// far), fresh buffers — the reference the search must match plan for plan, ties included.
+    #[allow(clippy::too_many_arguments)]
+    fn dijkstra(
+        g: &BehaviorGraph,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+        horizon: u32,
+    ) -> Option<Vec<Step>> {
+        let n = g.moves.len();
+        let h = horizon as usize;
+        // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
+        let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
+        let mut best: Vec<Option<(u64, u64)>> = vec![None; n * (h + 1)];
+        let mut back: Vec<(LaneIdx, Behavior)> = vec![(usize::MAX, Behavior::Stop); n * (h + 1)];
+        let mut heap = BinaryHeap::new();
+        if !g.planned[from] {
+            return None;
+        }
+        best[idx(from, 0)] = Some((0, 0));
+        heap.push(Reverse((0u64, 0u64, 0usize, from)));
+        let mut found: Option<(u64, u64, usize)> = None;
+        while let Some(Reverse((c1, c0, k, lane))) = heap.pop() {
+            if best[idx(lane, k)] != Some((c1, c0)) {
+                continue;
+            }
+            if let Some((f1, f0, _)) = found {
+                if (c1, c0) >= (f1, f0) {
+                    break;
+                }
+            }
+            if lane == to {
+                found = Some((c1, c0, k));
+                continue;
+            }
+            if k == h {
+                continue;
+            }
+            for &(behavior, next) in &g.moves[lane] {
+                if next == from || !g.planned[next] {
+                    continue;
+                }
+                if k == 0 {
+                    match first {
+                        Some((l, true)) if next != l => continue,
+                        Some((l, false)) if next == l => continue,
+                        _ => {}
+                    }
+                }
+                let (d1, d0) = g.step_cost(behavior, lane, next, safety, objective);
+                let cost = (c1 + d1, c0 + d0);
+                let s = idx(next, k + 1);
+                if best[s].is_none_or(|b| cost < b) {
+                    best[s] = Some(cost);
+                    back[s] = (lane, behavior);
+                    heap.push(Reverse((cost.0, cost.1, k + 1, next)));
+                }
+            }
+        }
+        let (_, _, k) = found?;
+        let mut steps = Vec::with_capacity(k + 1);
+        let (mut lane, mut at) = (to, k);
+        while at > 0 {
+            let (prev, behavior) = back[idx(lane, at)];
+            steps.push(Step {
+                behavior,
+                from: prev,
+                to: lane,
+            });
+            lane = prev;
+            at -= 1;
+        }
+        steps.reverse();
+        steps.push(Step {
+            behavior: Behavior::Park,
+            from: to,
+            to,
+        });
+        Some(steps)
+    }
+
+    /// On random legs of the built-in town, random estimates, both objectives and first-step
+    /// constraints, the search returns exactly the reference's plan (not only its value).
+    #[test]
+    fn the_search_returns_dijkstras_plans() {
+        let map = crate::map::Map::builtin();
+        let g = BehaviorGraph::new(&map.graph);
+        let planned: Vec<LaneIdx> = (0..g.moves.len()).filter(|&l| g.planned[l]).collect();
+        let merges: Vec<(LaneIdx, LaneIdx)> = planned
+            .iter()
+            .flat_map(|&l| {
+                g.moves[l]
+                    .iter()
+                    .filter(|m| m.0.is_merge())
+                    .map(move |m| (l, m.1))
+            })
+            .collect();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(7);
+        let mut compared = 0;
+        for case in 0..400 {
+            let from = planned[rng.random_range(0..planned.len())];
+            let to = planned[rng.random_range(0..planned.len())];
+            let mut safety: BTreeMap<(LaneIdx, LaneIdx), f64> = BTreeMap::new();
+            for &m in &merges {
+                if rng.random_bool(0.3) {
+                    safety.insert(m, [0.0, 0.3, 0.5, 0.9, 0.995][rng.random_range(0..5)]);
+                }
+            }
+            let objective = if case % 3 == 0 {
+                Objective::Behaviors {
+                    per_behavior: 80,
+                    risk_per_percent: [0, 5, 150][rng.random_range(0..3)],
+                }
+            } else {
+                Objective::Distance {
+                    risk_per_percent: [5, 20, 150, 500][rng.random_range(0..4)],
+                }
+            };
+            let first = match (case % 4, g.moves[from].first()) {
+                (1, Some(&(_, l))) => Some((l, true)),
+                (2, Some(&(_, l))) => Some((l, false)),
+                _ => None,
+            };
+            let horizon = [4, 12, 24][case % 3];
+            let expected = dijkstra(&g, from, to, &safety, objective, first, horizon);
+            let got = g.search_within(from, to, &safety, objective, first, horizon);
+            assert_eq!(
+                got, expected,
+                "case {case}: {from} → {to} at {horizon}, {objective:?}, {first:?}"
+            );
+            compared += usize::from(expected.is_some());
+        }
+        assert!(compared > 200, "{compared} legs with a plan");
     }
 }
