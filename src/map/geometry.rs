@@ -229,6 +229,18 @@ impl Centreline {
         })
     }
 
+    /// [`Centreline::project_within`], telling the lateral lower bound (m) when it rejects.
+    pub fn project_or_bound(&self, p: Vec2, reach: f32) -> Result<Station, f32> {
+        BOX_DISTANCES.with_borrow_mut(|d2| {
+            let bound = self.lateral_bound_from(self.box_distances(p, d2));
+            if bound <= reach {
+                Ok(self.project_with(p, d2))
+            } else {
+                Err(bound)
+            }
+        })
+    }
+
     /// The squared distance (m²) from `p` to each box, into `d2`; returns the smallest.
     fn box_distances(&self, p: Vec2, d2: &mut Vec<f32>) -> f32 {
         d2.clear();

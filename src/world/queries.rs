@@ -11,6 +11,18 @@ use crate::map::geometry::{dist, wrap_angle};
 use crate::map::lane_index::MAX_HALF_DIAGONAL_M;
 use crate::map::{LaneIdx, Station, LEVEL_SEPARATION_M};
 
+/// A lane found out of a vehicle's reach: where the vehicle was, and the lane's lateral lower
+/// bound (m) from there.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct FarLane {
+    lane: LaneIdx,
+    at: [f32; 2],
+    bound: f32,
+}
+
+/// Slack (m) kept below a [`FarLane`]'s margin against rounding in the bound.
+const FAR_LANE_SLACK_M: f32 = 0.01;
+
 impl World<'_> {
     /// The lanes `v`'s body overlaps where it is now, ascending: those of the map's lane index
     /// near its centre (every lane for a body too large for the index, or off its box) whose
@@ -39,6 +51,51 @@ impl World<'_> {
         out
     }
 
+    /// [`World::overlaps_of`] after a move, skipping the lanes `skips` shows still out of reach
+    /// (and rewriting `skips` for the next move): a lane whose lateral lower bound exceeded the
+    /// reach by a margin stays out of reach until the vehicle has moved that far, because the
+    /// bound changes by at most the distance moved. Same overlaps as [`World::overlaps_of`].
+    pub(super) fn overlaps_skipping(&self, v: &Vehicle, skips: &mut Vec<FarLane>) -> Vec<Overlap> {
+        let lanes = &self.map.graph.lanes;
+        let p = v.state.position();
+        let half_diagonal = 0.5 * v.model.length.hypot(v.model.width);
+        let near = self
+            .map
+            .lane_index
+            .lanes_near(p)
+            .filter(|_| half_diagonal <= MAX_HALF_DIAGONAL_M);
+        let Some((cell, everywhere)) = near.filter(|_| v.active) else {
+            skips.clear();
+            return self.overlaps_of(v);
+        };
+        let old = std::mem::take(skips);
+        let mut cursor = 0;
+        let mut out = Vec::new();
+        for &lane in cell.iter().chain(everywhere) {
+            let l = &lanes[lane];
+            let reach = l.width / 2.0 + half_diagonal;
+            // Candidates come in the same order while the cell stays: look at the next one first.
+            let known = match old.get(cursor) {
+                Some(f) if f.lane == lane => Some(cursor),
+                _ => old.iter().position(|f| f.lane == lane),
+            };
+            if let Some(k) = known {
+                cursor = k + 1;
+                let f = old[k];
+                if dist(p, f.at) < f.bound - reach - FAR_LANE_SLACK_M {
+                    skips.push(f);
+                    continue;
+                }
+            }
+            match l.centre.project_or_bound(p, reach) {
+                Err(bound) => skips.push(FarLane { lane, at: p, bound }),
+                Ok(station) => out.extend(self.overlap_at(v, lane, station)),
+            }
+        }
+        out.sort_unstable_by_key(|o| o.lane);
+        out
+    }
+
     /// `v`'s station on `lane` if its body overlaps the lane there (projected within the ends).
     fn overlap_on(&self, v: &Vehicle, lane: LaneIdx) -> Option<Overlap> {
         let l = &self.map.graph.lanes[lane];
@@ -47,6 +104,13 @@ impl World<'_> {
         let station = l
             .centre
             .project_within(v.state.position(), l.width / 2.0 + half_diagonal)?;
+        self.overlap_at(v, lane, station)
+    }
+
+    /// The overlap of `v` with `lane` given its projection `station` there, if its body reaches
+    /// into the lane (within the ends, on the lane's level).
+    fn overlap_at(&self, v: &Vehicle, lane: LaneIdx, station: Station) -> Option<Overlap> {
+        let l = &self.map.graph.lanes[lane];
         let heading = l.centre.heading_at(station.s);
         (station.beyond <= 0.0
             && overlaps_lane(v, l.width, station.t, heading)

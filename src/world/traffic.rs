@@ -157,6 +157,8 @@ pub struct World<'m> {
     /// Per vehicle, the pose `[x, y, yaw]` its [`World::overlaps`] were computed at (`None` when
     /// inactive): a vehicle that has not moved keeps them.
     pub(super) overlap_poses: Vec<Option<[f32; 3]>>,
+    /// Per vehicle, the lanes last found out of its reach ([`World::overlaps_skipping`]).
+    far_lanes: Vec<Vec<super::queries::FarLane>>,
     /// Every vehicle's junction yield ([`World::junction_yield`]), computed once at the start of a
     /// substep's decide phase, while nothing moves, and dropped at its end: each vehicle's own
     /// leader search needs it, and so do the searches of the vehicles that meet it (through
@@ -202,6 +204,7 @@ impl<'m> World<'m> {
             overlaps: Vec::new(),
             near_lists: Vec::new(),
             overlap_poses: Vec::new(),
+            far_lanes: Vec::new(),
             yield_cache: None,
         }
     }
@@ -281,16 +284,19 @@ impl<'m> World<'m> {
         self.refile_near_lists();
         // A vehicle standing where it stood (queued, waiting) overlaps what it overlapped.
         let mut overlaps = std::mem::take(&mut self.overlaps);
+        let mut far_lanes = std::mem::take(&mut self.far_lanes);
         overlaps.resize_with(self.vehicles.len(), Vec::new);
+        far_lanes.resize_with(self.vehicles.len(), Vec::new);
         self.overlap_poses.resize(self.vehicles.len(), None);
         for v in &self.vehicles {
             let pose = v.active.then_some([v.state.x, v.state.y, v.state.yaw]);
             if pose.is_none() || pose != self.overlap_poses[v.id] {
-                overlaps[v.id] = self.overlaps_of(v);
+                overlaps[v.id] = self.overlaps_skipping(v, &mut far_lanes[v.id]);
                 self.overlap_poses[v.id] = pose;
             }
         }
         self.overlaps = overlaps;
+        self.far_lanes = far_lanes;
         for id in 0..self.vehicles.len() {
             self.update_approach(id);
         }
