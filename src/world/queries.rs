@@ -6,19 +6,10 @@ use std::f32::consts::FRAC_1_SQRT_2;
 
 use super::idm::Leader;
 use super::junction::{goes_first, has_right_of_way};
-use super::traffic::{overlaps_lane, Overlap, Search, Vehicle, VehicleId, World};
+use super::traffic::{overlaps_lane, FarLane, Overlap, Search, Vehicle, VehicleId, World};
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::lane_index::MAX_HALF_DIAGONAL_M;
 use crate::map::{LaneIdx, Station, LEVEL_SEPARATION_M};
-
-/// A lane found out of a vehicle's reach: where the vehicle was, and the lane's lateral lower
-/// bound (m) from there.
-#[derive(Clone, Copy, Debug)]
-pub(crate) struct FarLane {
-    lane: LaneIdx,
-    at: [f32; 2],
-    bound: f32,
-}
 
 /// Slack (m) kept below a [`FarLane`]'s margin against rounding in the bound.
 const FAR_LANE_SLACK_M: f32 = 0.01;

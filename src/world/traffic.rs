@@ -158,12 +158,24 @@ pub struct World<'m> {
     /// inactive): a vehicle that has not moved keeps them.
     pub(super) overlap_poses: Vec<Option<[f32; 3]>>,
     /// Per vehicle, the lanes last found out of its reach ([`World::overlaps_skipping`]).
-    far_lanes: Vec<Vec<super::queries::FarLane>>,
+    far_lanes: Vec<Vec<FarLane>>,
     /// Every vehicle's junction yield ([`World::junction_yield`]), computed once at the start of a
     /// substep's decide phase, while nothing moves, and dropped at its end: each vehicle's own
     /// leader search needs it, and so do the searches of the vehicles that meet it (through
     /// `waits_for`). `None` outside the decide phase, where it is computed afresh.
     pub(super) yield_cache: Option<Vec<Option<(VehicleId, crate::world::idm::Leader)>>>,
+}
+
+/// A lane found out of a vehicle's reach: where the vehicle was, and the lane's lateral lower
+/// bound (m) from there ([`World::overlaps_skipping`]).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct FarLane {
+    /// The lane.
+    pub(super) lane: LaneIdx,
+    /// The vehicle's centre (m) when the bound was computed.
+    pub(super) at: [f32; 2],
+    /// The lane's lateral lower bound (m) from there.
+    pub(super) bound: f32,
 }
 
 /// A lane a vehicle's body overlaps, with the vehicle's station on it.
