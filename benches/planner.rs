@@ -29,33 +29,29 @@ fn main() {
         .flat_map(|&a| lanes.iter().map(move |&b| (a, b)))
         .filter(|(a, b)| a != b)
         .collect();
+    // Milliseconds of a cold solve of every leg by `solver`.
+    let cold_legs = |solver: &Solver| -> Vec<f64> {
+        pairs
+            .iter()
+            .map(|&(a, b)| {
+                let t = Instant::now();
+                solver.solve(a, b, &none, objective).expect("a plan");
+                t.elapsed().as_secs_f64() * 1e3
+            })
+            .collect()
+    };
     let solver = Solver::new(&map.graph);
-    let mut cold = Vec::new();
-    for &(a, b) in &pairs {
-        let t = Instant::now();
-        solver.solve(a, b, &none, objective).expect("a plan");
-        cold.push(t.elapsed().as_secs_f64() * 1e3);
-    }
+    let mut cold = cold_legs(&solver);
     // The same legs grounded on the whole town's facts instead of each leg's corridor, on the
     // time steps (the encoding before corridors and relaxation).
     let mut whole_town = Solver::new(&map.graph);
     whole_town.set_corridor(false);
     whole_town.set_relaxation(false);
-    let mut whole = Vec::new();
-    for &(a, b) in &pairs {
-        let t = Instant::now();
-        whole_town.solve(a, b, &none, objective).expect("a plan");
-        whole.push(t.elapsed().as_secs_f64() * 1e3);
-    }
+    let mut whole = cold_legs(&whole_town);
     // The same legs on the time steps only (without the path relaxation first).
     let mut steps_only = Solver::new(&map.graph);
     steps_only.set_relaxation(false);
-    let mut steps = Vec::new();
-    for &(a, b) in &pairs {
-        let t = Instant::now();
-        steps_only.solve(a, b, &none, objective).expect("a plan");
-        steps.push(t.elapsed().as_secs_f64() * 1e3);
-    }
+    let mut steps = cold_legs(&steps_only);
     println!("| measurement | result |");
     println!("|---|---|");
     println!(

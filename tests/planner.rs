@@ -174,6 +174,15 @@ fn the_abstract_simulation_is_reproducible() {
     assert!(calm.iter().all(|r| r.collision_rate == 0.0));
 }
 
+/// Every merge of `map` with an estimate, μ 0.1, 0.5 and 0.9 in turn.
+fn every_merge_risky(map: &Map) -> SafetyTable {
+    merges_of(map)
+        .into_iter()
+        .enumerate()
+        .map(|(k, m)| (m, [0.1, 0.5, 0.9][k % 3]))
+        .collect()
+}
+
 /// The merges (from, to) of the built-in town, in map order.
 fn merges_of(map: &Map) -> Vec<(usize, usize)> {
     map.merge_roads
@@ -458,11 +467,7 @@ fn the_corridor_gives_the_whole_towns_plans() {
     let corridor = Solver::new(&map.graph);
     let mut whole = Solver::new(&map.graph);
     whole.set_corridor(false);
-    let risky: SafetyTable = merges_of(&map)
-        .into_iter()
-        .enumerate()
-        .map(|(k, m)| (m, [0.1, 0.5, 0.9][k % 3]))
-        .collect();
+    let risky = every_merge_risky(&map);
     let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
     let mut legs = 0;
     for &a in &lanes {
@@ -507,11 +512,7 @@ fn the_path_relaxation_gives_the_time_steps_optimum() {
         per_behavior: 80,
         risk_per_percent: 0,
     };
-    let risky: SafetyTable = merges_of(&map)
-        .into_iter()
-        .enumerate()
-        .map(|(k, m)| (m, [0.1, 0.5, 0.9][k % 3]))
-        .collect();
+    let risky = every_merge_risky(&map);
     let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
     let behaviors = |plan: &[glad::planner::Step]| {
         plan.iter().filter(|s| s.behavior != Behavior::Park).count() as u32

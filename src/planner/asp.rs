@@ -161,14 +161,20 @@ impl Solver {
         }
     }
 
-    /// The windows of a leg at `horizon`: per lane, the steps at which a plan of at most
-    /// `horizon` behaviors can be in it (see [`Windows`]).
-    fn windows(&self, from: LaneIdx, to: LaneIdx, horizon: u32) -> Windows {
-        if !self.corridor {
-            return Windows::WholeTown;
+    /// The fewest behaviors from `from` to each lane and from each lane to `to` (once per leg),
+    /// or `None` when legs are grounded on the whole town.
+    fn leg_steps(&self, from: LaneIdx, to: LaneIdx) -> Option<(Vec<u32>, Vec<u32>)> {
+        self.corridor
+            .then(|| (self.behaviors.steps_from(from), self.behaviors.steps_to(to)))
+    }
+
+    /// The windows of a leg at `horizon` from its [`Solver::leg_steps`]: per lane, the steps at
+    /// which a plan of at most `horizon` behaviors can be in it (see [`Windows`]).
+    fn windows(steps: &Option<(Vec<u32>, Vec<u32>)>, horizon: u32) -> Windows {
+        match steps {
+            None => Windows::WholeTown,
+            Some((from, to)) => Windows::corridor(from, to, horizon),
         }
-        let (steps_from, steps_to) = (self.behaviors.steps_from(from), self.behaviors.steps_to(to));
-        Windows::corridor(&steps_from, &steps_to, horizon)
     }
 
     #[allow(clippy::too_many_arguments)]
@@ -346,18 +352,9 @@ impl Solver {
         objective: Objective,
         first: Option<(LaneIdx, bool)>,
     ) -> Result<Vec<Step>, SolveError> {
-        // Fewest behaviors to each lane and from each lane to the goal, once per leg.
-        let (steps_from, steps_to) = if self.corridor {
-            (self.behaviors.steps_from(from), self.behaviors.steps_to(to))
-        } else {
-            (Vec::new(), Vec::new())
-        };
+        let steps = self.leg_steps(from, to);
         deepen(from, to, self.max_horizon, |horizon| {
-            let windows = if self.corridor {
-                Windows::corridor(&steps_from, &steps_to, horizon)
-            } else {
-                Windows::WholeTown
-            };
+            let windows = Self::windows(&steps, horizon);
             if let Windows::Corridor(w) = &windows {
                 if w[from].is_none() {
                     return Ok(None); // the goal is farther than the horizon: no plan fits
@@ -418,7 +415,7 @@ impl Solver {
         to: LaneIdx,
         horizon: u32,
     ) -> Result<Vec<Vec<Step>>, SolveError> {
-        let windows = self.windows(from, to, horizon);
+        let windows = Self::windows(&self.leg_steps(from, to), horizon);
         let program = self.program(
             from,
             to,
