@@ -40,7 +40,13 @@ fn main() {
             })
             .collect()
     };
+    // The first leg of a solver also grounds its path program (once per objective and thread).
+    let t = Instant::now();
     let solver = Solver::new(&map.graph);
+    solver
+        .solve(pairs[0].0, pairs[0].1, &none, objective)
+        .expect("a plan");
+    let first_leg_ms = t.elapsed().as_secs_f64() * 1e3;
     let mut cold = cold_legs(&solver);
     // The same legs grounded on the whole town's facts instead of each leg's corridor, on the
     // time steps (the encoding before corridors and relaxation).
@@ -55,7 +61,10 @@ fn main() {
     println!("| measurement | result |");
     println!("|---|---|");
     println!(
-        "| clingo `#minimize`, one leg, cold ({} POI-to-POI legs), grounded on the leg's corridor, path relaxation first | p50 {:.1} ms, p99 {:.1} ms |",
+        "| the solver's first leg, grounding the town's path program (once per solver, objective and thread) | {first_leg_ms:.1} ms |"
+    );
+    println!(
+        "| clingo `#minimize`, one leg, cold ({} POI-to-POI legs, none solved before), path relaxation on the grounded program first, time steps on the leg's corridor where it does not fit | p50 {:.1} ms, p99 {:.1} ms |",
         pairs.len(),
         percentile(&mut cold.clone(), 0.5),
         percentile(&mut cold, 0.99)

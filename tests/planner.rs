@@ -553,3 +553,46 @@ fn the_path_relaxation_gives_the_time_steps_optimum() {
         "the horizon bound the relaxation on {binding} legs only"
     );
 }
+
+/// The path program is grounded once per solver and objective and re-used leg after leg through
+/// its external atoms: a leg solved after others (risks, first-step constraints, other ends) has
+/// the optimum a fresh solver gives it, and a first step forced onto a merge is taken.
+#[test]
+fn a_grounded_path_program_forgets_the_previous_leg() {
+    use glad::planner::Solver;
+    let map = Map::builtin();
+    let reused = Solver::new(&map.graph);
+    let risky = every_merge_risky(&map);
+    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
+    let merges = merges_of(&map);
+    let mut forced = 0;
+    for &a in &lanes {
+        for &b in lanes.iter().filter(|&&b| b != a) {
+            // Something else first on the same solver: risky merges, a forced first merge.
+            let _ = reused.solve(a, b, &risky, DIST);
+            if let Some(&(from, to)) = merges.iter().find(|m| m.0 == a) {
+                let plan = reused
+                    .solve_constrained(from, b, &risky, DIST, Some((to, true)))
+                    .unwrap();
+                assert_eq!(
+                    plan[0].to, to,
+                    "{from} → {b} must start into {to}: {plan:?}"
+                );
+                forced += 1;
+            }
+            let fresh = Solver::new(&map.graph);
+            for safety in [&SafetyTable::new(), &risky] {
+                let (r, f) = (
+                    reused.solve(a, b, safety, DIST).unwrap(),
+                    fresh.solve(a, b, safety, DIST).unwrap(),
+                );
+                assert_eq!(
+                    reused.asp_value(&r, safety, DIST),
+                    fresh.asp_value(&f, safety, DIST),
+                    "leg {a} → {b}: {r:?} vs {f:?}"
+                );
+            }
+        }
+    }
+    assert!(forced > 0);
+}

@@ -3,13 +3,16 @@
 //! method (`#minimize` over cost facts), so the optimum comes out of clingo's branch-and-bound;
 //! [`Solver::enumerate`] lists every plan instead, for the authors' enumerate-and-score approach and
 //! for checking optimality. A leg is first solved on its relaxation without time steps
-//! (`paths.lp`), whose optimum is the model's whenever it fits the horizon.
+//! (`paths.lp`, grounded once per solver: [`super::paths`]), whose optimum is the model's whenever
+//! it fits the horizon.
 
 use std::collections::BTreeMap;
 use std::fmt::Write;
+use std::sync::atomic::{AtomicU64, Ordering};
 
 use clingo::{control, ClingoError, Part, ShowType, SolveMode, Symbol};
 
+use super::paths::{self, PathControl, PathLeg};
 use super::search::BehaviorGraph;
 use super::vocab::{deepen, risk_percent, Behavior, Objective, PlanCost, SolveError, Step};
 use crate::map::{facts, LaneGraph, LaneIdx};
@@ -20,17 +23,11 @@ pub const ACTION_RULES: &str = include_str!("actions.lp");
 /// [`ACTION_RULES`]).
 pub const BEHAVIOR_RULES: &str = include_str!("behaviors.lp");
 /// The plan as a simple path without time steps or horizon (the model's relaxation; joined with
-/// [`ACTION_RULES`]).
-pub const PATH_RULES: &str = include_str!("paths.lp");
+/// [`ACTION_RULES`] and grounded once per solver).
+pub use super::paths::PATH_RULES;
 
-/// Which plan encoding a program uses.
-#[derive(Clone, Copy, PartialEq, Eq, Debug)]
-enum Encoding {
-    /// `behaviors.lp`: `do(A, L2, I)` at step `I`, at most the horizon's steps.
-    Steps,
-    /// `paths.lp`: `move(A, L1, L2)`, any number of behaviors (the relaxation).
-    Path,
-}
+/// Numbers solvers, whose grounded path programs are kept per thread under that number.
+static NEXT_SOLVER: AtomicU64 = AtomicU64::new(0);
 
 /// The solver, holding the map's facts.
 ///
@@ -52,6 +49,8 @@ pub struct Solver {
     /// Largest horizon tried (behaviors).
     pub max_horizon: u32,
     behaviors: BehaviorGraph,
+    /// This solver's number (its path programs' key, see [`paths::with_control`]).
+    id: u64,
 }
 
 /// Where a leg's program lets the ego be, step by step.
@@ -107,6 +106,7 @@ impl Solver {
             lengths: graph.lanes.iter().map(|l| l.length as f64).collect(),
             max_horizon: 40,
             behaviors: BehaviorGraph::new(graph),
+            id: NEXT_SOLVER.fetch_add(1, Ordering::Relaxed),
         }
     }
 
@@ -141,8 +141,9 @@ impl Solver {
         self.corridor = on;
     }
 
-    /// Sets whether a leg is first solved on the path relaxation (`paths.lp`, on by default; the
-    /// optimum is the same either way) or only on the time steps (`behaviors.lp`).
+    /// Sets whether a leg is first solved on the path relaxation (`paths.lp`, grounded once and
+    /// kept; on by default; the optimum is the same either way) or only on the time steps
+    /// (`behaviors.lp`, a program grounded per leg).
     pub fn set_relaxation(&mut self, on: bool) {
         self.relaxation = on;
     }
@@ -187,15 +188,11 @@ impl Solver {
         first: Option<(LaneIdx, bool)>,
         windows: &Windows,
         horizon: u32,
-        encoding: Encoding,
     ) -> String {
         let facts = self.facts_for(windows);
         let mut p = String::with_capacity(2 * facts.len() + BEHAVIOR_RULES.len() + 4096);
         p.push_str(ACTION_RULES);
-        p.push_str(match encoding {
-            Encoding::Steps => BEHAVIOR_RULES,
-            Encoding::Path => PATH_RULES,
-        });
+        p.push_str(BEHAVIOR_RULES);
         p.push_str(&facts);
         match windows {
             Windows::WholeTown => {
@@ -225,12 +222,8 @@ impl Solver {
             let pct = (mu.clamp(0.0, 1.0) * 100.0).round() as i64;
             let _ = writeln!(p, "safety({}, {}, {pct}).", atom(a), atom(b));
         }
-        // The cost atoms are keyed by the step (time steps) or by the lane entered (path); a
-        // behavior is `do(_, _, I)` or `move(_, _, L)`.
-        let (k, behavior) = match encoding {
-            Encoding::Steps => ("I", "do(_, _, I)"),
-            Encoding::Path => ("L", "move(_, _, L)"),
-        };
+        // The cost atoms are keyed by the step; a behavior is `do(_, _, I)`.
+        let (k, behavior) = ("I", "do(_, _, I)");
         match objective {
             Some(Objective::Distance { risk_per_percent }) => {
                 let _ = writeln!(p, "#minimize {{ M@1, {k}, d : drive({k}, M) ; 25@1, {k}, t : turned({k}) ; {risk_per_percent} * R@1, {k}, r : risk({k}, R) }}.");
@@ -360,35 +353,66 @@ impl Solver {
                     return Ok(None); // the goal is farther than the horizon: no plan fits
                 }
             }
-            let solve = |encoding| {
-                let program = self.program(
-                    from,
-                    to,
-                    safety,
-                    Some(objective),
-                    first,
-                    &windows,
-                    horizon,
-                    encoding,
-                );
-                Self::optimum(&program, horizon, from)
-            };
             if self.relaxation {
                 // The relaxation's optimum is the model's when it fits the horizon; when the
                 // relaxation has no plan, neither has the model.
-                match solve(Encoding::Path)? {
+                match self.relaxed_optimum(from, to, safety, objective, first, &windows, horizon)? {
                     None => return Ok(None),
                     Some(plan) if behaviors_of(&plan) <= horizon as usize => return Ok(Some(plan)),
                     Some(_) => {}
                 }
             }
-            solve(Encoding::Steps)
+            let program = self.program(from, to, safety, Some(objective), first, &windows, horizon);
+            Self::optimum(&program, horizon, from)
+        })
+    }
+
+    /// The optimum of the path relaxation for a leg at `horizon` (its windows), on this thread's
+    /// grounded path program for `objective`.
+    #[allow(clippy::too_many_arguments)]
+    fn relaxed_optimum(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        objective: Objective,
+        first: Option<(LaneIdx, bool)>,
+        windows: &Windows,
+        horizon: u32,
+    ) -> Result<Option<Vec<Step>>, SolveError> {
+        let whole;
+        let windows = match windows {
+            Windows::Corridor(w) => w.as_slice(),
+            Windows::WholeTown => {
+                whole = vec![Some((0, horizon)); self.lengths.len()];
+                whole.as_slice()
+            }
+        };
+        let leg = PathLeg {
+            from,
+            to,
+            windows,
+            first,
+            safety,
+        };
+        let ground = || {
+            let mut rules = String::with_capacity(ACTION_RULES.len() + PATH_RULES.len());
+            rules.push_str(ACTION_RULES);
+            rules.push_str(PATH_RULES);
+            PathControl::ground(&rules, &self.map_facts, self.lengths.len(), objective)
+        };
+        let symbols = paths::with_control(self.id, objective, ground, |pc| pc.solve(&leg))?;
+        Ok(match symbols {
+            Some(symbols) => Some(Self::steps_of(&symbols, from)?),
+            None => None,
         })
     }
 
     /// The last (optimal) model of `program` at horizon `n`, as a plan from `from`; `None` when
     /// it has no model.
     fn optimum(program: &str, n: u32, from: LaneIdx) -> Result<Option<Vec<Step>>, SolveError> {
+        // Branch and bound: core-guided optimisation (as the path programs use) is far slower on
+        // the time steps (p99 of the bench's legs 49 ms → 7.9 s, measured).
         let mut ctl = control(vec![format!("-c n={n}"), "--opt-mode=opt".into()])?;
         ctl.add("base", &[], program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;
@@ -416,16 +440,7 @@ impl Solver {
         horizon: u32,
     ) -> Result<Vec<Vec<Step>>, SolveError> {
         let windows = Self::windows(&self.leg_steps(from, to), horizon);
-        let program = self.program(
-            from,
-            to,
-            &BTreeMap::new(),
-            None,
-            None,
-            &windows,
-            horizon,
-            Encoding::Steps,
-        );
+        let program = self.program(from, to, &BTreeMap::new(), None, None, &windows, horizon);
         let mut ctl = control(vec![format!("-c n={horizon}"), "0".into()])?;
         ctl.add("base", &[], &program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;

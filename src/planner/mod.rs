@@ -8,6 +8,7 @@ pub mod authors;
 pub mod layered;
 pub mod method;
 pub mod motion;
+mod paths;
 pub mod safety;
 pub mod search;
 pub mod service;
