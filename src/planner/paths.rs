@@ -175,7 +175,7 @@ impl PathControl {
             if let (Some(Some((lo, _))), Some(Some((_, hi)))) =
                 (leg.windows.get(a), leg.windows.get(b))
             {
-                if lo + 1 <= *hi {
+                if lo < hi {
                     want(i);
                 }
             }
