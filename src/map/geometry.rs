@@ -37,6 +37,10 @@ pub struct Centreline {
     /// lateral offset can fall short of the point's distance to the line ([`Centreline::lateral_lower_bound`]).
     #[serde(skip)]
     cos_sharpest_turn: f32,
+    /// Travel heading (rad) of each segment, `atan2` of its direction ([`Centreline::heading_at`]
+    /// looks it up: the world asks for it at every overlap of every move).
+    #[serde(skip)]
+    headings: Vec<f32>,
 }
 
 /// Below this cosine of its sharpest turn (80°), a line gets no lateral lower bound.
@@ -129,12 +133,17 @@ impl Centreline {
                 (a[0] * b[0] + a[1] * b[1]) / (dist(w[0], w[1]) * dist(w[1], w[2]))
             })
             .fold(1.0f32, f32::min);
+        let headings = points
+            .windows(2)
+            .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
+            .collect();
         Some(Self {
             bounds: bounding_box(&points),
             points,
             s,
             boxes,
             cos_sharpest_turn,
+            headings,
         })
     }
 
@@ -191,9 +200,7 @@ impl Centreline {
 
     /// Travel heading (rad) at arc length `s`.
     pub fn heading_at(&self, s: f32) -> f32 {
-        let i = self.segment_at(s.clamp(0.0, self.length()));
-        let (a, b) = (self.points[i], self.points[i + 1]);
-        (b[1] - a[1]).atan2(b[0] - a[0])
+        self.headings[self.segment_at(s.clamp(0.0, self.length()))]
     }
 
     /// Heading (rad) of the first and of the last segment.
