@@ -312,42 +312,55 @@ impl<'m> Planner<'m> {
         memory: &SafetyTable,
     ) -> Result<ChosenPlan, SolveError> {
         let objective = method.objective_with(self.risk_per_percent);
-        // The best so far: its service plan, waypoints, summed cost, violations, penalty, value.
-        let mut best: Option<(&ServicePlan, Vec<LaneIdx>, PlanCost, u32, f64, f64)> = None;
+        // The best so far: its service plan, its waypoints after `at`, summed cost, violations,
+        // penalty, value.
+        type Best<'a> = (&'a ServicePlan, &'a [LaneIdx], PlanCost, u32, f64, f64);
+        let mut best: Option<Best<'_>> = None;
         let mut last_error = None;
-        let mut seen = std::collections::HashSet::new();
+        // Service plans that differ only in the POIs of tasks already done have the same rest:
+        // each (order, waypoints after `at`) is costed once. Replanning runs at every merge of a
+        // simulated trip, so these small lists are scanned instead of hashed or allocated.
+        let mut seen: Vec<(&[usize], &[LaneIdx])> = Vec::new();
         // Service plans share legs (24 plans, far fewer distinct waypoint pairs): solve and cost
         // each once.
         type Leg = Option<(Vec<Step>, PlanCost, f64)>;
-        let mut solved: HashMap<(LaneIdx, LaneIdx), Leg, FastHash> = HashMap::default();
+        let mut solved: Vec<((LaneIdx, LaneIdx), Leg)> = Vec::new();
         'plans: for sp in req.service_plans() {
             if !sp.order.starts_with(done) {
                 continue;
             }
-            let mut waypoints = vec![at];
-            waypoints.extend_from_slice(&sp.waypoints[done.len() + 1..]);
-            if !seen.insert((&sp.order, waypoints.clone())) {
+            let rest = &sp.waypoints[done.len() + 1..];
+            if seen
+                .iter()
+                .any(|&(order, r)| order == sp.order.as_slice() && r == rest)
+            {
                 continue;
             }
+            seen.push((&sp.order, rest));
             let mut cost = PlanCost::default();
             let mut value = 0.0;
-            for w in waypoints.windows(2) {
-                if !solved.contains_key(&(w[0], w[1])) {
-                    let leg = match self.leg_under(w[0], w[1], memory, objective) {
-                        Ok(leg) => {
-                            let c = self.solver.cost(&leg, memory);
-                            let v = objective_value(objective, &c);
-                            Some((leg, c, v))
-                        }
-                        Err(e @ SolveError::NoPlan { .. }) => {
-                            last_error = Some(e);
-                            None
-                        }
-                        Err(e) => return Err(e),
-                    };
-                    solved.insert((w[0], w[1]), leg);
-                }
-                let Some((_, c, v)) = &solved[&(w[0], w[1])] else {
+            let mut from = at;
+            for &to in rest {
+                let k = match solved.iter().position(|(leg, _)| *leg == (from, to)) {
+                    Some(k) => k,
+                    None => {
+                        let leg = match self.leg_under(from, to, memory, objective) {
+                            Ok(leg) => {
+                                let c = self.solver.cost(&leg, memory);
+                                let v = objective_value(objective, &c);
+                                Some((leg, c, v))
+                            }
+                            Err(e @ SolveError::NoPlan { .. }) => {
+                                last_error = Some(e);
+                                None
+                            }
+                            Err(e) => return Err(e),
+                        };
+                        solved.push(((from, to), leg));
+                        solved.len() - 1
+                    }
+                };
+                let Some((_, c, v)) = &solved[k].1 else {
                     continue 'plans;
                 };
                 value += v;
@@ -355,19 +368,29 @@ impl<'m> Planner<'m> {
                 cost.turns += c.turns;
                 cost.risk += c.risk;
                 cost.behaviors += c.behaviors;
+                from = to;
             }
             let (violations, penalty) = req.violations(&sp.order);
             if method.uses_preferences() {
                 value += penalty;
             }
             if best.as_ref().is_none_or(|b| value < b.5 - 1e-9) {
-                best = Some((sp, waypoints, cost, violations, penalty, value));
+                best = Some((sp, rest, cost, violations, penalty, value));
             }
         }
-        if let Some((sp, waypoints, cost, violations, penalty, value)) = best {
+        if let Some((sp, rest, cost, violations, penalty, value)) = best {
+            let mut waypoints = Vec::with_capacity(rest.len() + 1);
+            waypoints.push(at);
+            waypoints.extend_from_slice(rest);
             let legs = waypoints
                 .windows(2)
-                .map(|w| solved[&(w[0], w[1])].as_ref().expect("solved").0.clone())
+                .map(|w| {
+                    let (_, leg) = solved
+                        .iter()
+                        .find(|(leg, _)| *leg == (w[0], w[1]))
+                        .expect("solved");
+                    leg.as_ref().expect("solved").0.clone()
+                })
                 .collect();
             return Ok(ChosenPlan {
                 service: ServicePlan {

@@ -281,13 +281,12 @@ impl ResolvedRequest {
     /// Total penalty of the preferences a task order violates.
     pub fn violations(&self, order: &[usize]) -> (u32, f64) {
         let pos = |t: usize| order.iter().position(|&x| x == t).unwrap_or(usize::MAX);
-        let violated: Vec<f64> = self
-            .preferences
+        // Summed in preference order from −0.0, as `Iterator::sum` does, without a list
+        // (replanning asks at every merge).
+        self.preferences
             .iter()
             .filter(|(a, b, _)| pos(*a) > pos(*b))
-            .map(|p| p.2)
-            .collect();
-        (violated.len() as u32, violated.iter().sum())
+            .fold((0, -0.0), |(n, sum), p| (n + 1, sum + p.2))
     }
 }
 
