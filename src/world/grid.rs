@@ -71,6 +71,71 @@ impl VehicleGrid {
         }
     }
 
+    /// For every filed vehicle, the other filed vehicles whose centres lie within `range` metres
+    /// of its own, ascending by id, into `lists[id]` (every list is cleared first) — what
+    /// [`VehicleGrid::within`] gives each of them, itself left out, with the distance of each pair
+    /// computed once (it is symmetric to the bit). Pairs within range lie in the same or adjacent
+    /// cells, as cells are at least `range` wide (clamping to the border cells keeps that); where
+    /// they are not (`range` wider than a cell), each vehicle is asked by [`VehicleGrid::within`].
+    pub fn neighbour_lists(
+        &self,
+        position: impl Fn(Id) -> Vec2,
+        range: f32,
+        lists: &mut [Vec<Id>],
+    ) {
+        for list in lists.iter_mut() {
+            list.clear();
+        }
+        if range > self.cell_m {
+            for cell in &self.cells {
+                for &id in cell {
+                    let mut out = std::mem::take(&mut lists[id]);
+                    self.within(&position, position(id), range, &mut out);
+                    out.retain(|&o| o != id);
+                    lists[id] = out;
+                }
+            }
+            return;
+        }
+        let mut link = |a: Id, pa: Vec2, b: Id| {
+            if dist(position(b), pa) <= range {
+                lists[a].push(b);
+                lists[b].push(a);
+            }
+        };
+        for r in 0..self.rows {
+            for c in 0..self.cols {
+                let here = &self.cells[r * self.cols + c];
+                for (k, &a) in here.iter().enumerate() {
+                    let pa = position(a);
+                    for &b in &here[k + 1..] {
+                        link(a, pa, b);
+                    }
+                }
+                // The four neighbours after this cell in row-major order: each pair of adjacent
+                // cells is visited once.
+                for (dr, dc) in [(0, 1), (1, -1), (1, 0), (1, 1)] {
+                    let (r2, c2) = (r + dr, c as isize + dc);
+                    if r2 >= self.rows || c2 < 0 || c2 as usize >= self.cols {
+                        continue;
+                    }
+                    let there = &self.cells[r2 * self.cols + c2 as usize];
+                    for &a in here {
+                        let pa = position(a);
+                        for &b in there {
+                            link(a, pa, b);
+                        }
+                    }
+                }
+            }
+        }
+        for cell in &self.cells {
+            for &id in cell {
+                lists[id].sort_unstable();
+            }
+        }
+    }
+
     /// The filed vehicles whose centres (`position` of an id) lie within `range` metres of `p`,
     /// ascending by id, into `out` (cleared first).
     pub fn within(&self, position: impl Fn(Id) -> Vec2, p: Vec2, range: f32, out: &mut Vec<Id>) {
@@ -88,5 +153,45 @@ impl VehicleGrid {
             }
         }
         out.sort_unstable();
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+
+    /// The neighbour lists are what a query per vehicle returns, itself left out: on random
+    /// scenes with points inside and outside the grid's box, cells as wide as the range, wider,
+    /// and narrower (then each vehicle is queried).
+    #[test]
+    fn neighbour_lists_equal_a_query_per_vehicle() {
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(3);
+        for (cell, range) in [(60.0, 60.0), (80.0, 60.0), (30.0, 60.0)] {
+            for _ in 0..20 {
+                let n = rng.random_range(0..150);
+                let points: Vec<Vec2> = (0..n)
+                    .map(|_| {
+                        [
+                            rng.random_range(-50.0..450.0),
+                            rng.random_range(-50.0..350.0),
+                        ]
+                    })
+                    .collect();
+                let mut grid = VehicleGrid::new([0.0, 0.0, 400.0, 300.0], cell);
+                grid.rebuild(points.iter().copied().enumerate());
+                let mut lists = vec![Vec::new(); n];
+                grid.neighbour_lists(|i| points[i], range, &mut lists);
+                for (i, list) in lists.iter().enumerate() {
+                    let mut expected = Vec::new();
+                    grid.within(|j| points[j], points[i], range, &mut expected);
+                    expected.retain(|&j| j != i);
+                    assert_eq!(
+                        list, &expected,
+                        "vehicle {i}, cells {cell} m, range {range} m"
+                    );
+                }
+            }
+        }
     }
 }

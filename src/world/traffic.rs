@@ -336,18 +336,15 @@ impl<'m> World<'m> {
     fn refile_near_lists(&mut self) {
         let mut lists = std::mem::take(&mut self.near_lists);
         lists.resize_with(self.vehicles.len(), Vec::new);
-        for (id, out) in lists.iter_mut().enumerate() {
-            out.clear();
-            if !self.vehicles[id].active {
-                continue;
+        self.grid.neighbour_lists(
+            |o| self.vehicles[o].state.position(),
+            self.config.perception_range_m,
+            &mut lists,
+        );
+        for (list, v) in lists.iter_mut().zip(&self.vehicles) {
+            if !v.active {
+                list.clear();
             }
-            self.grid.within(
-                |o| self.vehicles[o].state.position(),
-                self.vehicles[id].state.position(),
-                self.config.perception_range_m,
-                out,
-            );
-            out.retain(|&o| o != id);
         }
         self.near_lists = lists;
     }
