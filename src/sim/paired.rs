@@ -8,6 +8,10 @@ use serde::Serialize;
 /// z of a two-sided 95 % interval under the normal approximation (the trip counts here are ≥ 100).
 pub const Z_95: f64 = 1.959_963_984_540_054;
 
+/// Utilities (metres and penalties) that differ by less than this are a tie in the shares of
+/// [`PairedDifference`]: two methods that drove the same trip can sum its costs in another order.
+pub const TIE_TOLERANCE: f64 = 1e-6;
+
 /// The mean of `a − b` over paired trips, with its standard error and 95 % interval.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct PairedDifference {
@@ -21,7 +25,8 @@ pub struct PairedDifference {
     pub ci95_low: f64,
     /// Upper end.
     pub ci95_high: f64,
-    /// Share of trips where `a` did better, and where it did worse (the rest are ties).
+    /// Share of trips where `a` did better, and where it did worse (the rest are ties: equal
+    /// within [`TIE_TOLERANCE`], the rounding of utilities summed in another order).
     pub better_share: f64,
     /// Share of trips where `a` did worse.
     pub worse_share: f64,
@@ -57,8 +62,8 @@ pub fn paired_difference(a: &[f64], b: &[f64]) -> PairedDifference {
         std_error,
         ci95_low: mean - Z_95 * std_error,
         ci95_high: mean + Z_95 * std_error,
-        better_share: share(&|x| x > 0.0),
-        worse_share: share(&|x| x < 0.0),
+        better_share: share(&|x| x > TIE_TOLERANCE),
+        worse_share: share(&|x| x < -TIE_TOLERANCE),
     }
 }
 
@@ -98,6 +103,12 @@ mod tests {
         let t = paired_difference(&b, &b);
         assert_eq!((t.mean, t.better_share, t.worse_share), (0.0, 0.0, 0.0));
         assert!(!t.a_better());
+        // The same trip's cost summed in another order is a tie, not a loss.
+        let c = [0.1 + 0.2 + 0.3, 7.0];
+        let d = [0.3 + 0.2 + 0.1, 7.0];
+        assert_ne!(c[0], d[0]);
+        let r = paired_difference(&c, &d);
+        assert_eq!((r.better_share, r.worse_share), (0.0, 0.0));
     }
 
     /// Paired trips see a margin that two independent means would drown: a shared noise of ± 5,000
