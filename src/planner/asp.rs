@@ -356,7 +356,22 @@ impl Solver {
             if self.relaxation {
                 // The relaxation's optimum is the model's when it fits the horizon; when the
                 // relaxation has no plan, neither has the model.
-                match self.relaxed_optimum(from, to, safety, objective, first, &windows, horizon)? {
+                let whole;
+                let lanes = match &windows {
+                    Windows::Corridor(w) => w.as_slice(),
+                    Windows::WholeTown => {
+                        whole = vec![Some((0, horizon)); self.lengths.len()];
+                        whole.as_slice()
+                    }
+                };
+                let leg = PathLeg {
+                    from,
+                    to,
+                    windows: lanes,
+                    first,
+                    safety,
+                };
+                match self.relaxed_optimum(&leg, objective)? {
                     None => return Ok(None),
                     Some(plan) if behaviors_of(&plan) <= horizon as usize => return Ok(Some(plan)),
                     Some(_) => {}
@@ -367,43 +382,22 @@ impl Solver {
         })
     }
 
-    /// The optimum of the path relaxation for a leg at `horizon` (its windows), on this thread's
-    /// grounded path program for `objective`.
-    #[allow(clippy::too_many_arguments)]
+    /// The optimum of the path relaxation for `leg`, on this thread's grounded path program for
+    /// `objective`.
     fn relaxed_optimum(
         &self,
-        from: LaneIdx,
-        to: LaneIdx,
-        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
+        leg: &PathLeg<'_>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
-        windows: &Windows,
-        horizon: u32,
     ) -> Result<Option<Vec<Step>>, SolveError> {
-        let whole;
-        let windows = match windows {
-            Windows::Corridor(w) => w.as_slice(),
-            Windows::WholeTown => {
-                whole = vec![Some((0, horizon)); self.lengths.len()];
-                whole.as_slice()
-            }
-        };
-        let leg = PathLeg {
-            from,
-            to,
-            windows,
-            first,
-            safety,
-        };
         let ground = || {
             let mut rules = String::with_capacity(ACTION_RULES.len() + PATH_RULES.len());
             rules.push_str(ACTION_RULES);
             rules.push_str(PATH_RULES);
             PathControl::ground(&rules, &self.map_facts, self.lengths.len(), objective)
         };
-        let symbols = paths::with_control(self.id, objective, ground, |pc| pc.solve(&leg))?;
+        let symbols = paths::with_control(self.id, objective, ground, |pc| pc.solve(leg))?;
         Ok(match symbols {
-            Some(symbols) => Some(Self::steps_of(&symbols, from)?),
+            Some(symbols) => Some(Self::steps_of(&symbols, leg.from)?),
             None => None,
         })
     }

@@ -8,9 +8,11 @@ use serde::Serialize;
 /// z of a two-sided 95 % interval under the normal approximation (the trip counts here are ≥ 100).
 pub const Z_95: f64 = 1.959_963_984_540_054;
 
-/// Utilities (metres and penalties) that differ by less than this are a tie in the shares of
-/// [`PairedDifference`]: two methods that drove the same trip can sum its costs in another order.
-pub const TIE_TOLERANCE: f64 = 1e-6;
+/// Utilities (metres and penalties) that differ by less than this (1 cm) are a tie in the shares
+/// of [`PairedDifference`]: two methods that drove the same route can differ by the rounding of
+/// the world's single-precision positions (≈ 0.5 mm at 4 km) and the order their costs were
+/// summed in — GLAD and MINI in the quickstart differ by ≈ 1e-4 on the same trips.
+pub const TIE_TOLERANCE: f64 = 1e-2;
 
 /// The mean of `a − b` over paired trips, with its standard error and 95 % interval.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -103,12 +105,13 @@ mod tests {
         let t = paired_difference(&b, &b);
         assert_eq!((t.mean, t.better_share, t.worse_share), (0.0, 0.0, 0.0));
         assert!(!t.a_better());
-        // The same trip's cost summed in another order is a tie, not a loss.
-        let c = [0.1 + 0.2 + 0.3, 7.0];
-        let d = [0.3 + 0.2 + 0.1, 7.0];
+        // The same route's cost summed in another order, or a tenth of a millimetre apart, is a
+        // tie, not a loss; a centimetre and more is not.
+        let c = [0.1 + 0.2 + 0.3, -3854.1114, 7.0];
+        let d = [0.3 + 0.2 + 0.1, -3854.1113, 7.02];
         assert_ne!(c[0], d[0]);
         let r = paired_difference(&c, &d);
-        assert_eq!((r.better_share, r.worse_share), (0.0, 0.0));
+        assert_eq!((r.better_share, r.worse_share), (0.0, 1.0 / 3.0));
     }
 
     /// Paired trips see a margin that two independent means would drown: a shared noise of ± 5,000
