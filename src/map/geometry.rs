@@ -57,6 +57,14 @@ thread_local! {
 /// An axis-aligned box `[min x, min y, max x, max y]` (m).
 pub type Aabb = [f32; 4];
 
+/// Distance (m) from `p` to the segment `a`–`b`.
+fn segment_distance(a: Vec2, b: Vec2, p: Vec2) -> f32 {
+    let ab = [b[0] - a[0], b[1] - a[1]];
+    let len2 = ab[0] * ab[0] + ab[1] * ab[1];
+    let u = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0);
+    dist([a[0] + ab[0] * u, a[1] + ab[1] * u], p)
+}
+
 /// Squared distance (m²) from `p` to box `b`; 0 inside it.
 fn box_distance2(b: &Aabb, p: Vec2) -> f32 {
     let dx = (b[0] - p[0]).max(p[0] - b[2]).max(0.0);
@@ -248,6 +256,41 @@ impl Centreline {
         })
     }
 
+    /// How far (m) `p` can move and still project beyond the same end of the line, given its
+    /// projection `station` there (`station.beyond > 0`): the end vertex E stays the nearest
+    /// point of the line while `p` stays beyond E and E stays nearer than every other segment —
+    /// at least `min(beyond, (D − |p − E|) / 2)` for a move of that length, D being a lower bound
+    /// on `p`'s distance to the other segments (each distance changes by at most the distance
+    /// moved). 0 when `station` is not beyond an end.
+    pub fn beyond_margin(&self, p: Vec2, station: &Station) -> f32 {
+        if station.beyond <= 0.0 {
+            return 0.0;
+        }
+        let last = self.points.len() - 2;
+        let (end, vertex) = if station.s <= 0.0 {
+            (0, self.points[0])
+        } else {
+            (last, self.points[last + 1])
+        };
+        let d_end = dist(p, vertex);
+        // Only a segment nearer than this could shorten the margin below `beyond`.
+        let enough = d_end + 2.0 * station.beyond;
+        let mut other = f32::INFINITY;
+        for (k, b) in self.boxes.iter().enumerate() {
+            let lower = box_distance2(b, p).sqrt();
+            if lower >= enough.min(other) {
+                other = other.min(lower);
+                continue;
+            }
+            for i in k * SEGMENTS_PER_BOX..((k + 1) * SEGMENTS_PER_BOX).min(last + 1) {
+                if i != end {
+                    other = other.min(segment_distance(self.points[i], self.points[i + 1], p));
+                }
+            }
+        }
+        station.beyond.min((other - d_end) / 2.0).max(0.0)
+    }
+
     /// The squared distance (m²) from `p` to each box, into `d2`; returns the smallest.
     fn box_distances(&self, p: Vec2, d2: &mut Vec<f32>) -> f32 {
         d2.clear();
@@ -416,6 +459,61 @@ mod tests {
             }
         }
         assert!(bounded > 1000, "the bound should bite: {bounded}");
+    }
+
+    /// A point beyond an end of a line still projects beyond that end after any move shorter than
+    /// its [`Centreline::beyond_margin`] (random lines, sharp and gentle, points past either end,
+    /// moves in random directions up to the margin less 1 cm).
+    #[test]
+    fn a_point_beyond_an_end_stays_beyond_within_its_margin() {
+        use rand::{Rng, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(12);
+        let (mut checked, mut positive) = (0, 0);
+        for line in 0..300 {
+            let n = rng.random_range(2..60);
+            let max_turn = [0.02f32, 0.2, 1.0, 3.0][line % 4];
+            let (mut p, mut h) = ([0.0f32, 0.0], rng.random_range(-3.0..3.0f32));
+            let pts: Vec<Vec2> = (0..n)
+                .map(|_| {
+                    let q = p;
+                    h += rng.random_range(-max_turn..=max_turn);
+                    let step = rng.random_range(0.3..4.0f32);
+                    p = [p[0] + step * h.cos(), p[1] + step * h.sin()];
+                    q
+                })
+                .collect();
+            let Some(c) = Centreline::new(pts) else {
+                continue;
+            };
+            let b = c.bounds();
+            for _ in 0..200 {
+                let q = [
+                    rng.random_range(b[0] - 20.0..b[2] + 20.0),
+                    rng.random_range(b[1] - 20.0..b[3] + 20.0),
+                ];
+                let st = c.project(q);
+                if st.beyond <= 0.0 {
+                    continue;
+                }
+                let margin = c.beyond_margin(q, &st);
+                positive += (margin > 0.05) as usize;
+                for _ in 0..5 {
+                    let r = (margin - 0.01).max(0.0) * rng.random_range(0.0..1.0f32);
+                    let a = rng.random_range(0.0..std::f32::consts::TAU);
+                    let moved = [q[0] + r * a.cos(), q[1] + r * a.sin()];
+                    let after = c.project(moved);
+                    assert!(
+                        after.beyond > 0.0 && (after.s == 0.0) == (st.s == 0.0),
+                        "line {line}: {q:?} (margin {margin}) moved {r} to {moved:?}: {after:?}"
+                    );
+                    checked += 1;
+                }
+            }
+        }
+        assert!(
+            checked > 5000 && positive > 1000,
+            "{checked} checked, {positive} with a margin"
+        );
     }
 
     #[test]

@@ -80,7 +80,17 @@ impl World<'_> {
             }
             match l.centre.project_or_bound(p, reach) {
                 Err(bound) => skips.push(FarLane { lane, at: p, bound }),
-                Ok(station) => out.extend(self.overlap_at(v, lane, station)),
+                Ok(station) => match self.overlap_at(v, lane, station) {
+                    Some(overlap) => out.push(overlap),
+                    // Beyond an end (the lane before or after the vehicle's): no overlap until
+                    // the vehicle has moved as far as the margin, kept as a bound past the reach.
+                    None if station.beyond > 0.0 => skips.push(FarLane {
+                        lane,
+                        at: p,
+                        bound: reach + l.centre.beyond_margin(p, &station),
+                    }),
+                    None => {}
+                },
             }
         }
         out.sort_unstable_by_key(|o| o.lane);

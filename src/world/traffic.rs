@@ -166,15 +166,17 @@ pub struct World<'m> {
     pub(super) yield_cache: Option<Vec<Option<(VehicleId, crate::world::idm::Leader)>>>,
 }
 
-/// A lane found out of a vehicle's reach: where the vehicle was, and the lane's lateral lower
-/// bound (m) from there ([`World::overlaps_skipping`]).
+/// A lane found out of a vehicle's reach, or beyond its ends: where the vehicle was, and how far
+/// it must move before the lane can overlap it ([`World::overlaps_skipping`]), as `bound` less the
+/// reach.
 #[derive(Clone, Copy, Debug)]
 pub(super) struct FarLane {
     /// The lane.
     pub(super) lane: LaneIdx,
     /// The vehicle's centre (m) when the bound was computed.
     pub(super) at: [f32; 2],
-    /// The lane's lateral lower bound (m) from there.
+    /// The lane's lateral lower bound (m) from there, or for a lane the centre projected beyond
+    /// an end of, the reach plus [`crate::map::geometry::Centreline::beyond_margin`].
     pub(super) bound: f32,
 }
 
