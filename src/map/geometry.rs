@@ -425,18 +425,7 @@ mod tests {
         let mut bounded = 0;
         for line in 0..300 {
             let n = rng.random_range(2..90);
-            let max_turn = [0.02f32, 0.2, 1.0, 3.0][line % 4];
-            let (mut p, mut h) = ([0.0f32, 0.0], rng.random_range(-3.0..3.0f32));
-            let pts: Vec<Vec2> = (0..n)
-                .map(|_| {
-                    let q = p;
-                    h += rng.random_range(-max_turn..=max_turn);
-                    let step = rng.random_range(0.3..4.0f32);
-                    p = [p[0] + step * h.cos(), p[1] + step * h.sin()];
-                    q
-                })
-                .collect();
-            let Some(c) = Centreline::new(pts) else {
+            let Some(c) = random_line(&mut rng, n, [0.02f32, 0.2, 1.0, 3.0][line % 4]) else {
                 continue;
             };
             let b = c.bounds();
@@ -461,6 +450,26 @@ mod tests {
         assert!(bounded > 1000, "the bound should bite: {bounded}");
     }
 
+    /// A random line of `n` vertices, 0.3–4 m apart, turning by up to `max_turn` (rad) at each.
+    fn random_line(
+        rng: &mut rand_chacha::ChaCha8Rng,
+        n: usize,
+        max_turn: f32,
+    ) -> Option<Centreline> {
+        use rand::Rng;
+        let (mut p, mut h) = ([0.0f32, 0.0], rng.random_range(-3.0..3.0f32));
+        let pts: Vec<Vec2> = (0..n)
+            .map(|_| {
+                let q = p;
+                h += rng.random_range(-max_turn..=max_turn);
+                let step = rng.random_range(0.3..4.0f32);
+                p = [p[0] + step * h.cos(), p[1] + step * h.sin()];
+                q
+            })
+            .collect();
+        Centreline::new(pts)
+    }
+
     /// A point beyond an end of a line still projects beyond that end after any move shorter than
     /// its [`Centreline::beyond_margin`] (random lines, sharp and gentle, points past either end,
     /// moves in random directions up to the margin less 1 cm).
@@ -471,18 +480,7 @@ mod tests {
         let (mut checked, mut positive) = (0, 0);
         for line in 0..300 {
             let n = rng.random_range(2..60);
-            let max_turn = [0.02f32, 0.2, 1.0, 3.0][line % 4];
-            let (mut p, mut h) = ([0.0f32, 0.0], rng.random_range(-3.0..3.0f32));
-            let pts: Vec<Vec2> = (0..n)
-                .map(|_| {
-                    let q = p;
-                    h += rng.random_range(-max_turn..=max_turn);
-                    let step = rng.random_range(0.3..4.0f32);
-                    p = [p[0] + step * h.cos(), p[1] + step * h.sin()];
-                    q
-                })
-                .collect();
-            let Some(c) = Centreline::new(pts) else {
+            let Some(c) = random_line(&mut rng, n, [0.02f32, 0.2, 1.0, 3.0][line % 4]) else {
                 continue;
             };
             let b = c.bounds();
