@@ -293,6 +293,52 @@ pub fn save_bundle(
     Ok(())
 }
 
+impl EstimatorBundle {
+    /// What identifies the bundle: its kind and the SHA-256 of its encoder and head records.
+    pub fn identity(&self) -> Result<(String, String, String), BundleError> {
+        let head = self.dir.join(HEAD_FILE);
+        let head_sha = file_sha256(&head).map_err(|_| BundleError::Missing { path: head })?;
+        Ok((
+            self.manifest.kind.as_str().to_owned(),
+            self.manifest.encoder_sha256.clone(),
+            head_sha,
+        ))
+    }
+
+    /// The bundle's world calibration (`world-calibration.json` in its directory), checked to be
+    /// this bundle's, fitted in the world `(map, vehicles)` on trips of another seed than
+    /// `eval_seed`; `Ok(None)` when the bundle has none.
+    pub fn world_calibration(
+        &self,
+        world: (&str, usize),
+        eval_seed: u64,
+    ) -> Result<Option<super::world_calibration::WorldCalibration>, CalibratedBundleError> {
+        use super::world_calibration::{WorldCalibration, WORLD_CALIBRATION_FILE};
+        let Some(c) = WorldCalibration::load(&self.dir)? else {
+            return Ok(None);
+        };
+        let (kind, enc, head) = self.identity()?;
+        c.check_for(
+            &self.dir.join(WORLD_CALIBRATION_FILE),
+            (&kind, &enc, &head),
+            world,
+            eval_seed,
+        )?;
+        Ok(Some(c))
+    }
+}
+
+/// A bundle whose world calibration cannot be used ([`EstimatorBundle::world_calibration`]).
+#[derive(Debug, thiserror::Error)]
+pub enum CalibratedBundleError {
+    /// The bundle's own files.
+    #[error(transparent)]
+    Bundle(#[from] BundleError),
+    /// Its world calibration.
+    #[error(transparent)]
+    Calibration(#[from] super::world_calibration::WorldCalibrationError),
+}
+
 /// The planner's view of a bundle: μ = 1 − P(unsafe) of one IM.
 impl super::SafetyEstimator for EstimatorBundle {
     fn name(&self) -> &str {

@@ -7,6 +7,7 @@
 //! bundle's `estimator.toml`) needs no network and is always built.
 
 pub mod manifest;
+pub mod world_calibration;
 
 use crate::trial::MergeSide;
 

@@ -389,6 +389,7 @@ fn pretrain_features_curves_export_eval() {
                         FullPerception::Vision {
                             estimator: &est,
                             renderer: &renderer,
+                            calibration: None,
                         },
                     ),
                     (Method::Tpad, FullPerception::None),

@@ -9,6 +9,8 @@ mod plan;
 #[cfg(feature = "planner")]
 mod sim_abstract;
 #[cfg(feature = "planner")]
+mod sim_calibrate;
+#[cfg(feature = "planner")]
 mod sim_full;
 #[cfg(feature = "planner")]
 mod sim_merge;
@@ -61,6 +63,10 @@ enum SimKind {
     /// The full simulation (paper Table I): the ego drives its plan through traffic with the
     /// motion layer; GLAD renders the IM before each merge and runs the exported estimator on it.
     Full(sim_full::FullArgs),
+    /// Fit the exported estimators' P(unsafe) to the contacts that follow the world's own merges
+    /// (TPAD's trips, every merge taken): writes `world-calibration.json` into each bundle, which
+    /// the full simulation's posterior pricing uses.
+    Calibrate(sim_calibrate::CalibrateArgs),
     /// Put the shard files of one `glad sim full --shard I/N` run together into its table.
     MergeFull(sim_merge::MergeArgs),
 }
@@ -80,6 +86,10 @@ fn run(cli: Cli) -> Result<()> {
         Command::Sim {
             kind: SimKind::Full(a),
         } => sim_full::run(a),
+        #[cfg(feature = "planner")]
+        Command::Sim {
+            kind: SimKind::Calibrate(a),
+        } => sim_calibrate::run(a),
         #[cfg(feature = "planner")]
         Command::Sim {
             kind: SimKind::MergeFull(a),

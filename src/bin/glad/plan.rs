@@ -138,6 +138,8 @@ fn drive(
         FullPerception::Vision {
             estimator: &bundle,
             renderer: &renderer,
+            // `glad plan` prices at the authors' μ: the world calibration is not used.
+            calibration: None,
         }
     };
     let trip = run_trip(map, planner, req, a.method, &perception, &cfg, a.seed)?;

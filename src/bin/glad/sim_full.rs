@@ -158,21 +158,50 @@ pub fn run(a: FullArgs) -> Result<()> {
         );
     }
     let renderer = renderer_at(&map, size)?;
+    let calibration = |b: &Option<EstimatorBundle>| -> Result<_> {
+        let Some(b) = b else { return Ok(None) };
+        let c = b.world_calibration((&map.name, a.vehicles), a.seed)?;
+        if a.pricing == glad::planner::safety::RiskPricing::Posterior && !a.json {
+            match &c {
+                Some(c) => eprintln!(
+                    "{}: priced by its world calibration ({} merges, {} with a contact, seed {}; \
+                     P(contact) = σ({:.3}·logit p {:+.3}))",
+                    b.manifest.kind.as_str(),
+                    c.merges,
+                    c.contacts,
+                    c.provenance.seed,
+                    c.platt.a,
+                    c.platt.b
+                ),
+                None => eprintln!(
+                    "{}: no world calibration in {} (`glad sim calibrate` fits one): P(unsafe) \
+                     moved to a prior of {}",
+                    b.manifest.kind.as_str(),
+                    b.dir.display(),
+                    a.merge_unsafe_prior
+                ),
+            }
+        }
+        Ok(c)
+    };
+    let (ann_cal, svm_cal) = (calibration(&ann)?, calibration(&svm)?);
     let wanted = |m: Method| a.methods.is_empty() || a.methods.contains(&m);
     let mut methods: Vec<(Method, FullPerception<'_>)> = Vec::new();
     fn vision<'a>(
         b: &'a Option<EstimatorBundle>,
         renderer: &'a glad::render::Renderer,
+        calibration: &'a Option<glad::estimator::world_calibration::WorldCalibration>,
     ) -> Option<FullPerception<'a>> {
         b.as_ref().map(|b| FullPerception::Vision {
             estimator: b,
             renderer,
+            calibration: calibration.as_ref(),
         })
     }
     for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
         let p = match m {
-            Method::Glad | Method::Mini => vision(&ann, &renderer),
-            Method::GladSvm => vision(&svm, &renderer),
+            Method::Glad | Method::Mini => vision(&ann, &renderer, &ann_cal),
+            Method::GladSvm => vision(&svm, &renderer, &svm_cal),
             Method::Tmpud => Some(FullPerception::TargetLaneGap),
             Method::Tpad => Some(FullPerception::None),
         };
@@ -237,6 +266,10 @@ pub fn run(a: FullArgs) -> Result<()> {
                 serde_json::json!(a.merge_unsafe_prior),
             ),
             ("risk_per_percent", serde_json::json!(risk_per_percent)),
+            (
+                "world_calibration",
+                serde_json::json!([&ann_cal, &svm_cal].map(|c| c.as_ref().map(|c| c.platt))),
+            ),
         ] {
             settings.insert(k.into(), v);
         }

@@ -3,6 +3,7 @@
 
 use serde::Serialize;
 
+use crate::estimator::world_calibration::WorldCalibration;
 use crate::estimator::SafetyEstimator;
 use crate::planner::motion::MotionError;
 use crate::planner::safety::RiskPricing;
@@ -22,9 +23,10 @@ pub struct FullConfig {
     /// TMPUD's rule: a vehicle within this many metres (body to body) ahead or behind in the
     /// target lane makes the merge unsafe.
     pub tmpud_gap_m: f32,
-    /// How an estimate reaches the planner: [`RiskPricing::Posterior`] moves the estimator's
-    /// P(unsafe) from its training prior to [`FullConfig::merge_unsafe_prior`]
-    /// ([`crate::estimator::shift_prior`]) and the planner prices it at the collision cost;
+    /// How an estimate reaches the planner: [`RiskPricing::Posterior`] maps the estimator's
+    /// P(unsafe) to P(contact) with its world calibration when it has one, otherwise moves it
+    /// from its training prior to [`FullConfig::merge_unsafe_prior`]
+    /// ([`crate::estimator::shift_prior`]); the planner prices it at the collision cost;
     /// [`RiskPricing::Authors`] passes μ as estimated.
     pub pricing: RiskPricing,
     /// The world's own share of merges that end in contact at this traffic density (an
@@ -56,6 +58,18 @@ pub enum FullPerception<'a> {
         /// The estimator (an exported bundle).
         estimator: &'a dyn SafetyEstimator,
         /// The renderer, at the estimator's image size.
+        renderer: &'a crate::render::Renderer,
+        /// The estimator's P(unsafe) mapped to P(contact) on the world's own merges
+        /// (`glad sim calibrate`); the posterior pricing uses it when present.
+        calibration: Option<&'a WorldCalibration>,
+    },
+    /// The calibration run's probe: renders the IM of every merge due, records each estimator's
+    /// raw P(unsafe) of it in [`super::FullTripResult::probes`] and takes the merge whatever they
+    /// say (with TPAD's plans: every merge of the shortest route is driven, and its outcome seen).
+    Probe {
+        /// The estimators probed, in the order of each probe record.
+        estimators: &'a [&'a dyn SafetyEstimator],
+        /// The renderer, at their image size.
         renderer: &'a crate::render::Renderer,
     },
     /// TMPUD's non-visual model: μ = 0 when a vehicle is within [`FullConfig::tmpud_gap_m`] in the

@@ -92,6 +92,7 @@ impl TripState<'_> {
     pub(super) fn record_merge(&mut self, step: Step, mu: Option<f64>, taken: bool) {
         self.r.merge_events.push(MergeEvent {
             at: self.world.vehicle(self.ego).state.position(),
+            time_s: self.world.time(),
             step,
             mu,
             taken,

@@ -68,31 +68,67 @@ pub fn perceive(
         FullPerception::Vision {
             estimator,
             renderer,
+            calibration,
         } => {
-            let newest = history.len() as i32 - 1;
-            let frames: Vec<Frame> = FRAME_OFFSETS
-                .iter()
-                .map(|&o| Frame {
-                    offset: o,
-                    // Early in a trip the history is shorter than 10 ticks: use the oldest scene.
-                    vehicles: history[(newest + o).max(0) as usize].clone(),
-                    affordance: Affordance([0.0; AFFORDANCE_LEN]),
-                })
-                .collect();
-            let im = renderer.render(&[&frames])?;
-            let side = step
-                .behavior
-                .merge_side()
-                .expect("perceive is asked about merges only");
-            let mu = estimator.estimate(&im[0].rgb, renderer.config().image_size, side);
-            Ok(Some(match (cfg.pricing, estimator.calibration_prior()) {
-                (RiskPricing::Posterior, Some(trained)) => {
-                    1.0 - crate::estimator::shift_prior(1.0 - mu, trained, cfg.merge_unsafe_prior)
-                }
-                _ => mu,
-            }))
+            let im = render_im(renderer, history)?;
+            let mu = estimator.estimate(&im, renderer.config().image_size, merge_side(step));
+            Ok(Some(
+                match (cfg.pricing, calibration, estimator.calibration_prior()) {
+                    (RiskPricing::Posterior, Some(c), _) => 1.0 - c.contact_probability(1.0 - mu),
+                    (RiskPricing::Posterior, None, Some(trained)) => {
+                        1.0 - crate::estimator::shift_prior(
+                            1.0 - mu,
+                            trained,
+                            cfg.merge_unsafe_prior,
+                        )
+                    }
+                    _ => mu,
+                },
+            ))
         }
+        FullPerception::Probe { .. } => Ok(None),
     }
+}
+
+/// The side of the merge `step`.
+fn merge_side(step: Step) -> crate::trial::MergeSide {
+    step.behavior
+        .merge_side()
+        .expect("perceive is asked about merges only")
+}
+
+/// The IM now: the scenes at the dataset's frame offsets from `history` (the newest last), through
+/// the four cameras; `[4 frames][4 cameras][size][size][3]` bytes.
+fn render_im(
+    renderer: &crate::render::Renderer,
+    history: &VecDeque<Vec<VehiclePose>>,
+) -> Result<Vec<u8>, FullSimError> {
+    let newest = history.len() as i32 - 1;
+    let frames: Vec<Frame> = FRAME_OFFSETS
+        .iter()
+        .map(|&o| Frame {
+            offset: o,
+            // Early in a trip the history is shorter than 10 ticks: use the oldest scene.
+            vehicles: history[(newest + o).max(0) as usize].clone(),
+            affordance: Affordance([0.0; AFFORDANCE_LEN]),
+        })
+        .collect();
+    Ok(renderer.render(&[&frames])?.swap_remove(0).rgb)
+}
+
+/// The calibration probe at the merge `step`: every estimator's raw P(unsafe) of the IM now.
+fn probe(
+    estimators: &[&dyn crate::estimator::SafetyEstimator],
+    renderer: &crate::render::Renderer,
+    history: &VecDeque<Vec<VehiclePose>>,
+    step: Step,
+) -> Result<Vec<f64>, FullSimError> {
+    let im = render_im(renderer, history)?;
+    let size = renderer.config().image_size;
+    Ok(estimators
+        .iter()
+        .map(|e| 1.0 - e.estimate(&im, size, merge_side(step)))
+        .collect())
 }
 
 /// What the ego does at a merge that is due.
@@ -123,6 +159,18 @@ pub(super) fn decide_at_merge(
     i: usize,
     step: Step,
 ) -> Result<MergeDecision, FullSimError> {
+    if let FullPerception::Probe {
+        estimators,
+        renderer,
+    } = cx.perception
+    {
+        let p = probe(estimators, renderer, &trip.history, step)?;
+        trip.r.probes.push(p);
+        return Ok(MergeDecision::Take {
+            mu: None,
+            new_rest: None,
+        });
+    }
     let mut mu = None;
     if cx.method.uses_safety() && trip.r.replans < MAX_REPLANS_PER_TRIP {
         mu = perceive(

@@ -16,8 +16,10 @@
 //! [`setup`], then
 //! [`drive`], deciding each merge with [`merge`] (perceive, decide, replan); [`result`] is its
 //! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads;
-//! [`shard`] cuts a run into blocks of trips and merges their files.
+//! [`shard`] cuts a run into blocks of trips and merges their files; [`calibrate`] fits the
+//! estimators' P(unsafe) to the contacts that follow the world's own merges.
 
+pub mod calibrate;
 pub mod config;
 pub mod drive;
 pub mod merge;

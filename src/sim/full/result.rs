@@ -10,6 +10,8 @@ use crate::sim::abstract_sim::UtilityWeights;
 pub struct MergeEvent {
     /// Where the ego was when it decided (m).
     pub at: [f32; 2],
+    /// Simulated time (s) of the decision (the merge begins then when taken).
+    pub time_s: f64,
     /// The merge.
     pub step: Step,
     /// μ, when estimated.
@@ -62,6 +64,10 @@ pub struct FullTripResult {
     pub track: Vec<[f32; 2]>,
     /// The first service plan's trajectory, every leg (m), for pictures.
     pub first_trajectory: Vec<[f32; 2]>,
+    /// Calibration trips only ([`super::FullPerception::Probe`]): per merge event, each probed
+    /// estimator's raw P(unsafe) of the IM, in the probe's order.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub probes: Vec<Vec<f64>>,
 }
 
 impl FullTripResult {

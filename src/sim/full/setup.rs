@@ -85,6 +85,7 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
         collisions: Vec::new(),
         track: vec![world.vehicle(ego).state.position()],
         first_trajectory: r_first,
+        probes: Vec::new(),
     };
     let last = world.vehicle(ego).state.position();
     let last_merge_s: Option<f64> = None;

@@ -104,6 +104,7 @@ impl TripRecord {
             collisions: Vec::new(),
             track: Vec::new(),
             first_trajectory: Vec::new(),
+            probes: Vec::new(),
         }
     }
 }

@@ -1,0 +1,280 @@
+//! `glad sim calibrate`: fits each exported estimator's P(unsafe) to the contacts that follow the
+//! world's own merges — trips in which the ego drives TPAD's plans and takes every merge while the
+//! estimators are run on each merge's IM — and writes `world-calibration.json` into each bundle,
+//! which `glad sim full`'s posterior pricing then uses. Prints the fit and how well each forecast
+//! does; draws the reliability of both on the world's merges with `--png`.
+
+use std::path::PathBuf;
+
+use anyhow::Result;
+
+/// Options of `glad sim calibrate`.
+#[derive(clap::Args)]
+#[cfg_attr(not(all(feature = "render", feature = "estimator")), allow(dead_code))]
+pub struct CalibrateArgs {
+    /// OpenDRIVE file with POIs (default: the built-in town).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle.
+    /// Each bundle's directory receives its `world-calibration.json`.
+    #[arg(long)]
+    estimator: PathBuf,
+    /// Trips to drive (each meets about four merges on the built-in town).
+    #[arg(long, default_value_t = 200)]
+    trials: usize,
+    /// Other vehicles on the map (the full simulation's must match).
+    #[arg(long, default_value_t = 120)]
+    vehicles: usize,
+    /// Seed of the calibration trips: keep it apart from the evaluation's (`glad sim full`
+    /// refuses a calibration fitted on its own seed).
+    #[arg(long, default_value_t = 7)]
+    seed: u64,
+    /// The ego's cruise speed (m/s).
+    #[arg(long, default_value_t = 8.0)]
+    speed: f32,
+    /// Simulated seconds after which a trip is abandoned.
+    #[arg(long, default_value_t = 900.0)]
+    max_seconds: f64,
+    /// Write the probed merges here as CSV (trip, estimator, P(unsafe), contact).
+    #[arg(long)]
+    samples: Option<PathBuf>,
+    /// Draw the reliability on the world's merges here (PNG).
+    #[arg(long)]
+    png: Option<PathBuf>,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+#[cfg(not(all(feature = "render", feature = "estimator")))]
+pub fn run(_: CalibrateArgs) -> Result<()> {
+    anyhow::bail!(
+        "glad sim calibrate renders IMs and runs the exported estimators: build glad with \
+         `--features render,estimator` (the quickstart's `cargo build -p glad -p collector -p trainer` does)"
+    )
+}
+
+/// Runs `glad sim calibrate`.
+#[cfg(all(feature = "render", feature = "estimator"))]
+pub fn run(a: CalibrateArgs) -> Result<()> {
+    use glad::estimator::bundle::EstimatorBundle;
+    use glad::estimator::world_calibration::CalibrationProvenance;
+    use glad::estimator::SafetyEstimator;
+    use glad::planner::Method;
+    use glad::sim::full::calibrate::{fit_world_calibration, probed_merges};
+    use glad::sim::full::{run_full, FullConfig, FullPerception};
+
+    anyhow::ensure!(a.trials >= 2, "--trials must be at least 2 (the fit is scored on two folds)");
+    anyhow::ensure!(
+        a.speed > 0.5 && a.speed.is_finite(),
+        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
+        a.speed
+    );
+    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
+    let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
+    let planner = glad::planner::Planner::new(&map);
+    let device = glad::estimator::default_device();
+    let found = EstimatorBundle::load_all(&a.estimator, &device)?;
+    let bundles: Vec<EstimatorBundle> = [found.se_ann, found.se_svm].into_iter().flatten().collect();
+    let size = bundles[0].manifest.image_size;
+    for b in &bundles[1..] {
+        anyhow::ensure!(
+            b.manifest.image_size == size,
+            "{}: {} px IMs, but {} takes {size} px; calibrate them apart",
+            b.dir.display(),
+            b.manifest.image_size,
+            bundles[0].dir.display()
+        );
+    }
+    let renderer = super::sim_full::renderer_at(&map, size)?;
+    let estimators: Vec<&dyn SafetyEstimator> =
+        bundles.iter().map(|b| b as &dyn SafetyEstimator).collect();
+    let cfg = FullConfig {
+        vehicles: a.vehicles,
+        ego_speed_mps: a.speed,
+        max_seconds: a.max_seconds,
+        ..Default::default()
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let start = std::time::Instant::now();
+    let quiet = a.json;
+    let trips = run_full(
+        &map,
+        &planner,
+        &req,
+        &[(
+            Method::Tpad,
+            FullPerception::Probe {
+                estimators: &estimators,
+                renderer: &renderer,
+            },
+        )],
+        a.trials,
+        a.seed,
+        &cfg,
+        threads,
+        &|| {
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if !quiet && (k * 10 / a.trials != (k - 1) * 10 / a.trials || k == a.trials) {
+                eprintln!(
+                    "calibration: {k}/{} trips, {:.0} s",
+                    a.trials,
+                    start.elapsed().as_secs_f64()
+                );
+            }
+        },
+    )?
+    .swap_remove(0);
+    let seconds = start.elapsed().as_secs_f64();
+
+    let mut fits = Vec::new();
+    let mut csv = String::from("trip,estimator,p_unsafe,contact\n");
+    for (k, b) in bundles.iter().enumerate() {
+        let merges = probed_merges(&trips, k);
+        let (kind, encoder_sha256, head_sha256) = b.identity()?;
+        for m in &merges {
+            csv += &format!("{},{kind},{:.6},{}\n", m.trip, m.p_unsafe, m.contact as u8);
+        }
+        let provenance = CalibrationProvenance {
+            kind,
+            encoder_sha256,
+            head_sha256,
+            map: map.name.clone(),
+            vehicles: a.vehicles,
+            ego_speed_mps: a.speed,
+            seed: a.seed,
+            trips: a.trials,
+        };
+        let Some(c) = fit_world_calibration(&merges, provenance) else {
+            anyhow::bail!(
+                "{}: the {} trips met no merge to calibrate on",
+                b.dir.display(),
+                a.trials
+            );
+        };
+        let path = c
+            .save(&b.dir)
+            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", b.dir.display()))?;
+        if !a.json {
+            print_fit(&c, &path);
+        }
+        fits.push((merges, c));
+    }
+    if let Some(p) = &a.samples {
+        std::fs::write(p, csv).map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+        eprintln!("wrote {}", p.display());
+    }
+    if let Some(png) = &a.png {
+        draw_reliability(&fits, &map.name, a.vehicles, png)?;
+        eprintln!("wrote {}", png.display());
+    }
+    if a.json {
+        let out: Vec<_> = fits.iter().map(|(_, c)| c).collect();
+        println!(
+            "{}",
+            serde_json::to_string_pretty(&serde_json::json!({
+                "calibrations": out,
+                "seconds": seconds,
+                "renderer": renderer.adapter(),
+            }))?
+        );
+    } else {
+        println!("{} trips in {seconds:.1} s", a.trials);
+    }
+    Ok(())
+}
+
+/// Prints one estimator's fit and its forecast scores.
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &std::path::Path) {
+    let p = &c.platt;
+    println!(
+        "{}: {} merges, {} followed by a contact within 10 s ({:.1} %)",
+        c.provenance.kind,
+        c.merges,
+        c.contacts,
+        100.0 * c.contact_share()
+    );
+    println!(
+        "  P(contact | p) = σ({:.3} (± {:.3}) · logit p {:+.3}): p = 0.1 → {:.3}, 0.5 → {:.3}, 0.9 → {:.3}",
+        p.a,
+        p.a_se,
+        p.b,
+        c.contact_probability(0.1),
+        c.contact_probability(0.5),
+        c.contact_probability(0.9)
+    );
+    println!("  forecast of the contact        Brier   log loss  mean");
+    for (name, s) in [
+        ("raw P(unsafe)", &c.raw),
+        ("calibrated (out of fold)", &c.calibrated_out_of_fold),
+        ("the contact share, constant", &c.constant),
+    ] {
+        println!(
+            "  {name:<30} {:.4}  {:.4}    {:.3}",
+            s.brier, s.log_loss, s.mean
+        );
+    }
+    println!("  → {}", path.display());
+}
+
+/// The reliability on the world's merges: per estimator, the observed contact share in five bins
+/// of equal count against the bin's mean P(unsafe), and the fitted map beside it.
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn draw_reliability(
+    fits: &[(
+        Vec<glad::sim::full::calibrate::ProbedMerge>,
+        glad::estimator::world_calibration::WorldCalibration,
+    )],
+    map: &str,
+    vehicles: usize,
+    out: &std::path::Path,
+) -> Result<()> {
+    use glad::picture::lines::{draw_lines, LineSeries};
+    const BINS: usize = 5;
+    let mut series = Vec::new();
+    for (k, (merges, c)) in fits.iter().enumerate() {
+        let mut sorted: Vec<(f64, bool)> = merges.iter().map(|m| (m.p_unsafe, m.contact)).collect();
+        sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
+        let per = sorted.len().div_ceil(BINS).max(1);
+        let observed: Vec<(f64, f64)> = sorted
+            .chunks(per)
+            .map(|b| {
+                let n = b.len() as f64;
+                (
+                    b.iter().map(|m| m.0).sum::<f64>() / n,
+                    b.iter().filter(|m| m.1).count() as f64 / n,
+                )
+            })
+            .collect();
+        series.push(LineSeries {
+            name: format!("{}: observed contact share (5 bins of equal count)", c.provenance.kind),
+            points: observed,
+            colour: k,
+            dashed: false,
+        });
+        series.push(LineSeries {
+            name: format!("{}: fitted P(contact | p)", c.provenance.kind),
+            points: (0..=50)
+                .map(|i| {
+                    let p = i as f64 / 50.0;
+                    (p, c.contact_probability(p))
+                })
+                .collect(),
+            colour: k,
+            dashed: true,
+        });
+    }
+    draw_lines(
+        &format!("Estimators on the world's merges ({map}, {vehicles} vehicles)"),
+        "estimator's P(unsafe)",
+        "P(contact within 10 s)",
+        &series,
+        None,
+        (900, 600),
+        out,
+    )?;
+    Ok(())
+}
