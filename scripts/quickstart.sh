@@ -7,8 +7,10 @@
 #   features  every IM → its feature vector (2,048 at 96 px; 32,768 at 288 px)
 #   curves    SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, same-road and cross-road (F1 PNG + CSV)
 #   export    both estimators as bundles, scored on their test split and on the whole dataset
-#   plan      the paper's service request, the abstract simulation with our estimators' μ, and
-#             two trips of the full simulation (IMs rendered before merges, the bundles run on them)
+#   plan      the paper's service request, the abstract simulation with our estimators' μ, the
+#             bundles calibrated on the world's own merges (four trips of seed 7: plumbing only),
+#             and two trips of the full simulation (seed 42; IMs rendered before merges, the bundles
+#             run on them and priced by that calibration)
 # Outputs: datasets/quick.h5, checkpoints/quick/{pretrain,features.h5,curves,bundles}, out/*.png.
 # The quick size is about plumbing: 240 instances are far too few for good estimators (see README).
 set -euo pipefail
@@ -31,5 +33,6 @@ $B/glad map --png out/map.png
 $B/glad trial --seed 10 --png out/trial.png
 $B/glad plan --png out/plan.png
 $B/glad sim abstract --trials 200 --estimator "$Q/bundles" --png out/abstract.png
+$B/glad sim calibrate --trials 4 --estimator "$Q/bundles" --png out/calibration.png
 $B/glad sim full --trials 2 --estimator "$Q/bundles" --png out/full.png
-echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/abstract.png out/full.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"
+echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/abstract.png out/calibration.png out/full.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"

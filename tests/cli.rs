@@ -368,6 +368,26 @@ fn sharded_full_simulation_options_are_checked() {
     );
 }
 
+/// `glad sim calibrate` refuses a run too short to score on two folds, and names a missing bundle.
+#[test]
+fn calibration_options_are_checked() {
+    let o = glad(&["sim", "calibrate", "--estimator", "none", "--trials", "1"]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("--trials must be at least 2"), "{e}");
+    let o = glad(&[
+        "sim",
+        "calibrate",
+        "--estimator",
+        "/nonexistent/bundles",
+        "--trials",
+        "2",
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("/nonexistent/bundles"), "{e}");
+}
+
 /// The principled pricing is the default and the JSON says so, with GLAD's paired margins.
 #[test]
 fn abstract_simulation_reports_pricing_and_paired_margins() {

@@ -66,24 +66,53 @@ impl PlattScaling {
     /// slope is negative (the estimate runs against the outcomes), the slope is held at 0 and every
     /// estimate gets the smoothed outcome share. Returns `None` for an empty sample.
     pub fn fit(samples: &[(f64, bool)]) -> Option<Self> {
-        if samples.is_empty() {
-            return None;
-        }
-        let pos = samples.iter().filter(|s| s.1).count() as f64;
-        let neg = samples.len() as f64 - pos;
-        let (t_pos, t_neg) = ((pos + 1.0) / (pos + 2.0), 1.0 / (neg + 2.0));
-        let data: Vec<(f64, f64)> = samples
-            .iter()
-            .map(|&(p, y)| (logit(p), if y { t_pos } else { t_neg }))
-            .collect();
-        let prior_b = ((pos + 1.0) / (neg + 1.0)).ln();
+        let (data, prior_b) = smoothed(samples)?;
         let (a, b, a_se) = newton(&data, prior_b, true);
         if a >= 0.0 {
             return Some(Self { a, b, a_se });
         }
-        let (_, b, _) = newton(&data, prior_b, false);
-        Some(Self { a: 0.0, b, a_se: 0.0 })
+        Self::fit_constant(samples)
     }
+
+    /// The scaling with the slope held at 0: every estimate gets the smoothed outcome share of
+    /// `samples` (the fit of [`PlattScaling::fit`] without the estimate). `None` when empty.
+    pub fn fit_constant(samples: &[(f64, bool)]) -> Option<Self> {
+        let (data, prior_b) = smoothed(samples)?;
+        let (_, b, _) = newton(&data, prior_b, false);
+        Some(Self {
+            a: 0.0,
+            b,
+            a_se: 0.0,
+        })
+    }
+}
+
+/// Platt's smoothed targets of `samples` as `(logit p, target)` pairs, and the intercept of the
+/// outcome share to start from; `None` when empty.
+fn smoothed(samples: &[(f64, bool)]) -> Option<(Vec<(f64, f64)>, f64)> {
+    if samples.is_empty() {
+        return None;
+    }
+    let pos = samples.iter().filter(|s| s.1).count() as f64;
+    let neg = samples.len() as f64 - pos;
+    let (t_pos, t_neg) = ((pos + 1.0) / (pos + 2.0), 1.0 / (neg + 2.0));
+    let data = samples
+        .iter()
+        .map(|&(p, y)| (logit(p), if y { t_pos } else { t_neg }))
+        .collect();
+    Some((data, ((pos + 1.0) / (neg + 1.0)).ln()))
+}
+
+/// Which map a calibration uses.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum CalibrationModel {
+    /// Platt's scaling on the estimate.
+    Platt,
+    /// The smoothed contact share, whatever the estimate: chosen when the scaling's slope is under
+    /// twice its standard error or it forecasts the contacts no better out of fold than the share
+    /// does (the estimate carries nothing the sample can confirm).
+    Constant,
 }
 
 /// Cross-entropy of σ(a·x + b) against the soft targets.
@@ -225,17 +254,24 @@ pub struct CalibrationProvenance {
 pub struct WorldCalibration {
     /// [`WORLD_CALIBRATION_SCHEMA`].
     pub schema: u32,
-    /// The fitted scaling.
+    /// The map used: the scaling fitted on every merge, or — when [`WorldCalibration::model`] is
+    /// [`CalibrationModel::Constant`] — the smoothed contact share (slope 0).
     pub platt: PlattScaling,
+    /// Which map is used (see [`CalibrationModel`]).
+    pub model: CalibrationModel,
+    /// Platt's scaling fitted on every merge, whichever is used.
+    pub platt_fit: PlattScaling,
     /// Merges the fit saw.
     pub merges: usize,
     /// Of them, merges followed by a contact of the ego within 10 s.
     pub contacts: usize,
     /// The raw estimates as forecasts of the contact (in the sample).
     pub raw: ForecastScores,
-    /// The calibrated forecasts, scored on the half of the merges each was not fitted on (two
-    /// folds by trip parity).
-    pub calibrated_out_of_fold: ForecastScores,
+    /// Platt's scaling, scored on the half of the merges each fold's fit did not see (two folds
+    /// by trip parity).
+    pub platt_out_of_fold: ForecastScores,
+    /// The smoothed contact share, scored the same way.
+    pub constant_out_of_fold: ForecastScores,
     /// The world's contact share as a constant forecast (in the sample): what an estimate must
     /// beat to carry information about the world's merges.
     pub constant: ForecastScores,
@@ -413,7 +449,10 @@ mod tests {
         let mut samples: Vec<(f64, bool)> = (0..30).map(|_| (0.2, false)).collect();
         samples.extend((0..10).map(|_| (0.8, true)));
         let fit = PlattScaling::fit(&samples).unwrap();
-        assert!(fit.a.is_finite() && fit.b.is_finite() && fit.a > 0.0, "{fit:?}");
+        assert!(
+            fit.a.is_finite() && fit.b.is_finite() && fit.a > 0.0,
+            "{fit:?}"
+        );
         assert!((fit.apply(0.8) - 11.0 / 12.0).abs() < 1e-3, "{fit:?}");
         assert!((fit.apply(0.2) - 1.0 / 32.0).abs() < 1e-3, "{fit:?}");
     }
@@ -436,10 +475,17 @@ mod tests {
                 b: -3.0,
                 a_se: 0.1,
             },
+            model: CalibrationModel::Platt,
+            platt_fit: PlattScaling {
+                a: 0.5,
+                b: -3.0,
+                a_se: 0.1,
+            },
             merges: 100,
             contacts: 4,
             raw: s,
-            calibrated_out_of_fold: s,
+            platt_out_of_fold: s,
+            constant_out_of_fold: s,
             constant: s,
             provenance: CalibrationProvenance {
                 kind: "se-ann".into(),
@@ -467,14 +513,27 @@ mod tests {
         let bundle = ("se-ann", e.as_str(), h.as_str());
         c.check_for(&path, bundle, ("glad-town", 120), 42).unwrap();
         for (b, w, seed, needle) in [
-            (("se-svm", e.as_str(), h.as_str()), ("glad-town", 120), 42, "another estimator"),
-            (("se-ann", h.as_str(), h.as_str()), ("glad-town", 120), 42, "another estimator"),
+            (
+                ("se-svm", e.as_str(), h.as_str()),
+                ("glad-town", 120),
+                42,
+                "another estimator",
+            ),
+            (
+                ("se-ann", h.as_str(), h.as_str()),
+                ("glad-town", 120),
+                42,
+                "another estimator",
+            ),
             (bundle, ("Town05", 120), 42, "not Town05"),
             (bundle, ("glad-town", 60), 42, "with 60"),
             (bundle, ("glad-town", 120), 7, "seed 7"),
         ] {
             let err = c.check_for(&path, b, w, seed).unwrap_err().to_string();
-            assert!(err.contains(needle) && err.contains(WORLD_CALIBRATION_FILE), "{err}");
+            assert!(
+                err.contains(needle) && err.contains(WORLD_CALIBRATION_FILE),
+                "{err}"
+            );
         }
         std::fs::write(&path, "{ not json").unwrap();
         let err = WorldCalibration::load(&dir).unwrap_err().to_string();

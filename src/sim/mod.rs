@@ -8,12 +8,12 @@ pub mod full;
 pub mod paired;
 
 /// Share of merges that end in contact in the full simulation at 120 vehicles on the built-in
-/// town, from TPAD (which takes every merge it meets) in the Table I run of BENCHMARKS.md *Full
-/// simulation* (`glad sim full --estimator runs/mid/bundles --trials 100 --risk-per-percent 20`):
-/// 12 of its 100 trips had a contact within 10 s of a merge, over 4.0 merges a trip — about 12 in
-/// 400 (a trip with two such merges would count once, so this is a lower bound). Measured with the
-/// world of that version; `--merge-unsafe-prior` takes a new measurement.
-pub const MERGE_CONTACT_SHARE_120: f64 = 0.03;
+/// town: TPAD's merges (it takes every merge it meets) in the calibration run of BENCHMARKS.md
+/// *World calibration* (`glad sim calibrate --trials 300`, seed 7): 3 of 1,200 merges were followed
+/// by a contact of the ego within 10 s. Measured with the collision-free traffic of this version
+/// (the world before it, whose traffic overlapped, gave about 12 in 400); `--merge-unsafe-prior`
+/// takes a new measurement. Only the fallback for a bundle without a world calibration uses it.
+pub const MERGE_CONTACT_SHARE_120: f64 = 0.0025;
 
 /// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
 pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {

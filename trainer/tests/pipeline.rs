@@ -415,6 +415,158 @@ fn pretrain_features_curves_export_eval() {
             .all(|e| e.mu.is_none() && e.taken));
         assert!(glad_trip.distance > 300.0 && tpad_trip.distance > 300.0);
         assert_eq!(a, run(1), "the full simulation is not reproducible");
+
+        // The world calibration: TPAD's trips with every merge probed by the bundle (the merges
+        // are TPAD's own, taken whatever the estimate), the fit written beside the bundle and
+        // read back through its checks, then used by the posterior pricing.
+        use glad::estimator::world_calibration::CalibrationProvenance;
+        use glad::sim::full::calibrate::{fit_world_calibration, probed_merges};
+        let probed: [&dyn glad::estimator::SafetyEstimator; 1] = [&est];
+        let probe = FullPerception::Probe {
+            estimators: &probed,
+            renderer: &renderer,
+        };
+        let cal_trips = run_full(
+            &map,
+            &planner,
+            &req,
+            &[(Method::Tpad, probe)],
+            2,
+            11,
+            &cfg,
+            2,
+            &|| {},
+        )
+        .unwrap()
+        .swap_remove(0);
+        let plain = run_full(
+            &map,
+            &planner,
+            &req,
+            &[(Method::Tpad, FullPerception::None)],
+            2,
+            11,
+            &cfg,
+            2,
+            &|| {},
+        )
+        .unwrap()
+        .swap_remove(0);
+        for (probed_trip, plain_trip) in cal_trips.iter().zip(&plain) {
+            assert_eq!(probed_trip.probes.len(), probed_trip.merge_events.len());
+            assert!(probed_trip.merge_events.iter().all(|e| e.taken));
+            // Probing changes nothing the ego does.
+            assert_eq!(
+                (
+                    probed_trip.distance,
+                    &probed_trip.collisions,
+                    probed_trip.merges
+                ),
+                (
+                    plain_trip.distance,
+                    &plain_trip.collisions,
+                    plain_trip.merges
+                )
+            );
+        }
+        let merges = probed_merges(&cal_trips, 0);
+        assert_eq!(
+            merges.len(),
+            cal_trips.iter().map(|t| t.merges as usize).sum::<usize>()
+        );
+        assert!(!merges.is_empty());
+        let (kind, encoder_sha256, head_sha256) = est.identity().unwrap();
+        let cal = fit_world_calibration(
+            &merges,
+            CalibrationProvenance {
+                kind,
+                encoder_sha256,
+                head_sha256,
+                map: map.name.clone(),
+                vehicles: cfg.vehicles,
+                ego_speed_mps: cfg.ego_speed_mps,
+                seed: 11,
+                trips: 2,
+            },
+        )
+        .unwrap();
+        cal.save(&est.dir).unwrap();
+        assert_eq!(
+            est.world_calibration((&map.name, 20), 5).unwrap(),
+            Some(cal.clone())
+        );
+        let err = est
+            .world_calibration((&map.name, 20), 11)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("seed 11"), "{err}");
+        let err = est
+            .world_calibration((&map.name, 120), 5)
+            .unwrap_err()
+            .to_string();
+        assert!(err.contains("with 120"), "{err}");
+        // GLAD priced by the calibration: each μ is 1 − P(contact | the raw estimate).
+        let calibrated = run_full(
+            &map,
+            &planner,
+            &req,
+            &[(
+                Method::Glad,
+                FullPerception::Vision {
+                    estimator: &est,
+                    renderer: &renderer,
+                    calibration: Some(&cal),
+                },
+            )],
+            1,
+            5,
+            &cfg,
+            1,
+            &|| {},
+        )
+        .unwrap()
+        .swap_remove(0);
+        // The raw estimate of the same first merge: μ as estimated (the authors' pricing).
+        let authors_cfg = FullConfig {
+            pricing: glad::planner::safety::RiskPricing::Authors,
+            ..cfg
+        };
+        let raw = run_full(
+            &map,
+            &planner,
+            &req,
+            &[(
+                Method::Glad,
+                FullPerception::Vision {
+                    estimator: &est,
+                    renderer: &renderer,
+                    calibration: Some(&cal),
+                },
+            )],
+            1,
+            5,
+            &authors_cfg,
+            1,
+            &|| {},
+        )
+        .unwrap()
+        .swap_remove(0);
+        let first = calibrated[0].merge_events[0];
+        let first_raw = raw[0].merge_events[0].mu.unwrap();
+        assert_eq!(
+            first.at, raw[0].merge_events[0].at,
+            "the first merge is met as before"
+        );
+        let expected = 1.0 - cal.contact_probability(1.0 - first_raw);
+        assert!(
+            (first.mu.unwrap() - expected).abs() < 1e-9,
+            "{first:?} vs {expected}"
+        );
+        std::fs::remove_file(
+            est.dir
+                .join(glad::estimator::world_calibration::WORLD_CALIBRATION_FILE),
+        )
+        .unwrap();
     }
 
     // The training notebook reads the run's curves, bundles and loss.

@@ -35,9 +35,14 @@ pub struct CalibrateArgs {
     /// Simulated seconds after which a trip is abandoned.
     #[arg(long, default_value_t = 900.0)]
     max_seconds: f64,
-    /// Write the probed merges here as CSV (trip, estimator, P(unsafe), contact).
+    /// Write the probed merges here as CSV (trip, estimator, P(unsafe), contact; a first comment
+    /// line names the run's map, vehicles, speed, seed and trips).
     #[arg(long)]
     samples: Option<PathBuf>,
+    /// Refit from the probed merges of `--samples CSV` (written by an earlier run with the same
+    /// flags, which are checked against its first line) instead of driving the trips again.
+    #[arg(long, requires = "samples")]
+    refit: bool,
     /// Draw the reliability on the world's merges here (PNG).
     #[arg(long)]
     png: Option<PathBuf>,
@@ -59,12 +64,12 @@ pub fn run(_: CalibrateArgs) -> Result<()> {
 pub fn run(a: CalibrateArgs) -> Result<()> {
     use glad::estimator::bundle::EstimatorBundle;
     use glad::estimator::world_calibration::CalibrationProvenance;
-    use glad::estimator::SafetyEstimator;
-    use glad::planner::Method;
-    use glad::sim::full::calibrate::{fit_world_calibration, probed_merges};
-    use glad::sim::full::{run_full, FullConfig, FullPerception};
+    use glad::sim::full::calibrate::{fit_world_calibration, probed_merges, ProbedMerge};
 
-    anyhow::ensure!(a.trials >= 2, "--trials must be at least 2 (the fit is scored on two folds)");
+    anyhow::ensure!(
+        a.trials >= 2,
+        "--trials must be at least 2 (the fit is scored on two folds)"
+    );
     anyhow::ensure!(
         a.speed > 0.5 && a.speed.is_finite(),
         "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
@@ -72,11 +77,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     );
     anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
     let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
-    let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
-    let planner = glad::planner::Planner::new(&map);
     let device = glad::estimator::default_device();
     let found = EstimatorBundle::load_all(&a.estimator, &device)?;
-    let bundles: Vec<EstimatorBundle> = [found.se_ann, found.se_svm].into_iter().flatten().collect();
+    let bundles: Vec<EstimatorBundle> =
+        [found.se_ann, found.se_svm].into_iter().flatten().collect();
     let size = bundles[0].manifest.image_size;
     for b in &bundles[1..] {
         anyhow::ensure!(
@@ -88,51 +92,28 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         );
     }
     let renderer = super::sim_full::renderer_at(&map, size)?;
-    let estimators: Vec<&dyn SafetyEstimator> =
-        bundles.iter().map(|b| b as &dyn SafetyEstimator).collect();
-    let cfg = FullConfig {
-        vehicles: a.vehicles,
-        ego_speed_mps: a.speed,
-        max_seconds: a.max_seconds,
-        ..Default::default()
-    };
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let done = std::sync::atomic::AtomicUsize::new(0);
+    let run_line = format!(
+        "# map={} vehicles={} speed={} seed={} trials={} max_seconds={}",
+        map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds
+    );
     let start = std::time::Instant::now();
-    let quiet = a.json;
-    let trips = run_full(
-        &map,
-        &planner,
-        &req,
-        &[(
-            Method::Tpad,
-            FullPerception::Probe {
-                estimators: &estimators,
-                renderer: &renderer,
-            },
-        )],
-        a.trials,
-        a.seed,
-        &cfg,
-        threads,
-        &|| {
-            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
-            if !quiet && (k * 10 / a.trials != (k - 1) * 10 / a.trials || k == a.trials) {
-                eprintln!(
-                    "calibration: {k}/{} trips, {:.0} s",
-                    a.trials,
-                    start.elapsed().as_secs_f64()
-                );
-            }
-        },
-    )?
-    .swap_remove(0);
+    let probed: Vec<Vec<ProbedMerge>> = if a.refit {
+        let path = a
+            .samples
+            .as_ref()
+            .expect("clap: --refit requires --samples");
+        read_samples(path, &run_line, &bundles)?
+    } else {
+        let trips = drive(&a, &map, &bundles, &renderer)?;
+        (0..bundles.len())
+            .map(|k| probed_merges(&trips, k))
+            .collect()
+    };
     let seconds = start.elapsed().as_secs_f64();
 
     let mut fits = Vec::new();
-    let mut csv = String::from("trip,estimator,p_unsafe,contact\n");
-    for (k, b) in bundles.iter().enumerate() {
-        let merges = probed_merges(&trips, k);
+    let mut csv = format!("{run_line}\ntrip,estimator,p_unsafe,contact\n");
+    for (b, merges) in bundles.iter().zip(probed) {
         let (kind, encoder_sha256, head_sha256) = b.identity()?;
         for m in &merges {
             csv += &format!("{},{kind},{:.6},{}\n", m.trip, m.p_unsafe, m.contact as u8);
@@ -162,8 +143,9 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         }
         fits.push((merges, c));
     }
-    if let Some(p) = &a.samples {
-        std::fs::write(p, csv).map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
+    if let (Some(p), false) = (&a.samples, a.refit) {
+        std::fs::write(p, csv)
+            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", p.display()))?;
         eprintln!("wrote {}", p.display());
     }
     if let Some(png) = &a.png {
@@ -180,16 +162,126 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
                 "renderer": renderer.adapter(),
             }))?
         );
+    } else if a.refit {
+        println!(
+            "refitted from the merges of {}",
+            a.samples.as_ref().expect("refit").display()
+        );
     } else {
         println!("{} trips in {seconds:.1} s", a.trials);
     }
     Ok(())
 }
 
+/// Drives the calibration trips: TPAD's plans, every merge probed by every bundle.
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn drive(
+    a: &CalibrateArgs,
+    map: &glad::map::Map,
+    bundles: &[glad::estimator::bundle::EstimatorBundle],
+    renderer: &glad::render::Renderer,
+) -> Result<Vec<glad::sim::full::FullTripResult>> {
+    use glad::estimator::SafetyEstimator;
+    use glad::planner::Method;
+    use glad::sim::full::{run_full, FullConfig, FullPerception};
+    let req = glad::planner::ServiceRequest::paper().resolve(map)?;
+    let planner = glad::planner::Planner::new(map);
+    let estimators: Vec<&dyn SafetyEstimator> =
+        bundles.iter().map(|b| b as &dyn SafetyEstimator).collect();
+    let cfg = FullConfig {
+        vehicles: a.vehicles,
+        ego_speed_mps: a.speed,
+        max_seconds: a.max_seconds,
+        ..Default::default()
+    };
+    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let done = std::sync::atomic::AtomicUsize::new(0);
+    let start = std::time::Instant::now();
+    let quiet = a.json;
+    Ok(run_full(
+        map,
+        &planner,
+        &req,
+        &[(
+            Method::Tpad,
+            FullPerception::Probe {
+                estimators: &estimators,
+                renderer,
+            },
+        )],
+        a.trials,
+        a.seed,
+        &cfg,
+        threads,
+        &|| {
+            let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;
+            if !quiet && (k * 10 / a.trials != (k - 1) * 10 / a.trials || k == a.trials) {
+                eprintln!(
+                    "calibration: {k}/{} trips, {:.0} s",
+                    a.trials,
+                    start.elapsed().as_secs_f64()
+                );
+            }
+        },
+    )?
+    .swap_remove(0))
+}
+
+/// The probed merges of each bundle read back from a `--samples` CSV, whose first line must be
+/// this run's (`run_line`).
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn read_samples(
+    path: &std::path::Path,
+    run_line: &str,
+    bundles: &[glad::estimator::bundle::EstimatorBundle],
+) -> Result<Vec<Vec<glad::sim::full::calibrate::ProbedMerge>>> {
+    use glad::sim::full::calibrate::ProbedMerge;
+    let text = std::fs::read_to_string(path)
+        .map_err(|e| anyhow::anyhow!("{}: cannot read: {e}", path.display()))?;
+    let mut lines = text.lines();
+    let first = lines.next().unwrap_or_default();
+    anyhow::ensure!(
+        first == run_line,
+        "{}: written by another run (its first line is {first:?}, this run's {run_line:?})",
+        path.display()
+    );
+    let mut out = vec![Vec::new(); bundles.len()];
+    for (n, line) in lines.enumerate().skip(1) {
+        let bad = || {
+            anyhow::anyhow!(
+                "{}: line {}: not trip,estimator,p_unsafe,contact: {line:?}",
+                path.display(),
+                n + 2
+            )
+        };
+        let f: Vec<&str> = line.split(',').collect();
+        let [trip, kind, p, contact] = f[..] else {
+            return Err(bad());
+        };
+        let Some(k) = bundles
+            .iter()
+            .position(|b| b.manifest.kind.as_str() == kind)
+        else {
+            continue;
+        };
+        let p: f64 = p.parse().map_err(|_| bad())?;
+        anyhow::ensure!((0.0..=1.0).contains(&p), bad());
+        out[k].push(ProbedMerge {
+            trip: trip.parse().map_err(|_| bad())?,
+            p_unsafe: p,
+            contact: match contact {
+                "0" => false,
+                "1" => true,
+                _ => return Err(bad()),
+            },
+        });
+    }
+    Ok(out)
+}
+
 /// Prints one estimator's fit and its forecast scores.
 #[cfg(all(feature = "render", feature = "estimator"))]
 fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &std::path::Path) {
-    let p = &c.platt;
     println!(
         "{}: {} merges, {} followed by a contact within 10 s ({:.1} %)",
         c.provenance.kind,
@@ -197,11 +289,18 @@ fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &st
         c.contacts,
         100.0 * c.contact_share()
     );
+    let f = &c.platt_fit;
     println!(
-        "  P(contact | p) = σ({:.3} (± {:.3}) · logit p {:+.3}): p = 0.1 → {:.3}, 0.5 → {:.3}, 0.9 → {:.3}",
-        p.a,
-        p.a_se,
-        p.b,
+        "  Platt: P(contact | p) = σ({:.3} (± {:.3}) · logit p {:+.3})",
+        f.a, f.a_se, f.b
+    );
+    println!(
+        "  used ({}): p = 0.1 → {:.4}, 0.5 → {:.4}, 0.9 → {:.4}",
+        match c.model {
+            glad::estimator::world_calibration::CalibrationModel::Platt => "Platt's scaling",
+            glad::estimator::world_calibration::CalibrationModel::Constant =>
+                "the contact share: the slope is under two standard errors or forecasts no better out of fold",
+        },
         c.contact_probability(0.1),
         c.contact_probability(0.5),
         c.contact_probability(0.9)
@@ -209,8 +308,9 @@ fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &st
     println!("  forecast of the contact        Brier   log loss  mean");
     for (name, s) in [
         ("raw P(unsafe)", &c.raw),
-        ("calibrated (out of fold)", &c.calibrated_out_of_fold),
-        ("the contact share, constant", &c.constant),
+        ("Platt (out of fold)", &c.platt_out_of_fold),
+        ("share (out of fold)", &c.constant_out_of_fold),
+        ("share (in sample)", &c.constant),
     ] {
         println!(
             "  {name:<30} {:.4}  {:.4}    {:.3}",
@@ -250,7 +350,10 @@ fn draw_reliability(
             })
             .collect();
         series.push(LineSeries {
-            name: format!("{}: observed contact share (5 bins of equal count)", c.provenance.kind),
+            name: format!(
+                "{}: observed contact share (5 bins of equal count)",
+                c.provenance.kind
+            ),
             points: observed,
             colour: k,
             dashed: false,

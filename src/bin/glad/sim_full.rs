@@ -305,6 +305,11 @@ pub fn run(a: FullArgs) -> Result<()> {
                 "image_size": size,
                 "seconds": seconds,
                 "renderer": renderer.adapter(),
+                "pricing": a.pricing,
+                "world_calibration": {
+                    "se-ann": ann_cal.as_ref().map(|c| (c.platt, c.merges, c.contacts, c.provenance.seed)),
+                    "se-svm": svm_cal.as_ref().map(|c| (c.platt, c.merges, c.contacts, c.provenance.seed)),
+                },
             }))?
         );
     } else {

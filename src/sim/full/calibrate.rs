@@ -7,7 +7,7 @@
 //! P(contact | estimate) × the collision cost.
 
 use crate::estimator::world_calibration::{
-    CalibrationProvenance, ForecastScores, PlattScaling, WorldCalibration,
+    CalibrationModel, CalibrationProvenance, ForecastScores, PlattScaling, WorldCalibration,
     WORLD_CALIBRATION_SCHEMA,
 };
 
@@ -77,40 +77,62 @@ pub fn probed_merges(trips: &[FullTripResult], k: usize) -> Vec<ProbedMerge> {
     out
 }
 
-/// Fits the world calibration of one estimator on its probed merges: the Platt scaling on all of
-/// them, its forecasts scored out of fold (fitted on the trips of one parity, scored on the other),
-/// beside the raw estimates and the constant contact share. `None` without merges.
+/// Fits the world calibration of one estimator on its probed merges: Platt's scaling and the
+/// smoothed contact share (slope 0), each scored out of fold (fitted on the trips of one parity,
+/// scored on the other); the scaling is used when its slope is at least twice its standard error
+/// and its out-of-fold log loss is the lower, the share otherwise. The raw estimates and the in-sample share are scored beside them. `None` without
+/// merges.
 pub fn fit_world_calibration(
     merges: &[ProbedMerge],
     provenance: CalibrationProvenance,
 ) -> Option<WorldCalibration> {
     let pairs: Vec<(f64, bool)> = merges.iter().map(|m| (m.p_unsafe, m.contact)).collect();
     let platt = PlattScaling::fit(&pairs)?;
+    let constant = PlattScaling::fit_constant(&pairs)?;
     let outcomes: Vec<bool> = merges.iter().map(|m| m.contact).collect();
     let contacts = outcomes.iter().filter(|&&c| c).count();
     let share = contacts as f64 / merges.len() as f64;
     let raw: Vec<f64> = merges.iter().map(|m| m.p_unsafe).collect();
-    // Out of fold: each merge forecast by the scaling fitted on the other parity's trips.
-    let fold_fit = |parity: usize| {
-        let other: Vec<(f64, bool)> = merges
-            .iter()
-            .filter(|m| m.trip % 2 != parity)
-            .map(|m| (m.p_unsafe, m.contact))
+    // Out of fold: each merge forecast by the map fitted on the other parity's trips.
+    let out_of_fold = |fit: fn(&[(f64, bool)]) -> Option<PlattScaling>, whole: PlattScaling| {
+        let folds: Vec<PlattScaling> = (0..2)
+            .map(|parity| {
+                let other: Vec<(f64, bool)> = merges
+                    .iter()
+                    .filter(|m| m.trip % 2 != parity)
+                    .map(|m| (m.p_unsafe, m.contact))
+                    .collect();
+                fit(&other).unwrap_or(whole)
+            })
             .collect();
-        PlattScaling::fit(&other).unwrap_or(platt)
+        let q: Vec<f64> = merges
+            .iter()
+            .map(|m| folds[m.trip % 2].apply(m.p_unsafe))
+            .collect();
+        ForecastScores::of(&q, &outcomes)
     };
-    let folds = [fold_fit(0), fold_fit(1)];
-    let oof: Vec<f64> = merges
-        .iter()
-        .map(|m| folds[m.trip % 2].apply(m.p_unsafe))
-        .collect();
+    let platt_oof = out_of_fold(PlattScaling::fit, platt);
+    let constant_oof = out_of_fold(PlattScaling::fit_constant, constant);
+    // The estimate is kept only where the sample confirms it: a slope at least twice its standard
+    // error (a Wald test at about 95 %) that forecasts better out of fold than the share.
+    let (model, used) = if platt.a >= 2.0 * platt.a_se
+        && platt.a > 0.0
+        && platt_oof.log_loss < constant_oof.log_loss
+    {
+        (CalibrationModel::Platt, platt)
+    } else {
+        (CalibrationModel::Constant, constant)
+    };
     Some(WorldCalibration {
         schema: WORLD_CALIBRATION_SCHEMA,
-        platt,
+        platt: used,
+        model,
+        platt_fit: platt,
         merges: merges.len(),
         contacts,
         raw: ForecastScores::of(&raw, &outcomes),
-        calibrated_out_of_fold: ForecastScores::of(&oof, &outcomes),
+        platt_out_of_fold: platt_oof,
+        constant_out_of_fold: constant_oof,
         constant: ForecastScores::of(&vec![share; merges.len()], &outcomes),
         provenance,
     })
@@ -220,9 +242,26 @@ mod tests {
         assert!((c.contact_share() - 0.1).abs() < 1e-12);
         // The constant forecast 0.1 on 4 of 40: Brier 0.1 · 0.9.
         assert!((c.constant.brier - 0.09).abs() < 1e-12);
-        // The estimate separates them: calibrated forecasts beat the constant out of fold.
-        assert!(c.calibrated_out_of_fold.brier < c.constant.brier, "{c:?}");
+        // The estimate separates them: the scaling beats the constant share out of fold and is used.
+        assert!(
+            c.platt_out_of_fold.log_loss < c.constant_out_of_fold.log_loss,
+            "{c:?}"
+        );
+        assert_eq!(c.model, CalibrationModel::Platt);
         assert!(c.contact_probability(0.9) > 0.5 && c.contact_probability(0.2) < 0.1);
+        // An estimate unrelated to the outcomes loses to the share out of fold: the share is used.
+        let noise: Vec<ProbedMerge> = (0..400)
+            .map(|i| ProbedMerge {
+                p_unsafe: ((i * 37) % 100) as f64 / 100.0 + 0.005,
+                contact: i % 50 == 7,
+                trip: i / 4,
+            })
+            .collect();
+        let n = fit_world_calibration(&noise, c.provenance.clone()).unwrap();
+        assert_eq!(n.model, CalibrationModel::Constant, "{n:?}");
+        assert_eq!(n.platt.a, 0.0);
+        let share = n.contact_probability(0.1);
+        assert!((share - n.contact_probability(0.9)).abs() < 1e-12 && (share - 0.02).abs() < 0.01);
         assert!(fit_world_calibration(&[], c.provenance.clone()).is_none());
     }
 }
