@@ -505,52 +505,33 @@ fn pretrain_features_curves_export_eval() {
             .unwrap_err()
             .to_string();
         assert!(err.contains("with 120"), "{err}");
-        // GLAD priced by the calibration: each μ is 1 − P(contact | the raw estimate).
-        let calibrated = run_full(
-            &map,
-            &planner,
-            &req,
-            &[(
-                Method::Glad,
-                FullPerception::Vision {
-                    estimator: &est,
-                    renderer: &renderer,
-                    calibration: Some(&cal),
-                },
-            )],
-            1,
-            5,
-            &cfg,
-            1,
-            &|| {},
-        )
-        .unwrap()
-        .swap_remove(0);
-        // The raw estimate of the same first merge: μ as estimated (the authors' pricing).
-        let authors_cfg = FullConfig {
+        // GLAD priced by the calibration: each μ is 1 − P(contact | the raw estimate); the raw
+        // estimate of the same first merge is μ as estimated (the authors' pricing).
+        let glad_trip = |cfg: &FullConfig| {
+            let perception = FullPerception::Vision {
+                estimator: &est,
+                renderer: &renderer,
+                calibration: Some(&cal),
+            };
+            run_full(
+                &map,
+                &planner,
+                &req,
+                &[(Method::Glad, perception)],
+                1,
+                5,
+                cfg,
+                1,
+                &|| {},
+            )
+            .unwrap()
+            .swap_remove(0)
+        };
+        let calibrated = glad_trip(&cfg);
+        let raw = glad_trip(&FullConfig {
             pricing: glad::planner::safety::RiskPricing::Authors,
             ..cfg
-        };
-        let raw = run_full(
-            &map,
-            &planner,
-            &req,
-            &[(
-                Method::Glad,
-                FullPerception::Vision {
-                    estimator: &est,
-                    renderer: &renderer,
-                    calibration: Some(&cal),
-                },
-            )],
-            1,
-            5,
-            &authors_cfg,
-            1,
-            &|| {},
-        )
-        .unwrap()
-        .swap_remove(0);
+        });
         let first = calibrated[0].merge_events[0];
         let first_raw = raw[0].merge_events[0].mu.unwrap();
         assert_eq!(
