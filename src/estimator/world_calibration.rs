@@ -311,6 +311,18 @@ impl WorldCalibration {
         self.contacts as f64 / self.merges.max(1) as f64
     }
 
+    /// P(contact) of a merge nobody has estimated yet: the smoothed share of the calibration's
+    /// merges (the value [`PlattScaling::fit_constant`] converges to: the mean of Platt's targets,
+    /// (k·(k+1)/(k+2) + (n−k)/(n−k+2)) / n for k contacts in n merges) — what an estimate that
+    /// carries no information gives every merge, so seen and unseen merges are priced alike.
+    pub fn unseen_merge_probability(&self) -> f64 {
+        let (n, k) = (self.merges as f64, self.contacts as f64);
+        if n == 0.0 {
+            return 0.5;
+        }
+        (k * (k + 1.0) / (k + 2.0) + (n - k) / (n - k + 2.0)) / n
+    }
+
     /// Loads `dir/world-calibration.json`; `Ok(None)` when there is none.
     pub fn load(dir: &Path) -> Result<Option<Self>, WorldCalibrationError> {
         let path = dir.join(WORLD_CALIBRATION_FILE);
@@ -426,6 +438,12 @@ mod tests {
         let expected = (4.0 / 5.0 * 3.0 + 1.0 / 99.0 * 97.0) / 100.0;
         assert!((fit.apply(0.9) - expected).abs() < 1e-6, "{fit:?}");
         assert!(fit.a >= 0.0);
+        // The share a merge nobody estimated gets is the same number.
+        let mut c = calibration(7);
+        (c.merges, c.contacts) = (100, 3);
+        assert!((c.unseen_merge_probability() - expected).abs() < 1e-12);
+        let constant = PlattScaling::fit_constant(&samples).unwrap();
+        assert!((constant.apply(0.5) - expected).abs() < 1e-6);
     }
 
     /// Scores that run against the outcomes are not inverted: the slope is held at 0 and every

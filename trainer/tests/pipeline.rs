@@ -505,43 +505,79 @@ fn pretrain_features_curves_export_eval() {
             .unwrap_err()
             .to_string();
         assert!(err.contains("with 120"), "{err}");
-        // GLAD priced by the calibration: each μ is 1 − P(contact | the raw estimate); the raw
-        // estimate of the same first merge is μ as estimated (the authors' pricing).
-        let glad_trip = |cfg: &FullConfig| {
-            let perception = FullPerception::Vision {
-                estimator: &est,
-                renderer: &renderer,
-                calibration: Some(&cal),
+        // GLAD priced by a calibration: each μ is 1 − P(contact | the raw estimate); the raw
+        // estimate of the same first merge is μ as estimated (the authors' pricing). A steep
+        // hand-made scaling over a world with almost no contacts: unseen merges are priced at
+        // ≈ 0.1 %, which rounds to no risk, so the first plan and its first merge are the same.
+        use glad::estimator::world_calibration::{CalibrationModel, PlattScaling};
+        let glad_trip =
+            |cfg: &FullConfig, c: &glad::estimator::world_calibration::WorldCalibration| {
+                let perception = FullPerception::Vision {
+                    estimator: &est,
+                    renderer: &renderer,
+                    calibration: Some(c),
+                };
+                run_full(
+                    &map,
+                    &planner,
+                    &req,
+                    &[(Method::Glad, perception)],
+                    1,
+                    5,
+                    cfg,
+                    1,
+                    &|| {},
+                )
+                .unwrap()
+                .swap_remove(0)
             };
-            run_full(
-                &map,
-                &planner,
-                &req,
-                &[(Method::Glad, perception)],
-                1,
-                5,
-                cfg,
-                1,
-                &|| {},
-            )
-            .unwrap()
-            .swap_remove(0)
+        let scaling = PlattScaling {
+            a: 0.5,
+            b: -1.0,
+            a_se: 0.1,
         };
-        let calibrated = glad_trip(&cfg);
-        let raw = glad_trip(&FullConfig {
-            pricing: glad::planner::safety::RiskPricing::Authors,
-            ..cfg
-        });
+        let steep = glad::estimator::world_calibration::WorldCalibration {
+            platt: scaling,
+            model: CalibrationModel::Platt,
+            platt_fit: scaling,
+            merges: 1000,
+            contacts: 0,
+            ..cal.clone()
+        };
+        let calibrated = glad_trip(&cfg, &steep);
+        let raw = glad_trip(
+            &FullConfig {
+                pricing: glad::planner::safety::RiskPricing::Authors,
+                ..cfg
+            },
+            &steep,
+        );
         let first = calibrated[0].merge_events[0];
         let first_raw = raw[0].merge_events[0].mu.unwrap();
         assert_eq!(
             first.at, raw[0].merge_events[0].at,
             "the first merge is met as before"
         );
-        let expected = 1.0 - cal.contact_probability(1.0 - first_raw);
+        let expected = 1.0 - steep.contact_probability(1.0 - first_raw);
         assert!(
             (first.mu.unwrap() - expected).abs() < 1e-9,
             "{first:?} vs {expected}"
+        );
+        // Merges not yet estimated carry the world's share: where 30 % of merges end in contact,
+        // GLAD's first plan takes fewer merges than TPAD's shortest one (under the authors'
+        // Algorithm 1 an unseen merge is free).
+        let risky_world = glad::estimator::world_calibration::WorldCalibration {
+            merges: 1000,
+            contacts: 300,
+            ..steep.clone()
+        };
+        assert!((risky_world.unseen_merge_probability() - 0.3).abs() < 0.01);
+        let wary = glad_trip(&cfg, &risky_world);
+        assert!(
+            wary[0].merges < tpad_trip.merges,
+            "GLAD {} merges, TPAD {}",
+            wary[0].merges,
+            tpad_trip.merges
         );
         std::fs::remove_file(
             est.dir

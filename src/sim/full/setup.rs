@@ -62,13 +62,44 @@ fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, Motio
     Ok(r_first)
 }
 
-/// Sets the trip up: the world and the ego, the method's first plan (no estimates yet) and the
-/// first leg to drive from the start.
+/// What the method knows of the merges before it has estimated any: nothing under the authors'
+/// pricing (μ = 1 for every merge, the paper's Algorithm 1); under the posterior pricing with a
+/// world-calibrated estimator, every merge of the map at the calibration's P(contact) for a merge
+/// not yet estimated ([`WorldCalibration::unseen_merge_probability`]) — so an estimate that says
+/// nothing leaves the price of a merge as it was, and the planner does not head for merges only
+/// because nobody has looked at them yet.
+///
+/// [`WorldCalibration::unseen_merge_probability`]: crate::estimator::world_calibration::WorldCalibration::unseen_merge_probability
+fn prior_memory(cx: &TripContext<'_>) -> SafetyTable {
+    let mut memory = SafetyTable::new();
+    let calibration = match cx.perception {
+        super::config::FullPerception::Vision {
+            calibration: Some(c),
+            ..
+        } => c,
+        _ => return memory,
+    };
+    if !cx.method.uses_safety() || cx.cfg.pricing != crate::planner::safety::RiskPricing::Posterior
+    {
+        return memory;
+    }
+    let mu = 1.0 - calibration.unseen_merge_probability();
+    for lane in cx.map.graph.lanes.iter().filter(|l| l.junction.is_none()) {
+        if let Some(left) = lane.left {
+            memory.insert((lane.id, left), mu);
+            memory.insert((left, lane.id), mu);
+        }
+    }
+    memory
+}
+
+/// Sets the trip up: the world and the ego, the method's first plan (with what it knows of the
+/// merges before estimating any, [`prior_memory`]) and the first leg to drive from the start.
 pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a>, FullSimError> {
     let (world, ego) = spawn_world(cx.map, cx.req, cx.cfg, seed);
-    let plan = cx.planner.plan(cx.req, cx.method, &SafetyTable::new())?;
+    let memory = prior_memory(cx);
+    let plan = cx.planner.plan(cx.req, cx.method, &memory)?;
     let r_first = first_trajectory(cx.map, &plan)?;
-    let memory = SafetyTable::new();
     let done: Vec<usize> = Vec::new();
     let mut history: VecDeque<Vec<VehiclePose>> = VecDeque::with_capacity(12);
     history.push_back(poses(&world, ego));
