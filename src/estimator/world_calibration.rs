@@ -67,7 +67,7 @@ impl PlattScaling {
     /// estimate gets the smoothed outcome share. Returns `None` for an empty sample.
     pub fn fit(samples: &[(f64, bool)]) -> Option<Self> {
         let (data, prior_b) = smoothed(samples)?;
-        let (a, b, a_se) = newton(&data, prior_b, true);
+        let (a, b, a_se) = newton(&data, prior_b);
         if a >= 0.0 {
             return Some(Self { a, b, a_se });
         }
@@ -75,16 +75,30 @@ impl PlattScaling {
     }
 
     /// The scaling with the slope held at 0: every estimate gets the smoothed outcome share of
-    /// `samples` (the fit of [`PlattScaling::fit`] without the estimate). `None` when empty.
+    /// `samples` ([`smoothed_share`]: the maximum-likelihood intercept on Platt's targets is the
+    /// logit of their mean). `None` when empty.
     pub fn fit_constant(samples: &[(f64, bool)]) -> Option<Self> {
-        let (data, prior_b) = smoothed(samples)?;
-        let (_, b, _) = newton(&data, prior_b, false);
+        if samples.is_empty() {
+            return None;
+        }
+        let k = samples.iter().filter(|s| s.1).count();
         Some(Self {
             a: 0.0,
-            b,
+            b: logit(smoothed_share(samples.len(), k)),
             a_se: 0.0,
         })
     }
+}
+
+/// The mean of Platt's smoothed targets for `k` outcomes in `n` samples,
+/// (k·(k+1)/(k+2) + (n−k)/(n−k+2)) / n: the share a constant forecast fitted on them gives.
+/// 0.5 for an empty sample.
+pub fn smoothed_share(n: usize, k: usize) -> f64 {
+    if n == 0 {
+        return 0.5;
+    }
+    let (n, k) = (n as f64, k as f64);
+    (k * (k + 1.0) / (k + 2.0) + (n - k) / (n - k + 2.0)) / n
 }
 
 /// Platt's smoothed targets of `samples` as `(logit p, target)` pairs, and the intercept of the
@@ -131,9 +145,8 @@ fn loss(data: &[(f64, f64)], a: f64, b: f64) -> f64 {
         .sum()
 }
 
-/// Newton's method on (a, b) — or on b alone when `with_slope` is false — from (0, `b0`). Returns
-/// `(a, b, se(a))`.
-fn newton(data: &[(f64, f64)], b0: f64, with_slope: bool) -> (f64, f64, f64) {
+/// Newton's method on (a, b) from (0, `b0`). Returns `(a, b, se(a))`.
+fn newton(data: &[(f64, f64)], b0: f64) -> (f64, f64, f64) {
     let (mut a, mut b) = (0.0, b0);
     let mut f = loss(data, a, b);
     let mut h = [0.0; 3];
@@ -151,17 +164,13 @@ fn newton(data: &[(f64, f64)], b0: f64, with_slope: bool) -> (f64, f64, f64) {
             h[1] += w * x;
             h[2] += w;
         }
-        let (da, db) = if with_slope {
-            // Solve H·δ = g (2 × 2, regularised a little as Lin et al. do).
-            let (haa, hab, hbb) = (h[0] + 1e-12, h[1], h[2] + 1e-12);
-            let det = haa * hbb - hab * hab;
-            if det.abs() < 1e-300 {
-                break;
-            }
-            ((hbb * ga - hab * gb) / det, (haa * gb - hab * ga) / det)
-        } else {
-            (0.0, gb / (h[2] + 1e-12))
-        };
+        // Solve H·δ = g (2 × 2, regularised a little as Lin et al. do).
+        let (haa, hab, hbb) = (h[0] + 1e-12, h[1], h[2] + 1e-12);
+        let det = haa * hbb - hab * hab;
+        if det.abs() < 1e-300 {
+            break;
+        }
+        let (da, db) = ((hbb * ga - hab * gb) / det, (haa * gb - hab * ga) / det);
         if da.abs() < 1e-12 && db.abs() < 1e-12 {
             break;
         }
@@ -183,11 +192,7 @@ fn newton(data: &[(f64, f64)], b0: f64, with_slope: bool) -> (f64, f64, f64) {
     }
     // se(a) from the inverse Hessian at the optimum: (H⁻¹)_aa = h_bb / det.
     let det = h[0] * h[2] - h[1] * h[1];
-    let a_se = if with_slope && det > 0.0 {
-        (h[2] / det).sqrt()
-    } else {
-        0.0
-    };
+    let a_se = if det > 0.0 { (h[2] / det).sqrt() } else { 0.0 };
     (a, b, a_se)
 }
 
@@ -312,15 +317,10 @@ impl WorldCalibration {
     }
 
     /// P(contact) of a merge nobody has estimated yet: the smoothed share of the calibration's
-    /// merges (the value [`PlattScaling::fit_constant`] converges to: the mean of Platt's targets,
-    /// (k·(k+1)/(k+2) + (n−k)/(n−k+2)) / n for k contacts in n merges) — what an estimate that
-    /// carries no information gives every merge, so seen and unseen merges are priced alike.
+    /// merges ([`smoothed_share`], what [`PlattScaling::fit_constant`] gives) — what an estimate
+    /// that carries no information gives every merge, so seen and unseen merges are priced alike.
     pub fn unseen_merge_probability(&self) -> f64 {
-        let (n, k) = (self.merges as f64, self.contacts as f64);
-        if n == 0.0 {
-            return 0.5;
-        }
-        (k * (k + 1.0) / (k + 2.0) + (n - k) / (n - k + 2.0)) / n
+        smoothed_share(self.merges, self.contacts)
     }
 
     /// Loads `dir/world-calibration.json`; `Ok(None)` when there is none.

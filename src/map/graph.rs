@@ -161,6 +161,16 @@ pub struct LaneGraph {
 }
 
 impl LaneGraph {
+    /// Every pair of same-direction neighbours a merge joins: `(lane, its left neighbour)` for each
+    /// lane outside junctions that has one, in lane order (mergeleft goes from the first to the
+    /// second, mergeright back; the `leftof` facts of the behavior layer).
+    pub fn merge_pairs(&self) -> impl Iterator<Item = (LaneIdx, LaneIdx)> + '_ {
+        self.lanes
+            .iter()
+            .filter(|l| l.junction.is_none())
+            .filter_map(|l| l.left.map(|left| (l.id, left)))
+    }
+
     /// Bakes the graph from an imported network. Lanes that are not drivable (sidewalks, shoulders,
     /// medians) and temporary-layer lanes are left out.
     pub fn from_network(net: &xodr::RoadNetwork) -> Self {

@@ -79,16 +79,12 @@ impl BehaviorGraph {
     pub fn new(graph: &LaneGraph) -> Self {
         let n = graph.lanes.len();
         let mut moves = vec![Vec::new(); n];
-        for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
-            if let Some(left) = lane.left {
-                moves[lane.id].push((Behavior::MergeLeft, left));
-            }
+        for (lane, left) in graph.merge_pairs() {
+            moves[lane].push((Behavior::MergeLeft, left));
         }
         // rightof is leftof read the other way round.
-        for lane in graph.lanes.iter().filter(|l| l.junction.is_none()) {
-            if let Some(left) = lane.left {
-                moves[left].push((Behavior::MergeRight, lane.id));
-            }
+        for (lane, left) in graph.merge_pairs() {
+            moves[left].push((Behavior::MergeRight, lane));
         }
         for (a, b, link) in links(graph) {
             let behavior = match link {

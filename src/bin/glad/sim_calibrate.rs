@@ -36,7 +36,7 @@ pub struct CalibrateArgs {
     #[arg(long, default_value_t = 900.0)]
     max_seconds: f64,
     /// Write the probed merges here as CSV (trip, estimator, P(unsafe), contact; a first comment
-    /// line names the run's map, vehicles, speed, seed and trips).
+    /// line names the run's map, vehicles, speed, seed and trips and the bundles probed).
     #[arg(long)]
     samples: Option<PathBuf>,
     /// Refit from the probed merges of `--samples CSV` (written by an earlier run with the same
@@ -92,10 +92,15 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         );
     }
     let renderer = super::sim_full::renderer_at(&map, size)?;
-    let run_line = format!(
+    // The run and the bundles probed (kind and head SHA-256): a refit must be of these.
+    let mut run_line = format!(
         "# map={} vehicles={} speed={} seed={} trials={} max_seconds={}",
         map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds
     );
+    for b in &bundles {
+        let (kind, _, head) = b.identity()?;
+        run_line += &format!(" {kind}={head:.16}");
+    }
     let start = std::time::Instant::now();
     let probed: Vec<Vec<ProbedMerge>> = if a.refit {
         let path = a
@@ -245,13 +250,20 @@ fn read_samples(
         "{}: written by another run (its first line is {first:?}, this run's {run_line:?})",
         path.display()
     );
+    const HEADER: &str = "trip,estimator,p_unsafe,contact";
+    let header = lines.next().unwrap_or_default();
+    anyhow::ensure!(
+        header == HEADER,
+        "{}: line 2 is {header:?}, not the header {HEADER:?} (truncated or not a --samples file)",
+        path.display()
+    );
     let mut out = vec![Vec::new(); bundles.len()];
-    for (n, line) in lines.enumerate().skip(1) {
+    for (n, line) in lines.enumerate() {
         let bad = || {
             anyhow::anyhow!(
                 "{}: line {}: not trip,estimator,p_unsafe,contact: {line:?}",
                 path.display(),
-                n + 2
+                n + 3
             )
         };
         let f: Vec<&str> = line.split(',').collect();

@@ -170,19 +170,10 @@ mod tests {
 
     fn trip(merges: Vec<MergeEvent>, collisions: Vec<CollisionEvent>) -> FullTripResult {
         FullTripResult {
-            distance: 0.0,
-            violations: 0,
-            collision: false,
-            other_contacts: 0,
-            merges: 0,
-            replans: 0,
-            seconds: 0.0,
-            timed_out: false,
             probes: merges.iter().map(|e| vec![e.time_s / 100.0]).collect(),
             merge_events: merges,
             collisions,
-            track: Vec::new(),
-            first_trajectory: Vec::new(),
+            ..Default::default()
         }
     }
 

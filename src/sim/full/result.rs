@@ -35,8 +35,8 @@ pub struct CollisionEvent {
     pub in_junction: bool,
 }
 
-/// The outcome of one full trip of one method.
-#[derive(Debug, Clone, PartialEq, Serialize)]
+/// The outcome of one full trip of one method (`Default`: nothing driven, nothing met).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
 pub struct FullTripResult {
     /// Metres driven.
     pub distance: f64,

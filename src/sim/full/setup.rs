@@ -84,11 +84,9 @@ fn prior_memory(cx: &TripContext<'_>) -> SafetyTable {
         return memory;
     }
     let mu = 1.0 - calibration.unseen_merge_probability();
-    for lane in cx.map.graph.lanes.iter().filter(|l| l.junction.is_none()) {
-        if let Some(left) = lane.left {
-            memory.insert((lane.id, left), mu);
-            memory.insert((left, lane.id), mu);
-        }
+    for (lane, left) in cx.map.graph.merge_pairs() {
+        memory.insert((lane, left), mu);
+        memory.insert((left, lane), mu);
     }
     memory
 }
@@ -104,19 +102,9 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
     let mut history: VecDeque<Vec<VehiclePose>> = VecDeque::with_capacity(12);
     history.push_back(poses(&world, ego));
     let r = FullTripResult {
-        distance: 0.0,
-        violations: 0,
-        collision: false,
-        other_contacts: 0,
-        merges: 0,
-        replans: 0,
-        seconds: 0.0,
-        timed_out: false,
-        merge_events: Vec::new(),
-        collisions: Vec::new(),
         track: vec![world.vehicle(ego).state.position()],
         first_trajectory: r_first,
-        probes: Vec::new(),
+        ..Default::default()
     };
     let last = world.vehicle(ego).state.position();
     let last_merge_s: Option<f64> = None;

@@ -100,11 +100,7 @@ impl TripRecord {
             replans: self.replans,
             seconds: self.seconds,
             timed_out: self.timed_out,
-            merge_events: Vec::new(),
-            collisions: Vec::new(),
-            track: Vec::new(),
-            first_trajectory: Vec::new(),
-            probes: Vec::new(),
+            ..Default::default()
         }
     }
 }
