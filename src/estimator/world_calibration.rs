@@ -1,14 +1,15 @@
-//! An estimator's P(unsafe) calibrated on the world's own merges: P(contact within 10 s | the
+//! An estimator's P(unsafe) calibrated on the world's own merges: P(the merge is unsafe | the
 //! estimate), fitted by Platt scaling on the logit of the estimate over merges driven in the full
-//! simulation (`glad sim calibrate`), with the contact each merge led to as the outcome.
+//! simulation (`glad sim calibrate`), with the paper's label of what followed each merge as the
+//! outcome (a contact, or another body within 1.0 m, in the 10 s from its beginning).
 //!
 //! The dataset's labels are not the deployment's: its instances are forced merges next to traffic
 //! (46.5 % unsafe by the paper's rule, which also counts a body gap under 1 m), while the merges a
-//! planner meets on a trip end in contact a few percent of the time. A network that is confident on
+//! planner meets on a trip are unsafe a few percent of the time. A network that is confident on
 //! the dataset stays confident on the world's merges, and even moved to the world's prior by Bayes'
 //! rule ([`super::shift_prior`]) a P(unsafe) of 0.9 prices a merge above any detour. Fitting the map
 //! from the estimate to the outcome on the world's merges themselves prices a merge at what the
-//! evaluation utility charges for it: P(contact | estimate) × the collision cost.
+//! evaluation utility charges for it: P(unsafe | estimate) × the collision cost.
 //!
 //! The file `world-calibration.json` sits in the bundle's directory and names the bundle it was
 //! fitted for (SHA-256 of its encoder and head records), the world (map, vehicles, ego speed) and
@@ -22,7 +23,7 @@ use serde::{Deserialize, Serialize};
 pub const WORLD_CALIBRATION_FILE: &str = "world-calibration.json";
 
 /// Schema of [`WORLD_CALIBRATION_FILE`].
-pub const WORLD_CALIBRATION_SCHEMA: u32 = 1;
+pub const WORLD_CALIBRATION_SCHEMA: u32 = 2;
 
 /// Estimates are clamped to [ε, 1 − ε] before their logit is taken.
 const LOGIT_EPS: f64 = 1e-6;
@@ -123,8 +124,8 @@ fn smoothed(samples: &[(f64, bool)]) -> Option<(Vec<(f64, f64)>, f64)> {
 pub enum CalibrationModel {
     /// Platt's scaling on the estimate.
     Platt,
-    /// The smoothed contact share, whatever the estimate: chosen when the scaling's slope is under
-    /// twice its standard error or it forecasts the contacts no better out of fold than the share
+    /// The smoothed unsafe share, whatever the estimate: chosen when the scaling's slope is under
+    /// twice its standard error or it forecasts the outcomes no better out of fold than the share
     /// does (the estimate carries nothing the sample can confirm).
     Constant,
 }
@@ -252,15 +253,16 @@ pub struct CalibrationProvenance {
     pub trips: usize,
 }
 
-/// `world-calibration.json`: the Platt scaling of a bundle's P(unsafe) to P(contact within 10 s
-/// of beginning the merge), fitted on merges the ego took in the world, and how well it forecasts.
+/// `world-calibration.json`: the Platt scaling of a bundle's P(unsafe) to P(the merge is unsafe
+/// in this world: a contact, or another body within 1.0 m, in the 10 s from its beginning), fitted
+/// on merges the ego took in the world, and how well it forecasts.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldCalibration {
     /// [`WORLD_CALIBRATION_SCHEMA`].
     pub schema: u32,
     /// The map used: the scaling fitted on every merge, or — when [`WorldCalibration::model`] is
-    /// [`CalibrationModel::Constant`] — the smoothed contact share (slope 0).
+    /// [`CalibrationModel::Constant`] — the smoothed unsafe share (slope 0).
     pub platt: PlattScaling,
     /// Which map is used (see [`CalibrationModel`]).
     pub model: CalibrationModel,
@@ -268,16 +270,16 @@ pub struct WorldCalibration {
     pub platt_fit: PlattScaling,
     /// Merges the fit saw.
     pub merges: usize,
-    /// Of them, merges followed by a contact of the ego within 10 s.
-    pub contacts: usize,
-    /// The raw estimates as forecasts of the contact (in the sample).
+    /// Of them, merges unsafe by the paper's label.
+    pub unsafe_merges: usize,
+    /// The raw estimates as forecasts of the outcome (in the sample).
     pub raw: ForecastScores,
     /// Platt's scaling, scored on the half of the merges each fold's fit did not see (two folds
     /// by trip parity).
     pub platt_out_of_fold: ForecastScores,
-    /// The smoothed contact share, scored the same way.
+    /// The smoothed unsafe share, scored the same way.
     pub constant_out_of_fold: ForecastScores,
-    /// The world's contact share as a constant forecast (in the sample): what an estimate must
+    /// The world's unsafe share as a constant forecast (in the sample): what an estimate must
     /// beat to carry information about the world's merges.
     pub constant: ForecastScores,
     /// Which bundle, world and trips.
@@ -306,21 +308,21 @@ pub enum WorldCalibrationError {
 }
 
 impl WorldCalibration {
-    /// P(contact | the estimator's P(unsafe) `p`).
-    pub fn contact_probability(&self, p_unsafe: f64) -> f64 {
+    /// P(the merge is unsafe in this world | the estimator's P(unsafe) `p`).
+    pub fn unsafe_probability(&self, p_unsafe: f64) -> f64 {
         self.platt.apply(p_unsafe)
     }
 
-    /// The world's contact share in the calibration trips.
-    pub fn contact_share(&self) -> f64 {
-        self.contacts as f64 / self.merges.max(1) as f64
+    /// The world's share of unsafe merges in the calibration trips.
+    pub fn unsafe_share(&self) -> f64 {
+        self.unsafe_merges as f64 / self.merges.max(1) as f64
     }
 
-    /// P(contact) of a merge nobody has estimated yet: the smoothed share of the calibration's
+    /// P(unsafe) of a merge nobody has estimated yet: the smoothed share of the calibration's
     /// merges ([`smoothed_share`], what [`PlattScaling::fit_constant`] gives) — what an estimate
     /// that carries no information gives every merge, so seen and unseen merges are priced alike.
     pub fn unseen_merge_probability(&self) -> f64 {
-        smoothed_share(self.merges, self.contacts)
+        smoothed_share(self.merges, self.unsafe_merges)
     }
 
     /// Loads `dir/world-calibration.json`; `Ok(None)` when there is none.
@@ -334,18 +336,24 @@ impl WorldCalibration {
             reason,
         };
         let text = std::fs::read_to_string(&path).map_err(|e| unreadable(e.to_string()))?;
-        let c: Self = serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
-        if c.schema != WORLD_CALIBRATION_SCHEMA {
+        // The schema first: a file of another schema has other fields, and says so better than
+        // the first field serde would trip on.
+        let value: serde_json::Value =
+            serde_json::from_str(&text).map_err(|e| unreadable(e.to_string()))?;
+        let schema = value.get("schema").and_then(serde_json::Value::as_u64);
+        if schema != Some(WORLD_CALIBRATION_SCHEMA as u64) {
             return Err(unreadable(format!(
-                "schema {} (this version reads {WORLD_CALIBRATION_SCHEMA})",
-                c.schema
+                "schema {} (this version reads {WORLD_CALIBRATION_SCHEMA}; schema 1 counted contacts \
+                 only — rerun `glad sim calibrate`)",
+                schema.map_or("missing".to_owned(), |s| s.to_string())
             )));
         }
+        let c: Self = serde_json::from_value(value).map_err(|e| unreadable(e.to_string()))?;
         let p = &c.platt;
-        if !(p.a.is_finite() && p.b.is_finite() && p.a >= 0.0) || c.contacts > c.merges {
+        if !(p.a.is_finite() && p.b.is_finite() && p.a >= 0.0) || c.unsafe_merges > c.merges {
             return Err(unreadable(format!(
-                "not a calibration: a = {}, b = {}, {} contacts of {} merges",
-                p.a, p.b, c.contacts, c.merges
+                "not a calibration: a = {}, b = {}, {} unsafe of {} merges",
+                p.a, p.b, c.unsafe_merges, c.merges
             )));
         }
         Ok(Some(c))
@@ -427,7 +435,7 @@ mod tests {
     }
 
     /// An estimate that says nothing about the outcome gets (nearly) a flat map at the smoothed
-    /// share: 3 contacts of 100 merges, all estimated 0.9 → slope 0, σ(b) = (3 + 1)/(97 + 1 + 4 − 2)…
+    /// share: 3 unsafe of 100 merges, all estimated 0.9 → slope 0, σ(b) = (3 + 1)/(97 + 1 + 4 − 2)…
     #[test]
     fn an_uninformative_estimate_maps_to_the_smoothed_share() {
         let mut samples = vec![(0.9, false); 97];
@@ -440,7 +448,7 @@ mod tests {
         assert!(fit.a >= 0.0);
         // The share a merge nobody estimated gets is the same number.
         let mut c = calibration(7);
-        (c.merges, c.contacts) = (100, 3);
+        (c.merges, c.unsafe_merges) = (100, 3);
         assert!((c.unseen_merge_probability() - expected).abs() < 1e-12);
         let constant = PlattScaling::fit_constant(&samples).unwrap();
         assert!((constant.apply(0.5) - expected).abs() < 1e-6);
@@ -500,7 +508,7 @@ mod tests {
                 a_se: 0.1,
             },
             merges: 100,
-            contacts: 4,
+            unsafe_merges: 4,
             raw: s,
             platt_out_of_fold: s,
             constant_out_of_fold: s,
@@ -556,6 +564,18 @@ mod tests {
         std::fs::write(&path, "{ not json").unwrap();
         let err = WorldCalibration::load(&dir).unwrap_err().to_string();
         assert!(err.contains(WORLD_CALIBRATION_FILE), "{err}");
+        // A calibration of the first schema (contacts only, a field this one does not have) is
+        // refused by its schema, with what to do.
+        let old = serde_json::to_string(&c)
+            .unwrap()
+            .replace("\"schema\":2", "\"schema\":1")
+            .replace("unsafe_merges", "contacts");
+        std::fs::write(&path, old).unwrap();
+        let err = WorldCalibration::load(&dir).unwrap_err().to_string();
+        assert!(
+            err.contains("schema 1") && err.contains("glad sim calibrate"),
+            "{err}"
+        );
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(WorldCalibration::load(&dir).unwrap(), None);
     }

@@ -13,7 +13,7 @@ pub mod paired;
 /// by a contact of the ego within 10 s. Measured with the collision-free traffic of this version
 /// (the world before it, whose traffic overlapped, gave about 12 in 400); `--merge-unsafe-prior`
 /// takes a new measurement. Only the fallback for a bundle without a world calibration uses it.
-pub const MERGE_CONTACT_SHARE_120: f64 = 0.0025;
+pub const MERGE_UNSAFE_SHARE_120: f64 = 0.0025;
 
 /// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
 pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {

@@ -541,7 +541,7 @@ fn pretrain_features_curves_export_eval() {
             model: CalibrationModel::Platt,
             platt_fit: scaling,
             merges: 1000,
-            contacts: 0,
+            unsafe_merges: 0,
             ..cal.clone()
         };
         let calibrated = glad_trip(&cfg, &steep);
@@ -558,7 +558,7 @@ fn pretrain_features_curves_export_eval() {
             first.at, raw[0].merge_events[0].at,
             "the first merge is met as before"
         );
-        let expected = 1.0 - steep.contact_probability(1.0 - first_raw);
+        let expected = 1.0 - steep.unsafe_probability(1.0 - first_raw);
         assert!(
             (first.mu.unwrap() - expected).abs() < 1e-9,
             "{first:?} vs {expected}"
@@ -568,7 +568,7 @@ fn pretrain_features_curves_export_eval() {
         // Algorithm 1 an unseen merge is free).
         let risky_world = glad::estimator::world_calibration::WorldCalibration {
             merges: 1000,
-            contacts: 300,
+            unsafe_merges: 300,
             ..steep.clone()
         };
         assert!((risky_world.unseen_merge_probability() - 0.3).abs() < 0.01);

@@ -333,28 +333,30 @@ mod full_tables {
     /// `glad sim full`: Table I, ours beside the paper's.
     pub fn print_full(run: &FullRun<'_>, table: &[FullMethodResult], methods: &[Method]) {
         println!(
-            "collide: a contact within 10 s of a merge (in the utility); junction: other contacts a trip (not)"
+            "unsafe: a merge followed within 10 s by a contact or another body within 1.0 m (the paper's \
+             label; in the utility), collide: of them with a contact; junction: other contacts a trip (not)"
         );
         println!(
             "full simulation on {}: {} trials per method, {} vehicles, IMs at {} px on {}, {:.0} s",
             run.map_name, run.trials, run.vehicles, run.image_size, run.adapter, run.seconds
         );
         println!(
-            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",
-            "method", "utility", "cost", "pref", "safe", "collide", "merges", "replans", "timeout", "junction"
+            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>7} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",
+            "method", "utility", "cost", "pref", "safe", "unsafe", "collide", "merges", "replans", "timeout", "junction"
         );
         for (r, m) in table.iter().zip(methods) {
             let paper = authors_table_i(*m).map_or(String::new(), |(u, c, p, s)| {
                 format!("{u:.1}, {c:.1}, {p:.1}, {s:.1}")
             });
             println!(
-                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>8.3} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
+                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>7.3} {:>8.3} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
                 r.method,
                 r.utility_mean,
                 r.utility_std,
                 r.cost,
                 r.pref,
                 r.safe,
+                r.unsafe_rate,
                 r.collision_rate,
                 r.merges_mean,
                 r.replans_mean,
@@ -373,9 +375,9 @@ mod full_tables {
     /// what came of the trip, over the legend.
     pub fn trip_caption(head: &str, seed: u64, vehicles: usize, trip: &FullTripResult) -> String {
         format!(
-            "{head} (seed {seed}), {vehicles} vehicles: {:.0} m, {} merges, {} replans, collision: {}\n\
+            "{head} (seed {seed}), {vehicles} vehicles: {:.0} m, {} merges, {} replans, unsafe merge: {} (contact: {})\n\
              blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
-            trip.distance, trip.merges, trip.replans, trip.collision
+            trip.distance, trip.merges, trip.replans, trip.unsafe_behavior, trip.collision
         )
     }
 
@@ -411,16 +413,26 @@ mod full_tables {
                 map.graph.lanes[m.step.from].name(),
                 map.graph.lanes[m.step.to].name(),
                 m.mu.map_or("—".into(), |x| format!("{x:.2}")),
-                if m.taken { "merged" } else { "replanned" }
+                match m.outcome {
+                    None => "replanned".to_owned(),
+                    Some(o) => format!(
+                        "merged: {}, closest body {:.2} m{}",
+                        if o.unsafe_behavior { "unsafe" } else { "safe" },
+                        o.min_gap_m,
+                        o.contact_after_s
+                            .map_or(String::new(), |t| format!(", contact after {t:.1} s"))
+                    ),
+                }
             );
         }
         println!(
-            "{:.0} m in {:.0} s, {} merges, {} replans, {} preference(s) violated, collision: {}{}",
+            "{:.0} m in {:.0} s, {} merges, {} replans, {} preference(s) violated, unsafe merge: {} (contact: {}){}",
             trip.distance,
             trip.seconds,
             trip.merges,
             trip.replans,
             trip.violations,
+            trip.unsafe_behavior,
             trip.collision,
             if trip.timed_out {
                 " (abandoned at the time limit)"

@@ -1,5 +1,6 @@
-//! `glad sim calibrate`: fits each exported estimator's P(unsafe) to the contacts that follow the
-//! world's own merges — trips in which the ego drives TPAD's plans and takes every merge while the
+//! `glad sim calibrate`: fits each exported estimator's P(unsafe) to the outcomes of the world's
+//! own merges (the paper's label: a contact, or another body within 1.0 m, in the 10 s from the
+//! merge's beginning) — trips in which the ego drives TPAD's plans and takes every merge while the
 //! estimators are run on each merge's IM — and writes `world-calibration.json` into each bundle,
 //! which `glad sim full`'s posterior pricing then uses. Prints the fit and how well each forecast
 //! does; draws the reliability of both on the world's merges with `--png`.
@@ -35,7 +36,7 @@ pub struct CalibrateArgs {
     /// Simulated seconds after which a trip is abandoned.
     #[arg(long, default_value_t = 900.0)]
     max_seconds: f64,
-    /// Write the probed merges here as CSV (trip, estimator, P(unsafe), contact; a first comment
+    /// Write the probed merges here as CSV (trip, estimator, P(unsafe), unsafe; a first comment
     /// line names the run's map, vehicles, speed, seed and trips and the bundles probed).
     #[arg(long)]
     samples: Option<PathBuf>,
@@ -117,11 +118,11 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let seconds = start.elapsed().as_secs_f64();
 
     let mut fits = Vec::new();
-    let mut csv = format!("{run_line}\ntrip,estimator,p_unsafe,contact\n");
+    let mut csv = format!("{run_line}\ntrip,estimator,p_unsafe,unsafe\n");
     for (b, merges) in bundles.iter().zip(probed) {
         let (kind, encoder_sha256, head_sha256) = b.identity()?;
         for m in &merges {
-            csv += &format!("{},{kind},{:.6},{}\n", m.trip, m.p_unsafe, m.contact as u8);
+            csv += &format!("{},{kind},{:.6},{}\n", m.trip, m.p_unsafe, m.unsafe_behavior as u8);
         }
         let provenance = CalibrationProvenance {
             kind,
@@ -250,7 +251,7 @@ fn read_samples(
         "{}: written by another run (its first line is {first:?}, this run's {run_line:?})",
         path.display()
     );
-    const HEADER: &str = "trip,estimator,p_unsafe,contact";
+    const HEADER: &str = "trip,estimator,p_unsafe,unsafe";
     let header = lines.next().unwrap_or_default();
     anyhow::ensure!(
         header == HEADER,
@@ -261,13 +262,13 @@ fn read_samples(
     for (n, line) in lines.enumerate() {
         let bad = || {
             anyhow::anyhow!(
-                "{}: line {}: not trip,estimator,p_unsafe,contact: {line:?}",
+                "{}: line {}: not trip,estimator,p_unsafe,unsafe: {line:?}",
                 path.display(),
                 n + 3
             )
         };
         let f: Vec<&str> = line.split(',').collect();
-        let [trip, kind, p, contact] = f[..] else {
+        let [trip, kind, p, outcome] = f[..] else {
             return Err(bad());
         };
         let Some(k) = bundles
@@ -281,7 +282,7 @@ fn read_samples(
         out[k].push(ProbedMerge {
             trip: trip.parse().map_err(|_| bad())?,
             p_unsafe: p,
-            contact: match contact {
+            unsafe_behavior: match outcome {
                 "0" => false,
                 "1" => true,
                 _ => return Err(bad()),
@@ -295,15 +296,15 @@ fn read_samples(
 #[cfg(all(feature = "render", feature = "estimator"))]
 fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &std::path::Path) {
     println!(
-        "{}: {} merges, {} followed by a contact within 10 s ({:.1} %)",
+        "{}: {} merges, {} unsafe by the paper's label ({:.1} %)",
         c.provenance.kind,
         c.merges,
-        c.contacts,
-        100.0 * c.contact_share()
+        c.unsafe_merges,
+        100.0 * c.unsafe_share()
     );
     let f = &c.platt_fit;
     println!(
-        "  Platt: P(contact | p) = σ({:.3} (± {:.3}) · logit p {:+.3})",
+        "  Platt: P(unsafe in the world | p) = σ({:.3} (± {:.3}) · logit p {:+.3})",
         f.a, f.a_se, f.b
     );
     println!(
@@ -311,13 +312,13 @@ fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &st
         match c.model {
             glad::estimator::world_calibration::CalibrationModel::Platt => "Platt's scaling",
             glad::estimator::world_calibration::CalibrationModel::Constant =>
-                "the contact share: the slope is under two standard errors or forecasts no better out of fold",
+                "the unsafe share: the slope is under two standard errors or forecasts no better out of fold",
         },
-        c.contact_probability(0.1),
-        c.contact_probability(0.5),
-        c.contact_probability(0.9)
+        c.unsafe_probability(0.1),
+        c.unsafe_probability(0.5),
+        c.unsafe_probability(0.9)
     );
-    println!("  forecast of the contact        Brier   log loss  mean");
+    println!("  forecast of the outcome        Brier   log loss  mean");
     for (name, s) in [
         ("raw P(unsafe)", &c.raw),
         ("Platt (out of fold)", &c.platt_out_of_fold),
@@ -332,7 +333,7 @@ fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &st
     println!("  → {}", path.display());
 }
 
-/// The reliability on the world's merges: per estimator, the observed contact share in five bins
+/// The reliability on the world's merges: per estimator, the observed unsafe share in five bins
 /// of equal count against the bin's mean P(unsafe), and the fitted map beside it.
 #[cfg(all(feature = "render", feature = "estimator"))]
 fn draw_reliability(
@@ -348,7 +349,7 @@ fn draw_reliability(
     const BINS: usize = 5;
     let mut series = Vec::new();
     for (k, (merges, c)) in fits.iter().enumerate() {
-        let mut sorted: Vec<(f64, bool)> = merges.iter().map(|m| (m.p_unsafe, m.contact)).collect();
+        let mut sorted: Vec<(f64, bool)> = merges.iter().map(|m| (m.p_unsafe, m.unsafe_behavior)).collect();
         sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
         let per = sorted.len().div_ceil(BINS).max(1);
         let observed: Vec<(f64, f64)> = sorted
@@ -363,7 +364,7 @@ fn draw_reliability(
             .collect();
         series.push(LineSeries {
             name: format!(
-                "{}: observed contact share (5 bins of equal count)",
+                "{}: observed unsafe share (5 bins of equal count)",
                 c.provenance.kind
             ),
             points: observed,
@@ -371,11 +372,11 @@ fn draw_reliability(
             dashed: false,
         });
         series.push(LineSeries {
-            name: format!("{}: fitted P(contact | p)", c.provenance.kind),
+            name: format!("{}: fitted P(unsafe in the world | p)", c.provenance.kind),
             points: (0..=50)
                 .map(|i| {
                     let p = i as f64 / 50.0;
-                    (p, c.contact_probability(p))
+                    (p, c.unsafe_probability(p))
                 })
                 .collect(),
             colour: k,
@@ -385,7 +386,7 @@ fn draw_reliability(
     draw_lines(
         &format!("Estimators on the world's merges ({map}, {vehicles} vehicles)"),
         "estimator's P(unsafe)",
-        "P(contact within 10 s)",
+        "P(unsafe within 10 s: contact or < 1.0 m)",
         &series,
         None,
         (900, 600),

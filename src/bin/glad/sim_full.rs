@@ -25,13 +25,13 @@ pub struct FullArgs {
     #[arg(long, value_enum, default_value = "search")]
     solver: LegSolver,
     /// How an estimate is priced: `posterior` — the estimator's P(unsafe) moved from its
-    /// training prior to the world's share of merges that end in contact
+    /// training prior to the world's share of unsafe merges (a contact, or another body within 1.0 m)
     /// (`--merge-unsafe-prior`), at the collision cost (150 a percent); `authors` — μ as
     /// estimated, at 500 a percent.
     #[arg(long, value_enum, default_value = "posterior")]
     pricing: glad::planner::safety::RiskPricing,
-    /// The world's share of merges that end in contact (default: measured at 120 vehicles).
-    #[arg(long, default_value_t = glad::sim::MERGE_CONTACT_SHARE_120)]
+    /// The world's share of unsafe merges (default: measured at 120 vehicles).
+    #[arg(long, default_value_t = glad::sim::MERGE_UNSAFE_SHARE_120)]
     merge_unsafe_prior: f64,
     /// Price of one percent of merge risk in the planning objective, overriding the pricing's
     /// own (posterior: 150; authors: 500; the paper's Eq. 1: 5).
@@ -164,11 +164,11 @@ pub fn run(a: FullArgs) -> Result<()> {
         if a.pricing == glad::planner::safety::RiskPricing::Posterior && !a.json {
             match &c {
                 Some(c) => eprintln!(
-                    "{}: priced by its world calibration ({} merges, {} with a contact, seed {}; \
-                     P(contact) = σ({:.3}·logit p {:+.3}))",
+                    "{}: priced by its world calibration ({} merges, {} unsafe, seed {}; \
+                     P(unsafe in the world) = σ({:.3}·logit p {:+.3}))",
                     b.manifest.kind.as_str(),
                     c.merges,
-                    c.contacts,
+                    c.unsafe_merges,
                     c.provenance.seed,
                     c.platt.a,
                     c.platt.b
@@ -307,8 +307,8 @@ pub fn run(a: FullArgs) -> Result<()> {
                 "renderer": renderer.adapter(),
                 "pricing": a.pricing,
                 "world_calibration": {
-                    "se-ann": ann_cal.as_ref().map(|c| (c.platt, c.merges, c.contacts, c.provenance.seed)),
-                    "se-svm": svm_cal.as_ref().map(|c| (c.platt, c.merges, c.contacts, c.provenance.seed)),
+                    "se-ann": ann_cal.as_ref().map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed)),
+                    "se-svm": svm_cal.as_ref().map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed)),
                 },
             }))?
         );

@@ -24,18 +24,18 @@ pub struct FullConfig {
     /// target lane makes the merge unsafe.
     pub tmpud_gap_m: f32,
     /// How an estimate reaches the planner: [`RiskPricing::Posterior`] maps the estimator's
-    /// P(unsafe) to P(contact) with its world calibration when it has one, otherwise moves it
+    /// P(unsafe) to P(unsafe in this world) with its world calibration when it has one, otherwise moves it
     /// from its training prior to [`FullConfig::merge_unsafe_prior`]
     /// ([`crate::estimator::shift_prior`]); the planner prices it at the collision cost;
     /// [`RiskPricing::Authors`] passes μ as estimated.
     pub pricing: RiskPricing,
-    /// The world's own share of merges that end in contact at this traffic density (an
+    /// The world's own share of unsafe merges (the paper's label) at this traffic density (an
     /// estimate, see the constant):
-    /// [`MERGE_CONTACT_SHARE_120`] at 120 vehicles.
+    /// [`MERGE_UNSAFE_SHARE_120`] at 120 vehicles.
     pub merge_unsafe_prior: f64,
 }
 
-pub use crate::sim::MERGE_CONTACT_SHARE_120;
+pub use crate::sim::MERGE_UNSAFE_SHARE_120;
 
 impl Default for FullConfig {
     fn default() -> Self {
@@ -46,7 +46,7 @@ impl Default for FullConfig {
             max_seconds: 900.0,
             tmpud_gap_m: 5.0,
             pricing: RiskPricing::Posterior,
-            merge_unsafe_prior: MERGE_CONTACT_SHARE_120,
+            merge_unsafe_prior: MERGE_UNSAFE_SHARE_120,
         }
     }
 }
@@ -59,7 +59,7 @@ pub enum FullPerception<'a> {
         estimator: &'a dyn SafetyEstimator,
         /// The renderer, at the estimator's image size.
         renderer: &'a crate::render::Renderer,
-        /// The estimator's P(unsafe) mapped to P(contact) on the world's own merges
+        /// The estimator's P(unsafe) mapped to P(unsafe) on the world's own merges
         /// (`glad sim calibrate`); the posterior pricing uses it when present.
         calibration: Option<&'a WorldCalibration>,
     },

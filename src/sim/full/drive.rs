@@ -44,6 +44,8 @@ pub(super) fn drive_layout(
                     trip.r.merges += 1;
                     trip.last_merge_s = Some(trip.world.time());
                     drive.begin_merge(&mut trip.world);
+                    let event = trip.r.merge_events.len() - 1;
+                    trip.watches.begin(event, trip.ego, &trip.world);
                 }
             }
         }
@@ -96,6 +98,7 @@ impl TripState<'_> {
             step,
             mu,
             taken,
+            outcome: None,
         });
     }
 
@@ -131,10 +134,11 @@ impl TripState<'_> {
         self.r.timed_out = true;
     }
 
-    /// Steps the world one tick and records it: the ego's contacts, the metres it drove, the scene
-    /// for the history and, once a second, its position on the track.
+    /// Steps the world one tick and records it: the ego's contacts, what the merges being watched
+    /// saw, the metres it drove, the scene for the history and, once a second, its position on the
+    /// track.
     pub(super) fn tick(&mut self, map: &Map) {
-        for c in self.world.step_tick() {
+        for c in self.watches.step_tick(&mut self.world, &mut self.r) {
             if c.0 == self.ego || c.1 == self.ego {
                 let v = self.world.vehicle(self.ego);
                 let e = CollisionEvent {

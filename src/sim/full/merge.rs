@@ -74,7 +74,7 @@ pub fn perceive(
             let mu = estimator.estimate(&im, renderer.config().image_size, merge_side(step));
             Ok(Some(
                 match (cfg.pricing, calibration, estimator.calibration_prior()) {
-                    (RiskPricing::Posterior, Some(c), _) => 1.0 - c.contact_probability(1.0 - mu),
+                    (RiskPricing::Posterior, Some(c), _) => 1.0 - c.unsafe_probability(1.0 - mu),
                     (RiskPricing::Posterior, None, Some(trained)) => {
                         1.0 - crate::estimator::shift_prior(
                             1.0 - mu,

@@ -1,4 +1,5 @@
-//! The outcome of a full trip: the merges it met, the ego's contacts, its track and its utility.
+//! The outcome of a full trip: the merges it met and what followed each, the ego's contacts, its
+//! track and its utility.
 
 use serde::Serialize;
 
@@ -18,6 +19,25 @@ pub struct MergeEvent {
     pub mu: Option<f64>,
     /// Whether the ego took it.
     pub taken: bool,
+    /// What followed it, watched for the merge window from its beginning (`None` when not taken).
+    pub outcome: Option<MergeOutcome>,
+}
+
+/// What followed a merge the ego took, watched as the dataset's trials watch theirs: every
+/// substep of the merge window ([`super::calibrate::MERGE_WINDOW_S`]) from its beginning.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct MergeOutcome {
+    /// Seconds from the merge's beginning to the ego's first contact, if it touched another
+    /// vehicle in the window.
+    pub contact_after_s: Option<f32>,
+    /// Smallest body-to-body gap (m) to another vehicle seen in the window.
+    pub min_gap_m: f32,
+    /// Seconds watched: the whole window, or less when the trip ended first.
+    pub watched_s: f32,
+    /// The paper's label of it: unsafe when a contact happened or another body came within the
+    /// near-miss distance (1.0 m) — what the estimators are trained to predict and what the
+    /// utility charges.
+    pub unsafe_behavior: bool,
 }
 
 /// A contact of the ego with another vehicle.
@@ -44,6 +64,10 @@ pub struct FullTripResult {
     pub violations: u32,
     /// Whether the ego touched another vehicle within 10 s of beginning a merge.
     pub collision: bool,
+    /// Whether a merge it took was unsafe by the paper's rule (a contact, or another body within
+    /// 1.0 m, in the 10 s from its beginning): the safety term charges this. Includes
+    /// [`FullTripResult::collision`].
+    pub unsafe_behavior: bool,
     /// Contacts of the ego outside those windows (junction traffic).
     pub other_contacts: u32,
     /// Merges taken.
@@ -75,6 +99,10 @@ impl FullTripResult {
     pub fn utility(&self, w: &UtilityWeights) -> f64 {
         -w.distance * self.distance
             - w.violation * self.violations as f64
-            - if self.collision { w.collision } else { 0.0 }
+            - if self.unsafe_behavior {
+                w.collision
+            } else {
+                0.0
+            }
     }
 }

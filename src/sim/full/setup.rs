@@ -123,5 +123,6 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
         leg,
         steps,
         from_lane,
+        watches: Default::default(),
     })
 }

@@ -62,6 +62,8 @@ pub struct TripRecord {
     pub violations: u32,
     /// A contact within 10 s of a merge.
     pub collision: bool,
+    /// A merge unsafe by the paper's label (what the safety term charges).
+    pub unsafe_behavior: bool,
     /// Other contacts.
     pub other_contacts: u32,
     /// Merges taken.
@@ -81,6 +83,7 @@ impl TripRecord {
             distance: r.distance,
             violations: r.violations,
             collision: r.collision,
+            unsafe_behavior: r.unsafe_behavior,
             other_contacts: r.other_contacts,
             merges: r.merges,
             replans: r.replans,
@@ -95,6 +98,7 @@ impl TripRecord {
             distance: self.distance,
             violations: self.violations,
             collision: self.collision,
+            unsafe_behavior: self.unsafe_behavior,
             other_contacts: self.other_contacts,
             merges: self.merges,
             replans: self.replans,

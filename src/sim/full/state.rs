@@ -6,6 +6,7 @@ use std::collections::VecDeque;
 
 use super::config::{FullConfig, FullPerception};
 use super::result::FullTripResult;
+use super::watch::MergeWatches;
 use crate::map::{LaneIdx, Map};
 use crate::planner::{ChosenPlan, Method, Planner, ResolvedRequest, SafetyTable, Step};
 use crate::trial::VehiclePose;
@@ -54,6 +55,8 @@ pub(super) struct TripState<'m> {
     pub steps: Vec<Step>,
     /// The lane `steps` start from.
     pub from_lane: LaneIdx,
+    /// The merges taken whose window is still open.
+    pub watches: MergeWatches,
 }
 
 /// How the drive of one motion layout ended.

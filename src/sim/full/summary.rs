@@ -21,9 +21,12 @@ pub struct FullMethodResult {
     pub cost: f64,
     /// Mean preference term.
     pub pref: f64,
-    /// Mean safety term.
+    /// Mean safety term (the collision cost for a trip with an unsafe merge).
     pub safe: f64,
-    /// Share of trips with a collision.
+    /// Share of trips with an unsafe merge by the paper's label (a contact, or another body
+    /// within 1.0 m, in the 10 s from a merge's beginning): what the safety term charges.
+    pub unsafe_rate: f64,
+    /// Share of trips with a contact within 10 s of a merge (part of `unsafe_rate`).
     pub collision_rate: f64,
     /// Mean merges taken.
     pub merges_mean: f64,
@@ -83,7 +86,14 @@ pub fn summarise_full(
         utility_std: std,
         cost: avg(&|r| -w.distance * r.distance),
         pref: avg(&|r| -w.violation * r.violations as f64),
-        safe: avg(&|r| if r.collision { -w.collision } else { 0.0 }),
+        safe: avg(&|r| {
+            if r.unsafe_behavior {
+                -w.collision
+            } else {
+                0.0
+            }
+        }),
+        unsafe_rate: avg(&|r| r.unsafe_behavior as u8 as f64),
         collision_rate: avg(&|r| r.collision as u8 as f64),
         merges_mean: avg(&|r| r.merges as f64),
         replans_mean: avg(&|r| r.replans as f64),
