@@ -312,6 +312,15 @@ fn plan_drives_the_trip_with_the_oracle() {
     assert!(merges
         .iter()
         .all(|m| matches!(m["mu"].as_f64(), Some(x) if x == 0.0 || x == 1.0)));
+    // Every merge taken was watched and labelled; the oracle's look ahead is the world's own
+    // future, so a merge it calls safe (μ = 1) and takes turns out safe.
+    for m in merges {
+        let taken = m["taken"].as_bool().unwrap();
+        assert_eq!(m["outcome"].is_object(), taken, "{m}");
+        if taken && m["mu"].as_f64() == Some(1.0) {
+            assert_eq!(m["outcome"]["unsafe_behavior"], false, "{m}");
+        }
+    }
     assert!(png.exists());
     // A bundle directory that is not one.
     let o = glad(&["plan", "--estimator", dir.path().to_str().unwrap()]);
@@ -342,6 +351,45 @@ fn sim_full_names_a_missing_estimator() {
         let o = glad(&["sim", "full", "--estimator", "/nonexistent", flag, value]);
         assert!(!o.status.success());
         assert!(stderr(&o).contains(flag), "{}", stderr(&o));
+    }
+}
+
+/// `glad sim full --estimator oracle`: GLAD and MINI look every merge up in a copy of the world
+/// 10 s ahead, GLAD-SVM does not run, nothing is rendered; the table carries the unsafe share and
+/// the contacts among it, and a merge the oracle called safe and took turned out safe.
+#[cfg(all(feature = "render", feature = "estimator"))]
+#[test]
+fn sim_full_runs_glad_with_the_oracle() {
+    let o = glad(&[
+        "sim",
+        "full",
+        "--estimator",
+        "oracle",
+        "--trials",
+        "1",
+        "--vehicles",
+        "30",
+        "--methods",
+        "glad,glad-svm,tpad",
+        "--json",
+    ]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let v = json(&o);
+    assert!(v["image_size"].is_null(), "{v}");
+    let methods: Vec<&str> = v["results"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["method"].as_str().unwrap())
+        .collect();
+    assert_eq!(methods, ["GLAD", "TPAD"]);
+    for r in v["results"].as_array().unwrap() {
+        let (u, c) = (
+            r["unsafe_rate"].as_f64().unwrap(),
+            r["collision_rate"].as_f64().unwrap(),
+        );
+        assert!(c <= u, "{r}");
+        assert_eq!(r["safe"].as_f64().unwrap(), -15_000.0 * u, "{r}");
     }
 }
 

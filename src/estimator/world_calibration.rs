@@ -251,6 +251,10 @@ pub struct CalibrationProvenance {
     pub seed: u64,
     /// Trips driven.
     pub trips: usize,
+    /// Each calibration trip priced every merge at a random risk of up to this many percent
+    /// before planning, so its route — and the merges it took — varied across the map's merges
+    /// (0: the shortest route every trip).
+    pub route_spread_percent: f64,
 }
 
 /// `world-calibration.json`: the Platt scaling of a bundle's P(unsafe) to P(the merge is unsafe
@@ -522,6 +526,7 @@ mod tests {
                 ego_speed_mps: 8.0,
                 seed,
                 trips: 25,
+                route_spread_percent: 4.0,
             },
         }
     }

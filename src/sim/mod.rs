@@ -7,13 +7,13 @@ pub mod abstract_sim;
 pub mod full;
 pub mod paired;
 
-/// Share of merges that end in contact in the full simulation at 120 vehicles on the built-in
-/// town: TPAD's merges (it takes every merge it meets) in the calibration run of BENCHMARKS.md
-/// *World calibration* (`glad sim calibrate --trials 300`, seed 7): 3 of 1,200 merges were followed
-/// by a contact of the ego within 10 s. Measured with the collision-free traffic of this version
-/// (the world before it, whose traffic overlapped, gave about 12 in 400); `--merge-unsafe-prior`
-/// takes a new measurement. Only the fallback for a bundle without a world calibration uses it.
-pub const MERGE_UNSAFE_SHARE_120: f64 = 0.0025;
+/// Share of unsafe merges in the full simulation at 120 vehicles on the built-in town, by the
+/// paper's label (a contact, or another body within 1.0 m, in the 10 s from the merge's
+/// beginning): TPAD's merges (it takes every merge it meets) in the calibration run of
+/// BENCHMARKS.md *World calibration* (`glad sim calibrate --trials 300`, seed 7): 21 of 1,200 merges
+/// (3 of them with a contact). `--merge-unsafe-prior` takes a new measurement. Only the fallback for
+/// a bundle without a world calibration uses it.
+pub const MERGE_UNSAFE_SHARE_120: f64 = 0.0175;
 
 /// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
 pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {

@@ -425,6 +425,7 @@ fn pretrain_features_curves_export_eval() {
         let probe = FullPerception::Probe {
             estimators: &probed,
             renderer: &renderer,
+            route_spread_percent: 0.0,
         };
         let cal_trips = run_full(
             &map,
@@ -487,6 +488,7 @@ fn pretrain_features_curves_export_eval() {
                 ego_speed_mps: cfg.ego_speed_mps,
                 seed: 11,
                 trips: 2,
+                route_spread_percent: 0.0,
             },
         )
         .unwrap();
@@ -505,9 +507,9 @@ fn pretrain_features_curves_export_eval() {
             .unwrap_err()
             .to_string();
         assert!(err.contains("with 120"), "{err}");
-        // GLAD priced by a calibration: each μ is 1 − P(contact | the raw estimate); the raw
-        // estimate of the same first merge is μ as estimated (the authors' pricing). A steep
-        // hand-made scaling over a world with almost no contacts: unseen merges are priced at
+        // GLAD priced by a calibration: each μ is 1 − P(unsafe in the world | the raw estimate);
+        // the raw estimate of the same first merge is μ as estimated (the authors' pricing). A
+        // steep hand-made scaling over a world with almost no unsafe merges: unseen ones are priced at
         // ≈ 0.1 %, which rounds to no risk, so the first plan and its first merge are the same.
         use glad::estimator::world_calibration::{CalibrationModel, PlattScaling};
         let glad_trip =
@@ -563,7 +565,7 @@ fn pretrain_features_curves_export_eval() {
             (first.mu.unwrap() - expected).abs() < 1e-9,
             "{first:?} vs {expected}"
         );
-        // Merges not yet estimated carry the world's share: where 30 % of merges end in contact,
+        // Merges not yet estimated carry the world's share: where 30 % of merges are unsafe,
         // GLAD's first plan takes fewer merges than TPAD's shortest one (under the authors'
         // Algorithm 1 an unseen merge is free).
         let risky_world = glad::estimator::world_calibration::WorldCalibration {

@@ -322,7 +322,7 @@ mod full_tables {
         pub trials: usize,
         /// Other vehicles.
         pub vehicles: usize,
-        /// IM size (px).
+        /// IM size (px); 0 when the oracle perceives (nothing rendered).
         pub image_size: u32,
         /// The renderer's adapter.
         pub adapter: &'a str,
@@ -336,9 +336,14 @@ mod full_tables {
             "unsafe: a merge followed within 10 s by a contact or another body within 1.0 m (the paper's \
              label; in the utility), collide: of them with a contact; junction: other contacts a trip (not)"
         );
+        let perception = if run.image_size == 0 {
+            "the oracle's look ahead (nothing rendered)".to_owned()
+        } else {
+            format!("IMs at {} px on {}", run.image_size, run.adapter)
+        };
         println!(
-            "full simulation on {}: {} trials per method, {} vehicles, IMs at {} px on {}, {:.0} s",
-            run.map_name, run.trials, run.vehicles, run.image_size, run.adapter, run.seconds
+            "full simulation on {}: {} trials per method, {} vehicles, {perception}, {:.0} s",
+            run.map_name, run.trials, run.vehicles, run.seconds
         );
         println!(
             "{:<9} {:>16} {:>8} {:>7} {:>8} {:>7} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",

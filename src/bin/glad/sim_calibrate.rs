@@ -1,6 +1,7 @@
 //! `glad sim calibrate`: fits each exported estimator's P(unsafe) to the outcomes of the world's
 //! own merges (the paper's label: a contact, or another body within 1.0 m, in the 10 s from the
-//! merge's beginning) — trips in which the ego drives TPAD's plans and takes every merge while the
+//! merge's beginning) — trips in which the ego drives a plan made with a random price on every
+//! merge (`--route-spread`: the merges driven vary over the map's) and takes every merge while the
 //! estimators are run on each merge's IM — and writes `world-calibration.json` into each bundle,
 //! which `glad sim full`'s posterior pricing then uses. Prints the fit and how well each forecast
 //! does; draws the reliability of both on the world's merges with `--png`.
@@ -33,6 +34,12 @@ pub struct CalibrateArgs {
     /// The ego's cruise speed (m/s).
     #[arg(long, default_value_t = 8.0)]
     speed: f32,
+    /// Before planning, each trip prices every merge of the map at a random risk of up to this
+    /// many percent (at the posterior pricing's 150 a percent), so the route driven — and the
+    /// merges the estimators are calibrated on — vary over the map's merges; 0 drives the
+    /// shortest route every trip (TPAD's few merges, over and over).
+    #[arg(long, default_value_t = 4.0)]
+    route_spread: f64,
     /// Simulated seconds after which a trip is abandoned.
     #[arg(long, default_value_t = 900.0)]
     max_seconds: f64,
@@ -77,6 +84,11 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         a.speed
     );
     anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    anyhow::ensure!(
+        (0.0..=100.0).contains(&a.route_spread),
+        "--route-spread {}: a risk in percent, 0 to 100",
+        a.route_spread
+    );
     let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
     let device = glad::estimator::default_device();
     let found = EstimatorBundle::load_all(&a.estimator, &device)?;
@@ -95,8 +107,8 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let renderer = super::sim_full::renderer_at(&map, size)?;
     // The run and the bundles probed (kind and head SHA-256): a refit must be of these.
     let mut run_line = format!(
-        "# map={} vehicles={} speed={} seed={} trials={} max_seconds={}",
-        map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds
+        "# map={} vehicles={} speed={} seed={} trials={} max_seconds={} route_spread={}",
+        map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds, a.route_spread
     );
     for b in &bundles {
         let (kind, _, head) = b.identity()?;
@@ -133,6 +145,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             ego_speed_mps: a.speed,
             seed: a.seed,
             trips: a.trials,
+            route_spread_percent: a.route_spread,
         };
         let Some(c) = fit_world_calibration(&merges, provenance) else {
             anyhow::bail!(
@@ -191,7 +204,13 @@ fn drive(
     use glad::planner::Method;
     use glad::sim::full::{run_full, FullConfig, FullPerception};
     let req = glad::planner::ServiceRequest::paper().resolve(map)?;
-    let planner = glad::planner::Planner::new(map);
+    // The planner of `glad sim full`'s defaults: the posterior pricing's price of risk, legs by
+    // the exact search (clingo may list another of equally short plans: other merges).
+    let planner = glad::planner::Planner::with_risk_price(
+        map,
+        glad::planner::safety::RiskPricing::Posterior.default_risk_per_percent(),
+    )
+    .with_leg_solver(glad::planner::LegSolver::Search);
     let estimators: Vec<&dyn SafetyEstimator> =
         bundles.iter().map(|b| b as &dyn SafetyEstimator).collect();
     let cfg = FullConfig {
@@ -209,10 +228,11 @@ fn drive(
         &planner,
         &req,
         &[(
-            Method::Tpad,
+            Method::Glad,
             FullPerception::Probe {
                 estimators: &estimators,
                 renderer,
+                route_spread_percent: a.route_spread,
             },
         )],
         a.trials,

@@ -37,7 +37,10 @@ pub struct FullArgs {
     /// own (posterior: 150; authors: 500; the paper's Eq. 1: 5).
     #[arg(long)]
     risk_per_percent: Option<u32>,
-    /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle.
+    /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle;
+    /// or `oracle`: GLAD and MINI look each merge up in a copy of the world run 10 s ahead (μ = 0
+    /// when it turns out unsafe by the paper's label) — perfect perception, the bound an estimator
+    /// could reach (GLAD-SVM does not run).
     #[arg(long)]
     estimator: PathBuf,
     /// Seed.
@@ -141,13 +144,20 @@ pub fn run(a: FullArgs) -> Result<()> {
     let planner =
         glad::planner::Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
     let device = glad::estimator::default_device();
-    let found = EstimatorBundle::load_all(&a.estimator, &device)?;
-    let (ann, svm) = (found.se_ann, found.se_svm);
+    let oracle = a.estimator.as_os_str() == "oracle";
+    let (ann, svm) = if oracle {
+        (None, None)
+    } else {
+        let found = EstimatorBundle::load_all(&a.estimator, &device)?;
+        (found.se_ann, found.se_svm)
+    };
+    // The oracle renders nothing; the renderer then only names the adapter in the table.
     let size = ann
         .as_ref()
         .or(svm.as_ref())
-        .map(|b| b.manifest.image_size)
-        .expect("one bundle");
+        .map_or(glad::render::CameraConfig::default().image_size, |b| {
+            b.manifest.image_size
+        });
     if let (Some(x), Some(y)) = (&ann, &svm) {
         anyhow::ensure!(
             x.manifest.image_size == y.manifest.image_size,
@@ -200,6 +210,8 @@ pub fn run(a: FullArgs) -> Result<()> {
     }
     for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
         let p = match m {
+            Method::Glad | Method::Mini if oracle => Some(FullPerception::Oracle),
+            Method::GladSvm if oracle => None,
             Method::Glad | Method::Mini => vision(&ann, &renderer, &ann_cal),
             Method::GladSvm => vision(&svm, &renderer, &svm_cal),
             Method::Tmpud => Some(FullPerception::TargetLaneGap),
@@ -207,6 +219,7 @@ pub fn run(a: FullArgs) -> Result<()> {
         };
         match p {
             Some(p) => methods.push((m, p)),
+            None if oracle => eprintln!("{}: does not run with the oracle", m.label()),
             None => eprintln!(
                 "{}: no bundle for it in {}",
                 m.label(),
@@ -253,7 +266,7 @@ pub fn run(a: FullArgs) -> Result<()> {
                 "estimator",
                 serde_json::json!(a.estimator.display().to_string()),
             ),
-            ("image_size", serde_json::json!(size)),
+            ("image_size", serde_json::json!((!oracle).then_some(size))),
             ("renderer", serde_json::json!(renderer.adapter())),
             ("vehicles", serde_json::json!(a.vehicles)),
             ("seed", serde_json::json!(a.seed)),
@@ -302,7 +315,7 @@ pub fn run(a: FullArgs) -> Result<()> {
                 "results": table,
                 "trials": trips.len(),
                 "vehicles": a.vehicles,
-                "image_size": size,
+                "image_size": (!oracle).then_some(size),
                 "seconds": seconds,
                 "renderer": renderer.adapter(),
                 "pricing": a.pricing,
@@ -317,7 +330,7 @@ pub fn run(a: FullArgs) -> Result<()> {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
-            image_size: size,
+            image_size: if oracle { 0 } else { size },
             adapter: &renderer.adapter(),
             seconds,
         };

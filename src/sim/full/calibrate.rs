@@ -1,5 +1,6 @@
 //! Calibrating estimators on the world's own merges (`glad sim calibrate`): trips in which the ego
-//! drives TPAD's plans and takes every merge, the probe ([`super::FullPerception::Probe`])
+//! drives a plan made with a random price on every merge (so the merges driven vary over the
+//! map's, [`super::FullPerception::Probe::route_spread_percent`]) and takes every merge, the probe ([`super::FullPerception::Probe`])
 //! recording each estimator's raw P(unsafe) of the merge's IM; the outcome of a merge is the
 //! paper's label of what followed it ([`super::MergeOutcome`]: a contact, or another body within
 //! 1.0 m, in the 10 s from its beginning) — what the estimators were trained to predict and what
@@ -196,6 +197,7 @@ mod tests {
             ego_speed_mps: 8.0,
             seed: 7,
             trips: 10,
+            route_spread_percent: 4.0,
         };
         let c = fit_world_calibration(&merges, prov).unwrap();
         assert_eq!((c.merges, c.unsafe_merges), (40, 4));

@@ -65,12 +65,18 @@ pub enum FullPerception<'a> {
     },
     /// The calibration run's probe: renders the IM of every merge due, records each estimator's
     /// raw P(unsafe) of it in [`super::FullTripResult::probes`] and takes the merge whatever they
-    /// say (with TPAD's plans: every merge of the shortest route is driven, and its outcome seen).
+    /// say, never replanning: every merge of the trip's first plan is driven and its outcome seen.
     Probe {
         /// The estimators probed, in the order of each probe record.
         estimators: &'a [&'a dyn SafetyEstimator],
         /// The renderer, at their image size.
         renderer: &'a crate::render::Renderer,
+        /// For a method that weighs safety: before its first plan each trip prices every merge of
+        /// the map at a risk drawn uniformly from 0 to this many percent (a stream of the trip's
+        /// seed apart from the traffic's), so the plan — and the merges probed — vary from trip to
+        /// trip over the map's merges rather than repeating the shortest route's few. 0: the
+        /// shortest plan every trip.
+        route_spread_percent: f64,
     },
     /// TMPUD's non-visual model: μ = 0 when a vehicle is within [`FullConfig::tmpud_gap_m`] in the
     /// target lane, else 1.

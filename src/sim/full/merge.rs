@@ -162,6 +162,7 @@ pub(super) fn decide_at_merge(
     if let FullPerception::Probe {
         estimators,
         renderer,
+        ..
     } = cx.perception
     {
         let p = probe(estimators, renderer, &trip.history, step)?;

@@ -16,6 +16,9 @@ use crate::planner::{ChosenPlan, ResolvedRequest, SafetyTable, Step};
 use crate::trial::VehiclePose;
 use crate::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
 
+/// XORed into a trip's seed for the stream of a calibration trip's random merge prices.
+const ROUTE_SPREAD_STREAM: u64 = 0x726f_7574_6573_7072;
+
 /// The world of a trip: the ego stopped at the start POI, scripted, and `cfg.vehicles` of traffic
 /// drawn from `seed`. Returns the world and the ego's id.
 fn spawn_world<'m>(
@@ -70,9 +73,20 @@ fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, Motio
 /// because nobody has looked at them yet.
 ///
 /// [`WorldCalibration::unseen_merge_probability`]: crate::estimator::world_calibration::WorldCalibration::unseen_merge_probability
-fn prior_memory(cx: &TripContext<'_>) -> SafetyTable {
+///
+/// A calibration trip ([`FullPerception::Probe`] with a spread) instead prices every merge at a
+/// random risk, drawn from `seed`, so that its plan varies from trip to trip.
+///
+/// [`FullPerception::Probe`]: super::config::FullPerception::Probe
+fn prior_memory(cx: &TripContext<'_>, seed: u64) -> SafetyTable {
     let mut memory = SafetyTable::new();
     let calibration = match cx.perception {
+        super::config::FullPerception::Probe {
+            route_spread_percent,
+            ..
+        } if *route_spread_percent > 0.0 && cx.method.uses_safety() => {
+            return random_merge_prices(cx.map, *route_spread_percent, seed);
+        }
         super::config::FullPerception::Vision {
             calibration: Some(c),
             ..
@@ -91,11 +105,26 @@ fn prior_memory(cx: &TripContext<'_>) -> SafetyTable {
     memory
 }
 
+/// Every merge of `map`, each way, at μ = 1 − a risk drawn uniformly from 0 to `spread_percent`
+/// percent, from a stream of `seed` apart from the traffic's (which is seeded with `seed` itself).
+pub fn random_merge_prices(map: &Map, spread_percent: f64, seed: u64) -> SafetyTable {
+    use rand::Rng;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ ROUTE_SPREAD_STREAM);
+    let mut memory = SafetyTable::new();
+    for (lane, left) in map.graph.merge_pairs() {
+        for pair in [(lane, left), (left, lane)] {
+            let risk = rng.random_range(0.0..=spread_percent) / 100.0;
+            memory.insert(pair, 1.0 - risk);
+        }
+    }
+    memory
+}
+
 /// Sets the trip up: the world and the ego, the method's first plan (with what it knows of the
 /// merges before estimating any, [`prior_memory`]) and the first leg to drive from the start.
 pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a>, FullSimError> {
     let (world, ego) = spawn_world(cx.map, cx.req, cx.cfg, seed);
-    let memory = prior_memory(cx);
+    let memory = prior_memory(cx, seed);
     let plan = cx.planner.plan(cx.req, cx.method, &memory)?;
     let r_first = first_trajectory(cx.map, &plan)?;
     let done: Vec<usize> = Vec::new();
@@ -125,4 +154,44 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
         from_lane,
         watches: Default::default(),
     })
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::planner::{Method, Planner, ServiceRequest};
+
+    /// The random merge prices are reproducible by seed, stay within the spread, cover every merge
+    /// both ways, and send the plan over different merges from seed to seed.
+    #[test]
+    fn random_merge_prices_vary_the_plan() {
+        let map = Map::builtin();
+        let a = random_merge_prices(&map, 4.0, 11);
+        assert_eq!(a, random_merge_prices(&map, 4.0, 11));
+        assert_ne!(a, random_merge_prices(&map, 4.0, 12));
+        assert_eq!(a.len(), 2 * map.graph.merge_pairs().count());
+        assert!(a.values().all(|&mu| (0.96..=1.0).contains(&mu)));
+        let req = ServiceRequest::paper().resolve(&map).unwrap();
+        let planner = Planner::with_risk_price(&map, 150)
+            .with_leg_solver(crate::planner::LegSolver::Search);
+        let merges_of = |memory: &SafetyTable| -> Vec<Step> {
+            let plan = planner.plan(&req, Method::Glad, memory).unwrap();
+            plan.legs
+                .iter()
+                .flatten()
+                .filter(|s| s.behavior.is_merge())
+                .copied()
+                .collect()
+        };
+        let shortest = merges_of(&SafetyTable::new());
+        let varied: std::collections::BTreeSet<Vec<(usize, usize)>> = (0..8)
+            .map(|seed| {
+                merges_of(&random_merge_prices(&map, 4.0, seed))
+                    .iter()
+                    .map(|s| (s.from, s.to))
+                    .collect()
+            })
+            .collect();
+        assert!(varied.len() >= 3, "{varied:?} (shortest: {shortest:?})");
+    }
 }
