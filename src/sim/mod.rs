@@ -9,11 +9,11 @@ pub mod paired;
 
 /// Share of unsafe merges in the full simulation at 120 vehicles on the built-in town, by the
 /// paper's label (a contact, or another body within 1.0 m, in the 10 s from the merge's
-/// beginning): TPAD's merges (it takes every merge it meets) in the calibration run of
-/// BENCHMARKS.md *World calibration* (`glad sim calibrate --trials 300`, seed 7): 21 of 1,200 merges
-/// (3 of them with a contact). `--merge-unsafe-prior` takes a new measurement. Only the fallback for
+/// beginning), over the map's merges: the calibration run of BENCHMARKS.md *Full simulation*
+/// (`glad sim calibrate --trials 300`, seed 7, routes spread by a random price of up to 4 % a
+/// merge): 31 of 933 merges. `--merge-unsafe-prior` takes a new measurement. Only the fallback for
 /// a bundle without a world calibration uses it.
-pub const MERGE_UNSAFE_SHARE_120: f64 = 0.0175;
+pub const MERGE_UNSAFE_SHARE_120: f64 = 0.033;
 
 /// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
 pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {
