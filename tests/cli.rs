@@ -434,6 +434,17 @@ fn calibration_options_are_checked() {
     assert!(!o.status.success());
     let e = stderr(&o);
     assert!(e.contains("/nonexistent/bundles"), "{e}");
+    let o = glad(&[
+        "sim",
+        "calibrate",
+        "--estimator",
+        "/nonexistent/bundles",
+        "--route-spread",
+        "150",
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("--route-spread 150"), "{e}");
 }
 
 /// The principled pricing is the default and the JSON says so, with GLAD's paired margins.

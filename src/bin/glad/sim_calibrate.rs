@@ -43,7 +43,7 @@ pub struct CalibrateArgs {
     /// Simulated seconds after which a trip is abandoned.
     #[arg(long, default_value_t = 900.0)]
     max_seconds: f64,
-    /// Write the probed merges here as CSV (trip, estimator, P(unsafe), unsafe; a first comment
+    /// Write the probed merges here as CSV (trip, estimator, the merge's lanes, P(unsafe), unsafe; a first comment
     /// line names the run's map, vehicles, speed, seed and trips and the bundles probed).
     #[arg(long)]
     samples: Option<PathBuf>,
@@ -130,11 +130,14 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let seconds = start.elapsed().as_secs_f64();
 
     let mut fits = Vec::new();
-    let mut csv = format!("{run_line}\ntrip,estimator,p_unsafe,unsafe\n");
+    let mut csv = format!("{run_line}\n{SAMPLES_HEADER}\n");
     for (b, merges) in bundles.iter().zip(probed) {
         let (kind, encoder_sha256, head_sha256) = b.identity()?;
         for m in &merges {
-            csv += &format!("{},{kind},{:.6},{}\n", m.trip, m.p_unsafe, m.unsafe_behavior as u8);
+            csv += &format!(
+                "{},{kind},{},{},{:.6},{}\n",
+                m.trip, m.lanes.0, m.lanes.1, m.p_unsafe, m.unsafe_behavior as u8
+            );
         }
         let provenance = CalibrationProvenance {
             kind,
@@ -161,6 +164,9 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
             print_fit(&c, &path);
         }
         fits.push((merges, c));
+    }
+    if let (false, Some((merges, _))) = (a.json, fits.first()) {
+        print_merges(&map, merges);
     }
     if let (Some(p), false) = (&a.samples, a.refit) {
         std::fs::write(p, csv)
@@ -271,7 +277,7 @@ fn read_samples(
         "{}: written by another run (its first line is {first:?}, this run's {run_line:?})",
         path.display()
     );
-    const HEADER: &str = "trip,estimator,p_unsafe,unsafe";
+    const HEADER: &str = SAMPLES_HEADER;
     let header = lines.next().unwrap_or_default();
     anyhow::ensure!(
         header == HEADER,
@@ -282,13 +288,13 @@ fn read_samples(
     for (n, line) in lines.enumerate() {
         let bad = || {
             anyhow::anyhow!(
-                "{}: line {}: not trip,estimator,p_unsafe,unsafe: {line:?}",
+                "{}: line {}: not {SAMPLES_HEADER}: {line:?}",
                 path.display(),
                 n + 3
             )
         };
         let f: Vec<&str> = line.split(',').collect();
-        let [trip, kind, p, outcome] = f[..] else {
+        let [trip, kind, from, to, p, outcome] = f[..] else {
             return Err(bad());
         };
         let Some(k) = bundles
@@ -301,6 +307,10 @@ fn read_samples(
         anyhow::ensure!((0.0..=1.0).contains(&p), bad());
         out[k].push(ProbedMerge {
             trip: trip.parse().map_err(|_| bad())?,
+            lanes: (
+                from.parse().map_err(|_| bad())?,
+                to.parse().map_err(|_| bad())?,
+            ),
             p_unsafe: p,
             unsafe_behavior: match outcome {
                 "0" => false,
@@ -310,6 +320,40 @@ fn read_samples(
         });
     }
     Ok(out)
+}
+
+/// Header of the `--samples` CSV (after its first line, which names the run).
+const SAMPLES_HEADER: &str = "trip,estimator,from,to,p_unsafe,unsafe";
+
+/// Prints where the world's risk is: how many distinct merges the trips took, and the merges taken
+/// at least 10 times by their unsafe share, the riskiest first (at most eight).
+#[cfg(all(feature = "render", feature = "estimator"))]
+fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::ProbedMerge]) {
+    let mut per: std::collections::BTreeMap<(usize, usize), (usize, usize)> = Default::default();
+    for m in merges {
+        let e = per.entry(m.lanes).or_default();
+        e.0 += 1;
+        e.1 += m.unsafe_behavior as usize;
+    }
+    let name = |i: usize| map.graph.lanes.get(i).map_or(format!("lane {i}"), |l| l.name());
+    println!(
+        "merges taken: {} of {} distinct merges; those taken at least 10 times, the riskiest first:",
+        merges.len(),
+        per.len()
+    );
+    let mut common: Vec<_> = per.iter().filter(|(_, &(n, _))| n >= 10).collect();
+    common.sort_by(|x, y| {
+        let share = |&(n, u): &(usize, usize)| u as f64 / n as f64;
+        share(y.1).total_cmp(&share(x.1)).then(y.1 .0.cmp(&x.1 .0))
+    });
+    for ((from, to), (n, u)) in common.into_iter().take(8) {
+        println!(
+            "  {} → {}: {u} unsafe of {n} ({:.1} %)",
+            name(*from),
+            name(*to),
+            100.0 * *u as f64 / *n as f64
+        );
+    }
 }
 
 /// Prints one estimator's fit and its forecast scores.

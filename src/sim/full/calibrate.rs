@@ -38,18 +38,22 @@ pub struct ProbedMerge {
     pub unsafe_behavior: bool,
     /// Index of the trip in the run.
     pub trip: usize,
+    /// The merge: the lane it leaves and the lane it enters.
+    pub lanes: (crate::map::LaneIdx, crate::map::LaneIdx),
 }
 
 /// The probed merges of estimator `k` (its place in the probe) over `trips`.
 pub fn probed_merges(trips: &[FullTripResult], k: usize) -> Vec<ProbedMerge> {
     let mut out = Vec::new();
     for (t, trip) in trips.iter().enumerate() {
-        for (outcome, p) in merge_outcomes(trip).into_iter().zip(&trip.probes) {
+        let outcomes = merge_outcomes(trip);
+        for ((outcome, p), e) in outcomes.into_iter().zip(&trip.probes).zip(&trip.merge_events) {
             if let (Some(unsafe_behavior), Some(&p_unsafe)) = (outcome, p.get(k)) {
                 out.push(ProbedMerge {
                     p_unsafe,
                     unsafe_behavior,
                     trip: t,
+                    lanes: (e.step.from, e.step.to),
                 });
             }
         }
@@ -171,9 +175,9 @@ mod tests {
         assert_eq!(
             probed
                 .iter()
-                .map(|m| (m.p_unsafe, m.unsafe_behavior))
+                .map(|m| (m.p_unsafe, m.unsafe_behavior, m.lanes))
                 .collect::<Vec<_>>(),
-            vec![(0.1, false), (0.15, true), (0.8, false)]
+            vec![(0.1, false, (0, 1)), (0.15, true, (0, 1)), (0.8, false, (0, 1))]
         );
         assert!(probed_merges(std::slice::from_ref(&t), 1).is_empty());
     }
@@ -186,6 +190,7 @@ mod tests {
                 p_unsafe: if i % 10 == 0 { 0.9 } else { 0.2 },
                 unsafe_behavior: i % 10 == 0,
                 trip: i / 4,
+                lanes: (0, 1),
             })
             .collect();
         let prov = CalibrationProvenance {
@@ -217,6 +222,7 @@ mod tests {
                 p_unsafe: ((i * 37) % 100) as f64 / 100.0 + 0.005,
                 unsafe_behavior: i % 50 == 7,
                 trip: i / 4,
+                lanes: (0, 1),
             })
             .collect();
         let n = fit_world_calibration(&noise, c.provenance.clone()).unwrap();
