@@ -67,7 +67,7 @@ fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, Motio
 
 /// What the method knows of the merges before it has estimated any: nothing under the authors'
 /// pricing (μ = 1 for every merge, the paper's Algorithm 1); under the posterior pricing with a
-/// world-calibrated estimator, every merge of the map at the calibration's P(contact) for a merge
+/// world-calibrated estimator, every merge of the map at the calibration's P(unsafe) for a merge
 /// not yet estimated ([`WorldCalibration::unseen_merge_probability`]) — so an estimate that says
 /// nothing leaves the price of a merge as it was, and the planner does not head for merges only
 /// because nobody has looked at them yet.
