@@ -346,6 +346,9 @@ fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::Prob
         let share = |&(n, u): &(usize, usize)| u as f64 / n as f64;
         share(y.1).total_cmp(&share(x.1)).then(y.1 .0.cmp(&x.1 .0))
     });
+    if common.is_empty() {
+        println!("  (none: a calibration takes a few hundred trips)");
+    }
     for ((from, to), (n, u)) in common.into_iter().take(8) {
         println!(
             "  {} → {}: {u} unsafe of {n} ({:.1} %)",
