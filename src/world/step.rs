@@ -7,11 +7,23 @@ use super::vehicle::{lookahead, pure_pursuit, wheelbase};
 impl World<'_> {
     /// Advances one tick; returns the contacts that started during it, in order.
     pub fn step_tick(&mut self) -> Vec<Contact> {
+        self.step_tick_observed(|_, _| {})
+    }
+
+    /// [`World::step_tick`], calling `observe` after every substep with the world and the
+    /// contacts that substep started (for watchers that need every substep, as a merge's monitor
+    /// does).
+    pub fn step_tick_observed(
+        &mut self,
+        mut observe: impl FnMut(&World<'_>, &[Contact]),
+    ) -> Vec<Contact> {
         let mut contacts = Vec::new();
         let n = self.config.substeps.max(1);
         let dt = self.config.tick_s / n as f32;
         for _ in 0..n {
-            contacts.extend(self.substep(dt));
+            let started = self.substep(dt);
+            observe(self, &started);
+            contacts.extend(started);
         }
         contacts
     }

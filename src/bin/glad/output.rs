@@ -322,10 +322,9 @@ mod full_tables {
         pub trials: usize,
         /// Other vehicles.
         pub vehicles: usize,
-        /// IM size (px); 0 when the oracle perceives (nothing rendered).
-        pub image_size: u32,
-        /// The renderer's adapter.
-        pub adapter: &'a str,
+        /// The IM size (px) and the renderer's adapter; `None` when the oracle perceives (nothing
+        /// rendered).
+        pub rendering: Option<(u32, &'a str)>,
         /// Wall time (s).
         pub seconds: f64,
     }
@@ -336,10 +335,9 @@ mod full_tables {
             "unsafe: a merge followed within 10 s by a contact or another body within 1.0 m (the paper's \
              label; in the utility), collide: of them with a contact; junction: other contacts a trip (not)"
         );
-        let perception = if run.image_size == 0 {
-            "the oracle's look ahead (nothing rendered)".to_owned()
-        } else {
-            format!("IMs at {} px on {}", run.image_size, run.adapter)
+        let perception = match run.rendering {
+            None => "the oracle's look ahead (nothing rendered)".to_owned(),
+            Some((size, adapter)) => format!("IMs at {size} px on {adapter}"),
         };
         println!(
             "full simulation on {}: {} trials per method, {} vehicles, {perception}, {:.0} s",

@@ -277,11 +277,11 @@ fn read_samples(
         "{}: written by another run (its first line is {first:?}, this run's {run_line:?})",
         path.display()
     );
-    const HEADER: &str = SAMPLES_HEADER;
     let header = lines.next().unwrap_or_default();
     anyhow::ensure!(
-        header == HEADER,
-        "{}: line 2 is {header:?}, not the header {HEADER:?} (truncated or not a --samples file)",
+        header == SAMPLES_HEADER,
+        "{}: line 2 is {header:?}, not the header {SAMPLES_HEADER:?} (truncated, written by an \
+         older version, or not a --samples file)",
         path.display()
     );
     let mut out = vec![Vec::new(); bundles.len()];
@@ -335,7 +335,12 @@ fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::Prob
         e.0 += 1;
         e.1 += m.unsafe_behavior as usize;
     }
-    let name = |i: usize| map.graph.lanes.get(i).map_or(format!("lane {i}"), |l| l.name());
+    let name = |i: usize| {
+        map.graph
+            .lanes
+            .get(i)
+            .map_or(format!("lane {i}"), |l| l.name())
+    };
     println!(
         "merges taken: {} of {} distinct merges; those taken at least 10 times, the riskiest first:",
         merges.len(),
@@ -416,7 +421,10 @@ fn draw_reliability(
     const BINS: usize = 5;
     let mut series = Vec::new();
     for (k, (merges, c)) in fits.iter().enumerate() {
-        let mut sorted: Vec<(f64, bool)> = merges.iter().map(|m| (m.p_unsafe, m.unsafe_behavior)).collect();
+        let mut sorted: Vec<(f64, bool)> = merges
+            .iter()
+            .map(|m| (m.p_unsafe, m.unsafe_behavior))
+            .collect();
         sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
         let per = sorted.len().div_ceil(BINS).max(1);
         let observed: Vec<(f64, f64)> = sorted

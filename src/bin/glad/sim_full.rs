@@ -151,13 +151,8 @@ pub fn run(a: FullArgs) -> Result<()> {
         let found = EstimatorBundle::load_all(&a.estimator, &device)?;
         (found.se_ann, found.se_svm)
     };
-    // The oracle renders nothing; the renderer then only names the adapter in the table.
-    let size = ann
-        .as_ref()
-        .or(svm.as_ref())
-        .map_or(glad::render::CameraConfig::default().image_size, |b| {
-            b.manifest.image_size
-        });
+    // The IM size; none for the oracle, which renders nothing.
+    let size = ann.as_ref().or(svm.as_ref()).map(|b| b.manifest.image_size);
     if let (Some(x), Some(y)) = (&ann, &svm) {
         anyhow::ensure!(
             x.manifest.image_size == y.manifest.image_size,
@@ -167,7 +162,8 @@ pub fn run(a: FullArgs) -> Result<()> {
             y.manifest.image_size
         );
     }
-    let renderer = renderer_at(&map, size)?;
+    let renderer = size.map(|s| renderer_at(&map, s)).transpose()?;
+    let adapter = renderer.as_ref().map(|r| r.adapter());
     let calibration = |b: &Option<EstimatorBundle>| -> Result<_> {
         let Some(b) = b else { return Ok(None) };
         let c = b.world_calibration((&map.name, a.vehicles), a.seed)?;
@@ -199,21 +195,20 @@ pub fn run(a: FullArgs) -> Result<()> {
     let mut methods: Vec<(Method, FullPerception<'_>)> = Vec::new();
     fn vision<'a>(
         b: &'a Option<EstimatorBundle>,
-        renderer: &'a glad::render::Renderer,
+        renderer: Option<&'a glad::render::Renderer>,
         calibration: &'a Option<glad::estimator::world_calibration::WorldCalibration>,
     ) -> Option<FullPerception<'a>> {
-        b.as_ref().map(|b| FullPerception::Vision {
-            estimator: b,
-            renderer,
+        Some(FullPerception::Vision {
+            estimator: b.as_ref()?,
+            renderer: renderer?,
             calibration: calibration.as_ref(),
         })
     }
     for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
         let p = match m {
             Method::Glad | Method::Mini if oracle => Some(FullPerception::Oracle),
-            Method::GladSvm if oracle => None,
-            Method::Glad | Method::Mini => vision(&ann, &renderer, &ann_cal),
-            Method::GladSvm => vision(&svm, &renderer, &svm_cal),
+            Method::Glad | Method::Mini => vision(&ann, renderer.as_ref(), &ann_cal),
+            Method::GladSvm => vision(&svm, renderer.as_ref(), &svm_cal),
             Method::Tmpud => Some(FullPerception::TargetLaneGap),
             Method::Tpad => Some(FullPerception::None),
         };
@@ -266,8 +261,8 @@ pub fn run(a: FullArgs) -> Result<()> {
                 "estimator",
                 serde_json::json!(a.estimator.display().to_string()),
             ),
-            ("image_size", serde_json::json!((!oracle).then_some(size))),
-            ("renderer", serde_json::json!(renderer.adapter())),
+            ("image_size", serde_json::json!(size)),
+            ("renderer", serde_json::json!(adapter)),
             ("vehicles", serde_json::json!(a.vehicles)),
             ("seed", serde_json::json!(a.seed)),
             ("speed", serde_json::json!(a.speed)),
@@ -315,9 +310,9 @@ pub fn run(a: FullArgs) -> Result<()> {
                 "results": table,
                 "trials": trips.len(),
                 "vehicles": a.vehicles,
-                "image_size": (!oracle).then_some(size),
+                "image_size": size,
                 "seconds": seconds,
-                "renderer": renderer.adapter(),
+                "renderer": adapter,
                 "pricing": a.pricing,
                 "world_calibration": {
                     "se-ann": ann_cal.as_ref().map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed)),
@@ -330,8 +325,7 @@ pub fn run(a: FullArgs) -> Result<()> {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
-            image_size: if oracle { 0 } else { size },
-            adapter: &renderer.adapter(),
+            rendering: size.zip(adapter.as_deref()),
             seconds,
         };
         let order: Vec<Method> = methods.iter().map(|(m, _)| *m).collect();

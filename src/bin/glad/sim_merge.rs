@@ -74,8 +74,9 @@ pub fn run(a: MergeArgs) -> Result<()> {
             map_name: &map_name,
             trials: merged.trials,
             vehicles: setting("vehicles").as_u64().unwrap_or(0) as usize,
-            image_size: setting("image_size").as_u64().unwrap_or(0) as u32,
-            adapter: &adapter,
+            rendering: setting("image_size")
+                .as_u64()
+                .map(|size| (size as u32, adapter.as_str())),
             seconds: merged.seconds,
         };
         super::output::print_full(&run, &table, &methods);

@@ -47,7 +47,11 @@ pub fn probed_merges(trips: &[FullTripResult], k: usize) -> Vec<ProbedMerge> {
     let mut out = Vec::new();
     for (t, trip) in trips.iter().enumerate() {
         let outcomes = merge_outcomes(trip);
-        for ((outcome, p), e) in outcomes.into_iter().zip(&trip.probes).zip(&trip.merge_events) {
+        for ((outcome, p), e) in outcomes
+            .into_iter()
+            .zip(&trip.probes)
+            .zip(&trip.merge_events)
+        {
             if let (Some(unsafe_behavior), Some(&p_unsafe)) = (outcome, p.get(k)) {
                 out.push(ProbedMerge {
                     p_unsafe,
@@ -70,7 +74,10 @@ pub fn fit_world_calibration(
     merges: &[ProbedMerge],
     provenance: CalibrationProvenance,
 ) -> Option<WorldCalibration> {
-    let pairs: Vec<(f64, bool)> = merges.iter().map(|m| (m.p_unsafe, m.unsafe_behavior)).collect();
+    let pairs: Vec<(f64, bool)> = merges
+        .iter()
+        .map(|m| (m.p_unsafe, m.unsafe_behavior))
+        .collect();
     let platt = PlattScaling::fit(&pairs)?;
     let constant = PlattScaling::fit_constant(&pairs)?;
     let outcomes: Vec<bool> = merges.iter().map(|m| m.unsafe_behavior).collect();
@@ -177,7 +184,11 @@ mod tests {
                 .iter()
                 .map(|m| (m.p_unsafe, m.unsafe_behavior, m.lanes))
                 .collect::<Vec<_>>(),
-            vec![(0.1, false, (0, 1)), (0.15, true, (0, 1)), (0.8, false, (0, 1))]
+            vec![
+                (0.1, false, (0, 1)),
+                (0.15, true, (0, 1)),
+                (0.8, false, (0, 1))
+            ]
         );
         assert!(probed_merges(std::slice::from_ref(&t), 1).is_empty());
     }

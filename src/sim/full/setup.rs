@@ -172,8 +172,8 @@ mod tests {
         assert_eq!(a.len(), 2 * map.graph.merge_pairs().count());
         assert!(a.values().all(|&mu| (0.96..=1.0).contains(&mu)));
         let req = ServiceRequest::paper().resolve(&map).unwrap();
-        let planner = Planner::with_risk_price(&map, 150)
-            .with_leg_solver(crate::planner::LegSolver::Search);
+        let planner =
+            Planner::with_risk_price(&map, 150).with_leg_solver(crate::planner::LegSolver::Search);
         let merges_of = |memory: &SafetyTable| -> Vec<Step> {
             let plan = planner.plan(&req, Method::Glad, memory).unwrap();
             plan.legs

@@ -36,24 +36,19 @@ impl MergeWatches {
         });
     }
 
-    /// Steps `world` one tick, substep by substep as [`World::step_tick`] does (the same
-    /// trajectories), each open watch observing every substep; closes the watches whose window has
-    /// passed, writing their outcomes into `r`. Returns the tick's contacts.
+    /// Steps `world` one tick ([`World::step_tick_observed`]), each open watch observing every
+    /// substep; closes the watches whose window has passed, writing their outcomes into `r`.
+    /// Returns the tick's contacts.
     pub fn step_tick(&mut self, world: &mut World<'_>, r: &mut FullTripResult) -> Vec<Contact> {
         if self.open.is_empty() {
             return world.step_tick();
         }
-        let n = world.config().substeps.max(1);
-        let dt = world.config().tick_s / n as f32;
-        let mut contacts = Vec::new();
-        for _ in 0..n {
-            let now = world.substep(dt);
+        let contacts = world.step_tick_observed(|world, started| {
             for w in &mut self.open {
                 let t = (world.time() - w.began_s) as f32;
-                w.monitor.observe(world, &now, t);
+                w.monitor.observe(world, started, t);
             }
-            contacts.extend(now);
-        }
+        });
         let now = world.time();
         // A small tolerance: the window ends on the tick it completes, not one tick late by
         // rounding.
@@ -111,9 +106,8 @@ mod tests {
 
     /// Forces the ego (at 30 m, 8 m/s) into the neighbour lane with a car there at `other` (its
     /// station (m) and speed (m/s), if any), watching the merge for `seconds`, then closes what
-    /// is still open; returns the outcome, the ego's final position and the trip's
-    /// [`FullTripResult::unsafe_behavior`].
-    fn forced_merge(other: Option<(f32, f32)>, seconds: f64) -> (MergeOutcome, [f32; 2], bool) {
+    /// is still open; returns the outcome and the trip's [`FullTripResult::unsafe_behavior`].
+    fn forced_merge(other: Option<(f32, f32)>, seconds: f64) -> (MergeOutcome, bool) {
         let map = Map::builtin();
         let (lane, target) = lane_and_neighbour(&map);
         let mut world = World::new(&map, WorldConfig::default());
@@ -151,7 +145,6 @@ mod tests {
         watches.close_all(world.time(), &mut r);
         (
             r.merge_events[0].outcome.expect("closed"),
-            world.vehicle(ego).state.position(),
             r.unsafe_behavior,
         )
     }
@@ -162,23 +155,38 @@ mod tests {
     /// window and no longer; a window the trip cuts short keeps what it saw.
     #[test]
     fn a_watched_merge_gets_the_papers_label() {
-        let (hit, _, trip_unsafe) = forced_merge(Some((20.0, 14.0)), 12.0);
-        assert!(hit.contact_after_s.is_some() && hit.min_gap_m == 0.0, "{hit:?}");
+        let (hit, trip_unsafe) = forced_merge(Some((20.0, 14.0)), 12.0);
+        assert!(
+            hit.contact_after_s.is_some() && hit.min_gap_m == 0.0,
+            "{hit:?}"
+        );
         assert!(hit.unsafe_behavior && trip_unsafe);
-        assert!((hit.watched_s - MERGE_WINDOW_S as f32).abs() < 0.06, "{hit:?}");
+        assert!(
+            (hit.watched_s - MERGE_WINDOW_S as f32).abs() < 0.06,
+            "{hit:?}"
+        );
 
-        let (near, _, trip_unsafe) = forced_merge(Some((30.0, 8.0)), 12.0);
-        assert!(near.contact_after_s.is_none() && near.min_gap_m < 1.0, "{near:?}");
+        let (near, trip_unsafe) = forced_merge(Some((30.0, 8.0)), 12.0);
+        assert!(
+            near.contact_after_s.is_none() && near.min_gap_m < 1.0,
+            "{near:?}"
+        );
         assert!(near.unsafe_behavior && trip_unsafe);
 
-        let (ahead, _, trip_unsafe) = forced_merge(Some((40.0, 8.0)), 12.0);
-        assert!(ahead.min_gap_m > 1.0 && !ahead.unsafe_behavior && !trip_unsafe, "{ahead:?}");
+        let (ahead, trip_unsafe) = forced_merge(Some((40.0, 8.0)), 12.0);
+        assert!(
+            ahead.min_gap_m > 1.0 && !ahead.unsafe_behavior && !trip_unsafe,
+            "{ahead:?}"
+        );
 
-        let (free, _, trip_unsafe) = forced_merge(None, 12.0);
+        let (free, trip_unsafe) = forced_merge(None, 12.0);
         assert!(free.contact_after_s.is_none() && !free.unsafe_behavior && !trip_unsafe);
-        assert!((free.watched_s - MERGE_WINDOW_S as f32).abs() < 0.06, "{free:?}");
+        assert!(
+            (free.watched_s - MERGE_WINDOW_S as f32).abs() < 0.06,
+            "{free:?}"
+        );
 
-        let (cut, _, _) = forced_merge(None, 4.0);
+        let (cut, _) = forced_merge(None, 4.0);
         assert!(cut.watched_s < 4.1 && !cut.unsafe_behavior, "{cut:?}");
     }
 }
