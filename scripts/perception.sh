@@ -19,6 +19,8 @@
 # the same command after an interruption. Settings (environment):
 #   RUN=runs/perception SIZE=96 SCORED=6000 PRETRAIN=6000 EPOCHS="1 2 4" BATCH=8 SEED=7
 #   HEAD_EPOCHS=50 (SE-ANN epochs, the authors' 50)  STOP_AFTER=<step> (collect|pretrain|…)
+#   LABEL_WEIGHT=0 (pretrain --label-weight: 0 = the authors' objective, segmentation + affordances;
+#   W > 0 adds the pretraining set's own merge labels as a third target — still leak-free)
 #   (curves and export split with seed 42, the split whose cross-road test roads pretraining holds out)
 #   GLAD_DEVICE (the trainer's backend: unset = flex; tch when built with --features tch)
 #   BIN=./target/debug (the binaries; built here with the dev profile unless NO_BUILD=1)
@@ -32,6 +34,7 @@ EPOCHS=${EPOCHS:-"1 2 4"}
 BATCH=${BATCH:-8}
 SEED=${SEED:-7}
 HEAD_EPOCHS=${HEAD_EPOCHS:-50}
+LABEL_WEIGHT=${LABEL_WEIGHT:-0}
 STOP_AFTER=${STOP_AFTER:-}
 BIN=${BIN:-./target/debug}
 FEATURES=${TRAIN_FEATURES:-}
@@ -41,7 +44,7 @@ if [ "${NO_BUILD:-0}" != 1 ]; then
   cargo build -p collector -p trainer ${FEATURES:+--features "$FEATURES"}
 fi
 mkdir -p "$RUN/steps"
-echo "run: $RUN (size $SIZE px, scored $SCORED, pretrain $PRETRAIN, epoch stages: $EPOCHS, backend ${GLAD_DEVICE:-flex})"
+echo "run: $RUN (size $SIZE px, scored $SCORED, pretrain $PRETRAIN, epoch stages: $EPOCHS, label weight $LABEL_WEIGHT, backend ${GLAD_DEVICE:-flex})"
 
 # step NAME COMMAND…: runs COMMAND once, recording its wall time; skipped when already done.
 step() {
@@ -74,7 +77,7 @@ stop_after collect
 for e in $EPOCHS; do
   stage() {
     "$BIN/glad-train" pretrain --data "$PRETRAIN_H5" --held-out "$SCORED_H5" --out "$RUN/pretrain" \
-      --epochs "$e" --batch "$BATCH" --seed "$SEED" --resume
+      --epochs "$e" --batch "$BATCH" --seed "$SEED" --label-weight "$LABEL_WEIGHT" --resume
     cp "$RUN/pretrain/encoder.bpk" "$RUN/encoder-e$e.bpk"
     cp "$RUN/pretrain/encoder.toml" "$RUN/encoder-e$e.toml"
   }

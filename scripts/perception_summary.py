@@ -39,6 +39,7 @@ def summary(run, stages):
             "pretrain_instances": prov["instances"],
             "pretrain_roads": len(prov["roads"]),
             "instance_epochs": e * prov["instances"],
+            "label_weight": prov.get("label_weight", 0.0),
             "pretrain_seconds": sum(
                 v for k, v in out["steps"].items() if k.startswith("pretrain-e") and int(k[10:]) <= e
             ),

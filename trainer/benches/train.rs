@@ -42,9 +42,11 @@ fn pretrain_steps_per_s(repeats: usize) -> f64 {
     let seg: Vec<i64> = (0..cells).map(|i| (i * 7 % SEG_CLASSES) as i64).collect();
     let seg = Tensor::<1, Int>::from_data(TensorData::new(seg, [cells]), &device);
     let aff = Tensor::<2>::random([STEP_BATCH, 4 * AFFORDANCES], uniform, &device);
+    let direction = Tensor::<2>::zeros([STEP_BATCH, 2], &device);
     let ce = CrossEntropyLossConfig::new().init(&device);
     let mut step = |net: PretrainNet| {
-        let (s, a) = net.forward(x.clone());
+        // The authors' objective: the label head's logits are left out of the loss.
+        let (s, a, _) = net.forward(x.clone(), direction.clone());
         let loss =
             ce.forward(s, seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
         let grads = GradientsParams::from_grads(loss.backward(), &net);

@@ -112,6 +112,11 @@ enum Command {
         /// OUT/encoder.toml).
         #[arg(long)]
         held_out: Option<PathBuf>,
+        /// Weight of a third target, the merge label of the pretraining set's own instances
+        /// (binary cross-entropy of a small head on the features and the merge direction).
+        /// 0 = the authors' objective (segmentation + affordances only).
+        #[arg(long, default_value_t = 0.0)]
+        label_weight: f64,
         /// Continue from the newest checkpoint in --out.
         #[arg(long)]
         resume: bool,
@@ -261,6 +266,7 @@ fn run() -> Result<()> {
             max_instances,
             seed,
             held_out,
+            label_weight,
             resume,
         } => {
             let d = ImData::open(&data)?;
@@ -271,6 +277,7 @@ fn run() -> Result<()> {
                 max_instances,
                 seed,
                 held_out: held_out.map(|p| p.display().to_string()),
+                label_weight,
             };
             let enc = pretrain(&d, &cfg, &out, resume)?;
             println!("encoder: {} (sha256 {})", enc.display(), file_sha256(&enc)?);

@@ -4,6 +4,12 @@
 //! features (lateral offset, relative yaw, gaps and relative speeds of the nearest vehicles in the
 //! own and target lanes, per frame, each scaled to about unit range).
 //!
+//! Optionally (`--label-weight W`, 0 by default: the authors' objective) a third target, the
+//! merge label of the pretraining set's own instances: a small head on the features and the merge
+//! direction, its binary cross-entropy weighted by W. The pretraining set is its own collection
+//! (another seed, the scored set's cross-road test roads held out), so this stays leak-free; it
+//! spends the pretraining set's labels on the encoder, which the authors' encoder never saw.
+//!
 //! Checkpoints every epoch (`epoch-NNN/`: model record, optimizer state, `state.toml`), `--resume`
 //! from the newest, a progress bar with loss and rate, a loss-curve PNG, and `encoder.bpk` for the
 //! feature extractor.
@@ -14,7 +20,7 @@ use std::time::Instant;
 use anyhow::{bail, Context, Result};
 use burn::nn::conv::{Conv2d, Conv2dConfig};
 use burn::nn::interpolate::{Interpolate2d, Interpolate2dConfig, InterpolateMode};
-use burn::nn::loss::{CrossEntropyLossConfig, MseLoss, Reduction};
+use burn::nn::loss::{BinaryCrossEntropyLossConfig, CrossEntropyLossConfig, MseLoss, Reduction};
 use burn::nn::{BatchNorm, BatchNormConfig, Linear, LinearConfig, PaddingConfig2d, Relu};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
@@ -23,6 +29,7 @@ use glad::estimator::encoder::{
     feature_len, im_batch, trunk_map_size, Encoder, CAMERA_COUNT, FEATURE_CAMERA_ORDER,
     FRAME_COUNT, TRUNK_CHANNELS,
 };
+use glad::estimator::{direction_one_hot, DIRECTION_COLUMNS};
 use indicatif::{ProgressBar, ProgressStyle};
 use rand::seq::SliceRandom;
 use rand::SeedableRng;
@@ -88,7 +95,10 @@ impl SegDecoder {
     }
 }
 
-/// The encoder with its two pretraining heads.
+/// Hidden width of the affordance and label heads.
+const PRETRAIN_HEAD_HIDDEN: usize = 256;
+
+/// The encoder with its pretraining heads.
 #[derive(Module, Debug)]
 pub struct PretrainNet {
     /// The encoder being trained.
@@ -96,6 +106,9 @@ pub struct PretrainNet {
     seg: SegDecoder,
     aff_hidden: Linear,
     aff_out: Linear,
+    /// The merge-label head on features ‖ direction one-hot (trained only with a label weight > 0).
+    label_hidden: Linear,
+    label_out: Linear,
     relu: Relu,
 }
 
@@ -105,18 +118,26 @@ impl PretrainNet {
         Self {
             encoder: Encoder::new(device),
             seg: SegDecoder::new(device),
-            aff_hidden: LinearConfig::new(feature_len(image_size), 256).init(device),
-            aff_out: LinearConfig::new(256, FRAME_COUNT * affordance_len).init(device),
+            aff_hidden: LinearConfig::new(feature_len(image_size), PRETRAIN_HEAD_HIDDEN)
+                .init(device),
+            aff_out: LinearConfig::new(PRETRAIN_HEAD_HIDDEN, FRAME_COUNT * affordance_len)
+                .init(device),
+            label_hidden: LinearConfig::new(
+                feature_len(image_size) + DIRECTION_COLUMNS,
+                PRETRAIN_HEAD_HIDDEN,
+            )
+            .init(device),
+            label_out: LinearConfig::new(PRETRAIN_HEAD_HIDDEN, 1).init(device),
             relu: Relu::new(),
         }
     }
 
-    /// Segmentation logits and affordance predictions.
+    /// Segmentation logits, affordance predictions and merge-label logits.
     ///
     /// # Shapes
-    /// `[B, 4, 12, S, S]` → (`[B·4·4·(S/8)², 6]` logits, camera-major then frame, row-major
-    /// pixels; `[B, 4·K]` affordances)
-    pub fn forward(&self, x: Tensor<5>) -> (Tensor<2>, Tensor<2>) {
+    /// `[B, 4, 12, S, S]` images and `[B, 2]` direction one-hots → (`[B·4·4·(S/8)², 6]` logits,
+    /// camera-major then frame, row-major pixels; `[B, 4·K]` affordances; `[B, 1]` label logits)
+    pub fn forward(&self, x: Tensor<5>, direction: Tensor<2>) -> (Tensor<2>, Tensor<2>, Tensor<2>) {
         let [b, c, ch, h, w] = x.dims();
         let (trunk, reduced) = self.encoder.maps(x.reshape([b * c, ch, h, w]));
         let seg = self.seg.forward(trunk);
@@ -129,8 +150,14 @@ impl PretrainNet {
         let feats = reduced.reshape([b, c * rc * rh * rw]);
         let aff = self
             .aff_out
-            .forward(self.relu.forward(self.aff_hidden.forward(feats)));
-        (seg, aff)
+            .forward(self.relu.forward(self.aff_hidden.forward(feats.clone())));
+        let label = self.label_out.forward(
+            self.relu.forward(
+                self.label_hidden
+                    .forward(Tensor::cat(vec![feats, direction], 1)),
+            ),
+        );
+        (seg, aff, label)
     }
 }
 
@@ -176,6 +203,10 @@ pub struct PretrainConfig {
     /// not see (the leak-free protocol, [`crate::provenance`]); `None` uses every instance.
     #[serde(default)]
     pub held_out: Option<String>,
+    /// Weight of the merge-label loss beside segmentation and affordances (0 = the authors'
+    /// objective, no label; absent in checkpoints made before it existed).
+    #[serde(default)]
+    pub label_weight: f64,
 }
 
 /// What is kept after each epoch.
@@ -186,6 +217,9 @@ struct PretrainState {
     epochs_done: usize,
     /// Mean loss per epoch: (total, segmentation, affordance).
     epoch_loss: Vec<[f64; 3]>,
+    /// Mean merge-label cross-entropy per epoch (unweighted; recorded also at weight 0).
+    #[serde(default)]
+    epoch_label_loss: Vec<f64>,
     /// Loss of every batch, in order.
     batch_loss: Vec<f64>,
 }
@@ -255,7 +289,10 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             if !same {
                 bail!("{}: checkpoint was made with other options ({:?}); rerun with those or without --resume", last.display(), state.config);
             }
-            let mut store = BurnpackStore::from_file(last.join("model.bpk"));
+            // A checkpoint from before the label head existed lacks its weights; at weight 0 they
+            // are never trained, so that checkpoint still resumes.
+            let mut store = BurnpackStore::from_file(last.join("model.bpk"))
+                .allow_partial(cfg.label_weight == 0.0);
             model
                 .load_from(&mut store)
                 .with_context(|| format!("{}: bad model record", last.display()))?;
@@ -270,10 +307,31 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             );
         }
     }
+    if !(cfg.label_weight >= 0.0 && cfg.label_weight.is_finite()) {
+        bail!(
+            "pretrain: --label-weight must be a finite number ≥ 0 (got {})",
+            cfg.label_weight
+        );
+    }
+    let behaviors = data
+        .file
+        .behaviors()
+        .with_context(|| format!("{}: /behavior", data.file.path().display()))?;
+    if behaviors.len() != data.len() {
+        bail!(
+            "{}: /behavior has {} rows for {} instances",
+            data.file.path().display(),
+            behaviors.len(),
+            data.len()
+        );
+    }
     let names = data.file.meta().affordance_names.clone();
     let scales: Vec<f32> = names.iter().map(|n| affordance_scale(n)).collect();
     let ce = CrossEntropyLossConfig::new().init(&device);
     let mse = MseLoss::new();
+    let bce = BinaryCrossEntropyLossConfig::new()
+        .with_logits(true)
+        .init(&device);
     let batches_per_epoch = n.div_ceil(cfg.batch);
     for epoch in state.epochs_done + 1..=cfg.epochs {
         let mut order = rows.clone();
@@ -288,7 +346,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             .progress_chars("=> "),
         );
         bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
-        let (mut sum, mut sum_seg, mut sum_aff) = (0.0, 0.0, 0.0);
+        let (mut sum, mut sum_seg, mut sum_aff, mut sum_label) = (0.0, 0.0, 0.0, 0.0);
         let started = Instant::now();
         for chunk in order.chunks(cfg.batch) {
             let ims = data.ims(chunk)?;
@@ -312,10 +370,29 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
                 TensorData::new(aff, [chunk.len(), FRAME_COUNT * k]),
                 &device,
             );
-            let (seg_logits, aff_pred) = model.forward(x);
+            let direction: Vec<f32> = chunk
+                .iter()
+                .flat_map(|&i| direction_one_hot(behaviors[i]))
+                .collect();
+            let direction = Tensor::<2>::from_data(
+                TensorData::new(direction, [chunk.len(), DIRECTION_COLUMNS]),
+                &device,
+            );
+            let labels: Vec<i64> = chunk.iter().map(|&i| data.labels[i] as i64).collect();
+            let label_target =
+                Tensor::<2, Int>::from_data(TensorData::new(labels, [chunk.len(), 1]), &device);
+            let (seg_logits, aff_pred, label_logits) = model.forward(x, direction);
             let l_seg = ce.forward(seg_logits, seg_target);
             let l_aff = mse.forward(aff_pred, aff_target, Reduction::Mean);
-            let loss = l_seg.clone() + l_aff.clone();
+            let mut loss = l_seg.clone() + l_aff.clone();
+            // At weight 0 the label head is not in the graph (the authors' objective, same steps).
+            let vl = if cfg.label_weight > 0.0 {
+                let l_label = bce.forward(label_logits, label_target);
+                loss = loss + l_label.clone().mul_scalar(cfg.label_weight);
+                l_label.into_scalar::<f32>() as f64
+            } else {
+                f64::NAN
+            };
             let v = loss.clone().into_scalar::<f32>() as f64;
             let (vs, va) = (
                 l_seg.into_scalar::<f32>() as f64,
@@ -329,17 +406,29 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             sum += v * chunk.len() as f64;
             sum_seg += vs * chunk.len() as f64;
             sum_aff += va * chunk.len() as f64;
+            sum_label += vl * chunk.len() as f64;
             state.batch_loss.push(v);
             bar.inc(chunk.len() as u64);
-            bar.set_message(format!("loss {v:.3} (seg {vs:.3}, aff {va:.3})"));
+            bar.set_message(if cfg.label_weight > 0.0 {
+                format!("loss {v:.3} (seg {vs:.3}, aff {va:.3}, label {vl:.3})")
+            } else {
+                format!("loss {v:.3} (seg {vs:.3}, aff {va:.3})")
+            });
         }
         bar.finish_and_clear();
         let m = [sum / n as f64, sum_seg / n as f64, sum_aff / n as f64];
+        let ml = sum_label / n as f64;
+        let label_text = if cfg.label_weight > 0.0 {
+            format!(", label {ml:.4} × {}", cfg.label_weight)
+        } else {
+            String::new()
+        };
         eprintln!(
-            "epoch {epoch}/{}: loss {:.4} (segmentation {:.4}, affordances {:.4}), {:.1} instances/s, {} batches",
+            "epoch {epoch}/{}: loss {:.4} (segmentation {:.4}, affordances {:.4}{label_text}), {:.1} instances/s, {} batches",
             cfg.epochs, m[0], m[1], m[2], n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
         );
         state.epoch_loss.push(m);
+        state.epoch_label_loss.push(ml);
         state.epochs_done = epoch;
         save_checkpoint(out, epoch, &model, &optim, &state)?;
         plot::loss_curve(&out.join("loss.png"), &state.batch_loss, batches_per_epoch)?;
@@ -347,8 +436,11 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     }
     let enc_path = out.join("encoder.bpk");
     // The record of what it saw first: an encoder.bpk is only there once its provenance is.
-    EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
-        .save_for(&enc_path)?;
+    EncoderProvenance {
+        label_weight: cfg.label_weight,
+        ..EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
+    }
+    .save_for(&enc_path)?;
     let tmp = out.join("encoder.bpk.tmp");
     // No random parameter ids: the same weights give the same encoder.bpk bytes (and SHA-256).
     let mut store = BurnpackStore::from_file(&tmp)
@@ -388,9 +480,16 @@ fn save_checkpoint(
 }
 
 fn write_loss_csv(path: &Path, state: &PretrainState) -> Result<()> {
-    let mut text = String::from("epoch,loss,segmentation,affordance\n");
+    let mut text = String::from("epoch,loss,segmentation,affordance,label\n");
     for (e, l) in state.epoch_loss.iter().enumerate() {
-        text += &format!("{},{:.6},{:.6},{:.6}\n", e + 1, l[0], l[1], l[2]);
+        // Empty for an epoch without the label target (weight 0, or a checkpoint from before it).
+        let label = state
+            .epoch_label_loss
+            .get(e)
+            .filter(|v| v.is_finite())
+            .map(|v| format!("{v:.6}"))
+            .unwrap_or_default();
+        text += &format!("{},{:.6},{:.6},{:.6},{label}\n", e + 1, l[0], l[1], l[2]);
     }
     std::fs::write(path, text)?;
     Ok(())

@@ -33,6 +33,10 @@ pub struct EncoderProvenance {
     /// Their trial seeds, sorted (written as 16-digit hex: TOML integers stop at 2⁶³).
     #[serde(with = "hex_seeds")]
     pub seeds: Vec<u64>,
+    /// Weight of the merge-label target beside segmentation and affordances (`pretrain
+    /// --label-weight`; 0, the authors' objective, in records made before it existed).
+    #[serde(default)]
+    pub label_weight: f64,
 }
 
 /// Trial seeds as hex strings in TOML.
@@ -74,6 +78,7 @@ impl EncoderProvenance {
             instances: rows.len(),
             roads: roads.into_iter().collect(),
             seeds: used,
+            label_weight: 0.0,
         })
     }
 
@@ -250,6 +255,7 @@ mod tests {
             instances: 3,
             roads: train_roads.clone(),
             seeds: vec![1, 2, 3],
+            label_weight: 0.0,
         };
         assert!(!leak(&clean, &scored, 0.7, 42).any());
         // The scored set itself: every instance and every test road shared.
@@ -280,8 +286,18 @@ mod tests {
             instances: 2,
             roads: vec!["1:L".into()],
             seeds: vec![7, u64::MAX],
+            label_weight: 0.5,
         };
         let text = toml::to_string(&p).unwrap();
         assert_eq!(toml::from_str::<EncoderProvenance>(&text).unwrap(), p);
+        // A record from before the label target existed reads as the authors' objective.
+        let old = text.replace("label_weight = 0.5\n", "");
+        assert_ne!(old, text);
+        assert_eq!(
+            toml::from_str::<EncoderProvenance>(&old)
+                .unwrap()
+                .label_weight,
+            0.0
+        );
     }
 }

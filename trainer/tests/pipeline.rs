@@ -845,3 +845,68 @@ fn missing_and_broken_datasets_are_named() {
     ]));
     assert!(err.contains("junk.h5"), "{err}");
 }
+
+/// `--label-weight`: the merge label of the pretraining set's own instances as a third target —
+/// its loss is logged per epoch, it reaches the encoder (other weights than at 0), the record
+/// says it was used, and a weight that is not a number ≥ 0 is refused before any training.
+#[test]
+fn pretraining_with_the_label_target_records_and_trains_it() {
+    let dir = tempfile::tempdir().unwrap();
+    let d = dir.path();
+    let data = tiny_dataset(d);
+    let run = |name: &str, weight: &str| {
+        let out = d.join(name);
+        let log = ok(train(&[
+            "pretrain",
+            "--data",
+            data.to_str().unwrap(),
+            "--out",
+            out.to_str().unwrap(),
+            "--epochs",
+            "1",
+            "--batch",
+            "8",
+            "--label-weight",
+            weight,
+        ]));
+        (out, log)
+    };
+    let (with, log) = run("with-label", "0.5");
+    assert!(log.contains("label 0.") && log.contains("× 0.5"), "{log}");
+    let csv = std::fs::read_to_string(with.join("loss.csv")).unwrap();
+    assert!(
+        csv.starts_with("epoch,loss,segmentation,affordance,label\n"),
+        "{csv}"
+    );
+    let row: Vec<&str> = csv.lines().nth(1).unwrap().split(',').collect();
+    let label: f64 = row[4].parse().unwrap();
+    assert!(label.is_finite() && label > 0.0, "{csv}");
+    // The total is the weighted sum of the three.
+    let parts: Vec<f64> = row[1..4].iter().map(|v| v.parse().unwrap()).collect();
+    assert!(
+        (parts[0] - (parts[1] + parts[2] + 0.5 * label)).abs() < 1e-3,
+        "{csv}"
+    );
+    let record = std::fs::read_to_string(with.join("encoder.toml")).unwrap();
+    assert!(record.contains("label_weight = 0.5"), "{record}");
+
+    let (without, _) = run("without-label", "0");
+    let csv0 = std::fs::read_to_string(without.join("loss.csv")).unwrap();
+    assert!(csv0.lines().nth(1).unwrap().ends_with(','), "{csv0}");
+    assert!(
+        std::fs::read(with.join("encoder.bpk")).unwrap()
+            != std::fs::read(without.join("encoder.bpk")).unwrap(),
+        "the label target did not reach the encoder"
+    );
+    let err = fails(train(&[
+        "pretrain",
+        "--data",
+        data.to_str().unwrap(),
+        "--out",
+        d.join("bad").to_str().unwrap(),
+        "--epochs",
+        "1",
+        "--label-weight=-1",
+    ]));
+    assert!(err.contains("--label-weight"), "{err}");
+}
