@@ -208,3 +208,45 @@ fn a_bridge_and_the_street_under_it_never_touch() {
     // Neither counts the other as being on its lane.
     assert!(world.leader_of(b).is_none_or(|l| l.distance > 10.0));
 }
+
+/// Town05's POI file (`maps/Town05.pois.toml`) puts the paper's request on the lanes of the
+/// authors' abstract graph: every POI resolves on its lane, and GLAD plans the whole request.
+#[test]
+fn the_paper_request_plans_on_town05() {
+    use glad::planner::{Method, Planner, SafetyTable, ServiceRequest};
+    let map = town05();
+    let names: Vec<&str> = map.pois.iter().map(|p| p.name.as_str()).collect();
+    for want in [
+        "start",
+        "home",
+        "school",
+        "gas station 1",
+        "gas station 2",
+        "grocery store 1",
+        "grocery store 2",
+    ] {
+        assert!(
+            names.contains(&want),
+            "Town05 has no POI `{want}`: {names:?}"
+        );
+    }
+    // The lanes the authors' graph names (road:lane): start 37 = 14:-2, school 17 = 5:-2.
+    let at = |name: &str| {
+        let l = &map.graph.lanes[map.pois.iter().find(|p| p.name == name).unwrap().lane];
+        (l.road.clone(), l.od_lane)
+    };
+    assert_eq!(at("start"), ("14".to_string(), -2));
+    assert_eq!(at("school"), ("5".to_string(), -2));
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let plan = Planner::new(&map)
+        .plan(&req, Method::Glad, &SafetyTable::new())
+        .unwrap();
+    assert_eq!(plan.violations, 0);
+    assert_eq!(plan.legs.len(), 4);
+    // About the length of the authors' risk-free route on their graph (1,334 m).
+    assert!(
+        (1000.0..2000.0).contains(&plan.cost.distance),
+        "{} m",
+        plan.cost.distance
+    );
+}

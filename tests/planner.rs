@@ -174,6 +174,41 @@ fn the_abstract_simulation_is_reproducible() {
     assert!(calm.iter().all(|r| r.collision_rate == 0.0));
 }
 
+#[test]
+fn unseen_merges_cost_the_jam_rate_under_the_posterior_pricing() {
+    use glad::planner::safety::unseen_merges;
+    let map = Map::builtin();
+    // Posterior: every merge of the map, both ways, at μ = 1 − λ; authors': nothing (μ = 1).
+    let prior = unseen_merges(&map.graph, RiskPricing::Posterior, 0.2);
+    assert_eq!(prior.len(), 2 * map.graph.merge_pairs().count());
+    for m in merges_of(&map) {
+        assert_eq!(prior.get(&m), Some(&0.8), "{m:?}");
+    }
+    assert!(unseen_merges(&map.graph, RiskPricing::Authors, 0.2).is_empty());
+    // The first plan then pays λ · 15,000 for each merge it takes (20 % = 3,000 a merge): it takes
+    // fewer merges than the risk-free plan, and its objective carries exactly their price.
+    let p = Planner::with_risk_price(&map, POSTERIOR_RISK_PER_PERCENT)
+        .with_leg_solver(LegSolver::Search);
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let blind = p.plan(&req, Method::Glad, &SafetyTable::new()).unwrap();
+    let priced = p.plan(&req, Method::Glad, &prior).unwrap();
+    let merges = |c: &glad::planner::ChosenPlan| {
+        c.legs
+            .iter()
+            .flatten()
+            .filter(|s| s.behavior.is_merge())
+            .count()
+    };
+    assert!(
+        merges(&priced) < merges(&blind),
+        "{} merges priced vs {} blind",
+        merges(&priced),
+        merges(&blind)
+    );
+    assert_eq!(priced.cost.risk, 20.0 * merges(&priced) as f64);
+    assert!(priced.objective > blind.objective);
+}
+
 /// Every merge of `map` with an estimate, μ 0.1, 0.5 and 0.9 in turn.
 fn every_merge_risky(map: &Map) -> SafetyTable {
     merges_of(map)

@@ -59,6 +59,29 @@ impl RiskPricing {
     }
 }
 
+/// What a method knows of the merges before it has estimated any, under `pricing`: nothing under
+/// the authors' pricing (μ = 1 for every merge, the paper's Algorithm 1); under the posterior
+/// pricing, every merge of `graph`, both ways, at μ = 1 − `unsafe_share` — the share of the
+/// deployment's merges that are unsafe (the jam rate λ in the abstract simulation, the world
+/// calibration's smoothed share in the full one). A merge nobody has looked at then costs its
+/// expected collision cost, like a perceived one, and the planner neither heads for merges only
+/// because they are unseen nor avoids them beyond what they are expected to cost.
+pub fn unseen_merges(
+    graph: &crate::map::LaneGraph,
+    pricing: RiskPricing,
+    unsafe_share: f64,
+) -> super::SafetyTable {
+    let mut memory = super::SafetyTable::new();
+    if pricing == RiskPricing::Posterior {
+        let mu = 1.0 - unsafe_share;
+        for (lane, left) in graph.merge_pairs() {
+            memory.insert((lane, left), mu);
+            memory.insert((left, lane), mu);
+        }
+    }
+    memory
+}
+
 /// The evaluation utility's collision cost (15,000) per percent of P(unsafe): a plan then pays
 /// the expected collision cost of each merge it takes.
 pub const POSTERIOR_RISK_PER_PERCENT: u32 = 150;

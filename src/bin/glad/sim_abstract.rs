@@ -229,8 +229,8 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         println!(
             "pricing: {} ({} a percent of risk)",
             match pricing {
-                RiskPricing::Posterior => "P(jam | verdict) at λ, the expected collision cost",
-                RiskPricing::Authors => "the estimator's μ as drawn, the authors' price",
+                RiskPricing::Posterior => "P(jam | verdict) at λ, the expected collision cost; merges not yet estimated at λ",
+                RiskPricing::Authors => "the estimator's μ as drawn, the authors' price; merges not yet estimated at μ = 1",
             },
             risk_per_percent
         );

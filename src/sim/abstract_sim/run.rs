@@ -6,11 +6,14 @@ use std::sync::Mutex;
 use super::perception::Perceptions;
 use super::summary::{summarise, MethodResult};
 use super::trip::{run_trip, TripResult, UtilityWeights};
+use crate::planner::safety::unseen_merges;
 use crate::planner::{Method, Planner, ResolvedRequest, SafetyTable, SolveError};
 use crate::trial::instance_seed;
 
 /// Runs `trials` trips of every method at every λ. Trip `t` uses seed `instance_seed(seed, t)`
-/// for every method, so all methods meet the same jams.
+/// for every method, so all methods meet the same jams. Under the posterior pricing a perceiving
+/// method plans with every merge it has not estimated at the jam rate λ
+/// ([`unseen_merges`]); under the authors' at μ = 1.
 pub fn run_abstract(
     planner: &Planner<'_>,
     req: &ResolvedRequest,
@@ -24,8 +27,16 @@ pub fn run_abstract(
     let mut out = Vec::new();
     for &lambda in lambdas {
         let mut glad_utilities: Option<Vec<f64>> = None;
+        // What a perceiving method knows before its first estimate: every merge at λ under the
+        // posterior pricing, nothing (μ = 1) under the authors'.
+        let unseen = unseen_merges(&planner.map().graph, perceptions.pricing, lambda);
         for method in Method::ALL {
-            let initial = planner.plan(req, method, &SafetyTable::new())?;
+            let prior = if method.uses_safety() {
+                unseen.clone()
+            } else {
+                SafetyTable::new()
+            };
+            let initial = planner.plan(req, method, &prior)?;
             let results: Mutex<Vec<Option<TripResult>>> = Mutex::new(vec![None; trials]);
             let next = AtomicUsize::new(0);
             let failure: Mutex<Option<SolveError>> = Mutex::new(None);
@@ -41,6 +52,7 @@ pub fn run_abstract(
                             req,
                             method,
                             &initial,
+                            &prior,
                             perceptions.of(method),
                             perceptions.pricing,
                             lambda,

@@ -52,7 +52,8 @@ pub struct TripResult {
 }
 
 /// Replans a trip may make before it stops estimating and drives its plan as it stands. Without a
-/// bound a method that re-estimates every merge it meets (and assumes unseen merges safe) can wander
+/// bound a method that re-estimates every merge it meets (and, under the authors' pricing, assumes
+/// unseen merges safe) can wander
 /// for ever when every route to the goal merges and each estimate calls the merge risky.
 pub const MAX_REPLANS_PER_TRIP: u32 = 1000;
 
@@ -70,7 +71,8 @@ fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> boo
     ((h >> 11) as f64 / (1u64 << 53) as f64) < lambda
 }
 
-/// Runs one trip of `method` from its initial plan, as the authors' `main_abstract.py` does: the
+/// Runs one trip of `method` from its initial plan (made with `prior`, what it knows of the merges
+/// before estimating any), as the authors' `main_abstract.py` does: the
 /// ego drives its plan behavior by behavior; at each merge a method that weighs safety perceives
 /// it, remembers μ for that merge for the rest of the trip (a later visit re-estimates and
 /// overwrites it) and replans the rest of the service (order and POIs of the remaining tasks)
@@ -84,6 +86,7 @@ pub fn run_trip(
     req: &ResolvedRequest,
     method: Method,
     initial: &ChosenPlan,
+    prior: &SafetyTable,
     perception: Option<&dyn MergePerception>,
     pricing: RiskPricing,
     lambda: f64,
@@ -100,7 +103,7 @@ pub fn run_trip(
     };
     let mut visits: std::collections::HashMap<(LaneIdx, LaneIdx), u32> =
         std::collections::HashMap::new();
-    let mut memory = SafetyTable::new();
+    let mut memory = prior.clone();
     let lengths = |l: LaneIdx| planner.map().graph.lanes[l].length as f64;
     // Tasks done so far, in order; the plan being driven covers the rest.
     let mut done: Vec<usize> = Vec::new();

@@ -79,7 +79,7 @@ fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, Motio
 ///
 /// [`FullPerception::Probe`]: super::config::FullPerception::Probe
 fn prior_memory(cx: &TripContext<'_>, seed: u64) -> SafetyTable {
-    let mut memory = SafetyTable::new();
+    let memory = SafetyTable::new();
     let calibration = match cx.perception {
         super::config::FullPerception::Probe {
             route_spread_percent,
@@ -93,16 +93,14 @@ fn prior_memory(cx: &TripContext<'_>, seed: u64) -> SafetyTable {
         } => c,
         _ => return memory,
     };
-    if !cx.method.uses_safety() || cx.cfg.pricing != crate::planner::safety::RiskPricing::Posterior
-    {
+    if !cx.method.uses_safety() {
         return memory;
     }
-    let mu = 1.0 - calibration.unseen_merge_probability();
-    for (lane, left) in cx.map.graph.merge_pairs() {
-        memory.insert((lane, left), mu);
-        memory.insert((left, lane), mu);
-    }
-    memory
+    crate::planner::safety::unseen_merges(
+        &cx.map.graph,
+        cx.cfg.pricing,
+        calibration.unseen_merge_probability(),
+    )
 }
 
 /// Every merge of `map`, each way, at μ = 1 − a risk drawn uniformly from 0 to `spread_percent`
