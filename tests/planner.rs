@@ -209,6 +209,47 @@ fn unseen_merges_cost_the_jam_rate_under_the_posterior_pricing() {
     assert!(priced.objective > blind.objective);
 }
 
+#[test]
+fn methods_that_perceive_alike_draw_alike() {
+    // GLAD and GLAD-SVM plan with the same objective; given the same perception, every trip of one
+    // is the other's (the verdict at a merge visit is drawn from a stream of the trip, the merge and
+    // the visit, not of the method), so a paired difference measures planning, not draws.
+    use glad::planner::safety::unseen_merges;
+    use glad::sim::abstract_sim::run_trip;
+    let map = Map::builtin();
+    let p = Planner::with_risk_price(&map, POSTERIOR_RISK_PER_PERCENT)
+        .with_leg_solver(LegSolver::Search);
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let ann = ConfusionModel::authors_ann();
+    let lambda = 0.3;
+    let prior = unseen_merges(&map.graph, RiskPricing::Posterior, lambda);
+    let initial = p.plan(&req, Method::Glad, &prior).unwrap();
+    let mut replanned = 0;
+    for t in 0..40 {
+        let trip = |m: Method| {
+            run_trip(
+                &p,
+                &req,
+                m,
+                &initial,
+                &prior,
+                Some(&ann),
+                RiskPricing::Posterior,
+                lambda,
+                t,
+            )
+            .unwrap()
+        };
+        let (a, b) = (trip(Method::Glad), trip(Method::GladSvm));
+        assert_eq!(a, b, "trip {t}");
+        replanned += a.replans;
+    }
+    assert!(
+        replanned > 0,
+        "no trip replanned: the check would be vacuous"
+    );
+}
+
 /// Every merge of `map` with an estimate, μ 0.1, 0.5 and 0.9 in turn.
 fn every_merge_risky(map: &Map) -> SafetyTable {
     merges_of(map)

@@ -6,7 +6,8 @@
 //!
 //! Utility = −distance (m) − 300 · violated preferences − 15000 · \[collision\]. Every method
 //! sees the same jams in the same trip: whether a merge is jammed is a hash of (trip seed, merge,
-//! visit).
+//! visit), and so is the stream its perception draws from there, so methods that perceive alike
+//! also get the same verdicts (common random numbers for the paired comparison).
 //!
 //! [`trip`] runs one trip, [`summary`] sums trips up per method and λ, [`run`] runs them all on
 //! every core, and [`perception`] holds what each method perceives with. [`authors`] is the

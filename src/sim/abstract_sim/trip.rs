@@ -71,6 +71,20 @@ fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> boo
     ((h >> 11) as f64 / (1u64 << 53) as f64) < lambda
 }
 
+/// Keeps the perception's stream apart from the jams'.
+const PERCEPTION_STREAM: u64 = 0x7065_7263_6569_7665;
+
+/// The random stream the perception of one merge visit draws its verdict and μ from: keyed by the
+/// trip, the merge and the visit, like the jam, and not by the method — methods that perceive
+/// alike (GLAD and MINI share SE-ANN) get the same verdict at the same merge visit, so a paired
+/// difference between them measures their planning, not their draws (common random numbers).
+fn perception_rng(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32) -> ChaCha8Rng {
+    ChaCha8Rng::seed_from_u64(instance_seed(
+        seed ^ PERCEPTION_STREAM ^ ((from as u64) << 32 | to as u64),
+        visit as u64 + 1,
+    ))
+}
+
 /// Runs one trip of `method` from its initial plan (made with `prior`, what it knows of the merges
 /// before estimating any), as the authors' `main_abstract.py` does: the
 /// ego drives its plan behavior by behavior; at each merge a method that weighs safety perceives
@@ -92,7 +106,6 @@ pub fn run_trip(
     lambda: f64,
     seed: u64,
 ) -> Result<TripResult, SolveError> {
-    let mut rng = ChaCha8Rng::seed_from_u64(instance_seed(seed, method as u64 + 101));
     let mut r = TripResult {
         distance: 0.0,
         violations: 0,
@@ -127,6 +140,7 @@ pub fn run_trip(
                 r.replan_capped = true;
             }
             if let (true, false, Some(p)) = (method.uses_safety(), r.replan_capped, perception) {
+                let mut rng = perception_rng(seed, step.from, step.to, *visit);
                 let (verdict, mu) = p.perceive(jam, &mut rng);
                 memory.insert(
                     (step.from, step.to),
