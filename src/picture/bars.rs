@@ -39,13 +39,16 @@ pub fn draw_bars(
         .flat_map(|g| g.values.iter().map(|(m, s)| m + s))
         .fold(0.0f64, f64::max)
         .max(0.0);
-    let root = BitMapBackend::new(out, (1100, 560)).into_drawing_area();
+    // The legend sits in a band right of the plot, where no bar can reach it.
+    let (width_px, legend_px) = (1240u32, 150u32);
+    let root = BitMapBackend::new(out, (width_px, 560)).into_drawing_area();
     root.fill(&WHITE).map_err(|e| drawing_failed(out, e))?;
     let n = groups.len();
     let k = series.len().max(1);
     let mut chart = ChartBuilder::on(&root)
         .caption(title, ("sans-serif", 20))
         .margin(12)
+        .margin_right(legend_px)
         .x_label_area_size(36)
         .y_label_area_size(70)
         .build_cartesian_2d(0.0..n as f64, lo..hi + (hi - lo) * 0.02)
@@ -88,12 +91,12 @@ pub fn draw_bars(
     }
     for (s, name) in series.iter().enumerate() {
         let c = colours[s % colours.len()];
-        let y = 40 + 22 * s as i32;
-        root.draw(&Rectangle::new([(900, y), (916, y + 14)], c.filled()))
+        let (x, y) = ((width_px - legend_px + 16) as i32, 40 + 22 * s as i32);
+        root.draw(&Rectangle::new([(x, y), (x + 16, y + 14)], c.filled()))
             .map_err(|e| drawing_failed(out, e))?;
         root.draw(&Text::new(
             name.to_string(),
-            (922, y),
+            (x + 22, y),
             ("sans-serif", 14).into_font(),
         ))
         .map_err(|e| drawing_failed(out, e))?;
