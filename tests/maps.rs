@@ -238,7 +238,10 @@ fn the_paper_request_plans_on_town05() {
     assert_eq!(at("start"), ("14".to_string(), -2));
     assert_eq!(at("school"), ("5".to_string(), -2));
     let req = ServiceRequest::paper().resolve(&map).unwrap();
+    // The exact search (the same optimum as clingo, tested in tests/planner.rs): clingo proves
+    // two of Town05's legs on the time steps, ≈ 45 s.
     let plan = Planner::new(&map)
+        .with_leg_solver(glad::planner::LegSolver::Search)
         .plan(&req, Method::Glad, &SafetyTable::new())
         .unwrap();
     assert_eq!(plan.violations, 0);
@@ -249,4 +252,49 @@ fn the_paper_request_plans_on_town05() {
         "{} m",
         plan.cost.distance
     );
+}
+
+/// Every lane outside a junction that leads on has a link fact, however many lane sections the
+/// junction's connecting road has (Town05's have up to ten); merges are planned only where a
+/// lane change fits.
+#[test]
+fn every_lane_that_leads_on_is_linked_and_merges_fit() {
+    use glad::map::graph::MIN_MERGE_LANE_M;
+    for map in [Map::builtin(), town05()] {
+        let g = &map.graph;
+        let linked: std::collections::BTreeSet<usize> = facts::links(g)
+            .into_iter()
+            .map(|(from, _, _)| from)
+            .collect();
+        let pairs: std::collections::BTreeSet<(usize, usize)> = g.merge_pairs().collect();
+        let unlinked: Vec<String> = g
+            .lanes
+            .iter()
+            .filter(|l| l.junction.is_none() && !l.successors.is_empty())
+            .filter(|l| !linked.contains(&l.id))
+            .map(|l| l.name())
+            .collect();
+        assert!(
+            unlinked.is_empty(),
+            "{}: no link from {unlinked:?}",
+            map.name
+        );
+        let mut short_neighbours = 0;
+        for l in g.lanes.iter().filter(|l| l.junction.is_none()) {
+            if let Some(left) = l.left {
+                let fits = pairs.contains(&(l.id, left));
+                let long = l.length >= MIN_MERGE_LANE_M && g.lanes[left].length >= MIN_MERGE_LANE_M;
+                assert_eq!(fits, long, "{} ↔ {}", l.name(), g.lanes[left].name());
+                short_neighbours += usize::from(!long);
+            }
+        }
+        let text = facts::asp_facts(g);
+        assert_eq!(
+            text.lines().filter(|l| l.starts_with("leftof(")).count(),
+            pairs.len()
+        );
+        if map.name == "Town05" {
+            assert!(short_neighbours > 0, "Town05 has short lane sections");
+        }
+    }
 }

@@ -3,7 +3,8 @@
 //! Predicates (lane names are `l<index>` atoms):
 //! - `lane(L).` every driving lane outside junctions;
 //! - `length(L, M).` its length, whole metres;
-//! - `leftof(L2, L1).` L2 is the same-direction neighbour on the left of L1 (same lane section);
+//! - `leftof(L2, L1).` L2 is the same-direction neighbour on the left of L1 (same lane section),
+//!   both long enough to merge on ([`super::graph::MIN_MERGE_LANE_M`]);
 //! - `lturn(L1, L2).` / `rturn(L1, L2).` from L1 a left / right turn through a junction ends on L2;
 //! - `passsignal(L1, L2).` from L1 straight across a junction onto L2;
 //! - `next(L1, L2).` L2 continues L1 directly, without a junction (a road or section boundary).
@@ -36,9 +37,12 @@ pub fn links(graph: &LaneGraph) -> BTreeSet<(LaneIdx, LaneIdx, Link)> {
                     out.insert((lane.id, s, Link::Next));
                 }
                 Some(_) => {
-                    // Walk through chained junction lanes to the first lane outside the junction.
-                    let mut frontier = vec![(s, 0)];
-                    while let Some((j, depth)) = frontier.pop() {
+                    // Walk through chained junction lanes to the first lane outside the junction
+                    // (however many lane sections the connecting road has: Town05's have up to
+                    // ten, some a few centimetres long).
+                    let mut frontier = vec![s];
+                    let mut seen = BTreeSet::from([s]);
+                    while let Some(j) = frontier.pop() {
                         for &k in &graph.lanes[j].successors {
                             if graph.lanes[k].junction.is_none() {
                                 // Classify by the heading change from this lane's exit to the entry
@@ -51,8 +55,8 @@ pub fn links(graph: &LaneGraph) -> BTreeSet<(LaneIdx, LaneIdx, Link)> {
                                     Turn::Right => Link::RightTurn,
                                 };
                                 out.insert((lane.id, k, link));
-                            } else if depth < 4 {
-                                frontier.push((k, depth + 1));
+                            } else if seen.insert(k) {
+                                frontier.push(k);
                             }
                         }
                     }
@@ -85,7 +89,8 @@ pub fn asp_fact_lines(graph: &LaneGraph) -> Vec<(Vec<LaneIdx>, String)> {
                 lane.length.round() as i64
             ),
         ));
-        if let Some(left) = lane.left {
+        // Only where a merge fits ([`LaneGraph::merge_pairs`]).
+        if let Some(left) = lane.left.filter(|&left| graph.merge_fits(lane.id, left)) {
             out.push((
                 vec![left, lane.id],
                 format!("leftof(l{left}, l{}).\n", lane.id),

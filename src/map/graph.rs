@@ -160,15 +160,29 @@ pub struct LaneGraph {
     pub junctions: usize,
 }
 
+/// The shortest lane a merge is planned on (m): room for the motion layer's whole lane change
+/// (25 m) and a metre to spare. OpenDRIVE maps split roads into lane sections, some only a few
+/// metres long (Town05 has sections of 2 m); a car cannot change lanes on those, so the behavior
+/// layer gets no merge there (it drives on to the next section and merges on that).
+pub const MIN_MERGE_LANE_M: f32 = 26.0;
+
 impl LaneGraph {
     /// Every pair of same-direction neighbours a merge joins: `(lane, its left neighbour)` for each
-    /// lane outside junctions that has one, in lane order (mergeleft goes from the first to the
-    /// second, mergeright back; the `leftof` facts of the behavior layer).
+    /// lane outside junctions that has one and both at least [`MIN_MERGE_LANE_M`] long, in lane
+    /// order (mergeleft goes from the first to the second, mergeright back; the `leftof` facts of
+    /// the behavior layer).
     pub fn merge_pairs(&self) -> impl Iterator<Item = (LaneIdx, LaneIdx)> + '_ {
         self.lanes
             .iter()
             .filter(|l| l.junction.is_none())
             .filter_map(|l| l.left.map(|left| (l.id, left)))
+            .filter(|&(lane, left)| self.merge_fits(lane, left))
+    }
+
+    /// Whether a merge between `lane` and its neighbour `other` is planned: both at least
+    /// [`MIN_MERGE_LANE_M`] long.
+    pub fn merge_fits(&self, lane: LaneIdx, other: LaneIdx) -> bool {
+        self.lanes[lane].length >= MIN_MERGE_LANE_M && self.lanes[other].length >= MIN_MERGE_LANE_M
     }
 
     /// Bakes the graph from an imported network. Lanes that are not drivable (sidewalks, shoulders,

@@ -20,6 +20,11 @@ pub struct PlanArgs {
     /// Planning method.
     #[arg(long, value_enum, default_value = "glad")]
     method: Method,
+    /// Leg solver: clingo on the ASP program, or the exact search over the same model (the same
+    /// optimum, far faster where a leg's optimum within 12 behaviors must be proven on the time
+    /// steps, as on Town05).
+    #[arg(long, value_enum, default_value = "clingo")]
+    solver: glad::planner::LegSolver,
     /// Drive the plan through traffic with the GLAD loop: an exported estimator (a bundle, or
     /// `glad-train export`'s directory) on rendered IMs before each merge, or `oracle` (a copy
     /// of the world runs each merge ahead).
@@ -51,7 +56,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
         .as_deref()
         .map_or("the paper's request".into(), |p| p.display().to_string());
     let resolved = req.resolve(&map).with_context(|| request_name.clone())?;
-    let planner = Planner::new(&map);
+    let planner = Planner::new(&map).with_leg_solver(a.solver);
     let start = Instant::now();
     let plan = planner
         .plan(&resolved, a.method, &Default::default())

@@ -25,6 +25,9 @@ use crate::map::LaneIdx;
 
 /// Length (m) along the road over which a merge moves from one lane centre to the next.
 pub const MERGE_LENGTH_M: f32 = 25.0;
+
+// The behavior layer plans merges only on lanes that hold a whole lane change.
+const _: () = assert!(MERGE_LENGTH_M + 1.0 <= crate::map::graph::MIN_MERGE_LANE_M);
 /// The shortest stretch (m) a merge may take (a slow start from a POI near a lane's end).
 pub const MIN_MERGE_M: f32 = 3.0;
 /// Distance (m) driven on a lane after entering it before a merge starts.
