@@ -323,6 +323,7 @@ fn read_samples(
 }
 
 /// Header of the `--samples` CSV (after its first line, which names the run).
+#[cfg(all(feature = "render", feature = "estimator"))]
 const SAMPLES_HEADER: &str = "trip,estimator,from,to,p_unsafe,unsafe";
 
 /// Prints where the world's risk is: how many distinct merges the trips took, and the merges taken
