@@ -21,8 +21,8 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value = "glad")]
     method: Method,
     /// Leg solver: clingo on the ASP program, or the exact search over the same model (the same
-    /// optimum, far faster where a leg's optimum within 12 behaviors must be proven on the time
-    /// steps, as on Town05).
+    /// optimum; far faster where clingo must prove on the time steps that no plan fits a short
+    /// horizon, as for legs of 17–19 behaviors on Town05).
     #[arg(long, value_enum, default_value = "clingo")]
     solver: glad::planner::LegSolver,
     /// Drive the plan through traffic with the GLAD loop: an exported estimator (a bundle, or
