@@ -3,6 +3,17 @@
 
 use glad::map::{facts, town, Map, Turn};
 
+/// The POIs of the paper's service request.
+const PAPER_POIS: [&str; 7] = [
+    "start",
+    "home",
+    "school",
+    "gas station 1",
+    "gas station 2",
+    "grocery store 1",
+    "grocery store 2",
+];
+
 /// CARLA's Town05, shipped in `maps/` (see `maps/README.md`).
 fn town05() -> Map {
     let path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr");
@@ -79,15 +90,7 @@ fn glad_town_lane_graph() {
     assert!(links.iter().any(|l| l.2 == facts::Link::LeftTurn));
     assert!(links.iter().any(|l| l.2 == facts::Link::PassSignal));
     // POIs: all seven of the paper's service request.
-    for name in [
-        "start",
-        "home",
-        "school",
-        "gas station 1",
-        "gas station 2",
-        "grocery store 1",
-        "grocery store 2",
-    ] {
+    for name in PAPER_POIS {
         assert!(map.poi(name).is_some(), "missing POI {name}");
     }
 }
@@ -215,20 +218,8 @@ fn a_bridge_and_the_street_under_it_never_touch() {
 fn the_paper_request_plans_on_town05() {
     use glad::planner::{Method, Planner, SafetyTable, ServiceRequest};
     let map = town05();
-    let names: Vec<&str> = map.pois.iter().map(|p| p.name.as_str()).collect();
-    for want in [
-        "start",
-        "home",
-        "school",
-        "gas station 1",
-        "gas station 2",
-        "grocery store 1",
-        "grocery store 2",
-    ] {
-        assert!(
-            names.contains(&want),
-            "Town05 has no POI `{want}`: {names:?}"
-        );
+    for name in PAPER_POIS {
+        assert!(map.poi(name).is_some(), "Town05 has no POI `{name}`");
     }
     // The lanes the authors' graph names (road:lane): start 37 = 14:-2, school 17 = 5:-2.
     let at = |name: &str| {
