@@ -79,6 +79,28 @@ fn main() {
         percentile(&mut whole.clone(), 0.5),
         percentile(&mut whole, 0.99)
     );
+    // CARLA's Town05 (≈ 1,100 lanes, short lane sections): the same cold legs between its POIs.
+    let town05 = Map::load(concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr"))
+        .expect("maps/Town05.xodr");
+    let t05_lanes: Vec<usize> = town05.pois.iter().map(|p| p.lane).collect();
+    let t05_solver = Solver::new(&town05.graph);
+    let mut t05: Vec<f64> = t05_lanes
+        .iter()
+        .flat_map(|&a| t05_lanes.iter().map(move |&b| (a, b)))
+        .filter(|(a, b)| a != b)
+        .map(|(a, b)| {
+            let t = Instant::now();
+            t05_solver.solve(a, b, &none, objective).expect("a plan");
+            t.elapsed().as_secs_f64() * 1e3
+        })
+        .collect();
+    println!(
+        "| the same on Town05, {} POI-to-POI legs (the first grounds its path program) | p50 {:.1} ms, p99 {:.1} ms, total {:.2} s |",
+        t05.len(),
+        percentile(&mut t05.clone(), 0.5),
+        percentile(&mut t05.clone(), 0.99),
+        t05.iter().sum::<f64>() / 1e3
+    );
     // Enumerate-and-score on the short legs (enumeration grows exponentially with the horizon).
     let (mut enum_ms, mut opt_ms, mut same, mut tried) = (0.0, 0.0, 0, 0);
     for &(a, b) in &pairs {

@@ -229,12 +229,15 @@ fn the_paper_request_plans_on_town05() {
     assert_eq!(at("start"), ("14".to_string(), -2));
     assert_eq!(at("school"), ("5".to_string(), -2));
     let req = ServiceRequest::paper().resolve(&map).unwrap();
-    // The exact search (the same optimum as clingo, tested in tests/planner.rs): clingo proves
-    // two of Town05's legs on the time steps, ≈ 45 s.
+    // clingo, and the exact search: the same plan.
     let plan = Planner::new(&map)
+        .plan(&req, Method::Glad, &SafetyTable::new())
+        .unwrap();
+    let searched = Planner::new(&map)
         .with_leg_solver(glad::planner::LegSolver::Search)
         .plan(&req, Method::Glad, &SafetyTable::new())
         .unwrap();
+    assert_eq!(plan.objective, searched.objective);
     assert_eq!(plan.violations, 0);
     assert_eq!(plan.legs.len(), 4);
     // About the length of the authors' risk-free route on their graph (1,334 m).

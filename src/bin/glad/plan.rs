@@ -21,8 +21,7 @@ pub struct PlanArgs {
     #[arg(long, value_enum, default_value = "glad")]
     method: Method,
     /// Leg solver: clingo on the ASP program, or the exact search over the same model (the same
-    /// optimum; far faster where clingo must prove on the time steps that no plan fits a short
-    /// horizon, as for legs of 17–19 behaviors on Town05).
+    /// optimum, no grounding).
     #[arg(long, value_enum, default_value = "clingo")]
     solver: glad::planner::LegSolver,
     /// Drive the plan through traffic with the GLAD loop: an exported estimator (a bundle, or
