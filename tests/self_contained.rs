@@ -60,6 +60,7 @@ fn the_maps_the_tests_use_are_shipped() {
         "glad-town.xodr",
         "glad-town.pois.toml",
         "Town05.xodr",
+        "Town05.pois.toml",
         "README.md",
     ] {
         assert!(maps.join(f).is_file(), "maps/{f} is missing");
