@@ -40,6 +40,14 @@ fn train(args: &[&str]) -> Output {
     output(Command::new(env!("CARGO_BIN_EXE_glad-train")).args(args))
 }
 
+/// `glad-train pretrain --data DATA --out OUT` and `extra`.
+fn pretrain(data: &Path, out: &Path, extra: &[&str]) -> Output {
+    let (data, out) = (data.to_str().unwrap(), out.to_str().unwrap());
+    let mut args = vec!["pretrain", "--data", data, "--out", out];
+    args.extend_from_slice(extra);
+    train(&args)
+}
+
 fn ok(o: Output) -> String {
     assert!(
         o.status.success(),
@@ -712,19 +720,18 @@ fn pretraining_held_out_from_the_scored_dataset_scores_cleanly() {
     let scored = tiny_dataset(d);
     let own = collect(d, "pretrain-set.h5", 48, 1003, 64);
     let pre = d.join("pretrain");
-    let log = ok(train(&[
-        "pretrain",
-        "--data",
-        own.to_str().unwrap(),
-        "--held-out",
-        scored.to_str().unwrap(),
-        "--out",
-        pre.to_str().unwrap(),
-        "--epochs",
-        "1",
-        "--batch",
-        "8",
-    ]));
+    let log = ok(pretrain(
+        &own,
+        &pre,
+        &[
+            "--held-out",
+            scored.to_str().unwrap(),
+            "--epochs",
+            "1",
+            "--batch",
+            "8",
+        ],
+    ));
     assert!(log.contains("held out"), "{log}");
     let record = std::fs::read_to_string(pre.join("encoder.toml")).unwrap();
     assert!(
@@ -824,13 +831,7 @@ fn the_ceiling_reads_affordances_and_small_images_are_refused() {
 fn missing_and_broken_datasets_are_named() {
     let dir = tempfile::tempdir().unwrap();
     let missing = dir.path().join("nope.h5");
-    let err = fails(train(&[
-        "pretrain",
-        "--data",
-        missing.to_str().unwrap(),
-        "--out",
-        dir.path().join("o").to_str().unwrap(),
-    ]));
+    let err = fails(pretrain(&missing, &dir.path().join("o"), &[]));
     assert!(err.contains("nope.h5"), "{err}");
     let junk = dir.path().join("junk.h5");
     std::fs::write(&junk, b"not hdf5").unwrap();
@@ -856,19 +857,11 @@ fn pretraining_with_the_label_target_records_and_trains_it() {
     let data = tiny_dataset(d);
     let run = |name: &str, weight: &str| {
         let out = d.join(name);
-        let log = ok(train(&[
-            "pretrain",
-            "--data",
-            data.to_str().unwrap(),
-            "--out",
-            out.to_str().unwrap(),
-            "--epochs",
-            "1",
-            "--batch",
-            "8",
-            "--label-weight",
-            weight,
-        ]));
+        let log = ok(pretrain(
+            &data,
+            &out,
+            &["--epochs", "1", "--batch", "8", "--label-weight", weight],
+        ));
         (out, log)
     };
     let (with, log) = run("with-label", "0.5");
@@ -898,15 +891,10 @@ fn pretraining_with_the_label_target_records_and_trains_it() {
             != std::fs::read(without.join("encoder.bpk")).unwrap(),
         "the label target did not reach the encoder"
     );
-    let err = fails(train(&[
-        "pretrain",
-        "--data",
-        data.to_str().unwrap(),
-        "--out",
-        d.join("bad").to_str().unwrap(),
-        "--epochs",
-        "1",
-        "--label-weight=-1",
-    ]));
+    let err = fails(pretrain(
+        &data,
+        &d.join("bad"),
+        &["--epochs", "1", "--label-weight=-1"],
+    ));
     assert!(err.contains("--label-weight"), "{err}");
 }
