@@ -59,7 +59,7 @@ pub struct AbstractResult {
 
 /// The paper's Fig. 5 (`fig:utility`, the abstract simulation) for `method` at jam probability
 /// `lambda`: the figure has λ = 0.05 and λ = 0.08, and λ above 0.065 reads the 0.08 bars.
-pub fn fig4_abstract(method: Method, lambda: f64) -> AbstractResult {
+pub fn fig5_abstract(method: Method, lambda: f64) -> AbstractResult {
     let heavy = lambda > 0.065;
     let (utility, collision_rate) = match (method, heavy) {
         (Method::Glad, false) => (-3125.0, Some(0.058)),
@@ -402,7 +402,7 @@ pub const AUTHORS_EPOCHS: usize = 100;
 pub const AUTHORS_TRIALS_PER_POINT: usize = AUTHORS_BATCHES * AUTHORS_EPOCHS;
 
 /// The authors' per-point results of the abstract simulation, recomputed from their result folders
-/// (`results/5/`, `results/8/`): what each bar of [`fig4_abstract`] is the mean of.
+/// (`results/5/`, `results/8/`): what each bar of [`fig5_abstract`] is the mean of.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct AuthorsAbstractPoint {
     /// Mean utility −cost − pref − 15000 · \[collision\], without the plot's +7000.

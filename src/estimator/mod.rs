@@ -69,7 +69,7 @@ pub mod svm;
 
 /// The device networks run on: a wgpu GPU when built with `estimator-gpu` and `GLAD_DEVICE=gpu`,
 /// burn's ndarray CPU backend when built with `estimator-ndarray` and `GLAD_DEVICE=ndarray` (for
-/// measurements only: 4.3× slower than flex on the encoder here), burn's LibTorch backend on the
+/// measuring it against flex in BENCHMARKS.md), burn's LibTorch backend on the
 /// CPU when built with `estimator-tch` and `GLAD_DEVICE=tch` (PyTorch's kernels), otherwise burn's
 /// `flex` CPU backend.
 #[cfg(feature = "estimator")]

@@ -406,7 +406,7 @@ impl Solver {
     /// it has no model.
     fn optimum(program: &str, n: u32, from: LaneIdx) -> Result<Option<Vec<Step>>, SolveError> {
         // Branch and bound: core-guided optimisation (as the path programs use) is far slower on
-        // the time steps (p99 of the bench's legs 49 ms → 7.9 s, measured).
+        // the time-step program, whose cores are many and small (BENCHMARKS.md, planner speed).
         let mut ctl = control(vec![format!("-c n={n}"), "--opt-mode=opt".into()])?;
         ctl.add("base", &[], program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;

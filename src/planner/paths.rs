@@ -24,12 +24,10 @@ pub const PATH_RULES: &str = include_str!("paths.lp");
 const RISK_BITS: usize = 7;
 
 /// clingo's options for the path programs: the optimum proven by core-guided optimisation
-/// (`usc,oll`), which on these shortest-path programs proves optimality in a fraction of the time
-/// of branch and bound (measured on glad-town's POI legs: see BENCHMARKS.md, planner speed),
-/// with stratification (`stratify`: the heaviest costs first). On Town05's ≈ 1,100 lanes a few
-/// legs took up to 95 s without it and take at most about 1 s with it (the 42 legs between the
-/// request's POIs, `cargo bench --bench planner`: 155.8 s → 2.2 s); glad-town's are as fast as
-/// before (p50 2–3 ms).
+/// (`usc,oll`), which on these shortest-path programs proves optimality far sooner than branch
+/// and bound, with stratification (`stratify`: the heaviest cost level first), which keeps the
+/// long legs of a large map (Town05's ≈ 1,100 lanes) from searching the light levels first.
+/// `cargo bench --bench planner` measures both maps (BENCHMARKS.md, planner speed).
 const OPTIONS: [&str; 2] = ["--opt-mode=opt", "--opt-strategy=usc,oll,stratify"];
 
 /// What a leg asks of the relaxation: lanes, windows, first-step constraint and risks.

@@ -9,9 +9,8 @@ pub mod paired;
 
 /// Share of unsafe merges in the full simulation at 120 vehicles on the built-in town, by the
 /// paper's label (a contact, or another body within 1.0 m, in the 10 s from the merge's
-/// beginning), over the map's merges: the calibration run of BENCHMARKS.md *Full simulation*
-/// (`glad sim calibrate --trials 300`, seed 7, routes spread by a random price of up to 4 % a
-/// merge): 31 of 933 merges. `--merge-unsafe-prior` takes a new measurement. Only the fallback for
+/// beginning), over the map's merges, as `glad sim calibrate` measures it (BENCHMARKS.md *Full
+/// simulation* has the run). `--merge-unsafe-prior` takes a new measurement. Only the fallback for
 /// a bundle without a world calibration uses it.
 pub const MERGE_UNSAFE_SHARE_120: f64 = 0.033;
 

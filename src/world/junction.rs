@@ -10,7 +10,7 @@
 //! - **Entering.** Before the line, a vehicle waits for every vehicle whose path through the
 //!   junction meets its own and that is in the junction and has not cleared the zone (it is in it,
 //!   or reaches it within [`JUNCTION_GAP_S`]), or approaches with an earlier place in the order and
-//!   reaches the line within [`JUNCTION_GAP_S`]: two cars arriving together no longer both go.
+//!   reaches the line within [`JUNCTION_GAP_S`], so two cars arriving together do not both go.
 //! - **Inside.** Before each conflict zone still ahead on its path, a vehicle in a junction waits
 //!   for a vehicle that occupies the zone, and for one earlier in the order that reaches the zone
 //!   within [`JUNCTION_GAP_S`].

@@ -8,7 +8,7 @@
 //! within [`JUNCTION_GAP_S`](super::JUNCTION_GAP_S) or is in it; inside a junction, vehicles follow the vehicle ahead on
 //! their path, yield to a crossing vehicle only if it entered first, and of two converging
 //! vehicles that each have the other ahead, the one that entered first goes (were both to wait,
-//! the town would lock up — it did, with 120 vehicles, before this rule).
+//! the town would lock up).
 //!
 //! Determinism: a world is a pure function of the map, the config and the spawned vehicles (each with
 //! its own seeded RNG); hash maps serve lookups only, never iteration, and rapier runs with

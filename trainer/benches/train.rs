@@ -34,7 +34,7 @@ const AFFORDANCES: usize = 10;
 fn pretrain_steps_per_s(repeats: usize) -> f64 {
     let device = glad::estimator::default_device().autodiff();
     device.seed(0);
-    let mut net = PretrainNet::new(STEP_SIZE, AFFORDANCES, &device);
+    let mut net = PretrainNet::new(STEP_SIZE, AFFORDANCES, false, &device);
     let mut optim: ModuleOptimizer = AdamConfig::new().init();
     let uniform = burn::tensor::Distribution::Uniform(0.0, 1.0);
     let x = Tensor::<5>::random([STEP_BATCH, 4, 12, STEP_SIZE, STEP_SIZE], uniform, &device);
@@ -46,9 +46,8 @@ fn pretrain_steps_per_s(repeats: usize) -> f64 {
     let ce = CrossEntropyLossConfig::new().init(&device);
     let mut step = |net: PretrainNet| {
         // The authors' objective: the label head's logits are left out of the loss.
-        let (s, a, _) = net.forward(x.clone(), direction.clone());
-        let loss =
-            ce.forward(s, seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
+        let (s, a, _) = net.forward(x.clone(), direction.clone(), true);
+        let loss = ce.forward(s.expect("segmentation logits"), seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
         let grads = GradientsParams::from_grads(loss.backward(), &net);
         let net = optim.step(1e-3, net, grads);
         let _ = loss.into_scalar::<f32>();

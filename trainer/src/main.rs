@@ -117,6 +117,16 @@ enum Command {
         /// 0 = the authors' objective (segmentation + affordances only).
         #[arg(long, default_value_t = 0.0)]
         label_weight: f64,
+        /// Weight of the segmentation loss (1 = the authors'; 0 = affordances only).
+        #[arg(long, default_value_t = 1.0)]
+        segmentation_weight: f64,
+        /// Weight of the affordance regression loss (1 = the authors').
+        #[arg(long, default_value_t = 1.0)]
+        affordance_weight: f64,
+        /// Give the affordance head the merge direction beside the features (the target-lane
+        /// affordances depend on it).
+        #[arg(long)]
+        affordance_direction: bool,
         /// Continue from the newest checkpoint in --out.
         #[arg(long)]
         resume: bool,
@@ -267,6 +277,9 @@ fn run() -> Result<()> {
             seed,
             held_out,
             label_weight,
+            segmentation_weight,
+            affordance_weight,
+            affordance_direction,
             resume,
         } => {
             let d = ImData::open(&data)?;
@@ -278,6 +291,9 @@ fn run() -> Result<()> {
                 seed,
                 held_out: held_out.map(|p| p.display().to_string()),
                 label_weight,
+                segmentation_weight,
+                affordance_weight,
+                affordance_direction,
             };
             let enc = pretrain(&d, &cfg, &out, resume)?;
             println!("encoder: {} (sha256 {})", enc.display(), file_sha256(&enc)?);

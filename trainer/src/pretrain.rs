@@ -4,6 +4,12 @@
 //! features (lateral offset, relative yaw, gaps and relative speeds of the nearest vehicles in the
 //! own and target lanes, per frame, each scaled to about unit range).
 //!
+//! The objective is weighted: `--segmentation-weight` and `--affordance-weight` (1 and 1 by default,
+//! the authors' sum; a segmentation weight of 0 trains on affordances alone and leaves the decoder
+//! out of the graph), and `--affordance-direction` gives the affordance head the merge direction
+//! beside the features — half of the targets describe the *target* lane, which only the direction
+//! names, so without it the head of a middle-lane instance is trained towards the mean of both sides.
+//!
 //! Optionally (`--label-weight W`, 0 by default: the authors' objective) a third target, the
 //! merge label of the pretraining set's own instances: a small head on the features and the merge
 //! direction, its binary cross-entropy weighted by W. The pretraining set is its own collection
@@ -106,6 +112,9 @@ pub struct PretrainNet {
     seg: SegDecoder,
     aff_hidden: Linear,
     aff_out: Linear,
+    /// Whether the affordance head takes features ‖ direction one-hot (else the features alone).
+    #[module(skip)]
+    affordance_direction: bool,
     /// The merge-label head on features ‖ direction one-hot (trained only with a label weight > 0).
     label_hidden: Linear,
     label_out: Linear,
@@ -113,13 +122,24 @@ pub struct PretrainNet {
 }
 
 impl PretrainNet {
-    /// A fresh network for `image_size` px images and `affordance_len` values per frame.
-    pub fn new(image_size: usize, affordance_len: usize, device: &Device) -> Self {
+    /// A fresh network for `image_size` px images and `affordance_len` values per frame; with
+    /// `affordance_direction` the affordance head also takes the merge direction.
+    pub fn new(
+        image_size: usize,
+        affordance_len: usize,
+        affordance_direction: bool,
+        device: &Device,
+    ) -> Self {
+        let aff_in = feature_len(image_size)
+            + if affordance_direction {
+                DIRECTION_COLUMNS
+            } else {
+                0
+            };
         Self {
             encoder: Encoder::new(device),
             seg: SegDecoder::new(device),
-            aff_hidden: LinearConfig::new(feature_len(image_size), PRETRAIN_HEAD_HIDDEN)
-                .init(device),
+            aff_hidden: LinearConfig::new(aff_in, PRETRAIN_HEAD_HIDDEN).init(device),
             aff_out: LinearConfig::new(PRETRAIN_HEAD_HIDDEN, FRAME_COUNT * affordance_len)
                 .init(device),
             label_hidden: LinearConfig::new(
@@ -128,29 +148,42 @@ impl PretrainNet {
             )
             .init(device),
             label_out: LinearConfig::new(PRETRAIN_HEAD_HIDDEN, 1).init(device),
+            affordance_direction,
             relu: Relu::new(),
         }
     }
 
-    /// Segmentation logits, affordance predictions and merge-label logits.
+    /// Segmentation logits (when `segment`: the decoder is left out of the graph otherwise),
+    /// affordance predictions and merge-label logits.
     ///
     /// # Shapes
     /// `[B, 4, 12, S, S]` images and `[B, 2]` direction one-hots → (`[B·4·4·(S/8)², 6]` logits,
     /// camera-major then frame, row-major pixels; `[B, 4·K]` affordances; `[B, 1]` label logits)
-    pub fn forward(&self, x: Tensor<5>, direction: Tensor<2>) -> (Tensor<2>, Tensor<2>, Tensor<2>) {
+    pub fn forward(
+        &self,
+        x: Tensor<5>,
+        direction: Tensor<2>,
+        segment: bool,
+    ) -> (Option<Tensor<2>>, Tensor<2>, Tensor<2>) {
         let [b, c, ch, h, w] = x.dims();
         let (trunk, reduced) = self.encoder.maps(x.reshape([b * c, ch, h, w]));
-        let seg = self.seg.forward(trunk);
-        let [_, _, sh, sw] = seg.dims();
-        let seg = seg
-            .reshape([b * c, FRAME_COUNT, SEG_CLASSES, sh, sw])
-            .permute([0, 1, 3, 4, 2])
-            .reshape([b * c * FRAME_COUNT * sh * sw, SEG_CLASSES]);
+        let seg = segment.then(|| {
+            let seg = self.seg.forward(trunk);
+            let [_, _, sh, sw] = seg.dims();
+            seg.reshape([b * c, FRAME_COUNT, SEG_CLASSES, sh, sw])
+                .permute([0, 1, 3, 4, 2])
+                .reshape([b * c * FRAME_COUNT * sh * sw, SEG_CLASSES])
+        });
         let [_, rc, rh, rw] = reduced.dims();
         let feats = reduced.reshape([b, c * rc * rh * rw]);
+        let aff_in = if self.affordance_direction {
+            Tensor::cat(vec![feats.clone(), direction.clone()], 1)
+        } else {
+            feats.clone()
+        };
         let aff = self
             .aff_out
-            .forward(self.relu.forward(self.aff_hidden.forward(feats.clone())));
+            .forward(self.relu.forward(self.aff_hidden.forward(aff_in)));
         let label = self.label_out.forward(
             self.relu.forward(
                 self.label_hidden
@@ -207,6 +240,40 @@ pub struct PretrainConfig {
     /// objective, no label; absent in checkpoints made before it existed).
     #[serde(default)]
     pub label_weight: f64,
+    /// Weight of the segmentation loss (1 = the authors'; 0 = affordances only, no decoder).
+    #[serde(default = "unit_weight")]
+    pub segmentation_weight: f64,
+    /// Weight of the affordance regression loss (1 = the authors').
+    #[serde(default = "unit_weight")]
+    pub affordance_weight: f64,
+    /// The affordance head takes the merge direction beside the features (false = the authors').
+    #[serde(default)]
+    pub affordance_direction: bool,
+}
+
+/// The authors' weight of a loss term, for checkpoints made before the weights existed.
+fn unit_weight() -> f64 {
+    1.0
+}
+
+impl PretrainConfig {
+    /// Checks the objective's weights: finite, ≥ 0, and something to train the encoder on.
+    fn check_objective(&self) -> Result<()> {
+        for (flag, w) in [
+            ("--segmentation-weight", self.segmentation_weight),
+            ("--affordance-weight", self.affordance_weight),
+            ("--label-weight", self.label_weight),
+        ] {
+            if !(w >= 0.0 && w.is_finite()) {
+                bail!("pretrain: {flag} must be a finite number ≥ 0 (got {w})");
+            }
+        }
+        if self.segmentation_weight == 0.0 && self.affordance_weight == 0.0 && self.label_weight == 0.0
+        {
+            bail!("pretrain: every loss weight is 0: nothing to train the encoder on");
+        }
+        Ok(())
+    }
 }
 
 /// What is kept after each epoch.
@@ -231,6 +298,7 @@ fn epoch_dir(out: &Path, epoch: usize) -> PathBuf {
 /// Pretrains on `data`, writing checkpoints, `loss.png`, `loss.csv` and `encoder.bpk` under `out`.
 /// Returns the path of `encoder.bpk`.
 pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -> Result<PathBuf> {
+    cfg.check_objective()?;
     let device = glad::estimator::default_device().autodiff();
     device.seed(cfg.seed);
     let s = data.image_size();
@@ -263,7 +331,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         bail!("pretrain: --batch and --epochs must be at least 1");
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    let mut model = PretrainNet::new(s, data.affordance_len, &device);
+    let mut model = PretrainNet::new(s, data.affordance_len, cfg.affordance_direction, &device);
     let mut optim: ModuleOptimizer = AdamConfig::new().init();
     let mut state = PretrainState {
         config: Some(cfg.clone()),
@@ -307,12 +375,6 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             );
         }
     }
-    if !(cfg.label_weight >= 0.0 && cfg.label_weight.is_finite()) {
-        bail!(
-            "pretrain: --label-weight must be a finite number ≥ 0 (got {})",
-            cfg.label_weight
-        );
-    }
     let behaviors = data
         .file
         .behaviors()
@@ -333,6 +395,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         .with_logits(true)
         .init(&device);
     let batches_per_epoch = n.div_ceil(cfg.batch);
+    let segment = cfg.segmentation_weight > 0.0;
     for epoch in state.epochs_done + 1..=cfg.epochs {
         let mut order = rows.clone();
         order.shuffle(&mut ChaCha8Rng::seed_from_u64(
@@ -350,12 +413,19 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         let started = Instant::now();
         for chunk in order.chunks(cfg.batch) {
             let ims = data.ims(chunk)?;
-            let segs = data.segmentations(chunk)?;
             let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
             let x = im_batch(&refs, s, &device);
-            let seg_t = seg_targets(&segs, s);
-            let seg_n = seg_t.len();
-            let seg_target = Tensor::<1, Int>::from_data(TensorData::new(seg_t, [seg_n]), &device);
+            // At segmentation weight 0 the decoder is not in the graph (affordances only).
+            let seg_target = if segment {
+                let seg_t = seg_targets(&data.segmentations(chunk)?, s);
+                let seg_n = seg_t.len();
+                Some(Tensor::<1, Int>::from_data(
+                    TensorData::new(seg_t, [seg_n]),
+                    &device,
+                ))
+            } else {
+                None
+            };
             let k = data.affordance_len;
             let mut aff = Vec::with_capacity(chunk.len() * FRAME_COUNT * k);
             for &i in chunk {
@@ -381,10 +451,17 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             let labels: Vec<i64> = chunk.iter().map(|&i| data.labels[i] as i64).collect();
             let label_target =
                 Tensor::<2, Int>::from_data(TensorData::new(labels, [chunk.len(), 1]), &device);
-            let (seg_logits, aff_pred, label_logits) = model.forward(x, direction);
-            let l_seg = ce.forward(seg_logits, seg_target);
+            let (seg_logits, aff_pred, label_logits) = model.forward(x, direction, segment);
             let l_aff = mse.forward(aff_pred, aff_target, Reduction::Mean);
-            let mut loss = l_seg.clone() + l_aff.clone();
+            let mut loss = l_aff.clone().mul_scalar(cfg.affordance_weight);
+            let vs = match seg_logits.zip(seg_target) {
+                Some((logits, target)) => {
+                    let l_seg = ce.forward(logits, target);
+                    loss = loss + l_seg.clone().mul_scalar(cfg.segmentation_weight);
+                    l_seg.into_scalar::<f32>() as f64
+                }
+                None => f64::NAN,
+            };
             // At weight 0 the label head is not in the graph (the authors' objective, same steps).
             let vl = if cfg.label_weight > 0.0 {
                 let l_label = bce.forward(label_logits, label_target);
@@ -394,10 +471,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
                 f64::NAN
             };
             let v = loss.clone().into_scalar::<f32>() as f64;
-            let (vs, va) = (
-                l_seg.into_scalar::<f32>() as f64,
-                l_aff.into_scalar::<f32>() as f64,
-            );
+            let va = l_aff.into_scalar::<f32>() as f64;
             if !v.is_finite() {
                 bail!("pretrain: the loss diverged (NaN) in epoch {epoch}; lower --lr");
             }
@@ -423,9 +497,14 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         } else {
             String::new()
         };
+        let seg_text = if segment {
+            format!("segmentation {:.4} × {}, ", m[1], cfg.segmentation_weight)
+        } else {
+            String::new()
+        };
         eprintln!(
-            "epoch {epoch}/{}: loss {:.4} (segmentation {:.4}, affordances {:.4}{label_text}), {:.1} instances/s, {} batches",
-            cfg.epochs, m[0], m[1], m[2], n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
+            "epoch {epoch}/{}: loss {:.4} ({seg_text}affordances {:.4} × {}{label_text}), {:.1} instances/s, {} batches",
+            cfg.epochs, m[0], m[2], cfg.affordance_weight, n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
         );
         state.epoch_loss.push(m);
         state.epoch_label_loss.push(ml);
@@ -438,6 +517,9 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     // The record of what it saw first: an encoder.bpk is only there once its provenance is.
     EncoderProvenance {
         label_weight: cfg.label_weight,
+        segmentation_weight: cfg.segmentation_weight,
+        affordance_weight: cfg.affordance_weight,
+        affordance_direction: cfg.affordance_direction,
         ..EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
     }
     .save_for(&enc_path)?;
@@ -481,6 +563,14 @@ fn save_checkpoint(
 
 fn write_loss_csv(path: &Path, state: &PretrainState) -> Result<()> {
     let mut text = String::from("epoch,loss,segmentation,affordance,label\n");
+    // A term left out of the objective (NaN) is an empty cell.
+    let cell = |v: f64| {
+        if v.is_finite() {
+            format!("{v:.6}")
+        } else {
+            String::new()
+        }
+    };
     for (e, l) in state.epoch_loss.iter().enumerate() {
         // Empty for an epoch without the label target (weight 0, or a checkpoint from before it).
         let label = state
@@ -489,7 +579,7 @@ fn write_loss_csv(path: &Path, state: &PretrainState) -> Result<()> {
             .filter(|v| v.is_finite())
             .map(|v| format!("{v:.6}"))
             .unwrap_or_default();
-        text += &format!("{},{:.6},{:.6},{:.6},{label}\n", e + 1, l[0], l[1], l[2]);
+        text += &format!("{},{:.6},{},{:.6},{label}\n", e + 1, l[0], cell(l[1]), l[2]);
     }
     std::fs::write(path, text)?;
     Ok(())

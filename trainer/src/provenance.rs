@@ -37,6 +37,20 @@ pub struct EncoderProvenance {
     /// --label-weight`; 0, the authors' objective, in records made before it existed).
     #[serde(default)]
     pub label_weight: f64,
+    /// Weight of the segmentation target (`pretrain --segmentation-weight`; 1 in older records).
+    #[serde(default = "unit_weight")]
+    pub segmentation_weight: f64,
+    /// Weight of the affordance target (`pretrain --affordance-weight`; 1 in older records).
+    #[serde(default = "unit_weight")]
+    pub affordance_weight: f64,
+    /// Whether the affordance head saw the merge direction (`pretrain --affordance-direction`).
+    #[serde(default)]
+    pub affordance_direction: bool,
+}
+
+/// The authors' weight of a target, for records made before the weights existed.
+fn unit_weight() -> f64 {
+    1.0
 }
 
 /// Trial seeds as hex strings in TOML.
@@ -79,6 +93,9 @@ impl EncoderProvenance {
             roads: roads.into_iter().collect(),
             seeds: used,
             label_weight: 0.0,
+            segmentation_weight: 1.0,
+            affordance_weight: 1.0,
+            affordance_direction: false,
         })
     }
 
@@ -256,6 +273,9 @@ mod tests {
             roads: train_roads.clone(),
             seeds: vec![1, 2, 3],
             label_weight: 0.0,
+            segmentation_weight: 1.0,
+            affordance_weight: 1.0,
+            affordance_direction: false,
         };
         assert!(!leak(&clean, &scored, 0.7, 42).any());
         // The scored set itself: every instance and every test road shared.
@@ -287,17 +307,32 @@ mod tests {
             roads: vec!["1:L".into()],
             seeds: vec![7, u64::MAX],
             label_weight: 0.5,
+            segmentation_weight: 0.0,
+            affordance_weight: 10.0,
+            affordance_direction: true,
         };
         let text = toml::to_string(&p).unwrap();
         assert_eq!(toml::from_str::<EncoderProvenance>(&text).unwrap(), p);
-        // A record from before the label target existed reads as the authors' objective.
-        let old = text.replace("label_weight = 0.5\n", "");
-        assert_ne!(old, text);
+        // A record from before the objective's weights existed reads as the authors' objective.
+        let mut old = text.clone();
+        for line in [
+            "label_weight = 0.5\n",
+            "segmentation_weight = 0.0\n",
+            "affordance_weight = 10.0\n",
+            "affordance_direction = true\n",
+        ] {
+            assert!(old.contains(line), "{line} in {text}");
+            old = old.replace(line, "");
+        }
+        let read = toml::from_str::<EncoderProvenance>(&old).unwrap();
         assert_eq!(
-            toml::from_str::<EncoderProvenance>(&old)
-                .unwrap()
-                .label_weight,
-            0.0
+            (
+                read.label_weight,
+                read.segmentation_weight,
+                read.affordance_weight,
+                read.affordance_direction
+            ),
+            (0.0, 1.0, 1.0, false)
         );
     }
 }

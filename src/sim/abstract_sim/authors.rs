@@ -478,7 +478,7 @@ pub struct AuthorsSummary {
     pub stalled: usize,
     /// Batch 1's totals.
     pub first_batch: BatchTotals,
-    /// The authors' published utility ([`paper::fig4_abstract`]).
+    /// The authors' published utility ([`paper::fig5_abstract`]).
     pub paper_utility: f64,
     /// Their error bar, recomputed from their folders.
     pub paper_err_fig: f64,
@@ -531,7 +531,7 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
         avoided_mean: mean_of(&|x| f64::from(x.jams - x.collisions)),
         stalled: t.iter().filter(|x| x.stalled).count(),
         first_batch: BatchTotals::of(&t[..epochs.min(t.len())]),
-        paper_utility: paper::fig4_abstract(pm, run.lambda).utility,
+        paper_utility: paper::fig5_abstract(pm, run.lambda).utility,
         paper_err_fig: paper.error_bar,
         paper_cost: paper.cost,
         paper_pref: paper.pref,

@@ -101,8 +101,8 @@ pub fn summarise(
 }
 
 /// The authors' abstract-simulation utilities (without their plotting offset) and collision rates
-/// at λ = 0.05 and 0.08 ([`crate::paper::fig4_abstract`]); `None` where the paper gives none.
+/// at λ = 0.05 and 0.08 ([`crate::paper::fig5_abstract`]); `None` where the paper gives none.
 pub fn authors_result(method: Method, lambda: f64) -> (f64, Option<f64>) {
-    let r = crate::paper::fig4_abstract(paper_method(method), lambda);
+    let r = crate::paper::fig5_abstract(paper_method(method), lambda);
     (r.utility, r.collision_rate)
 }

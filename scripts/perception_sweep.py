@@ -1,0 +1,353 @@
+"""The perception sweep: which pretraining recipe, measured at one fixed, small budget.
+
+Every arm pretrains the ResNet-18 encoder on the same pretraining set (collection seed SEED + 1000,
+the scored set's instances and cross-road test roads held out: the leak-free protocol), for the
+same number of instance-epochs, then scores SE-ANN and SE-SVM at 6/6 of D_train on both splits of
+the same scored set (collection seed SEED) — rendered at the arm's image size. The arms:
+
+  round 1, at the first size (96 px):
+    base            the authors' objective: segmentation + affordances, weights 1 and 1
+    aff-direction   the affordance head also gets the merge direction
+    aff-x10         affordance weight 10
+    aff-only        affordances alone (segmentation weight 0)
+  round 2, with the best objective of round 1 (by the mean SE-ANN F1 of the two splits: the
+  direction if it beat base, the weights of the best of base / aff-x10 / aff-only):
+    best            at the first size, when that combination was not measured in round 1
+    best-<S>px      at each further size (128 and 192 px by default: 2×2 and 3×3 feature maps)
+    best-3x-set     three times the pretraining rows for a third of the epochs
+
+The base arm is also scored after each of its epochs, for the fit of F1 against instance-epochs.
+
+Resumable at two levels. On one machine, every step leaves RUN/steps/NAME.done and is skipped when
+it exists. Across machines, each finished arm is a row of TABLE (committed to the repository); an
+arm whose row is there is not rerun, so a new machine with only the repository continues with the
+next arm (its datasets are recollected: a collection is a pure function of its seed). TABLE's
+header records the settings; a table written with other settings is refused.
+
+Usage:
+  python3 scripts/perception_sweep.py [--run DIR] [--table TSV] [--bin DIR] [--sizes 96,128,192]
+      [--scored N] [--rows R] [--epochs E] [--head-epochs N] [--seed S] [--markdown]
+      [--budget-hours H --rate INSTANCES_PER_S]
+The trainer's backend comes from GLAD_DEVICE (tch when built with --features tch).
+"""
+
+import argparse
+import csv
+import json
+import math
+import os
+import pathlib
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+
+COLUMNS = [
+    "arm", "round", "size_px", "feature_map", "pretrain_rows", "epochs", "instance_epochs",
+    "segmentation_weight", "affordance_weight", "affordance_direction",
+    "ann_same", "ann_cross", "ann_mean", "svm_same", "svm_cross", "ceiling_same", "ceiling_cross",
+    "test_same", "test_cross", "loss_segmentation", "loss_affordance", "pretrain_s", "backend",
+]
+# The authors' values (SE-ANN, SE-SVM; same-road / cross-road) printed beside the table.
+AUTHORS = {"se-ann": (0.845, 0.815), "se-svm": (0.827, 0.798)}
+
+
+def parse():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--run", default="runs/sweep", type=pathlib.Path)
+    p.add_argument("--table", default="benches/perception_sweep.tsv", type=pathlib.Path)
+    p.add_argument("--bin", default="target/debug", type=pathlib.Path)
+    p.add_argument("--sizes", default="96,128,192")
+    p.add_argument("--scored", default=6000, type=int, help="scored instances (seed SEED)")
+    p.add_argument("--rows", default=1500, type=int, help="pretraining rows of the base set")
+    p.add_argument("--epochs", default=3, type=int, help="pretraining epochs of the base set")
+    p.add_argument("--head-epochs", default=20, type=int, help="SE-ANN epochs")
+    p.add_argument("--batch", default=8, type=int)
+    p.add_argument("--seed", default=7, type=int)
+    p.add_argument("--preset", default="paper")
+    p.add_argument("--usable-share", default=0.6, type=float,
+                   help="share of a pretraining collection expected outside the scored set's "
+                        "cross-road test roads (≈ 0.7 on the built-in town); sizes the collections")
+    p.add_argument("--collect-only", action="store_true",
+                   help="only collect every size's datasets (e.g. while the trainer builds)")
+    p.add_argument("--markdown", action="store_true", help="only print TABLE as Markdown")
+    p.add_argument("--budget-hours", default=8.0, type=float,
+                   help="the long run's pretraining time, for the fit's prediction")
+    p.add_argument("--rate", default=6.0, type=float,
+                   help="pretraining instances/s at the first size, for the fit's prediction")
+    a = p.parse_args()
+    a.sizes = [int(s) for s in a.sizes.split(",")]
+    if a.epochs % 3 != 0:
+        p.error("--epochs must be a multiple of 3 (the 3x set trains for a third of them)")
+    return a
+
+
+def settings(a):
+    """What every row of the table depends on, written in its header."""
+    return (f"# scored={a.scored} preset={a.preset} seed={a.seed} pretrain_seed={a.seed + 1000} "
+            f"rows={a.rows} epochs={a.epochs} batch={a.batch} head_epochs={a.head_epochs} "
+            f"sizes={','.join(map(str, a.sizes))}")
+
+
+def read_table(a):
+    if not a.table.exists():
+        return []
+    lines = a.table.read_text().splitlines()
+    if not lines or lines[0] != settings(a):
+        sys.exit(f"error: {a.table}: written with other settings ({lines[0] if lines else 'empty'});"
+                 f" this run has {settings(a)}: pass another --table")
+    rows = list(csv.DictReader(lines[1:], delimiter="\t"))
+    if rows and list(rows[0].keys()) != COLUMNS:
+        sys.exit(f"error: {a.table}: unexpected columns {list(rows[0].keys())}")
+    return rows
+
+
+def write_table(a, rows):
+    a.table.parent.mkdir(parents=True, exist_ok=True)
+    tmp = a.table.with_suffix(".tmp")
+    with tmp.open("w", newline="") as f:
+        f.write(settings(a) + "\n")
+        w = csv.DictWriter(f, COLUMNS, delimiter="\t", lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    tmp.replace(a.table)
+
+
+def step(a, name, fn):
+    """Runs fn once on this machine, recording its wall seconds in RUN/steps/NAME.done."""
+    done = a.run / "steps" / f"{name}.done"
+    if done.exists():
+        print(f"== {name}: done ({done.read_text().strip()} s), skipped", flush=True)
+        return float(done.read_text())
+    print(f"== {name}", flush=True)
+    t0 = time.monotonic()
+    fn()
+    dt = time.monotonic() - t0
+    done.parent.mkdir(parents=True, exist_ok=True)
+    done.write_text(f"{dt:.1f}\n")
+    print(f"== {name}: {dt:.1f} s", flush=True)
+    return dt
+
+
+def sh(*cmd):
+    print("   " + " ".join(map(str, cmd)), flush=True)
+    subprocess.run([str(c) for c in cmd], check=True)
+
+
+def feature_map(size):
+    """The reduced map per camera: the trunk's ⌈S/32⌉ map through the 2×2 stride-2 reduction."""
+    t = size
+    for _ in range(5):
+        t = -(-t // 2)
+    return f"{t // 2}x{t // 2}"
+
+
+class Arm:
+    def __init__(self, name, rnd, size, rows, epochs, seg_w, aff_w, direction, stages=None):
+        self.name, self.round, self.size = name, rnd, size
+        self.rows, self.epochs = rows, epochs
+        self.seg_w, self.aff_w, self.direction = seg_w, aff_w, direction
+        self.stages = stages or [epochs]
+
+    def objective(self):
+        return (self.seg_w, self.aff_w, self.direction)
+
+    def flags(self):
+        f = ["--segmentation-weight", self.seg_w, "--affordance-weight", self.aff_w]
+        return f + (["--affordance-direction"] if self.direction else [])
+
+
+def round_one(a):
+    s, r, e = a.sizes[0], a.rows, a.epochs
+    return [
+        Arm("base", 1, s, r, e, 1, 1, False, stages=list(range(1, e + 1))),
+        Arm("aff-direction", 1, s, r, e, 1, 1, True),
+        Arm("aff-x10", 1, s, r, e, 1, 10, False),
+        Arm("aff-only", 1, s, r, e, 0, 1, False),
+    ]
+
+
+def mean_f1(row):
+    return float(row["ann_mean"])
+
+
+def best_objective(done):
+    """The best objective of round 1: the direction if it beat base, the best weights."""
+    by = {r["arm"]: r for r in done}
+    direction = mean_f1(by["aff-direction"]) > mean_f1(by["base"])
+    weights = max(["base", "aff-x10", "aff-only"], key=lambda n: mean_f1(by[n]))
+    w = by[weights]
+    return (float(w["segmentation_weight"]), float(w["affordance_weight"]), direction)
+
+
+def round_two(a, done, first):
+    seg_w, aff_w, direction = best_objective(done)
+    s, r, e = a.sizes[0], a.rows, a.epochs
+    measured = {arm.objective(): arm.name for arm in first}
+    arms = []
+    if (seg_w, aff_w, direction) not in measured:
+        arms.append(Arm("best", 2, s, r, e, seg_w, aff_w, direction))
+    for size in a.sizes[1:]:
+        arms.append(Arm(f"best-{size}px", 2, size, r, e, seg_w, aff_w, direction))
+    arms.append(Arm("best-3x-set", 2, s, 3 * r, e // 3, seg_w, aff_w, direction))
+    return arms, measured.get((seg_w, aff_w, direction), "best")
+
+
+def datasets(a, size):
+    """The scored set and the pretraining set at `size` px, collected when missing."""
+    need = a.rows * (3 if size == a.sizes[0] else 1)
+    scored = a.run / f"scored-{size}.h5"
+    pretrain = a.run / f"pretrain-{size}.h5"
+    count = math.ceil(need / a.usable_share)
+    for name, path, n, seed in [("scored", scored, a.scored, a.seed),
+                                ("pretrain", pretrain, count, a.seed + 1000)]:
+        step(a, f"collect-{name}-{size}", lambda p=path, n=n, seed=seed: sh(
+            a.bin / "glad-collect", "--preset", a.preset, "--count", n, "--image-size", size,
+            "--seed", seed, "--out", p, "--resume"))
+    return scored, pretrain
+
+
+def point(points, head, split):
+    for p in points:
+        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
+            return p
+    return None
+
+
+def run_arm(a, arm):
+    """Pretrains, extracts and scores one arm; returns its table rows (one per scored stage)."""
+    scored, pretrain = datasets(a, arm.size)
+    d = a.run / arm.name
+    rows = []
+    for e in arm.stages:
+        def pretrain_stage(e=e):
+            sh(a.bin / "glad-train", "pretrain", "--data", pretrain, "--held-out", scored,
+               "--out", d / "pretrain", "--epochs", e, "--batch", a.batch, "--seed", a.seed,
+               "--max-instances", arm.rows, *arm.flags(), "--resume")
+            shutil.copy(d / "pretrain" / "encoder.bpk", d / f"encoder-e{e}.bpk")
+            shutil.copy(d / "pretrain" / "encoder.toml", d / f"encoder-e{e}.toml")
+        step(a, f"{arm.name}-pretrain-e{e}", pretrain_stage)
+        prov = tomllib.loads((d / f"encoder-e{e}.toml").read_text())
+        if prov["instances"] != arm.rows:
+            sys.exit(f"error: {arm.name}: pretrained on {prov['instances']} rows, not {arm.rows}: "
+                     f"{pretrain} has too few instances outside the scored set's test roads")
+        feats = d / f"features-e{e}.h5"
+        step(a, f"{arm.name}-features-e{e}", lambda e=e, feats=feats: sh(
+            a.bin / "glad-train", "features", "--data", scored, "--encoder", d / f"encoder-e{e}.bpk",
+            "--out", feats))
+        curves = d / f"curves-e{e}"
+        step(a, f"{arm.name}-curves-e{e}", lambda feats=feats, curves=curves: sh(
+            a.bin / "glad-train", "curves", "--features", feats, "--out", curves,
+            "--epochs", a.head_epochs, "--sixths", 6))
+        pts = json.loads((curves / "curves.json").read_text())["points"]
+        f1 = {(h, s): point(pts, h, s) for h in ("se-ann", "se-svm", "ceiling")
+              for s in ("same-road", "cross-road")}
+        missing = [k for k, v in f1.items() if v is None]
+        if missing:
+            sys.exit(f"error: {curves}/curves.json lacks the 6/6 points {missing}")
+        loss = list(csv.DictReader((d / "pretrain" / "loss.csv").read_text().splitlines()))[e - 1]
+        secs = sum(float((a.run / "steps" / f"{arm.name}-pretrain-e{k}.done").read_text())
+                   for k in arm.stages if k <= e)
+        name = arm.name if e == arm.epochs else f"{arm.name}@e{e}"
+        rows.append({
+            "arm": name, "round": arm.round, "size_px": arm.size,
+            "feature_map": feature_map(arm.size), "pretrain_rows": arm.rows, "epochs": e,
+            "instance_epochs": arm.rows * e, "segmentation_weight": arm.seg_w,
+            "affordance_weight": arm.aff_w, "affordance_direction": str(arm.direction).lower(),
+            "ann_same": f"{f1['se-ann', 'same-road']['f1']:.4f}",
+            "ann_cross": f"{f1['se-ann', 'cross-road']['f1']:.4f}",
+            "ann_mean": f"{(f1['se-ann', 'same-road']['f1'] + f1['se-ann', 'cross-road']['f1']) / 2:.4f}",
+            "svm_same": f"{f1['se-svm', 'same-road']['f1']:.4f}",
+            "svm_cross": f"{f1['se-svm', 'cross-road']['f1']:.4f}",
+            "ceiling_same": f"{f1['ceiling', 'same-road']['f1']:.4f}",
+            "ceiling_cross": f"{f1['ceiling', 'cross-road']['f1']:.4f}",
+            "test_same": f1["se-ann", "same-road"]["test_len"],
+            "test_cross": f1["se-ann", "cross-road"]["test_len"],
+            "loss_segmentation": loss["segmentation"], "loss_affordance": loss["affordance"],
+            "pretrain_s": f"{secs:.0f}", "backend": os.environ.get("GLAD_DEVICE", "flex"),
+        })
+    return rows
+
+
+def fit(rows):
+    """Least squares of mean SE-ANN F1 on ln(instance-epochs) over the base arm's stages."""
+    pts = [(int(r["instance_epochs"]), mean_f1(r)) for r in rows
+           if r["arm"] == "base" or r["arm"].startswith("base@")]
+    if len(pts) < 2:
+        return None
+    xs = [math.log(x) for x, _ in pts]
+    ys = [y for _, y in pts]
+    mx, my = sum(xs) / len(xs), sum(ys) / len(ys)
+    sxx = sum((x - mx) ** 2 for x in xs)
+    if sxx == 0:
+        return None
+    b = sum((x - mx) * (y - my) for x, y in zip(xs, ys)) / sxx
+    return my - b * mx, b, len(pts)
+
+
+def markdown(a, rows):
+    out = [f"Settings: `{settings(a)[2:]}`", "",
+           "| arm | size (map) | rows × epochs | seg / aff weight | aff direction | SE-ANN same / cross (mean) "
+           "| SE-SVM same / cross | ceiling same / cross | test rows | pretrain s |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(
+            f"| {r['arm']} | {r['size_px']} px ({r['feature_map']}) | {r['pretrain_rows']} × {r['epochs']} "
+            f"| {r['segmentation_weight']} / {r['affordance_weight']} | {r['affordance_direction']} "
+            f"| {r['ann_same']} / {r['ann_cross']} ({r['ann_mean']}) | {r['svm_same']} / {r['svm_cross']} "
+            f"| {r['ceiling_same']} / {r['ceiling_cross']} | {r['test_same']} / {r['test_cross']} "
+            f"| {r['pretrain_s']} ({r['backend']}) |")
+    out.append(f"| the authors | 288 px | | | | {AUTHORS['se-ann'][0]} / {AUTHORS['se-ann'][1]} "
+               f"| {AUTHORS['se-svm'][0]} / {AUTHORS['se-svm'][1]} | | | |")
+    finals = [r for r in rows if "@" not in r["arm"]]
+    if finals:
+        best = max(finals, key=mean_f1)
+        out += ["", f"Best arm by mean SE-ANN F1: **{best['arm']}** ({best['ann_mean']})."]
+    f = fit(rows)
+    if f:
+        c, b, n = f
+        budget = a.budget_hours * 3600 * a.rate
+        out.append(f"Fit over the base arm's {n} stages: mean SE-ANN F1 ≈ {c:.3f} + {b:.4f} · ln(instance-epochs); "
+                   f"at {budget:,.0f} instance-epochs ({a.budget_hours:g} h at {a.rate:g} instances/s) it "
+                   f"predicts {c + b * math.log(budget):.3f} (an extrapolation of a log-linear trend).")
+    return "\n".join(out)
+
+
+def main():
+    a = parse()
+    done = read_table(a)
+    if a.markdown:
+        print(markdown(a, done))
+        return
+    (a.run / "steps").mkdir(parents=True, exist_ok=True)
+    print(f"sweep: {a.run}, table {a.table}; {settings(a)[2:]}; backend {os.environ.get('GLAD_DEVICE', 'flex')}",
+          flush=True)
+
+    if a.collect_only:
+        for size in a.sizes:
+            datasets(a, size)
+        return
+
+    def run_round(arms):
+        for arm in arms:
+            if any(r["arm"] == arm.name for r in done):
+                print(f"== {arm.name}: in {a.table}, skipped", flush=True)
+                continue
+            new = run_arm(a, arm)
+            done.extend(r for r in new if r["arm"] not in {d["arm"] for d in done})
+            write_table(a, done)
+            print(f"== {arm.name}: SE-ANN {new[-1]['ann_same']} / {new[-1]['ann_cross']} "
+                  f"(mean {new[-1]['ann_mean']}), written to {a.table}", flush=True)
+
+    first = round_one(a)
+    run_round(first)
+    second, alias = round_two(a, done, first)
+    print(f"round 2: best objective of round 1 = {best_objective(done)} (measured as '{alias}')", flush=True)
+    run_round(second)
+    print(markdown(a, done))
+
+
+if __name__ == "__main__":
+    main()
