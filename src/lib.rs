@@ -8,13 +8,15 @@
 //! behavior and motion layers, feature `planner`) → `sim` (the abstract and full simulations). The
 //! [`picture`] module draws bird's-eye PNGs of all of them.
 
-#![warn(missing_docs)]
+#![deny(missing_docs)]
 
 #[cfg(feature = "hdf5")]
 pub mod dataset;
 pub mod estimator;
 pub mod map;
+pub mod metrics;
 pub mod paper;
+pub mod parallel;
 pub mod picture;
 #[cfg(feature = "planner")]
 pub mod planner;

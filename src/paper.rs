@@ -2,8 +2,11 @@
 //! Driving for Complex Service Tasks" (Ding et al.) and its public code (github.com/yding25/Test).
 //!
 //! Plain constants and small tables, keyed by this module's own [`Method`], [`Head`] and
-//! [`Split`] so that nothing here depends on the rest of the crate; the planner, the simulations
-//! and the trainer read them through thin wrappers of their own.
+//! [`Split`] so that nothing here depends on the rest of the crate but the confusion counts of
+//! [`crate::metrics`]; the planner, the simulations and the trainer read them through thin
+//! wrappers of their own.
+
+use crate::metrics::Confusion;
 
 /// A method of the paper's evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -115,22 +118,9 @@ pub fn table_i(method: Method) -> Option<TableIRow> {
 /// unit of μ, i.e. 5 a percent).
 pub const RISK_PER_PERCENT: u32 = 500;
 
-/// A confusion matrix of a safety estimator on its test set (counts; unsafe is the positive class).
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct ConfusionCounts {
-    /// Unsafe merges called unsafe.
-    pub tp: u64,
-    /// Safe merges called safe.
-    pub tn: u64,
-    /// Safe merges called unsafe.
-    pub fp: u64,
-    /// Unsafe merges called safe.
-    pub fn_: u64,
-}
-
 /// The authors' SE-ANN test counts (`params_safety_estimator('ANN_100')` in their `utils.py`, of
 /// 3460 test instances).
-pub const SE_ANN_CONFUSION: ConfusionCounts = ConfusionCounts {
+pub const SE_ANN_CONFUSION: Confusion = Confusion {
     tp: 1387,
     tn: 1564,
     fp: 252,
@@ -138,7 +128,7 @@ pub const SE_ANN_CONFUSION: ConfusionCounts = ConfusionCounts {
 };
 
 /// The authors' SE-SVM test counts (`params_safety_estimator('SVM_100')` in their `utils.py`).
-pub const SE_SVM_CONFUSION: ConfusionCounts = ConfusionCounts {
+pub const SE_SVM_CONFUSION: Confusion = Confusion {
     tp: 1321,
     tn: 1469,
     fp: 318,

@@ -50,13 +50,12 @@ fn sharded_and_single_runs_give_the_same_table() {
         s.insert("vehicles".into(), 15.into());
         s
     };
-    let labels: Vec<String> = names.iter().map(|m| m.label().to_owned()).collect();
     // Three uneven shards (trips 0..1, 1..3, 3..5), written and read back, given out of order.
     let mut files = Vec::new();
     for index in [2, 0, 1] {
         let shard = Shard { index, count: 3 };
         let part = run(shard.trips(TRIALS));
-        let f = ShardFile::new(shard, TRIALS, settings(), labels.clone(), &part, 1.0);
+        let f = ShardFile::new(shard, TRIALS, settings(), names.clone(), &part, 1.0);
         let path = dir.path().join(format!("shard-{index}.json"));
         std::fs::write(&path, serde_json::to_string(&f).unwrap()).unwrap();
         files.push((path.clone(), ShardFile::load(&path).unwrap()));

@@ -502,28 +502,17 @@ fn an_unreachable_lane_is_named() {
 #[test]
 fn the_posterior_price_is_bayes_at_the_deployment_prior() {
     let (tp, tn, fp, fn_) = (1387, 1564, 252, 257);
+    let c = glad::metrics::Confusion { tp, tn, fp, fn_ };
     let close = |a: f64, b: f64| (a - b).abs() < 1e-4;
-    assert!(close(
-        verdict_posterior(tp, tn, fp, fn_, true, 0.05),
-        0.24242
-    ));
-    assert!(close(
-        verdict_posterior(tp, tn, fp, fn_, false, 0.05),
-        0.009463
-    ));
-    assert!(close(
-        verdict_posterior(tp, tn, fp, fn_, true, 0.08),
-        0.34584
-    ));
-    assert!(close(
-        verdict_posterior(tp, tn, fp, fn_, false, 0.08),
-        0.015539
-    ));
+    assert!(close(verdict_posterior(&c, true, 0.05), 0.24242));
+    assert!(close(verdict_posterior(&c, false, 0.05), 0.009463));
+    assert!(close(verdict_posterior(&c, true, 0.08), 0.34584));
+    assert!(close(verdict_posterior(&c, false, 0.08), 0.015539));
     // At the training set's own prior the posterior is the test set's precision / false omission
     // rate.
     let prior = (tp + fn_) as f64 / (tp + tn + fp + fn_) as f64;
     assert!(close(
-        verdict_posterior(tp, tn, fp, fn_, true, prior),
+        verdict_posterior(&c, true, prior),
         tp as f64 / (tp + fp) as f64
     ));
     assert_eq!(POSTERIOR_RISK_PER_PERCENT, 150);

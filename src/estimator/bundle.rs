@@ -137,6 +137,7 @@ impl EstimatorBundle {
                 path: dir.to_owned(),
             });
         }
+        super::checksums::verify_for_bundle(dir)?;
         let manifest = EstimatorManifest::load(dir)?;
         let enc_path = dir.join(ENCODER_FILE);
         let sha = file_sha256(&enc_path).map_err(|_| BundleError::Missing {
@@ -358,8 +359,6 @@ impl super::SafetyEstimator for EstimatorBundle {
 
     /// The unsafe share of the bundle's test split (its split keeps the dataset's share).
     fn calibration_prior(&self) -> Option<f64> {
-        let c = &self.manifest.confusion;
-        let n = c.tp + c.tn + c.fp + c.fn_;
-        (n > 0).then(|| (c.tp + c.fn_) as f64 / n as f64)
+        self.manifest.confusion.unsafe_share()
     }
 }

@@ -38,65 +38,7 @@ impl EstimatorKind {
     }
 }
 
-/// Counts of a binary confusion matrix (positive = unsafe).
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Confusion {
-    /// Unsafe called unsafe.
-    pub tp: u64,
-    /// Safe called safe.
-    pub tn: u64,
-    /// Safe called unsafe.
-    pub fp: u64,
-    /// Unsafe called safe.
-    #[serde(rename = "fn")]
-    pub fn_: u64,
-}
-
-impl Confusion {
-    /// Counts from labels and verdicts (1 = unsafe).
-    pub fn from_pairs(labels: &[u8], verdicts: &[u8]) -> Self {
-        let mut c = Self::default();
-        for (&y, &p) in labels.iter().zip(verdicts) {
-            match (y != 0, p != 0) {
-                (true, true) => c.tp += 1,
-                (false, false) => c.tn += 1,
-                (false, true) => c.fp += 1,
-                (true, false) => c.fn_ += 1,
-            }
-        }
-        c
-    }
-
-    /// Scores of the unsafe class.
-    pub fn metrics(&self) -> Metrics {
-        let (tp, tn, fp, fn_) = (
-            self.tp as f64,
-            self.tn as f64,
-            self.fp as f64,
-            self.fn_ as f64,
-        );
-        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 0.0 };
-        Metrics {
-            f1: ratio(2.0 * tp, 2.0 * tp + fp + fn_),
-            precision: ratio(tp, tp + fp),
-            recall: ratio(tp, tp + fn_),
-            accuracy: ratio(tp + tn, tp + tn + fp + fn_),
-        }
-    }
-}
-
-/// Scores of the unsafe class on a test set.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
-pub struct Metrics {
-    /// F1 of the unsafe class.
-    pub f1: f64,
-    /// Precision of the unsafe class.
-    pub precision: f64,
-    /// Recall of the unsafe class.
-    pub recall: f64,
-    /// Share of correct verdicts.
-    pub accuracy: f64,
-}
+pub use crate::metrics::{Confusion, Metrics};
 
 /// Histograms of P(unsafe) over `[0, 1]` in equal bins, one per confusion cell.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -275,6 +217,18 @@ pub enum BundleError {
         path: PathBuf,
         /// What the TOML parser said.
         source: toml::de::Error,
+    },
+    /// A file of a shipped directory whose bytes are not those its checksum file lists.
+    #[error("{path}: SHA-256 {found:.12}… does not match {expected:.12}… listed in {sums}: the file was changed or damaged")]
+    Checksum {
+        /// The file.
+        path: PathBuf,
+        /// The checksum file.
+        sums: PathBuf,
+        /// The listed SHA-256.
+        expected: String,
+        /// The file's SHA-256.
+        found: String,
     },
     /// A weight record that burn cannot read or write.
     #[error("{path}: {what}")]

@@ -6,6 +6,7 @@
 //! ([`default_device`]), a wgpu GPU with the `estimator-gpu` feature. The [`manifest`] module (a
 //! bundle's `estimator.toml`) needs no network and is always built.
 
+pub mod checksums;
 pub mod manifest;
 pub mod world_calibration;
 

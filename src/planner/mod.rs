@@ -16,7 +16,7 @@ pub mod vocab;
 
 pub use asp::Solver;
 pub use layered::{ChosenPlan, Planner};
-pub use method::{LegSolver, Method, AUTHORS_RISK_PER_PERCENT};
+pub use method::{LegCost, LegSolver, Method, MethodSpec, Perception, AUTHORS_RISK_PER_PERCENT};
 pub use service::{RequestError, ResolvedRequest, ServicePlan, ServiceRequest};
 pub use vocab::{
     objective_value, risk_percent, Behavior, Objective, PlanCost, SafetyTable, SolveError, Step,

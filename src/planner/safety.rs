@@ -7,6 +7,8 @@ use rand::Rng;
 use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
+use crate::metrics::Confusion;
+
 /// Perception of one merge in the abstract simulation.
 pub trait MergePerception: Send + Sync {
     /// A short name.
@@ -90,16 +92,9 @@ pub const POSTERIOR_RISK_PER_PERCENT: u32 = 150;
 /// `prior` of merges is unsafe: with TPR = TP / (TP + FN) and FPR = FP / (FP + TN),
 /// `P(unsafe | "unsafe") = π·TPR / (π·TPR + (1 − π)·FPR)` and
 /// `P(unsafe | "safe") = π·(1 − TPR) / (π·(1 − TPR) + (1 − π)·(1 − FPR))`.
-pub fn verdict_posterior(
-    tp: u64,
-    tn: u64,
-    fp: u64,
-    fn_: u64,
-    verdict_unsafe: bool,
-    prior: f64,
-) -> f64 {
-    let tpr = tp as f64 / (tp + fn_).max(1) as f64;
-    let fpr = fp as f64 / (fp + tn).max(1) as f64;
+pub fn verdict_posterior(c: &Confusion, verdict_unsafe: bool, prior: f64) -> f64 {
+    let tpr = c.tp as f64 / (c.tp + c.fn_).max(1) as f64;
+    let fpr = c.fp as f64 / (c.fp + c.tn).max(1) as f64;
     let (hit, false_alarm) = if verdict_unsafe {
         (tpr, fpr)
     } else {
@@ -197,21 +192,16 @@ impl BinnedRisk {
 }
 
 /// A confusion matrix of an estimator on its test set, with the way its μ is drawn per cell.
+/// Written (JSON reports) with the counts beside the name: `tp`, `tn`, `fp`, `fn_`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ConfusionModel {
     /// Name for reports.
     pub name: String,
     /// How μ is drawn within a cell.
-    #[serde(default)]
     pub risk_draw: RiskDraw,
-    /// Unsafe merges called unsafe.
-    pub tp: u64,
-    /// Safe merges called safe.
-    pub tn: u64,
-    /// Safe merges called unsafe.
-    pub fp: u64,
-    /// Unsafe merges called safe.
-    pub fn_: u64,
+    /// The estimator's test counts.
+    #[serde(flatten, serialize_with = "report_counts")]
+    pub confusion: Confusion,
     /// The estimator's P(unsafe) histograms per cell, from its bundle: when present, μ is drawn from
     /// them (clamped as the authors clamp them, ARCHITECTURE.md *Reference numbers*: risk ≥ 0.7 for an unsafe verdict, ≤ 0.3 for a safe one) and
     /// `risk_draw` is not used.
@@ -223,16 +213,24 @@ pub struct ConfusionModel {
     pub binned: Option<BinnedRisk>,
 }
 
+/// The counts as the reports have always named them (`fn_`, unlike a manifest's `fn`).
+fn report_counts<S: serde::Serializer>(c: &Confusion, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeMap;
+    let mut m = s.serialize_map(Some(4))?;
+    m.serialize_entry("tp", &c.tp)?;
+    m.serialize_entry("tn", &c.tn)?;
+    m.serialize_entry("fp", &c.fp)?;
+    m.serialize_entry("fn_", &c.fn_)?;
+    m.end()
+}
+
 impl ConfusionModel {
     /// The confusion matrix and μ histograms of an exported estimator bundle.
     pub fn from_manifest(name: &str, m: &crate::estimator::manifest::EstimatorManifest) -> Self {
         Self {
             name: name.into(),
             risk_draw: RiskDraw::Uniform,
-            tp: m.confusion.tp,
-            tn: m.confusion.tn,
-            fp: m.confusion.fp,
-            fn_: m.confusion.fn_,
+            confusion: m.confusion,
             histograms: Some(m.histograms.clone()),
             binned: None,
         }
@@ -244,10 +242,7 @@ impl ConfusionModel {
         Self {
             name: "SE-ANN (authors' counts)".into(),
             risk_draw: RiskDraw::Uniform,
-            tp: c.tp,
-            tn: c.tn,
-            fp: c.fp,
-            fn_: c.fn_,
+            confusion: c,
             histograms: None,
             binned: Some(BinnedRisk::AUTHORS_ANN),
         }
@@ -259,10 +254,7 @@ impl ConfusionModel {
         Self {
             name: "SE-SVM (authors' counts)".into(),
             risk_draw: RiskDraw::Uniform,
-            tp: c.tp,
-            tn: c.tn,
-            fp: c.fp,
-            fn_: c.fn_,
+            confusion: c,
             histograms: None,
             binned: Some(BinnedRisk::AUTHORS_SVM),
         }
@@ -270,7 +262,7 @@ impl ConfusionModel {
 
     /// F1 of the unsafe class.
     pub fn f1(&self) -> f64 {
-        2.0 * self.tp as f64 / (2 * self.tp + self.fp + self.fn_).max(1) as f64
+        self.confusion.f1()
     }
 }
 
@@ -285,9 +277,11 @@ impl MergePerception for ConfusionModel {
     /// 0.7 for an unsafe verdict, ≤ 0.3 for a safe one.
     fn perceive(&self, jammed: bool, rng: &mut ChaCha8Rng) -> (bool, f64) {
         let unsafe_verdict = if jammed {
-            rng.random_range(0..(self.tp + self.fn_).max(1)) < self.tp
+            let c = &self.confusion;
+            rng.random_range(0..(c.tp + c.fn_).max(1)) < c.tp
         } else {
-            rng.random_range(0..(self.tn + self.fp).max(1)) < self.fp
+            let c = &self.confusion;
+            rng.random_range(0..(c.tn + c.fp).max(1)) < c.fp
         };
         let clamp = |r: f64| {
             if unsafe_verdict {
@@ -316,7 +310,7 @@ impl MergePerception for ConfusionModel {
     }
 
     fn posterior_unsafe(&self, verdict_unsafe: bool, prior: f64) -> f64 {
-        verdict_posterior(self.tp, self.tn, self.fp, self.fn_, verdict_unsafe, prior)
+        verdict_posterior(&self.confusion, verdict_unsafe, prior)
     }
 }
 

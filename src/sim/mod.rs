@@ -13,16 +13,3 @@ pub mod paired;
 /// simulation* has the run). `--merge-unsafe-prior` takes a new measurement. Only the fallback for
 /// a bundle without a world calibration uses it.
 pub const MERGE_UNSAFE_SHARE_120: f64 = 0.033;
-
-/// The paper's name of a planner method, to read its reference numbers in [`crate::paper`].
-pub(crate) fn paper_method(m: crate::planner::Method) -> crate::paper::Method {
-    use crate::paper::Method as Paper;
-    use crate::planner::Method;
-    match m {
-        Method::Glad => Paper::Glad,
-        Method::GladSvm => Paper::GladSvm,
-        Method::Tmpud => Paper::Tmpud,
-        Method::Tpad => Paper::Tpad,
-        Method::Mini => Paper::Mini,
-    }
-}

@@ -3,7 +3,6 @@
 //! output does not depend on the number of threads.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
 
 use serde::Serialize;
 
@@ -32,44 +31,17 @@ pub fn run_trials(
     if map.merge_roads.is_empty() {
         return Err(TrialError::NoMergeRoads(map.name.clone()));
     }
-    let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
-    let results: Mutex<Vec<Option<TrialOutcome>>> = Mutex::new(vec![None; count]);
-    let failure: Mutex<Option<TrialError>> = Mutex::new(None);
-    std::thread::scope(|scope| {
-        for _ in 0..threads.max(1) {
-            scope.spawn(|| loop {
-                let i = next.fetch_add(1, Ordering::Relaxed);
-                if i >= count || failure.lock().expect("lock").is_some() {
-                    return;
-                }
-                match run_trial(
-                    map,
-                    config,
-                    instance_spec(run_seed, i as u64, map.merge_roads.len()),
-                ) {
-                    Ok(mut out) => {
-                        out.tracks.clear(); // keep memory flat over long runs
-                        results.lock().expect("lock")[i] = Some(out);
-                        on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
-                    }
-                    Err(e) => {
-                        *failure.lock().expect("lock") = Some(e);
-                        return;
-                    }
-                }
-            });
-        }
-    });
-    if let Some(e) = failure.into_inner().expect("lock") {
-        return Err(e);
-    }
-    Ok(results
-        .into_inner()
-        .expect("lock")
-        .into_iter()
-        .map(|r| r.expect("every instance ran"))
-        .collect())
+    crate::parallel::map_indexed(count, threads, |i| {
+        let mut out = run_trial(
+            map,
+            config,
+            instance_spec(run_seed, i as u64, map.merge_roads.len()),
+        )?;
+        out.tracks.clear(); // keep memory flat over long runs
+        on_done(done.fetch_add(1, Ordering::Relaxed) + 1);
+        Ok(out)
+    })
 }
 
 /// Unsafe share of one merge road.

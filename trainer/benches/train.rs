@@ -47,7 +47,8 @@ fn pretrain_steps_per_s(repeats: usize) -> f64 {
     let mut step = |net: PretrainNet| {
         // The authors' objective: the label head's logits are left out of the loss.
         let (s, a, _) = net.forward(x.clone(), direction.clone(), true);
-        let loss = ce.forward(s.expect("segmentation logits"), seg.clone()) + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
+        let loss = ce.forward(s.expect("segmentation logits"), seg.clone())
+            + MseLoss::new().forward(a, aff.clone(), Reduction::Mean);
         let grads = GradientsParams::from_grads(loss.backward(), &net);
         let net = optim.step(1e-3, net, grads);
         let _ = loss.into_scalar::<f32>();

@@ -6,6 +6,8 @@
 //! [`smo`]) → [`splits`] / [`curves`] (with the perception [`ceiling`]) → [`export`]; [`torch`]
 //! imports PyTorch weights.
 
+#![deny(missing_docs)]
+
 pub mod adadelta;
 pub mod calibration;
 pub mod ceiling;

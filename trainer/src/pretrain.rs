@@ -268,7 +268,9 @@ impl PretrainConfig {
                 bail!("pretrain: {flag} must be a finite number ≥ 0 (got {w})");
             }
         }
-        if self.segmentation_weight == 0.0 && self.affordance_weight == 0.0 && self.label_weight == 0.0
+        if self.segmentation_weight == 0.0
+            && self.affordance_weight == 0.0
+            && self.label_weight == 0.0
         {
             bail!("pretrain: every loss weight is 0: nothing to train the encoder on");
         }

@@ -28,8 +28,17 @@ fn sweep(run: &Path, table: &Path, rows: &str) -> std::process::Output {
         .args(["--run", run.to_str().unwrap()])
         .args(["--table", table.to_str().unwrap()])
         .args(["--bin", bin_dir().to_str().unwrap()])
-        .args(["--sizes", "64,96", "--scored", "48", "--rows", rows, "--epochs", "3"])
-        .args(["--head-epochs", "2", "--preset", "quick", "--usable-share", "0.3"])
+        .args([
+            "--sizes", "64,96", "--scored", "48", "--rows", rows, "--epochs", "3",
+        ])
+        .args([
+            "--head-epochs",
+            "2",
+            "--preset",
+            "quick",
+            "--usable-share",
+            "0.3",
+        ])
         .output()
         .unwrap()
 }
@@ -50,7 +59,10 @@ fn the_sweep_fills_its_table_and_resumes_from_it_on_a_new_machine() {
     assert!(o.status.success(), "sweep failed:\n{}", text(&o));
     let written = std::fs::read_to_string(&table).unwrap();
     let mut lines = written.lines();
-    assert!(lines.next().unwrap().starts_with("# scored=48 "), "{written}");
+    assert!(
+        lines.next().unwrap().starts_with("# scored=48 "),
+        "{written}"
+    );
     let header: Vec<&str> = lines.next().unwrap().split('\t').collect();
     let col = |name: &str| header.iter().position(|h| *h == name).unwrap();
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split('\t').collect()).collect();
@@ -68,7 +80,13 @@ fn the_sweep_fills_its_table_and_resumes_from_it_on_a_new_machine() {
         assert!(arms.contains(&arm), "{arm} missing from {arms:?}");
     }
     for r in &rows {
-        for c in ["ann_same", "ann_cross", "svm_same", "svm_cross", "ceiling_same"] {
+        for c in [
+            "ann_same",
+            "ann_cross",
+            "svm_same",
+            "svm_cross",
+            "ceiling_same",
+        ] {
             let v: f64 = r[col(c)].parse().unwrap();
             assert!((0.0..=1.0).contains(&v), "{c} = {v} in {r:?}");
         }
@@ -86,7 +104,11 @@ fn the_sweep_fills_its_table_and_resumes_from_it_on_a_new_machine() {
     assert_eq!(size_of("aff-only"), "64");
     let only = rows.iter().find(|r| r[col("arm")] == "aff-only").unwrap();
     assert_eq!(only[col("segmentation_weight")], "0");
-    assert_eq!(only[col("loss_segmentation")], "", "aff-only has no segmentation loss");
+    assert_eq!(
+        only[col("loss_segmentation")],
+        "",
+        "aff-only has no segmentation loss"
+    );
 
     // A new machine: only the table is left. Nothing is recollected or retrained.
     std::fs::remove_dir_all(&run).unwrap();
@@ -94,7 +116,11 @@ fn the_sweep_fills_its_table_and_resumes_from_it_on_a_new_machine() {
     assert!(o.status.success(), "resume failed:\n{}", text(&o));
     assert_eq!(std::fs::read_to_string(&table).unwrap(), written);
     assert!(!text(&o).contains("glad-collect"), "{}", text(&o));
-    assert!(text(&o).contains("Best arm by mean SE-ANN F1"), "{}", text(&o));
+    assert!(
+        text(&o).contains("Best arm by mean SE-ANN F1"),
+        "{}",
+        text(&o)
+    );
 
     // Other settings are refused, naming the table.
     let o = sweep(&run, &table, "5");

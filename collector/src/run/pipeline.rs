@@ -1,4 +1,4 @@
-//! The stages of a run, all at once: trials simulated on worker threads, rendered in batches on the
+//! The stages of a run, all at once: trials simulated on a pool of workers, rendered in batches on the
 //! calling thread, image chunks compressed on worker threads, and part files written in index order
 //! on a writer thread, joined by bounded channels.
 
@@ -16,6 +16,7 @@ use glad::map::Map;
 use glad::render::{PendingBatch, RenderedInstance, Renderer};
 use glad::trial::{self, batch::instance_spec, TrialConfig, TrialOutcome};
 use indicatif::{ProgressBar, ProgressStyle};
+use rayon::iter::{ParallelBridge, ParallelIterator};
 
 use super::parts::part_path;
 use super::report::{add, Clocks};
@@ -81,17 +82,14 @@ pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize>
     let (ren_tx, ren_rx) = mpsc::sync_channel::<Rendered>(depth);
     let (rec_tx, rec_rx) = mpsc::sync_channel::<InstanceRecord>(depth);
     let ren_rx = Mutex::new(ren_rx);
-    let next = AtomicUsize::new(0);
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let made = AtomicUsize::new(0);
 
     std::thread::scope(|scope| -> Result<()> {
-        for _ in 0..threads {
-            let tx = sim_tx.clone();
-            let (next, failure, trial_cfg) = (&next, &failure, &trial_cfg);
-            scope.spawn(move || simulate_trials(p, trial_cfg, next, failure, tx));
+        {
+            let (failure, trial_cfg) = (&failure, &trial_cfg);
+            scope.spawn(move || simulate_trials(p, trial_cfg, threads, failure, sim_tx));
         }
-        drop(sim_tx);
         for _ in 0..threads {
             let (rx, tx) = (&ren_rx, rec_tx.clone());
             scope.spawn(move || compress_instances(rx, tx, p.cfg.collect.segmentation, p.clocks));
@@ -113,35 +111,38 @@ pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize>
     Ok(made.into_inner())
 }
 
-/// Simulation worker: simulates the next instance of `p.indices` not yet taken until none is left
-/// or the renderer stops, and sends each outcome (without its tracks) on. The first trial error of
-/// any worker goes to `failure` and stops this worker.
+/// The simulation stage: `threads` workers take the instances of `p.indices` in order (each the
+/// next one not yet taken), until none is left or the renderer stops, and send each outcome
+/// (without its tracks) on. The first trial error goes to `failure` and stops the stage.
 fn simulate_trials(
     p: &Pipeline<'_>,
     trial_cfg: &TrialConfig,
-    next: &AtomicUsize,
+    threads: usize,
     failure: &Mutex<Option<anyhow::Error>>,
     tx: SyncSender<Simulated>,
 ) {
-    loop {
-        let k = next.fetch_add(1, Ordering::Relaxed);
-        let Some(&i) = p.indices.get(k) else { return };
-        let t = Instant::now();
-        let spec = instance_spec(p.cfg.collect.seed, i, p.map.merge_roads.len());
-        match trial::run_trial(p.map, trial_cfg, spec) {
-            Ok(mut o) => {
-                o.tracks.clear();
-                add(&p.clocks.simulate, t);
-                if tx.send((i, o)).is_err() {
-                    return;
+    glad::parallel::in_pool(threads, || {
+        // Err: stop taking instances (the renderer is gone, or a trial failed).
+        let _ = p
+            .indices
+            .iter()
+            .par_bridge()
+            .try_for_each_with(tx, |tx, &i| {
+                let t = Instant::now();
+                let spec = instance_spec(p.cfg.collect.seed, i, p.map.merge_roads.len());
+                match trial::run_trial(p.map, trial_cfg, spec) {
+                    Ok(mut o) => {
+                        o.tracks.clear();
+                        add(&p.clocks.simulate, t);
+                        tx.send((i, o)).map_err(|_| ())
+                    }
+                    Err(e) => {
+                        failure.lock().expect("lock").get_or_insert(e.into());
+                        Err(())
+                    }
                 }
-            }
-            Err(e) => {
-                failure.lock().expect("lock").get_or_insert(e.into());
-                return;
-            }
-        }
-    }
+            });
+    });
 }
 
 /// Compression worker: turns rendered instances into records with deflated image chunks (and

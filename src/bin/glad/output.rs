@@ -161,14 +161,9 @@ mod planner_tables {
             "method", "λ", "utility", "cost", "pref", "safety", "collide", "authors (coll)"
         );
         for r in results {
-            let m = Method::ALL
-                .iter()
-                .find(|m| m.label() == r.method)
-                .copied()
-                .unwrap_or(Method::Glad);
-            let (au, ac) = authors_result(m, r.lambda);
+            let authors = authors_result(r.method, r.lambda);
             println!(
-                "{:<9} {:>6.2} {:>8.0} ± {:<5.0} {:>10.0} {:>10.0} {:>10.0} {:>9.3} {:>8.0} {}",
+                "{:<9} {:>6.2} {:>8.0} ± {:<5.0} {:>10.0} {:>10.0} {:>10.0} {:>9.3} {:>8} {}",
                 r.method,
                 r.lambda,
                 r.utility_mean,
@@ -177,14 +172,16 @@ mod planner_tables {
                 r.preference.mean,
                 r.safety.mean,
                 r.collision_rate,
-                au,
-                ac.map_or(String::new(), |c| format!("({c:.3})"))
+                authors.map_or(String::new(), |a| format!("{:>8.0}", a.utility)),
+                authors
+                    .and_then(|a| a.collision_rate)
+                    .map_or(String::new(), |c| format!("({c:.3})"))
             );
         }
         super::print_paired(
             results
                 .iter()
-                .map(|r| (r.method.as_str(), Some(r.lambda), r.glad_minus_this)),
+                .map(|r| (r.method.label(), Some(r.lambda), r.glad_minus_this)),
         );
         let capped: Vec<String> = results
             .iter()
@@ -238,8 +235,21 @@ mod planner_tables {
             "collide"
         );
         for r in results {
+            let paper = r.paper.map_or_else(
+                || "(not in the paper)".to_owned(),
+                |p| {
+                    format!(
+                        "{:>8.1} ± {:<6.1} {:>7.1} {:>6.1} {:>7.4}",
+                        p.paper_utility,
+                        p.paper_err_fig,
+                        p.paper_cost,
+                        p.paper_pref,
+                        p.paper_collision_rate
+                    )
+                },
+            );
             println!(
-                "{:<10} {:>5.2} {:>8.1} ± {:<6.1} {:>6.1} {:>7.1} {:>6.1} {:>7.4} {:>6.3} | {:>8.1} ± {:<6.1} {:>7.1} {:>6.1} {:>7.4}{}",
+                "{:<10} {:>5.2} {:>8.1} ± {:<6.1} {:>6.1} {:>7.1} {:>6.1} {:>7.4} {:>6.3} | {paper}{}",
                 r.method,
                 r.lambda,
                 r.utility_mean,
@@ -249,11 +259,6 @@ mod planner_tables {
                 r.pref,
                 r.collision_rate,
                 r.avoided_mean,
-                r.paper_utility,
-                r.paper_err_fig,
-                r.paper_cost,
-                r.paper_pref,
-                r.paper_collision_rate,
                 if r.approximation { "  approximation (authors' code unpublished)" } else { "" }
             );
         }
@@ -348,8 +353,11 @@ mod full_tables {
             "method", "utility", "cost", "pref", "safe", "unsafe", "collide", "merges", "replans", "timeout", "junction"
         );
         for (r, m) in table.iter().zip(methods) {
-            let paper = authors_table_i(*m).map_or(String::new(), |(u, c, p, s)| {
-                format!("{u:.1}, {c:.1}, {p:.1}, {s:.1}")
+            let paper = authors_table_i(*m).map_or(String::new(), |t| {
+                format!(
+                    "{:.1}, {:.1}, {:.1}, {:.1}",
+                    t.utility, t.cost, t.pref, t.safe
+                )
             });
             println!(
                 "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>7.3} {:>8.3} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
@@ -370,7 +378,7 @@ mod full_tables {
         super::print_paired(
             table
                 .iter()
-                .map(|r| (r.method.as_str(), None, r.glad_minus_this)),
+                .map(|r| (r.method.label(), None, r.glad_minus_this)),
         );
     }
 
@@ -390,7 +398,7 @@ mod full_tables {
         req: &ResolvedRequest,
         method: Method,
         plan: &ChosenPlan,
-        estimator: &str,
+        estimator: &crate::estimates::Estimates,
         vehicles: usize,
         seed: u64,
         trip: &FullTripResult,

@@ -28,7 +28,7 @@ pub struct PlanArgs {
     /// `glad-train export`'s directory) on rendered IMs before each merge, or `oracle` (a copy
     /// of the world runs each merge ahead).
     #[arg(long)]
-    estimator: Option<String>,
+    estimator: Option<super::estimates::Estimates>,
     /// Seed of the traffic for `--estimator`.
     #[arg(long, default_value_t = 42)]
     seed: u64,
@@ -99,7 +99,7 @@ fn drive(
     _: &Map,
     _: &ResolvedRequest,
     _: &Planner<'_>,
-    _: &str,
+    _: &super::estimates::Estimates,
     _: &ChosenPlan,
 ) -> Result<()> {
     anyhow::bail!(
@@ -115,10 +115,12 @@ fn drive(
     map: &Map,
     req: &ResolvedRequest,
     planner: &Planner<'_>,
-    estimator: &str,
+    estimator: &super::estimates::Estimates,
     plan: &ChosenPlan,
 ) -> Result<()> {
+    use super::estimates::Estimates;
     use glad::estimator::bundle::EstimatorBundle;
+    use glad::planner::Perception;
     use glad::sim::full::{run_trip, FullConfig, FullPerception};
     // `glad plan` plans at the authors' price (Planner::new): the estimates reach it as estimated.
     let cfg = FullConfig {
@@ -129,21 +131,24 @@ fn drive(
     let device = glad::estimator::default_device();
     let bundle: EstimatorBundle;
     let renderer;
-    let perception = if estimator == "oracle" {
-        FullPerception::Oracle
-    } else {
-        let found = EstimatorBundle::load_all(std::path::Path::new(estimator), &device)?;
-        bundle = match a.method {
-            Method::GladSvm => found.se_svm.or(found.se_ann),
-            _ => found.se_ann.or(found.se_svm),
-        }
-        .expect("one bundle");
-        renderer = super::sim_full::renderer_at(map, bundle.manifest.image_size)?;
-        FullPerception::Vision {
-            estimator: &bundle,
-            renderer: &renderer,
-            // `glad plan` prices at the authors' μ: the world calibration is not used.
-            calibration: None,
+    let perception = match estimator {
+        Estimates::Oracle => FullPerception::Oracle,
+        Estimates::Bundles(dir) => {
+            let found = EstimatorBundle::load_all(dir, &device)?;
+            // The head the method perceives with, or the other one when only that one is there.
+            let (ann, svm) = (found.se_ann, found.se_svm);
+            bundle = match a.method.perception() {
+                Some(Perception::SeSvm) => svm.or(ann),
+                Some(Perception::SeAnn | Perception::TargetLaneGap) | None => ann.or(svm),
+            }
+            .ok_or_else(|| anyhow::anyhow!("{}: no estimator bundle in it", dir.display()))?;
+            renderer = super::sim_full::renderer_at(map, bundle.manifest.image_size)?;
+            FullPerception::Vision {
+                estimator: &bundle,
+                renderer: &renderer,
+                // `glad plan` prices at the authors' μ: the world calibration is not used.
+                calibration: None,
+            }
         }
     };
     let trip = run_trip(map, planner, req, a.method, &perception, &cfg, a.seed)?;

@@ -247,12 +247,9 @@ pub fn run(a: AbstractArgs) -> Result<()> {
             |m, l| {
                 let r = results
                     .iter()
-                    .find(|r| r.method == m.label() && r.lambda == l)
-                    .expect("result");
-                (
-                    (r.utility_mean, r.utility_std),
-                    (authors_result(m, l).0, 0.0),
-                )
+                    .find(|r| r.method == m && r.lambda.to_bits() == l.to_bits())?;
+                let authors = authors_result(m, l).map_or(0.0, |a| a.utility);
+                Some(((r.utility_mean, r.utility_std), (authors, 0.0)))
             },
         )?;
     }
@@ -317,12 +314,11 @@ fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
             |m, l| {
                 let r = results
                     .iter()
-                    .find(|r| r.method == m.label() && r.lambda == l)
-                    .expect("result");
-                (
-                    (r.utility_mean, r.utility_err_fig),
-                    (r.paper_utility, r.paper_err_fig),
-                )
+                    .find(|r| r.method == m && r.lambda.to_bits() == l.to_bits())?;
+                let authors = r
+                    .paper
+                    .map_or((0.0, 0.0), |p| (p.paper_utility, p.paper_err_fig));
+                Some(((r.utility_mean, r.utility_err_fig), authors))
             },
         )?;
     }
@@ -330,27 +326,34 @@ fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
 }
 
 /// The Fig. 5-style bar chart of either protocol: per method, per λ, ours then the authors', each
-/// `(mean utility, its bar)` from `value(method, λ)`.
+/// `(mean utility, its bar)` from `value(method, λ)` — the result of that method at that very λ
+/// of `lambdas` (the same value, so compared bit for bit), or `None` when the run has none.
 fn draw_utility_bars(
     title: &str,
     lambdas: &[f64],
     png: &std::path::Path,
-    value: impl Fn(Method, f64) -> ((f64, f64), (f64, f64)),
+    value: impl Fn(Method, f64) -> Option<((f64, f64), (f64, f64))>,
 ) -> Result<()> {
     use glad::picture::bars::{draw_bars, BarGroup};
     let groups: Vec<BarGroup> = Method::ALL
         .into_iter()
-        .map(|m| BarGroup {
-            label: m.label().to_owned(),
-            values: lambdas
+        .map(|m| {
+            let values = lambdas
                 .iter()
-                .flat_map(|&l| {
-                    let (ours, authors) = value(m, l);
-                    [ours, authors]
+                .map(|&l| {
+                    value(m, l)
+                        .map(|(ours, authors)| [ours, authors])
+                        .ok_or_else(|| {
+                            anyhow::anyhow!("{}: no result for {m} at λ = {l}", png.display())
+                        })
                 })
-                .collect(),
+                .collect::<Result<Vec<_>>>()?;
+            Ok(BarGroup {
+                label: m.label().to_owned(),
+                values: values.into_iter().flatten().collect(),
+            })
         })
-        .collect();
+        .collect::<Result<_>>()?;
     let series: Vec<String> = lambdas
         .iter()
         .flat_map(|l| [format!("ours λ={l}"), format!("authors λ={l}")])

@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use glad::planner::{LegSolver, Method};
+use glad::planner::{LegSolver, Method, Perception};
 
 /// Options of `glad sim full`.
 #[derive(clap::Args)]
@@ -42,7 +42,7 @@ pub struct FullArgs {
     /// when it turns out unsafe by the paper's label) — perfect perception, the bound an estimator
     /// could reach (GLAD-SVM does not run).
     #[arg(long)]
-    estimator: PathBuf,
+    estimator: super::estimates::Estimates,
     /// Seed.
     #[arg(long, default_value_t = 42)]
     seed: u64,
@@ -114,6 +114,7 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
 /// Runs `glad sim full`.
 #[cfg(all(feature = "render", feature = "estimator"))]
 pub fn run(a: FullArgs) -> Result<()> {
+    use super::estimates::Estimates;
     use glad::estimator::bundle::EstimatorBundle;
     use glad::sim::abstract_sim::UtilityWeights;
     use glad::sim::full::{run_full_trips, summarise_full_all, FullConfig, FullPerception};
@@ -144,20 +145,21 @@ pub fn run(a: FullArgs) -> Result<()> {
     let planner =
         glad::planner::Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
     let device = glad::estimator::default_device();
-    let oracle = a.estimator.as_os_str() == "oracle";
-    let (ann, svm) = if oracle {
-        (None, None)
-    } else {
-        let found = EstimatorBundle::load_all(&a.estimator, &device)?;
-        (found.se_ann, found.se_svm)
+    let (ann, svm) = match &a.estimator {
+        Estimates::Oracle => (None, None),
+        Estimates::Bundles(dir) => {
+            let found = EstimatorBundle::load_all(dir, &device)?;
+            (found.se_ann, found.se_svm)
+        }
     };
+    let oracle = a.estimator == Estimates::Oracle;
     // The IM size; none for the oracle, which renders nothing.
     let size = ann.as_ref().or(svm.as_ref()).map(|b| b.manifest.image_size);
     if let (Some(x), Some(y)) = (&ann, &svm) {
         anyhow::ensure!(
             x.manifest.image_size == y.manifest.image_size,
             "{}: SE-ANN takes {} px IMs but SE-SVM {} px; export both from one features file",
-            a.estimator.display(),
+            a.estimator,
             x.manifest.image_size,
             y.manifest.image_size
         );
@@ -205,21 +207,18 @@ pub fn run(a: FullArgs) -> Result<()> {
         })
     }
     for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
-        let p = match m {
-            Method::Glad | Method::Mini if oracle => Some(FullPerception::Oracle),
-            Method::Glad | Method::Mini => vision(&ann, renderer.as_ref(), &ann_cal),
-            Method::GladSvm => vision(&svm, renderer.as_ref(), &svm_cal),
-            Method::Tmpud => Some(FullPerception::TargetLaneGap),
-            Method::Tpad => Some(FullPerception::None),
+        let p = match m.perception() {
+            Some(Perception::SeAnn) if oracle => Some(FullPerception::Oracle),
+            Some(Perception::SeAnn) => vision(&ann, renderer.as_ref(), &ann_cal),
+            Some(Perception::SeSvm) if oracle => None,
+            Some(Perception::SeSvm) => vision(&svm, renderer.as_ref(), &svm_cal),
+            Some(Perception::TargetLaneGap) => Some(FullPerception::TargetLaneGap),
+            None => Some(FullPerception::None),
         };
         match p {
             Some(p) => methods.push((m, p)),
             None if oracle => eprintln!("{}: does not run with the oracle", m.label()),
-            None => eprintln!(
-                "{}: no bundle for it in {}",
-                m.label(),
-                a.estimator.display()
-            ),
+            None => eprintln!("{}: no bundle for it in {}", m.label(), a.estimator),
         }
     }
     let cfg = FullConfig {
@@ -257,10 +256,7 @@ pub fn run(a: FullArgs) -> Result<()> {
         let mut settings = glad::sim::full::shard::RunSettings::new();
         for (k, v) in [
             ("map", serde_json::json!(map.name)),
-            (
-                "estimator",
-                serde_json::json!(a.estimator.display().to_string()),
-            ),
+            ("estimator", serde_json::json!(a.estimator.to_string())),
             ("image_size", serde_json::json!(size)),
             ("renderer", serde_json::json!(adapter)),
             ("vehicles", serde_json::json!(a.vehicles)),
@@ -285,7 +281,7 @@ pub fn run(a: FullArgs) -> Result<()> {
             shard,
             a.trials,
             settings,
-            methods.iter().map(|(m, _)| m.label().to_owned()).collect(),
+            methods.iter().map(|(m, _)| *m).collect(),
             &results,
             seconds,
         );
@@ -396,10 +392,10 @@ fn draw(
         .iter()
         .zip(methods)
         .map(|(r, (m, _))| BarGroup {
-            label: r.method.clone(),
+            label: r.method.label().to_owned(),
             values: vec![
                 (r.utility_mean, r.utility_std),
-                (authors_table_i(*m).map_or(0.0, |t| t.0), 0.0),
+                (authors_table_i(*m).map_or(0.0, |t| t.utility), 0.0),
             ],
         })
         .collect();

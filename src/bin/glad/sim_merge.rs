@@ -35,19 +35,8 @@ pub fn run(a: MergeArgs) -> Result<()> {
         .map(|p| Ok((p.clone(), ShardFile::load(p)?)))
         .collect::<Result<Vec<_>>>()?;
     let merged = merge_shards(&files)?;
-    let methods: Vec<Method> = merged
+    let runs: Vec<(Method, &[glad::sim::full::FullTripResult])> = merged
         .methods
-        .iter()
-        .map(|name| {
-            Method::ALL
-                .into_iter()
-                .find(|m| m.label() == name)
-                .ok_or_else(|| {
-                    anyhow::anyhow!("{}: unknown method `{name}`", a.shards[0].display())
-                })
-        })
-        .collect::<Result<_>>()?;
-    let runs: Vec<(Method, &[glad::sim::full::FullTripResult])> = methods
         .iter()
         .zip(&merged.trips)
         .map(|(m, r)| (*m, r.as_slice()))
@@ -79,7 +68,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
                 .map(|size| (size as u32, adapter.as_str())),
             seconds: merged.seconds,
         };
-        super::output::print_full(&run, &table, &methods);
+        super::output::print_full(&run, &table, &merged.methods);
     }
     Ok(())
 }

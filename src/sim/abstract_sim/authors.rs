@@ -28,7 +28,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 use super::np_random::NpRandom;
-use crate::paper::{self, CellRiskBins, ConfusionCounts, RiskBins};
+use crate::metrics::Confusion;
+use crate::paper::{self, CellRiskBins, RiskBins};
 use crate::planner::authors::{
     get_taskplan, visited_penalty, AuthorsGraph, AuthorsRequest, LaneNo, LegCache, LegOrder,
     LegOrderError, Library, Selector, Weights,
@@ -59,7 +60,7 @@ pub struct AuthorsPerception {
 impl AuthorsPerception {
     /// From confusion counts and exact bins: TP/FP risks are raised to at least 0.7, TN/FN risks
     /// lowered to at most 0.3 (their `transform_risk`), then truncated to percent.
-    pub fn new(name: &str, c: &ConfusionCounts, bins: &CellRiskBins) -> Self {
+    pub fn new(name: &str, c: &Confusion, bins: &CellRiskBins) -> Self {
         let cell = |b: &RiskBins, positive: bool| {
             let mut out = [(0u32, 0.0f64); 5];
             for (o, (&e, &share)) in out.iter_mut().zip(b.edges.iter().zip(&b.shares)) {
@@ -155,7 +156,10 @@ pub fn method_setup(m: Method) -> (Weights, AuthorsPerception) {
 
 /// Whether `m` is an approximation in this protocol (its authors' code is unpublished).
 pub fn is_approximation(m: Method) -> bool {
-    matches!(m, Method::Tpad | Method::Tmpud | Method::Mini)
+    match m {
+        Method::Glad | Method::GladSvm => false,
+        Method::Tpad | Method::Tmpud | Method::Mini => true,
+    }
 }
 
 /// One trial's outcome (their saved row).
@@ -378,43 +382,23 @@ pub fn run_authors(
         .iter()
         .flat_map(|&l| Method::ALL.into_iter().map(move |m| (l, m)))
         .collect();
-    let next = std::sync::atomic::AtomicUsize::new(0);
-    let out: std::sync::Mutex<Vec<Option<Option<AuthorsRun>>>> =
-        std::sync::Mutex::new(vec![None; jobs.len()]);
-    std::thread::scope(|s| {
-        for _ in 0..cfg.threads.clamp(1, jobs.len().max(1)) {
-            s.spawn(|| loop {
-                let j = next.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-                let Some(&(lambda, method)) = jobs.get(j) else {
-                    return;
-                };
-                let (w, per) = method_setup(method);
-                let mut rng = NpRandom::seed(cfg.seed);
-                let mut trials = Vec::with_capacity(n);
-                let mut ok = true;
-                for t in 0..n {
-                    let (req, lib) = &libs[t.min(libs.len() - 1)];
-                    match run_authors_trial(g, lib, req, &w, &per, lambda, &mut rng) {
-                        Some(r) => trials.push(r),
-                        None => {
-                            ok = false;
-                            break;
-                        }
-                    }
-                }
-                out.lock().expect("lock")[j] = Some(ok.then_some(AuthorsRun {
-                    method,
-                    lambda,
-                    trials,
-                }));
-            });
-        }
-    });
-    out.into_inner()
-        .expect("lock")
-        .into_iter()
-        .map(|r| r.flatten().ok_or(AuthorsSimError::NoInitialPlan))
-        .collect()
+    crate::parallel::map_indexed(jobs.len(), cfg.threads.min(jobs.len()), |j| {
+        let (lambda, method) = jobs[j];
+        let (w, per) = method_setup(method);
+        let mut rng = NpRandom::seed(cfg.seed);
+        let trials = (0..n)
+            .map(|t| {
+                let (req, lib) = &libs[t.min(libs.len() - 1)];
+                run_authors_trial(g, lib, req, &w, &per, lambda, &mut rng)
+            })
+            .collect::<Option<Vec<AuthorsTrial>>>()
+            .ok_or(AuthorsSimError::NoInitialPlan)?;
+        Ok(AuthorsRun {
+            method,
+            lambda,
+            trials,
+        })
+    })
 }
 
 /// Sums over one batch, to compare with one of their `*_our_batch_k.npy` files.
@@ -448,8 +432,8 @@ impl BatchTotals {
 /// One method at one λ, summed up as the authors do, beside their published point.
 #[derive(Debug, Clone, Serialize)]
 pub struct AuthorsSummary {
-    /// Method label.
-    pub method: String,
+    /// The method (written by its label).
+    pub method: Method,
     /// Whether the method is an approximation here (authors' code unpublished).
     pub approximation: bool,
     /// Jam probability.
@@ -478,6 +462,14 @@ pub struct AuthorsSummary {
     pub stalled: usize,
     /// Batch 1's totals.
     pub first_batch: BatchTotals,
+    /// The authors' point beside it; `None` for a method the paper does not know.
+    #[serde(flatten)]
+    pub paper: Option<PaperPoint>,
+}
+
+/// The authors' published point of one method at one λ, as their folders give it.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct PaperPoint {
     /// The authors' published utility ([`paper::fig5_abstract`]).
     pub paper_utility: f64,
     /// Their error bar, recomputed from their folders.
@@ -512,11 +504,20 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
     let im = idx_means.iter().sum::<f64>() / idx_means.len().max(1) as f64;
     let iv =
         idx_means.iter().map(|x| (x - im).powi(2)).sum::<f64>() / idx_means.len().max(1) as f64;
-    let pm = crate::sim::paper_method(run.method);
-    let paper = paper::authors_abstract_point(pm, run.lambda);
+    let paper = run.method.spec().paper.map(|pm| {
+        let point = paper::authors_abstract_point(pm, run.lambda);
+        PaperPoint {
+            paper_utility: paper::fig5_abstract(pm, run.lambda).utility,
+            paper_err_fig: point.error_bar,
+            paper_cost: point.cost,
+            paper_pref: point.pref,
+            paper_collision_rate: point.collision_rate,
+            paper_trials: point.trials,
+        }
+    });
     let mean_of = |f: &dyn Fn(&AuthorsTrial) -> f64| t.iter().map(f).sum::<f64>() / n;
     AuthorsSummary {
-        method: run.method.label().to_owned(),
+        method: run.method,
         approximation: is_approximation(run.method),
         lambda: run.lambda,
         trials: t.len(),
@@ -531,12 +532,7 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
         avoided_mean: mean_of(&|x| f64::from(x.jams - x.collisions)),
         stalled: t.iter().filter(|x| x.stalled).count(),
         first_batch: BatchTotals::of(&t[..epochs.min(t.len())]),
-        paper_utility: paper::fig5_abstract(pm, run.lambda).utility,
-        paper_err_fig: paper.error_bar,
-        paper_cost: paper.cost,
-        paper_pref: paper.pref,
-        paper_collision_rate: paper.collision_rate,
-        paper_trials: paper.trials,
+        paper,
     }
 }
 

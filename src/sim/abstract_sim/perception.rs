@@ -2,7 +2,7 @@
 //! non-visual one measured on merge trials of the map.
 
 use crate::planner::safety::{ConfusionModel, MergePerception, RiskPricing};
-use crate::planner::Method;
+use crate::planner::{Method, Perception};
 
 /// The perception each method uses, and how the planner prices what it perceives.
 pub struct Perceptions {
@@ -19,11 +19,10 @@ pub struct Perceptions {
 impl Perceptions {
     /// The perception `m` uses; `None` for a method that never estimates (TPAD).
     pub(super) fn of(&self, m: Method) -> Option<&dyn MergePerception> {
-        match m {
-            Method::Glad | Method::Mini => Some(&self.ann),
-            Method::GladSvm => Some(&self.svm),
-            Method::Tmpud => Some(&self.tmpud),
-            Method::Tpad => None,
+        match m.perception()? {
+            Perception::SeAnn => Some(&self.ann),
+            Perception::SeSvm => Some(&self.svm),
+            Perception::TargetLaneGap => Some(&self.tmpud),
         }
     }
 }
@@ -56,9 +55,6 @@ pub fn tmpud_confusion(
         risk_draw: Default::default(),
         histograms: None,
         binned: None,
-        tp,
-        tn,
-        fp,
-        fn_,
+        confusion: crate::metrics::Confusion { tp, tn, fp, fn_ },
     })
 }

@@ -1,8 +1,5 @@
 //! Running the abstract simulation over methods, λ values and trips, on all cores.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
-use std::sync::Mutex;
-
 use super::perception::Perceptions;
 use super::summary::{summarise, MethodResult};
 use super::trip::{run_trip, TripResult, UtilityWeights};
@@ -37,45 +34,19 @@ pub fn run_abstract(
                 SafetyTable::new()
             };
             let initial = planner.plan(req, method, &prior)?;
-            let results: Mutex<Vec<Option<TripResult>>> = Mutex::new(vec![None; trials]);
-            let next = AtomicUsize::new(0);
-            let failure: Mutex<Option<SolveError>> = Mutex::new(None);
-            std::thread::scope(|s| {
-                for _ in 0..threads.max(1) {
-                    s.spawn(|| loop {
-                        let t = next.fetch_add(1, Ordering::Relaxed);
-                        if t >= trials {
-                            return;
-                        }
-                        match run_trip(
-                            planner,
-                            req,
-                            method,
-                            &initial,
-                            &prior,
-                            perceptions.of(method),
-                            perceptions.pricing,
-                            lambda,
-                            instance_seed(seed, t as u64),
-                        ) {
-                            Ok(r) => results.lock().expect("lock")[t] = Some(r),
-                            Err(e) => {
-                                *failure.lock().expect("lock") = Some(e);
-                                return;
-                            }
-                        }
-                    });
-                }
-            });
-            if let Some(e) = failure.into_inner().expect("lock") {
-                return Err(e);
-            }
-            let results: Vec<TripResult> = results
-                .into_inner()
-                .expect("lock")
-                .into_iter()
-                .map(|r| r.expect("ran"))
-                .collect();
+            let results: Vec<TripResult> = crate::parallel::map_indexed(trials, threads, |t| {
+                run_trip(
+                    planner,
+                    req,
+                    method,
+                    &initial,
+                    &prior,
+                    perceptions.of(method),
+                    perceptions.pricing,
+                    lambda,
+                    instance_seed(seed, t as u64),
+                )
+            })?;
             let mut summary = summarise(method, lambda, &results, weights);
             let utilities: Vec<f64> = results.iter().map(|r| r.utility(weights)).collect();
             match &glad_utilities {

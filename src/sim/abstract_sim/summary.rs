@@ -5,7 +5,6 @@ use serde::Serialize;
 
 use super::trip::{TripResult, UtilityWeights};
 use crate::planner::Method;
-use crate::sim::paper_method;
 
 /// Mean and standard deviation.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -29,8 +28,8 @@ fn mean_std(v: &[f64]) -> MeanStd {
 /// Results of one method at one λ.
 #[derive(Debug, Clone, Serialize)]
 pub struct MethodResult {
-    /// Method name.
-    pub method: String,
+    /// The method (written by its label).
+    pub method: Method,
     /// Jam probability.
     pub lambda: f64,
     /// Mean utility.
@@ -69,7 +68,7 @@ pub fn summarise(
     let us = mean_std(&u);
     let n = results.len().max(1) as f64;
     MethodResult {
-        method: method.label().to_owned(),
+        method,
         lambda,
         utility_mean: us.mean,
         utility_std: us.std,
@@ -100,9 +99,11 @@ pub fn summarise(
     }
 }
 
-/// The authors' abstract-simulation utilities (without their plotting offset) and collision rates
-/// at λ = 0.05 and 0.08 ([`crate::paper::fig5_abstract`]); `None` where the paper gives none.
-pub fn authors_result(method: Method, lambda: f64) -> (f64, Option<f64>) {
-    let r = crate::paper::fig5_abstract(paper_method(method), lambda);
-    (r.utility, r.collision_rate)
+/// The authors' abstract-simulation utility (without their plotting offset) and collision rate
+/// at λ ([`crate::paper::fig5_abstract`]); `None` for a method the paper does not know.
+pub fn authors_result(method: Method, lambda: f64) -> Option<crate::paper::AbstractResult> {
+    method
+        .spec()
+        .paper
+        .map(|m| crate::paper::fig5_abstract(m, lambda))
 }

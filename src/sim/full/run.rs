@@ -50,41 +50,13 @@ pub fn run_full_trips(
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec<FullTripResult>>, FullSimError> {
     let (first, trials) = (trips.start, trips.len());
-    use std::sync::atomic::{AtomicUsize, Ordering};
-    use std::sync::Mutex;
-    let jobs = methods.len() * trials;
-    let slots: Mutex<Vec<Option<FullTripResult>>> = Mutex::new(vec![None; jobs]);
-    let failure: Mutex<Option<FullSimError>> = Mutex::new(None);
-    let next = AtomicUsize::new(0);
-    std::thread::scope(|s| {
-        for _ in 0..threads.max(1) {
-            s.spawn(|| loop {
-                let j = next.fetch_add(1, Ordering::Relaxed);
-                if j >= jobs || failure.lock().expect("lock").is_some() {
-                    return;
-                }
-                let (m, t) = (j / trials, j % trials);
-                let (method, perception) = &methods[m];
-                let trip_seed = crate::trial::instance_seed(seed, (first + t) as u64);
-                match run_trip(map, planner, req, *method, perception, cfg, trip_seed) {
-                    Ok(r) => slots.lock().expect("lock")[j] = Some(r),
-                    Err(e) => {
-                        *failure.lock().expect("lock") = Some(e);
-                        return;
-                    }
-                }
-                progress();
-            });
-        }
-    });
-    if let Some(e) = failure.into_inner().expect("lock") {
-        return Err(e);
-    }
-    let flat: Vec<FullTripResult> = slots
-        .into_inner()
-        .expect("lock")
-        .into_iter()
-        .map(|r| r.expect("every trial ran"))
-        .collect();
+    let flat = crate::parallel::map_indexed(methods.len() * trials, threads, |j| {
+        let (m, t) = (j / trials, j % trials);
+        let (method, perception) = &methods[m];
+        let trip_seed = crate::trial::instance_seed(seed, (first + t) as u64);
+        let r = run_trip(map, planner, req, *method, perception, cfg, trip_seed)?;
+        progress();
+        Ok(r)
+    })?;
     Ok(flat.chunks(trials.max(1)).map(|c| c.to_vec()).collect())
 }

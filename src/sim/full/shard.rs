@@ -126,8 +126,8 @@ pub struct ShardFile {
     pub first_trip: usize,
     /// Settings of the run (equal in every shard).
     pub settings: RunSettings,
-    /// Method names, in run order.
-    pub methods: Vec<String>,
+    /// The methods, in run order (written by their labels).
+    pub methods: Vec<crate::planner::Method>,
     /// Per method (in `methods` order), its trips of this shard in trip order.
     pub trips: Vec<Vec<TripRecord>>,
     /// Wall seconds this shard took.
@@ -179,7 +179,7 @@ impl ShardFile {
         shard: Shard,
         trials: usize,
         settings: RunSettings,
-        methods: Vec<String>,
+        methods: Vec<crate::planner::Method>,
         results: &[Vec<FullTripResult>],
         seconds: f64,
     ) -> Self {
@@ -242,8 +242,8 @@ pub struct MergedRun {
     pub settings: RunSettings,
     /// Trips per method.
     pub trials: usize,
-    /// Method names.
-    pub methods: Vec<String>,
+    /// The methods, in run order.
+    pub methods: Vec<crate::planner::Method>,
     /// Per method, all trips in trip order.
     pub trips: Vec<Vec<FullTripResult>>,
     /// Wall seconds summed over the shards.

@@ -6,13 +6,12 @@ use serde::Serialize;
 use super::result::FullTripResult;
 use crate::planner::Method;
 use crate::sim::abstract_sim::UtilityWeights;
-use crate::sim::paper_method;
 
 /// Mean results of one method.
 #[derive(Debug, Clone, Serialize)]
 pub struct FullMethodResult {
-    /// Method name.
-    pub method: String,
+    /// The method (written by its label).
+    pub method: Method,
     /// Mean utility.
     pub utility_mean: f64,
     /// Its standard deviation.
@@ -81,7 +80,7 @@ pub fn summarise_full(
     // `+ 0.0` turns the −0.0 of a sum of zeros (the start of `Iterator::sum`) into 0.
     let avg = |f: &dyn Fn(&FullTripResult) -> f64| results.iter().map(f).sum::<f64>() / n + 0.0;
     FullMethodResult {
-        method: method.label().to_owned(),
+        method,
         utility_mean: mean,
         utility_std: std,
         cost: avg(&|r| -w.distance * r.distance),
@@ -105,8 +104,8 @@ pub fn summarise_full(
     }
 }
 
-/// The paper's Table I utilities (GLAD, TMPUD, TPAD, MINI) as (utility, cost, pref, safe)
-/// ([`crate::paper::table_i`]); `None` for GLAD-SVM (not in the table).
-pub fn authors_table_i(method: Method) -> Option<(f64, f64, f64, f64)> {
-    crate::paper::table_i(paper_method(method)).map(|r| (r.utility, r.cost, r.pref, r.safe))
+/// The paper's Table I row of `method` ([`crate::paper::table_i`]); `None` for a method the
+/// table has not (GLAD-SVM, or one the paper does not know).
+pub fn authors_table_i(method: Method) -> Option<crate::paper::TableIRow> {
+    method.spec().paper.and_then(crate::paper::table_i)
 }
