@@ -84,7 +84,7 @@ fn main() {
         .expect("maps/Town05.xodr");
     let t05_lanes: Vec<usize> = town05.pois.iter().map(|p| p.lane).collect();
     let t05_solver = Solver::new(&town05.graph);
-    let mut t05: Vec<f64> = t05_lanes
+    let t05: Vec<f64> = t05_lanes
         .iter()
         .flat_map(|&a| t05_lanes.iter().map(move |&b| (a, b)))
         .filter(|(a, b)| a != b)

@@ -371,7 +371,7 @@ fn glad_avoids_jams_and_the_loop_ends() {
         &UtilityWeights::default(),
     )
     .unwrap();
-    let by = |m: Method| results.iter().find(|r| r.method == m.label()).unwrap();
+    let by = |m: Method| results.iter().find(|r| r.method == m).unwrap();
     let (glad, tpad) = (by(Method::Glad), by(Method::Tpad));
     assert!(tpad.collision_rate > 0.3, "{}", tpad.collision_rate);
     assert!(

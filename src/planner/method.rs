@@ -200,6 +200,11 @@ impl<'de> Deserialize<'de> for Method {
     }
 }
 
+/// The authors' price of merge risk, [`crate::paper::RISK_PER_PERCENT`]: 500 per percent
+/// (`risk_alpha × int(100 p)` in their code; the paper's Eq. 1 reads α₂ = 500 per unit of μ, i.e.
+/// 5 a percent).
+pub const AUTHORS_RISK_PER_PERCENT: u32 = crate::paper::RISK_PER_PERCENT;
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -238,8 +243,3 @@ mod tests {
         assert!(e.to_string().contains("unknown method `GLAD-X`"), "{e}");
     }
 }
-
-/// The authors' price of merge risk, [`crate::paper::RISK_PER_PERCENT`]: 500 per percent
-/// (`risk_alpha × int(100 p)` in their code; the paper's Eq. 1 reads α₂ = 500 per unit of μ, i.e.
-/// 5 a percent).
-pub const AUTHORS_RISK_PER_PERCENT: u32 = crate::paper::RISK_PER_PERCENT;

@@ -16,13 +16,35 @@ use super::vocab::{deepen, risk_percent, Behavior, Objective, SolveError, Step};
 use crate::map::facts::{links, Link};
 use crate::map::{LaneGraph, LaneIdx};
 
+/// What a search knows of one state `(lane, behaviors so far)`.
+#[derive(Debug, Clone, Copy)]
+struct StateEntry {
+    /// The search that last reached it: an entry of an earlier search counts as unreached, so
+    /// the buffers are never cleared.
+    search: u64,
+    /// Its best cost there: (priority 1, priority 0).
+    cost: (u64, u64),
+    /// The lane it was reached from (`None` at the start) and the behavior that took it there.
+    from: Option<LaneIdx>,
+    /// The behavior from `from`.
+    behavior: Behavior,
+}
+
+impl StateEntry {
+    /// An entry no search has reached.
+    const UNREACHED: StateEntry = StateEntry {
+        search: 0,
+        cost: (0, 0),
+        from: None,
+        behavior: Behavior::Stop,
+    };
+}
+
 /// A search's buffers, kept per thread between searches (the simulations run thousands).
 #[derive(Default)]
 struct Scratch {
-    /// Per state `(lane, behaviors so far)`: the search that last reached it, its best cost
-    /// there, and the lane and behavior it was reached from. An entry of an earlier search
-    /// counts as unreached, so the buffers are never cleared.
-    states: Vec<(u64, (u64, u64), (LaneIdx, Behavior))>,
+    /// Per state `(lane, behaviors so far)`.
+    states: Vec<StateEntry>,
     /// This search's number.
     search: u64,
     /// Open states by cost.
@@ -32,8 +54,8 @@ struct Scratch {
 impl Scratch {
     /// The best cost of state `s` in this search, if reached.
     fn best(&self, s: usize) -> Option<(u64, u64)> {
-        let (search, cost, _) = self.states[s];
-        (search == self.search).then_some(cost)
+        let e = self.states[s];
+        (e.search == self.search).then_some(e.cost)
     }
 }
 
@@ -308,13 +330,14 @@ impl BehaviorGraph {
         scratch.search += 1;
         let size = n * (h + 1);
         if scratch.states.len() < size {
-            scratch
-                .states
-                .resize(size, (0, (0, 0), (usize::MAX, Behavior::Stop)));
+            scratch.states.resize(size, StateEntry::UNREACHED);
         }
         scratch.heap.clear();
         let this = scratch.search;
-        scratch.states[idx(from, 0)] = (this, (0, 0), (usize::MAX, Behavior::Stop));
+        scratch.states[idx(from, 0)] = StateEntry {
+            search: this,
+            ..StateEntry::UNREACHED
+        };
         scratch
             .heap
             .push(Reverse((bound[from], 0u64, 0usize, from)));
@@ -364,14 +387,21 @@ impl BehaviorGraph {
                     Some(b) if b < cost => {}
                     Some(b) if b == cost => {
                         // A tie: keep the cheaper (then lower-numbered) lane it came from.
-                        let (_, _, (prev, _)) = scratch.states[s];
+                        // A state reached at k + 1 ≥ 1 behaviors was reached from a lane.
+                        let prev = scratch.states[s].from.expect("reached from a lane");
                         let prev_cost = scratch.best(idx(prev, k)).expect("reached");
                         if ((c1, c0), lane) < (prev_cost, prev) {
-                            scratch.states[s].2 = (lane, behavior);
+                            scratch.states[s].from = Some(lane);
+                            scratch.states[s].behavior = behavior;
                         }
                     }
                     _ => {
-                        scratch.states[s] = (this, cost, (lane, behavior));
+                        scratch.states[s] = StateEntry {
+                            search: this,
+                            cost,
+                            from: Some(lane),
+                            behavior,
+                        };
                         scratch
                             .heap
                             .push(Reverse((cost.0 + bound[next], cost.1, k + 1, next)));
@@ -383,7 +413,8 @@ impl BehaviorGraph {
         let mut steps = Vec::with_capacity(k + 1);
         let (mut lane, mut at) = (to, k);
         while at > 0 {
-            let (_, _, (prev, behavior)) = scratch.states[idx(lane, at)];
+            let StateEntry { from, behavior, .. } = scratch.states[idx(lane, at)];
+            let prev = from.expect("a state after the first behavior was reached from a lane");
             steps.push(Step {
                 behavior,
                 from: prev,

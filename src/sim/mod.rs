@@ -6,6 +6,7 @@ pub mod abstract_sim;
 #[cfg(feature = "render")]
 pub mod full;
 pub mod paired;
+pub mod stats;
 
 /// Share of unsafe merges in the full simulation at 120 vehicles on the built-in town, by the
 /// paper's label (a contact, or another body within 1.0 m, in the 10 s from the merge's

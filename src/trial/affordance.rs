@@ -33,6 +33,15 @@ pub const NO_VEHICLE_GAP_M: f32 = 60.0;
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Affordance(pub [f32; AFFORDANCE_LEN]);
 
+impl Affordance {
+    /// TMPUD's non-visual rule: the merge is called unsafe when a vehicle in the target lane,
+    /// ahead or behind, is within `gap_m` (body to body).
+    pub fn target_lane_vehicle_within(&self, gap_m: f32) -> bool {
+        let a = &self.0;
+        a[6] < gap_m || a[8] < gap_m
+    }
+}
+
 /// Measures the ego's affordances in the world as it is now. `target` is the merge's target lane.
 pub fn measure(world: &World<'_>, ego: VehicleId, target: LaneIdx) -> Affordance {
     let v = world.vehicle(ego);
@@ -48,7 +57,10 @@ pub fn measure(world: &World<'_>, ego: VehicleId, target: LaneIdx) -> Affordance
             (out[j], out[j + 1]) = match n {
                 Some((o, d, speed)) => {
                     let half = (world.vehicle(o).model.length + v.model.length) / 2.0;
-                    ((d - half).max(0.0).min(NO_VEHICLE_GAP_M), speed - ego_speed)
+                    // max first: a gap that is not a number reads as touching, not as NaN.
+                    #[allow(clippy::manual_clamp)]
+                    let gap = (d - half).max(0.0).min(NO_VEHICLE_GAP_M);
+                    (gap, speed - ego_speed)
                 }
                 None => (NO_VEHICLE_GAP_M, 0.0),
             };

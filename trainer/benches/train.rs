@@ -106,7 +106,7 @@ fn main() {
             .collect::<Vec<u8>>(),
     )
     .unwrap();
-    std::fs::write(dir.path().join("labels.u8"), &labels).unwrap();
+    std::fs::write(dir.path().join("labels.u8"), labels).unwrap();
     std::fs::write(dir.path().join("shape.txt"), format!("{rows} {width}")).unwrap();
     let all: Vec<usize> = (0..rows).collect();
     let mut epoch_times = Vec::new();

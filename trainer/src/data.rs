@@ -46,6 +46,11 @@ impl ImData {
         self.labels.len()
     }
 
+    /// Whether the dataset holds no instance.
+    pub fn is_empty(&self) -> bool {
+        self.labels.is_empty()
+    }
+
     /// Image side (px).
     pub fn image_size(&self) -> usize {
         self.file.meta().image_size as usize

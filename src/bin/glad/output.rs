@@ -393,6 +393,7 @@ mod full_tables {
     }
 
     /// `glad plan --estimator`: the plan before any estimate, each merge's μ and what came of it.
+    #[allow(clippy::too_many_arguments)]
     pub fn print_trip(
         map: &Map,
         req: &ResolvedRequest,

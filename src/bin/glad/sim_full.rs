@@ -321,7 +321,7 @@ pub fn run(a: FullArgs) -> Result<()> {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
-            rendering: size.zip(adapter.as_deref()),
+            rendering: size.zip(adapter),
             seconds,
         };
         let order: Vec<Method> = methods.iter().map(|(m, _)| *m).collect();

@@ -489,8 +489,7 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
     let t = &run.trials;
     let n = t.len().max(1) as f64;
     let u: Vec<f64> = t.iter().map(|x| x.utility()).collect();
-    let mean = u.iter().sum::<f64>() / n;
-    let var = u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
+    let (mean, var) = crate::sim::stats::mean_var(&u);
     let sample_var = if t.len() > 1 {
         var * n / (n - 1.0)
     } else {
@@ -501,9 +500,7 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
     let idx_means: Vec<f64> = (0..epochs.min(t.len()))
         .map(|e| (0..batches).map(|b| u[b * epochs + e]).sum::<f64>() / batches as f64)
         .collect();
-    let im = idx_means.iter().sum::<f64>() / idx_means.len().max(1) as f64;
-    let iv =
-        idx_means.iter().map(|x| (x - im).powi(2)).sum::<f64>() / idx_means.len().max(1) as f64;
+    let (_, iv) = crate::sim::stats::mean_var(&idx_means);
     let paper = run.method.spec().paper.map(|pm| {
         let point = paper::authors_abstract_point(pm, run.lambda);
         PaperPoint {

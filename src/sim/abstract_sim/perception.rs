@@ -41,8 +41,8 @@ pub fn tmpud_confusion(
     let out = crate::trial::batch::run_trials(map, &cfg, seed, trials, threads, &|_| {})?;
     let (mut tp, mut tn, mut fp, mut fn_) = (0, 0, 0, 0);
     for o in &out {
-        let a = o.affordance.last().expect("four frames").0;
-        let called_unsafe = a[6] < gap_m || a[8] < gap_m;
+        let a = o.affordance.last().expect("four frames");
+        let called_unsafe = a.target_lane_vehicle_within(gap_m);
         match (o.label, called_unsafe) {
             (true, true) => tp += 1,
             (true, false) => fn_ += 1,

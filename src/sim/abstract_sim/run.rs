@@ -11,6 +11,7 @@ use crate::trial::instance_seed;
 /// for every method, so all methods meet the same jams. Under the posterior pricing a perceiving
 /// method plans with every merge it has not estimated at the jam rate λ
 /// ([`unseen_merges`]); under the authors' at μ = 1.
+#[allow(clippy::too_many_arguments)]
 pub fn run_abstract(
     planner: &Planner<'_>,
     req: &ResolvedRequest,

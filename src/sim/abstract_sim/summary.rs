@@ -6,24 +6,8 @@ use serde::Serialize;
 use super::trip::{TripResult, UtilityWeights};
 use crate::planner::Method;
 
-/// Mean and standard deviation.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct MeanStd {
-    /// Mean.
-    pub mean: f64,
-    /// Standard deviation.
-    pub std: f64,
-}
-
-fn mean_std(v: &[f64]) -> MeanStd {
-    let n = v.len().max(1) as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    let var = v.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n;
-    MeanStd {
-        mean,
-        std: var.sqrt(),
-    }
-}
+use crate::sim::stats::mean_std;
+pub use crate::sim::stats::MeanStd;
 
 /// Results of one method at one λ.
 #[derive(Debug, Clone, Serialize)]

@@ -58,8 +58,8 @@ pub fn perceive(
             }))
         }
         FullPerception::TargetLaneGap => {
-            let a = affordance::measure(world, ego, step.to).0;
-            Ok(Some(if a[6] < cfg.tmpud_gap_m || a[8] < cfg.tmpud_gap_m {
+            let a = affordance::measure(world, ego, step.to);
+            Ok(Some(if a.target_lane_vehicle_within(cfg.tmpud_gap_m) {
                 0.0
             } else {
                 1.0

@@ -56,7 +56,7 @@ pub fn run_full_trips(
         let trip_seed = crate::trial::instance_seed(seed, (first + t) as u64);
         let r = run_trip(map, planner, req, *method, perception, cfg, trip_seed)?;
         progress();
-        Ok(r)
+        Ok::<_, FullSimError>(r)
     })?;
     Ok(flat.chunks(trials.max(1)).map(|c| c.to_vec()).collect())
 }

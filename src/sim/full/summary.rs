@@ -75,8 +75,7 @@ pub fn summarise_full(
 ) -> FullMethodResult {
     let n = results.len().max(1) as f64;
     let u: Vec<f64> = results.iter().map(|r| r.utility(w)).collect();
-    let mean = u.iter().sum::<f64>() / n;
-    let std = (u.iter().map(|x| (x - mean).powi(2)).sum::<f64>() / n).sqrt();
+    let crate::sim::stats::MeanStd { mean, std } = crate::sim::stats::mean_std(&u);
     // `+ 0.0` turns the −0.0 of a sum of zeros (the start of `Iterator::sum`) into 0.
     let avg = |f: &dyn Fn(&FullTripResult) -> f64| results.iter().map(f).sum::<f64>() / n + 0.0;
     FullMethodResult {
