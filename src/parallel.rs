@@ -1,8 +1,52 @@
-//! The one worker pool of the library and the collector: independent jobs on a scoped rayon pool of
-//! `threads` workers, their results in job order, so that what a batch returns does not depend on
-//! how many threads ran it (each job draws from its own seed, never from a shared stream).
+//! Splitting a run, in one place: the worker pool of the library and the collector (independent
+//! jobs on a scoped rayon pool of `threads` workers, their results in job order, so that what a
+//! batch returns does not depend on how many threads ran it: each job draws from its own seed,
+//! never from a shared stream), and the [`Shard`]s a run is cut into across processes or machines
+//! (a collection, a full simulation: one shard a SLURM array task or Kubernetes Job index).
+
+use std::ops::Range;
 
 use rayon::prelude::*;
+use serde::{Deserialize, Serialize};
+
+/// Shard `index` of `count` (0-based), `I/N` on the command line: a contiguous block of a run's
+/// items, the blocks of all shards covering the run once.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Shard {
+    /// Which shard, `0 ≤ index < count`.
+    pub index: usize,
+    /// How many shards the run is cut into.
+    pub count: usize,
+}
+
+impl Shard {
+    /// The whole run as one shard.
+    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
+
+    /// Parses `I/N`.
+    pub fn parse(s: &str) -> Result<Self, String> {
+        let (i, n) = s
+            .split_once('/')
+            .ok_or_else(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
+        let (index, count) = (
+            i.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("--shard {s}: I is not a number"))?,
+            n.trim()
+                .parse::<usize>()
+                .map_err(|_| format!("--shard {s}: N is not a number"))?,
+        );
+        if count == 0 || index >= count {
+            return Err(format!("--shard {s}: needs 0 ≤ I < N"));
+        }
+        Ok(Self { index, count })
+    }
+
+    /// This shard's block of `0..total`.
+    pub fn block(self, total: usize) -> Range<usize> {
+        self.index * total / self.count..(self.index + 1) * total / self.count
+    }
+}
 
 /// Runs `f` on a pool of `threads` workers (at least one), so that the rayon work inside it —
 /// [`map_indexed`], a `par_bridge` — uses exactly those; if no pool can be built (no threads to be
@@ -31,6 +75,26 @@ where
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn shards_cover_a_run_once_in_order() {
+        for total in [0, 1, 5, 17, 100] {
+            for count in 1..=7 {
+                let blocks: Vec<_> = (0..count)
+                    .map(|index| Shard { index, count }.block(total))
+                    .collect();
+                assert_eq!(blocks[0].start, 0);
+                assert_eq!(blocks[count - 1].end, total);
+                assert!(blocks.windows(2).all(|w| w[0].end == w[1].start));
+            }
+        }
+        assert_eq!(Shard::parse("2/8"), Ok(Shard { index: 2, count: 8 }));
+        assert!(Shard::parse("8/8").unwrap_err().contains("0 ≤ I < N"));
+        assert!(Shard::parse("x/8")
+            .unwrap_err()
+            .contains("I is not a number"));
+        assert!(Shard::parse("3").unwrap_err().contains("expected I/N"));
+    }
 
     #[test]
     fn results_come_back_in_index_order_whatever_the_thread_count() {

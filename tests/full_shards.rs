@@ -54,7 +54,7 @@ fn sharded_and_single_runs_give_the_same_table() {
     let mut files = Vec::new();
     for index in [2, 0, 1] {
         let shard = Shard { index, count: 3 };
-        let part = run(shard.trips(TRIALS));
+        let part = run(shard.block(TRIALS));
         let f = ShardFile::new(shard, TRIALS, settings(), names.clone(), &part, 1.0);
         let path = dir.path().join(format!("shard-{index}.json"));
         std::fs::write(&path, serde_json::to_string(&f).unwrap()).unwrap();
@@ -96,7 +96,7 @@ fn shards_cut_the_trips_into_contiguous_blocks() {
     for (trials, count) in [(100, 8), (5, 3), (3, 5), (1, 1)] {
         let mut next = 0;
         for index in 0..count {
-            let r = Shard { index, count }.trips(trials);
+            let r = Shard { index, count }.block(trials);
             assert_eq!(r.start, next);
             next = r.end;
         }

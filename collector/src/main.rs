@@ -118,7 +118,7 @@ fn collect(a: CollectArgs) -> Result<()> {
     let shard = a
         .shard
         .as_deref()
-        .map(Shard::parse)
+        .map(|s| Shard::parse(s).map_err(anyhow::Error::msg))
         .transpose()?
         .unwrap_or(Shard::WHOLE);
     let map = Map::load_or_builtin(a.map.as_deref())?;

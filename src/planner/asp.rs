@@ -14,7 +14,9 @@ use clingo::{control, ClingoError, Part, ShowType, SolveMode, Symbol};
 
 use super::paths::{self, PathControl, PathLeg};
 use super::search::BehaviorGraph;
-use super::vocab::{deepen, risk_percent, Behavior, Objective, PlanCost, SolveError, Step};
+use super::vocab::{
+    deepen, risk_percent, Behavior, Objective, PlanCost, SolveError, Step, TURN_COST,
+};
 use crate::map::{facts, LaneGraph, LaneIdx};
 
 /// The behaviors and their preconditions, kept in the project as ASP source.
@@ -226,7 +228,7 @@ impl Solver {
         let (k, behavior) = ("I", "do(_, _, I)");
         match objective {
             Some(Objective::Distance { risk_per_percent }) => {
-                let _ = writeln!(p, "#minimize {{ M@1, {k}, d : drive({k}, M) ; 25@1, {k}, t : turned({k}) ; {risk_per_percent} * R@1, {k}, r : risk({k}, R) }}.");
+                let _ = writeln!(p, "#minimize {{ M@1, {k}, d : drive({k}, M) ; {TURN_COST}@1, {k}, t : turned({k}) ; {risk_per_percent} * R@1, {k}, r : risk({k}, R) }}.");
                 // Among equally cheap plans, the one with the fewest behaviors (no needless merges).
                 let _ = writeln!(p, "#minimize {{ 1@0, {k}, b : {behavior} }}.");
             }

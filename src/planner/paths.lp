@@ -8,9 +8,9 @@
 % Grounded once per solver and objective (multi-shot): everything that changes from leg to leg is
 % an external atom, false unless the solver sets it before a solve.
 %
-% Constants:  objective = 1 (metres + 25 a turn + risk, then fewest behaviors) or
+% Constants:  objective = 1 (metres + tc a turn + risk, then fewest behaviors) or
 %             2 (pb a behavior + risk, then metres);  rpp = price of one percent of risk;
-%             pb = price of one behavior (objective 2).
+%             pb = price of one behavior (objective 2); tc = price of one turn (objective 1).
 % Per leg:    start(L).  goal(L).
 %             ok(L1, L2): a behavior from L1 to L2 can lie on a plan within the horizon (the
 %             windows of behaviors.lp: Lo of L1 + 1 <= Hi of L2); no other behavior is taken.
@@ -50,7 +50,7 @@ drive(L2, M) :- move(A, _, L2), not merge(A), length(L2, M).
 turned(L2) :- move(A, _, L2), turn(A).
 
 #minimize { M@1, L, d : drive(L, M), objective = 1 ;
-            25@1, L, t : turned(L), objective = 1 ;
+            tc@1, L, t : turned(L), objective = 1 ;
             1@0, L, b : move(_, _, L), objective = 1 ;
             pb@1, L, b : move(_, _, L), objective = 2 ;
             M@0, L, d : drive(L, M), objective = 2 ;

@@ -91,7 +91,12 @@ impl PathControl {
             } => (2, risk_per_percent, per_behavior),
         };
         let mut args: Vec<String> = OPTIONS.iter().map(|s| s.to_string()).collect();
-        for (name, value) in [("objective", kind), ("rpp", rpp), ("pb", pb)] {
+        for (name, value) in [
+            ("objective", kind),
+            ("rpp", rpp),
+            ("pb", pb),
+            ("tc", super::vocab::TURN_COST),
+        ] {
             args.push(format!("-c {name}={value}"));
         }
         let mut ctl = control(args)?;

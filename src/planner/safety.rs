@@ -84,9 +84,9 @@ pub fn unseen_merges(
     memory
 }
 
-/// The evaluation utility's collision cost (15,000) per percent of P(unsafe): a plan then pays
-/// the expected collision cost of each merge it takes.
-pub const POSTERIOR_RISK_PER_PERCENT: u32 = 150;
+/// The evaluation utility's collision cost ([`COLLISION_COST`](super::vocab::COLLISION_COST))
+/// per percent of P(unsafe): a plan then pays the expected collision cost of each merge it takes.
+pub const POSTERIOR_RISK_PER_PERCENT: u32 = (super::vocab::COLLISION_COST / 100.0) as u32;
 
 /// P(unsafe | verdict) by Bayes' rule from confusion counts, at a deployment where a share
 /// `prior` of merges is unsafe: with TPR = TP / (TP + FN) and FPR = FP / (FP + TN),

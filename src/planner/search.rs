@@ -12,7 +12,7 @@
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 
-use super::vocab::{deepen, risk_percent, Behavior, Objective, SolveError, Step};
+use super::vocab::{deepen, risk_percent, Behavior, Objective, SolveError, Step, TURN_COST};
 use crate::map::facts::{links, Link};
 use crate::map::{LaneGraph, LaneIdx};
 
@@ -217,7 +217,9 @@ impl BehaviorGraph {
         let turn = matches!(behavior, Behavior::TurnLeft | Behavior::TurnRight);
         match objective {
             Objective::Distance { risk_per_percent } => (
-                metres + if turn { 25 } else { 0 } + risk_per_percent as u64 * risk,
+                metres
+                    + if turn { u64::from(TURN_COST) } else { 0 }
+                    + risk_per_percent as u64 * risk,
                 1,
             ),
             Objective::Behaviors {

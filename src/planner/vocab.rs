@@ -86,6 +86,16 @@ pub struct Step {
     pub to: LaneIdx,
 }
 
+/// The authors' cost of one turn in a leg's distance objective (metres), in the ASP programs,
+/// the exact search and [`objective_value`] alike.
+pub const TURN_COST: u32 = 25;
+
+/// The evaluation utility's penalty for a violated preference (the paper's 300).
+pub const PREFERENCE_PENALTY: f64 = 300.0;
+
+/// The evaluation utility's cost of a collision or unsafe merge (the paper's 15,000).
+pub const COLLISION_COST: f64 = 15_000.0;
+
 /// How a plan is scored.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub enum Objective {
@@ -174,7 +184,7 @@ pub(crate) fn deepen(
 pub fn objective_value(objective: Objective, c: &PlanCost) -> f64 {
     match objective {
         Objective::Distance { risk_per_percent } => {
-            c.distance + 25.0 * c.turns as f64 + risk_per_percent as f64 * c.risk
+            c.distance + f64::from(TURN_COST) * c.turns as f64 + risk_per_percent as f64 * c.risk
         }
         Objective::Behaviors {
             per_behavior,

@@ -107,7 +107,7 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
     parts::open_work_dir(out, &dir, &Manifest::new(map, cfg, shard), resume)?;
     let plan = PartPlan::new(
         &dir,
-        shard.range(cfg.collect.count),
+        parts::shard_range(shard, cfg.collect.count),
         cfg.collect.part_size,
         stop_after_parts,
     );

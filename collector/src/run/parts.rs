@@ -11,35 +11,14 @@ use serde::{Deserialize, Serialize};
 
 use crate::config::CollectConfig;
 
-/// Which slice of the run this process collects.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// Zero-based shard number.
-    pub index: u64,
-    /// Number of shards.
-    pub count: u64,
-}
+/// Which slice of the run this process collects: [`glad::parallel::Shard`], a block of the
+/// instance indices.
+pub use glad::parallel::Shard;
 
-impl Shard {
-    /// The whole run.
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
-
-    /// Parses `I/N`.
-    pub fn parse(s: &str) -> Result<Self> {
-        let (i, n) = s
-            .split_once('/')
-            .with_context(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
-        let (index, count): (u64, u64) = (i.trim().parse()?, n.trim().parse()?);
-        if count == 0 || index >= count {
-            bail!("--shard {s}: need 0 ≤ I < N");
-        }
-        Ok(Self { index, count })
-    }
-
-    /// The contiguous block of instance indices of this shard in a run of `total`.
-    pub fn range(&self, total: u64) -> std::ops::Range<u64> {
-        (self.index * total / self.count)..((self.index + 1) * total / self.count)
-    }
+/// The contiguous block of instance indices of `shard` in a run of `total`.
+pub fn shard_range(shard: Shard, total: u64) -> Range<u64> {
+    let r = shard.block(total as usize);
+    r.start as u64..r.end as u64
 }
 
 /// The settings a run was started with, stored beside its parts to check a resume against.

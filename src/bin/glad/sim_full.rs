@@ -64,31 +64,11 @@ pub struct FullArgs {
     png: Option<PathBuf>,
     /// Run shard I of N only (0-based): a contiguous block of the trips, each on its seed of the
     /// whole run; needs --shard-out. `glad sim merge-full` puts the shard files together.
-    #[arg(long, value_parser = parse_shard)]
-    shard: Option<glad_shard::Shard>,
+    #[arg(long, value_parser = glad::parallel::Shard::parse)]
+    shard: Option<glad::parallel::Shard>,
     /// Where a shard writes its trips (JSON).
     #[arg(long)]
     shard_out: Option<PathBuf>,
-}
-
-#[cfg(all(feature = "render", feature = "estimator"))]
-use glad::sim::full as glad_shard;
-/// Stand-in so the options parse in builds without the full simulation.
-#[cfg(not(all(feature = "render", feature = "estimator")))]
-mod glad_shard {
-    /// A shard `I/N`.
-    #[derive(Clone, Copy, Debug)]
-    pub struct Shard;
-}
-
-fn parse_shard(s: &str) -> Result<glad_shard::Shard, String> {
-    #[cfg(all(feature = "render", feature = "estimator"))]
-    return glad::sim::full::Shard::parse(s);
-    #[cfg(not(all(feature = "render", feature = "estimator")))]
-    {
-        let _ = s;
-        Ok(glad_shard::Shard)
-    }
 }
 
 #[cfg(not(all(feature = "render", feature = "estimator")))]
@@ -131,7 +111,7 @@ pub fn run(a: FullArgs) -> Result<()> {
         a.shard.is_none() || a.shard_out.is_some(),
         "--shard needs --shard-out FILE (where the shard's trips go, for glad sim merge-full)"
     );
-    let trips = shard.trips(a.trials);
+    let trips = shard.block(a.trials);
     anyhow::ensure!(
         (0.0..1.0).contains(&a.merge_unsafe_prior),
         "--merge-unsafe-prior {}: a share in [0, 1)",

@@ -43,7 +43,7 @@ use crate::trial::instance_seed;
 pub const MAX_LANE_MOVES: u32 = 1_000;
 
 /// Collision price of the evaluation utility.
-pub const COLLISION_PRICE: f64 = 15_000.0;
+pub const COLLISION_PRICE: f64 = crate::planner::vocab::COLLISION_COST;
 
 /// A perception as their simulator draws it: confusion shares and per-cell risk bins.
 #[derive(Debug, Clone, Serialize)]

@@ -27,8 +27,8 @@ impl Default for UtilityWeights {
     fn default() -> Self {
         Self {
             distance: 1.0,
-            violation: 300.0,
-            collision: 15_000.0,
+            violation: crate::planner::vocab::PREFERENCE_PENALTY,
+            collision: crate::planner::vocab::COLLISION_COST,
         }
     }
 }

@@ -4,7 +4,6 @@
 //! run back together into the table a single run gives — for a SLURM array or a Kubernetes indexed
 //! Job, one shard a task.
 
-use std::ops::Range;
 use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
@@ -14,44 +13,7 @@ use super::result::FullTripResult;
 /// Value of a shard file's `kind`.
 pub const SHARD_KIND: &str = "glad-sim-full-shard";
 
-/// Shard `index` of `count` (0-based): `I/N` on the command line.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-pub struct Shard {
-    /// Which shard, `0 ≤ index < count`.
-    pub index: usize,
-    /// How many shards the run is cut into.
-    pub count: usize,
-}
-
-impl Shard {
-    /// The whole run as one shard.
-    pub const WHOLE: Shard = Shard { index: 0, count: 1 };
-
-    /// Parses `I/N`.
-    pub fn parse(s: &str) -> Result<Self, String> {
-        let (i, n) = s
-            .split_once('/')
-            .ok_or_else(|| format!("--shard {s}: expected I/N, e.g. 0/4"))?;
-        let (index, count) = (
-            i.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("--shard {s}: I is not a number"))?,
-            n.trim()
-                .parse::<usize>()
-                .map_err(|_| format!("--shard {s}: N is not a number"))?,
-        );
-        if count == 0 || index >= count {
-            return Err(format!("--shard {s}: needs 0 ≤ I < N"));
-        }
-        Ok(Self { index, count })
-    }
-
-    /// The trips of this shard out of `trials`: a contiguous block, the blocks of all shards
-    /// covering `0..trials` once.
-    pub fn trips(self, trials: usize) -> Range<usize> {
-        self.index * trials / self.count..(self.index + 1) * trials / self.count
-    }
-}
+pub use crate::parallel::Shard;
 
 /// What the summaries need of one trip (the events, track and trajectory stay behind).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -187,7 +149,7 @@ impl ShardFile {
             kind: SHARD_KIND.into(),
             shard,
             trials,
-            first_trip: shard.trips(trials).start,
+            first_trip: shard.block(trials).start,
             settings,
             methods,
             trips: results
@@ -218,7 +180,7 @@ impl ShardFile {
                 f.kind
             )));
         }
-        let range = f.shard.trips(f.trials);
+        let range = f.shard.block(f.trials);
         if f.first_trip != range.start || f.trips.len() != f.methods.len() {
             return Err(mismatch("its header and trips disagree".into()));
         }
@@ -292,7 +254,7 @@ pub fn merge_shards(files: &[(PathBuf, ShardFile)]) -> Result<MergedRun, ShardEr
         let covered = by_index
             .iter()
             .flatten()
-            .map(|s| s.shard.trips(s.trials).len())
+            .map(|s| s.shard.block(s.trials).len())
             .sum();
         return Err(ShardError::Incomplete {
             covered,

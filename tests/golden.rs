@@ -1,0 +1,106 @@
+//! Golden outputs of the planner and the simulations: the paper's plan on the built-in town, a
+//! 200-trial abstract simulation, 100 labelled merge trials and two trips of the oracle's full
+//! simulation — their JSON, without wall-clock fields, hashed and compared with the digests
+//! committed in `tests/golden/planner.txt`. A change of the planner, the world or the trial
+//! protocol fails here, so that it is made on purpose: regenerate the digests with
+//!
+//!     GLAD_BLESS=1 cargo test --test golden
+//!
+//! and say in CHANGELOG.md why they changed.
+
+use std::path::Path;
+use std::process::Command;
+
+use serde_json::Value;
+use sha2::{Digest, Sha256};
+
+/// The committed digests, one `name sha256` a line.
+const GOLDEN: &str = "tests/golden/planner.txt";
+
+/// Fields that measure the machine, not the result.
+const TIMING_FIELDS: [&str; 3] = ["seconds", "trials_per_s", "renderer"];
+
+fn without_timings(v: Value) -> Value {
+    match v {
+        Value::Object(m) => Value::Object(
+            m.into_iter()
+                .filter(|(k, _)| !TIMING_FIELDS.contains(&k.as_str()))
+                .map(|(k, v)| (k, without_timings(v)))
+                .collect(),
+        ),
+        Value::Array(a) => Value::Array(a.into_iter().map(without_timings).collect()),
+        other => other,
+    }
+}
+
+/// The digest of `glad ARGS --json` without its timings (keys sorted).
+fn digest(args: &[&str]) -> String {
+    let o = Command::new(env!("CARGO_BIN_EXE_glad"))
+        .args(args)
+        .arg("--json")
+        .output()
+        .unwrap();
+    assert!(
+        o.status.success(),
+        "glad {args:?} failed: {}",
+        String::from_utf8_lossy(&o.stderr)
+    );
+    let v: Value = serde_json::from_slice(&o.stdout)
+        .unwrap_or_else(|e| panic!("glad {args:?}: not JSON: {e}"));
+    let text = serde_json::to_string(&without_timings(v)).unwrap();
+    format!("{:x}", Sha256::digest(text.as_bytes()))
+}
+
+#[test]
+fn the_planner_and_simulations_give_their_committed_outputs() {
+    let mut runs: Vec<(&str, Vec<&str>)> = vec![
+        ("plan", vec!["plan"]),
+        ("abstract", vec!["sim", "abstract", "--trials", "200"]),
+        ("trials", vec!["trials", "--count", "100"]),
+    ];
+    if cfg!(all(feature = "render", feature = "estimator")) {
+        runs.push((
+            "full-oracle",
+            vec![
+                "sim",
+                "full",
+                "--estimator",
+                "oracle",
+                "--trials",
+                "2",
+                "--vehicles",
+                "30",
+                "--max-seconds",
+                "200",
+            ],
+        ));
+    }
+    let got: String = runs
+        .iter()
+        .map(|(name, args)| format!("{name} {}\n", digest(args)))
+        .collect();
+    let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);
+    if std::env::var_os("GLAD_BLESS").is_some() {
+        std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
+        std::fs::write(&golden, &got).unwrap();
+        eprintln!("wrote {}", golden.display());
+        return;
+    }
+    let want = std::fs::read_to_string(&golden).unwrap_or_else(|e| {
+        panic!(
+            "{}: {e}; write it with GLAD_BLESS=1 cargo test --test golden",
+            golden.display()
+        )
+    });
+    for line in got.lines() {
+        let name = line.split(' ').next().unwrap();
+        let expected = want.lines().find(|l| l.split(' ').next() == Some(name));
+        assert_eq!(
+            Some(line),
+            expected,
+            "`{name}` changed against {} (a deliberate change? regenerate with \
+             GLAD_BLESS=1 cargo test --test golden and say why in CHANGELOG.md)",
+            golden.display()
+        );
+    }
+}
