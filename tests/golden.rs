@@ -1,6 +1,6 @@
 //! Golden outputs of the planner and the simulations: the paper's plan on the built-in town, a
 //! 200-trial abstract simulation, 100 labelled merge trials and two trips of the oracle's full
-//! simulation — their JSON, without wall-clock fields, hashed and compared with the digests
+//! simulation — their JSON as printed, without the lines of wall-clock fields, hashed and compared with the digests
 //! committed in `tests/golden/planner.txt`. A change of the planner, the world or the trial
 //! protocol fails here, so that it is made on purpose: regenerate the digests with
 //!
@@ -11,7 +11,6 @@
 use std::path::Path;
 use std::process::Command;
 
-use serde_json::Value;
 use sha2::{Digest, Sha256};
 
 /// The committed digests, one `name sha256` a line.
@@ -20,17 +19,20 @@ const GOLDEN: &str = "tests/golden/planner.txt";
 /// Fields that measure the machine, not the result.
 const TIMING_FIELDS: [&str; 3] = ["seconds", "trials_per_s", "renderer"];
 
-fn without_timings(v: Value) -> Value {
-    match v {
-        Value::Object(m) => Value::Object(
-            m.into_iter()
-                .filter(|(k, _)| !TIMING_FIELDS.contains(&k.as_str()))
-                .map(|(k, v)| (k, without_timings(v)))
-                .collect(),
-        ),
-        Value::Array(a) => Value::Array(a.into_iter().map(without_timings).collect()),
-        other => other,
-    }
+/// The pretty-printed JSON without the lines of its timing fields. The text is hashed as the
+/// binary wrote it: parsing it again would round some floats differently depending on the
+/// features serde_json was built with.
+fn without_timings(json: &str) -> String {
+    json.lines()
+        .filter(|l| {
+            let l = l.trim_start();
+            !TIMING_FIELDS
+                .iter()
+                .any(|f| l.starts_with(&format!("\"{f}\":")))
+        })
+        .map(|l| l.trim_end_matches(','))
+        .collect::<Vec<_>>()
+        .join("\n")
 }
 
 /// The digest of `glad ARGS --json` without its timings (keys sorted).
@@ -45,10 +47,12 @@ fn digest(args: &[&str]) -> String {
         "glad {args:?} failed: {}",
         String::from_utf8_lossy(&o.stderr)
     );
-    let v: Value = serde_json::from_slice(&o.stdout)
-        .unwrap_or_else(|e| panic!("glad {args:?}: not JSON: {e}"));
-    let text = serde_json::to_string(&without_timings(v)).unwrap();
-    format!("{:x}", Sha256::digest(text.as_bytes()))
+    let json = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        serde_json::from_str::<serde_json::Value>(&json).is_ok(),
+        "glad {args:?}: not JSON"
+    );
+    format!("{:x}", Sha256::digest(without_timings(&json).as_bytes()))
 }
 
 #[test]
