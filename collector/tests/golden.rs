@@ -45,7 +45,10 @@ fn digests(path: &Path) -> String {
         ("min_gap", le(&f.min_gaps().unwrap(), f32::to_le_bytes)),
         ("collision", f.collisions().unwrap()),
         ("index", le(&f.indices().unwrap(), u64::to_le_bytes)),
-        ("affordance", le(&f.affordances().unwrap(), f32::to_le_bytes)),
+        (
+            "affordance",
+            le(&f.affordances().unwrap(), f32::to_le_bytes),
+        ),
         ("im", ims),
         ("segmentation", segs),
     ];
