@@ -1,5 +1,5 @@
 #!/usr/bin/env python3
-"""Write a leg order file for `glad sim abstract --protocol authors --leg-order FILE` from your own
+"""Write a leg order file for `glad sim abstract authors --leg-order FILE` from your own
 clone of the GLAD authors' repository (github.com/yding25/Test).
 
 Their results depend on the order in which their stored leg library lists the plans of each

@@ -1,4 +1,4 @@
-//! The authors' protocol (`glad sim abstract --protocol authors`): their lane graph against
+//! The authors' protocol (`glad sim abstract authors`): their lane graph against
 //! CARLA's Town05, and whole batches against their own program's rows.
 //!
 //! References: their `main_abstract.py` (github.com/yding25/Test) run unchanged but for its library

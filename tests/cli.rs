@@ -482,14 +482,13 @@ fn abstract_simulation_reports_pricing_and_paired_margins() {
     assert_eq!(v["risk_per_percent"], 500);
 }
 
-/// `glad sim abstract --protocol authors`: every method at both λ beside the authors' points, and
-/// the project's options refused with it (and its own refused without it).
+/// `glad sim abstract authors`: every method at both λ beside the authors' points, and the
+/// project's options refused with it (and its own refused without it) — by clap.
 #[test]
 fn sim_abstract_authors_protocol() {
     let v = json(&glad(&[
         "sim",
         "abstract",
-        "--protocol",
         "authors",
         "--batches",
         "1",
@@ -522,16 +521,12 @@ fn sim_abstract_authors_protocol() {
         }
         assert!(r["cost"].as_f64().unwrap() > 1000.0);
     }
-    let o = glad(&[
-        "sim",
-        "abstract",
-        "--protocol",
-        "authors",
-        "--map",
-        "x.xodr",
-    ]);
+    let o = glad(&["sim", "abstract", "authors", "--map", "x.xodr"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--map"), "{}", stderr(&o));
+    let o = glad(&["sim", "abstract", "--trials", "5", "authors"]);
+    assert!(!o.status.success());
+    assert!(stderr(&o).contains("authors"), "{}", stderr(&o));
     let o = glad(&["sim", "abstract", "--batches", "2"]);
     assert!(!o.status.success());
     assert!(stderr(&o).contains("--batches"), "{}", stderr(&o));
@@ -541,7 +536,6 @@ fn sim_abstract_authors_protocol() {
     let o = glad(&[
         "sim",
         "abstract",
-        "--protocol",
         "authors",
         "--leg-order",
         bad.to_str().unwrap(),
@@ -558,7 +552,7 @@ fn sim_abstract_draws_its_bars_in_both_protocols() {
         ("project.png", vec!["--trials", "5", "--tmpud-trials", "20"]),
         (
             "authors.png",
-            vec!["--protocol", "authors", "--batches", "1", "--epochs", "5"],
+            vec!["authors", "--batches", "1", "--epochs", "5"],
         ),
     ] {
         let png = dir.path().join(name);

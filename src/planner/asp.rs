@@ -91,6 +91,13 @@ fn atom(l: LaneIdx) -> String {
     format!("l{l}")
 }
 
+/// clingo's failures as the solvers' shared [`SolveError`].
+impl From<ClingoError> for SolveError {
+    fn from(e: ClingoError) -> Self {
+        SolveError::Clingo(e.to_string())
+    }
+}
+
 fn lane_of(sym: &Symbol) -> Result<LaneIdx, ClingoError> {
     let name = sym.name()?;
     Ok(name.trim_start_matches('l').parse().unwrap_or(usize::MAX))

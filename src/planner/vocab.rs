@@ -3,7 +3,6 @@
 //! layer's two solvers — clingo ([`super::asp`]) and the exact search ([`super::search`]) — both speak
 //! it, and neither needs the other for it.
 
-use clingo::ClingoError;
 use serde::Serialize;
 
 use std::collections::BTreeMap;
@@ -130,9 +129,9 @@ pub struct PlanCost {
 /// A solver failure.
 #[derive(Debug, thiserror::Error)]
 pub enum SolveError {
-    /// clingo itself failed.
+    /// clingo itself failed (its message; the vocabulary does not depend on clingo).
     #[error("clingo: {0}")]
-    Clingo(#[from] ClingoError),
+    Clingo(String),
     /// No plan exists within the horizon.
     #[error("no behavior plan from lane {from} to lane {to} within {horizon} behaviors")]
     NoPlan {

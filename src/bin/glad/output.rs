@@ -204,7 +204,7 @@ mod planner_tables {
         }
     }
 
-    /// `glad sim abstract --protocol authors`: ours (mean utility ± their error bar, standard
+    /// `glad sim abstract authors`: ours (mean utility ± their error bar, standard
     /// error, cost, pref, collisions) beside their recomputed points.
     pub fn print_authors_abstract(
         cfg: &AuthorsConfig,

@@ -13,77 +13,35 @@ use glad::planner::{LegSolver, Method, Planner, ServiceRequest};
 use glad::sim::abstract_sim::authors::{run_authors, summarise_authors, AuthorsConfig, Requests};
 use glad::sim::abstract_sim::{authors_result, tmpud_confusion, UtilityWeights};
 
-/// Which protocol `glad sim abstract` follows.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, clap::ValueEnum)]
-pub enum Protocol {
-    /// The project's: its own map, optimal legs, per-trial jams shared by all methods.
-    #[default]
-    Project,
-    /// The authors' `main_abstract.py`: their 156-lane Town05 graph (`maps/Town05.authors.toml`),
-    /// enumerated leg plans under their 9,999 cap, numpy's random stream, 20 × 100 trials a point.
-    Authors,
+/// Options of `glad sim abstract`: the project's protocol, or with the `authors` subcommand the
+/// authors' (clap refuses the options of one given to the other).
+#[derive(clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct AbstractArgs {
+    /// The authors' protocol instead of the project's.
+    #[command(subcommand)]
+    authors: Option<Protocol>,
+    #[command(flatten)]
+    project: ProjectArgs,
 }
 
-/// Options of `glad sim abstract`.
+/// The protocols besides the project's own.
+#[derive(clap::Subcommand)]
+enum Protocol {
+    /// The authors' `main_abstract.py`: their 156-lane Town05 graph (`maps/Town05.authors.toml`),
+    /// enumerated leg plans under their 9,999 cap, numpy's random stream, 20 × 100 trials a point.
+    Authors(AuthorsArgs),
+}
+
+/// Options both protocols share.
 #[derive(clap::Args)]
-pub struct AbstractArgs {
-    /// The protocol: the project's own, or the authors' (`--protocol authors`; then `--map`,
-    /// `--trials`, `--tmpud-trials`, `--risk-draw`, `--solver`, `--pricing`, `--risk-per-percent` and
-    /// `--estimator` do not apply).
-    #[arg(long, value_enum, default_value = "project")]
-    protocol: Protocol,
-    /// OpenDRIVE file with POIs (default: the built-in town).
-    #[arg(long)]
-    map: Option<PathBuf>,
-    /// Trials per method and λ [default: 6400].
-    #[arg(long)]
-    trials: Option<usize>,
+struct Common {
     /// Jam probabilities.
     #[arg(long, value_delimiter = ',', default_value = "0.05,0.08")]
     lambda: Vec<f64>,
     /// Seed.
     #[arg(long, default_value_t = 42)]
     seed: u64,
-    /// Merge trials run to measure TMPUD's non-visual perception [default: 400].
-    #[arg(long)]
-    tmpud_trials: Option<usize>,
-    /// How μ is drawn within a confusion cell without an estimator's own histograms: the
-    /// authors' binned SE-ANN/SE-SVM histograms (their public code), uniform in the clamped
-    /// range, or fully confident [default: authors].
-    #[arg(long, value_enum)]
-    risk_draw: Option<RiskDraw>,
-    /// Who solves the legs when replanning: the exact search (the same optimum as clingo,
-    /// checked by the tests) or clingo itself (much slower) [default: search].
-    #[arg(long, value_enum)]
-    solver: Option<LegSolver>,
-    /// How a perceived merge is priced: `posterior` — P(jam | verdict) by Bayes' rule at the
-    /// jam rate λ, priced at the evaluation's collision cost (150 a percent); `authors` — the
-    /// estimator's μ as drawn, at the authors' 500 a percent [default: posterior].
-    #[arg(long, value_enum)]
-    pricing: Option<RiskPricing>,
-    /// Price of one percent of merge risk in the planning objective, overriding the pricing's
-    /// own (posterior: 150, the evaluation's collision cost; authors: 500; the paper's Eq. 1: 5).
-    #[arg(long)]
-    risk_per_percent: Option<u32>,
-    /// Exported estimators (`glad-train export --out DIR`: DIR/se-ann and DIR/se-svm, or one
-    /// bundle): their test confusion matrices and μ histograms replace the authors' counts.
-    #[arg(long)]
-    estimator: Option<PathBuf>,
-    /// Authors' protocol: batches per point [default: 20].
-    #[arg(long)]
-    batches: Option<usize>,
-    /// Authors' protocol: trials per batch [default: 100].
-    #[arg(long)]
-    epochs: Option<usize>,
-    /// Authors' protocol: their figure's fixed request, or six random POI lanes per trial
-    /// [default: fixed].
-    #[arg(long, value_enum)]
-    requests: Option<Requests>,
-    /// Authors' protocol: list each pair's leg plans in this file's order (`src dst: lane lane …`
-    /// a line; `scripts/authors-leg-order.py` writes their stored order from a clone of their
-    /// repository) instead of the enumerator's.
-    #[arg(long)]
-    leg_order: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -92,35 +50,63 @@ pub struct AbstractArgs {
     png: Option<PathBuf>,
 }
 
-impl AbstractArgs {
-    /// The options given that `protocol` does not use, as their flags.
-    fn misplaced(&self) -> Vec<&'static str> {
-        let given = |set: bool, flag: &'static str| set.then_some(flag);
-        match self.protocol {
-            Protocol::Authors => [
-                given(self.map.is_some(), "--map"),
-                given(self.trials.is_some(), "--trials"),
-                given(self.tmpud_trials.is_some(), "--tmpud-trials"),
-                given(self.risk_draw.is_some(), "--risk-draw"),
-                given(self.solver.is_some(), "--solver"),
-                given(self.pricing.is_some(), "--pricing"),
-                given(self.risk_per_percent.is_some(), "--risk-per-percent"),
-                given(self.estimator.is_some(), "--estimator"),
-            ]
-            .into_iter()
-            .flatten()
-            .collect(),
-            Protocol::Project => [
-                given(self.batches.is_some(), "--batches"),
-                given(self.epochs.is_some(), "--epochs"),
-                given(self.requests.is_some(), "--requests"),
-                given(self.leg_order.is_some(), "--leg-order"),
-            ]
-            .into_iter()
-            .flatten()
-            .collect(),
-        }
-    }
+/// The project's protocol: its own map, optimal legs, per-trial jams shared by all methods.
+#[derive(clap::Args)]
+struct ProjectArgs {
+    /// OpenDRIVE file with POIs (default: the built-in town).
+    #[arg(long)]
+    map: Option<PathBuf>,
+    /// Trials per method and λ.
+    #[arg(long, default_value_t = 6400)]
+    trials: usize,
+    /// Merge trials run to measure TMPUD's non-visual perception.
+    #[arg(long, default_value_t = 400)]
+    tmpud_trials: usize,
+    /// How μ is drawn within a confusion cell without an estimator's own histograms: the
+    /// authors' binned SE-ANN/SE-SVM histograms (their public code), uniform in the clamped
+    /// range, or fully confident.
+    #[arg(long, value_enum, default_value_t)]
+    risk_draw: RiskDraw,
+    /// Who solves the legs when replanning: the exact search (the same optimum as clingo,
+    /// checked by the tests) or clingo itself (much slower).
+    #[arg(long, value_enum, default_value = "search")]
+    solver: LegSolver,
+    /// How a perceived merge is priced: `posterior` — P(jam | verdict) by Bayes' rule at the
+    /// jam rate λ, priced at the evaluation's collision cost (150 a percent); `authors` — the
+    /// estimator's μ as drawn, at the authors' 500 a percent.
+    #[arg(long, value_enum, default_value_t)]
+    pricing: RiskPricing,
+    /// Price of one percent of merge risk in the planning objective, overriding the pricing's
+    /// own (posterior: 150, the evaluation's collision cost; authors: 500; the paper's Eq. 1: 5).
+    #[arg(long)]
+    risk_per_percent: Option<u32>,
+    /// Exported estimators (`glad-train export --out DIR`: DIR/se-ann and DIR/se-svm, or one
+    /// bundle): their test confusion matrices and μ histograms replace the authors' counts.
+    #[arg(long)]
+    estimator: Option<PathBuf>,
+    #[command(flatten)]
+    common: Common,
+}
+
+/// The authors' protocol's options.
+#[derive(clap::Args)]
+struct AuthorsArgs {
+    /// Batches per point.
+    #[arg(long, default_value_t = glad::paper::AUTHORS_BATCHES)]
+    batches: usize,
+    /// Trials per batch.
+    #[arg(long, default_value_t = glad::paper::AUTHORS_EPOCHS)]
+    epochs: usize,
+    /// Their figure's fixed request, or six random POI lanes per trial.
+    #[arg(long, value_enum, default_value_t)]
+    requests: Requests,
+    /// List each pair's leg plans in this file's order (`src dst: lane lane …` a line;
+    /// `scripts/authors-leg-order.py` writes their stored order from a clone of their
+    /// repository) instead of the enumerator's.
+    #[arg(long)]
+    leg_order: Option<PathBuf>,
+    #[command(flatten)]
+    common: Common,
 }
 
 /// SE-ANN and SE-SVM perceptions from exported bundles: `dir` is one bundle or holds `se-ann/`
@@ -141,48 +127,26 @@ fn estimator_perceptions(dir: &std::path::Path) -> Result<(ConfusionModel, Confu
 }
 
 /// Runs `glad sim abstract`.
-pub fn run(a: AbstractArgs) -> Result<()> {
-    let misplaced = a.misplaced();
-    if !misplaced.is_empty() {
-        let (this, other) = match a.protocol {
-            Protocol::Authors => ("--protocol authors (it runs on maps/Town05.authors.toml with the authors' own perception and planner)", "the project protocol"),
-            Protocol::Project => ("the project protocol", "--protocol authors"),
-        };
-        bail!(
-            "{} {} not apply to {this}; {} only for {other}",
-            misplaced.join(", "),
-            if misplaced.len() == 1 { "does" } else { "do" },
-            if misplaced.len() == 1 {
-                "it is"
-            } else {
-                "they are"
-            },
-        );
-    }
-    if a.protocol == Protocol::Authors {
-        return run_authors_protocol(a);
-    }
+pub fn run(args: AbstractArgs) -> Result<()> {
+    let a = match args.authors {
+        Some(Protocol::Authors(a)) => return run_authors_protocol(a),
+        None => args.project,
+    };
     let map = Map::load_or_builtin(a.map.as_deref())?;
     let resolved = ServiceRequest::paper().resolve(&map)?;
-    let pricing = a.pricing.unwrap_or_default();
+    let pricing = a.pricing;
     let risk_per_percent = a
         .risk_per_percent
         .unwrap_or(pricing.default_risk_per_percent());
-    let planner = Planner::with_risk_price(&map, risk_per_percent)
-        .with_leg_solver(a.solver.unwrap_or(LegSolver::Search));
+    let planner = Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let risk_draw = a.risk_draw.unwrap_or_default();
+    let risk_draw = a.risk_draw;
     let with = |mut m: ConfusionModel| {
         m.risk_draw = risk_draw;
         m
     };
-    let trials = a.trials.unwrap_or(6400);
-    let tmpud = with(tmpud_confusion(
-        &map,
-        a.tmpud_trials.unwrap_or(400),
-        a.seed,
-        5.0,
-    )?);
+    let trials = a.trials;
+    let tmpud = with(tmpud_confusion(&map, a.tmpud_trials, a.common.seed, 5.0)?);
     let (ann, svm) = match &a.estimator {
         None => (
             with(ConfusionModel::authors_ann()),
@@ -201,14 +165,14 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         &planner,
         &resolved,
         &perceptions,
-        &a.lambda,
+        &a.common.lambda,
         trials,
-        a.seed,
+        a.common.seed,
         threads,
         &UtilityWeights::default(),
     )?;
     let seconds = start.elapsed().as_secs_f64();
-    if a.json {
+    if a.common.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
@@ -236,13 +200,13 @@ pub fn run(a: AbstractArgs) -> Result<()> {
         );
         super::output::print_abstract(&map, trials, seconds, &p, &results);
     }
-    if let Some(png) = a.png {
+    if let Some(png) = a.common.png {
         draw_utility_bars(
             &format!(
                 "Abstract simulation on {}: mean utility ± std ({trials} trials)",
                 map.name
             ),
-            &a.lambda,
+            &a.common.lambda,
             &png,
             |m, l| {
                 let r = results
@@ -256,18 +220,19 @@ pub fn run(a: AbstractArgs) -> Result<()> {
     Ok(())
 }
 
-/// `glad sim abstract --protocol authors`.
-fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
+/// `glad sim abstract authors`.
+fn run_authors_protocol(a: AuthorsArgs) -> Result<()> {
     let g = AuthorsGraph::builtin();
-    let seed = u32::try_from(a.seed)
-        .context("--protocol authors seeds numpy's RandomState, which takes a seed below 2^32")?;
+    let seed = u32::try_from(a.common.seed).context(
+        "glad sim abstract authors seeds numpy's RandomState, which takes a seed below 2^32",
+    )?;
     let leg_order = a.leg_order.as_deref().map(LegOrder::load).transpose()?;
     let cfg = AuthorsConfig {
-        lambdas: a.lambda.clone(),
-        batches: a.batches.unwrap_or(glad::paper::AUTHORS_BATCHES),
-        epochs: a.epochs.unwrap_or(glad::paper::AUTHORS_EPOCHS),
+        lambdas: a.common.lambda.clone(),
+        batches: a.batches,
+        epochs: a.epochs,
         seed,
-        requests: a.requests.unwrap_or_default(),
+        requests: a.requests,
         leg_order,
         threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
     };
@@ -285,7 +250,7 @@ fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
         .iter()
         .map(|r| summarise_authors(r, cfg.epochs))
         .collect();
-    if a.json {
+    if a.common.json {
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
@@ -303,13 +268,13 @@ fn run_authors_protocol(a: AbstractArgs) -> Result<()> {
     } else {
         super::output::print_authors_abstract(&cfg, &order, seconds, &results);
     }
-    if let Some(png) = a.png {
+    if let Some(png) = a.common.png {
         draw_utility_bars(
             &format!(
                 "Authors' protocol: mean utility ± their error bar ({} trials, {order})",
                 cfg.batches * cfg.epochs
             ),
-            &a.lambda,
+            &a.common.lambda,
             &png,
             |m, l| {
                 let r = results

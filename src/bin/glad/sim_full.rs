@@ -5,7 +5,7 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use glad::planner::{LegSolver, Method, Perception};
+use glad::planner::{LegSolver, Method};
 
 /// Options of `glad sim full`.
 #[derive(clap::Args)]
@@ -96,6 +96,7 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
 pub fn run(a: FullArgs) -> Result<()> {
     use super::estimates::Estimates;
     use glad::estimator::bundle::EstimatorBundle;
+    use glad::planner::Perception;
     use glad::sim::abstract_sim::UtilityWeights;
     use glad::sim::full::{run_full_trips, summarise_full_all, FullConfig, FullPerception};
 

@@ -1,7 +1,7 @@
 //! The authors' protocol planner: their 156-lane abstract graph of Town05
 //! (`maps/Town05.authors.toml`), every leg plan enumerated once per pair ([`library`]), one chosen
 //! per replan by cost + risk under their 9,999 cap ([`select`]), and their service layer
-//! ([`taskplan`]). Used by `glad sim abstract --protocol authors`; the project's own planner
+//! ([`taskplan`]). Used by `glad sim abstract authors`; the project's own planner
 //! ([`super::Planner`]) is untouched by it.
 //!
 //! Quirks of their code reproduced here on purpose, not fixed: a capped leg counts cost 0 and

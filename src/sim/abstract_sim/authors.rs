@@ -1,4 +1,4 @@
-//! The authors' protocol of the abstract simulation (`glad sim abstract --protocol authors`): their
+//! The authors' protocol of the abstract simulation (`glad sim abstract authors`): their
 //! `main_abstract.py` loop on their 156-lane graph with the planner of
 //! [`crate::planner::authors`], numpy's random stream ([`NpRandom`], seed 42 per method and λ),
 //! their exact risk histograms, 20 batches × 100 trials per point, and their statistics.

@@ -11,7 +11,7 @@
 //!
 //! [`trip`] runs one trip, [`summary`] sums trips up per method and λ, [`run`] runs them all on
 //! every core, and [`perception`] holds what each method perceives with. [`authors`] is the
-//! authors' own protocol on their lane graph (`--protocol authors`), with numpy's random stream
+//! authors' own protocol on their lane graph (`glad sim abstract authors`), with numpy's random stream
 //! ([`np_random`]).
 
 pub mod authors;
