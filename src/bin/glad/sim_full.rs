@@ -234,7 +234,7 @@ pub fn run(a: FullArgs) -> Result<()> {
         .collect();
     let table = summarise_full_all(&runs, &w);
     if let Some(out) = &a.shard_out {
-        let mut settings = glad::sim::full::shard::RunSettings::new();
+        let mut settings = glad::sim::full::RunSettings::new();
         for (k, v) in [
             ("map", serde_json::json!(map.name)),
             ("estimator", serde_json::json!(a.estimator.to_string())),

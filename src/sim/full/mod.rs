@@ -37,6 +37,6 @@ pub use config::{FullConfig, FullPerception, FullSimError, MERGE_UNSAFE_SHARE_12
 pub use merge::perceive;
 pub use result::{CollisionEvent, FullTripResult, MergeEvent, MergeOutcome};
 pub use run::{run_full, run_full_trips};
-pub use shard::{merge_shards, Shard, ShardFile};
+pub use shard::{merge_shards, MergedRun, RunSettings, Shard, ShardFile, TripRecord};
 pub use summary::{authors_table_i, summarise_full, summarise_full_all, FullMethodResult};
 pub use trip::run_trip;
