@@ -290,6 +290,12 @@ pub fn save_bundle(
     };
     all.save_into(&mut st)
         .map_err(record_error(&st_path, "cannot write the safetensors copy"))?;
+    // The store writes through a temporary file (mode 0600); give the copy the mode the other
+    // records were created with (the umask's), so whoever can read the bundle can read it.
+    let mode = std::fs::metadata(&enc_path)
+        .map_err(io_error(&enc_path))?
+        .permissions();
+    std::fs::set_permissions(&st_path, mode).map_err(io_error(&st_path))?;
     manifest.save(dir).map_err(io_error(dir))?;
     Ok(())
 }

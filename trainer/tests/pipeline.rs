@@ -295,6 +295,25 @@ fn pretrain_features_curves_export_eval() {
         ] {
             assert!(b.join(f).exists(), "{head}/{f} missing");
         }
+        // Every file of a bundle has the same mode (the umask's), so that a bundle exported on a
+        // shared cluster can be read by everyone the others can; a temporary file's 0600 would not.
+        {
+            use std::os::unix::fs::PermissionsExt;
+            let mode = |f: &str| std::fs::metadata(b.join(f)).unwrap().permissions().mode() & 0o777;
+            for f in [
+                "encoder.bpk",
+                "head.bpk",
+                "weights.safetensors",
+                "calibration.json",
+            ] {
+                assert_eq!(
+                    mode(f),
+                    mode("estimator.toml"),
+                    "{head}/{f}: mode {:o}",
+                    mode(f)
+                );
+            }
+        }
         let cal: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(b.join("calibration.json")).unwrap())
                 .unwrap();
