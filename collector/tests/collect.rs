@@ -88,6 +88,23 @@ fn same_bytes_whatever_the_threads_and_through_shards() {
         .unwrap();
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("missing"));
+
+    // The same shard twice, or a copy of it, is named as such (not as instances missing).
+    let copy = dir.path().join("s1-copy.h5");
+    std::fs::copy(&shards[1], &copy).unwrap();
+    for (extra, says) in [(&shards[1], "s1.h5 is given twice"), (&copy, "overlap")] {
+        let out = dir.path().join("twice.h5");
+        let o = bin()
+            .arg("merge")
+            .arg("--out")
+            .arg(&out)
+            .args([&shards[0], &shards[1], extra, &shards[2]])
+            .output()
+            .unwrap();
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert!(!o.status.success() && err.contains(says), "{err}");
+        assert!(!out.exists(), "a refused merge left {}", out.display());
+    }
 }
 
 #[test]

@@ -74,6 +74,7 @@ fn open_in_run_order(shards: &[PathBuf]) -> Result<Vec<(u64, DatasetFile)>> {
 /// and cover it without gap or overlap; returns the instances they hold.
 fn check_cover(files: &[(u64, DatasetFile)], meta: &DatasetMeta) -> Result<u64> {
     let mut expect = 0u64;
+    let mut previous: Option<&DatasetFile> = None;
     for (first, f) in files {
         if f.meta() != meta {
             bail!(
@@ -82,10 +83,25 @@ fn check_cover(files: &[(u64, DatasetFile)], meta: &DatasetMeta) -> Result<u64> 
                 files[0].1.path().display()
             );
         }
-        if *first != expect {
+        if *first < expect {
+            let prev = previous.expect("a shard before this one ends at `expect` > 0");
+            let same =
+                std::fs::canonicalize(f.path()).ok() == std::fs::canonicalize(prev.path()).ok();
+            if same {
+                bail!("{} is given twice", f.path().display());
+            }
+            bail!(
+                "{} and {} overlap: both hold instances {first}..{} (the same shard twice?)",
+                prev.path().display(),
+                f.path().display(),
+                expect.min(first + f.len() as u64)
+            );
+        }
+        if *first > expect {
             bail!("shards do not cover the run: instances {expect}..{first} are missing (next file: {})", f.path().display());
         }
         expect = first + f.len() as u64;
+        previous = Some(f);
     }
     if expect != meta.run_count {
         bail!(
