@@ -267,3 +267,78 @@ fn bad_files_give_clear_errors() {
     assert!(!o.status.success());
     assert!(String::from_utf8_lossy(&o.stderr).contains("bad.toml"));
 }
+
+/// Two processes writing the same output: the second is refused at its start, naming the lock,
+/// and the first finishes with the same bytes as a run alone; after a kill -9 the lock is free.
+#[test]
+fn a_second_writer_of_the_same_output_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let cfg = dir.path().join("run.toml");
+    std::fs::write(
+        &cfg,
+        "[collect]\ncount = 40\npart_size = 4\nbatch = 2\nseed = 8\n[camera]\nimage_size = 48\n",
+    )
+    .unwrap();
+    let alone = dir.path().join("alone.h5");
+    collect(&cfg, &alone, &[]);
+
+    let out = dir.path().join("shared.h5");
+    let parts = dir.path().join("shared.h5.parts");
+    let mut first = bin()
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !parts.exists() && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let second = bin()
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--resume")
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&second.stderr);
+    assert!(!second.status.success(), "the second writer ran: {err}");
+    assert!(
+        err.contains("another process is writing it") && err.contains("shared.h5.lock"),
+        "{err}"
+    );
+    assert!(first.wait().unwrap().success());
+    assert_eq!(
+        bytes(&alone),
+        bytes(&out),
+        "the first writer's file changed"
+    );
+
+    // A writer killed with -9 leaves the lock file but not the lock: a resume goes on.
+    let killed = dir.path().join("killed.h5");
+    let mut child = bin()
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&killed)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let kparts = dir.path().join("killed.h5.parts");
+    let start = Instant::now();
+    while !kparts.exists() && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    child.kill().unwrap();
+    child.wait().unwrap();
+    collect(&cfg, &killed, &["--resume"]);
+    assert_eq!(bytes(&alone), bytes(&killed));
+}
