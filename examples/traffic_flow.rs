@@ -59,7 +59,7 @@ fn main() {
                 contacts_road += 1;
             }
         }
-        if tick % ticks_per_report != 0 {
+        if !tick.is_multiple_of(ticks_per_report) {
             continue;
         }
         let (mut on, mut standing, mut in_j, mut at_entry, mut speed) = (0, 0, 0, 0, 0.0f32);

@@ -166,7 +166,7 @@ impl TripState<'_> {
         }
         self.history.push_back(poses(&self.world, self.ego));
         let ticks = (self.world.time() / self.world.config().tick_s as f64).round() as u64;
-        if ticks % 10 == 0 {
+        if ticks.is_multiple_of(10) {
             self.r.track.push(p);
         }
     }
