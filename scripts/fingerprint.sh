@@ -48,6 +48,7 @@ rm "$O/shard0.json" "$O/shard1.json"
 rm -f "$O/quick.h5"
 "$B/glad-collect" --preset quick --out "$O/quick.h5" --threads 2 --quiet > /dev/null
 sha256sum "$O/quick.h5" | cut -d' ' -f1 > "$O/quick.sha"
+rm -f "$O/quick.h5.lock"
 "$B/glad" map --png "$O/map.png" > /dev/null 2>&1
 "$B/glad" trial --seed 10 --png "$O/trial.png" > /dev/null 2>&1
 sha256sum "$O/map.png" "$O/trial.png" | cut -d' ' -f1 > "$O/png.sha"
