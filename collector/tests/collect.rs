@@ -42,6 +42,28 @@ fn bytes(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// Starts `glad-collect --config CFG --out OUT --quiet` in the background.
+fn spawn_collect(cfg: &Path, out: &Path) -> std::process::Child {
+    bin()
+        .arg("--config")
+        .arg(cfg)
+        .arg("--out")
+        .arg(out)
+        .arg("--quiet")
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap()
+}
+
+/// Waits (two minutes at most) until `path` exists.
+fn wait_for(path: &Path) {
+    let start = Instant::now();
+    while !path.exists() && start.elapsed() < Duration::from_secs(120) {
+        std::thread::sleep(Duration::from_millis(10));
+    }
+}
+
 #[test]
 fn same_bytes_whatever_the_threads_and_through_shards() {
     let dir = tempfile::tempdir().unwrap();
@@ -122,20 +144,8 @@ fn resume_after_kill_gives_the_same_bytes() {
     // kill -9 as soon as the first part is on disk.
     let killed = dir.path().join("killed.h5");
     let parts = dir.path().join("killed.h5.parts");
-    let mut child = bin()
-        .arg("--config")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&killed)
-        .arg("--quiet")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while !parts.join("part-0000000000.h5").exists() && start.elapsed() < Duration::from_secs(120) {
-        std::thread::sleep(Duration::from_millis(20));
-    }
+    let mut child = spawn_collect(&cfg, &killed);
+    wait_for(&parts.join("part-0000000000.h5"));
     child.kill().unwrap(); // SIGKILL
     child.wait().unwrap();
     assert!(
@@ -284,20 +294,8 @@ fn a_second_writer_of_the_same_output_is_refused() {
 
     let out = dir.path().join("shared.h5");
     let parts = dir.path().join("shared.h5.parts");
-    let mut first = bin()
-        .arg("--config")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while !parts.exists() && start.elapsed() < Duration::from_secs(120) {
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let mut first = spawn_collect(&cfg, &out);
+    wait_for(&parts);
     let second = bin()
         .arg("--config")
         .arg(&cfg)
@@ -322,21 +320,8 @@ fn a_second_writer_of_the_same_output_is_refused() {
 
     // A writer killed with -9 leaves the lock file but not the lock: a resume goes on.
     let killed = dir.path().join("killed.h5");
-    let mut child = bin()
-        .arg("--config")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&killed)
-        .arg("--quiet")
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let kparts = dir.path().join("killed.h5.parts");
-    let start = Instant::now();
-    while !kparts.exists() && start.elapsed() < Duration::from_secs(120) {
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    let mut child = spawn_collect(&cfg, &killed);
+    wait_for(&dir.path().join("killed.h5.parts"));
     child.kill().unwrap();
     child.wait().unwrap();
     collect(&cfg, &killed, &["--resume"]);
