@@ -16,6 +16,7 @@ pub mod data;
 pub mod export;
 pub mod features;
 pub mod heads;
+pub mod objective;
 pub mod plot;
 pub mod pretrain;
 pub mod provenance;

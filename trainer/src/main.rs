@@ -290,10 +290,12 @@ fn run() -> Result<()> {
                 max_instances,
                 seed,
                 held_out: held_out.map(|p| p.display().to_string()),
-                label_weight,
-                segmentation_weight,
-                affordance_weight,
-                affordance_direction,
+                objective: trainer::objective::Objective {
+                    label_weight,
+                    segmentation_weight,
+                    affordance_weight,
+                    affordance_direction,
+                },
             };
             let enc = pretrain(&d, &cfg, &out, resume)?;
             println!("encoder: {} (sha256 {})", enc.display(), file_sha256(&enc)?);

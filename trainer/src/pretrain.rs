@@ -43,6 +43,7 @@ use rand_chacha::ChaCha8Rng;
 use serde::{Deserialize, Serialize};
 
 use crate::data::ImData;
+use crate::objective::Objective;
 use crate::plot;
 use crate::provenance::{rows_outside, EncoderProvenance};
 use crate::splits::TRAIN_SHARE;
@@ -236,46 +237,9 @@ pub struct PretrainConfig {
     /// not see (the leak-free protocol, [`crate::provenance`]); `None` uses every instance.
     #[serde(default)]
     pub held_out: Option<String>,
-    /// Weight of the merge-label loss beside segmentation and affordances (0 = the authors'
-    /// objective, no label; absent in checkpoints made before it existed).
-    #[serde(default)]
-    pub label_weight: f64,
-    /// Weight of the segmentation loss (1 = the authors'; 0 = affordances only, no decoder).
-    #[serde(default = "unit_weight")]
-    pub segmentation_weight: f64,
-    /// Weight of the affordance regression loss (1 = the authors').
-    #[serde(default = "unit_weight")]
-    pub affordance_weight: f64,
-    /// The affordance head takes the merge direction beside the features (false = the authors').
-    #[serde(default)]
-    pub affordance_direction: bool,
-}
-
-/// The authors' weight of a loss term, for checkpoints made before the weights existed.
-fn unit_weight() -> f64 {
-    1.0
-}
-
-impl PretrainConfig {
-    /// Checks the objective's weights: finite, ≥ 0, and something to train the encoder on.
-    fn check_objective(&self) -> Result<()> {
-        for (flag, w) in [
-            ("--segmentation-weight", self.segmentation_weight),
-            ("--affordance-weight", self.affordance_weight),
-            ("--label-weight", self.label_weight),
-        ] {
-            if !(w >= 0.0 && w.is_finite()) {
-                bail!("pretrain: {flag} must be a finite number ≥ 0 (got {w})");
-            }
-        }
-        if self.segmentation_weight == 0.0
-            && self.affordance_weight == 0.0
-            && self.label_weight == 0.0
-        {
-            bail!("pretrain: every loss weight is 0: nothing to train the encoder on");
-        }
-        Ok(())
-    }
+    /// What it optimises (flattened: its fields sit beside the others in `state.toml`).
+    #[serde(flatten)]
+    pub objective: Objective,
 }
 
 /// What is kept after each epoch.
@@ -300,7 +264,7 @@ fn epoch_dir(out: &Path, epoch: usize) -> PathBuf {
 /// Pretrains on `data`, writing checkpoints, `loss.png`, `loss.csv` and `encoder.bpk` under `out`.
 /// Returns the path of `encoder.bpk`.
 pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -> Result<PathBuf> {
-    cfg.check_objective()?;
+    cfg.objective.check()?;
     let device = glad::estimator::default_device().autodiff();
     device.seed(cfg.seed);
     let s = data.image_size();
@@ -333,7 +297,12 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         bail!("pretrain: --batch and --epochs must be at least 1");
     }
     std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    let mut model = PretrainNet::new(s, data.affordance_len, cfg.affordance_direction, &device);
+    let mut model = PretrainNet::new(
+        s,
+        data.affordance_len,
+        cfg.objective.affordance_direction,
+        &device,
+    );
     let mut optim: ModuleOptimizer = AdamConfig::new().init();
     let mut state = PretrainState {
         config: Some(cfg.clone()),
@@ -362,7 +331,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             // A checkpoint from before the label head existed lacks its weights; at weight 0 they
             // are never trained, so that checkpoint still resumes.
             let mut store = BurnpackStore::from_file(last.join("model.bpk"))
-                .allow_partial(cfg.label_weight == 0.0);
+                .allow_partial(!cfg.objective.labels());
             model
                 .load_from(&mut store)
                 .with_context(|| format!("{}: bad model record", last.display()))?;
@@ -397,7 +366,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         .with_logits(true)
         .init(&device);
     let batches_per_epoch = n.div_ceil(cfg.batch);
-    let segment = cfg.segmentation_weight > 0.0;
+    let segment = cfg.objective.segments();
     for epoch in state.epochs_done + 1..=cfg.epochs {
         let mut order = rows.clone();
         order.shuffle(&mut ChaCha8Rng::seed_from_u64(
@@ -455,19 +424,19 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
                 Tensor::<2, Int>::from_data(TensorData::new(labels, [chunk.len(), 1]), &device);
             let (seg_logits, aff_pred, label_logits) = model.forward(x, direction, segment);
             let l_aff = mse.forward(aff_pred, aff_target, Reduction::Mean);
-            let mut loss = l_aff.clone().mul_scalar(cfg.affordance_weight);
+            let mut loss = l_aff.clone().mul_scalar(cfg.objective.affordance_weight);
             let vs = match seg_logits.zip(seg_target) {
                 Some((logits, target)) => {
                     let l_seg = ce.forward(logits, target);
-                    loss = loss + l_seg.clone().mul_scalar(cfg.segmentation_weight);
+                    loss = loss + l_seg.clone().mul_scalar(cfg.objective.segmentation_weight);
                     l_seg.into_scalar::<f32>() as f64
                 }
                 None => f64::NAN,
             };
             // At weight 0 the label head is not in the graph (the authors' objective, same steps).
-            let vl = if cfg.label_weight > 0.0 {
+            let vl = if cfg.objective.labels() {
                 let l_label = bce.forward(label_logits, label_target);
-                loss = loss + l_label.clone().mul_scalar(cfg.label_weight);
+                loss = loss + l_label.clone().mul_scalar(cfg.objective.label_weight);
                 l_label.into_scalar::<f32>() as f64
             } else {
                 f64::NAN
@@ -485,7 +454,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
             sum_label += vl * chunk.len() as f64;
             state.batch_loss.push(v);
             bar.inc(chunk.len() as u64);
-            bar.set_message(if cfg.label_weight > 0.0 {
+            bar.set_message(if cfg.objective.labels() {
                 format!("loss {v:.3} (seg {vs:.3}, aff {va:.3}, label {vl:.3})")
             } else {
                 format!("loss {v:.3} (seg {vs:.3}, aff {va:.3})")
@@ -494,19 +463,22 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
         bar.finish_and_clear();
         let m = [sum / n as f64, sum_seg / n as f64, sum_aff / n as f64];
         let ml = sum_label / n as f64;
-        let label_text = if cfg.label_weight > 0.0 {
-            format!(", label {ml:.4} × {}", cfg.label_weight)
+        let label_text = if cfg.objective.labels() {
+            format!(", label {ml:.4} × {}", cfg.objective.label_weight)
         } else {
             String::new()
         };
         let seg_text = if segment {
-            format!("segmentation {:.4} × {}, ", m[1], cfg.segmentation_weight)
+            format!(
+                "segmentation {:.4} × {}, ",
+                m[1], cfg.objective.segmentation_weight
+            )
         } else {
             String::new()
         };
         eprintln!(
             "epoch {epoch}/{}: loss {:.4} ({seg_text}affordances {:.4} × {}{label_text}), {:.1} instances/s, {} batches",
-            cfg.epochs, m[0], m[2], cfg.affordance_weight, n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
+            cfg.epochs, m[0], m[2], cfg.objective.affordance_weight, n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
         );
         state.epoch_loss.push(m);
         state.epoch_label_loss.push(ml);
@@ -518,10 +490,7 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let enc_path = out.join("encoder.bpk");
     // The record of what it saw first: an encoder.bpk is only there once its provenance is.
     EncoderProvenance {
-        label_weight: cfg.label_weight,
-        segmentation_weight: cfg.segmentation_weight,
-        affordance_weight: cfg.affordance_weight,
-        affordance_direction: cfg.affordance_direction,
+        objective: cfg.objective,
         ..EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
     }
     .save_for(&enc_path)?;

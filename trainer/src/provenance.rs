@@ -15,6 +15,7 @@ use anyhow::{Context, Result};
 use serde::{Deserialize, Serialize};
 
 use crate::data::ImData;
+use crate::objective::Objective;
 use crate::splits::{Split, SplitKind};
 
 /// What an encoder was pretrained on.
@@ -33,24 +34,10 @@ pub struct EncoderProvenance {
     /// Their trial seeds, sorted (written as 16-digit hex: TOML integers stop at 2⁶³).
     #[serde(with = "hex_seeds")]
     pub seeds: Vec<u64>,
-    /// Weight of the merge-label target beside segmentation and affordances (`pretrain
-    /// --label-weight`; 0, the authors' objective, in records made before it existed).
-    #[serde(default)]
-    pub label_weight: f64,
-    /// Weight of the segmentation target (`pretrain --segmentation-weight`; 1 in older records).
-    #[serde(default = "unit_weight")]
-    pub segmentation_weight: f64,
-    /// Weight of the affordance target (`pretrain --affordance-weight`; 1 in older records).
-    #[serde(default = "unit_weight")]
-    pub affordance_weight: f64,
-    /// Whether the affordance head saw the merge direction (`pretrain --affordance-direction`).
-    #[serde(default)]
-    pub affordance_direction: bool,
-}
-
-/// The authors' weight of a target, for records made before the weights existed.
-fn unit_weight() -> f64 {
-    1.0
+    /// What pretraining optimised (`pretrain --label-weight …`; the authors' objective in
+    /// records made before it was recorded). Flattened: its fields sit beside the others.
+    #[serde(flatten)]
+    pub objective: Objective,
 }
 
 /// Trial seeds as hex strings in TOML.
@@ -92,10 +79,7 @@ impl EncoderProvenance {
             instances: rows.len(),
             roads: roads.into_iter().collect(),
             seeds: used,
-            label_weight: 0.0,
-            segmentation_weight: 1.0,
-            affordance_weight: 1.0,
-            affordance_direction: false,
+            objective: Objective::default(),
         })
     }
 
@@ -272,10 +256,7 @@ mod tests {
             instances: 3,
             roads: train_roads.clone(),
             seeds: vec![1, 2, 3],
-            label_weight: 0.0,
-            segmentation_weight: 1.0,
-            affordance_weight: 1.0,
-            affordance_direction: false,
+            objective: Objective::default(),
         };
         assert!(!leak(&clean, &scored, 0.7, 42).any());
         // The scored set itself: every instance and every test road shared.
@@ -306,10 +287,12 @@ mod tests {
             instances: 2,
             roads: vec!["1:L".into()],
             seeds: vec![7, u64::MAX],
-            label_weight: 0.5,
-            segmentation_weight: 0.0,
-            affordance_weight: 10.0,
-            affordance_direction: true,
+            objective: Objective {
+                label_weight: 0.5,
+                segmentation_weight: 0.0,
+                affordance_weight: 10.0,
+                affordance_direction: true,
+            },
         };
         let text = toml::to_string(&p).unwrap();
         assert_eq!(toml::from_str::<EncoderProvenance>(&text).unwrap(), p);
@@ -325,14 +308,6 @@ mod tests {
             old = old.replace(line, "");
         }
         let read = toml::from_str::<EncoderProvenance>(&old).unwrap();
-        assert_eq!(
-            (
-                read.label_weight,
-                read.segmentation_weight,
-                read.affordance_weight,
-                read.affordance_direction
-            ),
-            (0.0, 1.0, 1.0, false)
-        );
+        assert_eq!(read.objective, Objective::default());
     }
 }
