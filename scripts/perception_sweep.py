@@ -350,4 +350,12 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except subprocess.CalledProcessError as e:
+        sys.exit(f"error: {' '.join(map(str, e.cmd))} exited with {e.returncode} (its message is above); "
+                 f"rerun the same command to resume")
+    except FileNotFoundError as e:
+        sys.exit(f"error: {e.filename}: no such file (build the binaries into --bin, or check the run directory)")
+    except (KeyError, json.JSONDecodeError, csv.Error) as e:
+        sys.exit(f"error: a step's output is incomplete or damaged ({e!r}); remove its step marker in RUN/steps and rerun")

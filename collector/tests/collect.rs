@@ -42,6 +42,17 @@ fn bytes(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
+/// A run of 40 instances of 48 px in ten parts: long enough to be stopped between parts.
+fn ten_parts(dir: &Path) -> PathBuf {
+    let cfg = dir.join("run.toml");
+    std::fs::write(
+        &cfg,
+        "[collect]\ncount = 40\npart_size = 4\nbatch = 2\nseed = 8\n[camera]\nimage_size = 48\n",
+    )
+    .unwrap();
+    cfg
+}
+
 /// Starts `glad-collect --config CFG --out OUT --quiet` in the background.
 fn spawn_collect(cfg: &Path, out: &Path) -> std::process::Child {
     bin()
@@ -132,12 +143,7 @@ fn same_bytes_whatever_the_threads_and_through_shards() {
 #[test]
 fn resume_after_kill_gives_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("run.toml");
-    std::fs::write(
-        &cfg,
-        "[collect]\ncount = 40\npart_size = 4\nbatch = 2\nseed = 8\n[camera]\nimage_size = 48\n",
-    )
-    .unwrap();
+    let cfg = ten_parts(dir.path());
     let whole = dir.path().join("whole.h5");
     collect(&cfg, &whole, &[]);
 
@@ -279,16 +285,12 @@ fn bad_files_give_clear_errors() {
 }
 
 /// Two processes writing the same output: the second is refused at its start, naming the lock,
-/// and the first finishes with the same bytes as a run alone; after a kill -9 the lock is free.
+/// and the first finishes with the same bytes as a run alone. (That a kill -9 frees the lock,
+/// `resume_after_kill_gives_the_same_bytes` shows: its resume takes the lock the killed run held.)
 #[test]
 fn a_second_writer_of_the_same_output_is_refused() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("run.toml");
-    std::fs::write(
-        &cfg,
-        "[collect]\ncount = 40\npart_size = 4\nbatch = 2\nseed = 8\n[camera]\nimage_size = 48\n",
-    )
-    .unwrap();
+    let cfg = ten_parts(dir.path());
     let alone = dir.path().join("alone.h5");
     collect(&cfg, &alone, &[]);
 
@@ -317,13 +319,4 @@ fn a_second_writer_of_the_same_output_is_refused() {
         bytes(&out),
         "the first writer's file changed"
     );
-
-    // A writer killed with -9 leaves the lock file but not the lock: a resume goes on.
-    let killed = dir.path().join("killed.h5");
-    let mut child = spawn_collect(&cfg, &killed);
-    wait_for(&dir.path().join("killed.h5.parts"));
-    child.kill().unwrap();
-    child.wait().unwrap();
-    collect(&cfg, &killed, &["--resume"]);
-    assert_eq!(bytes(&alone), bytes(&killed));
 }
