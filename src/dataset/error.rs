@@ -45,6 +45,51 @@ pub enum DatasetError {
         #[source]
         source: hdf5::Error,
     },
+    /// The file holds no instance (glad-collect never writes one; something else made it).
+    #[error("{path}: the dataset holds no instances")]
+    Empty {
+        /// The file.
+        path: PathBuf,
+    },
+    /// A column cannot be read: its Fletcher-32 checksum fails (damaged bytes) or HDF5 refuses it.
+    #[error("{path}: cannot read /{column} (damaged: its checksum does not match, or it is not glad-collect's)")]
+    Column {
+        /// The file.
+        path: PathBuf,
+        /// The column.
+        column: String,
+        /// What HDF5 said.
+        #[source]
+        source: hdf5::Error,
+    },
+    /// One instance's stored chunk of `/im` or `/segmentation` cannot be read or inflated.
+    #[error("{path}: cannot read /{dataset} of instance {index} (damaged)")]
+    Chunk {
+        /// The file.
+        path: PathBuf,
+        /// `im` or `segmentation`.
+        dataset: String,
+        /// The instance.
+        index: usize,
+        /// What HDF5 or the inflater said.
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    /// A column holds a value its meaning does not allow (a label other than 0 or 1, a road
+    /// index past the file's road list).
+    #[error("{path}: /{column} holds {value} at instance {index}; expected {expected}")]
+    BadValue {
+        /// The file.
+        path: PathBuf,
+        /// The column.
+        column: String,
+        /// The first instance holding a bad value.
+        index: usize,
+        /// Its value.
+        value: u64,
+        /// What the column may hold.
+        expected: String,
+    },
     /// An HDF5 call failed.
     #[error("{path}: an HDF5 call failed")]
     Hdf5 {

@@ -107,12 +107,55 @@ impl DatasetFile {
                 )));
             }
         }
-        Ok(Self {
+        if len == 0 {
+            return Err(DatasetError::Empty {
+                path: path.to_owned(),
+            });
+        }
+        let dataset = Self {
             path: path.to_owned(),
             file,
             meta,
             len,
-        })
+        };
+        dataset.check_values()?;
+        Ok(dataset)
+    }
+
+    /// Reads the columns whose values are codes and checks each code: every read also verifies
+    /// the columns' checksums, so a damaged byte is found here, before any work starts.
+    fn check_values(&self) -> Result<(), DatasetError> {
+        let bad = |column: &str, index: usize, value: u64, expected: &str| DatasetError::BadValue {
+            path: self.path.clone(),
+            column: column.to_owned(),
+            index,
+            value,
+            expected: expected.to_owned(),
+        };
+        for (column, values) in [
+            ("label", self.labels()?),
+            ("behavior", self.behaviors()?),
+            ("collision", self.collisions()?),
+        ] {
+            if let Some((i, &v)) = values.iter().enumerate().find(|(_, &v)| v > 1) {
+                return Err(bad(column, i, v.into(), "0 or 1"));
+            }
+        }
+        let roads = self.meta.roads.len();
+        if let Some((i, &r)) = self
+            .roads()?
+            .iter()
+            .enumerate()
+            .find(|(_, &r)| usize::from(r) >= roads)
+        {
+            return Err(bad(
+                "road",
+                i,
+                r.into(),
+                &format!("an index into the file's {roads} roads"),
+            ));
+        }
+        Ok(())
     }
 
     /// The file's path.
@@ -139,7 +182,26 @@ impl DatasetFile {
         self.file
             .dataset(name)
             .and_then(|d| d.read_raw())
-            .map_err(h5err(&self.path))
+            .map_err(|source| DatasetError::Column {
+                path: self.path.clone(),
+                column: name.to_owned(),
+                source,
+            })
+    }
+
+    /// The error of instance `index`'s chunk of `dataset`.
+    fn chunk_error(
+        &self,
+        dataset: &str,
+        index: usize,
+    ) -> impl Fn(hdf5::Error) -> DatasetError + '_ {
+        let dataset = dataset.to_owned();
+        move |source| DatasetError::Chunk {
+            path: self.path.clone(),
+            dataset: dataset.clone(),
+            index,
+            source: Box::new(source),
+        }
     }
 
     /// `/label` (1 = unsafe).
@@ -180,7 +242,7 @@ impl DatasetFile {
         let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
         let a: ndarray::Array6<u8> = ds
             .read_slice(ndarray::s![i..i + 1, .., .., .., .., ..])
-            .map_err(h5err(&self.path))?;
+            .map_err(self.chunk_error("im", i))?;
         Ok(a.into_raw_vec_and_offset().0)
     }
 
@@ -192,7 +254,7 @@ impl DatasetFile {
             .map_err(h5err(&self.path))?;
         let a: ndarray::Array5<u8> = ds
             .read_slice(ndarray::s![i..i + 1, .., .., .., ..])
-            .map_err(h5err(&self.path))?;
+            .map_err(self.chunk_error("segmentation", i))?;
         Ok(a.into_raw_vec_and_offset().0)
     }
 
@@ -200,7 +262,7 @@ impl DatasetFile {
     /// chunks can then be inflated in parallel, outside HDF5's lock).
     pub fn read_im_chunk(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
         let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
-        raw::read_chunk(&ds, i as u64).map_err(h5err(&self.path))
+        raw::read_chunk(&ds, i as u64).map_err(self.chunk_error("im", i))
     }
 
     /// The compressed `/segmentation` chunk of instance `i`.
@@ -209,7 +271,7 @@ impl DatasetFile {
             .file
             .dataset("segmentation")
             .map_err(h5err(&self.path))?;
-        raw::read_chunk(&ds, i as u64).map_err(h5err(&self.path))
+        raw::read_chunk(&ds, i as u64).map_err(self.chunk_error("segmentation", i))
     }
 
     /// Instance `i` as a record with its chunks still compressed, for merging files.

@@ -132,6 +132,8 @@ impl DatasetWriter {
                 let data: Vec<$t> = records.iter().map($f).collect();
                 file.new_dataset_builder()
                     .with_data(&data)
+                    .chunk(n.max(1))
+                    .fletcher32()
                     .obj_track_times(false)
                     .create($name)
                     .map_err(&e)?;
@@ -156,6 +158,8 @@ impl DatasetWriter {
         })?;
         file.new_dataset_builder()
             .with_data(&aff)
+            .chunk((n.max(1), 4, k.max(1)))
+            .fletcher32()
             .obj_track_times(false)
             .create("affordance")
             .map_err(&e)?;

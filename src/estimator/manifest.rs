@@ -295,7 +295,9 @@ impl<T> PerHead<T> {
 
 /// The bundles a directory names ([`bundle_dirs`]), each with its manifest, in the slot of its
 /// kind (read from the manifest, not from the folder's name; of two bundles of one kind the later
-/// wins). Every command that takes `--estimator DIR` walks the directory through this.
+/// wins). Every command that takes `--estimator DIR` walks the directory through this. The two
+/// bundles of one directory must take one image size: a simulation renders each merge's IM once,
+/// at that size, for every method.
 pub fn find_bundles(dir: &Path) -> Result<PerHead<(PathBuf, EstimatorManifest)>, BundleError> {
     let mut found = PerHead::default();
     for d in bundle_dirs(dir)? {
@@ -303,6 +305,20 @@ pub fn find_bundles(dir: &Path) -> Result<PerHead<(PathBuf, EstimatorManifest)>,
         match m.kind {
             EstimatorKind::SeAnn => found.se_ann = Some((d, m)),
             EstimatorKind::SeSvm => found.se_svm = Some((d, m)),
+        }
+    }
+    if let (Some((ann_dir, ann)), Some((svm_dir, svm))) = (&found.se_ann, &found.se_svm) {
+        if ann.image_size != svm.image_size {
+            return Err(BundleError::Invalid {
+                path: dir.to_owned(),
+                reason: format!(
+                    "{} takes {} px images but {} takes {} px: export both heads from one features file",
+                    ann_dir.display(),
+                    ann.image_size,
+                    svm_dir.display(),
+                    svm.image_size
+                ),
+            });
         }
     }
     Ok(found)

@@ -24,10 +24,8 @@ pub struct ImData {
 impl ImData {
     /// Opens and validates a dataset.
     pub fn open(path: &Path) -> Result<Self> {
+        // Refuses an empty file, damaged columns and codes out of range (DatasetFile::open).
         let file = DatasetFile::open(path)?;
-        if file.is_empty() {
-            bail!("{}: the dataset holds no instances", path.display());
-        }
         let labels = file.labels()?;
         let roads = file.roads()?;
         let affordances = file.affordances()?;

@@ -188,6 +188,16 @@ impl Features {
                 n * f
             );
         }
+        // A NaN or an infinity would poison the scaler and the heads' sums without an error.
+        if let Some(at) = data.iter().position(|v| !v.is_finite()) {
+            bail!(
+                "{}: /features holds {} at row {}, column {} (a damaged file, or an encoder that diverged)",
+                path.display(),
+                data[at],
+                at / f.max(1),
+                at % f.max(1)
+            );
+        }
         let labels: Vec<u8> = file
             .dataset("label")
             .and_then(|d| d.read_raw())
