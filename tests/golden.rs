@@ -4,7 +4,7 @@
 //! committed in `tests/golden/planner.txt`. A change of the planner, the world or the trial
 //! protocol fails here, so that it is made on purpose: regenerate the digests with
 //!
-//!     GLAD_BLESS=1 cargo test --test golden
+//!     GLAD_BLESS=1 cargo test --workspace --test golden
 //!
 //! and say in CHANGELOG.md why they changed.
 
@@ -85,14 +85,25 @@ fn the_planner_and_simulations_give_their_committed_outputs() {
         .collect();
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);
     if std::env::var_os("GLAD_BLESS").is_some() {
+        // Replace the digests computed here and keep the others: a build without `render` and
+        // `estimator` does not run the full simulation, and must not drop its digest.
+        let old = std::fs::read_to_string(&golden).unwrap_or_default();
+        let name = |l: &str| l.split(' ').next().unwrap_or("").to_owned();
+        let mut lines: Vec<String> = old.lines().map(str::to_owned).collect();
+        for line in got.lines() {
+            match lines.iter_mut().find(|l| name(l) == name(line)) {
+                Some(kept) => *kept = line.to_owned(),
+                None => lines.push(line.to_owned()),
+            }
+        }
         std::fs::create_dir_all(golden.parent().unwrap()).unwrap();
-        std::fs::write(&golden, &got).unwrap();
+        std::fs::write(&golden, lines.join("\n") + "\n").unwrap();
         eprintln!("wrote {}", golden.display());
         return;
     }
     let want = std::fs::read_to_string(&golden).unwrap_or_else(|e| {
         panic!(
-            "{}: {e}; write it with GLAD_BLESS=1 cargo test --test golden",
+            "{}: {e}; write it with GLAD_BLESS=1 cargo test --workspace --test golden",
             golden.display()
         )
     });
@@ -103,7 +114,7 @@ fn the_planner_and_simulations_give_their_committed_outputs() {
             Some(line),
             expected,
             "`{name}` changed against {} (a deliberate change? regenerate with \
-             GLAD_BLESS=1 cargo test --test golden and say why in CHANGELOG.md)",
+             GLAD_BLESS=1 cargo test --workspace --test golden and say why in CHANGELOG.md)",
             golden.display()
         );
     }

@@ -5,7 +5,7 @@
 //! the trial protocol or the renderer's pixels fails here, so that it is made on purpose: after
 //! such a change, regenerate the digests with
 //!
-//!     GLAD_BLESS=1 cargo test -p collector --test golden
+//!     GLAD_BLESS=1 cargo test --workspace --test golden
 //!
 //! and say in CHANGELOG.md why they changed.
 
@@ -92,7 +92,7 @@ fn a_tiny_collection_decodes_to_its_committed_digests() {
     }
     let want = std::fs::read_to_string(&golden).unwrap_or_else(|e| {
         panic!(
-            "{}: {e}; write it with GLAD_BLESS=1 cargo test -p collector --test golden",
+            "{}: {e}; write it with GLAD_BLESS=1 cargo test --workspace --test golden",
             golden.display()
         )
     });
@@ -105,7 +105,7 @@ fn a_tiny_collection_decodes_to_its_committed_digests() {
     assert!(
         differ.is_empty() && got.lines().count() == want.lines().count(),
         "the collection changed: columns {differ:?} differ from {} (a deliberate change? \
-         regenerate with GLAD_BLESS=1 cargo test -p collector --test golden and say why in \
+         regenerate with GLAD_BLESS=1 cargo test --workspace --test golden and say why in \
          CHANGELOG.md)\ngot:\n{got}",
         golden.display()
     );
