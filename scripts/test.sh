@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Installs what the build needs, then runs the whole test suite and the checks that keep the code
-# clean: formatting (rustfmt), lints (clippy, warnings are errors), the benchmarks compiled.
+# clean: formatting (rustfmt), lints (clippy, warnings are errors), the benchmarks compiled, and the
+# cluster recipes of docs/cluster.md run on a one-node SLURM cluster (scripts/slurm-check.sh).
 #   scripts/test.sh           everything but the PyTorch-import tests (CI runs this)
 #   scripts/test.sh --torch   also installs PyTorch (~3 GB with PyPI's CUDA libraries) and runs the
 #                             PyTorch-import tests (trainer/tests/torch_import.rs, `#[ignore]`d otherwise)
@@ -19,3 +20,6 @@ if [ "${1:-}" = "--torch" ]; then
 else
   cargo test --workspace
 fi
+# The SLURM recipes, run for real on the binaries the tests just built (needs root or sudo, as
+# setup.sh does; installs slurm-wlm and munge when missing).
+bash scripts/slurm-check.sh --bin target/debug

@@ -520,7 +520,11 @@ fn save_checkpoint(
     let _ = std::fs::remove_dir_all(&tmp);
     std::fs::create_dir_all(&tmp)?;
     let mut store = BurnpackStore::from_file(tmp.join("model.bpk")).overwrite(true);
+    // A batch-norm running statistic keeps its latest update aside until it is next read or
+    // updated, and a record holds only the committed value: the inference copy commits it, so the
+    // checkpoint is the state the next batch would see and a resumed run continues bit for bit.
     model
+        .valid()
         .save_into(&mut store)
         .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
     optim
