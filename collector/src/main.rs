@@ -155,15 +155,25 @@ fn collect(a: CollectArgs) -> Result<()> {
         return Ok(());
     }
     let s = collector::inspect::stats(&report.out)?;
-    println!(
-        "wrote {} instances to {} ({:.0} s, {:.2} instances/s, {:.2} MB/instance) on {}",
-        report.count,
-        report.out.display(),
-        report.seconds,
-        report.instances_per_s,
-        report.bytes_per_instance / 1e6,
-        report.adapter
-    );
+    if report.made_now == 0 {
+        // A resumed run with nothing left to render: no rate or renderer to speak of.
+        println!(
+            "{} holds {} instances, all made by earlier runs ({:.2} MB/instance)",
+            report.out.display(),
+            report.count,
+            report.bytes_per_instance / 1e6
+        );
+    } else {
+        println!(
+            "wrote {} instances to {} ({:.0} s, {:.2} instances/s, {:.2} MB/instance) on {}",
+            report.count,
+            report.out.display(),
+            report.seconds,
+            report.instances_per_s,
+            report.bytes_per_instance / 1e6,
+            report.adapter
+        );
+    }
     println!(
         "unsafe share {:.3}, collisions {:.3}, {} px",
         s.unsafe_share, s.collision_share, s.image_size

@@ -13,7 +13,7 @@ pub enum LegSolver {
     /// clingo, on the ASP program (`behaviors.lp`) and the map's facts.
     #[default]
     Clingo,
-    /// The exact search of [`search`] over the same model: the same optimum, thousands of times
+    /// The exact search (`planner::search`) over the same model: the same optimum, thousands of times
     /// faster (no grounding), for simulations that replan at every merge.
     Search,
 }

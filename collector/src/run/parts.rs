@@ -130,8 +130,18 @@ fn check_resume(dir: &Path, manifest_path: &Path, manifest: &Manifest, resume: b
     }
     let text = std::fs::read_to_string(manifest_path)
         .with_context(|| format!("cannot read {}", manifest_path.display()))?;
-    let old: Manifest =
-        toml::from_str(&text).with_context(|| format!("{} is damaged", manifest_path.display()))?;
+    // One line: toml's own Display quotes the offending lines under the message.
+    let old: Manifest = toml::from_str(&text).map_err(|e| {
+        let at = e
+            .span()
+            .map(|s| format!(" at byte {}", s.start))
+            .unwrap_or_default();
+        anyhow::anyhow!(
+            "{} is damaged: {}{at}",
+            manifest_path.display(),
+            e.message().trim()
+        )
+    })?;
     if &old != manifest {
         bail!(
             "--resume: {} was started with other settings (map, shard, config or version differ); use the same ones or remove the folder",

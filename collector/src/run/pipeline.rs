@@ -7,7 +7,7 @@ use std::ops::Range;
 use std::path::Path;
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::mpsc::{self, Receiver, SyncSender};
-use std::sync::Mutex;
+use std::sync::{Arc, Mutex};
 use std::time::{Duration, Instant};
 
 use anyhow::{bail, Result};
@@ -81,7 +81,10 @@ pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize>
     let (sim_tx, sim_rx) = mpsc::sync_channel::<Simulated>(depth);
     let (ren_tx, ren_rx) = mpsc::sync_channel::<Rendered>(depth);
     let (rec_tx, rec_rx) = mpsc::sync_channel::<InstanceRecord>(depth);
-    let ren_rx = Mutex::new(ren_rx);
+    // Shared by the compression workers and owned by them alone: when the writer stops (a full
+    // disk) the workers stop, the receiver goes with the last of them, and the renderer's next
+    // send fails instead of waiting for room in the channel for ever.
+    let ren_rx = Arc::new(Mutex::new(ren_rx));
     let failure: Mutex<Option<anyhow::Error>> = Mutex::new(None);
     let made = AtomicUsize::new(0);
 
@@ -91,18 +94,19 @@ pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize>
             scope.spawn(move || simulate_trials(p, trial_cfg, threads, failure, sim_tx));
         }
         for _ in 0..threads {
-            let (rx, tx) = (&ren_rx, rec_tx.clone());
-            scope.spawn(move || compress_instances(rx, tx, p.cfg.collect.segmentation, p.clocks));
+            let (rx, tx) = (Arc::clone(&ren_rx), rec_tx.clone());
+            scope.spawn(move || compress_instances(&rx, tx, p.cfg.collect.segmentation, p.clocks));
         }
-        drop(rec_tx);
+        drop((rec_tx, ren_rx));
         let writer = {
             let made = &made;
             scope.spawn(move || write_parts(p, rec_rx, made))
         };
         let rendered = render_batches(renderer, p.cfg.collect.batch, p.clocks, sim_rx, ren_tx);
         let written = writer.join().expect("writer thread");
-        rendered?;
+        // The writer's error first: when it stops, the stages before it stop because of it.
         written?;
+        rendered?;
         Ok(())
     })?;
     if let Some(e) = failure.into_inner().expect("lock") {

@@ -338,7 +338,8 @@ mod full_tables {
     pub fn print_full(run: &FullRun<'_>, table: &[FullMethodResult], methods: &[Method]) {
         println!(
             "unsafe: a merge followed within 10 s by a contact or another body within 1.0 m (the paper's \
-             label; in the utility), collide: of them with a contact; junction: other contacts a trip (not)"
+             label; in the utility), collide: of them with a contact; junction: other contacts a trip (not in \
+             the utility)"
         );
         let perception = match run.rendering {
             None => "the oracle's look ahead (nothing rendered)".to_owned(),
