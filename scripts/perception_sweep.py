@@ -10,9 +10,12 @@ the same scored set (collection seed SEED) — rendered at the arm's image size.
     aff-direction   the affordance head also gets the merge direction
     aff-x10         affordance weight 10
     aff-only        affordances alone (segmentation weight 0)
-  round 2, with the best objective of round 1 (by the mean SE-ANN F1 of the two splits: the
-  direction if it beat base, the weights of the best of base / aff-x10 / aff-only):
-    best            at the first size, when that combination was not measured in round 1
+  round 2:
+    best            at the first size, the levers of round 1 combined (the direction if it beat
+                    base, the weights of the best of base / aff-x10 / aff-only), when that
+                    combination was not measured in round 1
+  then, with the objective of the best arm measured at the first size (by the mean SE-ANN F1 of
+  the two splits, round 1 and `best` alike: a combination of levers need not beat them alone):
     best-<S>px      at each further size (128 and 192 px by default: 2×2 and 3×3 feature maps)
     best-3x-set     three times the pretraining rows for a third of the epochs
 
@@ -182,17 +185,37 @@ def best_objective(done):
     return (float(w["segmentation_weight"]), float(w["affordance_weight"]), direction)
 
 
-def round_two(a, done, first):
+def combined(a, done, first):
+    """Round 2's first arm: round 1's levers combined, unless round 1 measured that objective."""
     seg_w, aff_w, direction = best_objective(done)
-    s, r, e = a.sizes[0], a.rows, a.epochs
     measured = {arm.objective(): arm.name for arm in first}
-    arms = []
-    if (seg_w, aff_w, direction) not in measured:
-        arms.append(Arm("best", 2, s, r, e, seg_w, aff_w, direction))
-    for size in a.sizes[1:]:
-        arms.append(Arm(f"best-{size}px", 2, size, r, e, seg_w, aff_w, direction))
+    if (seg_w, aff_w, direction) in measured:
+        return [], measured[(seg_w, aff_w, direction)]
+    s, r, e = a.sizes[0], a.rows, a.epochs
+    return [Arm("best", 2, s, r, e, seg_w, aff_w, direction)], "best"
+
+
+def chosen_arm(a, done):
+    """The best arm at the first size and the full budget, round 1 and `best` alike."""
+    full = a.rows * a.epochs
+    candidates = [r for r in done
+                  if int(r["size_px"]) == a.sizes[0] and int(r["instance_epochs"]) == full
+                  and int(r["pretrain_rows"]) == a.rows and "@" not in r["arm"]]
+    return max(candidates, key=mean_f1)
+
+
+def row_objective(row):
+    return (float(row["segmentation_weight"]), float(row["affordance_weight"]),
+            row["affordance_direction"].strip().lower() == "true")
+
+
+def round_two(a, done):
+    """The size and set arms, with the objective of the best arm at the first size."""
+    seg_w, aff_w, direction = row_objective(chosen_arm(a, done))
+    s, r, e = a.sizes[0], a.rows, a.epochs
+    arms = [Arm(f"best-{size}px", 2, size, r, e, seg_w, aff_w, direction) for size in a.sizes[1:]]
     arms.append(Arm("best-3x-set", 2, s, 3 * r, e // 3, seg_w, aff_w, direction))
-    return arms, measured.get((seg_w, aff_w, direction), "best")
+    return arms
 
 
 def datasets(a, size):
@@ -343,9 +366,13 @@ def main():
 
     first = round_one(a)
     run_round(first)
-    second, alias = round_two(a, done, first)
-    print(f"round 2: best objective of round 1 = {best_objective(done)} (measured as '{alias}')", flush=True)
-    run_round(second)
+    mixed, alias = combined(a, done, first)
+    print(f"round 2: round 1's levers combined = {best_objective(done)} (measured as '{alias}')", flush=True)
+    run_round(mixed)
+    chosen = chosen_arm(a, done)
+    print(f"round 2: sizes and set with the objective of '{chosen['arm']}' = {row_objective(chosen)}",
+          flush=True)
+    run_round(round_two(a, done))
     print(markdown(a, done))
 
 

@@ -99,6 +99,39 @@ fn the_sweep_fills_its_table_and_resumes_from_it_on_a_new_machine() {
         };
         assert_eq!(ie, expected, "{r:?}");
     }
+    // Round 2's sizes and set use the objective of the best arm at the first size.
+    let objective = |r: &Vec<&str>| {
+        [
+            "segmentation_weight",
+            "affordance_weight",
+            "affordance_direction",
+        ]
+        .map(|c| {
+            r[col(c)]
+                .parse::<f64>()
+                .unwrap_or(f64::from(r[col(c)] == "true"))
+        })
+    };
+    let mean = |r: &Vec<&str>| r[col("ann_mean")].parse::<f64>().unwrap();
+    let first_size: Vec<&Vec<&str>> = rows
+        .iter()
+        .filter(|r| r[col("size_px")] == "64" && !r[col("arm")].contains('@'))
+        .filter(|r| r[col("pretrain_rows")] == rows[0][col("pretrain_rows")])
+        .collect();
+    let top = first_size.iter().map(|r| mean(r)).fold(f64::MIN, f64::max);
+    let best: Vec<[f64; 3]> = first_size
+        .iter()
+        .filter(|r| mean(r) == top)
+        .map(|r| objective(r))
+        .collect();
+    for arm in ["best-96px", "best-3x-set"] {
+        let r = rows.iter().find(|r| r[col("arm")] == arm).unwrap();
+        assert!(
+            best.contains(&objective(r)),
+            "{arm}: {:?} is not the objective of a best arm ({best:?})",
+            objective(r)
+        );
+    }
     let size_of = |arm: &str| rows.iter().find(|r| r[col("arm")] == arm).unwrap()[col("size_px")];
     assert_eq!(size_of("best-96px"), "96");
     assert_eq!(size_of("aff-only"), "64");
