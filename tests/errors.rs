@@ -39,6 +39,26 @@ fn a_broken_map_names_the_file_and_keeps_the_importer_error() {
     assert_no_repeats(&c);
 }
 
+/// Found by `tests/fuzz.rs`: one damaged coordinate made the lane index allocate a grid over
+/// kilometres of nothing (91 GB) and abort.
+#[test]
+fn a_map_of_impossible_extent_is_refused() {
+    // The first driving lane 3,500 km wide: the lanes beyond it are pushed that far out.
+    let xodr = glad::map::BUILTIN_TOWN_XODR.replacen(
+        r#"<width sOffset="0.0" a="3.500""#,
+        r#"<width sOffset="0.0" a="3500000.0""#,
+        1,
+    );
+    assert_ne!(xodr, glad::map::BUILTIN_TOWN_XODR);
+    let e = Map::from_xodr_text(&xodr, Path::new("huge.xodr"), "huge").unwrap_err();
+    assert!(matches!(e, MapError::Extent { .. }), "{e:?}");
+    let text = e.to_string();
+    assert!(
+        text.contains("huge.xodr") && text.contains("beyond the 20 km"),
+        "{text}"
+    );
+}
+
 #[test]
 fn a_missing_map_keeps_the_io_error() {
     let e = Map::load("/nonexistent/town.xodr").unwrap_err();

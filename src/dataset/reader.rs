@@ -107,6 +107,7 @@ impl DatasetFile {
                 )));
             }
         }
+        check_layout(&file, len, &meta).map_err(wrong)?;
         if len == 0 {
             return Err(DatasetError::Empty {
                 path: path.to_owned(),
@@ -352,4 +353,82 @@ impl DatasetFile {
             })
             .collect()
     }
+}
+
+/// Checks every dataset's element type, shape and chunk shape against what glad-collect writes,
+/// before any data is read: libhdf5 trusts a file's layout, and a damaged one (a chunk larger than
+/// its dataset, a column of another type) can make it read out of bounds instead of failing.
+/// Small columns are one chunk (or contiguous, in files written before they carried checksums);
+/// images one chunk per instance.
+/// How glad-collect writes one dataset: its element type, shape and chunk shape.
+struct Layout {
+    name: &'static str,
+    dtype: hdf5::types::TypeDescriptor,
+    shape: Vec<usize>,
+    chunk: Vec<usize>,
+}
+
+fn check_layout(file: &hdf5::File, len: usize, meta: &DatasetMeta) -> Result<(), String> {
+    use hdf5::H5Type;
+    let s = meta.image_size as usize;
+    let k = meta.affordance_names.len();
+    let column = |name, dtype, shape: Vec<usize>| Layout {
+        name,
+        dtype,
+        chunk: shape.clone(),
+        shape,
+    };
+    let images = |name, shape: Vec<usize>| Layout {
+        name,
+        dtype: u8::type_descriptor(),
+        chunk: [&[1], &shape[1..]].concat(),
+        shape,
+    };
+    let mut expected = vec![
+        column("label", u8::type_descriptor(), vec![len]),
+        column("behavior", u8::type_descriptor(), vec![len]),
+        column("road", u16::type_descriptor(), vec![len]),
+        column("seed", u64::type_descriptor(), vec![len]),
+        column("min_gap", f32::type_descriptor(), vec![len]),
+        column("collision", u8::type_descriptor(), vec![len]),
+        column("index", u64::type_descriptor(), vec![len]),
+        column("affordance", f32::type_descriptor(), vec![len, 4, k]),
+        images("im", vec![len, 4, 4, s, s, 3]),
+    ];
+    if meta.segmentation {
+        expected.push(images("segmentation", vec![len, 4, 4, s, s]));
+    }
+    for Layout {
+        name,
+        dtype,
+        shape,
+        chunk,
+    } in expected
+    {
+        let ds = file
+            .dataset(name)
+            .map_err(|_| format!("no /{name} dataset"))?;
+        let found = ds
+            .dtype()
+            .and_then(|t| t.to_descriptor())
+            .map_err(|e| format!("/{name} has an unreadable element type ({e})"))?;
+        if found != dtype {
+            return Err(format!("/{name} holds {found}, expected {dtype}"));
+        }
+        if ds.shape() != shape {
+            return Err(format!(
+                "/{name} has shape {:?}, expected {shape:?}",
+                ds.shape()
+            ));
+        }
+        // Files written before the small columns carried checksums store them contiguously.
+        let stored = ds.chunk();
+        let contiguous_column = stored.is_none() && !matches!(name, "im" | "segmentation");
+        if stored.as_ref() != Some(&chunk) && !contiguous_column {
+            return Err(format!(
+                "/{name} is stored in chunks of {stored:?}, expected {chunk:?}"
+            ));
+        }
+    }
+    Ok(())
 }

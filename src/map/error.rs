@@ -29,6 +29,16 @@ pub enum MapError {
         /// The file.
         path: PathBuf,
     },
+    /// The lanes' coordinates are not finite, or span more than a map can (a damaged number).
+    #[error("{path}: the driving lanes span {extent}, beyond the {limit_km} km a map may cover (a damaged coordinate?)")]
+    Extent {
+        /// The file.
+        path: PathBuf,
+        /// What they span, as `W × H m` (or the non-finite coordinate).
+        extent: String,
+        /// The largest side a map may have (km).
+        limit_km: f32,
+    },
     /// The POI file exists but cannot be read.
     #[error("cannot read POI file {path}")]
     PoiRead {

@@ -143,6 +143,7 @@ impl Map {
                 path: path.to_owned(),
             });
         }
+        check_extent(&graph, path)?;
         let merge_roads = merge::find_merge_roads(&graph);
         let conflicts = conflicts::junction_conflicts(&graph.lanes);
         let lane_index = lane_index::LaneIndex::new(&graph.lanes);
@@ -193,4 +194,35 @@ impl Map {
         }
         (lo, hi)
     }
+}
+
+/// The largest side (m) of the box a map's lanes may span: the lane index grids it in 8 m cells,
+/// so a larger box (most often one damaged coordinate) would allocate without bound.
+pub const MAX_EXTENT_M: f32 = 20_000.0;
+
+/// Refuses lanes whose coordinates are not finite or span more than [`MAX_EXTENT_M`].
+fn check_extent(graph: &LaneGraph, path: &Path) -> Result<(), MapError> {
+    let mut b = [
+        f32::INFINITY,
+        f32::INFINITY,
+        f32::NEG_INFINITY,
+        f32::NEG_INFINITY,
+    ];
+    for l in graph.lanes.iter().map(|l| l.centre.bounds()) {
+        b = [
+            b[0].min(l[0]),
+            b[1].min(l[1]),
+            b[2].max(l[2]),
+            b[3].max(l[3]),
+        ];
+    }
+    let (w, h) = (b[2] - b[0], b[3] - b[1]);
+    if w.is_finite() && h.is_finite() && w <= MAX_EXTENT_M && h <= MAX_EXTENT_M {
+        return Ok(());
+    }
+    Err(MapError::Extent {
+        path: path.to_owned(),
+        extent: format!("{w:.0} × {h:.0} m"),
+        limit_km: MAX_EXTENT_M / 1000.0,
+    })
 }
