@@ -565,3 +565,71 @@ fn sim_abstract_draws_its_bars_in_both_protocols() {
         assert!(bytes.starts_with(b"\x89PNG"), "{name} is not a PNG");
     }
 }
+
+/// `glad sim merge-full` through the binary: a shard given twice, a shard of another run and a
+/// damaged file are each refused with one line naming the file, and nothing is printed as a table.
+#[cfg(all(feature = "render", feature = "estimator"))]
+#[test]
+fn merge_full_refuses_duplicated_foreign_and_damaged_shards() {
+    let dir = tempfile::tempdir().unwrap();
+    let shard = |i: usize, seed: &str| {
+        let out = dir.path().join(format!("s{i}-seed{seed}.json"));
+        let o = glad(&[
+            "sim",
+            "full",
+            "--estimator",
+            "oracle",
+            "--trials",
+            "2",
+            "--vehicles",
+            "20",
+            "--max-seconds",
+            "100",
+            "--methods",
+            "glad,tpad",
+            "--seed",
+            seed,
+            "--shard",
+            &format!("{i}/2"),
+            "--shard-out",
+            out.to_str().unwrap(),
+        ]);
+        assert!(o.status.success(), "{}", stderr(&o));
+        out
+    };
+    let (a, b, foreign) = (shard(0, "7"), shard(1, "7"), shard(1, "8"));
+    let s = |p: &Path| p.to_str().unwrap().to_owned();
+    let ok = glad(&["sim", "merge-full", &s(&a), &s(&b)]);
+    assert!(ok.status.success(), "{}", stderr(&ok));
+    let broken = dir.path().join("broken.json");
+    std::fs::write(&broken, "{ \"not\": ").unwrap();
+    for (files, named, says) in [
+        (vec![s(&a), s(&a), s(&b)], &a, "given twice"),
+        (
+            vec![s(&a), s(&foreign)],
+            &foreign,
+            "other methods or settings",
+        ),
+        (
+            vec![s(&a), s(&broken)],
+            &broken,
+            "not a glad sim full shard file",
+        ),
+    ] {
+        let mut args = vec!["sim".to_owned(), "merge-full".to_owned()];
+        args.extend(files);
+        let args: Vec<&str> = args.iter().map(String::as_str).collect();
+        let o = glad(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?} accepted: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "not one line: {err}");
+        assert!(!err.contains("panicked"), "{err}");
+        let file = named.file_name().unwrap().to_str().unwrap();
+        assert!(err.contains(file) && err.contains(says), "{args:?}: {err}");
+        assert!(
+            o.stdout.is_empty(),
+            "a table was printed: {}",
+            String::from_utf8_lossy(&o.stdout)
+        );
+    }
+}
