@@ -12,7 +12,8 @@
 #   2. the full simulation as an array of 2 shards (`glad sim full --shard I/2 --shard-out`) and a
 #      dependent `glad sim merge-full`; its table (JSON and text) must equal a single run's, timing
 #      fields aside.
-# Exit 0 only when both hold. The daemons it started are stopped at the end unless --keep is given;
+# Exit 0 only when both hold, 1 when a result differs, 3 when no cluster can be started here.
+# The daemons it started are stopped at the end unless --keep is given;
 # a rerun stops a cluster a previous run left up and starts from a clean state.
 #
 #   --bin DIR   where glad and glad-collect are (default: target/debug)
@@ -27,7 +28,7 @@ while [ $# -gt 0 ]; do
         --bin) BIN=${2:?--bin needs a directory}; shift 2 ;;
         --bin=*) BIN=${1#--bin=}; shift ;;
         --keep) KEEP=1; shift ;;
-        -h|--help) sed -n '2,19p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
+        -h|--help) sed -n '2,20p' "$0" | sed 's/^# \{0,1\}//'; exit 0 ;;
         *) echo "slurm-check: unknown option $1 (see --help)" >&2; exit 2 ;;
     esac
 done
@@ -55,6 +56,9 @@ now() { date +%s.%N; }
 since() { awk -v a="$1" -v b="$(now)" 'BEGIN { printf "%.1f", b - a }'; }
 say() { printf '[%6s s] %s\n' "$(since "$T0")" "$*"; }
 die() { say "FAIL: $*"; exit 1; }
+# The machine cannot run a cluster at all (no packages, daemons that do not start): exit 3, which
+# scripts/test.sh reports as a skip; a recipe whose results differ is a failure (exit 1).
+unavailable() { say "UNAVAILABLE: $*"; exit 3; }
 
 # --- 0. packages --------------------------------------------------------------------------------
 need=()
@@ -65,8 +69,9 @@ command -v munged >/dev/null || need+=(munge)
 command -v jq >/dev/null || need+=(jq)
 if [ ${#need[@]} -gt 0 ]; then
     say "installing ${need[*]}"
-    $SUDO apt-get update -qq
-    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null
+    $SUDO apt-get update -qq || unavailable "apt-get update failed"
+    $SUDO env DEBIAN_FRONTEND=noninteractive apt-get install -y -qq --no-install-recommends "${need[@]}" >/dev/null \
+        || unavailable "cannot install ${need[*]}"
 fi
 MUNGED=$(command -v munged)
 
@@ -126,9 +131,9 @@ SOCK=$RUN/munge.socket
 STARTED=1
 "$MUNGED" --key-file="$KEY" --socket="$SOCK" --pid-file="$RUN/munged.pid" \
     --log-file="$LOG/munged.log" --seed-file="$MUNGE/munged.seed" --force \
-    || die "munged did not start (see $LOG/munged.log)"
+    || unavailable "munged did not start (see $LOG/munged.log)"
 for i in $(seq 50); do [ -S "$SOCK" ] && break; sleep 0.1; done
-munge -n -S "$SOCK" | unmunge -S "$SOCK" >/dev/null || die "munge round trip failed (see $LOG/munged.log)"
+munge -n -S "$SOCK" | unmunge -S "$SOCK" >/dev/null || unavailable "munge round trip failed (see $LOG/munged.log)"
 
 MEM_MB=$(awk '/MemTotal/ { m = int($2 / 1024 / 2); print (m > 4096 ? 4096 : m) }' /proc/meminfo)
 cat > "$SLURM_CONF" <<EOF
@@ -170,15 +175,15 @@ PartitionName=debug Nodes=$HOST Default=YES MaxTime=INFINITE State=UP
 EOF
 
 say "starting slurmctld and slurmd ($HOST, $NPROC CPUs, config $SLURM_CONF)"
-$SUDO env SLURM_CONF="$SLURM_CONF" slurmctld -c -f "$SLURM_CONF" || die "slurmctld did not start (see $LOG/slurmctld.log)"
-$SUDO env SLURM_CONF="$SLURM_CONF" slurmd -f "$SLURM_CONF" || die "slurmd did not start (see $LOG/slurmd.log)"
+$SUDO env SLURM_CONF="$SLURM_CONF" slurmctld -c -f "$SLURM_CONF" || unavailable "slurmctld did not start (see $LOG/slurmctld.log)"
+$SUDO env SLURM_CONF="$SLURM_CONF" slurmd -f "$SLURM_CONF" || unavailable "slurmd did not start (see $LOG/slurmd.log)"
 state=
 for i in $(seq 120); do
     state=$(sinfo -h -N -n "$HOST" -o '%T' 2>/dev/null || true)
     [ "$state" = idle ] && break
     sleep 0.5
 done
-[ "$state" = idle ] || die "node $HOST is '${state:-not known}', not idle, after 60 s (see $LOG/)"
+[ "$state" = idle ] || unavailable "node $HOST is '${state:-not known}', not idle, after 60 s (see $LOG/)"
 say "node $HOST idle: $(sinfo -h -o '%P %a %D %C')"
 
 # Wait for jobs to leave the queue; then every one (array tasks included) must be COMPLETED.

@@ -22,4 +22,12 @@ else
 fi
 # The SLURM recipes, run for real on the binaries the tests just built (needs root or sudo, as
 # setup.sh does; installs slurm-wlm and munge when missing).
-bash scripts/slurm-check.sh --bin target/debug
+# A machine that cannot start the daemons at all (exit 3) is reported, not failed; results that
+# differ from single runs fail.
+rc=0
+bash scripts/slurm-check.sh --bin target/debug || rc=$?
+if [ "$rc" -eq 3 ]; then
+  echo "test.sh: the SLURM check was SKIPPED: no cluster could be started on this machine (runs/slurm/log)" >&2
+elif [ "$rc" -ne 0 ]; then
+  exit "$rc"
+fi

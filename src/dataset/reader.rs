@@ -107,12 +107,12 @@ impl DatasetFile {
                 )));
             }
         }
-        check_layout(&file, len, &meta).map_err(wrong)?;
         if len == 0 {
             return Err(DatasetError::Empty {
                 path: path.to_owned(),
             });
         }
+        check_layout(&file, len, &meta).map_err(wrong)?;
         let dataset = Self {
             path: path.to_owned(),
             file,
