@@ -1,6 +1,6 @@
-//! Training survives `kill -9`: pretraining killed at moments spread over its epochs (mid-epoch
-//! included), each time continued with `--resume`, ends in an `encoder.bpk` byte-identical to an
-//! uninterrupted run of the same seed.
+//! Training survives `kill -9`: pretraining killed again and again (during its start-up and in the
+//! middle of epochs), each time continued with `--resume`, ends in an `encoder.bpk` byte-identical
+//! to an uninterrupted run of the same seed.
 //!
 //! The dataset is collected by `glad-collect` (beside `glad-train`, built by `cargo test --workspace`).
 
@@ -22,12 +22,12 @@ fn s(p: &Path) -> &str {
     p.to_str().unwrap()
 }
 
-/// 16 instances of 40 px with segmentation, collected by glad-collect.
+/// 8 instances of 40 px with segmentation, collected by glad-collect.
 fn collect(dir: &Path) -> PathBuf {
     let cfg = dir.join("data.toml");
     std::fs::write(
         &cfg,
-        "[collect]\ncount = 16\npart_size = 4\nbatch = 2\nseed = 9\nsegmentation = true\n[camera]\nimage_size = 40\n",
+        "[collect]\ncount = 8\npart_size = 4\nbatch = 2\nseed = 9\nsegmentation = true\n[camera]\nimage_size = 40\n",
     )
     .unwrap();
     let out = dir.join("data.h5");
@@ -39,9 +39,7 @@ fn collect(dir: &Path) -> PathBuf {
     out
 }
 
-const EPOCHS: usize = 3;
-/// Instances of the dataset.
-const INSTANCES: usize = 16;
+const EPOCHS: usize = 6;
 
 fn pretrain(data: &Path, out: &Path) -> Command {
     let mut c = Command::new(binary("glad-train"));
@@ -77,46 +75,42 @@ fn pretraining_killed_and_resumed_gives_the_same_encoder() {
     let data = collect(dir.path());
 
     let whole = dir.path().join("whole");
-    let started = Instant::now();
     let o = pretrain(&data, &whole).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let took = started.elapsed();
     let reference = std::fs::read(whole.join("encoder.bpk")).unwrap();
-    // The length of an epoch (from the rate each epoch line reports) and of the start before it.
-    let epoch_seconds: Vec<f64> = String::from_utf8_lossy(&o.stderr)
-        .lines()
-        .filter(|l| l.starts_with("epoch "))
-        .map(|l| {
-            let rate: f64 = l
-                .split(", ")
-                .find_map(|f| f.strip_suffix(" instances/s"))
-                .and_then(|r| r.parse().ok())
-                .unwrap_or_else(|| panic!("no rate in {l:?}"));
-            INSTANCES as f64 / rate
-        })
-        .collect();
-    assert_eq!(epoch_seconds.len(), EPOCHS);
-    let epoch = epoch_seconds.iter().sum::<f64>() / EPOCHS as f64;
-    let start = (took.as_secs_f64() - epoch * EPOCHS as f64).max(0.0);
 
-    // Each run is killed a share of an epoch after its start-up: below 1 inside the epoch it
-    // resumed into, above 1 past a checkpoint into the next. A resumed run starts again from its
-    // last checkpoint, so the work of a killed epoch is done again.
+    // Kill moments that fall inside epochs whatever the machine's speed and load: a run is
+    // watched until it writes its next checkpoint, then killed a share of the time that took
+    // (start-up plus one epoch) later — inside the epoch after it for shares well below 1. One
+    // more run is killed during its start-up. A resumed run starts again from its last
+    // checkpoint, so the killed epoch's work is done again.
     let cut = dir.path().join("cut");
-    let shares = [0.3, 0.6, 1.3, 0.5, 0.9, 1.2, 0.4, 0.7];
     let mut kills = Vec::new();
-    for share in shares {
-        if cut.join("encoder.bpk").exists() {
+    let kill = |child: &mut std::process::Child| {
+        child.kill().unwrap(); // SIGKILL
+        child.wait().unwrap();
+    };
+    let mut child = pretrain(&data, &cut).spawn().unwrap();
+    std::thread::sleep(Duration::from_millis(500));
+    if child.try_wait().unwrap().is_none() {
+        kill(&mut child);
+        kills.push((0.0, 0, checkpoints(&cut)));
+    }
+    for share in [0.2, 0.5, 0.35, 0.65, 0.1] {
+        let before = checkpoints(&cut);
+        if before >= EPOCHS - 1 {
             break;
         }
-        let before = checkpoints(&cut);
+        let spawned = Instant::now();
         let mut child = pretrain(&data, &cut).spawn().unwrap();
-        std::thread::sleep(Duration::from_secs_f64(start + share * epoch));
+        while checkpoints(&cut) == before && child.try_wait().unwrap().is_none() {
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        std::thread::sleep(spawned.elapsed().mul_f64(share));
         if child.try_wait().unwrap().is_some() {
             continue;
         }
-        child.kill().unwrap(); // SIGKILL
-        child.wait().unwrap();
+        kill(&mut child);
         kills.push((share, before, checkpoints(&cut)));
     }
     let o = pretrain(&data, &cut).output().unwrap();
@@ -129,10 +123,10 @@ fn pretraining_killed_and_resumed_gives_the_same_encoder() {
     assert!(
         kills
             .iter()
-            .filter(|(_, before, after)| before == after && *after < EPOCHS)
+            .filter(|(_, before, after)| *after == before + 1)
             .count()
             >= 3,
-        "too few kills during the epochs: {kills:?}"
+        "too few kills inside epochs (after one checkpoint, before the next): {kills:?}"
     );
     assert_eq!(
         std::fs::read(cut.join("encoder.bpk")).unwrap(),
