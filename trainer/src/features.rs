@@ -349,7 +349,34 @@ pub fn extract(
     file.new_attr::<u32>()
         .create("schema")?
         .write_scalar(&1u32)?;
-    file.close()?;
+    // Everything on disk before the rename, and every write checked: libhdf5 defers writes to
+    // its caches and a close reports none of their errors (a full disk left a truncated file
+    // here, renamed into place as if complete). The file is read back before it takes the name.
+    drop(ds);
+    let written = file
+        .flush()
+        .map_err(|e| {
+            // One line: libhdf5's message spans several.
+            let why = e
+                .to_string()
+                .split_whitespace()
+                .collect::<Vec<_>>()
+                .join(" ");
+            anyhow::anyhow!("{}: cannot write (disk full?): {why}", out.display())
+        })
+        .and_then(|()| Ok(file.close()?))
+        .and_then(|()| {
+            Features::open(&tmp).map(drop).with_context(|| {
+                format!(
+                    "{}: the written features do not read back (disk full?)",
+                    out.display()
+                )
+            })
+        });
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
     std::fs::rename(&tmp, out)
         .with_context(|| format!("cannot move {} into place", tmp.display()))?;
     Ok(())

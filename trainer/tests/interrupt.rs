@@ -135,3 +135,95 @@ fn pretraining_killed_and_resumed_gives_the_same_encoder() {
         kills.len()
     );
 }
+
+/// `features` killed while it writes, or stopped by a full disk (a file-size limit; the kernel's
+/// SIGXFSZ ignored, as a full disk sends none), leaves no file at its output's name, and a rerun
+/// writes the uninterrupted run's bytes.
+#[test]
+fn features_killed_or_out_of_disk_leave_no_partial_file() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path());
+    let run = dir.path().join("pretrain");
+    let o = Command::new(binary("glad-train"))
+        .args([
+            "pretrain",
+            "--data",
+            s(&data),
+            "--out",
+            s(&run),
+            "--epochs",
+            "1",
+            "--batch",
+            "4",
+        ])
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let encoder = run.join("encoder.bpk");
+    let features = |out: &Path| {
+        let mut c = Command::new(binary("glad-train"));
+        c.args([
+            "features",
+            "--data",
+            s(&data),
+            "--encoder",
+            s(&encoder),
+            "--out",
+            s(out),
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+        c
+    };
+    let whole = dir.path().join("whole.h5");
+    let started = Instant::now();
+    let o = features(&whole).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let took = started.elapsed();
+    let reference = std::fs::read(&whole).unwrap();
+
+    let out = dir.path().join("features.h5");
+    let mut landed = 0;
+    for share in [0.3, 0.6, 0.85, 0.95] {
+        let mut child = features(&out).spawn().unwrap();
+        std::thread::sleep(took.mul_f64(share));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            landed += 1;
+        }
+        if out.exists() {
+            // It finished before the kill: then it is complete.
+            assert_eq!(std::fs::read(&out).unwrap(), reference);
+            std::fs::remove_file(&out).unwrap();
+        }
+    }
+    assert!(
+        landed >= 2,
+        "only {landed} kills landed before features finished"
+    );
+
+    // A full disk: 2 KB, less than any features file (they compress well: a few KB here).
+    let o = Command::new("bash")
+        .arg("-c")
+        .arg("trap '' XFSZ; ulimit -f 2; exec \"$0\" features --data \"$1\" --encoder \"$2\" --out \"$3\"")
+        .arg(binary("glad-train"))
+        .arg(&data)
+        .arg(&encoder)
+        .arg(&out)
+        .output()
+        .unwrap();
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    assert_eq!(o.status.code(), Some(1), "not refused: {err}");
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().count(), 1, "not one line:\n{err}");
+    assert!(
+        err.contains("features.h5"),
+        "the output is not named: {err}"
+    );
+    assert!(!out.exists(), "a partial file at the final name");
+
+    let o = features(&out).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(&out).unwrap(), reference);
+}
