@@ -255,6 +255,7 @@ pub fn save_bundle(
 ) -> Result<(), BundleError> {
     std::fs::create_dir_all(dir).map_err(io_error(dir))?;
     let _ = std::fs::remove_file(dir.join(super::manifest::MANIFEST_FILE));
+    remove_leftovers(dir)?;
 
     let enc_path = dir.join(ENCODER_FILE);
     let mut store = BurnpackStore::from_file(&enc_path)
@@ -290,6 +291,7 @@ pub fn save_bundle(
     };
     all.save_into(&mut st)
         .map_err(record_error(&st_path, "cannot write the safetensors copy"))?;
+    sort_safetensors_header(&st_path)?;
     // The store writes through a temporary file (mode 0600); give the copy the mode the other
     // records were created with (the umask's), so whoever can read the bundle can read it.
     let mode = std::fs::metadata(&enc_path)
@@ -297,6 +299,53 @@ pub fn save_bundle(
         .permissions();
     std::fs::set_permissions(&st_path, mode).map_err(io_error(&st_path))?;
     manifest.save(dir).map_err(io_error(dir))?;
+    Ok(())
+}
+
+/// Rewrites a safetensors file's JSON header with every object's keys in sorted order, in place
+/// and at its length (the format allows trailing spaces): the store writes its metadata from a
+/// hash map, in an order that changes from run to run, and the same weights must give the same
+/// bytes.
+fn sort_safetensors_header(path: &Path) -> Result<(), BundleError> {
+    use std::collections::BTreeMap;
+    use std::io::{Read, Seek, SeekFrom, Write};
+    let bad = |reason: &str| BundleError::Invalid {
+        path: path.to_owned(),
+        reason: format!("safetensors header: {reason}"),
+    };
+    let mut file = std::fs::OpenOptions::new()
+        .read(true)
+        .write(true)
+        .open(path)
+        .map_err(io_error(path))?;
+    let mut len = [0u8; 8];
+    file.read_exact(&mut len).map_err(io_error(path))?;
+    let len = u64::from_le_bytes(len) as usize;
+    let mut header = vec![0u8; len];
+    file.read_exact(&mut header).map_err(io_error(path))?;
+    let parsed: BTreeMap<String, BTreeMap<String, serde_json::Value>> =
+        serde_json::from_slice(&header).map_err(|_| bad("not an object of objects"))?;
+    let mut sorted = serde_json::to_vec(&parsed).map_err(|_| bad("cannot write it"))?;
+    if sorted.len() > len {
+        return Err(bad("longer once sorted"));
+    }
+    sorted.resize(len, b' ');
+    file.seek(SeekFrom::Start(8)).map_err(io_error(path))?;
+    file.write_all(&sorted).map_err(io_error(path))?;
+    Ok(())
+}
+
+/// Removes the temporary files an export killed while writing left in `dir` (the record stores
+/// write `NAME.PID-N.tmp` and `.tmpXXXXXX` files and rename them into place), so that a rerun
+/// leaves exactly the bundle's files.
+fn remove_leftovers(dir: &Path) -> Result<(), BundleError> {
+    for entry in std::fs::read_dir(dir).map_err(io_error(dir))? {
+        let path = entry.map_err(io_error(dir))?.path();
+        let name = path.file_name().and_then(|n| n.to_str()).unwrap_or("");
+        if path.is_file() && (name.ends_with(".tmp") || name.starts_with(".tmp")) {
+            std::fs::remove_file(&path).map_err(io_error(&path))?;
+        }
+    }
     Ok(())
 }
 

@@ -227,3 +227,110 @@ fn features_killed_or_out_of_disk_leave_no_partial_file() {
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read(&out).unwrap(), reference);
 }
+
+/// `export` (SE-ANN and SE-SVM trained and written) killed at moments spread over its run leaves
+/// bundles that refuse to load (the manifest is written last) or complete ones, and a rerun
+/// writes the uninterrupted run's bytes, file by file.
+#[test]
+fn export_killed_and_rerun_gives_the_same_bundles() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = collect(dir.path());
+    let run = dir.path().join("pretrain");
+    let ok = |args: &[&str]| {
+        let o = Command::new(binary("glad-train"))
+            .args(args)
+            .output()
+            .unwrap();
+        assert!(
+            o.status.success(),
+            "{args:?}: {}",
+            String::from_utf8_lossy(&o.stderr)
+        );
+    };
+    ok(&[
+        "pretrain",
+        "--data",
+        s(&data),
+        "--out",
+        s(&run),
+        "--epochs",
+        "1",
+        "--batch",
+        "4",
+    ]);
+    let encoder = run.join("encoder.bpk");
+    let features = dir.path().join("features.h5");
+    ok(&[
+        "features",
+        "--data",
+        s(&data),
+        "--encoder",
+        s(&encoder),
+        "--out",
+        s(&features),
+    ]);
+    let export = |out: &Path| {
+        let mut c = Command::new(binary("glad-train"));
+        c.args([
+            "export",
+            "--features",
+            s(&features),
+            "--encoder",
+            s(&encoder),
+            "--out",
+            s(out),
+            "--epochs",
+            "20",
+            "--allow-leak",
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null());
+        c
+    };
+    let files = |d: &Path| -> Vec<(String, Vec<u8>)> {
+        let mut all = Vec::new();
+        for head in ["se-ann", "se-svm"] {
+            let mut names: Vec<_> = std::fs::read_dir(d.join(head))
+                .unwrap()
+                .map(|e| e.unwrap().file_name().into_string().unwrap())
+                .filter(|n| !n.ends_with(".png"))
+                .collect();
+            names.sort();
+            for n in names {
+                let b = std::fs::read(d.join(head).join(&n)).unwrap();
+                all.push((format!("{head}/{n}"), b));
+            }
+        }
+        all
+    };
+    let whole = dir.path().join("whole");
+    let started = Instant::now();
+    assert!(export(&whole).status().unwrap().success());
+    let took = started.elapsed();
+    let reference = files(&whole);
+
+    let out = dir.path().join("bundles");
+    let mut landed = 0;
+    for share in [0.2, 0.4, 0.6, 0.8, 0.95] {
+        let mut child = export(&out).spawn().unwrap();
+        std::thread::sleep(took.mul_f64(share));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            landed += 1;
+        }
+    }
+    assert!(
+        landed >= 2,
+        "only {landed} kills landed before export finished"
+    );
+    assert!(export(&out).status().unwrap().success());
+    let got = files(&out);
+    assert_eq!(
+        got.iter().map(|(n, _)| n).collect::<Vec<_>>(),
+        reference.iter().map(|(n, _)| n).collect::<Vec<_>>()
+    );
+    for ((name, a), (_, b)) in got.iter().zip(&reference) {
+        assert!(a == b, "{name} differs from the uninterrupted export's");
+    }
+}
