@@ -96,17 +96,6 @@ impl DatasetFile {
             )));
         }
         let len = shape[0];
-        for name in SCALAR_COLUMNS {
-            let ds = file
-                .dataset(name)
-                .map_err(|_| wrong(format!("no /{name} dataset")))?;
-            if ds.shape() != [len] {
-                return Err(wrong(format!(
-                    "/{name} has shape {:?}, expected [{len}]",
-                    ds.shape()
-                )));
-            }
-        }
         if len == 0 {
             return Err(DatasetError::Empty {
                 path: path.to_owned(),
@@ -355,11 +344,6 @@ impl DatasetFile {
     }
 }
 
-/// Checks every dataset's element type, shape and chunk shape against what glad-collect writes,
-/// before any data is read: libhdf5 trusts a file's layout, and a damaged one (a chunk larger than
-/// its dataset, a column of another type) can make it read out of bounds instead of failing.
-/// Small columns are one chunk (or contiguous, in files written before they carried checksums);
-/// images one chunk per instance.
 /// How glad-collect writes one dataset: its element type, shape and chunk shape.
 struct Layout {
     name: &'static str,
@@ -368,6 +352,11 @@ struct Layout {
     chunk: Vec<usize>,
 }
 
+/// Checks every dataset's element type, shape and chunk shape against what glad-collect writes,
+/// before any data is read: libhdf5 trusts a file's layout, and a damaged one (a chunk larger than
+/// its dataset, a column of another type) can make it read out of bounds instead of failing.
+/// Small columns are one chunk (or contiguous, in files written before they carried checksums);
+/// images one chunk per instance.
 fn check_layout(file: &hdf5::File, len: usize, meta: &DatasetMeta) -> Result<(), String> {
     use hdf5::H5Type;
     let s = meta.image_size as usize;
@@ -384,17 +373,16 @@ fn check_layout(file: &hdf5::File, len: usize, meta: &DatasetMeta) -> Result<(),
         chunk: [&[1], &shape[1..]].concat(),
         shape,
     };
-    let mut expected = vec![
-        column("label", u8::type_descriptor(), vec![len]),
-        column("behavior", u8::type_descriptor(), vec![len]),
-        column("road", u16::type_descriptor(), vec![len]),
-        column("seed", u64::type_descriptor(), vec![len]),
-        column("min_gap", f32::type_descriptor(), vec![len]),
-        column("collision", u8::type_descriptor(), vec![len]),
-        column("index", u64::type_descriptor(), vec![len]),
-        column("affordance", f32::type_descriptor(), vec![len, 4, k]),
-        images("im", vec![len, 4, 4, s, s, 3]),
-    ];
+    let mut expected: Vec<Layout> = SCALAR_COLUMNS
+        .iter()
+        .map(|&(name, dtype)| column(name, dtype(), vec![len]))
+        .collect();
+    expected.push(column(
+        "affordance",
+        f32::type_descriptor(),
+        vec![len, 4, k],
+    ));
+    expected.push(images("im", vec![len, 4, 4, s, s, 3]));
     if meta.segmentation {
         expected.push(images("segmentation", vec![len, 4, 4, s, s]));
     }

@@ -1,21 +1,26 @@
 //! What a dataset file holds: the schema version, the file's attributes ([`DatasetMeta`]), one
 //! instance's record ([`InstanceRecord`]), the scalar column names and how string attributes are stored.
 
-use hdf5::types::VarLenUnicode;
+use hdf5::types::{TypeDescriptor, VarLenUnicode};
+use hdf5::H5Type;
 use serde::{Deserialize, Serialize};
 
 /// The schema version this module writes and reads.
 pub const SCHEMA: u32 = 1;
 
-/// The one-value-per-instance columns, each of shape `[N]`, in the order they are checked on opening.
-pub(super) const SCALAR_COLUMNS: [&str; 7] = [
-    "label",
-    "behavior",
-    "road",
-    "seed",
-    "min_gap",
-    "collision",
-    "index",
+/// A column's name and how to get its element type.
+pub(super) type Column = (&'static str, fn() -> TypeDescriptor);
+
+/// The one-value-per-instance columns, each of shape `[N]`, with their element types, in the
+/// order they are checked on opening.
+pub(super) const SCALAR_COLUMNS: [Column; 7] = [
+    ("label", u8::type_descriptor),
+    ("behavior", u8::type_descriptor),
+    ("road", u16::type_descriptor),
+    ("seed", u64::type_descriptor),
+    ("min_gap", f32::type_descriptor),
+    ("collision", u8::type_descriptor),
+    ("index", u64::type_descriptor),
 ];
 
 /// Attributes of a dataset file: what it holds and how it was made.

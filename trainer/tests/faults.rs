@@ -6,40 +6,12 @@
 //! Datasets are collected for real by `glad-collect` (beside `glad-train`, built by
 //! `cargo test --workspace`) and damaged with h5py from the project's `.venv` (`scripts/setup.sh`).
 
+mod common;
+
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 
-/// A binary of the workspace: glad-train of this package, glad-collect and glad beside it.
-fn binary(name: &str) -> PathBuf {
-    let path = Path::new(env!("CARGO_BIN_EXE_glad-train")).with_file_name(name);
-    assert!(
-        path.exists(),
-        "{} is missing: run `cargo test --workspace` (it builds every binary)",
-        path.display()
-    );
-    path
-}
-
-fn run(name: &str, args: &[&str]) -> Output {
-    Command::new(binary(name))
-        .args(args)
-        .output()
-        .unwrap_or_else(|e| panic!("cannot start {name}: {e}"))
-}
-
-fn text(o: &Output) -> String {
-    format!(
-        "{}{}",
-        String::from_utf8_lossy(&o.stdout),
-        String::from_utf8_lossy(&o.stderr)
-    )
-}
-
-fn ok(name: &str, args: &[&str]) -> String {
-    let o = run(name, args);
-    assert!(o.status.success(), "{name} {args:?} failed:\n{}", text(&o));
-    text(&o)
-}
+use common::{collect, ok, run, s, text};
 
 /// Runs a command that must be refused: exit status 1, exactly one line on stderr naming `file`
 /// and containing `problem`, no panic. Returns the line.
@@ -94,26 +66,6 @@ fn py(program: &str, args: &[&Path]) -> String {
     String::from_utf8_lossy(&o.stdout).into_owned()
 }
 
-/// `count` instances of `size` px with segmentation, collected by glad-collect.
-fn collect(dir: &Path, name: &str, count: u32, size: u32) -> PathBuf {
-    let cfg = dir.join(format!("{name}.toml"));
-    std::fs::write(
-        &cfg,
-        format!("[collect]\ncount = {count}\npart_size = 4\nbatch = 2\nseed = 5\nsegmentation = true\n[camera]\nimage_size = {size}\n"),
-    )
-    .unwrap();
-    let out = dir.join(name);
-    ok(
-        "glad-collect",
-        &["--config", s(&cfg), "--out", s(&out), "--quiet"],
-    );
-    out
-}
-
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
 /// The file's bytes, to show afterwards that a refused command left it alone.
 fn bytes(p: &Path) -> Vec<u8> {
     std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
@@ -152,7 +104,7 @@ fn edited(src: &Path, dst: &Path, edit: &str) -> PathBuf {
 fn damaged_and_malformed_datasets_are_refused_by_every_reader() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let good = collect(d, "good.h5", 6, 40);
+    let good = collect(d, "good.h5", 6, 40, 5);
     let png = d.join("inspect.png");
     let run_dir = d.join("pretrain");
     // Readers of the whole file: stats, inspect, pretraining.
@@ -266,38 +218,12 @@ fn damaged_and_malformed_datasets_are_refused_by_every_reader() {
 fn features_and_bundles_that_do_not_fit_are_refused() {
     let dir = tempfile::tempdir().unwrap();
     let d = dir.path();
-    let data = collect(d, "data.h5", 12, 40);
-    let other_size = collect(d, "other.h5", 4, 48);
+    let data = collect(d, "data.h5", 12, 40, 5);
+    let other_size = collect(d, "other.h5", 4, 48, 5);
     let run_dir = d.join("run");
-    let pretrain = run_dir.join("pretrain");
-    ok(
-        "glad-train",
-        &[
-            "pretrain",
-            "--data",
-            s(&data),
-            "--out",
-            s(&pretrain),
-            "--epochs",
-            "1",
-            "--batch",
-            "4",
-        ],
-    );
-    let encoder = pretrain.join("encoder.bpk");
+    let encoder = common::quick_encoder(&run_dir, &data);
     let features = run_dir.join("features.h5");
-    ok(
-        "glad-train",
-        &[
-            "features",
-            "--data",
-            s(&data),
-            "--encoder",
-            s(&encoder),
-            "--out",
-            s(&features),
-        ],
-    );
+    common::features(&data, &encoder, &features);
     let bundles = run_dir.join("bundles");
     ok(
         "glad-train",

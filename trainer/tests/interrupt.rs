@@ -4,39 +4,17 @@
 //!
 //! The dataset is collected by `glad-collect` (beside `glad-train`, built by `cargo test --workspace`).
 
-use std::path::{Path, PathBuf};
+mod common;
+
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
-fn binary(name: &str) -> PathBuf {
-    let path = Path::new(env!("CARGO_BIN_EXE_glad-train")).with_file_name(name);
-    assert!(
-        path.exists(),
-        "{} is missing: run `cargo test --workspace` (it builds every binary)",
-        path.display()
-    );
-    path
-}
+use common::{binary, s};
 
-fn s(p: &Path) -> &str {
-    p.to_str().unwrap()
-}
-
-/// 8 instances of 40 px with segmentation, collected by glad-collect.
-fn collect(dir: &Path) -> PathBuf {
-    let cfg = dir.join("data.toml");
-    std::fs::write(
-        &cfg,
-        "[collect]\ncount = 8\npart_size = 4\nbatch = 2\nseed = 9\nsegmentation = true\n[camera]\nimage_size = 40\n",
-    )
-    .unwrap();
-    let out = dir.join("data.h5");
-    let o = Command::new(binary("glad-collect"))
-        .args(["--config", s(&cfg), "--out", s(&out), "--quiet"])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
+/// 8 instances of 40 px with segmentation.
+fn collect(dir: &Path) -> std::path::PathBuf {
+    common::collect(dir, "data.h5", 8, 40, 9)
 }
 
 const EPOCHS: usize = 6;
@@ -143,23 +121,7 @@ fn pretraining_killed_and_resumed_gives_the_same_encoder() {
 fn features_killed_or_out_of_disk_leave_no_partial_file() {
     let dir = tempfile::tempdir().unwrap();
     let data = collect(dir.path());
-    let run = dir.path().join("pretrain");
-    let o = Command::new(binary("glad-train"))
-        .args([
-            "pretrain",
-            "--data",
-            s(&data),
-            "--out",
-            s(&run),
-            "--epochs",
-            "1",
-            "--batch",
-            "4",
-        ])
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    let encoder = run.join("encoder.bpk");
+    let encoder = common::quick_encoder(dir.path(), &data);
     let features = |out: &Path| {
         let mut c = Command::new(binary("glad-train"));
         c.args([
@@ -235,40 +197,9 @@ fn features_killed_or_out_of_disk_leave_no_partial_file() {
 fn export_killed_and_rerun_gives_the_same_bundles() {
     let dir = tempfile::tempdir().unwrap();
     let data = collect(dir.path());
-    let run = dir.path().join("pretrain");
-    let ok = |args: &[&str]| {
-        let o = Command::new(binary("glad-train"))
-            .args(args)
-            .output()
-            .unwrap();
-        assert!(
-            o.status.success(),
-            "{args:?}: {}",
-            String::from_utf8_lossy(&o.stderr)
-        );
-    };
-    ok(&[
-        "pretrain",
-        "--data",
-        s(&data),
-        "--out",
-        s(&run),
-        "--epochs",
-        "1",
-        "--batch",
-        "4",
-    ]);
-    let encoder = run.join("encoder.bpk");
+    let encoder = common::quick_encoder(dir.path(), &data);
     let features = dir.path().join("features.h5");
-    ok(&[
-        "features",
-        "--data",
-        s(&data),
-        "--encoder",
-        s(&encoder),
-        "--out",
-        s(&features),
-    ]);
+    common::features(&data, &encoder, &features);
     let export = |out: &Path| {
         let mut c = Command::new(binary("glad-train"));
         c.args([
