@@ -24,8 +24,14 @@ fn main() -> anyhow::Result<()> {
     );
     let t = std::time::Instant::now();
     let images = renderer.render(&[&trial.frames])?;
-    eprintln!("rendered 16 views in {:.3} s", t.elapsed().as_secs_f64());
-    let rows: Vec<String> = glad::trial::FRAME_OFFSETS
+    let layout = renderer.layout();
+    eprintln!(
+        "rendered {} views in {:.3} s",
+        layout.views(),
+        t.elapsed().as_secs_f64()
+    );
+    let rows: Vec<String> = layout
+        .frame_offsets()
         .iter()
         .map(|o| format!("t{o:+}"))
         .collect();
@@ -40,7 +46,7 @@ fn main() -> anyhow::Result<()> {
         &images[0].rgb,
         288,
         &rows,
-        &glad::render::CAMERAS,
+        &layout.cameras().iter().map(|c| c.name).collect::<Vec<_>>(),
         &caption,
         std::path::Path::new(&out),
     )?;

@@ -22,7 +22,7 @@
 #   LABEL_WEIGHT=0 (pretrain --label-weight: 0 = the authors' objective, segmentation + affordances;
 #   W > 0 adds the pretraining set's own merge labels as a third target — still leak-free)
 #   (curves and export split with seed 42, the split whose cross-road test roads pretraining holds out)
-#   GLAD_DEVICE (the trainer's backend: unset = flex; tch when built with --features tch)
+#   TRAIN_FEATURES=tch (the trainer's backend is the one it is built with: flex by default)
 #   BIN=./target/debug (the binaries; built here with the dev profile unless NO_BUILD=1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -44,7 +44,7 @@ if [ "${NO_BUILD:-0}" != 1 ]; then
   cargo build -p collector -p trainer ${FEATURES:+--features "$FEATURES"}
 fi
 mkdir -p "$RUN/steps"
-echo "run: $RUN (size $SIZE px, scored $SCORED, pretrain $PRETRAIN, epoch stages: $EPOCHS, label weight $LABEL_WEIGHT, backend ${GLAD_DEVICE:-flex})"
+echo "run: $RUN (size $SIZE px, scored $SCORED, pretrain $PRETRAIN, epoch stages: $EPOCHS, label weight $LABEL_WEIGHT, backend $("$BIN/glad-train" --version))"
 
 # step NAME COMMAND…: runs COMMAND once, recording its wall time; skipped when already done.
 step() {

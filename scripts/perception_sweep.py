@@ -16,8 +16,8 @@ the same scored set (collection seed SEED) — rendered at the arm's image size.
                     combination was not measured in round 1
   then, with the objective of the best arm measured at the first size (by the mean SE-ANN F1 of
   the two splits, round 1 and `best` alike: a combination of levers need not beat them alone):
-    best-<S>px      at each further size (128 and 192 px by default: 2×2 and 3×3 feature maps)
     best-3x-set     three times the pretraining rows for a third of the epochs
+    best-<S>px      at each further size (128 and 192 px by default: 2×2 and 3×3 feature maps)
 
 The base arm is also scored after each of its epochs, for the fit of F1 against instance-epochs.
 
@@ -30,8 +30,9 @@ header records the settings; a table written with other settings is refused.
 Usage:
   python3 scripts/perception_sweep.py [--run DIR] [--table TSV] [--bin DIR] [--sizes 96,128,192]
       [--scored N] [--rows R] [--epochs E] [--head-epochs N] [--seed S] [--markdown]
-      [--budget-hours H --rate INSTANCES_PER_S]
-The trainer's backend comes from GLAD_DEVICE (tch when built with --features tch).
+      [--budget-hours H --rate INSTANCES_PER_S] [--arms NAME,...]
+The trainer's backend is the one it was built with (`glad-train --version`: tch when built with
+--features tch, the fastest on a CPU).
 """
 
 import argparse
@@ -72,6 +73,9 @@ def parse():
     p.add_argument("--usable-share", default=0.6, type=float,
                    help="share of a pretraining collection expected outside the scored set's "
                         "cross-road test roads (≈ 0.7 on the built-in town); sizes the collections")
+    p.add_argument("--arms", default=None,
+                   help="run only these arms (comma-separated names), e.g. to split the sweep "
+                        "over sessions; the others are left for a later run")
     p.add_argument("--collect-only", action="store_true",
                    help="only collect every size's datasets (e.g. while the trainer builds)")
     p.add_argument("--markdown", action="store_true", help="only print TABLE as Markdown")
@@ -81,6 +85,7 @@ def parse():
                    help="pretraining instances/s at the first size, for the fit's prediction")
     a = p.parse_args()
     a.sizes = [int(s) for s in a.sizes.split(",")]
+    a.arms = None if a.arms is None else set(a.arms.split(","))
     if a.epochs % 3 != 0:
         p.error("--epochs must be a multiple of 3 (the 3x set trains for a third of them)")
     return a
@@ -137,6 +142,16 @@ def step(a, name, fn):
 def sh(*cmd):
     print("   " + " ".join(map(str, cmd)), flush=True)
     subprocess.run([str(c) for c in cmd], check=True)
+
+
+def backend(a):
+    """The trainer's backend, from its version line (`glad-train 0.1.0 (burn tch)`)."""
+    out = subprocess.run([str(a.bin / "glad-train"), "--version"], capture_output=True, text=True,
+                         check=True).stdout
+    if "(burn " in out:
+        return out.rsplit("(burn ", 1)[-1].rstrip(")\n ")
+    # A trainer from before the version line named its backend: GLAD_DEVICE chose it then.
+    return os.environ.get("GLAD_DEVICE", "flex")
 
 
 def feature_map(size):
@@ -213,8 +228,9 @@ def round_two(a, done):
     """The size and set arms, with the objective of the best arm at the first size."""
     seg_w, aff_w, direction = row_objective(chosen_arm(a, done))
     s, r, e = a.sizes[0], a.rows, a.epochs
-    arms = [Arm(f"best-{size}px", 2, size, r, e, seg_w, aff_w, direction) for size in a.sizes[1:]]
-    arms.append(Arm("best-3x-set", 2, s, 3 * r, e // 3, seg_w, aff_w, direction))
+    # The set arm first: it costs what a first-size arm costs, a larger size several times that.
+    arms = [Arm("best-3x-set", 2, s, 3 * r, e // 3, seg_w, aff_w, direction)]
+    arms += [Arm(f"best-{size}px", 2, size, r, e, seg_w, aff_w, direction) for size in a.sizes[1:]]
     return arms
 
 
@@ -289,7 +305,7 @@ def run_arm(a, arm):
             "test_same": f1["se-ann", "same-road"]["test_len"],
             "test_cross": f1["se-ann", "cross-road"]["test_len"],
             "loss_segmentation": loss["segmentation"], "loss_affordance": loss["affordance"],
-            "pretrain_s": f"{secs:.0f}", "backend": os.environ.get("GLAD_DEVICE", "flex"),
+            "pretrain_s": f"{secs:.0f}", "backend": backend(a),
         })
     return rows
 
@@ -345,7 +361,7 @@ def main():
         print(markdown(a, done))
         return
     (a.run / "steps").mkdir(parents=True, exist_ok=True)
-    print(f"sweep: {a.run}, table {a.table}; {settings(a)[2:]}; backend {os.environ.get('GLAD_DEVICE', 'flex')}",
+    print(f"sweep: {a.run}, table {a.table}; {settings(a)[2:]}; backend {backend(a)}",
           flush=True)
 
     if a.collect_only:
@@ -357,6 +373,9 @@ def main():
         for arm in arms:
             if any(r["arm"] == arm.name for r in done):
                 print(f"== {arm.name}: in {a.table}, skipped", flush=True)
+                continue
+            if a.arms is not None and arm.name not in a.arms:
+                print(f"== {arm.name}: not in --arms, left for a later run", flush=True)
                 continue
             new = run_arm(a, arm)
             done.extend(r for r in new if r["arm"] not in {d["arm"] for d in done})

@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Source this (`. scripts/tch-env.sh`) to build and run the trainer on burn's LibTorch backend:
-#   . scripts/tch-env.sh && cargo build -p trainer --features tch && GLAD_DEVICE=tch target/debug/glad-train …
+#   . scripts/tch-env.sh && cargo build -p trainer --features tch && target/debug/glad-train …
 # It installs PyPI's torch 2.9.0 into .venv when missing (the version tch 0.22 is written against;
 # the wheel ships libtorch, its headers and its oneDNN/OpenMP), points torch-sys's build at it
 # (LIBTORCH_USE_PYTORCH) and the loader at its libraries. Nothing is downloaded at build time.

@@ -4,12 +4,14 @@
 
 #![cfg(feature = "render")]
 
+mod common;
+
 use std::path::PathBuf;
 
 use glad::map::Map;
 use glad::planner::{LegSolver, Method, Planner, ServiceRequest};
 use glad::sim::abstract_sim::UtilityWeights;
-use glad::sim::full::shard::{RunSettings, ShardError};
+use glad::sim::full::shard::ShardError;
 use glad::sim::full::{
     merge_shards, run_full_trips, summarise_full_all, FullConfig, FullPerception, Shard, ShardFile,
 };
@@ -45,11 +47,7 @@ fn sharded_and_single_runs_give_the_same_table() {
         |trips| run_full_trips(&map, &planner, &req, &methods, trips, 9, &cfg, 2, &|| {}).unwrap();
     let whole = run(0..TRIALS);
     let dir = tempfile::tempdir().unwrap();
-    let settings = || {
-        let mut s = RunSettings::new();
-        s.insert("vehicles".into(), 15.into());
-        s
-    };
+    let settings = || common::oracle_settings(15);
     // Three uneven shards (trips 0..1, 1..3, 3..5), written and read back, given out of order.
     let mut files = Vec::new();
     for index in [2, 0, 1] {
@@ -79,7 +77,7 @@ fn sharded_and_single_runs_give_the_same_table() {
         "{err}"
     );
     let mut foreign = files.clone();
-    foreign[1].1.settings.insert("vehicles".into(), 120.into());
+    foreign[1].1.settings.vehicles = 120;
     let err = merge_shards(&foreign).err().unwrap().to_string();
     assert!(err.contains("other methods or settings"), "{err}");
     let broken: PathBuf = dir.path().join("broken.json");

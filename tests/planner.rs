@@ -5,7 +5,9 @@ use glad::map::Map;
 use glad::planner::safety::{
     verdict_posterior, ConfusionModel, RiskPricing, POSTERIOR_RISK_PER_PERCENT,
 };
-use glad::planner::{Behavior, LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest};
+use glad::planner::{
+    Behavior, FirstStep, LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest,
+};
 use glad::sim::abstract_sim::UtilityWeights;
 use glad::sim::abstract_sim::{run_abstract, Perceptions};
 
@@ -443,7 +445,13 @@ fn the_exact_search_finds_clingos_optimum() {
             let first = merges
                 .iter()
                 .find(|m| m.0 == from)
-                .map(|m| (m.1, (i + j) % 2 == 0))
+                .map(|m| {
+                    if (i + j) % 2 == 0 {
+                        FirstStep::Enter(m.1)
+                    } else {
+                        FirstStep::Avoid(m.1)
+                    }
+                })
                 .filter(|_| (i + j) % 4 == 1);
             let c = p
                 .solver()
@@ -637,7 +645,7 @@ fn a_grounded_path_program_forgets_the_previous_leg() {
             let _ = reused.solve(a, b, &risky, DIST);
             if let Some(&(from, to)) = merges.iter().find(|m| m.0 == a) {
                 let plan = reused
-                    .solve_constrained(from, b, &risky, DIST, Some((to, true)))
+                    .solve_constrained(from, b, &risky, DIST, Some(FirstStep::Enter(to)))
                     .unwrap();
                 assert_eq!(
                     plan[0].to, to,

@@ -3,6 +3,9 @@
 //! every trip exactly once; a trial's labels are their rules (the paper's: a contact or a body gap
 //! under 1.0 m; the authors' code's: a contact or a centre within 5 m).
 
+#[cfg(feature = "render")]
+mod common;
+
 use glad::parallel::Shard;
 use glad::trial::{run_trial, TrialConfig, TrialSpec};
 use proptest::prelude::*;
@@ -14,7 +17,7 @@ mod full_shards {
 
     use glad::parallel::Shard;
     use glad::planner::Method;
-    use glad::sim::full::{merge_shards, FullTripResult, RunSettings, ShardFile, TripRecord};
+    use glad::sim::full::{merge_shards, FullTripResult, ShardFile, TripRecord};
     use proptest::prelude::*;
 
     /// A trip with random totals (what a shard file keeps of it).
@@ -78,8 +81,7 @@ mod full_shards {
         ) {
             let trials = whole[0].len();
             let methods: Vec<Method> = Method::ALL[..whole.len()].to_vec();
-            let mut settings = RunSettings::new();
-            settings.insert("vehicles".into(), 30.into());
+            let settings = crate::common::oracle_settings(30);
             let mut files: Vec<(PathBuf, ShardFile)> = (0..count)
                 .map(|index| {
                     let shard = Shard { index, count };

@@ -214,3 +214,106 @@ fn culling_leaves_every_pixel_as_it_was() {
         );
     }
 }
+
+/// A layout of five cameras (the paper's four and one on the roof looking ahead-left) renders
+/// through the renderer and round-trips through the dataset writer and reader: the first four
+/// cameras' pixels are the paper layout's, the fifth sees sky and road, and the file's `/im` has
+/// five cameras along its camera axis.
+#[test]
+fn a_five_camera_layout_renders_and_round_trips_through_a_dataset() {
+    use glad::dataset::{compress_chunk, write_dataset, DatasetFile, DatasetMeta, InstanceRecord};
+    use glad::trial::layout::{Camera, InstanceLayout, Mount, PAPER_CAMERAS};
+
+    let map = Map::builtin();
+    let config = CameraConfig {
+        image_size: SIZE as u32,
+        ..CameraConfig::default()
+    };
+    let roof = Camera {
+        name: "roof",
+        mount: Mount {
+            ahead: 0.0,
+            left_m: 0.0,
+            look_rad: std::f32::consts::FRAC_PI_4,
+        },
+    };
+    let mut cameras = PAPER_CAMERAS.to_vec();
+    cameras.push(roof);
+    let offsets = InstanceLayout::paper().frame_offsets().to_vec();
+    let layout = InstanceLayout::new(cameras, offsets.clone()).unwrap();
+    let five = Renderer::with_layout(&map, config, layout.clone()).unwrap();
+    let four = Renderer::new(&map, config).unwrap();
+    let frames = scene(&map);
+    let wide = five.render(&[&frames]).unwrap().remove(0);
+    let paper = four.render(&[&frames]).unwrap().remove(0);
+    let plane = SIZE * SIZE;
+    assert_eq!(wide.rgb.len(), 4 * 5 * plane * 3);
+    assert_eq!(wide.classes.len(), 4 * 5 * plane);
+    for frame in 0..4 {
+        for cam in 0..4 {
+            let (w, p) = (layout.view(frame, cam), frame * 4 + cam);
+            assert!(
+                wide.classes[w * plane..(w + 1) * plane]
+                    == paper.classes[p * plane..(p + 1) * plane]
+                    && wide.rgb[w * plane * 3..(w + 1) * plane * 3]
+                        == paper.rgb[p * plane * 3..(p + 1) * plane * 3],
+                "frame {frame}, camera {cam} differs from the paper layout's"
+            );
+        }
+        let roof_view = &wide.classes[layout.view(frame, 4) * plane..][..plane];
+        assert_eq!(
+            roof_view[SIZE / 2],
+            class::SKY,
+            "the roof camera: sky at the top"
+        );
+        assert_eq!(
+            roof_view[plane - SIZE / 2],
+            class::ROAD,
+            "the roof camera: road below"
+        );
+    }
+    // A frame count other than the layout's is refused.
+    assert!(five.render(&[&frames[..3]]).is_err());
+
+    let dir = tempfile::tempdir().unwrap();
+    let path = dir.path().join("five.h5");
+    let meta = DatasetMeta {
+        image_size: SIZE as u32,
+        frame_offsets: offsets,
+        cameras: layout.camera_names(),
+        label_rule: "paper".into(),
+        map_name: map.name.clone(),
+        map_sha256: map.sha256.clone(),
+        config: String::new(),
+        generator: "test".into(),
+        run_seed: 1,
+        run_count: 1,
+        roads: map.merge_roads.iter().map(|r| r.name.clone()).collect(),
+        segmentation: true,
+        affordance_names: glad::trial::AFFORDANCE_NAMES
+            .iter()
+            .map(|s| s.to_string())
+            .collect(),
+    };
+    let record = InstanceRecord {
+        index: 0,
+        label: 1,
+        behavior: 0,
+        road: 0,
+        seed: 7,
+        min_gap: 0.5,
+        collision: 0,
+        affordance: vec![0.25; 4 * glad::trial::AFFORDANCE_LEN],
+        im_chunk: compress_chunk(&wide.rgb),
+        seg_chunk: Some(compress_chunk(&wide.classes)),
+    };
+    write_dataset(&path, &meta, &[record]).unwrap();
+    let file = DatasetFile::open(&path).unwrap();
+    assert_eq!(
+        file.meta().cameras,
+        ["front", "back", "left", "right", "roof"]
+    );
+    assert_eq!(file.meta().im_shape(1), [1, 4, 5, SIZE, SIZE, 3]);
+    assert_eq!(file.read_im(0).unwrap(), wide.rgb);
+    assert_eq!(file.read_segmentation(0).unwrap(), wide.classes);
+}

@@ -1,11 +1,14 @@
 //! IM datasets in HDF5, schema 1 (ARCHITECTURE.md, *Data contracts*; `datasets/README.md` documents it for Python users).
 //!
 //! ```text
-//! /im           u8  [N, 4 frames, 4 cameras, H, W, 3]  one chunk per instance, deflate
-//! /segmentation u8  [N, 4, 4, H, W]                    optional, one chunk per instance, deflate
+//! /im           u8  [N, F frames, C cameras, H, W, 3]  one chunk per instance, deflate
+//! /segmentation u8  [N, F, C, H, W]                    optional, one chunk per instance, deflate
 //! /label u8 [N] · /behavior u8 [N] · /road u16 [N] · /seed u64 [N] · /min_gap f32 [N]
-//! /collision u8 [N] · /index u64 [N] · /affordance f32 [N, 4, K]
+//! /collision u8 [N] · /index u64 [N] · /affordance f32 [N, F, K]
 //! ```
+//!
+//! F and C are the lengths of the `frame_offsets` and `cameras` attributes: the instance layout
+//! the file was collected with (4 and 4 in the paper's, defined by the trial layer).
 //!
 //! Image chunks are compressed by the caller (in parallel, [`compress_chunk`]) and written straight
 //! into the file with HDF5's direct chunk I/O, so a file is a pure function of its instances: a run

@@ -89,10 +89,20 @@ impl DatasetFile {
             .dataset("im")
             .map_err(|_| wrong("no /im dataset".into()))?;
         let shape = im.shape();
-        let s = image_size as usize;
-        if shape.len() != 6 || shape[1..] != [4, 4, s, s, 3] {
+        if meta.views() == 0 {
             return Err(wrong(format!(
-                "/im has shape {shape:?}, expected [N, 4, 4, {s}, {s}, 3]"
+                "its attributes name {} frames and {} cameras",
+                meta.frame_count(),
+                meta.camera_count()
+            )));
+        }
+        let expected = meta.im_shape(shape.first().copied().unwrap_or(0));
+        if shape != expected {
+            let s = image_size;
+            return Err(wrong(format!(
+                "/im has shape {shape:?}, expected [N, {}, {}, {s}, {s}, 3] (frames, cameras and image size of its attributes)",
+                meta.frame_count(),
+                meta.camera_count()
             )));
         }
         let len = shape[0];
@@ -222,12 +232,12 @@ impl DatasetFile {
     pub fn indices(&self) -> Result<Vec<u64>, DatasetError> {
         self.column("index")
     }
-    /// `/affordance`, flattened `[N][4][K]`.
+    /// `/affordance`, flattened `[N][frames][K]`.
     pub fn affordances(&self) -> Result<Vec<f32>, DatasetError> {
         self.column("affordance")
     }
 
-    /// The images of instance `i`: `[4 frames][4 cameras][H][W][3]` bytes.
+    /// The images of instance `i`: `[frames][cameras][H][W][3]` bytes.
     pub fn read_im(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
         let ds = self.file.dataset("im").map_err(h5err(&self.path))?;
         let a: ndarray::Array6<u8> = ds
@@ -236,7 +246,7 @@ impl DatasetFile {
         Ok(a.into_raw_vec_and_offset().0)
     }
 
-    /// The segmentation of instance `i`: `[4][4][H][W]` class ids.
+    /// The segmentation of instance `i`: `[frames][cameras][H][W]` class ids.
     pub fn read_segmentation(&self, i: usize) -> Result<Vec<u8>, DatasetError> {
         let ds = self
             .file
@@ -284,7 +294,7 @@ impl DatasetFile {
             None
         };
         let affordance = aff.into_raw_vec_and_offset().0;
-        debug_assert_eq!(affordance.len(), 4 * k);
+        debug_assert_eq!(affordance.len(), self.meta.frame_count() * k);
         Ok(InstanceRecord {
             index: at!("index", u64),
             label: at!("label", u8),
@@ -314,7 +324,7 @@ impl DatasetFile {
             self.indices()?,
             self.affordances()?,
         );
-        let k = self.meta.affordance_names.len();
+        let per = self.meta.frame_count() * self.meta.affordance_names.len();
         let im = self.file.dataset("im").map_err(&e)?;
         let seg = if self.meta.segmentation {
             Some(self.file.dataset("segmentation").map_err(&e)?)
@@ -331,7 +341,7 @@ impl DatasetFile {
                     seed: seeds[i],
                     min_gap: gaps[i],
                     collision: collisions[i],
-                    affordance: aff[i * 4 * k..(i + 1) * 4 * k].to_vec(),
+                    affordance: aff[i * per..(i + 1) * per].to_vec(),
                     im_chunk: raw::read_chunk(&im, i as u64).map_err(&e)?,
                     seg_chunk: seg
                         .as_ref()
@@ -359,7 +369,6 @@ struct Layout {
 /// images one chunk per instance.
 fn check_layout(file: &hdf5::File, len: usize, meta: &DatasetMeta) -> Result<(), String> {
     use hdf5::H5Type;
-    let s = meta.image_size as usize;
     let k = meta.affordance_names.len();
     let column = |name, dtype, shape: Vec<usize>| Layout {
         name,
@@ -380,11 +389,11 @@ fn check_layout(file: &hdf5::File, len: usize, meta: &DatasetMeta) -> Result<(),
     expected.push(column(
         "affordance",
         f32::type_descriptor(),
-        vec![len, 4, k],
+        vec![len, meta.frame_count(), k],
     ));
-    expected.push(images("im", vec![len, 4, 4, s, s, 3]));
+    expected.push(images("im", meta.im_shape(len)));
     if meta.segmentation {
-        expected.push(images("segmentation", vec![len, 4, 4, s, s]));
+        expected.push(images("segmentation", meta.segmentation_shape(len)));
     }
     for Layout {
         name,

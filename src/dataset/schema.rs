@@ -54,6 +54,36 @@ pub struct DatasetMeta {
     pub affordance_names: Vec<String>,
 }
 
+impl DatasetMeta {
+    /// Kept frames per instance (the frame axis).
+    pub fn frame_count(&self) -> usize {
+        self.frame_offsets.len()
+    }
+
+    /// Cameras per frame (the camera axis).
+    pub fn camera_count(&self) -> usize {
+        self.cameras.len()
+    }
+
+    /// Images per instance: frames × cameras.
+    pub fn views(&self) -> usize {
+        self.frame_count() * self.camera_count()
+    }
+
+    /// The shape of `/im` for `len` instances: `[N, frames, cameras, H, W, 3]`.
+    pub fn im_shape(&self, len: usize) -> Vec<usize> {
+        let s = self.image_size as usize;
+        vec![len, self.frame_count(), self.camera_count(), s, s, 3]
+    }
+
+    /// The shape of `/segmentation` for `len` instances: `[N, frames, cameras, H, W]`.
+    pub fn segmentation_shape(&self, len: usize) -> Vec<usize> {
+        let mut shape = self.im_shape(len);
+        shape.pop();
+        shape
+    }
+}
+
 /// One instance ready to be written: scalars and compressed image chunks.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InstanceRecord {
@@ -71,7 +101,7 @@ pub struct InstanceRecord {
     pub min_gap: f32,
     /// 1 = a collision.
     pub collision: u8,
-    /// Affordances `[4 frames][K]`.
+    /// Affordances `[frames][K]`.
     pub affordance: Vec<f32>,
     /// The `/im` chunk, deflated ([`compress_chunk`](super::compress_chunk)).
     pub im_chunk: Vec<u8>,

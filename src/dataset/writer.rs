@@ -41,15 +41,14 @@ impl DatasetWriter {
         let tmp = path.with_extension("h5.tmp");
         let _ = std::fs::remove_file(&tmp);
         let e = h5err(path);
-        let s = meta.image_size as usize;
         let file = hdf5::File::with_options()
             .with_fcpl(|p| p.obj_track_times(false))
             .create(&tmp)
             .map_err(&e)?;
         let im = file
             .new_dataset::<u8>()
-            .shape([count, 4, 4, s, s, 3])
-            .chunk([1, 4, 4, s, s, 3])
+            .shape(meta.im_shape(count))
+            .chunk(meta.im_shape(1))
             .deflate(DEFLATE_LEVEL as u8)
             .obj_track_times(false)
             .create("im")
@@ -57,8 +56,8 @@ impl DatasetWriter {
         let seg = if meta.segmentation {
             Some(
                 file.new_dataset::<u8>()
-                    .shape([count, 4, 4, s, s])
-                    .chunk([1, 4, 4, s, s])
+                    .shape(meta.segmentation_shape(count))
+                    .chunk(meta.segmentation_shape(1))
                     .deflate(DEFLATE_LEVEL as u8)
                     .obj_track_times(false)
                     .create("segmentation")
@@ -150,7 +149,8 @@ impl DatasetWriter {
             .iter()
             .flat_map(|r| r.affordance.iter().copied())
             .collect();
-        let aff = ndarray::Array3::from_shape_vec((n, 4, k), aff).map_err(|source| {
+        let frames = meta.frame_count();
+        let aff = ndarray::Array3::from_shape_vec((n, frames, k), aff).map_err(|source| {
             DatasetError::AffordanceShape {
                 path: path.clone(),
                 source,
@@ -158,7 +158,7 @@ impl DatasetWriter {
         })?;
         file.new_dataset_builder()
             .with_data(&aff)
-            .chunk((n.max(1), 4, k.max(1)))
+            .chunk((n.max(1), frames, k.max(1)))
             .fletcher32()
             .obj_track_times(false)
             .create("affordance")

@@ -122,6 +122,16 @@ pub struct EstimatorBundle {
     device: Device,
 }
 
+/// The encoder record of the bundle in `dir`: its own, or — in a shipped directory whose
+/// bundles share one encoder — the one in the directory above it.
+pub fn encoder_path(dir: &Path) -> PathBuf {
+    let own = dir.join(ENCODER_FILE);
+    match dir.parent().map(|p| p.join(ENCODER_FILE)) {
+        Some(shared) if !own.exists() && shared.exists() => shared,
+        _ => own,
+    }
+}
+
 impl EstimatorBundle {
     /// Loads every bundle `dir` names ([`super::manifest::find_bundles`]: one bundle, or a
     /// directory with `se-ann/` and `se-svm/`) on `device`, each in the slot of its kind.
@@ -139,7 +149,7 @@ impl EstimatorBundle {
         }
         super::checksums::verify_for_bundle(dir)?;
         let manifest = EstimatorManifest::load(dir)?;
-        let enc_path = dir.join(ENCODER_FILE);
+        let enc_path = encoder_path(dir);
         let sha = file_sha256(&enc_path).map_err(|_| BundleError::Missing {
             path: enc_path.clone(),
         })?;
@@ -349,16 +359,28 @@ fn remove_leftovers(dir: &Path) -> Result<(), BundleError> {
     Ok(())
 }
 
+/// What identifies a bundle: its kind and the SHA-256 of its encoder and head records (what a
+/// world calibration is fitted for).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct BundleIdentity {
+    /// The bundle's kind (`se-ann`, `se-svm`).
+    pub kind: String,
+    /// SHA-256 of its encoder record.
+    pub encoder_sha256: String,
+    /// SHA-256 of its head record.
+    pub head_sha256: String,
+}
+
 impl EstimatorBundle {
     /// What identifies the bundle: its kind and the SHA-256 of its encoder and head records.
-    pub fn identity(&self) -> Result<(String, String, String), BundleError> {
+    pub fn identity(&self) -> Result<BundleIdentity, BundleError> {
         let head = self.dir.join(HEAD_FILE);
-        let head_sha = file_sha256(&head).map_err(|_| BundleError::Missing { path: head })?;
-        Ok((
-            self.manifest.kind.as_str().to_owned(),
-            self.manifest.encoder_sha256.clone(),
-            head_sha,
-        ))
+        let head_sha256 = file_sha256(&head).map_err(|_| BundleError::Missing { path: head })?;
+        Ok(BundleIdentity {
+            kind: self.manifest.kind.as_str().to_owned(),
+            encoder_sha256: self.manifest.encoder_sha256.clone(),
+            head_sha256,
+        })
     }
 
     /// The bundle's world calibration (`world-calibration.json` in its directory), checked to be
@@ -373,10 +395,9 @@ impl EstimatorBundle {
         let Some(c) = WorldCalibration::load(&self.dir)? else {
             return Ok(None);
         };
-        let (kind, enc, head) = self.identity()?;
         c.check_for(
             &self.dir.join(WORLD_CALIBRATION_FILE),
-            (&kind, &enc, &head),
+            &self.identity()?,
             world,
             eval_seed,
         )?;

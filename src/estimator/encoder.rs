@@ -12,17 +12,25 @@ use burn::nn::pool::{MaxPool2d, MaxPool2dConfig};
 use burn::nn::{BatchNorm, BatchNormConfig, PaddingConfig2d, Relu};
 use burn::prelude::*;
 
-/// Input channels per camera: 4 frames × RGB.
-pub const INPUT_CHANNELS: usize = 12;
+use crate::trial::layout::{paper_camera, PAPER_CAMERAS, PAPER_FRAME_OFFSETS};
+
+/// Cameras per instance: the paper's instance layout's ([`PAPER_CAMERAS`]), which the encoder's
+/// weights are shaped for.
+pub const CAMERA_COUNT: usize = PAPER_CAMERAS.len();
+/// Frames per instance: the paper's layout's ([`PAPER_FRAME_OFFSETS`]).
+pub const FRAME_COUNT: usize = PAPER_FRAME_OFFSETS.len();
+/// Input channels per camera: the frames × RGB.
+pub const INPUT_CHANNELS: usize = FRAME_COUNT * 3;
 /// Channels of the trunk's last stage and of the reduction.
 pub const TRUNK_CHANNELS: usize = 512;
-/// Cameras per instance.
-pub const CAMERA_COUNT: usize = 4;
-/// Frames per instance.
-pub const FRAME_COUNT: usize = 4;
-/// Order of the cameras in the feature vector, as indices into the dataset's camera axis
-/// (front, back, left, right): front, back, right, left (the authors' order).
-pub const FEATURE_CAMERA_ORDER: [usize; CAMERA_COUNT] = [0, 1, 3, 2];
+/// Order of the cameras in the feature vector, as indices into the dataset's camera axis: front,
+/// back, right, left (the authors' order).
+pub const FEATURE_CAMERA_ORDER: [usize; CAMERA_COUNT] = [
+    paper_camera("front"),
+    paper_camera("back"),
+    paper_camera("right"),
+    paper_camera("left"),
+];
 
 /// Side (px) of the trunk's output map for an input of `image_size` px: five halvings, each
 /// `⌈x/2⌉` as the strided 3×3/7×7 convolutions and the padded max-pool compute it.

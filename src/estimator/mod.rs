@@ -68,28 +68,34 @@ pub mod encoder;
 #[cfg(feature = "estimator")]
 pub mod svm;
 
-/// The device networks run on: a wgpu GPU when built with `estimator-gpu` and `GLAD_DEVICE=gpu`,
-/// burn's ndarray CPU backend when built with `estimator-ndarray` and `GLAD_DEVICE=ndarray` (for
-/// measuring it against flex in BENCHMARKS.md), burn's LibTorch backend on the
-/// CPU when built with `estimator-tch` and `GLAD_DEVICE=tch` (PyTorch's kernels), otherwise burn's
-/// `flex` CPU backend.
+/// The backend networks run on, chosen when glad is built: burn's wgpu GPU backend with
+/// `estimator-gpu`, its LibTorch backend (PyTorch's own CPU kernels) with `estimator-tch`,
+/// otherwise its pure-Rust `flex` CPU backend.
+#[cfg(feature = "estimator")]
+pub const BACKEND: &str = if cfg!(feature = "estimator-gpu") {
+    "wgpu"
+} else if cfg!(feature = "estimator-tch") {
+    "tch"
+} else {
+    "flex"
+};
+
+/// The device of [`BACKEND`].
 #[cfg(feature = "estimator")]
 pub fn default_device() -> burn::prelude::Device {
     #[cfg(feature = "estimator-gpu")]
-    if std::env::var("GLAD_DEVICE").as_deref() == Ok("gpu") {
-        return burn::prelude::Device::wgpu(Default::default());
+    {
+        burn::prelude::Device::wgpu(Default::default())
     }
-    #[cfg(feature = "estimator-tch")]
-    if std::env::var("GLAD_DEVICE").as_deref() == Ok("tch") {
+    #[cfg(all(feature = "estimator-tch", not(feature = "estimator-gpu")))]
+    {
         #[allow(deprecated)]
-        return burn::prelude::Device::libtorch();
+        burn::prelude::Device::libtorch()
     }
-    #[cfg(feature = "estimator-ndarray")]
-    if std::env::var("GLAD_DEVICE").as_deref() == Ok("ndarray") {
-        #[allow(deprecated)]
-        return burn::prelude::Device::ndarray();
+    #[cfg(not(any(feature = "estimator-gpu", feature = "estimator-tch")))]
+    {
+        burn::prelude::Device::flex()
     }
-    burn::prelude::Device::flex()
 }
 
 #[cfg(test)]

@@ -379,7 +379,7 @@ impl WorldCalibration {
     pub fn check_for(
         &self,
         path: &Path,
-        bundle: (&str, &str, &str),
+        bundle: &super::bundle::BundleIdentity,
         world: (&str, usize),
         eval_seed: u64,
     ) -> Result<(), WorldCalibrationError> {
@@ -388,8 +388,10 @@ impl WorldCalibration {
             path: path.to_owned(),
             reason,
         };
-        let (kind, encoder, head) = bundle;
-        if p.kind != kind || p.encoder_sha256 != encoder || p.head_sha256 != head {
+        if p.kind != bundle.kind
+            || p.encoder_sha256 != bundle.encoder_sha256
+            || p.head_sha256 != bundle.head_sha256
+        {
             return Err(mismatch(format!(
                 "fitted for another estimator ({} with encoder {:.12}… and head {:.12}…)",
                 p.kind, p.encoder_sha256, p.head_sha256
@@ -541,26 +543,31 @@ mod tests {
         let path = c.save(&dir).unwrap();
         assert_eq!(WorldCalibration::load(&dir).unwrap(), Some(c.clone()));
         let (e, h) = ("e".repeat(64), "h".repeat(64));
-        let bundle = ("se-ann", e.as_str(), h.as_str());
-        c.check_for(&path, bundle, ("glad-town", 120), 42).unwrap();
+        let id = |kind: &str, encoder: &str, head: &str| super::super::bundle::BundleIdentity {
+            kind: kind.into(),
+            encoder_sha256: encoder.into(),
+            head_sha256: head.into(),
+        };
+        let bundle = id("se-ann", &e, &h);
+        c.check_for(&path, &bundle, ("glad-town", 120), 42).unwrap();
         for (b, w, seed, needle) in [
             (
-                ("se-svm", e.as_str(), h.as_str()),
+                id("se-svm", &e, &h),
                 ("glad-town", 120),
                 42,
                 "another estimator",
             ),
             (
-                ("se-ann", h.as_str(), h.as_str()),
+                id("se-ann", &h, &h),
                 ("glad-town", 120),
                 42,
                 "another estimator",
             ),
-            (bundle, ("Town05", 120), 42, "not Town05"),
-            (bundle, ("glad-town", 60), 42, "with 60"),
-            (bundle, ("glad-town", 120), 7, "seed 7"),
+            (bundle.clone(), ("Town05", 120), 42, "not Town05"),
+            (bundle.clone(), ("glad-town", 60), 42, "with 60"),
+            (bundle.clone(), ("glad-town", 120), 7, "seed 7"),
         ] {
-            let err = c.check_for(&path, b, w, seed).unwrap_err().to_string();
+            let err = c.check_for(&path, &b, w, seed).unwrap_err().to_string();
             assert!(
                 err.contains(needle) && err.contains(WORLD_CALIBRATION_FILE),
                 "{err}"

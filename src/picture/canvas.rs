@@ -3,7 +3,7 @@
 
 use std::sync::Once;
 
-use crate::map::Vec2;
+use crate::map::{Map, Vec2};
 
 /// Maps world metres onto an image.
 #[derive(Debug, Clone, Copy)]
@@ -34,13 +34,7 @@ impl Canvas {
     /// A canvas showing the box `lo..hi` (m) with `pad` metres around it, `size` pixels on the longer
     /// side.
     pub fn fit(lo: Vec2, hi: Vec2, size: u32, pad: f32) -> Self {
-        FONT.call_once(|| {
-            let _ = plotters::style::register_font(
-                "sans-serif",
-                plotters::style::FontStyle::Normal,
-                dejavu::sans::regular(),
-            );
-        });
+        register_font();
         let (w, h) = (
             (hi[0] - lo[0]).max(1.0) + 2.0 * pad,
             (hi[1] - lo[1]).max(1.0) + 2.0 * pad,
@@ -53,6 +47,12 @@ impl Canvas {
             scale,
             margin: 0.0,
         }
+    }
+
+    /// A canvas showing the whole of `map` with 20 m around it, `size` pixels on the longer side.
+    pub fn of_map(map: &Map, size: u32) -> Self {
+        let (lo, hi) = map.bounds();
+        Self::fit(lo, hi, size, 20.0)
     }
 
     /// Pixel of a world point.

@@ -1,4 +1,4 @@
-//! Montages of rendered instances: the 4 frames × 4 cameras of an IM in a grid (rows = frames,
+//! Montages of rendered instances: the frames × cameras of an IM in a grid (rows = frames,
 //! columns = cameras), with a caption.
 
 use std::path::Path;
@@ -13,8 +13,8 @@ const CAPTION_PX: u32 = 56;
 
 /// Writes a montage PNG of one instance.
 ///
-/// `rgb`: `[4 frames][4 cameras][size][size][3]` bytes; `rows` and `cols` label the frames and
-/// cameras; `caption` goes on top.
+/// `rgb`: `[frames][cameras][size][size][3]` bytes; `rows` and `cols` label the frames and
+/// cameras (one label each); `caption` goes on top.
 pub fn write_montage(
     rgb: &[u8],
     size: u32,
@@ -24,11 +24,13 @@ pub fn write_montage(
     out: &Path,
 ) -> Result<(), PictureError> {
     let s = size as usize;
-    if rgb.len() != 16 * s * s * 3 {
+    let (frames, cams) = (rows.len(), cols.len());
+    if rgb.len() != frames * cams * s * s * 3 {
         return Err(invalid(
             out,
             format!(
-                "expected 16 images of {size}×{size}, got {} bytes",
+                "expected {} images of {size}×{size} ({frames} frames × {cams} cameras), got {} bytes",
+                frames * cams,
                 rgb.len()
             ),
         ));
@@ -38,12 +40,13 @@ pub fn write_montage(
     let tile = size * scale;
     let gap = 4u32;
     let label_w = 70u32;
-    let width = (label_w + 4 * tile + 3 * gap).max(900);
-    let height = CAPTION_PX + 18 + 4 * tile + 3 * gap;
+    let across = |n: usize| n as u32 * tile + (n as u32).saturating_sub(1) * gap;
+    let width = (label_w + across(cams)).max(900);
+    let height = CAPTION_PX + 18 + across(frames);
     let mut img = RgbImage::from_pixel(width, height, image::Rgb([250, 250, 250]));
-    for frame in 0..4usize {
-        for cam in 0..4usize {
-            let view = frame * 4 + cam;
+    for frame in 0..frames {
+        for cam in 0..cams {
+            let view = frame * cams + cam;
             let x0 = label_w + cam as u32 * (tile + gap);
             let y0 = CAPTION_PX + 18 + frame as u32 * (tile + gap);
             for y in 0..tile {

@@ -1,10 +1,55 @@
-//! The road layer under every bird's-eye figure: ground and lane colours, lane surfaces with their
-//! centrelines, and the caption block.
+//! The road layer under every bird's-eye figure: the figure's set-up ([`draw_figure`]: ground,
+//! lanes, then the figure's own layers, then the PNG), lane surfaces with their centrelines, the POI
+//! markers and the caption block.
 
+use std::path::Path;
+
+use plotters::coord::Shift;
 use plotters::prelude::*;
 
-use super::Canvas;
+use super::{drawing_failed, Canvas, PictureError};
 use crate::map::{Lane, Vec2};
+
+/// The drawing area of a bird's-eye figure.
+pub(super) type Area<'a> = DrawingArea<BitMapBackend<'a>, Shift>;
+/// A failure to draw on an [`Area`].
+pub(super) type DrawError =
+    DrawingAreaErrorKind<<BitMapBackend<'static> as DrawingBackend>::ErrorType>;
+
+/// Draws a figure into the PNG `out` of `c`'s size: the ground, `lanes`, then the figure's own
+/// layers (`layers`), then writes the file.
+pub(super) fn draw_figure(
+    out: &Path,
+    c: &Canvas,
+    lanes: &[Lane],
+    layers: impl FnOnce(&Area<'_>) -> Result<(), DrawError>,
+) -> Result<(), PictureError> {
+    let root = BitMapBackend::new(out, (c.width, c.height)).into_drawing_area();
+    let e = |x| drawing_failed(out, x);
+    root.fill(&GROUND).map_err(e)?;
+    draw_lanes(c, &root, lanes).map_err(e)?;
+    layers(&root).map_err(e)?;
+    root.present().map_err(e)
+}
+
+/// A point of interest as the plan and trip figures mark it: a filled `dot` and its name beside
+/// it in `text`.
+#[cfg(feature = "planner")]
+pub(super) fn draw_poi(
+    c: &Canvas,
+    root: &Area<'_>,
+    poi: &crate::map::Poi,
+    dot: RGBColor,
+    text: RGBColor,
+) -> Result<(), DrawError> {
+    let p = c.px(poi.position);
+    root.draw(&Circle::new(p, c.metres_px(2.5).max(6), dot.filled()))?;
+    root.draw(&Text::new(
+        poi.name.clone(),
+        (p.0 + 8, p.1 - 20),
+        ("sans-serif", 18.0).into_font().color(&text),
+    ))
+}
 
 /// A lane outside junctions.
 const ROAD: RGBColor = RGBColor(96, 96, 100);

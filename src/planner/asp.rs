@@ -15,7 +15,7 @@ use clingo::{control, ClingoError, Part, ShowType, SolveMode, Symbol};
 use super::paths::{self, PathControl, PathLeg};
 use super::search::BehaviorGraph;
 use super::vocab::{
-    deepen, risk_percent, Behavior, Objective, PlanCost, SolveError, Step, TURN_COST,
+    deepen, risk_percent, Behavior, FirstStep, Objective, PlanCost, SolveError, Step, TURN_COST,
 };
 use crate::map::{facts, LaneGraph, LaneIdx};
 
@@ -98,9 +98,23 @@ impl From<ClingoError> for SolveError {
     }
 }
 
-fn lane_of(sym: &Symbol) -> Result<LaneIdx, ClingoError> {
+/// The lane of an `l<index>` constant; `None` for any other symbol.
+pub(super) fn lane_of(sym: &Symbol) -> Result<Option<LaneIdx>, ClingoError> {
+    Ok(sym
+        .name()?
+        .strip_prefix('l')
+        .and_then(|index| index.parse().ok()))
+}
+
+/// The lane of an `l<index>` constant in a model, or the error of an answer that is not a plan.
+fn answer_lane(sym: &Symbol) -> Result<LaneIdx, SolveError> {
+    lane_of(sym)?.ok_or_else(|| SolveError::Answer(format!("{sym} is not a lane")))
+}
+
+/// The behavior a model's symbol names, or the error of an answer that is not a plan.
+fn answer_behavior(sym: &Symbol) -> Result<Behavior, SolveError> {
     let name = sym.name()?;
-    Ok(name.trim_start_matches('l').parse().unwrap_or(usize::MAX))
+    Behavior::parse(name).ok_or_else(|| SolveError::Answer(format!("{name} is not a behavior")))
 }
 
 impl Solver {
@@ -138,7 +152,7 @@ impl Solver {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
     ) -> Result<Vec<Step>, SolveError> {
         self.behaviors
             .search(from, to, safety, objective, first, self.max_horizon)
@@ -194,7 +208,7 @@ impl Solver {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Option<Objective>,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
         windows: &Windows,
         horizon: u32,
     ) -> String {
@@ -219,10 +233,10 @@ impl Solver {
         }
         let _ = writeln!(p, "start({}). goal({}).", atom(from), atom(to));
         match first {
-            Some((l, true)) => {
+            Some(FirstStep::Enter(l)) => {
                 let _ = writeln!(p, "first({}).", atom(l));
             }
-            Some((l, false)) => {
+            Some(FirstStep::Avoid(l)) => {
                 let _ = writeln!(p, "notfirst({}).", atom(l));
             }
             None => {}
@@ -253,7 +267,7 @@ impl Solver {
 
     /// The plan of a model: `do(A, L2, I)` and `park(I)` (time steps), or `move(A, L1, L2)` (a
     /// path from `from`, parked at its end).
-    fn steps_of(symbols: &[Symbol], from: LaneIdx) -> Result<Vec<Step>, ClingoError> {
+    fn steps_of(symbols: &[Symbol], from: LaneIdx) -> Result<Vec<Step>, SolveError> {
         let mut dos: Vec<(i32, Behavior, LaneIdx)> = Vec::new();
         let mut moves: BTreeMap<LaneIdx, (Behavior, LaneIdx)> = BTreeMap::new();
         let mut park = None;
@@ -261,13 +275,12 @@ impl Solver {
             match s.name()? {
                 "do" => {
                     let a = s.arguments()?;
-                    let behavior = Behavior::parse(a[0].name()?).unwrap_or(Behavior::Stop);
-                    dos.push((a[2].number()?, behavior, lane_of(&a[1])?));
+                    dos.push((a[2].number()?, answer_behavior(&a[0])?, answer_lane(&a[1])?));
                 }
                 "move" => {
                     let a = s.arguments()?;
-                    let behavior = Behavior::parse(a[0].name()?).unwrap_or(Behavior::Stop);
-                    moves.insert(lane_of(&a[1])?, (behavior, lane_of(&a[2])?));
+                    let behavior = answer_behavior(&a[0])?;
+                    moves.insert(answer_lane(&a[1])?, (behavior, answer_lane(&a[2])?));
                 }
                 "park" => park = Some(s.arguments()?[0].number()?),
                 _ => {}
@@ -352,7 +365,7 @@ impl Solver {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
     ) -> Result<Vec<Step>, SolveError> {
         let steps = self.leg_steps(from, to);
         deepen(from, to, self.max_horizon, |horizon| {

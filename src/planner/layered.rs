@@ -10,7 +10,7 @@ use serde::Serialize;
 use super::method::{LegSolver, Method, AUTHORS_RISK_PER_PERCENT};
 use super::service::{ResolvedRequest, ServicePlan};
 use super::vocab::{
-    objective_value, risk_percent, Objective, PlanCost, SafetyTable, SolveError, Step,
+    objective_value, risk_percent, FirstStep, Objective, PlanCost, SafetyTable, SolveError, Step,
 };
 use super::Solver;
 use crate::map::{LaneIdx, Map};
@@ -35,9 +35,15 @@ pub struct ChosenPlan {
 /// The caches' hasher: fast on small integer keys, and the same in every run.
 type FastHash = foldhash::fast::FixedState;
 
-/// A leg and how it is asked for: (from, to, objective as (kind, per behavior, risk price),
-/// first-behavior constraint).
-type LegKey = (LaneIdx, LaneIdx, (u32, u32, u32), Option<(LaneIdx, bool)>);
+/// A leg and how it is asked for: the part of the cache key that does not depend on the
+/// estimates.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+struct LegKey {
+    from: LaneIdx,
+    to: LaneIdx,
+    objective: Objective,
+    first: Option<FirstStep>,
+}
 
 /// The estimates a leg was solved under: (merge from, merge to, μ in percent), sorted.
 type Estimates = Vec<(LaneIdx, LaneIdx, i64)>;
@@ -45,23 +51,6 @@ type Estimates = Vec<(LaneIdx, LaneIdx, i64)>;
 thread_local! {
     /// The estimates of the leg being looked up (reused: a lookup allocates nothing).
     static ESTIMATES: std::cell::RefCell<Estimates> = const { std::cell::RefCell::new(Vec::new()) };
-}
-
-/// The part of the cache key that does not depend on the estimates.
-fn leg_key(
-    from: LaneIdx,
-    to: LaneIdx,
-    objective: Objective,
-    first: Option<(LaneIdx, bool)>,
-) -> LegKey {
-    let o = match objective {
-        Objective::Distance { risk_per_percent } => (0, 0, risk_per_percent),
-        Objective::Behaviors {
-            per_behavior,
-            risk_per_percent,
-        } => (1, per_behavior, risk_per_percent),
-    };
-    (from, to, o, first)
 }
 
 /// Solved legs by how they were asked for and the estimates they were solved under.
@@ -204,9 +193,14 @@ impl<'m> Planner<'m> {
         to: LaneIdx,
         safety: &SafetyTable,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
     ) -> Result<Vec<Step>, SolveError> {
-        let leg = leg_key(from, to, objective, first);
+        let leg = LegKey {
+            from,
+            to,
+            objective,
+            first,
+        };
         let known = ESTIMATES.with_borrow_mut(|estimates| {
             estimates_into(safety, estimates);
             let cache = self.cache.lock().expect("cache");
@@ -254,7 +248,13 @@ impl<'m> Planner<'m> {
         }
         let value = |plan: &[Step]| objective_value(objective, &self.solver.cost(plan, memory));
         if risky == [0] {
-            match self.leg_constrained(from, to, &none, objective, Some((base[0].to, false))) {
+            match self.leg_constrained(
+                from,
+                to,
+                &none,
+                objective,
+                Some(FirstStep::Avoid(base[0].to)),
+            ) {
                 Ok(avoid) if risky_merges(&avoid, memory).next().is_none() => {
                     return Ok(if value(&avoid) < value(&base) {
                         avoid
@@ -312,19 +312,12 @@ impl<'m> Planner<'m> {
         memory: &SafetyTable,
     ) -> Result<ChosenPlan, SolveError> {
         let objective = method.objective_with(self.risk_per_percent);
-        // The best so far: its service plan, its waypoints after `at`, summed cost, violations,
-        // penalty, value.
-        type Best<'a> = (&'a ServicePlan, &'a [LaneIdx], PlanCost, u32, f64, f64);
-        let mut best: Option<Best<'_>> = None;
-        let mut last_error = None;
+        let mut best: Option<Candidate<'_>> = None;
+        let mut legs = SolvedLegs::default();
         // Service plans that differ only in the POIs of tasks already done have the same rest:
         // each (order, waypoints after `at`) is costed once. Replanning runs at every merge of a
         // simulated trip, so these small lists are scanned instead of hashed or allocated.
         let mut seen: Vec<(&[usize], &[LaneIdx])> = Vec::new();
-        // Service plans share legs (24 plans, far fewer distinct waypoint pairs): solve and cost
-        // each once.
-        type Leg = Option<(Vec<Step>, PlanCost, f64)>;
-        let mut solved: Vec<((LaneIdx, LaneIdx), Leg)> = Vec::new();
         'plans: for sp in req.service_plans() {
             if !sp.order.starts_with(done) {
                 continue;
@@ -341,75 +334,36 @@ impl<'m> Planner<'m> {
             let mut value = 0.0;
             let mut from = at;
             for &to in rest {
-                let k = match solved.iter().position(|(leg, _)| *leg == (from, to)) {
-                    Some(k) => k,
-                    None => {
-                        let leg = match self.leg_under(from, to, memory, objective) {
-                            Ok(leg) => {
-                                let c = self.solver.cost(&leg, memory);
-                                let v = objective_value(objective, &c);
-                                Some((leg, c, v))
-                            }
-                            Err(e @ SolveError::NoPlan { .. }) => {
-                                last_error = Some(e);
-                                None
-                            }
-                            Err(e) => return Err(e),
-                        };
-                        solved.push(((from, to), leg));
-                        solved.len() - 1
-                    }
-                };
-                let Some((_, c, v)) = &solved[k].1 else {
+                let Some(leg) = legs.solve(self, (from, to), memory, objective)? else {
                     continue 'plans;
                 };
-                value += v;
-                cost.distance += c.distance;
-                cost.turns += c.turns;
-                cost.risk += c.risk;
-                cost.behaviors += c.behaviors;
+                value += leg.value;
+                cost += &leg.cost;
                 from = to;
             }
             let (violations, penalty) = req.violations(&sp.order);
             if method.uses_preferences() {
                 value += penalty;
             }
-            if best.as_ref().is_none_or(|b| value < b.5 - 1e-9) {
-                best = Some((sp, rest, cost, violations, penalty, value));
+            if best.as_ref().is_none_or(|b| value < b.value - 1e-9) {
+                best = Some(Candidate {
+                    plan: sp,
+                    rest,
+                    cost,
+                    violations,
+                    penalty,
+                    value,
+                });
             }
         }
-        if let Some((sp, rest, cost, violations, penalty, value)) = best {
-            let mut waypoints = Vec::with_capacity(rest.len() + 1);
-            waypoints.push(at);
-            waypoints.extend_from_slice(rest);
-            let legs = waypoints
-                .windows(2)
-                .map(|w| {
-                    let (_, leg) = solved
-                        .iter()
-                        .find(|(leg, _)| *leg == (w[0], w[1]))
-                        .expect("solved");
-                    leg.as_ref().expect("solved").0.clone()
-                })
-                .collect();
-            return Ok(ChosenPlan {
-                service: ServicePlan {
-                    pois: sp.pois[done.len()..].to_vec(),
-                    order: sp.order.clone(),
-                    waypoints,
-                },
-                legs,
-                cost,
-                violations,
-                penalty,
-                objective: value,
-            });
+        match best {
+            Some(b) => Ok(b.chosen(at, done, &legs)),
+            None => Err(legs.last_error.unwrap_or(SolveError::NoPlan {
+                from: at,
+                to: req.destination,
+                horizon: self.solver.max_horizon,
+            })),
         }
-        Err(last_error.unwrap_or(SolveError::NoPlan {
-            from: at,
-            to: req.destination,
-            horizon: self.solver.max_horizon,
-        }))
     }
 
     /// The best service plan of a request for a method, with merge safety `safety`.
@@ -420,6 +374,99 @@ impl<'m> Planner<'m> {
         safety: &SafetyTable,
     ) -> Result<ChosenPlan, SolveError> {
         self.replan_service(req, method, req.start, &[], safety)
+    }
+}
+
+/// A leg solved and costed once per replanning: its plan, cost terms and objective value.
+struct SolvedLeg {
+    steps: Vec<Step>,
+    cost: PlanCost,
+    value: f64,
+}
+
+/// The legs solved during one replanning (service plans share legs: 24 plans, far fewer
+/// distinct waypoint pairs), `None` where the leg has no plan, and the last such failure.
+#[derive(Default)]
+struct SolvedLegs {
+    legs: Vec<((LaneIdx, LaneIdx), Option<SolvedLeg>)>,
+    last_error: Option<SolveError>,
+}
+
+impl SolvedLegs {
+    /// The leg `(from, to)` under `memory`, solved on first use; `None` when it has no plan.
+    fn solve(
+        &mut self,
+        planner: &Planner,
+        leg: (LaneIdx, LaneIdx),
+        memory: &SafetyTable,
+        objective: Objective,
+    ) -> Result<Option<&SolvedLeg>, SolveError> {
+        let k = match self.legs.iter().position(|(l, _)| *l == leg) {
+            Some(k) => k,
+            None => {
+                let solved = match planner.leg_under(leg.0, leg.1, memory, objective) {
+                    Ok(steps) => {
+                        let cost = planner.solver.cost(&steps, memory);
+                        let value = objective_value(objective, &cost);
+                        Some(SolvedLeg { steps, cost, value })
+                    }
+                    Err(e @ SolveError::NoPlan { .. }) => {
+                        self.last_error = Some(e);
+                        None
+                    }
+                    Err(e) => return Err(e),
+                };
+                self.legs.push((leg, solved));
+                self.legs.len() - 1
+            }
+        };
+        Ok(self.legs[k].1.as_ref())
+    }
+
+    /// The steps of a leg solved with a plan.
+    fn steps(&self, leg: (LaneIdx, LaneIdx)) -> &[Step] {
+        self.legs
+            .iter()
+            .find_map(|(l, s)| (*l == leg).then_some(s.as_ref()).flatten())
+            .map(|s| s.steps.as_slice())
+            .expect("a leg of the chosen plan was solved with a plan")
+    }
+}
+
+/// A service plan costed during replanning: its waypoints after the current lane, summed cost,
+/// preference violations and penalty, and objective value.
+struct Candidate<'a> {
+    plan: &'a ServicePlan,
+    rest: &'a [LaneIdx],
+    cost: PlanCost,
+    violations: u32,
+    penalty: f64,
+    value: f64,
+}
+
+impl Candidate<'_> {
+    /// The chosen plan from lane `at`, the tasks `done` behind: what remains of the service plan
+    /// and its legs.
+    fn chosen(self, at: LaneIdx, done: &[usize], legs: &SolvedLegs) -> ChosenPlan {
+        let mut waypoints = Vec::with_capacity(self.rest.len() + 1);
+        waypoints.push(at);
+        waypoints.extend_from_slice(self.rest);
+        let plan_legs = waypoints
+            .windows(2)
+            .map(|w| legs.steps((w[0], w[1])).to_vec())
+            .collect();
+        ChosenPlan {
+            service: ServicePlan {
+                pois: self.plan.pois[done.len()..].to_vec(),
+                order: self.plan.order.clone(),
+                waypoints,
+            },
+            legs: plan_legs,
+            cost: self.cost,
+            violations: self.violations,
+            penalty: self.penalty,
+            objective: self.value,
+        }
     }
 }
 

@@ -6,7 +6,7 @@ use serde::{Deserialize, Serialize};
 use super::vocab::Objective;
 
 /// Who solves a leg's behavior plan.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
 #[cfg_attr(feature = "cli", derive(clap::ValueEnum))]
 #[serde(rename_all = "lowercase")]
 pub enum LegSolver {

@@ -19,5 +19,6 @@ pub use layered::{ChosenPlan, Planner};
 pub use method::{LegCost, LegSolver, Method, MethodSpec, Perception, AUTHORS_RISK_PER_PERCENT};
 pub use service::{RequestError, ResolvedRequest, ServicePlan, ServiceRequest};
 pub use vocab::{
-    objective_value, risk_percent, Behavior, Objective, PlanCost, SafetyTable, SolveError, Step,
+    objective_value, risk_percent, Behavior, FirstStep, Objective, PlanCost, SafetyTable,
+    SolveError, Step,
 };

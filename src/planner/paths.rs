@@ -14,7 +14,8 @@ use clingo::{
     control, ClingoError, Control, Part, ShowType, SolveMode, SolverLiteral, Symbol, TruthValue,
 };
 
-use super::vocab::{risk_percent, Objective};
+use super::asp::lane_of;
+use super::vocab::{risk_percent, FirstStep, Objective};
 use crate::map::LaneIdx;
 
 /// The path encoding (joined with the action rules and the town's facts).
@@ -40,7 +41,7 @@ pub(crate) struct PathLeg<'a> {
     /// never).
     pub windows: &'a [Option<(u32, u32)>],
     /// The first behavior must enter (`true`) or must not enter (`false`) this lane.
-    pub first: Option<(LaneIdx, bool)>,
+    pub first: Option<FirstStep>,
     /// μ per merge (from lane, to lane).
     pub safety: &'a BTreeMap<(LaneIdx, LaneIdx), f64>,
 }
@@ -52,26 +53,17 @@ pub(crate) struct PathControl {
     /// Every external atom's literal, and whether it is set true now.
     literals: Vec<SolverLiteral>,
     on: Vec<bool>,
-    /// Indices into `literals` by lane (`usize::MAX`: no such atom).
-    start: Vec<usize>,
-    goal: Vec<usize>,
-    first: Vec<usize>,
-    notfirst: Vec<usize>,
+    /// Indices into `literals` by lane (`None`: no such atom).
+    start: Vec<Option<usize>>,
+    goal: Vec<Option<usize>>,
+    first: Vec<Option<usize>>,
+    notfirst: Vec<Option<usize>>,
     /// `(from lane, to lane, index)` of every `ok/2` atom.
     ok: Vec<(LaneIdx, LaneIdx, usize)>,
     /// Per merge (from lane, to lane), the indices of its risk bits.
-    risk_bits: HashMap<(LaneIdx, LaneIdx), [usize; RISK_BITS]>,
+    risk_bits: HashMap<(LaneIdx, LaneIdx), [Option<usize>; RISK_BITS]>,
     /// Scratch: the externals to set true for the leg at hand.
     wanted: Vec<bool>,
-}
-
-/// The lane of a `l<index>` constant.
-fn lane_of(sym: &Symbol) -> Result<LaneIdx, ClingoError> {
-    Ok(sym
-        .name()?
-        .trim_start_matches('l')
-        .parse()
-        .unwrap_or(usize::MAX))
 }
 
 impl PathControl {
@@ -105,7 +97,7 @@ impl PathControl {
         program.push_str(facts);
         ctl.add("base", &[], &program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;
-        let none = vec![usize::MAX; lanes];
+        let none = vec![None; lanes];
         let mut pc = Self {
             ctl: None,
             literals: Vec::new(),
@@ -125,9 +117,9 @@ impl PathControl {
             let symbol = atom.symbol()?;
             let args = symbol.arguments()?;
             let i = pc.literals.len();
-            let lane = |k: usize| -> Result<LaneIdx, ClingoError> {
-                let l = lane_of(&args[k])?;
-                Ok(if l < lanes { l } else { usize::MAX })
+            // The lane an argument names, when it is one of the graph's.
+            let lane = |k: usize| -> Result<Option<LaneIdx>, ClingoError> {
+                Ok(lane_of(&args[k])?.filter(|&l| l < lanes))
             };
             let slot = match symbol.name()? {
                 "start" => Some(&mut pc.start),
@@ -138,22 +130,26 @@ impl PathControl {
             };
             match slot {
                 Some(v) => {
-                    let l = lane(0)?;
-                    if l == usize::MAX {
+                    let Some(l) = lane(0)? else {
+                        continue;
+                    };
+                    v[l] = Some(i);
+                }
+                None => {
+                    let name = symbol.name()?;
+                    if name != "ok" && name != "riskbit" {
                         continue;
                     }
-                    v[l] = i;
-                }
-                None => match symbol.name()? {
-                    "ok" => pc.ok.push((lane(0)?, lane(1)?, i)),
-                    "riskbit" => {
-                        let b = args[2].number()? as usize;
-                        pc.risk_bits
-                            .entry((lane(0)?, lane(1)?))
-                            .or_insert([usize::MAX; RISK_BITS])[b] = i;
+                    let (Some(a), Some(b)) = (lane(0)?, lane(1)?) else {
+                        continue;
+                    };
+                    if name == "ok" {
+                        pc.ok.push((a, b, i));
+                    } else {
+                        let bit = args[2].number()? as usize;
+                        pc.risk_bits.entry((a, b)).or_insert([None; RISK_BITS])[bit] = Some(i);
                     }
-                    _ => continue,
-                },
+                }
             }
             pc.literals.push(atom.literal()?);
         }
@@ -166,16 +162,16 @@ impl PathControl {
     /// The optimal model's shown atoms for `leg` (`None`: no path exists).
     pub(crate) fn solve(&mut self, leg: &PathLeg<'_>) -> Result<Option<Vec<Symbol>>, ClingoError> {
         self.wanted.iter_mut().for_each(|w| *w = false);
-        let mut want = |i: usize| {
-            if i != usize::MAX {
+        let mut want = |i: Option<usize>| {
+            if let Some(i) = i {
                 self.wanted[i] = true;
             }
         };
         want(self.start[leg.from]);
         want(self.goal[leg.to]);
         match leg.first {
-            Some((l, true)) => want(self.first[l]),
-            Some((l, false)) => want(self.notfirst[l]),
+            Some(FirstStep::Enter(l)) => want(self.first[l]),
+            Some(FirstStep::Avoid(l)) => want(self.notfirst[l]),
             None => {}
         }
         for &(a, b, i) in &self.ok {
@@ -183,7 +179,7 @@ impl PathControl {
                 (leg.windows.get(a), leg.windows.get(b))
             {
                 if lo < hi {
-                    want(i);
+                    want(Some(i));
                 }
             }
         }

@@ -12,7 +12,9 @@
 use std::cmp::Reverse;
 use std::collections::{BTreeMap, BinaryHeap};
 
-use super::vocab::{deepen, risk_percent, Behavior, Objective, SolveError, Step, TURN_COST};
+use super::vocab::{
+    deepen, risk_percent, Behavior, FirstStep, Objective, SolveError, Step, TURN_COST,
+};
 use crate::map::facts::{links, Link};
 use crate::map::{LaneGraph, LaneIdx};
 
@@ -175,7 +177,7 @@ impl BehaviorGraph {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
         max_horizon: u32,
     ) -> Result<Vec<Step>, SolveError> {
         deepen(from, to, max_horizon, |horizon| {
@@ -290,7 +292,7 @@ impl BehaviorGraph {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
         horizon: u32,
     ) -> Option<Vec<Step>> {
         if !self.planned[from] {
@@ -315,7 +317,7 @@ impl BehaviorGraph {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
         horizon: u32,
     ) -> Option<Vec<Step>> {
         let n = self.moves.len();
@@ -367,12 +369,8 @@ impl BehaviorGraph {
                 if next == from || !self.planned[next] {
                     continue;
                 }
-                if k == 0 {
-                    match first {
-                        Some((l, true)) if next != l => continue,
-                        Some((l, false)) if next == l => continue,
-                        _ => {}
-                    }
+                if k == 0 && first.is_some_and(|f| !f.allows(next)) {
+                    continue;
                 }
                 if bound[next] == u64::MAX {
                     continue;
@@ -449,7 +447,7 @@ mod tests {
         to: LaneIdx,
         safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
         objective: Objective,
-        first: Option<(LaneIdx, bool)>,
+        first: Option<FirstStep>,
         horizon: u32,
     ) -> Option<Vec<Step>> {
         let n = g.moves.len();
@@ -457,7 +455,7 @@ mod tests {
         // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
         let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
         let mut best: Vec<Option<(u64, u64)>> = vec![None; n * (h + 1)];
-        let mut back: Vec<(LaneIdx, Behavior)> = vec![(usize::MAX, Behavior::Stop); n * (h + 1)];
+        let mut back: Vec<Option<(LaneIdx, Behavior)>> = vec![None; n * (h + 1)];
         let mut heap = BinaryHeap::new();
         if !g.planned[from] {
             return None;
@@ -485,19 +483,15 @@ mod tests {
                 if next == from || !g.planned[next] {
                     continue;
                 }
-                if k == 0 {
-                    match first {
-                        Some((l, true)) if next != l => continue,
-                        Some((l, false)) if next == l => continue,
-                        _ => {}
-                    }
+                if k == 0 && first.is_some_and(|f| !f.allows(next)) {
+                    continue;
                 }
                 let (d1, d0) = g.step_cost(behavior, lane, next, safety, objective);
                 let cost = (c1 + d1, c0 + d0);
                 let s = idx(next, k + 1);
                 if best[s].is_none_or(|b| cost < b) {
                     best[s] = Some(cost);
-                    back[s] = (lane, behavior);
+                    back[s] = Some((lane, behavior));
                     heap.push(Reverse((cost.0, cost.1, k + 1, next)));
                 }
             }
@@ -506,7 +500,7 @@ mod tests {
         let mut steps = Vec::with_capacity(k + 1);
         let (mut lane, mut at) = (to, k);
         while at > 0 {
-            let (prev, behavior) = back[idx(lane, at)];
+            let (prev, behavior) = back[idx(lane, at)].expect("a reached state has a back pointer");
             steps.push(Step {
                 behavior,
                 from: prev,
@@ -562,8 +556,8 @@ mod tests {
                 }
             };
             let first = match (case % 4, g.moves[from].first()) {
-                (1, Some(&(_, l))) => Some((l, true)),
-                (2, Some(&(_, l))) => Some((l, false)),
+                (1, Some(&(_, l))) => Some(FirstStep::Enter(l)),
+                (2, Some(&(_, l))) => Some(FirstStep::Avoid(l)),
                 _ => None,
             };
             let horizon = [4, 12, 24][case % 3];

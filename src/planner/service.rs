@@ -280,7 +280,8 @@ impl ResolvedRequest {
 
     /// Total penalty of the preferences a task order violates.
     pub fn violations(&self, order: &[usize]) -> (u32, f64) {
-        let pos = |t: usize| order.iter().position(|&x| x == t).unwrap_or(usize::MAX);
+        // A task not in the order ranks after every task in it.
+        let pos = |t: usize| order.iter().position(|&x| x == t).unwrap_or(order.len());
         // Summed in preference order from −0.0, as `Iterator::sum` does, without a list
         // (replanning asks at every merge).
         self.preferences

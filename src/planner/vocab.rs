@@ -96,7 +96,7 @@ pub const PREFERENCE_PENALTY: f64 = 300.0;
 pub const COLLISION_COST: f64 = 15_000.0;
 
 /// How a plan is scored.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 pub enum Objective {
     /// The authors' cost: metres driven + 25 per turn + `risk_per_percent` × risk (%).
     Distance {
@@ -113,6 +113,25 @@ pub enum Objective {
     },
 }
 
+/// A constraint on a leg's first behavior.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub enum FirstStep {
+    /// The first behavior must enter this lane.
+    Enter(LaneIdx),
+    /// The first behavior must not enter this lane.
+    Avoid(LaneIdx),
+}
+
+impl FirstStep {
+    /// Whether a first behavior into `next` keeps the constraint.
+    pub fn allows(self, next: LaneIdx) -> bool {
+        match self {
+            FirstStep::Enter(l) => next == l,
+            FirstStep::Avoid(l) => next != l,
+        }
+    }
+}
+
 /// The cost terms of a behavior plan.
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct PlanCost {
@@ -126,12 +145,25 @@ pub struct PlanCost {
     pub behaviors: u32,
 }
 
+impl std::ops::AddAssign<&PlanCost> for PlanCost {
+    /// Adds a leg's terms to a plan's sum.
+    fn add_assign(&mut self, leg: &PlanCost) {
+        self.distance += leg.distance;
+        self.turns += leg.turns;
+        self.risk += leg.risk;
+        self.behaviors += leg.behaviors;
+    }
+}
+
 /// A solver failure.
 #[derive(Debug, thiserror::Error)]
 pub enum SolveError {
     /// clingo itself failed (its message; the vocabulary does not depend on clingo).
     #[error("clingo: {0}")]
     Clingo(String),
+    /// The solver's answer is not a plan (an atom that names no lane or no behavior).
+    #[error("the solver's answer is not a plan: {0}")]
+    Answer(String),
     /// No plan exists within the horizon.
     #[error("no behavior plan from lane {from} to lane {to} within {horizon} behaviors")]
     NoPlan {

@@ -1,6 +1,8 @@
 //! Drawing and reading back batches: every instance of a batch drawn into one layer of the
-//! off-screen target (4 frames × 4 cameras), copied out asynchronously and unpacked per view.
+//! off-screen target (an atlas of its frames × cameras), copied out asynchronously and unpacked
+//! per view.
 
+use std::ops::Range;
 use std::sync::mpsc;
 
 use glam::{Mat4, Vec3};
@@ -14,9 +16,9 @@ use crate::trial::Frame;
 /// One rendered instance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RenderedInstance {
-    /// RGB bytes `[4 frames][4 cameras][H][W][3]`.
+    /// RGB bytes `[frames][cameras][H][W][3]` (the renderer's layout).
     pub rgb: Vec<u8>,
-    /// Class ids `[4 frames][4 cameras][H][W]` (see [`super::scene::class`]).
+    /// Class ids `[frames][cameras][H][W]` (see [`super::scene::class`]).
     pub classes: Vec<u8>,
 }
 
@@ -41,8 +43,52 @@ fn padded_row(bytes: u32) -> u32 {
     bytes.div_ceil(wgpu::COPY_BYTES_PER_ROW_ALIGNMENT) * wgpu::COPY_BYTES_PER_ROW_ALIGNMENT
 }
 
+/// What every view of a batch draws: one camera uniform and the static scene's index ranges per
+/// view (instance-, then frame-, then camera-major), and every frame's vehicles with the range of
+/// them each frame draws.
+struct BatchViews {
+    cameras: Vec<CameraUniform>,
+    static_draws: Vec<Vec<Range<u32>>>,
+    objects: Vec<ObjectInstance>,
+    frame_objects: Vec<Range<u32>>,
+}
+
+/// A batch's views on the device: the camera uniforms (bound at a dynamic offset per view) and
+/// the vehicles' instance buffer.
+struct ViewBuffers {
+    bind: wgpu::BindGroup,
+    objects: wgpu::Buffer,
+    /// Kept alive while the bind group refers to it.
+    _cameras: wgpu::Buffer,
+}
+
+/// The read-back buffers of a batch and their padded row lengths.
+struct Readback {
+    colour: wgpu::Buffer,
+    classes: wgpu::Buffer,
+    colour_row: u32,
+    class_row: u32,
+}
+
+/// The model matrix and tint of a vehicle at its pose.
+fn vehicle_instance(v: &crate::trial::VehiclePose) -> ObjectInstance {
+    let m = Mat4::from_translation(Vec3::new(v.x, v.y, 0.0))
+        * Mat4::from_rotation_z(v.yaw)
+        * Mat4::from_scale(Vec3::new(v.model.length, v.model.width, v.model.height));
+    ObjectInstance {
+        model: m.to_cols_array_2d(),
+        tint: [
+            v.colour[0] as f32 / 255.0,
+            v.colour[1] as f32 / 255.0,
+            v.colour[2] as f32 / 255.0,
+            1.0,
+        ],
+    }
+}
+
 impl Renderer {
-    /// Renders a batch of instances, each four frames with the ego first, and waits for the images.
+    /// Renders a batch of instances, each of the layout's frames with the ego first, and waits
+    /// for the images.
     pub fn render(&self, instances: &[&[Frame]]) -> Result<Vec<RenderedInstance>, RenderError> {
         let pending = self.submit(instances)?;
         self.finish(pending)
@@ -50,211 +96,22 @@ impl Renderer {
 
     /// Submits a batch for rendering and starts copying it back; returns at once.
     pub fn submit(&self, instances: &[&[Frame]]) -> Result<PendingBatch, RenderError> {
-        let n = instances.len() as u32;
-        if n == 0 {
-            return Err(RenderError::Invalid("an empty batch".into()));
-        }
-        if let Some(bad) = instances
-            .iter()
-            .find(|f| f.len() != 4 || f.iter().any(|fr| fr.vehicles.is_empty()))
-        {
-            return Err(RenderError::Invalid(format!(
-                "an instance needs 4 frames with the ego first, got {}",
-                bad.len()
-            )));
-        }
-        let size = self.config.image_size;
-        let atlas = size * 4;
-        let max_layers = self.device.limits().max_texture_array_layers;
-        if n > max_layers {
-            return Err(RenderError::Invalid(format!(
-                "batch of {n} exceeds the adapter's {max_layers} texture layers"
-            )));
-        }
-        let extent = wgpu::Extent3d {
-            width: atlas,
-            height: atlas,
-            depth_or_array_layers: n,
-        };
-        let OffscreenTarget {
-            colour: colour_tex,
-            class: class_tex,
-            depth: depth_tex,
-        } = offscreen_target(&self.device, extent);
-
-        // Cameras: one uniform per view; objects: every vehicle of every frame.
-        let mut cameras = Vec::with_capacity(n as usize * 16);
-        let mut objects = Vec::new();
-        let mut ranges = Vec::with_capacity(n as usize * 4);
-        // Per view: the index ranges of the static scene it draws.
-        let mut static_draws: Vec<Vec<std::ops::Range<u32>>> = Vec::with_capacity(n as usize * 16);
-        for frames in instances {
-            for frame in frames.iter() {
-                let start = objects.len() as u32;
-                for v in &frame.vehicles {
-                    let m = Mat4::from_translation(Vec3::new(v.x, v.y, 0.0))
-                        * Mat4::from_rotation_z(v.yaw)
-                        * Mat4::from_scale(Vec3::new(
-                            v.model.length,
-                            v.model.width,
-                            v.model.height,
-                        ));
-                    let tint = [
-                        v.colour[0] as f32 / 255.0,
-                        v.colour[1] as f32 / 255.0,
-                        v.colour[2] as f32 / 255.0,
-                        1.0,
-                    ];
-                    objects.push(ObjectInstance {
-                        model: m.to_cols_array_2d(),
-                        tint,
-                    });
-                }
-                ranges.push(start..objects.len() as u32);
-                let ego = &frame.vehicles[0];
-                for cam in 0..4 {
-                    let (vp, eye) = self.camera(ego.x, ego.y, ego.yaw, cam);
-                    let mut draws = Vec::new();
-                    if self.cull {
-                        self.static_clusters.visible(&vp, &mut draws);
-                    } else {
-                        draws.push(0..self.static_indices);
-                    }
-                    static_draws.push(draws);
-                    cameras.push(CameraUniform {
-                        view_proj: vp.to_cols_array_2d(),
-                        eye: [eye.x, eye.y, eye.z, 1.0],
-                        _pad: [0.0; 44],
-                    });
-                }
-            }
-        }
-        let camera_buf = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("cameras"),
-                contents: bytemuck::cast_slice(&cameras),
-                usage: wgpu::BufferUsages::UNIFORM,
-            });
-        let object_buf = self
-            .device
-            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
-                label: Some("vehicles"),
-                contents: bytemuck::cast_slice(&objects),
-                usage: wgpu::BufferUsages::VERTEX,
-            });
-        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
-            label: Some("camera"),
-            layout: &self.camera_layout,
-            entries: &[wgpu::BindGroupEntry {
-                binding: 0,
-                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
-                    buffer: &camera_buf,
-                    offset: 0,
-                    size: wgpu::BufferSize::new(std::mem::size_of::<CameraUniform>() as u64),
-                }),
-            }],
-        });
-        let colour_row = padded_row(atlas * 4);
-        let class_row = padded_row(atlas);
-        let readback = |label, row: u32| {
-            self.device.create_buffer(&wgpu::BufferDescriptor {
-                label: Some(label),
-                size: row as u64 * atlas as u64 * n as u64,
-                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
-                mapped_at_creation: false,
-            })
-        };
-        let colour_out = readback("colour read-back", colour_row);
-        let class_out = readback("class read-back", class_row);
-
+        let extent = self.batch_extent(instances)?;
+        let target = offscreen_target(&self.device, extent);
+        let views = self.batch_views(instances);
+        let buffers = self.upload_views(&views);
+        let readback = self.readback(extent);
         let mut encoder = self
             .device
             .create_command_encoder(&wgpu::CommandEncoderDescriptor {
                 label: Some("batch"),
             });
-        for layer in 0..n {
-            let layer_view = |t: &wgpu::Texture| {
-                t.create_view(&wgpu::TextureViewDescriptor {
-                    dimension: Some(wgpu::TextureViewDimension::D2),
-                    base_array_layer: layer,
-                    array_layer_count: Some(1),
-                    ..Default::default()
-                })
-            };
-            let (cv, kv, dv) = (
-                layer_view(&colour_tex),
-                layer_view(&class_tex),
-                layer_view(&depth_tex),
-            );
-            let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
-                label: Some("instance"),
-                color_attachments: &[
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &cv,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(SKY),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                    Some(wgpu::RenderPassColorAttachment {
-                        view: &kv,
-                        depth_slice: None,
-                        resolve_target: None,
-                        ops: wgpu::Operations {
-                            load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
-                            store: wgpu::StoreOp::Store,
-                        },
-                    }),
-                ],
-                depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
-                    view: &dv,
-                    depth_ops: Some(wgpu::Operations {
-                        load: wgpu::LoadOp::Clear(1.0),
-                        store: wgpu::StoreOp::Discard,
-                    }),
-                    stencil_ops: None,
-                }),
-                timestamp_writes: None,
-                occlusion_query_set: None,
-                multiview_mask: None,
-            });
-            pass.set_pipeline(&self.pipeline);
-            for frame in 0..4u32 {
-                let range = ranges[(layer * 4 + frame) as usize].clone();
-                for cam in 0..4u32 {
-                    let view = (layer * 16 + frame * 4 + cam) as u64;
-                    pass.set_viewport(
-                        (cam * size) as f32,
-                        (frame * size) as f32,
-                        size as f32,
-                        size as f32,
-                        0.0,
-                        1.0,
-                    );
-                    pass.set_bind_group(
-                        0,
-                        &bind,
-                        &[(view * std::mem::size_of::<CameraUniform>() as u64) as u32],
-                    );
-                    pass.set_vertex_buffer(0, self.static_vb.slice(..));
-                    pass.set_vertex_buffer(1, self.identity.slice(..));
-                    pass.set_index_buffer(self.static_ib.slice(..), wgpu::IndexFormat::Uint32);
-                    for draw in &static_draws[view as usize] {
-                        pass.draw_indexed(draw.clone(), 0, 0..1);
-                    }
-                    pass.set_vertex_buffer(0, self.car_vb.slice(..));
-                    pass.set_vertex_buffer(1, object_buf.slice(..));
-                    pass.set_index_buffer(self.car_ib.slice(..), wgpu::IndexFormat::Uint32);
-                    pass.draw_indexed(0..self.car_indices, 0, range.clone());
-                }
-            }
+        for layer in 0..extent.depth_or_array_layers {
+            self.draw_layer(&mut encoder, &target, layer, &views, &buffers);
         }
         for (tex, buf, row) in [
-            (&colour_tex, &colour_out, colour_row),
-            (&class_tex, &class_out, class_row),
+            (&target.colour, &readback.colour, readback.colour_row),
+            (&target.class, &readback.classes, readback.class_row),
         ] {
             encoder.copy_texture_to_buffer(
                 wgpu::TexelCopyTextureInfo {
@@ -268,7 +125,7 @@ impl Renderer {
                     layout: wgpu::TexelCopyBufferLayout {
                         offset: 0,
                         bytes_per_row: Some(row),
-                        rows_per_image: Some(atlas),
+                        rows_per_image: Some(extent.height),
                     },
                 },
                 extent,
@@ -276,18 +133,249 @@ impl Renderer {
         }
         self.queue.submit([encoder.finish()]);
         let (tx, rx) = mpsc::channel();
-        for buf in [&colour_out, &class_out] {
+        for buf in [&readback.colour, &readback.classes] {
             let tx = tx.clone();
             buf.slice(..).map_async(wgpu::MapMode::Read, move |r| {
                 let _ = tx.send(r);
             });
         }
         Ok(PendingBatch {
-            count: n as usize,
-            colour: colour_out,
-            classes: class_out,
+            count: instances.len(),
+            colour: readback.colour,
+            classes: readback.classes,
             done: rx,
         })
+    }
+
+    /// The off-screen target's extent for `instances`: one atlas (cameras across, frames down)
+    /// per instance. Refuses an empty batch, an instance whose frames do not match the layout or
+    /// lack the ego, and a batch or atlas past the adapter's limits.
+    fn batch_extent(&self, instances: &[&[Frame]]) -> Result<wgpu::Extent3d, RenderError> {
+        let n = instances.len() as u32;
+        if n == 0 {
+            return Err(RenderError::Invalid("an empty batch".into()));
+        }
+        let frames = self.layout.frame_count();
+        if let Some(bad) = instances
+            .iter()
+            .find(|f| f.len() != frames || f.iter().any(|fr| fr.vehicles.is_empty()))
+        {
+            return Err(RenderError::Invalid(format!(
+                "an instance needs {frames} frames with the ego first, got {}",
+                bad.len()
+            )));
+        }
+        let limits = self.device.limits();
+        if n > limits.max_texture_array_layers {
+            return Err(RenderError::Invalid(format!(
+                "batch of {n} exceeds the adapter's {} texture layers",
+                limits.max_texture_array_layers
+            )));
+        }
+        let size = self.config.image_size;
+        let (width, height) = (
+            size * self.layout.camera_count() as u32,
+            size * frames as u32,
+        );
+        if width.max(height) > limits.max_texture_dimension_2d {
+            return Err(RenderError::Invalid(format!(
+                "an atlas of {width} × {height} px exceeds the adapter's {} px",
+                limits.max_texture_dimension_2d
+            )));
+        }
+        Ok(wgpu::Extent3d {
+            width,
+            height,
+            depth_or_array_layers: n,
+        })
+    }
+
+    /// Every view of the batch: each camera of the layout on the ego (the frame's first vehicle)
+    /// of each frame, the static scene's parts it meets, and the frame's vehicles.
+    fn batch_views(&self, instances: &[&[Frame]]) -> BatchViews {
+        let per_instance = self.layout.views();
+        let mut views = BatchViews {
+            cameras: Vec::with_capacity(instances.len() * per_instance),
+            static_draws: Vec::with_capacity(instances.len() * per_instance),
+            objects: Vec::new(),
+            frame_objects: Vec::with_capacity(instances.len() * self.layout.frame_count()),
+        };
+        for frames in instances {
+            for frame in frames.iter() {
+                let start = views.objects.len() as u32;
+                views
+                    .objects
+                    .extend(frame.vehicles.iter().map(vehicle_instance));
+                views.frame_objects.push(start..views.objects.len() as u32);
+                let ego = &frame.vehicles[0];
+                for cam in 0..self.layout.camera_count() {
+                    let (vp, eye) = self.camera(ego.x, ego.y, ego.yaw, cam);
+                    let mut draws = Vec::new();
+                    if self.cull {
+                        self.static_clusters.visible(&vp, &mut draws);
+                    } else {
+                        draws.push(0..self.static_indices);
+                    }
+                    views.static_draws.push(draws);
+                    views.cameras.push(CameraUniform {
+                        view_proj: vp.to_cols_array_2d(),
+                        eye: [eye.x, eye.y, eye.z, 1.0],
+                        _pad: [0.0; 44],
+                    });
+                }
+            }
+        }
+        views
+    }
+
+    /// Uploads the batch's camera uniforms and vehicles.
+    fn upload_views(&self, views: &BatchViews) -> ViewBuffers {
+        let cameras = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("cameras"),
+                contents: bytemuck::cast_slice(&views.cameras),
+                usage: wgpu::BufferUsages::UNIFORM,
+            });
+        let objects = self
+            .device
+            .create_buffer_init(&wgpu::util::BufferInitDescriptor {
+                label: Some("vehicles"),
+                contents: bytemuck::cast_slice(&views.objects),
+                usage: wgpu::BufferUsages::VERTEX,
+            });
+        let bind = self.device.create_bind_group(&wgpu::BindGroupDescriptor {
+            label: Some("camera"),
+            layout: &self.camera_layout,
+            entries: &[wgpu::BindGroupEntry {
+                binding: 0,
+                resource: wgpu::BindingResource::Buffer(wgpu::BufferBinding {
+                    buffer: &cameras,
+                    offset: 0,
+                    size: wgpu::BufferSize::new(std::mem::size_of::<CameraUniform>() as u64),
+                }),
+            }],
+        });
+        ViewBuffers {
+            bind,
+            objects,
+            _cameras: cameras,
+        }
+    }
+
+    /// Mappable buffers for the colour (RGBA) and class (one byte) atlases of `extent`.
+    fn readback(&self, extent: wgpu::Extent3d) -> Readback {
+        let colour_row = padded_row(extent.width * 4);
+        let class_row = padded_row(extent.width);
+        let buffer = |label, row: u32| {
+            self.device.create_buffer(&wgpu::BufferDescriptor {
+                label: Some(label),
+                size: row as u64 * extent.height as u64 * extent.depth_or_array_layers as u64,
+                usage: wgpu::BufferUsages::COPY_DST | wgpu::BufferUsages::MAP_READ,
+                mapped_at_creation: false,
+            })
+        };
+        Readback {
+            colour: buffer("colour read-back", colour_row),
+            classes: buffer("class read-back", class_row),
+            colour_row,
+            class_row,
+        }
+    }
+
+    /// One render pass drawing instance `layer` of the batch into its atlas layer: for every
+    /// frame and camera, the viewport of that view, the static scene's parts it meets, then the
+    /// frame's vehicles.
+    fn draw_layer(
+        &self,
+        encoder: &mut wgpu::CommandEncoder,
+        target: &OffscreenTarget,
+        layer: u32,
+        views: &BatchViews,
+        buffers: &ViewBuffers,
+    ) {
+        let layer_view = |t: &wgpu::Texture| {
+            t.create_view(&wgpu::TextureViewDescriptor {
+                dimension: Some(wgpu::TextureViewDimension::D2),
+                base_array_layer: layer,
+                array_layer_count: Some(1),
+                ..Default::default()
+            })
+        };
+        let (cv, kv, dv) = (
+            layer_view(&target.colour),
+            layer_view(&target.class),
+            layer_view(&target.depth),
+        );
+        let mut pass = encoder.begin_render_pass(&wgpu::RenderPassDescriptor {
+            label: Some("instance"),
+            color_attachments: &[
+                Some(wgpu::RenderPassColorAttachment {
+                    view: &cv,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(SKY),
+                        store: wgpu::StoreOp::Store,
+                    },
+                }),
+                Some(wgpu::RenderPassColorAttachment {
+                    view: &kv,
+                    depth_slice: None,
+                    resolve_target: None,
+                    ops: wgpu::Operations {
+                        load: wgpu::LoadOp::Clear(wgpu::Color::TRANSPARENT),
+                        store: wgpu::StoreOp::Store,
+                    },
+                }),
+            ],
+            depth_stencil_attachment: Some(wgpu::RenderPassDepthStencilAttachment {
+                view: &dv,
+                depth_ops: Some(wgpu::Operations {
+                    load: wgpu::LoadOp::Clear(1.0),
+                    store: wgpu::StoreOp::Discard,
+                }),
+                stencil_ops: None,
+            }),
+            timestamp_writes: None,
+            occlusion_query_set: None,
+            multiview_mask: None,
+        });
+        pass.set_pipeline(&self.pipeline);
+        let size = self.config.image_size;
+        let (frames, cams) = (
+            self.layout.frame_count() as u32,
+            self.layout.camera_count() as u32,
+        );
+        for frame in 0..frames {
+            let range = views.frame_objects[(layer * frames + frame) as usize].clone();
+            for cam in 0..cams {
+                let view = ((layer * frames + frame) * cams + cam) as u64;
+                pass.set_viewport(
+                    (cam * size) as f32,
+                    (frame * size) as f32,
+                    size as f32,
+                    size as f32,
+                    0.0,
+                    1.0,
+                );
+                pass.set_bind_group(
+                    0,
+                    &buffers.bind,
+                    &[(view * std::mem::size_of::<CameraUniform>() as u64) as u32],
+                );
+                pass.set_vertex_buffer(0, self.static_vb.slice(..));
+                pass.set_vertex_buffer(1, self.identity.slice(..));
+                pass.set_index_buffer(self.static_ib.slice(..), wgpu::IndexFormat::Uint32);
+                for draw in &views.static_draws[view as usize] {
+                    pass.draw_indexed(draw.clone(), 0, 0..1);
+                }
+                pass.set_vertex_buffer(0, self.car_vb.slice(..));
+                pass.set_vertex_buffer(1, buffers.objects.slice(..));
+                pass.set_index_buffer(self.car_ib.slice(..), wgpu::IndexFormat::Uint32);
+                pass.draw_indexed(0..self.car_indices, 0, range.clone());
+            }
+        }
     }
 
     /// Waits for a submitted batch and unpacks its images.
@@ -306,9 +394,11 @@ impl Renderer {
                 .map_err(|e| RenderError::Readback(e.to_string()))?;
         }
         let size = self.config.image_size as usize;
-        let atlas = size * 4;
-        let colour_row = padded_row(atlas as u32 * 4) as usize;
-        let class_row = padded_row(atlas as u32) as usize;
+        let (frames, cams) = (self.layout.frame_count(), self.layout.camera_count());
+        let (atlas_width, atlas_height) = (size * cams, size * frames);
+        let colour_row = padded_row(atlas_width as u32 * 4) as usize;
+        let class_row = padded_row(atlas_width as u32) as usize;
+        let views = self.layout.views();
         let colour = pending
             .colour
             .slice(..)
@@ -321,13 +411,13 @@ impl Renderer {
             .map_err(|e| RenderError::Readback(e.to_string()))?;
         let mut out = Vec::with_capacity(pending.count);
         for layer in 0..pending.count {
-            let mut rgb = vec![0u8; 16 * size * size * 3];
-            let mut cls = vec![0u8; 16 * size * size];
-            for frame in 0..4 {
-                for cam in 0..4 {
-                    let view = frame * 4 + cam;
+            let mut rgb = vec![0u8; views * size * size * 3];
+            let mut cls = vec![0u8; views * size * size];
+            for frame in 0..frames {
+                for cam in 0..cams {
+                    let view = self.layout.view(frame, cam);
                     for row in 0..size {
-                        let src_y = layer * atlas + frame * size + row;
+                        let src_y = layer * atlas_height + frame * size + row;
                         let c0 = src_y * colour_row + cam * size * 4;
                         let dst = (view * size + row) * size * 3;
                         for px in 0..size {

@@ -1,12 +1,9 @@
-//! The four onboard cameras: their setup ([`CameraConfig`]), their order, and the view-projection of
-//! each camera on a body's pose.
+//! The onboard cameras' shared setup ([`CameraConfig`]) and the view-projection of each camera of
+//! the renderer's instance layout ([`crate::trial::layout`]) on a body's pose.
 
 use glam::{Mat4, Vec3};
 
 use super::Renderer;
-
-/// Camera order along the camera axis of an instance.
-pub const CAMERAS: [&str; 4] = ["front", "back", "left", "right"];
 
 /// How the cameras are set up.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -18,7 +15,8 @@ pub struct CameraConfig {
     pub fov_deg: f32,
     /// Mount height (m).
     pub height_m: f32,
-    /// Distance (m) of the front and back mounts from the centre.
+    /// Distance (m) of the front and back mounts from the centre (the unit of a mount's
+    /// [`ahead`](crate::trial::layout::Mount::ahead)).
     pub mount_offset_m: f32,
     /// Downward tilt (deg).
     pub pitch_down_deg: f32,
@@ -49,16 +47,12 @@ pub(super) struct CameraUniform {
 }
 
 impl Renderer {
-    /// The view-projection matrix and eye of camera `cam` (index into [`CAMERAS`]) on a body at
-    /// `(x, y, yaw)`.
+    /// The view-projection matrix and eye of camera `cam` (index into the layout's cameras) on a
+    /// body at `(x, y, yaw)`.
     pub fn camera(&self, x: f32, y: f32, yaw: f32, cam: usize) -> (Mat4, Vec3) {
         let c = &self.config;
-        let (mount, look) = match cam {
-            0 => ([c.mount_offset_m, 0.0], 0.0),
-            1 => ([-c.mount_offset_m, 0.0], std::f32::consts::PI),
-            2 => ([0.0, 0.95], std::f32::consts::FRAC_PI_2),
-            _ => ([0.0, -0.95], -std::f32::consts::FRAC_PI_2),
-        };
+        let m = self.layout.cameras()[cam].mount;
+        let (mount, look) = ([m.ahead * c.mount_offset_m, m.left_m], m.look_rad);
         let (s, co) = yaw.sin_cos();
         let eye = Vec3::new(
             x + mount[0] * co - mount[1] * s,

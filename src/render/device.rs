@@ -9,6 +9,7 @@ use super::culling::Clusters;
 use super::scene::{car_mesh, static_scene, MeshData, Vertex};
 use super::{RenderError, Renderer};
 use crate::map::Map;
+use crate::trial::layout::InstanceLayout;
 
 pub(super) const COLOUR_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::Rgba8Unorm;
 pub(super) const CLASS_FORMAT: wgpu::TextureFormat = wgpu::TextureFormat::R8Uint;
@@ -235,7 +236,8 @@ pub(super) struct OffscreenTarget {
     pub(super) depth: wgpu::Texture,
 }
 
-/// Creates the colour, class and depth texture arrays of `extent` (atlas × atlas × instances).
+/// Creates the colour, class and depth texture arrays of `extent` (the atlas of one instance ×
+/// instances).
 pub(super) fn offscreen_target(device: &wgpu::Device, extent: wgpu::Extent3d) -> OffscreenTarget {
     let target = |label, format, usage| {
         device.create_texture(&wgpu::TextureDescriptor {
@@ -265,8 +267,18 @@ pub(super) fn offscreen_target(device: &wgpu::Device, extent: wgpu::Extent3d) ->
 }
 
 impl Renderer {
-    /// Sets up the device and uploads the static scene of `map`.
+    /// Sets up the device and uploads the static scene of `map`, for instances of the paper's
+    /// layout.
     pub fn new(map: &Map, config: CameraConfig) -> Result<Self, RenderError> {
+        Self::with_layout(map, config, InstanceLayout::paper())
+    }
+
+    /// Sets up the device and uploads the static scene of `map`, for instances of `layout`.
+    pub fn with_layout(
+        map: &Map,
+        config: CameraConfig,
+        layout: InstanceLayout,
+    ) -> Result<Self, RenderError> {
         if config.image_size == 0 || config.image_size > 2048 {
             return Err(RenderError::Invalid(format!(
                 "image size {} is outside 1–2048",
@@ -302,6 +314,7 @@ impl Renderer {
             car_ib,
             car_indices,
             config,
+            layout,
             adapter: adapter_name,
         })
     }

@@ -1,14 +1,16 @@
 //! Off-screen rendering of the ego's four onboard cameras with wgpu: on Mesa's software Vulkan
 //! (lavapipe) on a machine without a GPU, on the GPU where there is one.
 //!
-//! One instance (IM) is 4 kept frames × 4 cameras. The renderer draws an instance into one layer of a
-//! texture array laid out as a 4 × 4 atlas (rows = frames, columns = cameras), shaded colour and
+//! One instance (IM) is the kept frames × the cameras of its [`InstanceLayout`] (4 × 4 in the
+//! paper's). The renderer draws an instance into one layer of a texture array laid out as an atlas
+//! (rows = frames, columns = cameras), shaded colour and
 //! semantic class in the same pass, and draws a whole batch of instances per submission. Read-back is
 //! asynchronous: [`Renderer::submit`] returns at once with a [`PendingBatch`]; [`Renderer::finish`]
 //! waits for the copies and unpacks them, so a caller can prepare the next batch meanwhile.
 //!
-//! Cameras (the authors', ARCHITECTURE.md *Reference numbers*): front 1.5 m ahead of the centre, back 1.5 m behind, left and right at the
-//! body's sides, all 2.4 m high, horizontal field of view 100°, square images (288 × 288 by default).
+//! Cameras (the authors', ARCHITECTURE.md *Reference numbers*): the mounts of
+//! [`crate::trial::layout::PAPER_CAMERAS`], all 2.4 m high, horizontal field of view 100°, square
+//! images (288 × 288 by default).
 //!
 //! Files: `device` opens the adapter and builds the pipeline ([`Renderer::new`]), `camera` holds the
 //! camera setup and poses, `batch` draws and reads back batches, `scene` builds the meshes,
@@ -21,7 +23,9 @@ mod device;
 pub mod scene;
 
 pub use batch::{PendingBatch, RenderedInstance};
-pub use camera::{CameraConfig, CAMERAS};
+pub use camera::CameraConfig;
+
+use crate::trial::layout::InstanceLayout;
 
 /// Why rendering cannot happen.
 #[derive(Debug, thiserror::Error)]
@@ -58,6 +62,7 @@ pub struct Renderer {
     car_ib: wgpu::Buffer,
     car_indices: u32,
     config: CameraConfig,
+    layout: InstanceLayout,
     adapter: String,
 }
 
@@ -70,6 +75,11 @@ impl Renderer {
     /// The camera setup.
     pub fn config(&self) -> &CameraConfig {
         &self.config
+    }
+
+    /// The cameras and frames of the instances it renders.
+    pub fn layout(&self) -> &InstanceLayout {
+        &self.layout
     }
 
     /// Sets whether each view draws only the parts of the static scene its frustum meets (on by

@@ -10,6 +10,7 @@
 pub mod affordance;
 pub mod batch;
 pub mod config;
+pub mod layout;
 pub mod monitor;
 pub mod spawn;
 
@@ -21,7 +22,7 @@ pub use affordance::{Affordance, AFFORDANCE_LEN, AFFORDANCE_NAMES};
 pub use config::{ConfigError, LabelRule, TrialConfig, TrialParams};
 
 use crate::map::{LaneIdx, Map};
-use crate::world::{CarModel, Driver, World};
+use crate::world::{CarModel, Driver, VehicleId, World};
 use monitor::MergeMonitor;
 
 /// Which way the ego is forced to merge.
@@ -53,8 +54,9 @@ impl MergeSide {
     }
 }
 
-/// Tick offsets, relative to the merge start, of the frames an instance keeps.
-pub const FRAME_OFFSETS: [i32; 4] = [-10, -2, -1, 0];
+/// Tick offsets, relative to the merge start, of the frames an instance keeps: the instance
+/// layout's ([`layout::PAPER_FRAME_OFFSETS`]).
+pub const FRAME_OFFSETS: [i32; 4] = layout::PAPER_FRAME_OFFSETS;
 
 /// What defines one trial.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -205,17 +207,25 @@ fn splitmix64(mut z: u64) -> u64 {
     z ^ (z >> 31)
 }
 
-/// Runs one trial.
-pub fn run_trial(
+/// Where a trial merges: the merge road, the side, the ego's lane and the lane it merges into.
+struct MergeChoice {
+    road_index: usize,
+    behavior: MergeSide,
+    ego_lane: LaneIdx,
+    target: LaneIdx,
+}
+
+/// Draws the trial's merge from `rng` where `spec` leaves it open: the road, the side (the draw
+/// is made even when the side is given, so a given side does not shift the rest of the trial's
+/// randomness) and an ego lane with a neighbour on that side (lanes are ordered left to right).
+fn choose_merge(
     map: &Map,
-    config: &TrialConfig,
-    spec: TrialSpec,
-) -> Result<TrialOutcome, TrialError> {
+    spec: &TrialSpec,
+    rng: &mut ChaCha8Rng,
+) -> Result<MergeChoice, TrialError> {
     if map.merge_roads.is_empty() {
         return Err(TrialError::NoMergeRoads(map.name.clone()));
     }
-    let p = &config.trial;
-    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
     let road_index = match spec.road {
         Some(i) if i >= map.merge_roads.len() => {
             return Err(TrialError::NoSuchRoad {
@@ -227,13 +237,13 @@ pub fn run_trial(
         Some(i) => i,
         None => rng.random_range(0..map.merge_roads.len()),
     };
-    let behavior = spec.behavior.unwrap_or(if rng.random_bool(0.5) {
+    let drawn = if rng.random_bool(0.5) {
         MergeSide::Left
     } else {
         MergeSide::Right
-    });
+    };
+    let behavior = spec.behavior.unwrap_or(drawn);
     let road = &map.merge_roads[road_index];
-    // Ego lane: one with a neighbour on the merge side (lanes are ordered left to right).
     let choices: &[LaneIdx] = match behavior {
         MergeSide::Left => &road.lanes[1..],
         MergeSide::Right => &road.lanes[..road.lanes.len() - 1],
@@ -244,20 +254,25 @@ pub fn run_trial(
         MergeSide::Right => map.graph.lanes[ego_lane].right,
     }
     .expect("merge-road lanes have neighbours on the inner sides");
+    Ok(MergeChoice {
+        road_index,
+        behavior,
+        ego_lane,
+        target,
+    })
+}
 
-    let mut world = World::new(map, config.world);
-    let ego = spawn::spawn_scene(&mut world, p, ego_lane, &mut rng);
-    let others = world.vehicles().len() - 1;
+/// What driving a trial through its window leaves: the kept frames, every vehicle's track and
+/// the merge monitor's observations.
+struct Drive {
+    frames: Vec<Frame>,
+    tracks: Vec<Track>,
+    monitor: MergeMonitor,
+}
 
-    let pre = p.pre_merge_ticks;
-    let window_ticks = (p.window_s / config.world.tick_s).round() as u32;
-    let merge_ticks = (p.merge_duration_s / config.world.tick_s).round() as u32;
-    let keep: Vec<u32> = FRAME_OFFSETS
-        .iter()
-        .map(|o| (pre as i32 + o) as u32)
-        .collect();
-    let mut frames = Vec::new();
-    let mut tracks: Vec<Track> = world
+/// An empty track for every vehicle of `world`.
+fn new_tracks(world: &World<'_>) -> Vec<Track> {
+    world
         .vehicles()
         .iter()
         .map(|v| Track {
@@ -266,15 +281,49 @@ pub fn run_trial(
             colour: v.colour,
             poses: Vec::new(),
         })
+        .collect()
+}
+
+/// Appends every active vehicle's pose at `tick` to its track.
+fn record(world: &World<'_>, tracks: &mut [Track], tick: u32) {
+    for v in world.vehicles().iter().filter(|v| v.active) {
+        tracks[v.id]
+            .poses
+            .push((tick, v.state.x, v.state.y, v.state.yaw));
+    }
+}
+
+/// The ego's frame at `tick`: every active vehicle's pose and the ego's affordances towards
+/// `target`.
+fn frame(world: &World<'_>, ego: VehicleId, target: LaneIdx, tick: u32, pre: u32) -> Frame {
+    let vehicles = world
+        .vehicles()
+        .iter()
+        .filter(|v| v.active)
+        .map(VehiclePose::of)
         .collect();
-    let record = |world: &World<'_>, tracks: &mut Vec<Track>, tick: u32| {
-        for v in world.vehicles().iter().filter(|v| v.active) {
-            tracks[v.id]
-                .poses
-                .push((tick, v.state.x, v.state.y, v.state.yaw));
-        }
-    };
-    record(&world, &mut tracks, 0);
+    Frame {
+        offset: tick as i32 - pre as i32,
+        vehicles,
+        affordance: affordance::measure(world, ego, target),
+    }
+}
+
+/// Drives the spawned scene: IDM until the merge tick, then the ego's scripted lane change into
+/// `target` over the merge duration, then IDM in its new lane until the window ends — keeping the
+/// frames at [`FRAME_OFFSETS`] and watching every substep after the merge started.
+fn drive(world: &mut World<'_>, config: &TrialConfig, ego: VehicleId, target: LaneIdx) -> Drive {
+    let p = &config.trial;
+    let pre = p.pre_merge_ticks;
+    let window_ticks = (p.window_s / config.world.tick_s).round() as u32;
+    let merge_ticks = (p.merge_duration_s / config.world.tick_s).round() as u32;
+    let keep: Vec<u32> = FRAME_OFFSETS
+        .iter()
+        .map(|o| (pre as i32 + o) as u32)
+        .collect();
+    let mut frames = Vec::new();
+    let mut tracks = new_tracks(world);
+    record(world, &mut tracks, 0);
     let dt = config.world.tick_s / config.world.substeps as f32;
     let mut monitor = MergeMonitor::new(ego);
     let ego_desired = match world.vehicle(ego).driver {
@@ -283,18 +332,7 @@ pub fn run_trial(
     };
     for tick in 0..=pre + window_ticks {
         if keep.contains(&tick) {
-            let vehicles = world
-                .vehicles()
-                .iter()
-                .filter(|v| v.active)
-                .map(VehiclePose::of)
-                .collect();
-            let affordance = affordance::measure(&world, ego, target);
-            frames.push(Frame {
-                offset: tick as i32 - pre as i32,
-                vehicles,
-                affordance,
-            });
+            frames.push(frame(world, ego, target, tick, pre));
         }
         if tick == pre {
             world.set_driver(ego, Driver::Scripted);
@@ -318,18 +356,44 @@ pub fn run_trial(
                 continue;
             }
             let t_since = (tick - pre) as f32 * config.world.tick_s + (sub + 1) as f32 * dt;
-            monitor.observe(&world, &contacts, t_since);
+            monitor.observe(world, &contacts, t_since);
         }
-        record(&world, &mut tracks, tick + 1);
+        record(world, &mut tracks, tick + 1);
     }
+    Drive {
+        frames,
+        tracks,
+        monitor,
+    }
+}
+
+/// Runs one trial: chooses the merge, spawns the scene around the ego, drives it and labels the
+/// outcome.
+pub fn run_trial(
+    map: &Map,
+    config: &TrialConfig,
+    spec: TrialSpec,
+) -> Result<TrialOutcome, TrialError> {
+    let p = &config.trial;
+    let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
+    let merge = choose_merge(map, &spec, &mut rng)?;
+    let road = &map.merge_roads[merge.road_index];
+    let mut world = World::new(map, config.world);
+    let ego = spawn::spawn_scene(&mut world, p, merge.ego_lane, &mut rng);
+    let others = world.vehicles().len() - 1;
+    let Drive {
+        frames,
+        tracks,
+        monitor,
+    } = drive(&mut world, config, ego, merge.target);
     let labels = monitor.labels(p);
     Ok(TrialOutcome {
         seed: spec.seed,
-        road_index,
+        road_index: merge.road_index,
         road: road.name.clone(),
-        behavior,
-        ego_lane: map.graph.lanes[ego_lane].name(),
-        target_lane: map.graph.lanes[target].name(),
+        behavior: merge.behavior,
+        ego_lane: map.graph.lanes[merge.ego_lane].name(),
+        target_lane: map.graph.lanes[merge.target].name(),
         vehicles: others,
         collision: labels.collision,
         collision_time_s: monitor.collision_time,
@@ -346,6 +410,6 @@ pub fn run_trial(
         affordance: frames.iter().map(|f| f.affordance).collect(),
         frames,
         tracks,
-        merge_tick: pre,
+        merge_tick: config.trial.pre_merge_ticks,
     })
 }

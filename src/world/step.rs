@@ -28,7 +28,9 @@ impl World<'_> {
         contacts
     }
 
-    /// Advances one substep of `dt` seconds and reports contacts that started.
+    /// Advances one substep of `dt` seconds and reports contacts that started: every active
+    /// vehicle decides from the same state ([`World::decide`]), then all act
+    /// ([`World::act`]), then the physics steps ([`World::step_physics`]).
     pub fn substep(&mut self, dt: f32) -> Vec<Contact> {
         let ids: Vec<VehicleId> = self
             .vehicles
@@ -36,17 +38,29 @@ impl World<'_> {
             .filter(|v| v.active)
             .map(|v| v.id)
             .collect();
-        // 0. Trackers: their controls from the current state.
-        let tracked: Vec<Option<(f32, f32)>> = ids
-            .iter()
+        let tracked = self.tracker_controls(&ids);
+        let accs = self.decide(&ids, &tracked);
+        self.act(&ids, &tracked, &accs, dt);
+        self.step_physics(&ids, dt)
+    }
+
+    /// The trackers' controls (acceleration, steering) from the current state, for vehicles that
+    /// follow a planned trajectory; `None` for the others.
+    fn tracker_controls(&mut self, ids: &[VehicleId]) -> Vec<Option<(f32, f32)>> {
+        ids.iter()
             .map(|&id| {
                 let v = &mut self.vehicles[id];
                 let state = v.state;
                 v.tracker.as_mut().map(|t| t.control(&state))
             })
-            .collect();
-        // 1. Decide: accelerations and lane changes from the current state of everyone (nothing
-        // moves until every vehicle has decided, so the junction yields are computed once).
+            .collect()
+    }
+
+    /// Decides every vehicle's acceleration, and starts the lane changes MOBIL chooses, from the
+    /// current state of everyone: nothing moves until every vehicle has decided, so the junction
+    /// yields are computed once. A tracked vehicle takes the lower of its tracker's and IDM's
+    /// acceleration; a MOBIL driver decides once per decision period.
+    fn decide(&mut self, ids: &[VehicleId], tracked: &[Option<(f32, f32)>]) -> Vec<f32> {
         let yields = self
             .vehicles
             .iter()
@@ -95,14 +109,19 @@ impl World<'_> {
             }
         }
         self.yield_cache = None;
-        // Each vehicle decides once per decision period.
         for id in decided {
             self.vehicles[id].mobil_timer += self.config.mobil.decision_period_s;
         }
         for (id, target) in changes {
             self.start_lane_change(id, target, self.config.mobil.change_duration_s);
         }
-        // 2. Act: steer along the path and integrate the bicycle model.
+        accs
+    }
+
+    /// Steers every vehicle along its path (its tracker's steering, or pure pursuit towards the
+    /// lane-change offset) and integrates the bicycle model for `dt`; then refiles the vehicles
+    /// by lane and station.
+    fn act(&mut self, ids: &[VehicleId], tracked: &[Option<(f32, f32)>], accs: &[f32], dt: f32) {
         for (k, &id) in ids.iter().enumerate() {
             let v = &self.vehicles[id];
             let ahead = lookahead(v.state.speed);
@@ -126,8 +145,13 @@ impl World<'_> {
             self.update_station(id);
         }
         self.refile();
-        // 3. Physics: move the bodies, collect contacts.
-        for &id in &ids {
+    }
+
+    /// Moves the physics bodies to the vehicles' new poses (removing those that left), advances
+    /// the clock and returns the contacts that started, each pair once, in order; vehicles on
+    /// different levels of a crossing never touch.
+    fn step_physics(&mut self, ids: &[VehicleId], dt: f32) -> Vec<Contact> {
+        for &id in ids {
             let v = &self.vehicles[id];
             if v.active {
                 self.physics

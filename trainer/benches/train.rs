@@ -8,8 +8,8 @@
 //! also shown as a share of that peak.
 //!
 //! `cargo bench -p trainer --bench train` (env: `BENCH_ROWS` rows of features, default 1000;
-//! `BENCH_FEATURES` their width, default 32768; `BENCH_THREADS`, default 2; `GLAD_DEVICE=tch` with
-//! `--features tch` for burn's LibTorch backend). Needs the project's `.venv` with torch,
+//! `BENCH_FEATURES` their width, default 32768; `BENCH_THREADS`, default 2; `--features tch` for
+//! burn's LibTorch backend, the backend it is then built with). Needs the project's `.venv` with torch,
 //! torchvision and scikit-learn (`scripts/setup.sh --torch`).
 
 use std::path::Path;
@@ -164,7 +164,7 @@ fn main() {
         num("pretrain_gflop_per_instance"),
     );
     let share = |gflop: f64, rate: f64| 100.0 * gflop * rate / peak;
-    let backend = std::env::var("GLAD_DEVICE").unwrap_or_else(|_| "flex".into());
+    let backend = glad::estimator::BACKEND;
     println!("trainer vs peers, {threads} threads, {rows} × {width} features; burn backend {backend}; reachable peak (fp32 GEMM 4096², PyTorch) {peak:.0} GFLOP/s");
     println!("| measure | glad (burn {backend} / own SMO) | peer | glad ÷ peer speed |");
     println!("|---|---|---|---|");

@@ -5,6 +5,7 @@ use std::path::Path;
 
 use anyhow::{bail, Context, Result};
 use glad::dataset::{inflate_chunk, DatasetFile};
+use glad::trial::layout::InstanceLayout;
 use rayon::prelude::*;
 
 /// An open IM dataset with its scalar columns in memory.
@@ -15,17 +16,30 @@ pub struct ImData {
     pub labels: Vec<u8>,
     /// `/road`.
     pub roads: Vec<u16>,
-    /// `/affordance`, `[N][4][K]`.
+    /// `/affordance`, `[N][frames][K]`.
     pub affordances: Vec<f32>,
     /// Affordance values per frame (K).
     pub affordance_len: usize,
 }
 
 impl ImData {
-    /// Opens and validates a dataset.
+    /// Opens and validates a dataset; refuses one whose instances are not of the paper's layout
+    /// (the encoder's weights are shaped for its cameras and frames).
     pub fn open(path: &Path) -> Result<Self> {
         // Refuses an empty file, damaged columns and codes out of range (DatasetFile::open).
         let file = DatasetFile::open(path)?;
+        let paper = InstanceLayout::paper();
+        let meta = file.meta();
+        if meta.cameras != paper.camera_names() || meta.frame_offsets != paper.frame_offsets() {
+            bail!(
+                "{}: collected with cameras {:?} at frames {:?}; the encoder takes the paper's layout, cameras {:?} at frames {:?}",
+                path.display(),
+                meta.cameras,
+                meta.frame_offsets,
+                paper.camera_names(),
+                paper.frame_offsets()
+            );
+        }
         let labels = file.labels()?;
         let roads = file.roads()?;
         let affordances = file.affordances()?;
@@ -54,18 +68,23 @@ impl ImData {
         self.file.meta().image_size as usize
     }
 
-    /// Bytes of one IM: 4 frames × 4 cameras × S × S × 3.
+    /// Bytes of one IM: frames × cameras × S × S × 3.
     pub fn im_len(&self) -> usize {
-        let s = self.image_size();
-        16 * s * s * 3
+        self.seg_len() * 3
     }
 
-    /// The IMs of `indices`, each `[4 frames][4 cameras][S][S][3]` bytes.
+    /// Bytes of one segmentation: frames × cameras × S × S.
+    fn seg_len(&self) -> usize {
+        let s = self.image_size();
+        self.file.meta().views() * s * s
+    }
+
+    /// The IMs of `indices`, each `[frames][cameras][S][S][3]` bytes.
     pub fn ims(&self, indices: &[usize]) -> Result<Vec<Vec<u8>>> {
         self.inflate(indices, "im", self.im_len(), |i| self.file.read_im_chunk(i))
     }
 
-    /// The segmentations of `indices`, each `[4 frames][4 cameras][S][S]` class ids.
+    /// The segmentations of `indices`, each `[frames][cameras][S][S]` class ids.
     pub fn segmentations(&self, indices: &[usize]) -> Result<Vec<Vec<u8>>> {
         if !self.file.meta().segmentation {
             bail!(
@@ -73,8 +92,7 @@ impl ImData {
                 self.file.path().display()
             );
         }
-        let s = self.image_size();
-        self.inflate(indices, "segmentation", 16 * s * s, |i| {
+        self.inflate(indices, "segmentation", self.seg_len(), |i| {
             self.file.read_segmentation_chunk(i)
         })
     }

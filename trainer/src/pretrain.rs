@@ -30,7 +30,7 @@ use burn::nn::loss::{BinaryCrossEntropyLossConfig, CrossEntropyLossConfig, MseLo
 use burn::nn::{BatchNorm, BatchNormConfig, Linear, LinearConfig, PaddingConfig2d, Relu};
 use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
-use burn::store::{BurnpackStore, ModuleSnapshot};
+use burn::store::{BurnpackStore, HalfPrecisionAdapter, ModuleAdapter, ModuleSnapshot};
 use glad::estimator::encoder::{
     feature_len, im_batch, trunk_map_size, Encoder, CAMERA_COUNT, FEATURE_CAMERA_ORDER,
     FRAME_COUNT, TRUNK_CHANNELS,
@@ -257,6 +257,10 @@ struct PretrainState {
     batch_loss: Vec<f64>,
 }
 
+/// The half-precision copy of an epoch's model in its checkpoint directory: enough, with
+/// `state.toml`, to resume on another machine (the optimizer's moments then start afresh).
+pub const HALF_MODEL_FILE: &str = "model-f16.bpk";
+
 fn epoch_dir(out: &Path, epoch: usize) -> PathBuf {
     out.join(format!("epoch-{epoch:03}"))
 }
@@ -270,6 +274,47 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     let s = data.image_size();
     glad::estimator::encoder::check_image_size(s)
         .with_context(|| format!("{}: cannot pretrain on it", data.file.path().display()))?;
+    let rows = pretraining_rows(data, cfg)?;
+    if cfg.batch == 0 || cfg.epochs == 0 {
+        bail!("pretrain: --batch and --epochs must be at least 1");
+    }
+    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
+    let mut model = PretrainNet::new(
+        s,
+        data.affordance_len,
+        cfg.objective.affordance_direction,
+        &device,
+    );
+    let mut optim: ModuleOptimizer = AdamConfig::new().init();
+    let mut state = PretrainState {
+        config: Some(cfg.clone()),
+        dataset: data.file.path().display().to_string(),
+        ..Default::default()
+    };
+    if resume {
+        optim = resume_from_checkpoint(out, cfg, &mut model, optim, &mut state)?;
+    }
+    let targets = Targets::new(data, &device)?;
+    let batches_per_epoch = rows.len().div_ceil(cfg.batch);
+    for epoch in state.epochs_done + 1..=cfg.epochs {
+        let (trained, mean) =
+            train_epoch(&targets, cfg, &rows, epoch, model, &mut optim, &mut state)?;
+        model = trained;
+        state
+            .epoch_loss
+            .push([mean.total, mean.segmentation, mean.affordance]);
+        state.epoch_label_loss.push(mean.label);
+        state.epochs_done = epoch;
+        save_checkpoint(out, epoch, &model, &optim, &state)?;
+        plot::loss_curve(&out.join("loss.png"), &state.batch_loss, batches_per_epoch)?;
+        write_loss_csv(&out.join("loss.csv"), &state)?;
+    }
+    save_encoder(data, cfg, &rows, &model, out)
+}
+
+/// The rows pretraining uses: every instance, or — with a held-out dataset — those outside its
+/// instances and its cross-road test roads; the first `max_instances` of them when that is set.
+fn pretraining_rows(data: &ImData, cfg: &PretrainConfig) -> Result<Vec<usize>> {
     let mut rows: Vec<usize> = match &cfg.held_out {
         None => (0..data.len()).collect(),
         Some(h) => {
@@ -292,215 +337,337 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     if cfg.max_instances > 0 {
         rows.truncate(cfg.max_instances);
     }
-    let n = rows.len();
-    if cfg.batch == 0 || cfg.epochs == 0 {
-        bail!("pretrain: --batch and --epochs must be at least 1");
-    }
-    std::fs::create_dir_all(out).with_context(|| format!("{}: cannot create", out.display()))?;
-    let mut model = PretrainNet::new(
-        s,
-        data.affordance_len,
-        cfg.objective.affordance_direction,
-        &device,
-    );
-    let mut optim: ModuleOptimizer = AdamConfig::new().init();
-    let mut state = PretrainState {
-        config: Some(cfg.clone()),
-        dataset: data.file.path().display().to_string(),
-        ..Default::default()
+    Ok(rows)
+}
+
+/// Loads the newest checkpoint under `out` into `model`, `state` and the returned optimizer, when
+/// there is one; refuses a checkpoint made with other options (only the epoch count may grow).
+fn resume_from_checkpoint(
+    out: &Path,
+    cfg: &PretrainConfig,
+    model: &mut PretrainNet,
+    optim: ModuleOptimizer,
+    state: &mut PretrainState,
+) -> Result<ModuleOptimizer> {
+    let Some(last) = (1..=cfg.epochs)
+        .rev()
+        .map(|e| epoch_dir(out, e))
+        .find(|d| d.join("state.toml").exists())
+    else {
+        return Ok(optim);
     };
-    if resume {
-        if let Some(last) = (1..=cfg.epochs)
-            .rev()
-            .map(|e| epoch_dir(out, e))
-            .find(|d| d.join("state.toml").exists())
-        {
-            let text = std::fs::read_to_string(last.join("state.toml"))?;
-            state = toml::from_str(&text)
-                .with_context(|| format!("{}: bad state.toml", last.display()))?;
-            // The epoch count may grow (train longer); everything else must match.
-            let same = state.config.as_ref().is_some_and(|c| {
-                PretrainConfig {
-                    epochs: cfg.epochs,
-                    ..c.clone()
-                } == *cfg
-            });
-            if !same {
-                bail!("{}: checkpoint was made with other options ({:?}); rerun with those or without --resume", last.display(), state.config);
-            }
-            // A checkpoint from before the label head existed lacks its weights; at weight 0 they
-            // are never trained, so that checkpoint still resumes.
-            let mut store = BurnpackStore::from_file(last.join("model.bpk"))
-                .allow_partial(!cfg.objective.labels());
-            model
-                .load_from(&mut store)
-                .with_context(|| format!("{}: bad model record", last.display()))?;
-            optim = optim
-                .load(last.join("optim.bin"))
-                .map_err(|e| anyhow::anyhow!("{}: bad optimizer state: {e:?}", last.display()))?;
-            state.config = Some(cfg.clone());
-            eprintln!(
-                "resuming after epoch {} from {}",
-                state.epochs_done,
-                last.display()
-            );
-        }
+    let text = std::fs::read_to_string(last.join("state.toml"))?;
+    *state =
+        toml::from_str(&text).with_context(|| format!("{}: bad state.toml", last.display()))?;
+    let same = state.config.as_ref().is_some_and(|c| {
+        PretrainConfig {
+            epochs: cfg.epochs,
+            ..c.clone()
+        } == *cfg
+    });
+    if !same {
+        bail!("{}: checkpoint was made with other options ({:?}); rerun with those or without --resume", last.display(), state.config);
     }
-    let behaviors = data
-        .file
-        .behaviors()
-        .with_context(|| format!("{}: /behavior", data.file.path().display()))?;
-    if behaviors.len() != data.len() {
-        bail!(
-            "{}: /behavior has {} rows for {} instances",
-            data.file.path().display(),
-            behaviors.len(),
-            data.len()
-        );
+    // A checkpoint from before the label head existed lacks its weights; at weight 0 they are
+    // never trained, so that checkpoint still resumes. A checkpoint carried as its half-precision
+    // copy alone (as a repository keeps a long run's last stage) is widened back to f32.
+    let full = last.join("model.bpk");
+    let mut store = if full.exists() {
+        BurnpackStore::from_file(full)
+    } else {
+        BurnpackStore::from_file(last.join(HALF_MODEL_FILE))
+            .with_from_adapter(HalfPrecisionAdapter::new())
     }
-    let names = data.file.meta().affordance_names.clone();
-    let scales: Vec<f32> = names.iter().map(|n| affordance_scale(n)).collect();
-    let ce = CrossEntropyLossConfig::new().init(&device);
-    let mse = MseLoss::new();
-    let bce = BinaryCrossEntropyLossConfig::new()
-        .with_logits(true)
-        .init(&device);
-    let batches_per_epoch = n.div_ceil(cfg.batch);
-    let segment = cfg.objective.segments();
-    for epoch in state.epochs_done + 1..=cfg.epochs {
-        let mut order = rows.clone();
-        order.shuffle(&mut ChaCha8Rng::seed_from_u64(
-            cfg.seed ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
-        ));
-        let bar = ProgressBar::new(n as u64).with_style(
-            ProgressStyle::with_template(
-                "pretrain epoch {prefix} [{bar:30}] {pos}/{len} {msg} {per_sec} eta {eta}",
-            )
-            .expect("template")
-            .progress_chars("=> "),
-        );
-        bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
-        let (mut sum, mut sum_seg, mut sum_aff, mut sum_label) = (0.0, 0.0, 0.0, 0.0);
-        let started = Instant::now();
-        for chunk in order.chunks(cfg.batch) {
-            let ims = data.ims(chunk)?;
-            let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
-            let x = im_batch(&refs, s, &device);
-            // At segmentation weight 0 the decoder is not in the graph (affordances only).
-            let seg_target = if segment {
-                let seg_t = seg_targets(&data.segmentations(chunk)?, s);
-                let seg_n = seg_t.len();
-                Some(Tensor::<1, Int>::from_data(
-                    TensorData::new(seg_t, [seg_n]),
-                    &device,
-                ))
-            } else {
-                None
-            };
-            let k = data.affordance_len;
-            let mut aff = Vec::with_capacity(chunk.len() * FRAME_COUNT * k);
-            for &i in chunk {
-                for (j, v) in data.affordances[i * FRAME_COUNT * k..][..FRAME_COUNT * k]
-                    .iter()
-                    .enumerate()
-                {
-                    aff.push(v / scales[j % k]);
-                }
-            }
-            let aff_target = Tensor::<2>::from_data(
-                TensorData::new(aff, [chunk.len(), FRAME_COUNT * k]),
-                &device,
-            );
-            let direction: Vec<f32> = chunk
-                .iter()
-                .flat_map(|&i| direction_one_hot(behaviors[i]))
-                .collect();
-            let direction = Tensor::<2>::from_data(
-                TensorData::new(direction, [chunk.len(), DIRECTION_COLUMNS]),
-                &device,
-            );
-            let labels: Vec<i64> = chunk.iter().map(|&i| data.labels[i] as i64).collect();
-            let label_target =
-                Tensor::<2, Int>::from_data(TensorData::new(labels, [chunk.len(), 1]), &device);
-            let (seg_logits, aff_pred, label_logits) = model.forward(x, direction, segment);
-            let l_aff = mse.forward(aff_pred, aff_target, Reduction::Mean);
-            let mut loss = l_aff.clone().mul_scalar(cfg.objective.affordance_weight);
-            let vs = match seg_logits.zip(seg_target) {
-                Some((logits, target)) => {
-                    let l_seg = ce.forward(logits, target);
-                    loss = loss + l_seg.clone().mul_scalar(cfg.objective.segmentation_weight);
-                    l_seg.into_scalar::<f32>() as f64
-                }
-                None => f64::NAN,
-            };
-            // At weight 0 the label head is not in the graph (the authors' objective, same steps).
-            let vl = if cfg.objective.labels() {
-                let l_label = bce.forward(label_logits, label_target);
-                loss = loss + l_label.clone().mul_scalar(cfg.objective.label_weight);
-                l_label.into_scalar::<f32>() as f64
-            } else {
-                f64::NAN
-            };
-            let v = loss.clone().into_scalar::<f32>() as f64;
-            let va = l_aff.into_scalar::<f32>() as f64;
-            if !v.is_finite() {
-                bail!("pretrain: the loss diverged (NaN) in epoch {epoch}; lower --lr");
-            }
-            let grads = GradientsParams::from_grads(loss.backward(), &model);
-            model = optim.step(cfg.lr, model, grads);
-            sum += v * chunk.len() as f64;
-            sum_seg += vs * chunk.len() as f64;
-            sum_aff += va * chunk.len() as f64;
-            sum_label += vl * chunk.len() as f64;
-            state.batch_loss.push(v);
-            bar.inc(chunk.len() as u64);
-            bar.set_message(if cfg.objective.labels() {
-                format!("loss {v:.3} (seg {vs:.3}, aff {va:.3}, label {vl:.3})")
-            } else {
-                format!("loss {v:.3} (seg {vs:.3}, aff {va:.3})")
-            });
-        }
-        bar.finish_and_clear();
-        let m = [sum / n as f64, sum_seg / n as f64, sum_aff / n as f64];
-        let ml = sum_label / n as f64;
-        let label_text = if cfg.objective.labels() {
-            format!(", label {ml:.4} × {}", cfg.objective.label_weight)
-        } else {
-            String::new()
-        };
-        let seg_text = if segment {
-            format!(
-                "segmentation {:.4} × {}, ",
-                m[1], cfg.objective.segmentation_weight
-            )
-        } else {
-            String::new()
-        };
+    .allow_partial(!cfg.objective.labels());
+    model
+        .load_from(&mut store)
+        .with_context(|| format!("{}: bad model record", last.display()))?;
+    let optim = if last.join("optim.bin").exists() {
+        optim
+            .load(last.join("optim.bin"))
+            .map_err(|e| anyhow::anyhow!("{}: bad optimizer state: {e:?}", last.display()))?
+    } else {
         eprintln!(
-            "epoch {epoch}/{}: loss {:.4} ({seg_text}affordances {:.4} × {}{label_text}), {:.1} instances/s, {} batches",
-            cfg.epochs, m[0], m[2], cfg.objective.affordance_weight, n as f64 / started.elapsed().as_secs_f64(), batches_per_epoch
+            "{}: no optimizer state (a carried checkpoint): Adam's moments start afresh",
+            last.display()
         );
-        state.epoch_loss.push(m);
-        state.epoch_label_loss.push(ml);
-        state.epochs_done = epoch;
-        save_checkpoint(out, epoch, &model, &optim, &state)?;
-        plot::loss_curve(&out.join("loss.png"), &state.batch_loss, batches_per_epoch)?;
-        write_loss_csv(&out.join("loss.csv"), &state)?;
+        optim
+    };
+    state.config = Some(cfg.clone());
+    eprintln!(
+        "resuming after epoch {} from {}",
+        state.epochs_done,
+        last.display()
+    );
+    Ok(optim)
+}
+
+/// What every batch's targets and losses are made from: the dataset, its merge directions, the
+/// affordances' scales and the three losses.
+struct Targets<'a> {
+    data: &'a ImData,
+    device: Device,
+    behaviors: Vec<u8>,
+    scales: Vec<f32>,
+    ce: burn::nn::loss::CrossEntropyLoss,
+    mse: MseLoss,
+    bce: burn::nn::loss::BinaryCrossEntropyLoss,
+}
+
+/// One batch's (or an epoch's mean) loss terms: the weighted total and each term unweighted
+/// (NaN for a term the objective leaves out).
+#[derive(Debug, Clone, Copy, Default)]
+struct Loss {
+    total: f64,
+    segmentation: f64,
+    affordance: f64,
+    label: f64,
+}
+
+impl<'a> Targets<'a> {
+    fn new(data: &'a ImData, device: &Device) -> Result<Self> {
+        let behaviors = data
+            .file
+            .behaviors()
+            .with_context(|| format!("{}: /behavior", data.file.path().display()))?;
+        if behaviors.len() != data.len() {
+            bail!(
+                "{}: /behavior has {} rows for {} instances",
+                data.file.path().display(),
+                behaviors.len(),
+                data.len()
+            );
+        }
+        let scales = data
+            .file
+            .meta()
+            .affordance_names
+            .iter()
+            .map(|n| affordance_scale(n))
+            .collect();
+        Ok(Self {
+            data,
+            device: device.clone(),
+            behaviors,
+            scales,
+            ce: CrossEntropyLossConfig::new().init(device),
+            mse: MseLoss::new(),
+            bce: BinaryCrossEntropyLossConfig::new()
+                .with_logits(true)
+                .init(device),
+        })
     }
+
+    /// The scaled affordance targets of `chunk`, `[batch, frames × K]`.
+    fn affordances(&self, chunk: &[usize]) -> Tensor<2> {
+        let k = self.data.affordance_len;
+        let mut aff = Vec::with_capacity(chunk.len() * FRAME_COUNT * k);
+        for &i in chunk {
+            for (j, v) in self.data.affordances[i * FRAME_COUNT * k..][..FRAME_COUNT * k]
+                .iter()
+                .enumerate()
+            {
+                aff.push(v / self.scales[j % k]);
+            }
+        }
+        Tensor::<2>::from_data(
+            TensorData::new(aff, [chunk.len(), FRAME_COUNT * k]),
+            &self.device,
+        )
+    }
+
+    /// The merge directions of `chunk`, one-hot, `[batch, DIRECTION_COLUMNS]`.
+    fn directions(&self, chunk: &[usize]) -> Tensor<2> {
+        let direction: Vec<f32> = chunk
+            .iter()
+            .flat_map(|&i| direction_one_hot(self.behaviors[i]))
+            .collect();
+        Tensor::<2>::from_data(
+            TensorData::new(direction, [chunk.len(), DIRECTION_COLUMNS]),
+            &self.device,
+        )
+    }
+
+    /// The merge labels of `chunk`, `[batch, 1]`.
+    fn labels(&self, chunk: &[usize]) -> Tensor<2, Int> {
+        let labels: Vec<i64> = chunk.iter().map(|&i| self.data.labels[i] as i64).collect();
+        Tensor::<2, Int>::from_data(TensorData::new(labels, [chunk.len(), 1]), &self.device)
+    }
+
+    /// The forward pass of `chunk` and its loss (the graph to differentiate) with the terms'
+    /// values. At segmentation weight 0 the decoder is not in the graph (affordances only); at
+    /// label weight 0 the label head is not (the authors' objective, same steps).
+    fn batch_loss(
+        &self,
+        model: &PretrainNet,
+        objective: &Objective,
+        chunk: &[usize],
+    ) -> Result<(Tensor<1>, Loss)> {
+        let s = self.data.image_size();
+        let segment = objective.segments();
+        let ims = self.data.ims(chunk)?;
+        let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
+        let x = im_batch(&refs, s, &self.device);
+        let seg_target = if segment {
+            let seg_t = seg_targets(&self.data.segmentations(chunk)?, s);
+            let seg_n = seg_t.len();
+            Some(Tensor::<1, Int>::from_data(
+                TensorData::new(seg_t, [seg_n]),
+                &self.device,
+            ))
+        } else {
+            None
+        };
+        let aff_target = self.affordances(chunk);
+        let direction = self.directions(chunk);
+        let label_target = self.labels(chunk);
+        let (seg_logits, aff_pred, label_logits) = model.forward(x, direction, segment);
+        let l_aff = self.mse.forward(aff_pred, aff_target, Reduction::Mean);
+        let mut loss = l_aff.clone().mul_scalar(objective.affordance_weight);
+        let segmentation = match seg_logits.zip(seg_target) {
+            Some((logits, target)) => {
+                let l_seg = self.ce.forward(logits, target);
+                loss = loss + l_seg.clone().mul_scalar(objective.segmentation_weight);
+                l_seg.into_scalar::<f32>() as f64
+            }
+            None => f64::NAN,
+        };
+        let label = if objective.labels() {
+            let l_label = self.bce.forward(label_logits, label_target);
+            loss = loss + l_label.clone().mul_scalar(objective.label_weight);
+            l_label.into_scalar::<f32>() as f64
+        } else {
+            f64::NAN
+        };
+        let total = loss.clone().into_scalar::<f32>() as f64;
+        let affordance = l_aff.into_scalar::<f32>() as f64;
+        Ok((
+            loss,
+            Loss {
+                total,
+                segmentation,
+                affordance,
+                label,
+            },
+        ))
+    }
+}
+
+/// One epoch over `rows` in the epoch's shuffled order: a step per batch, each batch's loss
+/// recorded in `state`, a progress bar, and the epoch's mean loss reported. Returns the trained
+/// model and the epoch's mean loss terms.
+fn train_epoch(
+    targets: &Targets<'_>,
+    cfg: &PretrainConfig,
+    rows: &[usize],
+    epoch: usize,
+    mut model: PretrainNet,
+    optim: &mut ModuleOptimizer,
+    state: &mut PretrainState,
+) -> Result<(PretrainNet, Loss)> {
+    let n = rows.len();
+    let mut order = rows.to_vec();
+    order.shuffle(&mut ChaCha8Rng::seed_from_u64(
+        cfg.seed ^ (epoch as u64).wrapping_mul(0x9E37_79B9_7F4A_7C15),
+    ));
+    let bar = ProgressBar::new(n as u64).with_style(
+        ProgressStyle::with_template(
+            "pretrain epoch {prefix} [{bar:30}] {pos}/{len} {msg} {per_sec} eta {eta}",
+        )
+        .expect("template")
+        .progress_chars("=> "),
+    );
+    bar.set_prefix(format!("{epoch}/{}", cfg.epochs));
+    let mut sum = Loss::default();
+    let started = Instant::now();
+    for chunk in order.chunks(cfg.batch) {
+        let (loss, l) = targets.batch_loss(&model, &cfg.objective, chunk)?;
+        if !l.total.is_finite() {
+            bail!("pretrain: the loss diverged (NaN) in epoch {epoch}; lower --lr");
+        }
+        let grads = GradientsParams::from_grads(loss.backward(), &model);
+        model = optim.step(cfg.lr, model, grads);
+        let w = chunk.len() as f64;
+        sum.total += l.total * w;
+        sum.segmentation += l.segmentation * w;
+        sum.affordance += l.affordance * w;
+        sum.label += l.label * w;
+        state.batch_loss.push(l.total);
+        bar.inc(chunk.len() as u64);
+        bar.set_message(if cfg.objective.labels() {
+            format!(
+                "loss {:.3} (seg {:.3}, aff {:.3}, label {:.3})",
+                l.total, l.segmentation, l.affordance, l.label
+            )
+        } else {
+            format!(
+                "loss {:.3} (seg {:.3}, aff {:.3})",
+                l.total, l.segmentation, l.affordance
+            )
+        });
+    }
+    bar.finish_and_clear();
+    let mean = Loss {
+        total: sum.total / n as f64,
+        segmentation: sum.segmentation / n as f64,
+        affordance: sum.affordance / n as f64,
+        label: sum.label / n as f64,
+    };
+    report_epoch(
+        cfg,
+        epoch,
+        &mean,
+        n as f64 / started.elapsed().as_secs_f64(),
+        n.div_ceil(cfg.batch),
+    );
+    Ok((model, mean))
+}
+
+/// The epoch's line on stderr: its mean loss, each term with its weight, the rate and batches.
+fn report_epoch(cfg: &PretrainConfig, epoch: usize, m: &Loss, rate: f64, batches: usize) {
+    let o = &cfg.objective;
+    let label_text = if o.labels() {
+        format!(", label {:.4} × {}", m.label, o.label_weight)
+    } else {
+        String::new()
+    };
+    let seg_text = if o.segments() {
+        format!(
+            "segmentation {:.4} × {}, ",
+            m.segmentation, o.segmentation_weight
+        )
+    } else {
+        String::new()
+    };
+    eprintln!(
+        "epoch {epoch}/{}: loss {:.4} ({seg_text}affordances {:.4} × {}{label_text}), {rate:.1} instances/s, {batches} batches",
+        cfg.epochs, m.total, m.affordance, o.affordance_weight
+    );
+}
+
+/// Writes `encoder.bpk` (the trained encoder's inference copy, without random parameter ids, so
+/// the same weights give the same bytes) after its provenance: an `encoder.bpk` is only there
+/// once the record of what it saw is.
+fn save_encoder(
+    data: &ImData,
+    cfg: &PretrainConfig,
+    rows: &[usize],
+    model: &PretrainNet,
+    out: &Path,
+) -> Result<PathBuf> {
     let enc_path = out.join("encoder.bpk");
-    // The record of what it saw first: an encoder.bpk is only there once its provenance is.
     EncoderProvenance {
         objective: cfg.objective,
-        ..EncoderProvenance::of_rows(data, &rows, cfg.held_out.as_deref().map(Path::new))?
+        ..EncoderProvenance::of_rows(data, rows, cfg.held_out.as_deref().map(Path::new))?
     }
     .save_for(&enc_path)?;
     let tmp = out.join("encoder.bpk.tmp");
-    // No random parameter ids: the same weights give the same encoder.bpk bytes (and SHA-256).
     let mut store = BurnpackStore::from_file(&tmp)
         .overwrite(true)
         .with_to_adapter(glad::estimator::WithoutParamIds);
     model
         .encoder
+        .clone()
         .valid()
         .save_into(&mut store)
         .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
@@ -523,9 +690,17 @@ fn save_checkpoint(
     // A batch-norm running statistic keeps its latest update aside until it is next read or
     // updated, and a record holds only the committed value: the inference copy commits it, so the
     // checkpoint is the state the next batch would see and a resumed run continues bit for bit.
-    model
-        .valid()
+    let valid = model.valid();
+    valid
         .save_into(&mut store)
+        .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
+    // The half-precision copy a repository can carry (BatchNorm statistics stay f32), without
+    // random parameter ids so that the same weights give the same bytes.
+    let mut half = BurnpackStore::from_file(tmp.join(HALF_MODEL_FILE))
+        .overwrite(true)
+        .with_to_adapter(HalfPrecisionAdapter::new().chain(glad::estimator::WithoutParamIds));
+    valid
+        .save_into(&mut half)
         .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
     optim
         .save(tmp.join("optim.bin"))

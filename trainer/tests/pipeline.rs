@@ -5,7 +5,7 @@
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
-use std::sync::{Mutex, MutexGuard};
+use std::sync::{Mutex, MutexGuard, OnceLock};
 
 use collector::config::{CollectConfig, Preset};
 use collector::run::{run, RunOptions, Shard};
@@ -107,19 +107,134 @@ fn python() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python")
 }
 
-#[test]
-fn pretrain_features_curves_export_eval() {
-    let dir = tempfile::tempdir().unwrap();
-    let d = dir.path();
-    let data = tiny_dataset(d);
-    let data_s = data.to_str().unwrap();
-    let pre = d.join("pretrain");
-    let pre_s = pre.to_str().unwrap();
+/// The directory of the run the stage tests share (under cargo's scratch directory for
+/// integration tests), emptied once per test process.
+fn run_dir() -> &'static Path {
+    static DIR: OnceLock<PathBuf> = OnceLock::new();
+    DIR.get_or_init(|| {
+        let d = Path::new(env!("CARGO_TARGET_TMPDIR")).join("pipeline-run");
+        let _ = std::fs::remove_dir_all(&d);
+        std::fs::create_dir_all(&d).unwrap();
+        d
+    })
+}
 
-    // Pretraining: two epochs, then one more on --resume.
-    ok(train(&[
-        "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "2", "--batch", "8",
-    ]));
+/// The tiny dataset every stage starts from.
+fn dataset() -> &'static Path {
+    static DATA: OnceLock<PathBuf> = OnceLock::new();
+    DATA.get_or_init(|| tiny_dataset(run_dir()))
+}
+
+/// The pretraining stage: two epochs, then one more on `--resume`; its directory and the resumed
+/// run's log.
+fn pretrained() -> &'static (PathBuf, String) {
+    static PRE: OnceLock<(PathBuf, String)> = OnceLock::new();
+    PRE.get_or_init(|| {
+        let data_s = dataset().to_str().unwrap();
+        let pre = run_dir().join("pretrain");
+        let pre_s = pre.to_str().unwrap();
+        ok(train(&[
+            "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "2", "--batch", "8",
+        ]));
+        let log = ok(train(&[
+            "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "3", "--batch", "8",
+            "--resume",
+        ]));
+        (pre, log)
+    })
+}
+
+/// The features stage: the dataset through the pretrained encoder.
+fn features() -> &'static Path {
+    static FEATS: OnceLock<PathBuf> = OnceLock::new();
+    FEATS.get_or_init(|| {
+        let (d, data_s) = (run_dir(), dataset().to_str().unwrap());
+        let pre = &pretrained().0;
+        let enc = pre.join("encoder.bpk");
+        let feats = d.join("features.h5");
+        ok(train(&[
+            "features",
+            "--data",
+            data_s,
+            "--encoder",
+            enc.to_str().unwrap(),
+            "--out",
+            feats.to_str().unwrap(),
+            "--batch",
+            "16",
+        ]));
+        feats
+    })
+}
+
+/// The curves stage: both heads and the ceiling at two fractions (the encoder saw the scored
+/// instances, so with `--allow-leak`).
+fn curves() -> &'static Path {
+    static CURVES: OnceLock<PathBuf> = OnceLock::new();
+    CURVES.get_or_init(|| {
+        let feats = features();
+        let curves = run_dir().join("curves");
+        ok(train(&[
+            "curves",
+            "--allow-leak",
+            "--features",
+            feats.to_str().unwrap(),
+            "--out",
+            curves.to_str().unwrap(),
+            "--sixths",
+            "3,6",
+            "--epochs",
+            "3",
+            "--hidden",
+            "32",
+        ]));
+        curves
+    })
+}
+
+/// The export stage: both heads' bundles.
+fn bundles() -> &'static Path {
+    static BUNDLES: OnceLock<PathBuf> = OnceLock::new();
+    BUNDLES.get_or_init(|| {
+        let (d, feats) = (run_dir(), features());
+        let enc = pretrained().0.join("encoder.bpk");
+        let bundles = d.join("bundles");
+        ok(train(&[
+            "export",
+            "--allow-leak",
+            "--features",
+            feats.to_str().unwrap(),
+            "--encoder",
+            enc.to_str().unwrap(),
+            "--out",
+            bundles.to_str().unwrap(),
+            "--epochs",
+            "3",
+            "--hidden",
+            "32",
+        ]));
+        bundles
+    })
+}
+
+/// Copies the files of directory `from` into a new directory `to`.
+fn copy_dir(from: &Path, to: &Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let p = e.unwrap().path();
+        if p.is_file() {
+            std::fs::copy(&p, to.join(p.file_name().unwrap())).unwrap();
+        }
+    }
+}
+
+/// Pretraining keeps a checkpoint per epoch and its outputs, resumes after the last finished
+/// epoch, is a function of its seed, and refuses to resume with other options.
+#[test]
+fn pretraining_checkpoints_resumes_and_repeats_by_seed() {
+    let (d, data_s) = (run_dir(), dataset().to_str().unwrap());
+    let (pre, log) = pretrained();
+    let pre_s = pre.to_str().unwrap();
     for f in [
         "epoch-001/model.bpk",
         "epoch-002/optim.bin",
@@ -151,9 +266,6 @@ fn pretrain_features_curves_export_eval() {
         encoder_of_a_run("again-1") == encoder_of_a_run("again-2"),
         "pretraining is not a function of its seed"
     );
-    let log = ok(train(&[
-        "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "3", "--batch", "8", "--resume",
-    ]));
     assert!(log.contains("resuming after epoch 2"), "{log}");
     assert!(
         !log.contains("epoch 1/3") && log.contains("epoch 3/3"),
@@ -166,21 +278,12 @@ fn pretrain_features_curves_export_eval() {
         "pretrain", "--data", data_s, "--out", pre_s, "--epochs", "4", "--batch", "4", "--resume",
     ]));
     assert!(err.contains("other options"), "{err}");
+}
 
-    // Features.
-    let enc = pre.join("encoder.bpk");
-    let feats = d.join("features.h5");
-    ok(train(&[
-        "features",
-        "--data",
-        data_s,
-        "--encoder",
-        enc.to_str().unwrap(),
-        "--out",
-        feats.to_str().unwrap(),
-        "--batch",
-        "16",
-    ]));
+/// The features file is readable by h5py.
+#[test]
+fn features_are_readable_by_h5py() {
+    let feats = features();
     let code = format!(
         "import h5py; f = h5py.File('{}', 'r'); print(f['features'].shape, f['label'].shape, f['behavior'].shape, f.attrs['encoder_sha256'][:8])",
         feats.display()
@@ -192,10 +295,17 @@ fn pretrain_features_curves_export_eval() {
         "{}",
         String::from_utf8_lossy(&o.stdout)
     );
+}
 
+/// Curves are refused while the encoder saw the scored instances, then scored with the leak
+/// flagged: both heads and the perception ceiling on both splits.
+#[test]
+fn curves_refuse_a_leak_then_score_both_heads_and_the_ceiling() {
+    let (d, feats) = (run_dir(), features());
+    let refused = d.join("curves-refused");
     // The encoder was pretrained on the very instances it would be scored on: refused, then
     // scored anyway with --allow-leak, flagged.
-    let curves = d.join("curves");
+    let curves = &refused;
     let err = fails(train(&[
         "curves",
         "--features",
@@ -210,21 +320,7 @@ fn pretrain_features_curves_export_eval() {
     );
     assert!(!curves.join("curves.json").exists());
 
-    // Curves at two fractions, tiny SE-ANN.
-    ok(train(&[
-        "curves",
-        "--allow-leak",
-        "--features",
-        feats.to_str().unwrap(),
-        "--out",
-        curves.to_str().unwrap(),
-        "--sixths",
-        "3,6",
-        "--epochs",
-        "3",
-        "--hidden",
-        "32",
-    ]));
+    let curves = self::curves();
     let json: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(curves.join("curves.json")).unwrap())
             .unwrap();
@@ -266,23 +362,14 @@ fn pretrain_features_curves_export_eval() {
         "the heads get the direction"
     );
     assert_eq!(json["input"]["encoder_features"], 2048);
+}
 
-    // Export both heads and score them.
-    let bundles = d.join("bundles");
-    ok(train(&[
-        "export",
-        "--allow-leak",
-        "--features",
-        feats.to_str().unwrap(),
-        "--encoder",
-        enc.to_str().unwrap(),
-        "--out",
-        bundles.to_str().unwrap(),
-        "--epochs",
-        "3",
-        "--hidden",
-        "32",
-    ]));
+/// Exported bundles hold their files with one mode, score on a dataset, report the ceiling and
+/// load as the planner's estimator.
+#[test]
+fn exported_bundles_score_and_load_as_the_planners_estimator() {
+    let (data, bundles) = (dataset(), bundles());
+    let data_s = data.to_str().unwrap();
     for head in ["se-ann", "se-svm"] {
         let b = bundles.join(head);
         for f in [
@@ -347,7 +434,7 @@ fn pretrain_features_curves_export_eval() {
             use glad::estimator::SafetyEstimator;
             let device = glad::estimator::default_device();
             let est = glad::estimator::bundle::EstimatorBundle::load(&b, &device).unwrap();
-            let file = glad::dataset::DatasetFile::open(&data).unwrap();
+            let file = glad::dataset::DatasetFile::open(data).unwrap();
             let im = file.read_im(0).unwrap();
             let side = file.behaviors().unwrap()[0];
             let merge_side = if side == 0 {
@@ -381,6 +468,64 @@ fn pretrain_features_curves_export_eval() {
         .sum();
         assert_eq!(h as usize, m.provenance.test_len);
     }
+}
+
+/// Bundles shipped beside one shared encoder (`DIR/encoder.bpk`, `DIR/se-ann/`, `DIR/se-svm/`)
+/// with a `SHA256SUMS` over every file load and estimate as the exported ones do; a changed byte
+/// in the shared encoder is refused by name before any weight is read.
+#[test]
+fn bundles_sharing_one_encoder_load_and_are_checked_by_their_checksums() {
+    use glad::estimator::checksums::write_checksums;
+    let (d, data, bundles) = (run_dir(), dataset(), bundles());
+    let shipped = d.join("shipped");
+    let mut files = vec![PathBuf::from("encoder.bpk")];
+    for head in ["se-ann", "se-svm"] {
+        copy_dir(&bundles.join(head), &shipped.join(head));
+        std::fs::remove_file(shipped.join(head).join("encoder.bpk")).unwrap();
+        for f in std::fs::read_dir(shipped.join(head)).unwrap() {
+            files.push(Path::new(head).join(f.unwrap().file_name()));
+        }
+    }
+    std::fs::copy(
+        bundles.join("se-ann/encoder.bpk"),
+        shipped.join("encoder.bpk"),
+    )
+    .unwrap();
+    write_checksums(&shipped, &files).unwrap();
+    let device = glad::estimator::default_device();
+    let file = glad::dataset::DatasetFile::open(data).unwrap();
+    let im = file.read_im(0).unwrap();
+    for head in ["se-ann", "se-svm"] {
+        let exported =
+            glad::estimator::bundle::EstimatorBundle::load(&bundles.join(head), &device).unwrap();
+        let shared =
+            glad::estimator::bundle::EstimatorBundle::load(&shipped.join(head), &device).unwrap();
+        assert_eq!(
+            exported.unsafe_probability(&[&im], &[0]),
+            shared.unsafe_probability(&[&im], &[0]),
+            "{head}"
+        );
+    }
+    let mut enc = std::fs::read(shipped.join("encoder.bpk")).unwrap();
+    let k = enc.len() / 2;
+    enc[k] ^= 1;
+    std::fs::write(shipped.join("encoder.bpk"), &enc).unwrap();
+    let Err(err) = glad::estimator::bundle::EstimatorBundle::load(&shipped.join("se-ann"), &device)
+    else {
+        panic!("a changed encoder is refused");
+    };
+    let err = err.to_string();
+    assert!(
+        err.contains("encoder.bpk") && err.contains("SHA256SUMS"),
+        "{err}"
+    );
+}
+
+/// The full simulation runs with an exported SE-ANN, reproducibly, and its world calibration is
+/// fitted, checked and priced.
+#[test]
+fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
+    let (d, bundles) = (run_dir(), bundles());
     // The full simulation with the exported SE-ANN: the IM rendered before each merge at the
     // bundle's 64 px, the estimate remembered and the service replanned; reproducible by seed.
     {
@@ -390,8 +535,10 @@ fn pretrain_features_curves_export_eval() {
         let req = ServiceRequest::paper().resolve(&map).unwrap();
         let planner = Planner::with_risk_price(&map, 20).with_leg_solver(LegSolver::Search);
         let device = glad::estimator::default_device();
-        let est = glad::estimator::bundle::EstimatorBundle::load(&bundles.join("se-ann"), &device)
-            .unwrap();
+        // A copy of the bundle: the world calibration is written into its directory.
+        let own = d.join("sim-se-ann");
+        copy_dir(&bundles.join("se-ann"), &own);
+        let est = glad::estimator::bundle::EstimatorBundle::load(&own, &device).unwrap();
         let renderer = glad::render::Renderer::new(
             &map,
             glad::render::CameraConfig {
@@ -503,7 +650,11 @@ fn pretrain_features_curves_export_eval() {
             cal_trips.iter().map(|t| t.merges as usize).sum::<usize>()
         );
         assert!(!merges.is_empty());
-        let (kind, encoder_sha256, head_sha256) = est.identity().unwrap();
+        let glad::estimator::bundle::BundleIdentity {
+            kind,
+            encoder_sha256,
+            head_sha256,
+        } = est.identity().unwrap();
         let cal = fit_world_calibration(
             &merges,
             CalibrationProvenance {
@@ -614,8 +765,13 @@ fn pretrain_features_curves_export_eval() {
         )
         .unwrap();
     }
+}
 
-    // The training notebook reads the run's curves, bundles and loss.
+/// The training notebook reads the run's curves, bundles and loss.
+#[test]
+fn the_training_notebook_reads_the_run() {
+    let d = run_dir();
+    let _ = (curves(), bundles(), pretrained());
     let nb = Path::new(env!("CARGO_MANIFEST_DIR")).join("../notebooks/02_training.ipynb");
     let executed = d.join("executed.ipynb");
     let o = output(
@@ -645,7 +801,14 @@ fn pretrain_features_curves_export_eval() {
             >= 3,
         "the notebook drew too few figures"
     );
+}
 
+/// A swapped encoder, a truncated head, a features file of the wrong width and features of
+/// another encoder are refused with the file named.
+#[test]
+fn damaged_bundles_and_features_are_refused() {
+    let (d, data_s) = (run_dir(), dataset().to_str().unwrap());
+    let (pre, bundles, feats) = (&pretrained().0, bundles(), features());
     // A bundle whose encoder is not the one its head was trained on.
     let swapped = d.join("swapped");
     std::fs::create_dir_all(&swapped).unwrap();

@@ -22,8 +22,9 @@ use std::time::Instant;
 use anyhow::{bail, Result};
 use glad::dataset::DatasetMeta;
 use glad::map::Map;
-use glad::render::{Renderer, CAMERAS};
-use glad::trial::{self, AFFORDANCE_NAMES, FRAME_OFFSETS};
+use glad::render::Renderer;
+use glad::trial::layout::InstanceLayout;
+use glad::trial::{self, AFFORDANCE_NAMES};
 
 use crate::config::CollectConfig;
 use parts::{Manifest, PartPlan};
@@ -38,8 +39,8 @@ pub use report::{RunReport, StageTimes};
 pub fn dataset_meta(map: &Map, cfg: &CollectConfig) -> DatasetMeta {
     DatasetMeta {
         image_size: cfg.camera.image_size,
-        frame_offsets: FRAME_OFFSETS.to_vec(),
-        cameras: CAMERAS.iter().map(|s| s.to_string()).collect(),
+        frame_offsets: InstanceLayout::paper().frame_offsets().to_vec(),
+        cameras: InstanceLayout::paper().camera_names(),
         label_rule: match cfg.trial.label_rule {
             trial::LabelRule::Paper => format!(
                 "paper: collision or body gap < {} m within {} s",

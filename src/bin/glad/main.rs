@@ -1,20 +1,14 @@
 //! The `glad` command line: parses the flags and dispatches to one file per subcommand. Maps,
 //! merge trials, the planner and its simulations; errors print as one line and exit 1.
 
-#[cfg(feature = "planner")]
 mod estimates;
 mod make_town;
 mod map;
 mod output;
-#[cfg(feature = "planner")]
 mod plan;
-#[cfg(feature = "planner")]
 mod sim_abstract;
-#[cfg(feature = "planner")]
 mod sim_calibrate;
-#[cfg(feature = "planner")]
 mod sim_full;
-#[cfg(feature = "planner")]
 mod sim_merge;
 mod trial;
 mod trials;
@@ -42,10 +36,8 @@ enum Command {
     /// Run N merge trials spread over the merge roads and report the unsafe share.
     Trials(trials::TrialsArgs),
     /// Plan a service request with the GLAD layered planner.
-    #[cfg(feature = "planner")]
     Plan(plan::PlanArgs),
     /// Simulations of GLAD and its baselines.
-    #[cfg(feature = "planner")]
     Sim {
         #[command(subcommand)]
         kind: SimKind,
@@ -56,7 +48,6 @@ enum Command {
     MakeTown(make_town::MakeTownArgs),
 }
 
-#[cfg(feature = "planner")]
 #[derive(Subcommand)]
 enum SimKind {
     /// The abstract simulation (paper Fig. 5): jammed merges with probability λ, perception from
@@ -78,21 +69,16 @@ fn run(cli: Cli) -> Result<()> {
         Command::Map(a) => map::run(a),
         Command::Trial(a) => trial::run(a),
         Command::Trials(a) => trials::run(a),
-        #[cfg(feature = "planner")]
         Command::Plan(a) => plan::run(a),
-        #[cfg(feature = "planner")]
         Command::Sim {
             kind: SimKind::Abstract(a),
         } => sim_abstract::run(a),
-        #[cfg(feature = "planner")]
         Command::Sim {
             kind: SimKind::Full(a),
         } => sim_full::run(a),
-        #[cfg(feature = "planner")]
         Command::Sim {
             kind: SimKind::Calibrate(a),
         } => sim_calibrate::run(a),
-        #[cfg(feature = "planner")]
         Command::Sim {
             kind: SimKind::MergeFull(a),
         } => sim_merge::run(a),

@@ -76,10 +76,8 @@ pub fn print_trials(map: &Map, summary: &BatchSummary) {
     }
 }
 
-#[cfg(feature = "planner")]
 pub use planner_tables::*;
 
-#[cfg(feature = "planner")]
 mod planner_tables {
     use glad::map::Map;
     use glad::planner::safety::ConfusionModel;
@@ -273,7 +271,6 @@ mod planner_tables {
 
 /// GLAD's margin over each method, trip by trip on the same seeds: mean, 95 % interval and the
 /// shares of trips GLAD did better and worse; rows are `(method, λ, difference)`.
-#[cfg(feature = "planner")]
 pub fn print_paired<'a>(
     rows: impl Iterator<
         Item = (
@@ -310,10 +307,8 @@ pub fn print_paired<'a>(
     }
 }
 
-#[cfg(all(feature = "planner", feature = "render", feature = "estimator"))]
 pub use full_tables::*;
 
-#[cfg(all(feature = "planner", feature = "render", feature = "estimator"))]
 mod full_tables {
     use glad::map::Map;
     use glad::planner::{ChosenPlan, Method, ResolvedRequest};

@@ -93,23 +93,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     Ok(())
 }
 
-#[cfg(not(all(feature = "render", feature = "estimator")))]
-fn drive(
-    _: &PlanArgs,
-    _: &Map,
-    _: &ResolvedRequest,
-    _: &Planner<'_>,
-    _: &super::estimates::Estimates,
-    _: &ChosenPlan,
-) -> Result<()> {
-    anyhow::bail!(
-        "glad plan --estimator drives the plan with rendered IMs: build glad with \
-         `--features render,estimator` (the quickstart's build does)"
-    )
-}
-
 /// Drives the plan once through traffic with the GLAD loop and prints what happened.
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn drive(
     a: &PlanArgs,
     map: &Map,

@@ -12,7 +12,6 @@ use anyhow::Result;
 
 /// Options of `glad sim calibrate`.
 #[derive(clap::Args)]
-#[cfg_attr(not(all(feature = "render", feature = "estimator")), allow(dead_code))]
 pub struct CalibrateArgs {
     /// OpenDRIVE file with POIs (default: the built-in town).
     #[arg(long)]
@@ -59,16 +58,7 @@ pub struct CalibrateArgs {
     json: bool,
 }
 
-#[cfg(not(all(feature = "render", feature = "estimator")))]
-pub fn run(_: CalibrateArgs) -> Result<()> {
-    anyhow::bail!(
-        "glad sim calibrate renders IMs and runs the exported estimators: build glad with \
-         `--features render,estimator` (the quickstart's `cargo build -p glad -p collector -p trainer` does)"
-    )
-}
-
 /// Runs `glad sim calibrate`.
-#[cfg(all(feature = "render", feature = "estimator"))]
 pub fn run(a: CalibrateArgs) -> Result<()> {
     use glad::estimator::bundle::EstimatorBundle;
     use glad::estimator::world_calibration::CalibrationProvenance;
@@ -111,8 +101,8 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds, a.route_spread
     );
     for b in &bundles {
-        let (kind, _, head) = b.identity()?;
-        run_line += &format!(" {kind}={head:.16}");
+        let id = b.identity()?;
+        run_line += &format!(" {}={:.16}", id.kind, id.head_sha256);
     }
     let start = std::time::Instant::now();
     let probed: Vec<Vec<ProbedMerge>> = if a.refit {
@@ -132,7 +122,11 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let mut fits = Vec::new();
     let mut csv = format!("{run_line}\n{SAMPLES_HEADER}\n");
     for (b, merges) in bundles.iter().zip(probed) {
-        let (kind, encoder_sha256, head_sha256) = b.identity()?;
+        let glad::estimator::bundle::BundleIdentity {
+            kind,
+            encoder_sha256,
+            head_sha256,
+        } = b.identity()?;
         for m in &merges {
             csv += &format!(
                 "{},{kind},{},{},{:.6},{}\n",
@@ -199,7 +193,6 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
 }
 
 /// Drives the calibration trips: TPAD's plans, every merge probed by every bundle.
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn drive(
     a: &CalibrateArgs,
     map: &glad::map::Map,
@@ -261,7 +254,6 @@ fn drive(
 
 /// The probed merges of each bundle read back from a `--samples` CSV, whose first line must be
 /// this run's (`run_line`).
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn read_samples(
     path: &std::path::Path,
     run_line: &str,
@@ -323,12 +315,10 @@ fn read_samples(
 }
 
 /// Header of the `--samples` CSV (after its first line, which names the run).
-#[cfg(all(feature = "render", feature = "estimator"))]
 const SAMPLES_HEADER: &str = "trip,estimator,from,to,p_unsafe,unsafe";
 
 /// Prints where the world's risk is: how many distinct merges the trips took, and the merges taken
 /// at least 10 times by their unsafe share, the riskiest first (at most eight).
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::ProbedMerge]) {
     let mut per: std::collections::BTreeMap<(usize, usize), (usize, usize)> = Default::default();
     for m in merges {
@@ -366,7 +356,6 @@ fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::Prob
 }
 
 /// Prints one estimator's fit and its forecast scores.
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &std::path::Path) {
     println!(
         "{}: {} merges, {} unsafe by the paper's label ({:.1} %)",
@@ -408,7 +397,6 @@ fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &st
 
 /// The reliability on the world's merges: per estimator, the observed unsafe share in five bins
 /// of equal count against the bin's mean P(unsafe), and the fitted map beside it.
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn draw_reliability(
     fits: &[(
         Vec<glad::sim::full::calibrate::ProbedMerge>,

@@ -9,7 +9,6 @@ use glad::planner::{LegSolver, Method};
 
 /// Options of `glad sim full`.
 #[derive(clap::Args)]
-#[cfg_attr(not(all(feature = "render", feature = "estimator")), allow(dead_code))]
 pub struct FullArgs {
     /// OpenDRIVE file with POIs (default: the built-in town).
     #[arg(long)]
@@ -71,16 +70,7 @@ pub struct FullArgs {
     shard_out: Option<PathBuf>,
 }
 
-#[cfg(not(all(feature = "render", feature = "estimator")))]
-pub fn run(_: FullArgs) -> Result<()> {
-    anyhow::bail!(
-        "glad sim full renders IMs and runs the exported estimators: build glad with \
-         `--features render,estimator` (the quickstart's `cargo build -p glad -p collector -p trainer` does)"
-    )
-}
-
 /// A renderer of the four cameras at `image_size` px on `map`.
-#[cfg(all(feature = "render", feature = "estimator"))]
 pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render::Renderer> {
     Ok(glad::render::Renderer::new(
         map,
@@ -91,33 +81,16 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
     )?)
 }
 
-/// Runs `glad sim full`.
-#[cfg(all(feature = "render", feature = "estimator"))]
+/// Runs `glad sim full`: checks the options, loads the estimators with their renderer and world
+/// calibrations, runs every method that can run on the same trips, then writes the shard file,
+/// the table and the pictures asked for.
 pub fn run(a: FullArgs) -> Result<()> {
-    use super::estimates::Estimates;
-    use glad::estimator::bundle::EstimatorBundle;
-    use glad::planner::Perception;
     use glad::sim::abstract_sim::UtilityWeights;
-    use glad::sim::full::{run_full_trips, summarise_full_all, FullConfig, FullPerception};
+    use glad::sim::full::{run_full_trips, summarise_full_all, FullConfig};
 
-    anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
-    anyhow::ensure!(
-        a.speed > 0.5 && a.speed.is_finite(),
-        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
-        a.speed
-    );
-    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    check(&a)?;
     let shard = a.shard.unwrap_or(glad::sim::full::Shard::WHOLE);
-    anyhow::ensure!(
-        a.shard.is_none() || a.shard_out.is_some(),
-        "--shard needs --shard-out FILE (where the shard's trips go, for glad sim merge-full)"
-    );
     let trips = shard.block(a.trials);
-    anyhow::ensure!(
-        (0.0..1.0).contains(&a.merge_unsafe_prior),
-        "--merge-unsafe-prior {}: a share in [0, 1)",
-        a.merge_unsafe_prior
-    );
     let risk_per_percent = a
         .risk_per_percent
         .unwrap_or(a.pricing.default_risk_per_percent());
@@ -125,83 +98,9 @@ pub fn run(a: FullArgs) -> Result<()> {
     let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
     let planner =
         glad::planner::Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
-    let device = glad::estimator::default_device();
-    let (ann, svm) = match &a.estimator {
-        Estimates::Oracle => (None, None),
-        Estimates::Bundles(dir) => {
-            let found = EstimatorBundle::load_all(dir, &device)?;
-            (found.se_ann, found.se_svm)
-        }
-    };
-    let oracle = a.estimator == Estimates::Oracle;
-    // The IM size; none for the oracle, which renders nothing.
-    let size = ann.as_ref().or(svm.as_ref()).map(|b| b.manifest.image_size);
-    if let (Some(x), Some(y)) = (&ann, &svm) {
-        anyhow::ensure!(
-            x.manifest.image_size == y.manifest.image_size,
-            "{}: SE-ANN takes {} px IMs but SE-SVM {} px; export both from one features file",
-            a.estimator,
-            x.manifest.image_size,
-            y.manifest.image_size
-        );
-    }
-    let renderer = size.map(|s| renderer_at(&map, s)).transpose()?;
-    let adapter = renderer.as_ref().map(|r| r.adapter());
-    let calibration = |b: &Option<EstimatorBundle>| -> Result<_> {
-        let Some(b) = b else { return Ok(None) };
-        let c = b.world_calibration((&map.name, a.vehicles), a.seed)?;
-        if a.pricing == glad::planner::safety::RiskPricing::Posterior && !a.json {
-            match &c {
-                Some(c) => eprintln!(
-                    "{}: priced by its world calibration ({} merges, {} unsafe, seed {}; \
-                     P(unsafe in the world) = σ({:.3}·logit p {:+.3}))",
-                    b.manifest.kind.as_str(),
-                    c.merges,
-                    c.unsafe_merges,
-                    c.provenance.seed,
-                    c.platt.a,
-                    c.platt.b
-                ),
-                None => eprintln!(
-                    "{}: no world calibration in {} (`glad sim calibrate` fits one): P(unsafe) \
-                     moved to a prior of {}",
-                    b.manifest.kind.as_str(),
-                    b.dir.display(),
-                    a.merge_unsafe_prior
-                ),
-            }
-        }
-        Ok(c)
-    };
-    let (ann_cal, svm_cal) = (calibration(&ann)?, calibration(&svm)?);
-    let wanted = |m: Method| a.methods.is_empty() || a.methods.contains(&m);
-    let mut methods: Vec<(Method, FullPerception<'_>)> = Vec::new();
-    fn vision<'a>(
-        b: &'a Option<EstimatorBundle>,
-        renderer: Option<&'a glad::render::Renderer>,
-        calibration: &'a Option<glad::estimator::world_calibration::WorldCalibration>,
-    ) -> Option<FullPerception<'a>> {
-        Some(FullPerception::Vision {
-            estimator: b.as_ref()?,
-            renderer: renderer?,
-            calibration: calibration.as_ref(),
-        })
-    }
-    for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
-        let p = match m.perception() {
-            Some(Perception::SeAnn) if oracle => Some(FullPerception::Oracle),
-            Some(Perception::SeAnn) => vision(&ann, renderer.as_ref(), &ann_cal),
-            Some(Perception::SeSvm) if oracle => None,
-            Some(Perception::SeSvm) => vision(&svm, renderer.as_ref(), &svm_cal),
-            Some(Perception::TargetLaneGap) => Some(FullPerception::TargetLaneGap),
-            None => Some(FullPerception::None),
-        };
-        match p {
-            Some(p) => methods.push((m, p)),
-            None if oracle => eprintln!("{}: does not run with the oracle", m.label()),
-            None => eprintln!("{}: no bundle for it in {}", m.label(), a.estimator),
-        }
-    }
+    let loaded = Loaded::load(&a, &map)?;
+    let estimators = loaded.estimators();
+    let methods = methods_to_run(&a, &estimators);
     let cfg = FullConfig {
         vehicles: a.vehicles,
         ego_speed_mps: a.speed,
@@ -226,50 +125,39 @@ pub fn run(a: FullArgs) -> Result<()> {
     )?;
     let seconds = start.elapsed().as_secs_f64();
     progress.finish();
-    let w = UtilityWeights::default();
     let runs: Vec<(Method, &[glad::sim::full::FullTripResult])> = methods
         .iter()
         .zip(&results)
         .map(|((m, _), r)| (*m, r.as_slice()))
         .collect();
-    let table = summarise_full_all(&runs, &w);
+    let table = summarise_full_all(&runs, &UtilityWeights::default());
+    let order: Vec<Method> = methods.iter().map(|(m, _)| *m).collect();
     if let Some(out) = &a.shard_out {
-        let mut settings = glad::sim::full::RunSettings::new();
-        for (k, v) in [
-            ("map", serde_json::json!(map.name)),
-            ("estimator", serde_json::json!(a.estimator.to_string())),
-            ("image_size", serde_json::json!(size)),
-            ("renderer", serde_json::json!(adapter)),
-            ("vehicles", serde_json::json!(a.vehicles)),
-            ("seed", serde_json::json!(a.seed)),
-            ("speed", serde_json::json!(a.speed)),
-            ("max_seconds", serde_json::json!(a.max_seconds)),
-            ("solver", serde_json::json!(a.solver)),
-            ("pricing", serde_json::json!(a.pricing)),
-            (
-                "merge_unsafe_prior",
-                serde_json::json!(a.merge_unsafe_prior),
-            ),
-            ("risk_per_percent", serde_json::json!(risk_per_percent)),
-            (
-                "world_calibration",
-                serde_json::json!([&ann_cal, &svm_cal].map(|c| c.as_ref().map(|c| c.platt))),
-            ),
-        ] {
-            settings.insert(k.into(), v);
-        }
+        let settings = glad::sim::full::RunSettings {
+            estimator: a.estimator.to_string(),
+            image_size: loaded.size,
+            map: map.name.clone(),
+            max_seconds: a.max_seconds,
+            merge_unsafe_prior: a.merge_unsafe_prior,
+            pricing: a.pricing,
+            renderer: loaded.adapter().map(str::to_owned),
+            risk_per_percent,
+            seed: a.seed,
+            solver: a.solver,
+            speed: a.speed,
+            vehicles: a.vehicles,
+            world_calibration: [&loaded.ann_cal, &loaded.svm_cal]
+                .map(|c| c.as_ref().map(|c| c.platt)),
+        };
         let file = glad::sim::full::ShardFile::new(
             shard,
             a.trials,
             settings,
-            methods.iter().map(|(m, _)| *m).collect(),
+            order.clone(),
             &results,
             seconds,
         );
-        let tmp = out.with_extension("json.tmp");
-        std::fs::write(&tmp, serde_json::to_string_pretty(&file)?)
-            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", tmp.display()))?;
-        std::fs::rename(&tmp, out)?;
+        write_shard(&file, out)?;
         eprintln!(
             "shard {}/{}: trips {}..{} of {} → {}",
             shard.index,
@@ -281,19 +169,23 @@ pub fn run(a: FullArgs) -> Result<()> {
         );
     }
     if a.json {
+        let cal = |c: &Option<glad::estimator::world_calibration::WorldCalibration>| {
+            c.as_ref()
+                .map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed))
+        };
         println!(
             "{}",
             serde_json::to_string_pretty(&serde_json::json!({
                 "results": table,
                 "trials": trips.len(),
                 "vehicles": a.vehicles,
-                "image_size": size,
+                "image_size": loaded.size,
                 "seconds": seconds,
-                "renderer": adapter,
+                "renderer": loaded.adapter(),
                 "pricing": a.pricing,
                 "world_calibration": {
-                    "se-ann": ann_cal.as_ref().map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed)),
-                    "se-svm": svm_cal.as_ref().map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed)),
+                    "se-ann": cal(&loaded.ann_cal),
+                    "se-svm": cal(&loaded.svm_cal),
                 },
             }))?
         );
@@ -302,10 +194,9 @@ pub fn run(a: FullArgs) -> Result<()> {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
-            rendering: size.zip(adapter),
+            rendering: loaded.size.zip(loaded.adapter()),
             seconds,
         };
-        let order: Vec<Method> = methods.iter().map(|(m, _)| *m).collect();
         super::output::print_full(&run, &table, &order);
     }
     if let Some(png) = &a.png {
@@ -314,9 +205,178 @@ pub fn run(a: FullArgs) -> Result<()> {
     Ok(())
 }
 
+/// Refuses options that cannot make a run, before anything is loaded.
+fn check(a: &FullArgs) -> Result<()> {
+    anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
+    anyhow::ensure!(
+        a.speed > 0.5 && a.speed.is_finite(),
+        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
+        a.speed
+    );
+    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    anyhow::ensure!(
+        a.shard.is_none() || a.shard_out.is_some(),
+        "--shard needs --shard-out FILE (where the shard's trips go, for glad sim merge-full)"
+    );
+    anyhow::ensure!(
+        (0.0..1.0).contains(&a.merge_unsafe_prior),
+        "--merge-unsafe-prior {}: a share in [0, 1)",
+        a.merge_unsafe_prior
+    );
+    Ok(())
+}
+
+/// The estimators of a run: the bundles found (none for the oracle), the renderer at their image
+/// size, and each bundle's world calibration.
+struct Loaded {
+    oracle: bool,
+    ann: Option<glad::estimator::bundle::EstimatorBundle>,
+    svm: Option<glad::estimator::bundle::EstimatorBundle>,
+    /// The IM size; none for the oracle, which renders nothing.
+    size: Option<u32>,
+    renderer: Option<glad::render::Renderer>,
+    ann_cal: Option<glad::estimator::world_calibration::WorldCalibration>,
+    svm_cal: Option<glad::estimator::world_calibration::WorldCalibration>,
+}
+
+impl Loaded {
+    /// Loads the bundles of `--estimator` (refusing two of different image sizes), the renderer
+    /// and their world calibrations for this map, traffic and seed.
+    fn load(a: &FullArgs, map: &glad::map::Map) -> Result<Self> {
+        use super::estimates::Estimates;
+        use glad::estimator::bundle::EstimatorBundle;
+        let device = glad::estimator::default_device();
+        let (ann, svm) = match &a.estimator {
+            Estimates::Oracle => (None, None),
+            Estimates::Bundles(dir) => {
+                let found = EstimatorBundle::load_all(dir, &device)?;
+                (found.se_ann, found.se_svm)
+            }
+        };
+        let size = ann.as_ref().or(svm.as_ref()).map(|b| b.manifest.image_size);
+        if let (Some(x), Some(y)) = (&ann, &svm) {
+            anyhow::ensure!(
+                x.manifest.image_size == y.manifest.image_size,
+                "{}: SE-ANN takes {} px IMs but SE-SVM {} px; export both from one features file",
+                a.estimator,
+                x.manifest.image_size,
+                y.manifest.image_size
+            );
+        }
+        let renderer = size.map(|s| renderer_at(map, s)).transpose()?;
+        let (ann_cal, svm_cal) = (
+            world_calibration(a, map, &ann)?,
+            world_calibration(a, map, &svm)?,
+        );
+        Ok(Self {
+            oracle: a.estimator == Estimates::Oracle,
+            ann,
+            svm,
+            size,
+            renderer,
+            ann_cal,
+            svm_cal,
+        })
+    }
+
+    /// The graphics adapter that renders, when anything is rendered.
+    fn adapter(&self) -> Option<&str> {
+        self.renderer.as_ref().map(|r| r.adapter())
+    }
+
+    /// What the methods perceive with.
+    fn estimators(&self) -> glad::sim::full::Estimators<'_> {
+        use glad::sim::full::Estimators;
+        if self.oracle {
+            return Estimators::Oracle;
+        }
+        Estimators::Heads {
+            se_ann: self.head(&self.ann, &self.ann_cal),
+            se_svm: self.head(&self.svm, &self.svm_cal),
+        }
+    }
+
+    /// One head's means of seeing, when its bundle was found.
+    fn head<'a>(
+        &'a self,
+        b: &'a Option<glad::estimator::bundle::EstimatorBundle>,
+        c: &'a Option<glad::estimator::world_calibration::WorldCalibration>,
+    ) -> Option<glad::sim::full::VisionHead<'a>> {
+        Some(glad::sim::full::VisionHead {
+            estimator: b.as_ref()?,
+            renderer: self.renderer.as_ref()?,
+            calibration: c.as_ref(),
+        })
+    }
+}
+
+/// A bundle's world calibration for this map, traffic and seed, and (with the posterior pricing)
+/// a line on stderr saying how it prices.
+fn world_calibration(
+    a: &FullArgs,
+    map: &glad::map::Map,
+    b: &Option<glad::estimator::bundle::EstimatorBundle>,
+) -> Result<Option<glad::estimator::world_calibration::WorldCalibration>> {
+    let Some(b) = b else { return Ok(None) };
+    let c = b.world_calibration((&map.name, a.vehicles), a.seed)?;
+    if a.pricing == glad::planner::safety::RiskPricing::Posterior && !a.json {
+        match &c {
+            Some(c) => eprintln!(
+                "{}: priced by its world calibration ({} merges, {} unsafe, seed {}; \
+                 P(unsafe in the world) = σ({:.3}·logit p {:+.3}))",
+                b.manifest.kind.as_str(),
+                c.merges,
+                c.unsafe_merges,
+                c.provenance.seed,
+                c.platt.a,
+                c.platt.b
+            ),
+            None => eprintln!(
+                "{}: no world calibration in {} (`glad sim calibrate` fits one): P(unsafe) \
+                 moved to a prior of {}",
+                b.manifest.kind.as_str(),
+                b.dir.display(),
+                a.merge_unsafe_prior
+            ),
+        }
+    }
+    Ok(c)
+}
+
+/// The methods asked for (all by default) that can run with `estimators`, each with how it
+/// perceives; the others are named on stderr.
+fn methods_to_run<'a>(
+    a: &FullArgs,
+    estimators: &glad::sim::full::Estimators<'a>,
+) -> Vec<(Method, glad::sim::full::FullPerception<'a>)> {
+    use glad::sim::full::Unavailable;
+    let wanted = |m: Method| a.methods.is_empty() || a.methods.contains(&m);
+    let mut methods = Vec::new();
+    for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
+        match estimators.perception_of(m) {
+            Ok(p) => methods.push((m, p)),
+            Err(Unavailable::NotWithTheOracle) => {
+                eprintln!("{}: does not run with the oracle", m.label())
+            }
+            Err(Unavailable::NoBundle) => {
+                eprintln!("{}: no bundle for it in {}", m.label(), a.estimator)
+            }
+        }
+    }
+    methods
+}
+
+/// Writes a shard file under a temporary name, then renames it into place.
+fn write_shard(file: &glad::sim::full::ShardFile, out: &std::path::Path) -> Result<()> {
+    let tmp = out.with_extension("json.tmp");
+    std::fs::write(&tmp, serde_json::to_string_pretty(file)?)
+        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", tmp.display()))?;
+    std::fs::rename(&tmp, out)?;
+    Ok(())
+}
+
 /// Trips done so far, on stderr: on a terminal one line that updates, in a log a line every tenth
 /// of the run; nothing with `--json`.
-#[cfg(all(feature = "render", feature = "estimator"))]
 struct Progress {
     total: usize,
     done: std::sync::atomic::AtomicUsize,
@@ -325,7 +385,6 @@ struct Progress {
     start: std::time::Instant,
 }
 
-#[cfg(all(feature = "render", feature = "estimator"))]
 impl Progress {
     fn new(total: usize, quiet: bool) -> Self {
         Self {
@@ -358,7 +417,6 @@ impl Progress {
 }
 
 /// Table I as bars beside the paper's (`OUT-table.png`), and GLAD's first trip from above (`OUT`).
-#[cfg(all(feature = "render", feature = "estimator"))]
 fn draw(
     a: &FullArgs,
     map: &glad::map::Map,

@@ -88,6 +88,67 @@ pub enum FullPerception<'a> {
     Oracle,
 }
 
+/// One head's means of seeing a merge: its estimator, the renderer at its image size and its
+/// world calibration (where it has one).
+#[derive(Clone, Copy)]
+pub struct VisionHead<'a> {
+    /// The estimator (an exported bundle).
+    pub estimator: &'a dyn SafetyEstimator,
+    /// The renderer, at the estimator's image size.
+    pub renderer: &'a crate::render::Renderer,
+    /// Its world calibration.
+    pub calibration: Option<&'a WorldCalibration>,
+}
+
+/// What a full simulation perceives merges with: the exported heads, or the oracle.
+#[derive(Clone, Copy)]
+pub enum Estimators<'a> {
+    /// The world run ahead (GLAD and MINI see the truth; SE-SVM has no oracle of its own).
+    Oracle,
+    /// The SE-ANN and SE-SVM heads found, each where there is one.
+    Heads {
+        /// SE-ANN, for the methods perceiving with it.
+        se_ann: Option<VisionHead<'a>>,
+        /// SE-SVM, for the methods perceiving with it.
+        se_svm: Option<VisionHead<'a>>,
+    },
+}
+
+/// Why a method cannot run with the estimators given.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Unavailable {
+    /// It perceives with SE-SVM, which the oracle does not stand in for.
+    NotWithTheOracle,
+    /// It perceives with a head that was not found.
+    NoBundle,
+}
+
+impl<'a> Estimators<'a> {
+    /// How `method` perceives merges with these estimators.
+    pub fn perception_of(
+        &self,
+        method: crate::planner::Method,
+    ) -> Result<FullPerception<'a>, Unavailable> {
+        use crate::planner::Perception;
+        let vision = |head: Option<VisionHead<'a>>| {
+            head.map(|h| FullPerception::Vision {
+                estimator: h.estimator,
+                renderer: h.renderer,
+                calibration: h.calibration,
+            })
+            .ok_or(Unavailable::NoBundle)
+        };
+        match (method.perception(), self) {
+            (Some(Perception::SeAnn), Estimators::Oracle) => Ok(FullPerception::Oracle),
+            (Some(Perception::SeAnn), Estimators::Heads { se_ann, .. }) => vision(*se_ann),
+            (Some(Perception::SeSvm), Estimators::Oracle) => Err(Unavailable::NotWithTheOracle),
+            (Some(Perception::SeSvm), Estimators::Heads { se_svm, .. }) => vision(*se_svm),
+            (Some(Perception::TargetLaneGap), _) => Ok(FullPerception::TargetLaneGap),
+            (None, _) => Ok(FullPerception::None),
+        }
+    }
+}
+
 /// Why a full trip could not run.
 #[derive(Debug, thiserror::Error)]
 pub enum FullSimError {

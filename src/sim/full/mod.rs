@@ -33,7 +33,10 @@ pub mod summary;
 pub mod trip;
 mod watch;
 
-pub use config::{FullConfig, FullPerception, FullSimError, MERGE_UNSAFE_SHARE_120};
+pub use config::{
+    Estimators, FullConfig, FullPerception, FullSimError, Unavailable, VisionHead,
+    MERGE_UNSAFE_SHARE_120,
+};
 pub use merge::perceive;
 pub use result::{CollisionEvent, FullTripResult, MergeEvent, MergeOutcome};
 pub use run::{run_full, run_full_trips};

@@ -71,9 +71,38 @@ impl TripRecord {
     }
 }
 
-/// The settings every shard of one run must share, as written by the command (free-form
-/// key/values: the map, the bundles, vehicles, seed, pricing, …).
-pub type RunSettings = serde_json::Map<String, serde_json::Value>;
+/// The settings every shard of one run must share, as `glad sim full --shard-out` writes them
+/// (fields in name order, as the files have always had them).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RunSettings {
+    /// The estimators: their directory, or `oracle`.
+    pub estimator: String,
+    /// The IMs' side (px); `None` for the oracle, which renders nothing.
+    pub image_size: Option<u32>,
+    /// The map's name.
+    pub map: String,
+    /// A trip's time limit (simulated s).
+    pub max_seconds: f64,
+    /// The world's share of unsafe merges the pricing assumes.
+    pub merge_unsafe_prior: f64,
+    /// How estimates are priced.
+    pub pricing: crate::planner::safety::RiskPricing,
+    /// The graphics adapter that rendered; `None` without rendering.
+    pub renderer: Option<String>,
+    /// The price of one percent of merge risk.
+    pub risk_per_percent: u32,
+    /// The run's seed (trip `t` runs on `instance_seed(seed, t)`).
+    pub seed: u64,
+    /// Who solves the legs when replanning.
+    pub solver: crate::planner::LegSolver,
+    /// The ego's cruise speed (m/s).
+    pub speed: f32,
+    /// Other vehicles on the map.
+    pub vehicles: usize,
+    /// The SE-ANN and SE-SVM bundles' world calibrations, where they have one.
+    pub world_calibration: [Option<crate::estimator::world_calibration::PlattScaling>; 2],
+}
 
 /// One shard's file.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,308 @@
+"""The long perception run: the sweep's chosen recipe, pretrained in stages until F1 at 6/6 stops
+improving, resumable on a new machine that has only the repository.
+
+Every stage pretrains the encoder EPOCHS more epochs on the pretraining set (collection seed
+SEED + 1000; the scored set's instances and cross-road test roads held out: the leak-free
+protocol), then extracts the features of the scored set (seed SEED, the sweep's) and scores SE-ANN
+and SE-SVM at 6/6 of D_train on both splits, beside the perception ceiling. Each finished stage is
+a row of TABLE, and its checkpoint — the model in half precision and the training state, enough to
+continue — replaces the one in CHECKPOINT (both committed to the repository). The run stops when
+the mean SE-ANN F1 of the two splits has not improved by MIN_GAIN over its best for PATIENCE
+stages, or after MAX_STAGES.
+
+Resumable at two levels. On one machine every step leaves RUN/steps/NAME.done and is skipped when
+it exists; pretraining itself resumes from its last epoch. On a new machine the datasets are
+recollected (a collection is a pure function of its seed), the stages in TABLE are not rerun, and
+pretraining continues from CHECKPOINT (its optimizer's moments start afresh). TABLE's header
+records the settings; a table written with other settings is refused.
+
+Usage:
+  python3 scripts/perception_run.py [--run DIR] [--table TSV] [--checkpoint DIR] [--bin DIR]
+      [--size 96] [--scored 6000] [--pretrain 15000] [--epochs 1] [--max-stages 12]
+      [--objective aff-direction] [--stop-after-stage K] [--collect-only] [--markdown]
+"""
+
+import argparse
+import csv
+import json
+import pathlib
+import shutil
+import subprocess
+import sys
+import time
+import tomllib
+
+COLUMNS = [
+    "stage", "epochs", "instance_epochs", "pretrain_rows", "size_px",
+    "ann_same", "ann_cross", "ann_mean", "svm_same", "svm_cross", "svm_mean",
+    "ceiling_same", "ceiling_cross", "test_same", "test_cross",
+    "loss", "loss_segmentation", "loss_affordance", "pretrain_s", "backend",
+]
+# The recipes of the sweep (benches/perception_sweep.tsv), by arm name: pretrain's objective flags.
+OBJECTIVES = {
+    "base": [],
+    "aff-direction": ["--affordance-direction"],
+    "aff-x10": ["--affordance-weight", "10"],
+    "aff-only": ["--segmentation-weight", "0"],
+}
+AUTHORS = {"se-ann": (0.845, 0.815), "se-svm": (0.827, 0.798)}
+# The carried checkpoint's files (trainer/src/pretrain.rs: HALF_MODEL_FILE and the state).
+CARRIED = ["model-f16.bpk", "state.toml"]
+
+
+def parse():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--run", default="runs/perception-run", type=pathlib.Path)
+    p.add_argument("--table", default="benches/perception_run.tsv", type=pathlib.Path)
+    p.add_argument("--checkpoint", default="checkpoints/perception-run", type=pathlib.Path,
+                   help="where the last finished stage's checkpoint is kept (committed)")
+    p.add_argument("--bin", default="target/debug", type=pathlib.Path)
+    p.add_argument("--size", default=96, type=int)
+    p.add_argument("--scored", default=6000, type=int, help="scored instances (seed SEED)")
+    p.add_argument("--pretrain", default=15000, type=int,
+                   help="pretraining collection (seed SEED + 1000); the rows outside the scored "
+                        "set's cross-road test roads are used")
+    p.add_argument("--epochs", default=1, type=int, help="pretraining epochs per stage")
+    p.add_argument("--max-stages", default=12, type=int)
+    p.add_argument("--patience", default=2, type=int)
+    p.add_argument("--min-gain", default=0.005, type=float)
+    p.add_argument("--objective", default="aff-direction", choices=sorted(OBJECTIVES))
+    p.add_argument("--head-epochs", default=20, type=int, help="SE-ANN epochs")
+    p.add_argument("--batch", default=8, type=int)
+    p.add_argument("--seed", default=7, type=int)
+    p.add_argument("--preset", default="paper")
+    p.add_argument("--stop-after-stage", default=None, type=int,
+                   help="stop once this stage is finished (e.g. before a session ends)")
+    p.add_argument("--collect-only", action="store_true",
+                   help="only collect the datasets (e.g. while the trainer builds)")
+    p.add_argument("--markdown", action="store_true", help="only print TABLE as Markdown")
+    return p.parse_args()
+
+
+def settings(a):
+    """What every row of the table depends on, written in its header."""
+    return (f"# scored={a.scored} preset={a.preset} seed={a.seed} pretrain={a.pretrain} "
+            f"pretrain_seed={a.seed + 1000} size={a.size} objective={a.objective} "
+            f"stage_epochs={a.epochs} batch={a.batch} head_epochs={a.head_epochs}")
+
+
+def read_table(a):
+    if not a.table.exists():
+        return []
+    lines = a.table.read_text().splitlines()
+    if not lines or lines[0] != settings(a):
+        sys.exit(f"error: {a.table}: written with other settings ({lines[0] if lines else 'empty'});"
+                 f" this run has {settings(a)}: pass another --table")
+    rows = list(csv.DictReader(lines[1:], delimiter="\t"))
+    if rows and list(rows[0].keys()) != COLUMNS:
+        sys.exit(f"error: {a.table}: unexpected columns {list(rows[0].keys())}")
+    return rows
+
+
+def write_table(a, rows):
+    a.table.parent.mkdir(parents=True, exist_ok=True)
+    tmp = a.table.with_suffix(".tmp")
+    with tmp.open("w", newline="") as f:
+        f.write(settings(a) + "\n")
+        w = csv.DictWriter(f, COLUMNS, delimiter="\t", lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    tmp.replace(a.table)
+
+
+def step(a, name, fn):
+    """Runs fn once on this machine, recording its wall seconds in RUN/steps/NAME.done."""
+    done = a.run / "steps" / f"{name}.done"
+    if done.exists():
+        print(f"== {name}: done ({done.read_text().strip()} s), skipped", flush=True)
+        return float(done.read_text())
+    print(f"== {name}", flush=True)
+    t0 = time.monotonic()
+    fn()
+    dt = time.monotonic() - t0
+    done.parent.mkdir(parents=True, exist_ok=True)
+    done.write_text(f"{dt:.1f}\n")
+    print(f"== {name}: {dt:.1f} s", flush=True)
+    return dt
+
+
+def sh(*cmd):
+    print("   " + " ".join(map(str, cmd)), flush=True)
+    subprocess.run([str(c) for c in cmd], check=True)
+
+
+def backend(a):
+    out = subprocess.run([str(a.bin / "glad-train"), "--version"], capture_output=True, text=True,
+                         check=True).stdout
+    return out.rsplit("(burn ", 1)[-1].rstrip(")\n ") if "(burn " in out else "flex"
+
+
+def datasets(a):
+    scored = a.run / f"scored-{a.size}.h5"
+    pretrain = a.run / f"pretrain-{a.size}.h5"
+    for name, path, n, seed in [("scored", scored, a.scored, a.seed),
+                                ("pretrain", pretrain, a.pretrain, a.seed + 1000)]:
+        step(a, f"collect-{name}", lambda p=path, n=n, seed=seed: sh(
+            a.bin / "glad-collect", "--preset", a.preset, "--count", n, "--image-size", a.size,
+            "--seed", seed, "--out", p, "--resume"))
+    return scored, pretrain
+
+
+def restore_carried(a, pretrain_dir, done_epochs):
+    """On a machine without the run's checkpoints, puts the carried one back where pretraining
+    resumes from (pretrain_dir/epoch-NNN), when it is the last stage's."""
+    state = a.checkpoint / "state.toml"
+    if done_epochs == 0 or not state.exists():
+        return
+    epochs = tomllib.loads(state.read_text())["epochs_done"]
+    if epochs != done_epochs:
+        sys.exit(f"error: {a.checkpoint} holds epoch {epochs}, but {a.table} ends at epoch "
+                 f"{done_epochs}: commit them together")
+    target = pretrain_dir / f"epoch-{epochs:03d}"
+    if (target / "state.toml").exists():
+        return
+    target.mkdir(parents=True, exist_ok=True)
+    for f in CARRIED:
+        shutil.copy(a.checkpoint / f, target / f)
+    print(f"== resuming from the carried checkpoint of epoch {epochs} ({a.checkpoint})", flush=True)
+
+
+def carry(a, pretrain_dir, epochs):
+    """Replaces the carried checkpoint with epoch `epochs`' (and the loss log beside it)."""
+    src = pretrain_dir / f"epoch-{epochs:03d}"
+    a.checkpoint.mkdir(parents=True, exist_ok=True)
+    for f in CARRIED:
+        tmp = a.checkpoint / (f + ".tmp")
+        shutil.copy(src / f, tmp)
+        tmp.replace(a.checkpoint / f)
+    for f in ["loss.csv", "loss.png", "encoder.toml"]:
+        if (pretrain_dir / f).exists():
+            shutil.copy(pretrain_dir / f, a.checkpoint / f)
+
+
+def point(points, head, split):
+    for p in points:
+        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
+            return p
+    return None
+
+
+def run_stage(a, k, scored, pretrain):
+    """Pretrains to stage k's epochs, extracts, scores; returns the table row."""
+    e = k * a.epochs
+    pre = a.run / "pretrain"
+
+    def pretrain_stage():
+        sh(a.bin / "glad-train", "pretrain", "--data", pretrain, "--held-out", scored,
+           "--out", pre, "--epochs", e, "--batch", a.batch, "--seed", a.seed,
+           *OBJECTIVES[a.objective], "--resume")
+        shutil.copy(pre / "encoder.bpk", a.run / f"encoder-s{k}.bpk")
+        shutil.copy(pre / "encoder.toml", a.run / f"encoder-s{k}.toml")
+    secs = step(a, f"pretrain-s{k}", pretrain_stage)
+    feats = a.run / f"features-s{k}.h5"
+    step(a, f"features-s{k}", lambda: sh(
+        a.bin / "glad-train", "features", "--data", scored, "--encoder", a.run / f"encoder-s{k}.bpk",
+        "--out", feats))
+    curves = a.run / f"curves-s{k}"
+    step(a, f"curves-s{k}", lambda: sh(
+        a.bin / "glad-train", "curves", "--features", feats, "--out", curves,
+        "--epochs", a.head_epochs, "--sixths", 6))
+    pts = json.loads((curves / "curves.json").read_text())["points"]
+    f1 = {(h, s): point(pts, h, s) for h in ("se-ann", "se-svm", "ceiling")
+          for s in ("same-road", "cross-road")}
+    missing = [key for key, v in f1.items() if v is None]
+    if missing:
+        sys.exit(f"error: {curves}/curves.json lacks the 6/6 points {missing}")
+    loss = list(csv.DictReader((pre / "loss.csv").read_text().splitlines()))[e - 1]
+    rows = tomllib.loads((a.run / f"encoder-s{k}.toml").read_text())["instances"]
+    get = lambda h, s: f1[h, s]["f1"]
+    return {
+        "stage": k, "epochs": e, "instance_epochs": rows * e, "pretrain_rows": rows,
+        "size_px": a.size,
+        "ann_same": f"{get('se-ann', 'same-road'):.4f}", "ann_cross": f"{get('se-ann', 'cross-road'):.4f}",
+        "ann_mean": f"{(get('se-ann', 'same-road') + get('se-ann', 'cross-road')) / 2:.4f}",
+        "svm_same": f"{get('se-svm', 'same-road'):.4f}", "svm_cross": f"{get('se-svm', 'cross-road'):.4f}",
+        "svm_mean": f"{(get('se-svm', 'same-road') + get('se-svm', 'cross-road')) / 2:.4f}",
+        "ceiling_same": f"{get('ceiling', 'same-road'):.4f}",
+        "ceiling_cross": f"{get('ceiling', 'cross-road'):.4f}",
+        "test_same": f1["se-ann", "same-road"]["test_len"],
+        "test_cross": f1["se-ann", "cross-road"]["test_len"],
+        "loss": loss["loss"], "loss_segmentation": loss["segmentation"],
+        "loss_affordance": loss["affordance"], "pretrain_s": f"{secs:.0f}", "backend": backend(a),
+    }
+
+
+def stopped(a, rows):
+    """Whether the mean SE-ANN F1 has not gained MIN_GAIN over its best for PATIENCE stages."""
+    if len(rows) >= a.max_stages:
+        return "the last stage"
+    means = [float(r["ann_mean"]) for r in rows]
+    if len(means) <= a.patience:
+        return None
+    best_before = max(means[:-a.patience])
+    if max(means[-a.patience:]) < best_before + a.min_gain:
+        return f"no gain of {a.min_gain} over {best_before:.4f} in {a.patience} stages"
+    return None
+
+
+def markdown(a, rows):
+    out = [f"Settings: `{settings(a)[2:]}`", "",
+           "| stage | epochs | instance-epochs | SE-ANN same / cross (mean) | SE-SVM same / cross (mean) "
+           "| ceiling same / cross | test rows | loss (seg / aff) | pretrain s |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        out.append(
+            f"| {r['stage']} | {r['epochs']} | {int(r['instance_epochs']):,} "
+            f"| {r['ann_same']} / {r['ann_cross']} ({r['ann_mean']}) "
+            f"| {r['svm_same']} / {r['svm_cross']} ({r['svm_mean']}) "
+            f"| {r['ceiling_same']} / {r['ceiling_cross']} | {r['test_same']} / {r['test_cross']} "
+            f"| {float(r['loss']):.3f} ({r['loss_segmentation'] or '–'} / {float(r['loss_affordance']):.4f}) "
+            f"| {r['pretrain_s']} ({r['backend']}) |")
+    out.append(f"| the authors | | | {AUTHORS['se-ann'][0]} / {AUTHORS['se-ann'][1]} "
+               f"| {AUTHORS['se-svm'][0]} / {AUTHORS['se-svm'][1]} | | | | |")
+    return "\n".join(out)
+
+
+def main():
+    a = parse()
+    rows = read_table(a)
+    if a.markdown:
+        print(markdown(a, rows))
+        return
+    (a.run / "steps").mkdir(parents=True, exist_ok=True)
+    print(f"perception run: {a.run}, table {a.table}, checkpoint {a.checkpoint}; {settings(a)[2:]}",
+          flush=True)
+    scored, pretrain = datasets(a)
+    if a.collect_only:
+        return
+    restore_carried(a, a.run / "pretrain", len(rows) * a.epochs)
+    while True:
+        why = stopped(a, rows)
+        if why:
+            print(f"== stopped: {why}", flush=True)
+            break
+        k = len(rows) + 1
+        row = run_stage(a, k, scored, pretrain)
+        carry(a, a.run / "pretrain", k * a.epochs)
+        rows.append(row)
+        write_table(a, rows)
+        print(f"== stage {k}: SE-ANN {row['ann_same']} / {row['ann_cross']} (mean {row['ann_mean']}), "
+              f"SE-SVM {row['svm_same']} / {row['svm_cross']}; written to {a.table} and {a.checkpoint}",
+              flush=True)
+        if a.stop_after_stage is not None and k >= a.stop_after_stage:
+            print(f"== stopped after stage {k} (--stop-after-stage)", flush=True)
+            break
+    print(markdown(a, rows))
+
+
+if __name__ == "__main__":
+    try:
+        main()
+    except subprocess.CalledProcessError as e:
+        sys.exit(f"error: {' '.join(map(str, e.cmd))} exited with {e.returncode} (its message is above); "
+                 f"rerun the same command to resume")
+    except FileNotFoundError as e:
+        sys.exit(f"error: {e.filename}: no such file (build the binaries into --bin, or check the run directory)")
+    except (KeyError, json.JSONDecodeError, csv.Error, tomllib.TOMLDecodeError) as e:
+        sys.exit(f"error: a step's output is incomplete or damaged ({e!r}); remove its step marker in RUN/steps and rerun")
