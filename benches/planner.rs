@@ -8,7 +8,7 @@
 
 use std::time::Instant;
 
-use glad::map::Map;
+use glad::map::{LaneIdx, Map};
 use glad::planner::{LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest, Solver};
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
@@ -23,8 +23,8 @@ fn main() {
     };
     let none = SafetyTable::new();
     // Legs between every pair of POI lanes (what the service layer asks for).
-    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
-    let pairs: Vec<(usize, usize)> = lanes
+    let lanes: Vec<LaneIdx> = map.pois.iter().map(|p| p.lane).collect();
+    let pairs: Vec<(LaneIdx, LaneIdx)> = lanes
         .iter()
         .flat_map(|&a| lanes.iter().map(move |&b| (a, b)))
         .filter(|(a, b)| a != b)
@@ -82,7 +82,7 @@ fn main() {
     // CARLA's Town05 (≈ 1,100 lanes, short lane sections): the same cold legs between its POIs.
     let town05 = Map::load(concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr"))
         .expect("maps/Town05.xodr");
-    let t05_lanes: Vec<usize> = town05.pois.iter().map(|p| p.lane).collect();
+    let t05_lanes: Vec<LaneIdx> = town05.pois.iter().map(|p| p.lane).collect();
     let t05_solver = Solver::new(&town05.graph);
     let t05: Vec<f64> = t05_lanes
         .iter()
@@ -131,7 +131,7 @@ fn main() {
     );
     // Warm replanning at a merge, as the abstract simulation does it.
     let planner = Planner::new(&map);
-    let merges: Vec<(usize, usize, usize)> = map
+    let merges: Vec<(LaneIdx, LaneIdx, LaneIdx)> = map
         .merge_roads
         .iter()
         .flat_map(|r| r.lanes.windows(2).map(|w| (w[1], w[0])))
@@ -156,7 +156,7 @@ fn main() {
         percentile(&mut warm, 0.99)
     );
     // The exact search on the same cold legs, with the estimates of every other merge remembered.
-    let merges: Vec<(usize, usize)> = map
+    let merges: Vec<(LaneIdx, LaneIdx)> = map
         .merge_roads
         .iter()
         .flat_map(|r| {

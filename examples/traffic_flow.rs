@@ -9,7 +9,7 @@
 //! (defaults 120, 600, 1, the built-in glad-town).
 
 use glad::map::Map;
-use glad::world::{ContactLog, World, WorldConfig};
+use glad::world::{ContactLog, VehicleId, World, WorldConfig};
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 
@@ -89,7 +89,8 @@ fn main() {
         (contacts_junction, contacts_road) = (0, 0);
     }
     // Who waits for whom at the end: standing vehicles whose leader stands too, and waiting cycles.
-    let waits: Vec<Option<usize>> = (0..world.vehicles().len())
+    let waits: Vec<Option<VehicleId>> = (0..world.vehicles().len())
+        .map(VehicleId::new)
         .map(|id| {
             let v = world.vehicle(id);
             if !v.active || v.state.speed >= 0.5 {
@@ -102,12 +103,12 @@ fn main() {
     let mut seen = vec![false; waits.len()];
     for start in 0..waits.len() {
         let mut path = Vec::new();
-        let mut at = start;
-        while let Some(next) = waits[at] {
-            if seen[at] {
+        let mut at = VehicleId::new(start);
+        while let Some(next) = waits[at.index()] {
+            if seen[at.index()] {
                 break;
             }
-            seen[at] = true;
+            seen[at.index()] = true;
             path.push(at);
             at = next;
             if let Some(k) = path.iter().position(|&p| p == at) {
@@ -138,14 +139,14 @@ fn main() {
     }
     let no_leader = (0..waits.len())
         .filter(|&id| {
-            let v = world.vehicle(id);
+            let v = world.vehicle(VehicleId::new(id));
             v.active && v.state.speed < 0.5 && waits[id].is_none()
         })
         .count();
     println!("{cycles} waiting cycles; {no_leader} standing vehicles without a leader");
     if std::env::var_os("GLAD_TRAFFIC_CHAINS").is_some() {
         for start in (0..waits.len()).filter(|&i| waits[i].is_some()).take(8) {
-            let mut at = start;
+            let mut at = VehicleId::new(start);
             let mut chain = Vec::new();
             for _ in 0..6 {
                 let v = world.vehicle(at);

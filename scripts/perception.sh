@@ -88,7 +88,7 @@ stop_after pretrain
 LAST=${EPOCHS##* }
 for e in $EPOCHS; do
   step "features-e$e" "$BIN/glad-train" features --data "$SCORED_H5" --encoder "$RUN/encoder-e$e.bpk" \
-    --out "$RUN/features-e$e.h5"
+    --out "$RUN/features-e$e.h5" --resume
 done
 stop_after features
 

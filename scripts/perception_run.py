@@ -203,7 +203,7 @@ def run_stage(a, k, scored, pretrain):
     feats = a.run / f"features-s{k}.h5"
     step(a, f"features-s{k}", lambda: sh(
         a.bin / "glad-train", "features", "--data", scored, "--encoder", a.run / f"encoder-s{k}.bpk",
-        "--out", feats))
+        "--out", feats, "--resume"))
     curves = a.run / f"curves-s{k}"
     step(a, f"curves-s{k}", lambda: sh(
         a.bin / "glad-train", "curves", "--features", feats, "--out", curves,

@@ -275,7 +275,7 @@ def run_arm(a, arm):
         feats = d / f"features-e{e}.h5"
         step(a, f"{arm.name}-features-e{e}", lambda e=e, feats=feats: sh(
             a.bin / "glad-train", "features", "--data", scored, "--encoder", d / f"encoder-e{e}.bpk",
-            "--out", feats))
+            "--out", feats, "--resume"))
         curves = d / f"curves-e{e}"
         step(a, f"{arm.name}-curves-e{e}", lambda feats=feats, curves=curves: sh(
             a.bin / "glad-train", "curves", "--features", feats, "--out", curves,

@@ -25,7 +25,7 @@ $B/glad-collect --preset quick --out datasets/quick.h5 --resume
 $B/glad-collect --preset quick --seed 1042 --out datasets/quick-pretrain.h5 --resume
 $B/glad-collect inspect datasets/quick.h5 --index 0 --png out/instance-0.png
 $B/glad-train pretrain --data datasets/quick-pretrain.h5 --held-out datasets/quick.h5 --out "$Q/pretrain" --epochs 2 --resume
-$B/glad-train features --data datasets/quick.h5 --encoder "$Q/pretrain/encoder.bpk" --out "$Q/features.h5"
+$B/glad-train features --data datasets/quick.h5 --encoder "$Q/pretrain/encoder.bpk" --out "$Q/features.h5" --resume
 $B/glad-train curves --features "$Q/features.h5" --out "$Q/curves" --epochs 20
 $B/glad-train export --features "$Q/features.h5" --encoder "$Q/pretrain/encoder.bpk" --out "$Q/bundles" --epochs 20
 $B/glad-train eval --estimator "$Q/bundles/se-ann" --data datasets/quick.h5

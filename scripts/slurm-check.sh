@@ -262,8 +262,9 @@ t=$(now)
     || die "the single full simulation failed (see $LOG/full-single.err)"
 T_FULL_SINGLE=$(since "$t")
 
-# JSON: every key both outputs have, timing fields (seconds, trials_per_s, renderer) aside, must be
-# equal; the results (Table I, paired comparisons included) must be there.
+# JSON: merge-full's must have every key of the single run's, and each, timing fields (seconds,
+# trials_per_s, renderer) aside, equal; the results (Table I, paired comparisons included) must be
+# there.
 TIMING='walk(if type == "object" then del(.seconds, .trials_per_s, .renderer) else . end)'
 jq -S "$TIMING" "$OUT/full.single.json" > "$OUT/full.single.norm.json"
 jq -S "$TIMING" "$OUT/full.merged.json" > "$OUT/full.merged.norm.json"
@@ -286,7 +287,10 @@ else
     FULL_OK=0; say "full simulation: merge-full --json DIFFERS from the single run's:"
     diff "$OUT/full.single.common.json" "$OUT/full.merged.common.json" | head -40 || true
 fi
-[ -z "$ONLY_SINGLE$ONLY_MERGED" ] || say "  (keys not compared: only in the single run: ${ONLY_SINGLE:-none}; only in merge-full: ${ONLY_MERGED:-none})"
+if [ -n "$ONLY_SINGLE" ]; then
+    FULL_OK=0; say "full simulation: merge-full --json LACKS keys of the single run's: $ONLY_SINGLE"
+fi
+[ -z "$ONLY_MERGED" ] || say "  (only in merge-full, not compared: $ONLY_MERGED)"
 if cmp -s "$OUT/full.single.norm.txt" "$OUT/full.merged.norm.txt"; then
     say "full simulation: merge-full's table equals the single run's ($(wc -l < "$OUT/full.single.norm.txt") lines; run time aside)"
 else

@@ -566,15 +566,15 @@ fn sim_abstract_draws_its_bars_in_both_protocols() {
     }
 }
 
-/// `glad sim merge-full` through the binary: a shard given twice, a shard of another run and a
-/// damaged file are each refused with one line naming the file, and nothing is printed as a table.
+/// `glad sim merge-full` through the binary: its JSON holds the single run's, key for key; a shard
+/// given twice, a shard of another run and a damaged file are each refused with one line naming
+/// the file, and nothing is printed as a table.
 #[cfg(all(feature = "render", feature = "estimator"))]
 #[test]
-fn merge_full_refuses_duplicated_foreign_and_damaged_shards() {
+fn merge_full_equals_the_single_run_and_refuses_bad_shards() {
     let dir = tempfile::tempdir().unwrap();
-    let shard = |i: usize, seed: &str| {
-        let out = dir.path().join(format!("s{i}-seed{seed}.json"));
-        let o = glad(&[
+    let run = |seed: &str, extra: &[&str]| {
+        let mut args = vec![
             "sim",
             "full",
             "--estimator",
@@ -589,11 +589,21 @@ fn merge_full_refuses_duplicated_foreign_and_damaged_shards() {
             "glad,tpad",
             "--seed",
             seed,
-            "--shard",
-            &format!("{i}/2"),
-            "--shard-out",
-            out.to_str().unwrap(),
-        ]);
+        ];
+        args.extend(extra);
+        glad(&args)
+    };
+    let shard = |i: usize, seed: &str| {
+        let out = dir.path().join(format!("s{i}-seed{seed}.json"));
+        let o = run(
+            seed,
+            &[
+                "--shard",
+                &format!("{i}/2"),
+                "--shard-out",
+                out.to_str().unwrap(),
+            ],
+        );
         assert!(o.status.success(), "{}", stderr(&o));
         out
     };
@@ -601,6 +611,30 @@ fn merge_full_refuses_duplicated_foreign_and_damaged_shards() {
     let s = |p: &Path| p.to_str().unwrap().to_owned();
     let ok = glad(&["sim", "merge-full", &s(&a), &s(&b)]);
     assert!(ok.status.success(), "{}", stderr(&ok));
+    // The merged JSON has every key of the single run's, each equal, timings aside.
+    let untimed = |o: &std::process::Output| {
+        fn drop_timings(v: &mut serde_json::Value) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    for k in ["seconds", "trials_per_s", "renderer"] {
+                        m.remove(k);
+                    }
+                    m.values_mut().for_each(drop_timings);
+                }
+                serde_json::Value::Array(a) => a.iter_mut().for_each(drop_timings),
+                _ => {}
+            }
+        }
+        assert!(o.status.success(), "{}", stderr(o));
+        let mut v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        drop_timings(&mut v);
+        v
+    };
+    let merged = untimed(&glad(&["sim", "merge-full", &s(&a), &s(&b), "--json"]));
+    let single = untimed(&run("7", &["--json"]));
+    for (key, value) in single.as_object().unwrap() {
+        assert_eq!(merged.get(key), Some(value), "merge-full's `{key}`");
+    }
     let broken = dir.path().join("broken.json");
     std::fs::write(&broken, "{ \"not\": ").unwrap();
     for (files, named, says) in [

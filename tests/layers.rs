@@ -13,6 +13,7 @@ use std::path::{Path, PathBuf};
 
 /// The library's top-level modules from the bottom up: a module may use only those before it.
 const LAYERS: &[&str] = &[
+    "files",
     "parallel",
     "metrics",
     "paper",

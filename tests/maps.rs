@@ -256,11 +256,12 @@ fn every_lane_that_leads_on_is_linked_and_merges_fit() {
     use glad::map::graph::MIN_MERGE_LANE_M;
     for map in [Map::builtin(), town05()] {
         let g = &map.graph;
-        let linked: std::collections::BTreeSet<usize> = facts::links(g)
+        let linked: std::collections::BTreeSet<glad::map::LaneIdx> = facts::links(g)
             .into_iter()
             .map(|(from, _, _)| from)
             .collect();
-        let pairs: std::collections::BTreeSet<(usize, usize)> = g.merge_pairs().collect();
+        let pairs: std::collections::BTreeSet<(glad::map::LaneIdx, glad::map::LaneIdx)> =
+            g.merge_pairs().collect();
         let unlinked: Vec<String> = g
             .lanes
             .iter()

@@ -3,18 +3,18 @@
 //! braking for a stopped car).
 
 use glad::map::facts::{links, Link};
-use glad::map::Map;
+use glad::map::{LaneIdx, Map};
 use glad::planner::motion::{drive, junction_path, plan_motion, MotionError};
 use glad::planner::{Behavior, Objective, Planner, SafetyTable};
 use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
 
-fn lane(map: &Map, road: &str, od: i32) -> usize {
+fn lane(map: &Map, road: &str, od: i32) -> LaneIdx {
     map.graph
         .find(road, od, None)
         .unwrap_or_else(|| panic!("lane {road}:{od}"))
 }
 
-fn car(lane: usize, s: f32, speed: f32, ego: bool) -> SpawnSpec {
+fn car(lane: LaneIdx, s: f32, speed: f32, ego: bool) -> SpawnSpec {
     SpawnSpec {
         model: CAR_MODELS[2],
         colour: [200, 200, 200],
@@ -30,8 +30,8 @@ fn car(lane: usize, s: f32, speed: f32, ego: bool) -> SpawnSpec {
 }
 
 /// Shortest junction-lane path by exhaustive depth-first search (at most 5 lanes).
-fn exhaustive(map: &Map, from: usize, to: usize) -> Option<f32> {
-    fn go(map: &Map, at: usize, to: usize, len: f32, depth: usize, best: &mut Option<f32>) {
+fn exhaustive(map: &Map, from: LaneIdx, to: LaneIdx) -> Option<f32> {
+    fn go(map: &Map, at: LaneIdx, to: LaneIdx, len: f32, depth: usize, best: &mut Option<f32>) {
         for &s in &map.graph.lanes[at].successors {
             let l = len + map.graph.lanes[s].length;
             if s == to {

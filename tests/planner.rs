@@ -1,7 +1,7 @@
 //! The behavior layer (ASP rules solved by clingo) against hand-checked plans and an exhaustive
 //! enumeration, the baselines' defining behaviour, and the abstract simulation's reproducibility.
 
-use glad::map::Map;
+use glad::map::{LaneIdx, Map};
 use glad::planner::safety::{
     verdict_posterior, ConfusionModel, RiskPricing, POSTERIOR_RISK_PER_PERCENT,
 };
@@ -11,7 +11,7 @@ use glad::planner::{
 use glad::sim::abstract_sim::UtilityWeights;
 use glad::sim::abstract_sim::{run_abstract, Perceptions};
 
-fn lane(map: &Map, road: &str, od: i32) -> usize {
+fn lane(map: &Map, road: &str, od: i32) -> LaneIdx {
     map.graph
         .find(road, od, None)
         .unwrap_or_else(|| panic!("lane {road}:{od}"))
@@ -262,7 +262,7 @@ fn every_merge_risky(map: &Map) -> SafetyTable {
 }
 
 /// The merges (from, to) of the built-in town, in map order.
-fn merges_of(map: &Map) -> Vec<(usize, usize)> {
+fn merges_of(map: &Map) -> Vec<(LaneIdx, LaneIdx)> {
     map.merge_roads
         .iter()
         .flat_map(|r| {
@@ -428,7 +428,7 @@ fn the_exact_search_finds_clingos_optimum() {
         },
     ];
     let (mut checked, mut differs) = (0, 0);
-    let froms: Vec<usize> = merges
+    let froms: Vec<LaneIdx> = merges
         .iter()
         .take(6)
         .map(|m| m.0)
@@ -541,7 +541,7 @@ fn the_corridor_gives_the_whole_towns_plans() {
     let mut whole = Solver::new(&map.graph);
     whole.set_corridor(false);
     let risky = every_merge_risky(&map);
-    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
+    let lanes: Vec<LaneIdx> = map.pois.iter().map(|p| p.lane).collect();
     let mut legs = 0;
     for &a in &lanes {
         for &b in lanes.iter().filter(|&&b| b != a) {
@@ -586,7 +586,7 @@ fn the_path_relaxation_gives_the_time_steps_optimum() {
         risk_per_percent: 0,
     };
     let risky = every_merge_risky(&map);
-    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
+    let lanes: Vec<LaneIdx> = map.pois.iter().map(|p| p.lane).collect();
     let behaviors = |plan: &[glad::planner::Step]| {
         plan.iter().filter(|s| s.behavior != Behavior::Park).count() as u32
     };
@@ -636,7 +636,7 @@ fn a_grounded_path_program_forgets_the_previous_leg() {
     let map = Map::builtin();
     let reused = Solver::new(&map.graph);
     let risky = every_merge_risky(&map);
-    let lanes: Vec<usize> = map.pois.iter().map(|p| p.lane).collect();
+    let lanes: Vec<LaneIdx> = map.pois.iter().map(|p| p.lane).collect();
     let merges = merges_of(&map);
     let mut forced = 0;
     for &a in &lanes {

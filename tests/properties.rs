@@ -148,3 +148,70 @@ proptest! {
         }
     }
 }
+
+/// OpenDRIVE text moved as a whole: every geometry's start pose turned by `quarters` quarter
+/// turns about the origin, then shifted by `(dx, dy)` metres. A geometry's shape (line, arc,
+/// spiral, polynomial) is given in the frame of its start pose, and lanes, elevation and links
+/// along its length, so this moves the whole map and nothing else.
+fn moved(xodr: &str, quarters: u8, dx: f64, dy: f64) -> String {
+    let attr = |tag: &str, name: &str| -> f64 {
+        let key = format!(" {name}=\"");
+        let at = tag.find(&key).unwrap_or_else(|| panic!("{name} in {tag}")) + key.len();
+        tag[at..at + tag[at..].find('"').unwrap()].parse().unwrap()
+    };
+    let set = |tag: &str, name: &str, value: f64| -> String {
+        let key = format!(" {name}=\"");
+        let at = tag.find(&key).unwrap() + key.len();
+        let end = at + tag[at..].find('"').unwrap();
+        format!("{}{value:.9}{}", &tag[..at], &tag[end..])
+    };
+    let mut out = String::with_capacity(xodr.len());
+    let mut rest = xodr;
+    while let Some(start) = rest.find("<geometry ") {
+        let end = start + rest[start..].find('>').unwrap();
+        out.push_str(&rest[..start]);
+        let tag = &rest[start..end];
+        let (mut x, mut y) = (attr(tag, "x"), attr(tag, "y"));
+        for _ in 0..quarters {
+            (x, y) = (-y, x);
+        }
+        let hdg = attr(tag, "hdg") + f64::from(quarters) * std::f64::consts::FRAC_PI_2;
+        let tag = set(&set(&set(tag, "x", x + dx), "y", y + dy), "hdg", hdg);
+        out.push_str(&tag);
+        rest = &rest[end..];
+    }
+    out.push_str(rest);
+    out
+}
+
+proptest! {
+    // Each case imports the town twice and runs one merge trial on each (≈ 0.3 s).
+    #![proptest_config(ProptestConfig::with_cases(16))]
+
+    /// The built-in town moved and turned as a whole gives every trial the same merge road,
+    /// lanes, traffic and label: the world and the trial depend on where things are relative to
+    /// each other, not on the map's frame.
+    #[test]
+    fn a_map_moved_or_turned_as_a_whole_gives_the_same_labels(
+        seed in any::<u64>(),
+        quarters in 0u8..4,
+        dx in -2000i32..2000,
+        dy in -2000i32..2000,
+    ) {
+        let here = glad::map::Map::builtin();
+        let text = moved(glad::map::BUILTIN_TOWN_XODR, quarters, f64::from(dx), f64::from(dy));
+        let there = glad::map::Map::from_xodr_text(&text, std::path::Path::new("<moved>"), "moved")
+            .unwrap();
+        prop_assert_eq!(here.graph.lanes.len(), there.graph.lanes.len());
+        let spec = TrialSpec { seed, road: None, behavior: None };
+        let a = run_trial(&here, &TrialConfig::default(), spec).unwrap();
+        let b = run_trial(&there, &TrialConfig::default(), spec).unwrap();
+        prop_assert_eq!((&a.road, &a.ego_lane, &a.target_lane), (&b.road, &b.ego_lane, &b.target_lane));
+        prop_assert_eq!(a.vehicles, b.vehicles);
+        prop_assert_eq!(
+            (a.label, a.collision),
+            (b.label, b.collision),
+            "min gap {} m here, {} m there", a.min_gap, b.min_gap
+        );
+    }
+}

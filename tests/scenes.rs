@@ -2,14 +2,14 @@
 //! left, 1:-2 on the right): collisions come from rapier contact events, gaps from rapier distance
 //! queries, and the labels follow the paper's rule and the authors' code rule.
 
-use glad::map::Map;
+use glad::map::{LaneIdx, Map};
 use glad::trial::monitor::{Labels, MergeMonitor};
 use glad::trial::TrialParams;
 use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
 
 const SEDAN: usize = 2; // 4.6 m × 1.8 m
 
-fn spec(lane: usize, s: f32, t: f32, speed: f32, ego: bool) -> SpawnSpec {
+fn spec(lane: LaneIdx, s: f32, t: f32, speed: f32, ego: bool) -> SpawnSpec {
     SpawnSpec {
         model: CAR_MODELS[SEDAN],
         colour: [200, 200, 200],
@@ -29,8 +29,8 @@ fn run(
     map: &Map,
     ego: SpawnSpec,
     others: &[SpawnSpec],
-    merge_into: Option<usize>,
-) -> (MergeMonitor, Labels, (usize, f32)) {
+    merge_into: Option<LaneIdx>,
+) -> (MergeMonitor, Labels, (LaneIdx, f32)) {
     let cfg = WorldConfig::default();
     let mut world = World::new(map, cfg);
     let ego_id = world.spawn(ego);
@@ -51,7 +51,7 @@ fn run(
     (monitor, labels, (ego.lane, ego.t))
 }
 
-fn lanes(map: &Map) -> (usize, usize) {
+fn lanes(map: &Map) -> (LaneIdx, LaneIdx) {
     let left = map.graph.find("1", -1, None).expect("lane 1:-1");
     let right = map.graph.find("1", -2, None).expect("lane 1:-2");
     assert_eq!(map.graph.lanes[right].left, Some(left));
@@ -97,7 +97,7 @@ fn a_clean_merge_into_an_empty_lane_is_safe() {
 }
 
 /// A car passing the ego in the next lane with `gap` metres between the bodies.
-fn pass_at(gap: f32) -> (MergeMonitor, Labels, (usize, f32)) {
+fn pass_at(gap: f32) -> (MergeMonitor, Labels, (LaneIdx, f32)) {
     let map = Map::builtin();
     let (left, right) = lanes(&map);
     let w = CAR_MODELS[SEDAN].width;

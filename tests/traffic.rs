@@ -20,7 +20,7 @@ fn a_car_lets_a_crossing_car_in_the_junction_pass_first() {
     let (mine, c) = lanes
         .iter()
         .filter(|l| l.junction.is_some() && l.predecessors.len() == 1)
-        .flat_map(|l| map.conflicts[l.id].iter().map(move |c| (l.id, *c)))
+        .flat_map(|l| map.conflicts[l.id.index()].iter().map(move |c| (l.id, *c)))
         .find(|(l, c)| {
             let other = &lanes[c.other];
             !lanes[*l]
@@ -84,7 +84,11 @@ fn two_cars_converging_on_a_junction_never_overlap() {
             lanes
                 .iter()
                 .filter(|l| l.junction.is_some() && single_entry(l.id))
-                .flat_map(|l| map.conflicts[l.id].iter().map(move |c| (l.id, c.other)))
+                .flat_map(|l| {
+                    map.conflicts[l.id.index()]
+                        .iter()
+                        .map(move |c| (l.id, c.other))
+                })
                 .find(|&(a, b)| {
                     single_entry(b)
                         && merge(a, b) == want_merge

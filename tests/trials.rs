@@ -64,7 +64,7 @@ fn trials_follow_the_protocol() {
                 FRAME_OFFSETS
             );
             let ego0 = &out.frames[0].vehicles[0];
-            assert_eq!(ego0.id, 0);
+            assert_eq!(ego0.id, glad::world::VehicleId::new(0));
             for v in &out.frames[0].vehicles[1..] {
                 let d = ((v.x - ego0.x).powi(2) + (v.y - ego0.y).powi(2)).sqrt();
                 // Spawned 5–60 m away; one tick of driving has happened by no frame yet.

@@ -1,5 +1,7 @@
 //! The `glad-collect` command line.
 
+#![deny(missing_docs)]
+
 use std::path::PathBuf;
 
 use anyhow::Result;
@@ -101,20 +103,7 @@ enum Command {
 }
 
 fn collect(a: CollectArgs) -> Result<()> {
-    let mut cfg = match &a.config {
-        Some(p) => CollectConfig::load(p, a.preset)?,
-        None => CollectConfig::preset(a.preset),
-    };
-    if let Some(c) = a.count {
-        cfg.collect.count = c;
-    }
-    if let Some(s) = a.image_size {
-        cfg.camera.image_size = s;
-    }
-    if let Some(s) = a.seed {
-        cfg.collect.seed = s;
-    }
-    cfg.validate().map_err(anyhow::Error::msg)?;
+    let cfg = settings(&a)?;
     let shard = a
         .shard
         .as_deref()
@@ -126,7 +115,7 @@ fn collect(a: CollectArgs) -> Result<()> {
         Preset::Quick => "quick",
         Preset::Paper => "paper",
     };
-    let out = a.out.unwrap_or_else(|| {
+    let out = a.out.clone().unwrap_or_else(|| {
         if shard == Shard::WHOLE {
             PathBuf::from(format!("datasets/{preset}.h5"))
         } else {
@@ -154,6 +143,30 @@ fn collect(a: CollectArgs) -> Result<()> {
         println!("{}", serde_json::to_string_pretty(&report)?);
         return Ok(());
     }
+    print_report(&report)
+}
+
+/// The run's settings: the preset, the TOML file over it, then the flags over both; checked.
+fn settings(a: &CollectArgs) -> Result<CollectConfig> {
+    let mut cfg = match &a.config {
+        Some(p) => CollectConfig::load(p, a.preset)?,
+        None => CollectConfig::preset(a.preset),
+    };
+    if let Some(c) = a.count {
+        cfg.collect.count = c;
+    }
+    if let Some(s) = a.image_size {
+        cfg.camera.image_size = s;
+    }
+    if let Some(s) = a.seed {
+        cfg.collect.seed = s;
+    }
+    cfg.validate().map_err(anyhow::Error::msg)?;
+    Ok(cfg)
+}
+
+/// Prints what a run wrote, with the file's unsafe shares per behavior and per road.
+fn print_report(report: &collector::run::RunReport) -> Result<()> {
     let s = collector::inspect::stats(&report.out)?;
     if report.made_now == 0 {
         // A resumed run with nothing left to render: no rate or renderer to speak of.

@@ -11,7 +11,7 @@ const SIZE: usize = 64;
 
 fn pose(id: usize, x: f32, y: f32, yaw: f32, colour: [u8; 3]) -> VehiclePose {
     VehiclePose {
-        id,
+        id: glad::world::VehicleId::new(id),
         model: CAR_MODELS[2],
         colour,
         x,

@@ -40,51 +40,7 @@ impl DatasetFile {
                 "schema {schema}; this version reads schema {SCHEMA}"
             )));
         }
-        let bad_attribute = |name: &str, source: hdf5::Error| DatasetError::BadAttribute {
-            path: path.to_owned(),
-            name: name.to_owned(),
-            source,
-        };
-        let read = |name: &str| read_str(&file, name).map_err(|e| bad_attribute(name, e));
-        let image_size: u32 = file
-            .attr("image_size")
-            .and_then(|a| a.read_scalar())
-            .map_err(|e| bad_attribute("image_size", e))?;
-        let frame_offsets: Vec<i32> = file
-            .attr("frame_offsets")
-            .and_then(|a| a.read_raw())
-            .map_err(|e| bad_attribute("frame_offsets", e))?;
-        let run_seed: u64 = file
-            .attr("run_seed")
-            .and_then(|a| a.read_scalar())
-            .map_err(|e| bad_attribute("run_seed", e))?;
-        let run_count: u64 = file
-            .attr("run_count")
-            .and_then(|a| a.read_scalar())
-            .map_err(|e| bad_attribute("run_count", e))?;
-        let roads = read("roads")?;
-        let meta = DatasetMeta {
-            image_size,
-            frame_offsets,
-            cameras: read("cameras")?.split(',').map(str::to_owned).collect(),
-            label_rule: read("label_rule")?,
-            map_name: read("map_name")?,
-            map_sha256: read("map_sha256")?,
-            config: read("config")?,
-            generator: read("generator")?,
-            run_seed,
-            run_count,
-            roads: if roads.is_empty() {
-                Vec::new()
-            } else {
-                roads.split('\n').map(str::to_owned).collect()
-            },
-            segmentation: file.dataset("segmentation").is_ok(),
-            affordance_names: read("affordance_names")?
-                .split(',')
-                .map(str::to_owned)
-                .collect(),
-        };
+        let meta = read_meta(&file, path)?;
         let im = file
             .dataset("im")
             .map_err(|_| wrong("no /im dataset".into()))?;
@@ -98,7 +54,7 @@ impl DatasetFile {
         }
         let expected = meta.im_shape(shape.first().copied().unwrap_or(0));
         if shape != expected {
-            let s = image_size;
+            let s = meta.image_size;
             return Err(wrong(format!(
                 "/im has shape {shape:?}, expected [N, {}, {}, {s}, {s}, 3] (frames, cameras and image size of its attributes)",
                 meta.frame_count(),
@@ -360,6 +316,56 @@ struct Layout {
     dtype: hdf5::types::TypeDescriptor,
     shape: Vec<usize>,
     chunk: Vec<usize>,
+}
+
+/// A dataset's attributes: its image size, frames, cameras, label rule, map, collection config,
+/// generator, run, roads and affordance names.
+fn read_meta(file: &hdf5::File, path: &Path) -> Result<DatasetMeta, DatasetError> {
+    let bad_attribute = |name: &str, source: hdf5::Error| DatasetError::BadAttribute {
+        path: path.to_owned(),
+        name: name.to_owned(),
+        source,
+    };
+    let read = |name: &str| read_str(file, name).map_err(|e| bad_attribute(name, e));
+    let image_size: u32 = file
+        .attr("image_size")
+        .and_then(|a| a.read_scalar())
+        .map_err(|e| bad_attribute("image_size", e))?;
+    let frame_offsets: Vec<i32> = file
+        .attr("frame_offsets")
+        .and_then(|a| a.read_raw())
+        .map_err(|e| bad_attribute("frame_offsets", e))?;
+    let run_seed: u64 = file
+        .attr("run_seed")
+        .and_then(|a| a.read_scalar())
+        .map_err(|e| bad_attribute("run_seed", e))?;
+    let run_count: u64 = file
+        .attr("run_count")
+        .and_then(|a| a.read_scalar())
+        .map_err(|e| bad_attribute("run_count", e))?;
+    let roads = read("roads")?;
+    Ok(DatasetMeta {
+        image_size,
+        frame_offsets,
+        cameras: read("cameras")?.split(',').map(str::to_owned).collect(),
+        label_rule: read("label_rule")?,
+        map_name: read("map_name")?,
+        map_sha256: read("map_sha256")?,
+        config: read("config")?,
+        generator: read("generator")?,
+        run_seed,
+        run_count,
+        roads: if roads.is_empty() {
+            Vec::new()
+        } else {
+            roads.split('\n').map(str::to_owned).collect()
+        },
+        segmentation: file.dataset("segmentation").is_ok(),
+        affordance_names: read("affordance_names")?
+            .split(',')
+            .map(str::to_owned)
+            .collect(),
+    })
 }
 
 /// Checks every dataset's element type, shape and chunk shape against what glad-collect writes,

@@ -124,75 +124,8 @@ impl DatasetWriter {
             });
         }
         drop((im, seg));
-        let n = records.len();
-        let k = meta.affordance_names.len();
-        macro_rules! column {
-            ($name:literal, $t:ty, $f:expr) => {{
-                let data: Vec<$t> = records.iter().map($f).collect();
-                file.new_dataset_builder()
-                    .with_data(&data)
-                    .chunk(n.max(1))
-                    .fletcher32()
-                    .obj_track_times(false)
-                    .create($name)
-                    .map_err(&e)?;
-            }};
-        }
-        column!("label", u8, |r| r.label);
-        column!("behavior", u8, |r| r.behavior);
-        column!("road", u16, |r| r.road);
-        column!("seed", u64, |r| r.seed);
-        column!("min_gap", f32, |r| r.min_gap);
-        column!("collision", u8, |r| r.collision);
-        column!("index", u64, |r| r.index);
-        let aff: Vec<f32> = records
-            .iter()
-            .flat_map(|r| r.affordance.iter().copied())
-            .collect();
-        let frames = meta.frame_count();
-        let aff = ndarray::Array3::from_shape_vec((n, frames, k), aff).map_err(|source| {
-            DatasetError::AffordanceShape {
-                path: path.clone(),
-                source,
-            }
-        })?;
-        file.new_dataset_builder()
-            .with_data(&aff)
-            .chunk((n.max(1), frames, k.max(1)))
-            .fletcher32()
-            .obj_track_times(false)
-            .create("affordance")
-            .map_err(&e)?;
-
-        let root: &hdf5::Location = &file;
-        root.new_attr::<u32>()
-            .create("schema")
-            .and_then(|a| a.write_scalar(&SCHEMA))
-            .map_err(&e)?;
-        root.new_attr::<u32>()
-            .create("image_size")
-            .and_then(|a| a.write_scalar(&meta.image_size))
-            .map_err(&e)?;
-        root.new_attr_builder()
-            .with_data(&meta.frame_offsets)
-            .create("frame_offsets")
-            .map_err(&e)?;
-        str_attr(root, "cameras", &meta.cameras.join(",")).map_err(&e)?;
-        str_attr(root, "label_rule", &meta.label_rule).map_err(&e)?;
-        str_attr(root, "map_name", &meta.map_name).map_err(&e)?;
-        str_attr(root, "map_sha256", &meta.map_sha256).map_err(&e)?;
-        str_attr(root, "config", &meta.config).map_err(&e)?;
-        str_attr(root, "generator", &meta.generator).map_err(&e)?;
-        str_attr(root, "roads", &meta.roads.join("\n")).map_err(&e)?;
-        str_attr(root, "affordance_names", &meta.affordance_names.join(",")).map_err(&e)?;
-        root.new_attr::<u64>()
-            .create("run_seed")
-            .and_then(|a| a.write_scalar(&meta.run_seed))
-            .map_err(&e)?;
-        root.new_attr::<u64>()
-            .create("run_count")
-            .and_then(|a| a.write_scalar(&meta.run_count))
-            .map_err(&e)?;
+        write_columns(&file, &records, &meta, &path)?;
+        write_attributes(&file, &meta).map_err(&e)?;
         file.flush().map_err(&e)?;
         drop(file);
         std::fs::rename(&tmp, &path).map_err(|source| DatasetError::Rename {
@@ -201,4 +134,86 @@ impl DatasetWriter {
             source,
         })
     }
+}
+
+/// The per-instance columns, each one chunk with Fletcher-32 checksums and no timestamps (the
+/// same bytes for the same instances): the scalars in the order of `schema::SCALAR_COLUMNS`, then
+/// `/affordance [N, frames, K]`.
+fn write_columns(
+    file: &hdf5::File,
+    records: &[InstanceRecord],
+    meta: &DatasetMeta,
+    path: &Path,
+) -> Result<(), DatasetError> {
+    let e = h5err(path);
+    let n = records.len();
+    let k = meta.affordance_names.len();
+    macro_rules! column {
+        ($name:literal, $t:ty, $f:expr) => {{
+            let data: Vec<$t> = records.iter().map($f).collect();
+            file.new_dataset_builder()
+                .with_data(&data)
+                .chunk(n.max(1))
+                .fletcher32()
+                .obj_track_times(false)
+                .create($name)
+                .map_err(&e)?;
+        }};
+    }
+    column!("label", u8, |r| r.label);
+    column!("behavior", u8, |r| r.behavior);
+    column!("road", u16, |r| r.road);
+    column!("seed", u64, |r| r.seed);
+    column!("min_gap", f32, |r| r.min_gap);
+    column!("collision", u8, |r| r.collision);
+    column!("index", u64, |r| r.index);
+    let aff: Vec<f32> = records
+        .iter()
+        .flat_map(|r| r.affordance.iter().copied())
+        .collect();
+    let frames = meta.frame_count();
+    let aff = ndarray::Array3::from_shape_vec((n, frames, k), aff).map_err(|source| {
+        DatasetError::AffordanceShape {
+            path: path.to_owned(),
+            source,
+        }
+    })?;
+    file.new_dataset_builder()
+        .with_data(&aff)
+        .chunk((n.max(1), frames, k.max(1)))
+        .fletcher32()
+        .obj_track_times(false)
+        .create("affordance")
+        .map_err(&e)?;
+    Ok(())
+}
+
+/// The file's attributes: schema, image size, frames, cameras, label rule, map, config,
+/// generator, roads, affordance names and run.
+fn write_attributes(file: &hdf5::File, meta: &DatasetMeta) -> hdf5::Result<()> {
+    let root: &hdf5::Location = file;
+    root.new_attr::<u32>()
+        .create("schema")
+        .and_then(|a| a.write_scalar(&SCHEMA))?;
+    root.new_attr::<u32>()
+        .create("image_size")
+        .and_then(|a| a.write_scalar(&meta.image_size))?;
+    root.new_attr_builder()
+        .with_data(&meta.frame_offsets)
+        .create("frame_offsets")?;
+    str_attr(root, "cameras", &meta.cameras.join(","))?;
+    str_attr(root, "label_rule", &meta.label_rule)?;
+    str_attr(root, "map_name", &meta.map_name)?;
+    str_attr(root, "map_sha256", &meta.map_sha256)?;
+    str_attr(root, "config", &meta.config)?;
+    str_attr(root, "generator", &meta.generator)?;
+    str_attr(root, "roads", &meta.roads.join("\n"))?;
+    str_attr(root, "affordance_names", &meta.affordance_names.join(","))?;
+    root.new_attr::<u64>()
+        .create("run_seed")
+        .and_then(|a| a.write_scalar(&meta.run_seed))?;
+    root.new_attr::<u64>()
+        .create("run_count")
+        .and_then(|a| a.write_scalar(&meta.run_count))?;
+    Ok(())
 }

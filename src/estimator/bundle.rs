@@ -359,17 +359,8 @@ fn remove_leftovers(dir: &Path) -> Result<(), BundleError> {
     Ok(())
 }
 
-/// What identifies a bundle: its kind and the SHA-256 of its encoder and head records (what a
-/// world calibration is fitted for).
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct BundleIdentity {
-    /// The bundle's kind (`se-ann`, `se-svm`).
-    pub kind: String,
-    /// SHA-256 of its encoder record.
-    pub encoder_sha256: String,
-    /// SHA-256 of its head record.
-    pub head_sha256: String,
-}
+/// What identifies a bundle ([`super::manifest::BundleIdentity`]).
+pub use super::manifest::BundleIdentity;
 
 impl EstimatorBundle {
     /// What identifies the bundle: its kind and the SHA-256 of its encoder and head records.

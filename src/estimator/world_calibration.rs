@@ -44,6 +44,21 @@ fn sigmoid(z: f64) -> f64 {
     }
 }
 
+/// What a run records and reports of the world calibration it priced a bundle's estimates by:
+/// the map used, the merges it was fitted on, and the seed of its trips.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct CalibrationSummary {
+    /// [`WorldCalibration::platt`].
+    pub platt: PlattScaling,
+    /// [`WorldCalibration::merges`].
+    pub merges: usize,
+    /// [`WorldCalibration::unsafe_merges`].
+    pub unsafe_merges: usize,
+    /// The seed of the calibration's trips ([`CalibrationProvenance::seed`]).
+    pub seed: u64,
+}
+
 /// Platt scaling of an estimate p: P(outcome) = σ(a · logit(p) + b).
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct PlattScaling {
@@ -312,6 +327,16 @@ pub enum WorldCalibrationError {
 }
 
 impl WorldCalibration {
+    /// What a run records of this calibration.
+    pub fn summary(&self) -> CalibrationSummary {
+        CalibrationSummary {
+            platt: self.platt,
+            merges: self.merges,
+            unsafe_merges: self.unsafe_merges,
+            seed: self.provenance.seed,
+        }
+    }
+
     /// P(the merge is unsafe in this world | the estimator's P(unsafe) `p`).
     pub fn unsafe_probability(&self, p_unsafe: f64) -> f64 {
         self.platt.apply(p_unsafe)
@@ -379,7 +404,7 @@ impl WorldCalibration {
     pub fn check_for(
         &self,
         path: &Path,
-        bundle: &super::bundle::BundleIdentity,
+        bundle: &super::manifest::BundleIdentity,
         world: (&str, usize),
         eval_seed: u64,
     ) -> Result<(), WorldCalibrationError> {
@@ -543,7 +568,7 @@ mod tests {
         let path = c.save(&dir).unwrap();
         assert_eq!(WorldCalibration::load(&dir).unwrap(), Some(c.clone()));
         let (e, h) = ("e".repeat(64), "h".repeat(64));
-        let id = |kind: &str, encoder: &str, head: &str| super::super::bundle::BundleIdentity {
+        let id = |kind: &str, encoder: &str, head: &str| super::super::manifest::BundleIdentity {
             kind: kind.into(),
             encoder_sha256: encoder.into(),
             head_sha256: head.into(),

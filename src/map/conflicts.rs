@@ -43,12 +43,12 @@ pub fn junction_conflicts(lanes: &[Lane]) -> Vec<Vec<Conflict>> {
                 continue;
             }
             if let Some(z) = zone(a, b) {
-                out[a.id].push(Conflict {
+                out[a.id.index()].push(Conflict {
                     other: b.id,
                     enter_s: z.a.0,
                     other_exit_s: z.b.1,
                 });
-                out[b.id].push(Conflict {
+                out[b.id.index()].push(Conflict {
                     other: a.id,
                     enter_s: z.b.0,
                     other_exit_s: z.a.1,
@@ -112,7 +112,7 @@ mod tests {
         let mut crossings = 0;
         let mut merges = 0;
         for a in lanes.iter().filter(|l| l.junction.is_some()) {
-            for c in &table[a.id] {
+            for c in &table[a.id.index()] {
                 let b = &lanes[c.other];
                 assert_eq!(a.junction, b.junction);
                 // Lanes from one entrance never conflict with each other.
@@ -130,8 +130,8 @@ mod tests {
                     crossings += 1;
                 }
             }
-            for c in &table[a.id] {
-                assert!(table[c.other].iter().any(|d| d.other == a.id));
+            for c in &table[a.id.index()] {
+                assert!(table[c.other.index()].iter().any(|d| d.other == a.id));
             }
         }
         assert!(crossings > 100, "{crossings} crossings");
@@ -140,6 +140,6 @@ mod tests {
         assert!(lanes
             .iter()
             .filter(|l| l.junction.is_none())
-            .all(|l| table[l.id].is_empty()));
+            .all(|l| table[l.id.index()].is_empty()));
     }
 }

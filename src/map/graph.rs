@@ -8,8 +8,11 @@ use serde::Serialize;
 
 use super::geometry::{dist, wrap_angle, Centreline};
 
-/// Index of a lane in [`LaneGraph::lanes`].
-pub type LaneIdx = usize;
+index_newtype! {
+    /// A lane's place in [`LaneGraph::lanes`] (and in the per-lane tables built over it), written
+    /// into the ASP facts and serialized as the bare number.
+    LaneIdx of Lane
+}
 
 /// How a junction lane turns, from the heading change between its ends.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Hash)]
@@ -188,110 +191,31 @@ impl LaneGraph {
     /// Bakes the graph from an imported network. Lanes that are not drivable (sidewalks, shoulders,
     /// medians) and temporary-layer lanes are left out.
     pub fn from_network(net: &xodr::RoadNetwork) -> Self {
-        let mut index: HashMap<xodr::LaneId, LaneIdx> = HashMap::new();
-        let mut lanes = Vec::new();
-        let mut raw_links = Vec::new();
-        for lane in net.driving_lanes() {
-            if lane.kind != xodr::LaneType::Driving || lane.layer != xodr::Layer::Permanent {
-                continue;
-            }
-            let Some(rl) = net.road_lane(lane.id) else {
-                continue;
-            };
-            let Some(road) = net.road(rl.road) else {
-                continue;
-            };
-            let mut pts: Vec<[f32; 2]> = lane.center.points().iter().map(|p| [p.x, p.y]).collect();
-            if lane.direction == xodr::Direction::Backward {
-                pts.reverse();
-            }
-            trim_end_hooks(&mut pts);
-            let Some(centre) = Centreline::new(pts) else {
-                continue;
-            };
-            let elevation = Elevation::along(
-                &centre,
-                lane.center.points().iter().map(|p| ([p.x, p.y], p.z)),
-            );
-            let id = lanes.len();
-            index.insert(lane.id, id);
-            raw_links.push((lane.successors.clone(), lane.neighbors.clone()));
-            let junction = road.junction().map(str::to_owned);
-            lanes.push(Lane {
-                id,
-                road: road.od_id().to_owned(),
-                section: rl.section,
-                od_lane: rl.od_id,
-                junction,
-                length: centre.length(),
-                width: lane.width,
-                centre,
-                elevation,
-                turn: None,
-                successors: Vec::new(),
-                predecessors: Vec::new(),
-                left: None,
-                right: None,
-            });
-        }
-        let raw_successors: Vec<Vec<LaneIdx>> = raw_links
-            .iter()
-            .map(|(succ, _)| succ.iter().filter_map(|l| index.get(l).copied()).collect())
-            .collect();
+        let Imported {
+            mut lanes,
+            index,
+            links,
+        } = import_lanes(net);
+        let ours = |ids: &[xodr::LaneId]| -> Vec<LaneIdx> {
+            ids.iter().filter_map(|l| index.get(l).copied()).collect()
+        };
+        let raw_successors: Vec<Vec<LaneIdx>> = links.iter().map(|l| ours(&l.successors)).collect();
         for (id, successors) in close_links(&lanes, &raw_successors).into_iter().enumerate() {
+            let id = LaneIdx::new(id);
             for &s in &successors {
                 lanes[s].predecessors.push(id);
             }
             lanes[id].successors = successors;
         }
-        for (id, (_, nbrs)) in raw_links.into_iter().enumerate() {
-            for n in nbrs.iter().filter_map(|l| index.get(l).copied()) {
-                // Which side: the sign of the cross product of the travel direction with the offset
-                // to the neighbour's centre at mid-length.
-                let me = &lanes[id];
-                let mid = me.length / 2.0;
-                let p = me.centre.point_at(mid);
-                let q = lanes[n].centre.point_at(lanes[n].centre.project(p).s);
-                let h = me.centre.heading_at(mid);
-                let cross = h.cos() * (q[1] - p[1]) - h.sin() * (q[0] - p[0]);
-                if cross > 0.0 {
-                    lanes[id].left = nearest(&lanes, id, lanes[id].left, n);
-                } else {
-                    lanes[id].right = nearest(&lanes, id, lanes[id].right, n);
-                }
-            }
+        for (id, l) in links.iter().enumerate() {
+            link_neighbours(&mut lanes, LaneIdx::new(id), &ours(&l.neighbours));
         }
         for lane in &mut lanes {
             lane.predecessors.sort_unstable();
             lane.predecessors.dedup();
         }
         unlink_dead_junction_lanes(&mut lanes);
-        // A junction path may be split over several lanes (lane sections, chained connecting roads):
-        // classify each junction lane by the heading change over its whole chain, first entry to last
-        // exit, following the first predecessor and successor inside the junction.
-        for id in 0..lanes.len() {
-            if lanes[id].junction.is_none() {
-                continue;
-            }
-            let inside = |l: &Lane, k: &Vec<LaneIdx>| {
-                k.iter().copied().find(|&n| lanes[n].junction == l.junction)
-            };
-            let (mut first, mut last) = (id, id);
-            for _ in 0..8 {
-                match inside(&lanes[first], &lanes[first].predecessors) {
-                    Some(p) if p != id => first = p,
-                    _ => break,
-                }
-            }
-            for _ in 0..8 {
-                match inside(&lanes[last], &lanes[last].successors) {
-                    Some(n) if n != id => last = n,
-                    _ => break,
-                }
-            }
-            let delta = lanes[last].centre.end_headings().1 - lanes[first].centre.end_headings().0;
-            lanes[id].turn = Some(Turn::from_heading_change(delta));
-        }
+        classify_turns(&mut lanes);
         let mut roads: Vec<&str> = lanes.iter().map(|l| l.road.as_str()).collect();
         roads.sort_unstable();
         roads.dedup();
@@ -342,6 +266,128 @@ impl LaneGraph {
     }
 }
 
+/// The lanes of a network before they are linked.
+struct Imported {
+    /// Every permanent driving lane with a usable centreline, in the network's order.
+    lanes: Vec<Lane>,
+    /// The network's lane ids to ours.
+    index: HashMap<xodr::LaneId, LaneIdx>,
+    /// Per lane, its links as the network gives them.
+    links: Vec<RawLinks>,
+}
+
+/// A lane's successors and neighbours by the network's lane ids.
+struct RawLinks {
+    successors: Vec<xodr::LaneId>,
+    neighbours: Vec<xodr::LaneId>,
+}
+
+/// The lanes of the project's graph, unlinked ([`Imported`]).
+fn import_lanes(net: &xodr::RoadNetwork) -> Imported {
+    let mut index: HashMap<xodr::LaneId, LaneIdx> = HashMap::new();
+    let mut lanes = Vec::new();
+    let mut links = Vec::new();
+    for lane in net.driving_lanes() {
+        if lane.kind != xodr::LaneType::Driving || lane.layer != xodr::Layer::Permanent {
+            continue;
+        }
+        let Some(rl) = net.road_lane(lane.id) else {
+            continue;
+        };
+        let Some(road) = net.road(rl.road) else {
+            continue;
+        };
+        let mut pts: Vec<[f32; 2]> = lane.center.points().iter().map(|p| [p.x, p.y]).collect();
+        if lane.direction == xodr::Direction::Backward {
+            pts.reverse();
+        }
+        trim_end_hooks(&mut pts);
+        let Some(centre) = Centreline::new(pts) else {
+            continue;
+        };
+        let elevation = Elevation::along(
+            &centre,
+            lane.center.points().iter().map(|p| ([p.x, p.y], p.z)),
+        );
+        let id = LaneIdx::new(lanes.len());
+        index.insert(lane.id, id);
+        links.push(RawLinks {
+            successors: lane.successors.clone(),
+            neighbours: lane.neighbors.clone(),
+        });
+        let junction = road.junction().map(str::to_owned);
+        lanes.push(Lane {
+            id,
+            road: road.od_id().to_owned(),
+            section: rl.section,
+            od_lane: rl.od_id,
+            junction,
+            length: centre.length(),
+            width: lane.width,
+            centre,
+            elevation,
+            turn: None,
+            successors: Vec::new(),
+            predecessors: Vec::new(),
+            left: None,
+            right: None,
+        });
+    }
+    Imported {
+        lanes,
+        index,
+        links,
+    }
+}
+
+/// Files each neighbour of lane `id` as its left or right one: by the sign of the cross product
+/// of the travel direction with the offset to the neighbour's centre at mid-length, the nearest
+/// on each side kept.
+fn link_neighbours(lanes: &mut [Lane], id: LaneIdx, neighbours: &[LaneIdx]) {
+    for &n in neighbours {
+        let me = &lanes[id];
+        let mid = me.length / 2.0;
+        let p = me.centre.point_at(mid);
+        let q = lanes[n].centre.point_at(lanes[n].centre.project(p).s);
+        let h = me.centre.heading_at(mid);
+        let cross = h.cos() * (q[1] - p[1]) - h.sin() * (q[0] - p[0]);
+        if cross > 0.0 {
+            lanes[id].left = nearest(lanes, id, lanes[id].left, n);
+        } else {
+            lanes[id].right = nearest(lanes, id, lanes[id].right, n);
+        }
+    }
+}
+
+/// Classifies each junction lane's turn. A junction path may be split over several lanes (lane
+/// sections, chained connecting roads): the heading change is taken over its whole chain, first
+/// entry to last exit, following the first predecessor and successor inside the junction.
+fn classify_turns(lanes: &mut [Lane]) {
+    for id in (0..lanes.len()).map(LaneIdx::new) {
+        if lanes[id].junction.is_none() {
+            continue;
+        }
+        let inside = |l: &Lane, k: &Vec<LaneIdx>| {
+            k.iter().copied().find(|&n| lanes[n].junction == l.junction)
+        };
+        let (mut first, mut last) = (id, id);
+        for _ in 0..8 {
+            match inside(&lanes[first], &lanes[first].predecessors) {
+                Some(p) if p != id => first = p,
+                _ => break,
+            }
+        }
+        for _ in 0..8 {
+            match inside(&lanes[last], &lanes[last].successors) {
+                Some(n) if n != id => last = n,
+                _ => break,
+            }
+        }
+        let delta = lanes[last].centre.end_headings().1 - lanes[first].centre.end_headings().0;
+        lanes[id].turn = Some(Turn::from_heading_change(delta));
+    }
+}
+
 /// Of two candidate neighbours on one side, the one whose centre is nearer to lane `id`'s centre.
 fn nearest(
     lanes: &[Lane],
@@ -383,21 +429,22 @@ fn close_links(lanes: &[Lane], raw: &[Vec<LaneIdx>]) -> Vec<Vec<LaneIdx>> {
     let mut raw_predecessors = vec![Vec::new(); lanes.len()];
     for (a, succ) in raw.iter().enumerate() {
         for &b in succ {
-            raw_predecessors[b].push(a);
+            raw_predecessors[b.index()].push(LaneIdx::new(a));
         }
     }
     let mut out: Vec<Vec<LaneIdx>> = vec![Vec::new(); lanes.len()];
     for (a, succ) in raw.iter().enumerate() {
+        let (at, a) = (a, LaneIdx::new(a));
         for &b in succ {
             if closes(a, b) {
-                out[a].push(b);
+                out[at].push(b);
                 continue;
             }
-            for &c in raw[b].iter().filter(|&&c| closes(a, c)) {
-                out[a].push(c);
+            for &c in raw[b.index()].iter().filter(|&&c| closes(a, c)) {
+                out[at].push(c);
             }
-            for &p in raw_predecessors[a].iter().filter(|&&p| closes(p, b)) {
-                out[p].push(b);
+            for &p in raw_predecessors[at].iter().filter(|&&p| closes(p, b)) {
+                out[p.index()].push(b);
             }
         }
     }

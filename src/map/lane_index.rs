@@ -66,7 +66,8 @@ impl LaneIndex {
             cells: vec![Vec::new(); cols * rows],
             everywhere: Vec::new(),
         };
-        for (idx, lane) in lanes.iter().enumerate() {
+        for lane in lanes {
+            let idx = lane.id;
             let cos = lane.centre.cos_sharpest_turn();
             if cos < SHARP_TURN_COS {
                 index.everywhere.push(idx);
@@ -151,7 +152,8 @@ mod tests {
                 let (near, everywhere) = index.lanes_near(p).expect("inside the box");
                 listed += near.len() + everywhere.len();
                 asked += lanes.len();
-                for (idx, lane) in lanes.iter().enumerate() {
+                for lane in lanes.iter() {
+                    let idx = lane.id;
                     if near.contains(&idx) || everywhere.contains(&idx) {
                         continue;
                     }

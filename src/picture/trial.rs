@@ -153,14 +153,15 @@ fn draw_min_gap(
     let Some(other) = outcome.min_gap_vehicle else {
         return Ok(());
     };
-    let at = |id: usize| {
-        outcome.tracks[id]
+    let at = |id: crate::world::VehicleId| {
+        outcome.tracks[id.index()]
             .poses
             .iter()
             .find(|p| p.0 == gap_tick)
             .map(|&(_, x, y, _)| [x, y])
     };
-    if let (Some(a), Some(b)) = (at(0), at(other)) {
+    // The ego is the first vehicle a trial spawns.
+    if let (Some(a), Some(b)) = (at(crate::world::VehicleId::new(0)), at(other)) {
         root.draw(&PathElement::new(
             vec![c.px(a), c.px(b)],
             RED.stroke_width(3),

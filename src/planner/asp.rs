@@ -103,7 +103,8 @@ pub(super) fn lane_of(sym: &Symbol) -> Result<Option<LaneIdx>, ClingoError> {
     Ok(sym
         .name()?
         .strip_prefix('l')
-        .and_then(|index| index.parse().ok()))
+        .and_then(|index| index.parse().ok())
+        .map(LaneIdx::new))
 }
 
 /// The lane of an `l<index>` constant in a model, or the error of an answer that is not a plan.
@@ -178,7 +179,7 @@ impl Solver {
             Windows::Corridor(w) => std::borrow::Cow::Owned(
                 self.fact_lines
                     .iter()
-                    .filter(|(lanes, _)| lanes.iter().all(|&l| w[l].is_some()))
+                    .filter(|(lanes, _)| lanes.iter().all(|&l| w[l.index()].is_some()))
                     .map(|(_, line)| line.as_str())
                     .collect(),
             ),
@@ -220,13 +221,13 @@ impl Solver {
         match windows {
             Windows::WholeTown => {
                 for l in 0..self.lengths.len() {
-                    let _ = writeln!(p, "window({}, 0, {horizon}).", atom(l));
+                    let _ = writeln!(p, "window({}, 0, {horizon}).", atom(LaneIdx::new(l)));
                 }
             }
             Windows::Corridor(w) => {
                 for (l, window) in w.iter().enumerate() {
                     if let Some((lo, hi)) = window {
-                        let _ = writeln!(p, "window({}, {lo}, {hi}).", atom(l));
+                        let _ = writeln!(p, "window({}, {lo}, {hi}).", atom(LaneIdx::new(l)));
                     }
                 }
             }
@@ -335,7 +336,7 @@ impl Solver {
                 }
                 b => {
                     c.behaviors += 1;
-                    c.distance += self.lengths[s.to];
+                    c.distance += self.lengths[s.to.index()];
                     if matches!(b, Behavior::TurnLeft | Behavior::TurnRight) {
                         c.turns += 1;
                     }
@@ -371,7 +372,7 @@ impl Solver {
         deepen(from, to, self.max_horizon, |horizon| {
             let windows = Self::windows(&steps, horizon);
             if let Windows::Corridor(w) = &windows {
-                if w[from].is_none() {
+                if w[from.index()].is_none() {
                     return Ok(None); // the goal is farther than the horizon: no plan fits
                 }
             }

@@ -119,7 +119,7 @@ impl PathControl {
             let i = pc.literals.len();
             // The lane an argument names, when it is one of the graph's.
             let lane = |k: usize| -> Result<Option<LaneIdx>, ClingoError> {
-                Ok(lane_of(&args[k])?.filter(|&l| l < lanes))
+                Ok(lane_of(&args[k])?.filter(|&l| l.index() < lanes))
             };
             let slot = match symbol.name()? {
                 "start" => Some(&mut pc.start),
@@ -133,7 +133,7 @@ impl PathControl {
                     let Some(l) = lane(0)? else {
                         continue;
                     };
-                    v[l] = Some(i);
+                    v[l.index()] = Some(i);
                 }
                 None => {
                     let name = symbol.name()?;
@@ -167,16 +167,16 @@ impl PathControl {
                 self.wanted[i] = true;
             }
         };
-        want(self.start[leg.from]);
-        want(self.goal[leg.to]);
+        want(self.start[leg.from.index()]);
+        want(self.goal[leg.to.index()]);
         match leg.first {
-            Some(FirstStep::Enter(l)) => want(self.first[l]),
-            Some(FirstStep::Avoid(l)) => want(self.notfirst[l]),
+            Some(FirstStep::Enter(l)) => want(self.first[l.index()]),
+            Some(FirstStep::Avoid(l)) => want(self.notfirst[l.index()]),
             None => {}
         }
         for &(a, b, i) in &self.ok {
             if let (Some(Some((lo, _))), Some(Some((_, hi)))) =
-                (leg.windows.get(a), leg.windows.get(b))
+                (leg.windows.get(a.index()), leg.windows.get(b.index()))
             {
                 if lo < hi {
                     want(Some(i));

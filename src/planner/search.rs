@@ -54,11 +54,104 @@ struct Scratch {
 }
 
 impl Scratch {
+    /// Starts a new search over `size` states from state `start` (at no cost): every state of
+    /// earlier searches counts as unreached, with no clearing.
+    fn start(&mut self, size: usize, start: usize) {
+        self.search += 1;
+        if self.states.len() < size {
+            self.states.resize(size, StateEntry::UNREACHED);
+        }
+        self.heap.clear();
+        self.states[start] = StateEntry {
+            search: self.search,
+            ..StateEntry::UNREACHED
+        };
+    }
+
     /// The best cost of state `s` in this search, if reached.
     fn best(&self, s: usize) -> Option<(u64, u64)> {
         let e = self.states[s];
         (e.search == self.search).then_some(e.cost)
     }
+
+    /// Offers state `s` the cost `cost`, through `behavior` from `lane` (whose state one behavior
+    /// earlier is `state_of(lane)`): a lower cost takes the state, which must then be opened
+    /// (`true`); an equal one keeps the cheaper, then lower-numbered, lane it came from.
+    fn offer(
+        &mut self,
+        s: usize,
+        cost: (u64, u64),
+        lane: LaneIdx,
+        behavior: Behavior,
+        state_of: impl Fn(LaneIdx) -> usize,
+    ) -> bool {
+        match self.best(s) {
+            Some(b) if b < cost => false,
+            Some(b) if b == cost => {
+                // A state reached at k + 1 ≥ 1 behaviors was reached from a lane.
+                let prev = self.states[s].from.expect("reached from a lane");
+                let prev_cost = self.best(state_of(prev)).expect("reached");
+                let here = self.best(state_of(lane)).expect("reached");
+                if (here, lane) < (prev_cost, prev) {
+                    self.states[s].from = Some(lane);
+                    self.states[s].behavior = behavior;
+                }
+                false
+            }
+            _ => {
+                self.states[s] = StateEntry {
+                    search: self.search,
+                    cost,
+                    from: Some(lane),
+                    behavior,
+                };
+                true
+            }
+        }
+    }
+
+    /// The plan that reaches `to` after `k` behaviors, read back along the back pointers.
+    fn back_track(
+        &self,
+        to: LaneIdx,
+        k: usize,
+        idx: impl Fn(LaneIdx, usize) -> usize,
+    ) -> Vec<Step> {
+        plan_back_from(to, k, |lane, at| {
+            let StateEntry { from, behavior, .. } = self.states[idx(lane, at)];
+            let prev = from.expect("a state after the first behavior was reached from a lane");
+            (prev, behavior)
+        })
+    }
+}
+
+/// The plan that reaches `to` after `k` behaviors, from each state's back pointer
+/// (`back(lane, behaviors so far)`: the lane it came from and the behavior that took it there),
+/// closed by parking at `to`.
+fn plan_back_from(
+    to: LaneIdx,
+    k: usize,
+    back: impl Fn(LaneIdx, usize) -> (LaneIdx, Behavior),
+) -> Vec<Step> {
+    let mut steps = Vec::with_capacity(k + 1);
+    let (mut lane, mut at) = (to, k);
+    while at > 0 {
+        let (prev, behavior) = back(lane, at);
+        steps.push(Step {
+            behavior,
+            from: prev,
+            to: lane,
+        });
+        lane = prev;
+        at -= 1;
+    }
+    steps.reverse();
+    steps.push(Step {
+        behavior: Behavior::Park,
+        from: to,
+        to,
+    });
+    steps
 }
 
 thread_local! {
@@ -104,11 +197,11 @@ impl BehaviorGraph {
         let n = graph.lanes.len();
         let mut moves = vec![Vec::new(); n];
         for (lane, left) in graph.merge_pairs() {
-            moves[lane].push((Behavior::MergeLeft, left));
+            moves[lane.index()].push((Behavior::MergeLeft, left));
         }
         // rightof is leftof read the other way round.
         for (lane, left) in graph.merge_pairs() {
-            moves[left].push((Behavior::MergeRight, lane));
+            moves[left.index()].push((Behavior::MergeRight, lane));
         }
         for (a, b, link) in links(graph) {
             let behavior = match link {
@@ -116,8 +209,8 @@ impl BehaviorGraph {
                 Link::RightTurn => Behavior::TurnRight,
                 Link::PassSignal | Link::Next => Behavior::GoStraight,
             };
-            if !moves[a].contains(&(behavior, b)) {
-                moves[a].push((behavior, b));
+            if !moves[a.index()].contains(&(behavior, b)) {
+                moves[a.index()].push((behavior, b));
             }
         }
         Self {
@@ -135,12 +228,12 @@ impl BehaviorGraph {
     /// Fewest behaviors from `from` to each lane (`u32::MAX` where none leads).
     pub fn steps_from(&self, from: LaneIdx) -> Vec<u32> {
         let mut steps = vec![u32::MAX; self.moves.len()];
-        steps[from] = 0;
+        steps[from.index()] = 0;
         let mut queue = std::collections::VecDeque::from([from]);
         while let Some(l) = queue.pop_front() {
-            for &(_, next) in &self.moves[l] {
-                if steps[next] == u32::MAX {
-                    steps[next] = steps[l] + 1;
+            for &(_, next) in &self.moves[l.index()] {
+                if steps[next.index()] == u32::MAX {
+                    steps[next.index()] = steps[l.index()] + 1;
                     queue.push_back(next);
                 }
             }
@@ -153,16 +246,16 @@ impl BehaviorGraph {
         let mut into: Vec<Vec<LaneIdx>> = vec![Vec::new(); self.moves.len()];
         for (l, moves) in self.moves.iter().enumerate() {
             for &(_, next) in moves {
-                into[next].push(l);
+                into[next.index()].push(LaneIdx::new(l));
             }
         }
         let mut steps = vec![u32::MAX; self.moves.len()];
-        steps[to] = 0;
+        steps[to.index()] = 0;
         let mut queue = std::collections::VecDeque::from([to]);
         while let Some(l) = queue.pop_front() {
-            for &prev in &into[l] {
-                if steps[prev] == u32::MAX {
-                    steps[prev] = steps[l] + 1;
+            for &prev in &into[l.index()] {
+                if steps[prev.index()] == u32::MAX {
+                    steps[prev.index()] = steps[l.index()] + 1;
                     queue.push_back(prev);
                 }
             }
@@ -215,7 +308,7 @@ impl BehaviorGraph {
         } else {
             0
         };
-        let metres = if merge { 0 } else { self.metres[next] };
+        let metres = if merge { 0 } else { self.metres[next.index()] };
         let turn = matches!(behavior, Behavior::TurnLeft | Behavior::TurnRight);
         match objective {
             Objective::Distance { risk_per_percent } => (
@@ -247,8 +340,8 @@ impl BehaviorGraph {
         let mut into: Vec<Vec<(Behavior, LaneIdx)>> = vec![Vec::new(); n];
         for (l, moves) in self.moves.iter().enumerate() {
             for &(behavior, next) in moves {
-                if self.planned[next] {
-                    into[next].push((behavior, l));
+                if self.planned[next.index()] {
+                    into[next.index()].push((behavior, LaneIdx::new(l)));
                 }
             }
         }
@@ -263,16 +356,16 @@ impl BehaviorGraph {
         };
         let none = BTreeMap::new();
         let mut bound = vec![u64::MAX; n];
-        bound[to] = 0;
+        bound[to.index()] = 0;
         let mut heap = BinaryHeap::from([Reverse((0u64, to))]);
         while let Some(Reverse((c, lane))) = heap.pop() {
-            if c != bound[lane] {
+            if c != bound[lane.index()] {
                 continue;
             }
-            for &(behavior, prev) in &into[lane] {
+            for &(behavior, prev) in &into[lane.index()] {
                 let d = self.step_cost(behavior, prev, lane, &none, riskless).0;
-                if c + d < bound[prev] {
-                    bound[prev] = c + d;
+                if c + d < bound[prev.index()] {
+                    bound[prev.index()] = c + d;
                     heap.push(Reverse((c + d, prev)));
                 }
             }
@@ -295,7 +388,7 @@ impl BehaviorGraph {
         first: Option<FirstStep>,
         horizon: u32,
     ) -> Option<Vec<Step>> {
-        if !self.planned[from] {
+        if !self.planned[from.index()] {
             return None;
         }
         SCRATCH.with_borrow_mut(|scratch| {
@@ -323,34 +416,24 @@ impl BehaviorGraph {
         let n = self.moves.len();
         let h = horizon as usize;
         let bound = self.lower_bounds(to, objective);
-        if bound[from] == u64::MAX {
+        if bound[from.index()] == u64::MAX {
             return None;
         }
         // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers. Open
         // states are ordered by cost plus the lower bound still to pay (A*), then behaviors,
         // then lane; on a tie of cost a state keeps the cheaper, then lower-numbered, lane it
         // came from — the order in which Dijkstra would have reached it first.
-        let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
-        scratch.search += 1;
-        let size = n * (h + 1);
-        if scratch.states.len() < size {
-            scratch.states.resize(size, StateEntry::UNREACHED);
-        }
-        scratch.heap.clear();
-        let this = scratch.search;
-        scratch.states[idx(from, 0)] = StateEntry {
-            search: this,
-            ..StateEntry::UNREACHED
-        };
+        let idx = |lane: LaneIdx, k: usize| lane.index() * (h + 1) + k;
+        scratch.start(n * (h + 1), idx(from, 0));
         scratch
             .heap
-            .push(Reverse((bound[from], 0u64, 0usize, from)));
+            .push(Reverse((bound[from.index()], 0u64, 0usize, from)));
         let mut found: Option<(u64, u64, usize)> = None;
         while let Some(Reverse((e1, e0, k, lane))) = scratch.heap.pop() {
             let Some((c1, c0)) = scratch.best(idx(lane, k)) else {
                 continue;
             };
-            if (c1 + bound[lane], c0) != (e1, e0) {
+            if (c1 + bound[lane.index()], c0) != (e1, e0) {
                 continue; // reached more cheaply since this entry was pushed
             }
             if let Some((f1, f0, _)) = found {
@@ -365,14 +448,14 @@ impl BehaviorGraph {
             if k == h {
                 continue;
             }
-            for &(behavior, next) in &self.moves[lane] {
-                if next == from || !self.planned[next] {
+            for &(behavior, next) in &self.moves[lane.index()] {
+                if next == from || !self.planned[next.index()] {
                     continue;
                 }
                 if k == 0 && first.is_some_and(|f| !f.allows(next)) {
                     continue;
                 }
-                if bound[next] == u64::MAX {
+                if bound[next.index()] == u64::MAX {
                     continue;
                 }
                 let (d1, d0) = self.step_cost(behavior, lane, next, safety, objective);
@@ -380,56 +463,15 @@ impl BehaviorGraph {
                 let s = idx(next, k + 1);
                 let dominated =
                     (idx(next, 0)..s).any(|e| scratch.best(e).is_some_and(|b| b <= cost));
-                if dominated {
-                    continue;
-                }
-                match scratch.best(s) {
-                    Some(b) if b < cost => {}
-                    Some(b) if b == cost => {
-                        // A tie: keep the cheaper (then lower-numbered) lane it came from.
-                        // A state reached at k + 1 ≥ 1 behaviors was reached from a lane.
-                        let prev = scratch.states[s].from.expect("reached from a lane");
-                        let prev_cost = scratch.best(idx(prev, k)).expect("reached");
-                        if ((c1, c0), lane) < (prev_cost, prev) {
-                            scratch.states[s].from = Some(lane);
-                            scratch.states[s].behavior = behavior;
-                        }
-                    }
-                    _ => {
-                        scratch.states[s] = StateEntry {
-                            search: this,
-                            cost,
-                            from: Some(lane),
-                            behavior,
-                        };
-                        scratch
-                            .heap
-                            .push(Reverse((cost.0 + bound[next], cost.1, k + 1, next)));
-                    }
+                if !dominated && scratch.offer(s, cost, lane, behavior, |l| idx(l, k)) {
+                    scratch
+                        .heap
+                        .push(Reverse((cost.0 + bound[next.index()], cost.1, k + 1, next)));
                 }
             }
         }
         let (_, _, k) = found?;
-        let mut steps = Vec::with_capacity(k + 1);
-        let (mut lane, mut at) = (to, k);
-        while at > 0 {
-            let StateEntry { from, behavior, .. } = scratch.states[idx(lane, at)];
-            let prev = from.expect("a state after the first behavior was reached from a lane");
-            steps.push(Step {
-                behavior,
-                from: prev,
-                to: lane,
-            });
-            lane = prev;
-            at -= 1;
-        }
-        steps.reverse();
-        steps.push(Step {
-            behavior: Behavior::Park,
-            from: to,
-            to,
-        });
-        Some(steps)
+        Some(scratch.back_track(to, k, idx))
     }
 }
 
@@ -453,11 +495,11 @@ mod tests {
         let n = g.moves.len();
         let h = horizon as usize;
         // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
-        let idx = |lane: LaneIdx, k: usize| lane * (h + 1) + k;
+        let idx = |lane: LaneIdx, k: usize| lane.index() * (h + 1) + k;
         let mut best: Vec<Option<(u64, u64)>> = vec![None; n * (h + 1)];
         let mut back: Vec<Option<(LaneIdx, Behavior)>> = vec![None; n * (h + 1)];
         let mut heap = BinaryHeap::new();
-        if !g.planned[from] {
+        if !g.planned[from.index()] {
             return None;
         }
         best[idx(from, 0)] = Some((0, 0));
@@ -479,8 +521,8 @@ mod tests {
             if k == h {
                 continue;
             }
-            for &(behavior, next) in &g.moves[lane] {
-                if next == from || !g.planned[next] {
+            for &(behavior, next) in &g.moves[lane.index()] {
+                if next == from || !g.planned[next.index()] {
                     continue;
                 }
                 if k == 0 && first.is_some_and(|f| !f.allows(next)) {
@@ -497,25 +539,9 @@ mod tests {
             }
         }
         let (_, _, k) = found?;
-        let mut steps = Vec::with_capacity(k + 1);
-        let (mut lane, mut at) = (to, k);
-        while at > 0 {
-            let (prev, behavior) = back[idx(lane, at)].expect("a reached state has a back pointer");
-            steps.push(Step {
-                behavior,
-                from: prev,
-                to: lane,
-            });
-            lane = prev;
-            at -= 1;
-        }
-        steps.reverse();
-        steps.push(Step {
-            behavior: Behavior::Park,
-            from: to,
-            to,
-        });
-        Some(steps)
+        Some(plan_back_from(to, k, |lane, at| {
+            back[idx(lane, at)].expect("a reached state has a back pointer")
+        }))
     }
 
     /// On random legs of the built-in town, random estimates, both objectives and first-step
@@ -524,11 +550,14 @@ mod tests {
     fn the_search_returns_dijkstras_plans() {
         let map = crate::map::Map::builtin();
         let g = BehaviorGraph::new(&map.graph);
-        let planned: Vec<LaneIdx> = (0..g.moves.len()).filter(|&l| g.planned[l]).collect();
+        let planned: Vec<LaneIdx> = (0..g.moves.len())
+            .filter(|&l| g.planned[l])
+            .map(LaneIdx::new)
+            .collect();
         let merges: Vec<(LaneIdx, LaneIdx)> = planned
             .iter()
             .flat_map(|&l| {
-                g.moves[l]
+                g.moves[l.index()]
                     .iter()
                     .filter(|m| m.0.is_merge())
                     .map(move |m| (l, m.1))
@@ -555,7 +584,7 @@ mod tests {
                     risk_per_percent: [5, 20, 150, 500][rng.random_range(0..4)],
                 }
             };
-            let first = match (case % 4, g.moves[from].first()) {
+            let first = match (case % 4, g.moves[from.index()].first()) {
                 (1, Some(&(_, l))) => Some(FirstStep::Enter(l)),
                 (2, Some(&(_, l))) => Some(FirstStep::Avoid(l)),
                 _ => None,

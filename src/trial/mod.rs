@@ -73,7 +73,7 @@ pub struct TrialSpec {
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct VehiclePose {
     /// Vehicle id within the trial (the ego is 0).
-    pub id: usize,
+    pub id: VehicleId,
     /// Car model.
     pub model: CarModel,
     /// Colour, sRGB.
@@ -118,7 +118,7 @@ pub struct Frame {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Track {
     /// Vehicle id (the ego is 0).
-    pub id: usize,
+    pub id: VehicleId,
     /// Model.
     pub model: CarModel,
     /// Colour.
@@ -154,7 +154,7 @@ pub struct TrialOutcome {
     /// Seconds after the merge start at which the smallest gap occurred.
     pub min_gap_time_s: f32,
     /// The vehicle at the smallest gap.
-    pub min_gap_vehicle: Option<usize>,
+    pub min_gap_vehicle: Option<VehicleId>,
     /// Smallest centre distance (m) to another vehicle within the window.
     pub min_centre_distance: f32,
     /// Label under the configured rule (the paper's by default): true = unsafe.
@@ -287,7 +287,7 @@ fn new_tracks(world: &World<'_>) -> Vec<Track> {
 /// Appends every active vehicle's pose at `tick` to its track.
 fn record(world: &World<'_>, tracks: &mut [Track], tick: u32) {
     for v in world.vehicles().iter().filter(|v| v.active) {
-        tracks[v.id]
+        tracks[v.id.index()]
             .poses
             .push((tick, v.state.x, v.state.y, v.state.yaw));
     }

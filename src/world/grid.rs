@@ -8,10 +8,8 @@
 //! vehicles in id order and a query returns ids in ascending order, so a search over the grid
 //! visits candidates in the order a walk of every vehicle would, and breaks ties the same way.
 
+use super::traffic::VehicleId as Id;
 use crate::map::geometry::{dist, Aabb, Vec2};
-
-/// A vehicle's index in the world ([`super::VehicleId`]).
-type Id = usize;
 
 /// Where the active vehicles are, by cell.
 #[derive(Debug, Clone)]
@@ -72,7 +70,7 @@ impl VehicleGrid {
     }
 
     /// For every filed vehicle, the other filed vehicles whose centres lie within `range` metres
-    /// of its own, ascending by id, into `lists[id]` (every list is cleared first) — what
+    /// of its own, ascending by id, into `lists[id.index()]` (every list is cleared first) — what
     /// [`VehicleGrid::within`] gives each of them, itself left out, with the distance of each pair
     /// computed once (it is symmetric to the bit). Pairs within range lie in the same or adjacent
     /// cells, as cells are at least `range` wide (clamping to the border cells keeps that); where
@@ -89,18 +87,18 @@ impl VehicleGrid {
         if range > self.cell_m {
             for cell in &self.cells {
                 for &id in cell {
-                    let mut out = std::mem::take(&mut lists[id]);
+                    let mut out = std::mem::take(&mut lists[id.index()]);
                     self.within(&position, position(id), range, &mut out);
                     out.retain(|&o| o != id);
-                    lists[id] = out;
+                    lists[id.index()] = out;
                 }
             }
             return;
         }
         let mut link = |a: Id, pa: Vec2, b: Id| {
             if dist(position(b), pa) <= range {
-                lists[a].push(b);
-                lists[b].push(a);
+                lists[a.index()].push(b);
+                lists[b.index()].push(a);
             }
         };
         for r in 0..self.rows {
@@ -131,7 +129,7 @@ impl VehicleGrid {
         }
         for cell in &self.cells {
             for &id in cell {
-                lists[id].sort_unstable();
+                lists[id.index()].sort_unstable();
             }
         }
     }
@@ -179,12 +177,18 @@ mod tests {
                     })
                     .collect();
                 let mut grid = VehicleGrid::new([0.0, 0.0, 400.0, 300.0], cell);
-                grid.rebuild(points.iter().copied().enumerate());
+                grid.rebuild(points.iter().enumerate().map(|(i, &p)| (Id::new(i), p)));
                 let mut lists = vec![Vec::new(); n];
-                grid.neighbour_lists(|i| points[i], range, &mut lists);
+                grid.neighbour_lists(|i| points[i.index()], range, &mut lists);
                 for (i, list) in lists.iter().enumerate() {
+                    let i = Id::new(i);
                     let mut expected = Vec::new();
-                    grid.within(|j| points[j], points[i], range, &mut expected);
+                    grid.within(
+                        |j| points[j.index()],
+                        points[i.index()],
+                        range,
+                        &mut expected,
+                    );
                     expected.retain(|&j| j != i);
                     assert_eq!(
                         list, &expected,

@@ -63,7 +63,7 @@ impl World<'_> {
     /// zone.
     pub(super) fn junction_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         match &self.yield_cache {
-            Some(cache) => cache[v.id],
+            Some(cache) => cache[v.id.index()],
             None => self.junction_yield_now(v),
         }
     }
@@ -86,14 +86,14 @@ impl World<'_> {
         let (junction, line) = self.junction_ahead(v)?;
         let conflicts = &self.map.conflicts;
         let mine = self.junction_path(v, junction);
-        if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
+        if mine.iter().all(|&(l, _)| conflicts[l.index()].is_empty()) {
             return None;
         }
         // Committed: it cannot stop before the first conflict zone of its path any more (a car
         // that crept past its stop point at walking pace can still stop short of the zones).
         let first_zone = mine
             .iter()
-            .flat_map(|&(l, start)| conflicts[l].iter().map(move |c| start + c.enter_s))
+            .flat_map(|&(l, start)| conflicts[l.index()].iter().map(move |c| start + c.enter_s))
             .fold(f32::INFINITY, f32::min);
         if !self.can_stop_within(v, first_zone - v.model.length / 2.0) {
             return None;
@@ -104,12 +104,15 @@ impl World<'_> {
                 // In the junction: has it not cleared a zone of `mine`, and is it in it or
                 // reaching it within the gap time?
                 return self.junction_path(o, junction).iter().any(|&(ol, start)| {
-                    conflicts[ol].iter().filter(|c| meets(c.other)).any(|c| {
-                        let (enter, exit) = zone_on(conflicts, ol, c);
-                        let to_zone = start + enter - o.model.length / 2.0 - ZONE_MARGIN_M;
-                        !cleared(o, start + exit)
-                            && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0)
-                    })
+                    conflicts[ol.index()]
+                        .iter()
+                        .filter(|c| meets(c.other))
+                        .any(|c| {
+                            let (enter, exit) = zone_on(conflicts, ol, c);
+                            let to_zone = start + enter - o.model.length / 2.0 - ZONE_MARGIN_M;
+                            !cleared(o, start + exit)
+                                && to_zone < JUNCTION_GAP_S * o.state.speed.max(1.0)
+                        })
                 });
             }
             // Approaching it too, ahead of `v` in the order, on a path that meets `mine`, and at
@@ -125,7 +128,7 @@ impl World<'_> {
                 && self
                     .junction_path(o, junction)
                     .iter()
-                    .any(|&(ol, _)| conflicts[ol].iter().any(|c| meets(c.other)))
+                    .any(|&(ol, _)| conflicts[ol.index()].iter().any(|c| meets(c.other)))
         };
         let first = self
             .near(v.id)
@@ -145,7 +148,7 @@ impl World<'_> {
         let junction = lanes[v.lane].junction.as_deref()?;
         let conflicts = &self.map.conflicts;
         let mine = self.junction_path(v, junction);
-        if mine.iter().all(|&(l, _)| conflicts[l].is_empty()) {
+        if mine.iter().all(|&(l, _)| conflicts[l.index()].is_empty()) {
             return None;
         }
         // Each with its path and whether it crosses before `v` ([`World::crosses_first`]): one
@@ -161,7 +164,7 @@ impl World<'_> {
             .collect();
         let mut best: Option<(VehicleId, f32)> = None;
         for &(ml, start) in &mine {
-            for c in &conflicts[ml] {
+            for c in &conflicts[ml.index()] {
                 // Where `v`'s front stops for this zone, from its centre: the margin before it.
                 // With its front in the zone, or unable to stop before it, `v` goes on (the
                 // margin keeps a car that crept up to its stop point from counting as committed).
@@ -173,7 +176,7 @@ impl World<'_> {
                 }
                 let blocker = others.iter().find_map(|(o, path)| {
                     let &(ol, o_start) = path.iter().find(|p| p.0 == c.other)?;
-                    let theirs = conflicts[ol].iter().find(|d| d.other == ml)?;
+                    let theirs = conflicts[ol.index()].iter().find(|d| d.other == ml)?;
                     let (enter, exit) = zone_on(conflicts, ol, theirs);
                     if cleared(o, o_start + exit) {
                         return None;
@@ -224,7 +227,7 @@ impl World<'_> {
         let conflicts = &self.map.conflicts;
         let theirs = self.junction_path(b, junction);
         self.junction_path(a, junction).iter().any(|&(al, start)| {
-            conflicts[al]
+            conflicts[al.index()]
                 .iter()
                 .filter(|c| theirs.iter().any(|&(bl, _)| bl == c.other))
                 .any(|c| {
@@ -321,7 +324,7 @@ fn in_junction(lanes: &[Lane], o: &Vehicle, junction: &str) -> bool {
 
 /// The conflict zone of lane `lane` with `c.other`, as arc lengths (m) on `lane`: `(enter, exit)`.
 fn zone_on(conflicts: &[Vec<Conflict>], lane: LaneIdx, c: &Conflict) -> (f32, f32) {
-    let exit = conflicts[c.other]
+    let exit = conflicts[c.other.index()]
         .iter()
         .find(|d| d.other == lane)
         .map_or(c.enter_s, |d| d.other_exit_s);

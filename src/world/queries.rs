@@ -36,7 +36,10 @@ impl World<'_> {
                 .chain(everywhere)
                 .filter_map(|&l| overlap(l))
                 .collect(),
-            None => (0..lanes.len()).filter_map(overlap).collect(),
+            None => (0..lanes.len())
+                .map(LaneIdx::new)
+                .filter_map(overlap)
+                .collect(),
         };
         out.sort_unstable_by_key(|o| o.lane);
         out
@@ -132,7 +135,10 @@ impl World<'_> {
         search: Search,
     ) -> Option<(Station, f32)> {
         let found = match search {
-            Search::Indexed => self.overlaps[o.id].iter().find(|x| x.lane == lane).copied(),
+            Search::Indexed => self.overlaps[o.id.index()]
+                .iter()
+                .find(|x| x.lane == lane)
+                .copied(),
             Search::Walk => self.overlap_on(o, lane),
         };
         found.map(|x| (x.station, x.heading))

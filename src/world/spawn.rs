@@ -79,7 +79,7 @@ impl World<'_> {
             spec.model.width,
             spec.report_contacts,
         );
-        let id = self.vehicles.len();
+        let id = VehicleId::new(self.vehicles.len());
         let mut rng = ChaCha8Rng::seed_from_u64(spec.seed);
         let mobil_timer = rng.random_range(0.0..self.config.mobil.decision_period_s);
         self.by_collider.insert(collider, id);

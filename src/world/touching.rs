@@ -53,7 +53,7 @@ impl ContactLog {
 mod tests {
     use super::*;
     use crate::map::Map;
-    use crate::world::{SpawnSpec, WorldConfig};
+    use crate::world::{SpawnSpec, VehicleId, WorldConfig};
     use rand::SeedableRng;
 
     /// Against a check of every pair: dense random traffic (1 m spacing, so bodies overlap) and two
@@ -64,7 +64,7 @@ mod tests {
         let mut world = World::new(&map, WorldConfig::default());
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(4);
         world.spawn_random_traffic(150, (0.0, 0.1), 1.0, &mut rng);
-        let lane = world.vehicle(0).lane;
+        let lane = world.vehicle(VehicleId::new(0)).lane;
         let a = world.spawn(SpawnSpec::idm_car(lane, 20.0, 0.0, 0.0, false, 1));
         let b = world.spawn(SpawnSpec::idm_car(lane, 21.0, 0.0, 0.0, false, 2));
         let mut log = ContactLog::new();
@@ -72,7 +72,7 @@ mod tests {
             let vs = world.vehicles();
             let mut every = Vec::new();
             for x in vs.iter().filter(|v| v.active) {
-                for y in vs[x.id + 1..].iter().filter(|v| v.active) {
+                for y in vs[x.id.index() + 1..].iter().filter(|v| v.active) {
                     if world.body_gap(x.id, y.id) <= 0.0 {
                         every.push((x.id, y.id));
                     }

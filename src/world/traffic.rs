@@ -33,8 +33,11 @@ use super::vehicle::{CarModel, KinematicState, LaneChange};
 use crate::map::geometry::wrap_angle;
 use crate::map::{LaneIdx, Map, Station};
 
-/// Index of a vehicle in [`World::vehicles`]; stable for the world's life.
-pub type VehicleId = usize;
+index_newtype! {
+    /// A vehicle's place in [`World::vehicles`] (and in the world's per-vehicle tables); stable
+    /// for the world's life. Serialized as the bare number.
+    VehicleId of Vehicle
+}
 
 /// How the world steps and how its traffic drives.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
@@ -304,14 +307,14 @@ impl<'m> World<'m> {
         self.overlap_poses.resize(self.vehicles.len(), None);
         for v in &self.vehicles {
             let pose = v.active.then_some([v.state.x, v.state.y, v.state.yaw]);
-            if pose.is_none() || pose != self.overlap_poses[v.id] {
-                overlaps[v.id] = self.overlaps_skipping(v, &mut far_lanes[v.id]);
-                self.overlap_poses[v.id] = pose;
+            if pose.is_none() || pose != self.overlap_poses[v.id.index()] {
+                overlaps[v.id.index()] = self.overlaps_skipping(v, &mut far_lanes[v.id.index()]);
+                self.overlap_poses[v.id.index()] = pose;
             }
         }
         self.overlaps = overlaps;
         self.far_lanes = far_lanes;
-        for id in 0..self.vehicles.len() {
+        for id in (0..self.vehicles.len()).map(VehicleId::new) {
             self.update_approach(id);
         }
     }
@@ -331,7 +334,7 @@ impl<'m> World<'m> {
     /// The active vehicles other than `id` whose centres lie within the perception range of its
     /// centre, ascending by id: as refiled after the last move (empty for an inactive vehicle).
     pub(super) fn near(&self, id: VehicleId) -> &[VehicleId] {
-        self.near_lists.get(id).map_or(&[], Vec::as_slice)
+        self.near_lists.get(id.index()).map_or(&[], Vec::as_slice)
     }
 
     /// Recomputes every vehicle's [`World::near`] list from the grid.

@@ -13,7 +13,7 @@ use std::time::Instant;
 
 use anyhow::{bail, Result};
 use glad::estimator::manifest::Confusion;
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::curves::{verdicts, CurvePoint, THRESHOLD};
 use crate::data::ImData;
@@ -25,7 +25,7 @@ use crate::splits::{Split, SplitKind};
 pub const CEILING_HEAD: &str = "ceiling";
 
 /// Which model the ceiling fits.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, clap::ValueEnum)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize, clap::ValueEnum)]
 #[serde(rename_all = "kebab-case")]
 pub enum CeilingModel {
     /// Gradient-boosted trees: [`GBDT_TREES`] trees of depth ≤ [`GBDT_DEPTH`], learning rate

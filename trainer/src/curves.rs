@@ -1,14 +1,18 @@
 //! Learning curves: both heads on 1/6 … 6/6 of D_train in both split settings, scored on D_test —
 //! F1 of the unsafe class, precision, recall, accuracy and the confusion matrix — to
 //! `curves.csv`, `curves.json` and `f1-curves.png` with the authors' curves drawn beside ours.
+//! Each point is journalled as it is scored (`points.jsonl`), so a rerun of a killed run scores
+//! only the points it had not finished.
 
-use std::path::Path;
+use std::collections::HashMap;
+use std::io::Write;
+use std::path::{Path, PathBuf};
 use std::time::Instant;
 
-use anyhow::Result;
+use anyhow::{Context, Result};
 use glad::estimator::manifest::{Confusion, Metrics};
 use glad::picture::lines::{draw_lines, LineSeries};
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel, CEILING_HEAD};
 use crate::features::Features;
@@ -35,7 +39,7 @@ const fn authors_curve(c: glad::paper::F1Curve) -> (&'static str, SplitKind, [f6
 }
 
 /// One point of a learning curve.
-#[derive(Debug, Clone, Serialize)]
+#[derive(Debug, Clone, Serialize, Deserialize)]
 pub struct CurvePoint {
     /// `se-ann` or `se-svm`.
     pub head: String,
@@ -106,6 +110,7 @@ pub fn run_curves(
         sixths: cfg.sixths.clone(),
         splits: cfg.splits.clone(),
     };
+    let mut journal = Journal::open(out, &CurvesRun::new(feats, ceiling.is_some(), cfg))?;
     let mut points = Vec::new();
     for &kind in &cfg.splits {
         let split = Split::new(kind, &feats.roads, cfg.train_share, cfg.seed);
@@ -124,6 +129,15 @@ pub fn run_curves(
         for &k in &cfg.sixths {
             let train = split.fraction(k);
             for head in ["se-ann", "se-svm"] {
+                if let Some(point) = journal.done(head, kind, k) {
+                    eprintln!(
+                        "  {head} {k}/6: F1 {:.3}, scored by an earlier run ({})",
+                        point.metrics.f1,
+                        journal.path.display()
+                    );
+                    points.push(point);
+                    continue;
+                }
                 let t = Instant::now();
                 let p = if head == "se-ann" {
                     let m = fit_ann(feats, train, &cfg.ann, |_, _| {})?;
@@ -153,20 +167,131 @@ pub fn run_curves(
                     "  {head} {k}/6 ({} rows): F1 {:.3} (authors {:.3}), precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
                     train.len(), point.metrics.f1, authors, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
                 );
+                journal.record(&point)?;
                 points.push(point);
             }
             if let Some(aff) = ceiling {
+                if let Some(point) = journal.done(CEILING_HEAD, kind, k) {
+                    points.push(point);
+                    continue;
+                }
                 let point = ceiling_point(aff, &split, k, &ceiling_cfg)?;
                 eprintln!(
                     "  {CEILING_HEAD} {k}/6 ({} rows, ground-truth affordances): F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
                     point.train_len, point.metrics.f1, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
                 );
+                journal.record(&point)?;
                 points.push(point);
             }
         }
     }
     write_outputs(&points, cfg.allowed_leak.as_ref(), feats, out)?;
     Ok(points)
+}
+
+/// What a curves run's points depend on: the features (by their encoder, source and rows), the
+/// heads' and the split's settings, and whether the ceiling is scored. A journal of another run
+/// is not reused.
+#[derive(Debug, PartialEq, Serialize, Deserialize)]
+struct CurvesRun {
+    generator: String,
+    encoder_sha256: String,
+    source: String,
+    rows: usize,
+    direction: bool,
+    ann: AnnConfig,
+    svm: SvmConfig,
+    seed: u64,
+    train_share: f64,
+    ceiling: Option<CeilingModel>,
+}
+
+impl CurvesRun {
+    fn new(feats: &Features, ceiling: bool, cfg: &CurvesConfig) -> Self {
+        Self {
+            generator: format!("glad-train {}", env!("CARGO_PKG_VERSION")),
+            encoder_sha256: feats.encoder_sha256.clone(),
+            source: feats.source.clone(),
+            rows: feats.n,
+            direction: feats.direction,
+            ann: cfg.ann.clone(),
+            svm: cfg.svm.clone(),
+            seed: cfg.seed,
+            train_share: cfg.train_share,
+            ceiling: ceiling.then_some(cfg.ceiling),
+        }
+    }
+}
+
+/// The points a curves run has scored, `OUT/points.jsonl`: the run on its first line, then one
+/// point a line, appended as each is scored. A point is a pure function of the run, so a rerun
+/// of the same run takes the points the journal holds instead of fitting them again; a torn last
+/// line (a run killed while writing it) is dropped.
+struct Journal {
+    path: PathBuf,
+    file: std::fs::File,
+    done: HashMap<(String, String, usize), CurvePoint>,
+}
+
+impl Journal {
+    /// Opens the journal in `out` for `run`: the points of an earlier run of the same settings,
+    /// or a new journal (replacing one of other settings).
+    fn open(out: &Path, run: &CurvesRun) -> Result<Self> {
+        let path = out.join("points.jsonl");
+        let mut done = HashMap::new();
+        let text = std::fs::read_to_string(&path).unwrap_or_default();
+        let mut lines = text.lines();
+        let same = lines
+            .next()
+            .and_then(|l| serde_json::from_str::<CurvesRun>(l).ok())
+            .is_some_and(|r| &r == run);
+        if same {
+            for p in lines.map_while(|l| serde_json::from_str::<CurvePoint>(l).ok()) {
+                done.insert((p.head.clone(), p.split.clone(), p.sixths), p);
+            }
+        }
+        let mut file = std::fs::OpenOptions::new()
+            .create(true)
+            .append(true)
+            .open(&path)
+            .with_context(|| format!("{}: cannot open", path.display()))?;
+        if !same {
+            file.set_len(0)?;
+            writeln!(file, "{}", serde_json::to_string(run)?)
+                .with_context(|| format!("{}: cannot write", path.display()))?;
+        } else if !done.is_empty() {
+            // Drop a torn last line, so that new points start on a line of their own.
+            let mut kept = text
+                .lines()
+                .take(done.len() + 1)
+                .collect::<Vec<_>>()
+                .join("\n");
+            kept.push('\n');
+            file.set_len(0)?;
+            file.write_all(kept.as_bytes())?;
+            eprintln!(
+                "{}: {} points scored by an earlier run of these settings are reused",
+                path.display(),
+                done.len()
+            );
+        }
+        Ok(Self { path, file, done })
+    }
+
+    /// The point `(head, split, k)` when the journal holds it.
+    fn done(&self, head: &str, split: SplitKind, k: usize) -> Option<CurvePoint> {
+        self.done
+            .get(&(head.to_owned(), split.as_str().to_owned(), k))
+            .cloned()
+    }
+
+    /// Appends a scored point, in one write.
+    fn record(&mut self, point: &CurvePoint) -> Result<()> {
+        let line = format!("{}\n", serde_json::to_string(point)?);
+        self.file
+            .write_all(line.as_bytes())
+            .with_context(|| format!("{}: cannot write", self.path.display()))
+    }
 }
 
 fn write_outputs(
@@ -211,6 +336,22 @@ fn write_outputs(
             },
         }))?,
     )?;
+    let series = f1_series(points);
+    draw_lines(
+        "F1 of the unsafe class vs share of D_train",
+        "share of D_train",
+        "F1 (unsafe)",
+        &series,
+        None,
+        (900, 600),
+        &out.join("f1-curves.png"),
+    )?;
+    Ok(())
+}
+
+/// The lines of the F1 picture: ours and the authors' (dashed) per head and split, and the
+/// ceiling per split where it was scored.
+fn f1_series(points: &[CurvePoint]) -> Vec<LineSeries> {
     let mut series = Vec::new();
     for (c, (head, kind, authors)) in AUTHORS_F1.iter().enumerate() {
         let ours: Vec<(f64, f64)> = points
@@ -256,14 +397,5 @@ fn write_outputs(
             });
         }
     }
-    draw_lines(
-        "F1 of the unsafe class vs share of D_train",
-        "share of D_train",
-        "F1 (unsafe)",
-        &series,
-        None,
-        (900, 600),
-        &out.join("f1-curves.png"),
-    )?;
-    Ok(())
+    series
 }

@@ -11,6 +11,7 @@ use glad::estimator::manifest::{
     Confusion, EstimatorKind, EstimatorManifest, Metrics, Provenance, RiskHistograms, SvmManifest,
     BUNDLE_SCHEMA,
 };
+use glad::trial::layout::{PAPER_CAMERAS, PAPER_FRAME_OFFSETS};
 use indicatif::{ProgressBar, ProgressStyle};
 use serde::Serialize;
 
@@ -52,35 +53,8 @@ pub fn export(
     let encoder = load_encoder(encoder_path, &device)?;
     let split = Split::new(split_kind, &feats.roads, TRAIN_SHARE, seed);
     let labels: Vec<u8> = split.test.iter().map(|&i| feats.labels[i]).collect();
-    let (head, p, hidden, svm_m) = match kind {
-        EstimatorKind::SeAnn => {
-            let bar = ProgressBar::new(ann.epochs as u64).with_style(
-                ProgressStyle::with_template("SE-ANN [{bar:30}] epoch {pos}/{len} {msg} eta {eta}")
-                    .expect("template")
-                    .progress_chars("=> "),
-            );
-            let m = fit_ann(feats, &split.train, ann, |_, l| {
-                bar.inc(1);
-                bar.set_message(format!("NLL {l:.4}"));
-            })?;
-            bar.finish_and_clear();
-            let p = ann_probabilities(&m, feats, &split.test);
-            (Head::Ann(m), p, Some(ann.hidden), None)
-        }
-        EstimatorKind::SeSvm => {
-            let (m, s) = fit_svm(feats, &split.train, svm)?;
-            let p = svm_probabilities(&m, &s, feats, &split.test);
-            let sm = SvmManifest {
-                gamma: s.gamma,
-                rho: s.rho,
-                platt_a: s.platt_a,
-                platt_b: s.platt_b,
-                support_len: m.support_len(),
-            };
-            (Head::Svm(m, s), p, None, Some(sm))
-        }
-    };
-    let confusion = Confusion::from_pairs(&labels, &verdicts(&p, THRESHOLD));
+    let fitted = fit_head(feats, &split, kind, ann, svm)?;
+    let confusion = Confusion::from_pairs(&labels, &verdicts(&fitted.p, THRESHOLD));
     let ceiling = match ceiling {
         Some(aff) => {
             let cfg = CeilingConfig {
@@ -96,27 +70,25 @@ pub fn export(
         }
         None => None,
     };
-    let cams = ["front", "back", "left", "right"];
     let mut manifest = EstimatorManifest {
         schema: BUNDLE_SCHEMA,
         kind,
         image_size: feats.image_size,
         feature_len: feats.encoder_len(),
         direction_input: feats.direction,
-        input_layout: format!(
-            "IM u8 [4 frames][4 cameras: front, back, left, right][S][S][RGB]; per camera the frames stacked as 12 channels ÷ 255; head input: {} encoder features{}",
-            feats.encoder_len(),
-            if feats.direction { " then the merge direction one-hot [mergeleft, mergeright]" } else { "" }
-        ),
-        feature_cameras: FEATURE_CAMERA_ORDER.iter().map(|&c| cams[c].to_owned()).collect(),
+        input_layout: input_layout(feats),
+        feature_cameras: FEATURE_CAMERA_ORDER
+            .iter()
+            .map(|&c| PAPER_CAMERAS[c].name.to_owned())
+            .collect(),
         encoder_sha256: String::new(),
         threshold: THRESHOLD as f64,
-        hidden_units: hidden,
-        svm: svm_m,
+        hidden_units: fitted.hidden,
+        svm: fitted.svm,
         metrics: confusion.metrics(),
         confusion,
         ceiling,
-        histograms: RiskHistograms::from_scores(&labels, &p, THRESHOLD, HISTOGRAM_BINS),
+        histograms: RiskHistograms::from_scores(&labels, &fitted.p, THRESHOLD, HISTOGRAM_BINS),
         provenance: Provenance {
             dataset: feats.source.clone(),
             split: split_kind.as_str().into(),
@@ -125,9 +97,95 @@ pub fn export(
             test_len: split.test.len(),
         },
     };
-    save_bundle(out, &mut manifest, &encoder, &head)?;
-    // Calibration of P(unsafe) on the test split, beside the bundle (the loader ignores them).
-    let cal = calibration(&labels, &p, CALIBRATION_BINS);
+    save_bundle(out, &mut manifest, &encoder, &fitted.head)?;
+    write_calibration(&labels, &fitted.p, kind, split_kind, out)?;
+    Ok(manifest)
+}
+
+/// A head trained on D_train with its P(unsafe) on D_test and what its manifest records of it.
+struct FittedHead {
+    head: Head,
+    /// P(unsafe) of each D_test row.
+    p: Vec<f32>,
+    /// SE-ANN's hidden units.
+    hidden: Option<usize>,
+    /// SE-SVM's kernel, offset and Platt scaling.
+    svm: Option<SvmManifest>,
+}
+
+/// Trains the head of `kind` on the split's D_train (SE-ANN with a progress bar) and scores
+/// D_test.
+fn fit_head(
+    feats: &Features,
+    split: &Split,
+    kind: EstimatorKind,
+    ann: &AnnConfig,
+    svm: &SvmConfig,
+) -> Result<FittedHead> {
+    Ok(match kind {
+        EstimatorKind::SeAnn => {
+            let bar = ProgressBar::new(ann.epochs as u64).with_style(
+                ProgressStyle::with_template("SE-ANN [{bar:30}] epoch {pos}/{len} {msg} eta {eta}")
+                    .expect("template")
+                    .progress_chars("=> "),
+            );
+            let m = fit_ann(feats, &split.train, ann, |_, l| {
+                bar.inc(1);
+                bar.set_message(format!("NLL {l:.4}"));
+            })?;
+            bar.finish_and_clear();
+            let p = ann_probabilities(&m, feats, &split.test);
+            FittedHead {
+                head: Head::Ann(m),
+                p,
+                hidden: Some(ann.hidden),
+                svm: None,
+            }
+        }
+        EstimatorKind::SeSvm => {
+            let (m, s) = fit_svm(feats, &split.train, svm)?;
+            let p = svm_probabilities(&m, &s, feats, &split.test);
+            let sm = SvmManifest {
+                gamma: s.gamma,
+                rho: s.rho,
+                platt_a: s.platt_a,
+                platt_b: s.platt_b,
+                support_len: m.support_len(),
+            };
+            FittedHead {
+                head: Head::Svm(m, s),
+                p,
+                hidden: None,
+                svm: Some(sm),
+            }
+        }
+    })
+}
+
+/// The manifest's description of the head's input, from the paper's instance layout.
+fn input_layout(feats: &Features) -> String {
+    let cameras: Vec<&str> = PAPER_CAMERAS.iter().map(|c| c.name).collect();
+    format!(
+        "IM u8 [{} frames][{} cameras: {}][S][S][RGB]; per camera the frames stacked as {} channels ÷ 255; head input: {} encoder features{}",
+        PAPER_FRAME_OFFSETS.len(),
+        cameras.len(),
+        cameras.join(", "),
+        PAPER_FRAME_OFFSETS.len() * 3,
+        feats.encoder_len(),
+        if feats.direction { " then the merge direction one-hot [mergeleft, mergeright]" } else { "" }
+    )
+}
+
+/// Writes the calibration of P(unsafe) on the test split beside the bundle (`calibration.json`,
+/// `reliability.png`; the loader ignores them) and reports it.
+fn write_calibration(
+    labels: &[u8],
+    p: &[f32],
+    kind: EstimatorKind,
+    split_kind: SplitKind,
+    out: &Path,
+) -> Result<()> {
+    let cal = calibration(labels, p, CALIBRATION_BINS);
     std::fs::write(
         out.join("calibration.json"),
         serde_json::to_string_pretty(&cal)?,
@@ -150,7 +208,7 @@ pub fn export(
         CALIBRATION_BINS,
         out.display()
     );
-    Ok(manifest)
+    Ok(())
 }
 
 /// Scores of a bundle on a dataset (`glad-train eval --json`).

@@ -1,8 +1,9 @@
 //! Features files: every IM of a dataset through the encoder Ψ, `/features f32 [N, F]` with
-//! `/label`, `/road` and the encoder's identity (ARCHITECTURE.md, *Data contracts*), written to a temporary file and
-//! renamed into place when complete.
+//! `/label`, `/road` and the encoder's identity (ARCHITECTURE.md, *Data contracts*), computed in
+//! parts that a killed extraction resumes from, assembled into a temporary file and renamed into
+//! place when complete.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
@@ -162,72 +163,12 @@ impl Features {
             .attr("image_size")
             .and_then(|a| a.read_scalar())
             .map_err(|e| anyhow::anyhow!("{}: image_size: {e}", path.display()))?;
-        let ds = file
-            .dataset("features")
-            .map_err(|_| anyhow::anyhow!("{}: no /features", path.display()))?;
-        let shape = ds.shape();
-        if shape.len() != 2 {
-            bail!(
-                "{}: /features has shape {shape:?}, expected [N, F]",
-                path.display()
-            );
-        }
-        let (n, f) = (shape[0], shape[1]);
-        let expected = feature_len(image_size as usize);
-        if f != expected {
-            bail!("{}: /features is {f} wide, but {image_size} px images give {expected} features (wrong encoder or a truncated file)", path.display());
-        }
-        let data: Vec<f32> = ds
-            .read_raw()
-            .with_context(|| format!("{}: /features", path.display()))?;
-        if data.len() != n * f {
-            bail!(
-                "{}: /features holds {} values, expected {}",
-                path.display(),
-                data.len(),
-                n * f
-            );
-        }
-        // A NaN or an infinity would poison the scaler and the heads' sums without an error.
-        if let Some(at) = data.iter().position(|v| !v.is_finite()) {
-            bail!(
-                "{}: /features holds {} at row {}, column {} (a damaged file, or an encoder that diverged)",
-                path.display(),
-                data[at],
-                at / f.max(1),
-                at % f.max(1)
-            );
-        }
-        let labels: Vec<u8> = file
-            .dataset("label")
-            .and_then(|d| d.read_raw())
-            .with_context(|| format!("{}: /label", path.display()))?;
-        let roads: Vec<u16> = file
-            .dataset("road")
-            .and_then(|d| d.read_raw())
-            .with_context(|| format!("{}: /road", path.display()))?;
-        if labels.len() != n || roads.len() != n {
-            bail!("{}: /label or /road does not have {n} rows", path.display());
-        }
-        let names = s("roads")?;
-        let seeds: Vec<u64> = match file.dataset("seed") {
-            Ok(d) => d
-                .read_raw()
-                .with_context(|| format!("{}: /seed", path.display()))?,
-            Err(_) => Vec::new(),
-        };
-        if !seeds.is_empty() && seeds.len() != n {
-            bail!("{}: /seed does not have {n} rows", path.display());
-        }
-        let behaviors: Vec<u8> = match file.dataset("behavior") {
-            Ok(d) => d
-                .read_raw()
-                .with_context(|| format!("{}: /behavior", path.display()))?,
-            Err(_) => Vec::new(),
-        };
-        if !behaviors.is_empty() && behaviors.len() != n {
-            bail!("{}: /behavior does not have {n} rows", path.display());
-        }
+        let (n, f, data) = read_matrix(&file, path, image_size)?;
+        let required = |name: &str| anyhow::anyhow!("{}: /{name}: no such column", path.display());
+        let labels: Vec<u8> = column(&file, path, "label", n)?.ok_or_else(|| required("label"))?;
+        let roads: Vec<u16> = column(&file, path, "road", n)?.ok_or_else(|| required("road"))?;
+        let seeds: Vec<u64> = column(&file, path, "seed", n)?.unwrap_or_default();
+        let behaviors: Vec<u8> = column(&file, path, "behavior", n)?.unwrap_or_default();
         if let Some(b) = behaviors.iter().find(|&&b| b > 1) {
             bail!(
                 "{}: /behavior holds {b}; expected 0 (mergeleft) or 1 (mergeright)",
@@ -251,7 +192,7 @@ impl Features {
             roads,
             behaviors,
             direction: false,
-            road_names: names
+            road_names: s("roads")?
                 .split('\n')
                 .filter(|s| !s.is_empty())
                 .map(str::to_owned)
@@ -266,6 +207,72 @@ impl Features {
     }
 }
 
+/// The `/features` matrix of a features file: its rows, its width (checked against what
+/// `image_size` px images give) and its values, every one finite.
+fn read_matrix(
+    file: &hdf5::File,
+    path: &Path,
+    image_size: u32,
+) -> Result<(usize, usize, Vec<f32>)> {
+    let ds = file
+        .dataset("features")
+        .map_err(|_| anyhow::anyhow!("{}: no /features", path.display()))?;
+    let shape = ds.shape();
+    if shape.len() != 2 {
+        bail!(
+            "{}: /features has shape {shape:?}, expected [N, F]",
+            path.display()
+        );
+    }
+    let (n, f) = (shape[0], shape[1]);
+    let expected = feature_len(image_size as usize);
+    if f != expected {
+        bail!("{}: /features is {f} wide, but {image_size} px images give {expected} features (wrong encoder or a truncated file)", path.display());
+    }
+    let data: Vec<f32> = ds
+        .read_raw()
+        .with_context(|| format!("{}: /features", path.display()))?;
+    if data.len() != n * f {
+        bail!(
+            "{}: /features holds {} values, expected {}",
+            path.display(),
+            data.len(),
+            n * f
+        );
+    }
+    // A NaN or an infinity would poison the scaler and the heads' sums without an error.
+    if let Some(at) = data.iter().position(|v| !v.is_finite()) {
+        bail!(
+            "{}: /features holds {} at row {}, column {} (a damaged file, or an encoder that diverged)",
+            path.display(),
+            data[at],
+            at / f.max(1),
+            at % f.max(1)
+        );
+    }
+    Ok((n, f, data))
+}
+
+/// A per-row column of a features file, `None` when the file has none; an error when it cannot
+/// be read or does not hold `n` rows.
+fn column<T: hdf5::H5Type>(
+    file: &hdf5::File,
+    path: &Path,
+    name: &str,
+    n: usize,
+) -> Result<Option<Vec<T>>> {
+    let Ok(ds) = file.dataset(name) else {
+        return Ok(None);
+    };
+    let values: Vec<T> = ds
+        .read_raw()
+        .with_context(|| format!("{}: /{name}", path.display()))?;
+    if values.len() != n {
+        bail!("{}: /{name} does not have {n} rows", path.display());
+    }
+    Ok(Some(values))
+}
+
 fn str_attr(file: &hdf5::File, name: &str, value: &str) -> Result<()> {
     let v: VarLenUnicode = value
         .parse()
@@ -276,7 +283,39 @@ fn str_attr(file: &hdf5::File, name: &str, value: &str) -> Result<()> {
     Ok(())
 }
 
-/// Runs every IM of `data` through `encoder` in batches of `batch` and writes `out`.
+/// Batches of the encoder per part of an extraction in progress: a killed extraction loses at
+/// most one part's work.
+pub const PART_BATCHES: usize = 16;
+
+/// What an extraction was started with, stored beside its parts (`OUT.parts/run.toml`) to check a
+/// resume against: the same encoder on the same dataset in the same batches.
+#[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
+struct ExtractionRun {
+    generator: String,
+    encoder_sha256: String,
+    source: String,
+    source_map_sha256: String,
+    /// SHA-256 of the dataset's labels and seeds: another dataset at the same path differs here.
+    source_rows_sha256: String,
+    rows: usize,
+    image_size: usize,
+    batch: usize,
+}
+
+/// Whether an extraction may continue one that was interrupted, or keep a finished output.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Existing {
+    /// Refuse an output or a work folder that is already there.
+    Refuse,
+    /// Continue the work folder's parts; a finished output of the same run is kept as it is.
+    Resume,
+}
+
+/// Extracts the features of every IM of `data` into `out` (an HDF5 features file), in parts of
+/// [`PART_BATCHES`] batches under `OUT.parts/`, each written whole before the next begins, then
+/// assembled into a temporary file that is read back before it takes the name. A resumed
+/// extraction computes only the missing parts, in the same batches, so its file is the bytes an
+/// uninterrupted one writes. `OUT.lock` keeps a second process off the same output.
 pub fn extract(
     data: &ImData,
     encoder: &Encoder,
@@ -284,44 +323,242 @@ pub fn extract(
     provenance: Option<&EncoderProvenance>,
     batch: usize,
     out: &Path,
+    existing: Existing,
+) -> Result<()> {
+    let s = data.image_size();
+    glad::estimator::encoder::check_image_size(s)
+        .with_context(|| format!("{}: cannot extract features", data.file.path().display()))?;
+    let batch = batch.max(1);
+    if let Some(dir) = out.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(dir)
+            .with_context(|| format!("{}: cannot create the directory", dir.display()))?;
+    }
+    let _lock = glad::files::lock_output(out)?;
+    let run = ExtractionRun {
+        generator: format!("glad-train {}", env!("CARGO_PKG_VERSION")),
+        encoder_sha256: encoder_sha256.to_owned(),
+        source: data.file.path().display().to_string(),
+        source_map_sha256: data.file.meta().map_sha256.clone(),
+        source_rows_sha256: rows_sha256(data)?,
+        rows: data.len(),
+        image_size: s,
+        batch,
+    };
+    let parts = parts_dir(out);
+    if out.exists() {
+        return keep_finished(out, &parts, &run, existing);
+    }
+    start_or_resume(&parts, &run, existing)?;
+    compute_parts(data, encoder, &run, &parts)?;
+    assemble(data, &run, provenance, &parts, out)?;
+    std::fs::remove_dir_all(&parts)
+        .with_context(|| format!("{}: cannot remove the finished parts", parts.display()))?;
+    Ok(())
+}
+
+/// `OUT.parts`, the work folder of an extraction into `out`.
+fn parts_dir(out: &Path) -> PathBuf {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".parts");
+    PathBuf::from(name)
+}
+
+/// SHA-256 of a dataset's labels and seeds, in instance order.
+fn rows_sha256(data: &ImData) -> Result<String> {
+    use sha2::{Digest, Sha256};
+    let mut h = Sha256::new();
+    h.update(&data.labels);
+    for seed in data.file.seeds()? {
+        h.update(seed.to_le_bytes());
+    }
+    Ok(format!("{:x}", h.finalize()))
+}
+
+/// An output that is already there: kept when resuming and it is this run's (its encoder, its
+/// dataset and rows), refused otherwise — nothing is overwritten.
+fn keep_finished(out: &Path, parts: &Path, run: &ExtractionRun, existing: Existing) -> Result<()> {
+    if existing == Existing::Refuse {
+        bail!(
+            "{}: the file exists; pass --resume to keep it (it is checked against this run), or remove it",
+            out.display()
+        );
+    }
+    let done = Features::open(out)?;
+    if done.encoder_sha256 != run.encoder_sha256 || done.source != run.source || done.n != run.rows
+    {
+        bail!(
+            "{}: the file holds the features of another encoder or dataset ({} rows of {} by encoder {:.12}…); remove it to extract these",
+            out.display(),
+            done.n,
+            done.source,
+            done.encoder_sha256
+        );
+    }
+    // An assembly killed after its rename but before the clean-up leaves the parts behind.
+    if parts.exists() {
+        std::fs::remove_dir_all(parts)
+            .with_context(|| format!("{}: cannot remove the finished parts", parts.display()))?;
+    }
+    eprintln!("{}: already extracted (kept)", out.display());
+    Ok(())
+}
+
+/// Creates the work folder with its `run.toml`, or checks the one there when resuming.
+fn start_or_resume(parts: &Path, run: &ExtractionRun, existing: Existing) -> Result<()> {
+    let manifest = parts.join("run.toml");
+    if parts.exists() {
+        if existing == Existing::Refuse {
+            bail!(
+                "{}: an interrupted extraction is there; pass --resume to continue it, or remove it",
+                parts.display()
+            );
+        }
+        let text = std::fs::read_to_string(&manifest)
+            .with_context(|| format!("{}: cannot read", manifest.display()))?;
+        let was: ExtractionRun = toml::from_str(&text).map_err(|e| {
+            let why = e.message().replace('\n', " ");
+            anyhow::anyhow!("{} is damaged: {why}", manifest.display())
+        })?;
+        if &was != run {
+            bail!(
+                "--resume: {} was started with another encoder, dataset or --batch; remove it to start afresh",
+                parts.display()
+            );
+        }
+        return Ok(());
+    }
+    std::fs::create_dir_all(parts)
+        .with_context(|| format!("{}: cannot create", parts.display()))?;
+    write_whole(&manifest, toml::to_string(run)?.as_bytes())
+}
+
+/// Writes `bytes` to a temporary name beside `path` and renames it into place: a reader sees the
+/// whole file or none. A failed write removes the temporary.
+fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
+    let tmp = path.with_extension("tmp");
+    if let Err(e) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e).with_context(|| format!("{}: cannot write (disk full?)", path.display()));
+    }
+    std::fs::rename(&tmp, path)
+        .with_context(|| format!("{}: cannot move into place", path.display()))
+}
+
+/// The rows of part `k`.
+fn part_rows(run: &ExtractionRun, k: usize) -> std::ops::Range<usize> {
+    let rows = run.batch * PART_BATCHES;
+    k * rows..((k + 1) * rows).min(run.rows)
+}
+
+/// Part `k`'s file: its rows' features, little-endian f32, row-major.
+fn part_path(parts: &Path, k: usize) -> PathBuf {
+    parts.join(format!("part-{k:05}.f32"))
+}
+
+/// Computes the parts not yet on disk, each from its batches, with a progress bar over the rows.
+fn compute_parts(
+    data: &ImData,
+    encoder: &Encoder,
+    run: &ExtractionRun,
+    parts: &Path,
 ) -> Result<()> {
     let device = glad::estimator::default_device();
     let encoder = encoder.valid();
-    let (n, s) = (data.len(), data.image_size());
-    glad::estimator::encoder::check_image_size(s)
-        .with_context(|| format!("{}: cannot extract features", data.file.path().display()))?;
-    let f = feature_len(s);
-    let tmp = out.with_extension("h5.tmp");
-    let _ = std::fs::remove_file(&tmp);
-    if let Some(dir) = out.parent() {
-        std::fs::create_dir_all(dir).ok();
-    }
-    let file =
-        hdf5::File::create(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
-    let ds = file
-        .new_dataset::<f32>()
-        .shape([n, f])
-        .chunk([batch.min(n).max(1), f])
-        .create("features")?;
-    let bar = ProgressBar::new(n as u64).with_style(
+    let (s, f) = (run.image_size, feature_len(run.image_size));
+    let count = run.rows.div_ceil(run.batch * PART_BATCHES);
+    let done = |k: usize| {
+        std::fs::metadata(part_path(parts, k))
+            .is_ok_and(|m| m.len() == (part_rows(run, k).len() * f * 4) as u64)
+    };
+    let bar = ProgressBar::new(run.rows as u64).with_style(
         ProgressStyle::with_template("features [{bar:30}] {pos}/{len} {per_sec} eta {eta}")
             .expect("template")
             .progress_chars("=> "),
     );
-    let all: Vec<usize> = (0..n).collect();
-    for chunk in all.chunks(batch.max(1)) {
-        let ims = data.ims(chunk)?;
-        let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
-        let feats = encoder.features(im_batch(&refs, s, &device));
-        let v = feats
-            .into_data()
-            .try_to_vec::<f32>()
-            .map_err(|e| anyhow::anyhow!("{e:?}"))?;
-        let arr = ndarray::Array2::from_shape_vec((chunk.len(), f), v)?;
-        ds.write_slice(&arr, ndarray::s![chunk[0]..chunk[0] + chunk.len(), ..])?;
-        bar.inc(chunk.len() as u64);
+    for k in 0..count {
+        let rows = part_rows(run, k);
+        if done(k) {
+            bar.inc(rows.len() as u64);
+            continue;
+        }
+        let mut bytes = Vec::with_capacity(rows.len() * f * 4);
+        let all: Vec<usize> = rows.collect();
+        for chunk in all.chunks(run.batch) {
+            let ims = data.ims(chunk)?;
+            let refs: Vec<&[u8]> = ims.iter().map(|v| v.as_slice()).collect();
+            let v = encoder
+                .features(im_batch(&refs, s, &device))
+                .into_data()
+                .try_to_vec::<f32>()
+                .map_err(|e| anyhow::anyhow!("{e:?}"))?;
+            bytes.extend(v.iter().flat_map(|x| x.to_le_bytes()));
+            bar.inc(chunk.len() as u64);
+        }
+        write_whole(&part_path(parts, k), &bytes)?;
     }
     bar.finish_and_clear();
+    Ok(())
+}
+
+/// Assembles the parts with the dataset's columns and the encoder's identity into a temporary
+/// HDF5 file, reads it back, and renames it to `out`; a failure removes the temporary.
+fn assemble(
+    data: &ImData,
+    run: &ExtractionRun,
+    provenance: Option<&EncoderProvenance>,
+    parts: &Path,
+    out: &Path,
+) -> Result<()> {
+    let tmp = out.with_extension("h5.tmp");
+    let _ = std::fs::remove_file(&tmp);
+    let written = write_file(data, run, provenance, parts, &tmp, out);
+    if let Err(e) = written {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, out).with_context(|| format!("cannot move {} into place", tmp.display()))
+}
+
+/// Writes the features file at `tmp` (named `out` in its errors) and checks that it reads back.
+fn write_file(
+    data: &ImData,
+    run: &ExtractionRun,
+    provenance: Option<&EncoderProvenance>,
+    parts: &Path,
+    tmp: &Path,
+    out: &Path,
+) -> Result<()> {
+    let (n, f) = (run.rows, feature_len(run.image_size));
+    let file =
+        hdf5::File::create(tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    let ds = file
+        .new_dataset::<f32>()
+        .shape([n, f])
+        .chunk([run.batch.min(n).max(1), f])
+        .create("features")?;
+    for k in 0..n.div_ceil(run.batch * PART_BATCHES) {
+        let rows = part_rows(run, k);
+        let path = part_path(parts, k);
+        let bytes =
+            std::fs::read(&path).with_context(|| format!("{}: cannot read", path.display()))?;
+        if bytes.len() != rows.len() * f * 4 {
+            bail!(
+                "{}: {} bytes, expected {}",
+                path.display(),
+                bytes.len(),
+                rows.len() * f * 4
+            );
+        }
+        let values: Vec<f32> = bytes
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        for (i, block) in values.chunks(run.batch * f).enumerate() {
+            let at = rows.start + i * run.batch;
+            let arr = ndarray::ArrayView2::from_shape((block.len() / f, f), block)?;
+            ds.write_slice(arr, ndarray::s![at..at + block.len() / f, ..])?;
+        }
+    }
     file.new_dataset_builder()
         .with_data(&data.labels)
         .create("label")?;
@@ -337,15 +574,19 @@ pub fn extract(
     if let Some(p) = provenance {
         str_attr(&file, "encoder_provenance", &toml::to_string(p)?)?;
     }
+    let cameras: Vec<&str> = glad::estimator::encoder::FEATURE_CAMERA_ORDER
+        .iter()
+        .map(|&c| glad::trial::layout::PAPER_CAMERAS[c].name)
+        .collect();
     str_attr(&file, "kind", FEATURES_KIND)?;
-    str_attr(&file, "encoder_sha256", encoder_sha256)?;
-    str_attr(&file, "source", &data.file.path().display().to_string())?;
-    str_attr(&file, "source_map_sha256", &data.file.meta().map_sha256)?;
+    str_attr(&file, "encoder_sha256", &run.encoder_sha256)?;
+    str_attr(&file, "source", &run.source)?;
+    str_attr(&file, "source_map_sha256", &run.source_map_sha256)?;
     str_attr(&file, "roads", &data.file.meta().roads.join("\n"))?;
-    str_attr(&file, "feature_cameras", "front,back,right,left")?;
+    str_attr(&file, "feature_cameras", &cameras.join(","))?;
     file.new_attr::<u32>()
         .create("image_size")?
-        .write_scalar(&(s as u32))?;
+        .write_scalar(&(run.image_size as u32))?;
     file.new_attr::<u32>()
         .create("schema")?
         .write_scalar(&1u32)?;
@@ -353,33 +594,22 @@ pub fn extract(
     // its caches and a close reports none of their errors (a full disk left a truncated file
     // here, renamed into place as if complete). The file is read back before it takes the name.
     drop(ds);
-    let written = file
-        .flush()
-        .map_err(|e| {
-            // One line: libhdf5's message spans several.
-            let why = e
-                .to_string()
-                .split_whitespace()
-                .collect::<Vec<_>>()
-                .join(" ");
-            anyhow::anyhow!("{}: cannot write (disk full?): {why}", out.display())
-        })
-        .and_then(|()| Ok(file.close()?))
-        .and_then(|()| {
-            Features::open(&tmp).map(drop).with_context(|| {
-                format!(
-                    "{}: the written features do not read back (disk full?)",
-                    out.display()
-                )
-            })
-        });
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, out)
-        .with_context(|| format!("cannot move {} into place", tmp.display()))?;
-    Ok(())
+    file.flush().map_err(|e| {
+        // One line: libhdf5's message spans several.
+        let why = e
+            .to_string()
+            .split_whitespace()
+            .collect::<Vec<_>>()
+            .join(" ");
+        anyhow::anyhow!("{}: cannot write (disk full?): {why}", out.display())
+    })?;
+    file.close()?;
+    Features::open(tmp).map(drop).with_context(|| {
+        format!(
+            "{}: the written features do not read back (disk full?)",
+            out.display()
+        )
+    })
 }
 
 impl Features {

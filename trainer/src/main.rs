@@ -1,6 +1,8 @@
 //! `glad-train`, the command line over the trainer library: `pretrain`, `import-torch`,
 //! `features`, `curves`, `ceiling`, `export`, `eval`.
 
+#![deny(missing_docs)]
+
 use std::path::PathBuf;
 
 use anyhow::{Context, Result};
@@ -13,7 +15,7 @@ use trainer::ceiling::{
 use trainer::curves::{run_curves, CurvesConfig};
 use trainer::data::ImData;
 use trainer::export::{eval, export};
-use trainer::features::{extract, Features};
+use trainer::features::{extract, Existing, Features};
 use trainer::heads::{AnnConfig, SvmConfig};
 use trainer::pretrain::{pretrain, PretrainConfig};
 use trainer::provenance::EncoderProvenance;
@@ -182,11 +184,16 @@ struct FeaturesArgs {
     /// Encoder record (from `pretrain` or `import-torch`).
     #[arg(long)]
     encoder: PathBuf,
-    /// Output features file (HDF5).
+    /// Output features file (HDF5); an existing one is never overwritten.
     #[arg(long)]
     out: PathBuf,
+    /// IMs per encoder batch.
     #[arg(long, default_value_t = 16)]
     batch: usize,
+    /// Continue an interrupted extraction from its parts (`OUT.parts/`), or keep a finished `OUT`
+    /// of the same encoder and dataset.
+    #[arg(long)]
+    resume: bool,
 }
 
 // The arguments of `glad-train curves`.
@@ -368,6 +375,7 @@ fn features_command(a: FeaturesArgs) -> Result<()> {
         encoder,
         out,
         batch,
+        resume,
     } = a;
     let d = ImData::open(&data)?;
     glad::estimator::encoder::check_image_size(d.image_size())
@@ -376,7 +384,12 @@ fn features_command(a: FeaturesArgs) -> Result<()> {
     let enc = load_encoder(&encoder, &device)?;
     let sha = file_sha256(&encoder)?;
     let provenance = EncoderProvenance::load_for(&encoder)?;
-    extract(&d, &enc, &sha, provenance.as_ref(), batch, &out)?;
+    let existing = if resume {
+        Existing::Resume
+    } else {
+        Existing::Refuse
+    };
+    extract(&d, &enc, &sha, provenance.as_ref(), batch, &out, existing)?;
     println!(
         "features: {} ({} × {})",
         out.display(),

@@ -47,73 +47,140 @@ pub struct DualSolution {
 pub fn solve_csvc(gram: &GramView<'_>, y: &[bool], c: f64, eps: f64) -> DualSolution {
     let l = y.len();
     assert_eq!(gram.idx.len(), l);
-    let ys: Vec<f64> = y.iter().map(|&p| if p { 1.0 } else { -1.0 }).collect();
-    let qd: Vec<f64> = (0..l).map(|i| gram.k(i, i)).collect();
-    let mut alpha = vec![0.0f64; l];
-    let mut g = vec![-1.0f64; l];
+    let mut dual = Dual {
+        gram,
+        c,
+        ys: y.iter().map(|&p| if p { 1.0 } else { -1.0 }).collect(),
+        qd: (0..l).map(|i| gram.k(i, i)).collect(),
+        alpha: vec![0.0f64; l],
+        g: vec![-1.0f64; l],
+        qi: vec![0.0f64; l],
+        qj: vec![0.0f64; l],
+    };
     let max_iter = (100 * l).max(10_000_000);
     let mut iter = 0;
-    let mut qi = vec![0.0f64; l];
-    let mut qj = vec![0.0f64; l];
     while iter < max_iter {
-        // Working set: i maximises −y G over I_up; j minimises the second-order gain over I_low.
+        let Some((i, gmax)) = dual.select_i() else {
+            break;
+        };
+        dual.fill_row(i, Row::I);
+        let (j, gmax2) = dual.select_j(i, gmax);
+        let Some(j) = j.filter(|_| gmax + gmax2 >= eps) else {
+            break;
+        };
+        iter += 1;
+        dual.fill_row(j, Row::J);
+        dual.update_pair(i, j);
+    }
+    let rho = dual.rho();
+    DualSolution {
+        coef: dual
+            .alpha
+            .iter()
+            .zip(&dual.ys)
+            .map(|(a, y)| a * y)
+            .collect(),
+        rho,
+        iterations: iter,
+    }
+}
+
+/// Which kernel row buffer a working-set member fills.
+#[derive(Clone, Copy)]
+enum Row {
+    I,
+    J,
+}
+
+/// The state of the dual's solve: the multipliers, the gradient, and the kernel rows of the
+/// current working pair.
+struct Dual<'g, 'a> {
+    gram: &'g GramView<'a>,
+    c: f64,
+    /// Labels as ±1.
+    ys: Vec<f64>,
+    /// The kernel's diagonal.
+    qd: Vec<f64>,
+    alpha: Vec<f64>,
+    /// Gradient of the dual objective.
+    g: Vec<f64>,
+    /// `y_i y_t K(i, t)` of the working pair's first member, then of its second.
+    qi: Vec<f64>,
+    qj: Vec<f64>,
+}
+
+impl Dual<'_, '_> {
+    /// The first member of the working set: `i` maximising `−y G` over I_up, with that maximum;
+    /// `None` when I_up is empty.
+    fn select_i(&self) -> Option<(usize, f64)> {
         let mut gmax = f64::NEG_INFINITY;
-        let mut i_sel = usize::MAX;
-        for t in 0..l {
-            let up = if ys[t] > 0.0 {
-                alpha[t] < c
+        let mut best = None;
+        for t in 0..self.ys.len() {
+            let up = if self.ys[t] > 0.0 {
+                self.alpha[t] < self.c
             } else {
-                alpha[t] > 0.0
+                self.alpha[t] > 0.0
             };
-            if up && -ys[t] * g[t] >= gmax {
-                gmax = -ys[t] * g[t];
-                i_sel = t;
+            if up && -self.ys[t] * self.g[t] >= gmax {
+                gmax = -self.ys[t] * self.g[t];
+                best = Some(t);
             }
         }
-        if i_sel == usize::MAX {
-            break;
+        best.map(|i| (i, gmax))
+    }
+
+    /// Fills the row buffer of a working-set member with `y_m y_t K(m, t)`.
+    fn fill_row(&mut self, m: usize, row: Row) {
+        let (ys, gram) = (&self.ys, self.gram);
+        let q = match row {
+            Row::I => &mut self.qi,
+            Row::J => &mut self.qj,
+        };
+        for (t, q) in q.iter_mut().enumerate() {
+            *q = ys[m] * ys[t] * gram.k(m, t);
         }
-        let i = i_sel;
-        for t in 0..l {
-            qi[t] = ys[i] * ys[t] * gram.k(i, t);
-        }
+    }
+
+    /// The second member: `j` minimising the second-order gain over I_low (none when no
+    /// candidate gains), with the maximum of `y G` over I_low for the stopping test.
+    fn select_j(&self, i: usize, gmax: f64) -> (Option<usize>, f64) {
         let mut gmax2 = f64::NEG_INFINITY;
         let mut obj_min = f64::INFINITY;
-        let mut j_sel = usize::MAX;
-        for t in 0..l {
-            let low = if ys[t] > 0.0 {
-                alpha[t] > 0.0
+        let mut best = None;
+        for t in 0..self.ys.len() {
+            let low = if self.ys[t] > 0.0 {
+                self.alpha[t] > 0.0
             } else {
-                alpha[t] < c
+                self.alpha[t] < self.c
             };
             if !low {
                 continue;
             }
-            let yg = ys[t] * g[t];
+            let yg = self.ys[t] * self.g[t];
             if yg >= gmax2 {
                 gmax2 = yg;
             }
             let b = gmax + yg;
             if b > 0.0 {
-                let a = qd[i] + qd[t] - 2.0 * ys[i] * qi[t];
+                let a = self.qd[i] + self.qd[t] - 2.0 * self.ys[i] * self.qi[t];
                 let a = if a > 0.0 { a } else { TAU };
                 let obj = -(b * b) / a;
                 if obj <= obj_min {
                     obj_min = obj;
-                    j_sel = t;
+                    best = Some(t);
                 }
             }
         }
-        if gmax + gmax2 < eps || j_sel == usize::MAX {
-            break;
-        }
-        let j = j_sel;
-        iter += 1;
-        for t in 0..l {
-            qj[t] = ys[j] * ys[t] * gram.k(j, t);
-        }
+        (best, gmax2)
+    }
+
+    /// Solves the two-variable subproblem of `(i, j)` inside the box and updates the gradient.
+    fn update_pair(&mut self, i: usize, j: usize) {
+        let (c, qd, qi) = (self.c, &self.qd, &self.qi);
+        let alpha = &mut self.alpha;
+        let g = &self.g;
         let (old_i, old_j) = (alpha[i], alpha[j]);
-        if ys[i] != ys[j] {
+        if self.ys[i] != self.ys[j] {
             let quad = (qd[i] + qd[j] + 2.0 * qi[j]).max(TAU);
             let delta = (-g[i] - g[j]) / quad;
             let diff = alpha[i] - alpha[j];
@@ -163,41 +230,40 @@ pub fn solve_csvc(gram: &GramView<'_>, y: &[bool], c: f64, eps: f64) -> DualSolu
             }
         }
         let (di, dj) = (alpha[i] - old_i, alpha[j] - old_j);
-        for t in 0..l {
-            g[t] += qi[t] * di + qj[t] * dj;
+        for (t, g) in self.g.iter_mut().enumerate() {
+            *g += self.qi[t] * di + self.qj[t] * dj;
         }
     }
-    // Bias from the free variables (or the middle of the feasible interval).
-    let (mut ub, mut lb, mut sum_free, mut nr_free) =
-        (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
-    for t in 0..l {
-        let yg = ys[t] * g[t];
-        if alpha[t] >= c {
-            if ys[t] < 0.0 {
-                ub = ub.min(yg)
+
+    /// The bias: the mean `y G` of the free variables, or the middle of the feasible interval
+    /// when none is free.
+    fn rho(&self) -> f64 {
+        let (mut ub, mut lb, mut sum_free, mut nr_free) =
+            (f64::INFINITY, f64::NEG_INFINITY, 0.0, 0usize);
+        for t in 0..self.ys.len() {
+            let yg = self.ys[t] * self.g[t];
+            if self.alpha[t] >= self.c {
+                if self.ys[t] < 0.0 {
+                    ub = ub.min(yg)
+                } else {
+                    lb = lb.max(yg)
+                }
+            } else if self.alpha[t] <= 0.0 {
+                if self.ys[t] > 0.0 {
+                    ub = ub.min(yg)
+                } else {
+                    lb = lb.max(yg)
+                }
             } else {
-                lb = lb.max(yg)
+                nr_free += 1;
+                sum_free += yg;
             }
-        } else if alpha[t] <= 0.0 {
-            if ys[t] > 0.0 {
-                ub = ub.min(yg)
-            } else {
-                lb = lb.max(yg)
-            }
+        }
+        if nr_free > 0 {
+            sum_free / nr_free as f64
         } else {
-            nr_free += 1;
-            sum_free += yg;
+            (ub + lb) / 2.0
         }
-    }
-    let rho = if nr_free > 0 {
-        sum_free / nr_free as f64
-    } else {
-        (ub + lb) / 2.0
-    };
-    DualSolution {
-        coef: alpha.iter().zip(&ys).map(|(a, y)| a * y).collect(),
-        rho,
-        iterations: iter,
     }
 }
 

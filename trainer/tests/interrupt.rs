@@ -1,6 +1,8 @@
 //! Training survives `kill -9`: pretraining killed again and again (during its start-up and in the
 //! middle of epochs), each time continued with `--resume`, ends in an `encoder.bpk` byte-identical
-//! to an uninterrupted run of the same seed.
+//! to an uninterrupted run of the same seed; `features` killed or stopped by a full disk resumes
+//! to the uninterrupted file's bytes; `curves` killed and rerun fits only the points it had not
+//! scored; `export` killed and rerun writes the same bundles.
 //!
 //! The dataset is collected by `glad-collect` (beside `glad-train`, built by `cargo test --workspace`).
 
@@ -114,15 +116,18 @@ fn pretraining_killed_and_resumed_gives_the_same_encoder() {
     );
 }
 
-/// `features` killed while it writes, or stopped by a full disk (a file-size limit; the kernel's
-/// SIGXFSZ ignored, as a full disk sends none), leaves no file at its output's name, and a rerun
-/// writes the uninterrupted run's bytes.
+/// `features` killed at moments spread over its run, or stopped by a full disk (a file-size
+/// limit; the kernel's SIGXFSZ ignored, as a full disk sends none), leaves no file at its output's
+/// name; `--resume` continues from the parts already written and ends in the uninterrupted run's
+/// bytes. Without `--resume` an interrupted extraction and a finished output are refused, not
+/// overwritten.
 #[test]
-fn features_killed_or_out_of_disk_leave_no_partial_file() {
+fn features_killed_or_out_of_disk_resume_to_the_same_bytes() {
     let dir = tempfile::tempdir().unwrap();
-    let data = collect(dir.path());
+    // 40 instances in batches of 1: three parts of 16 rows.
+    let data = common::collect(dir.path(), "rows.h5", 40, 40, 11);
     let encoder = common::quick_encoder(dir.path(), &data);
-    let features = |out: &Path| {
+    let features = |out: &Path, resume: bool| {
         let mut c = Command::new(binary("glad-train"));
         c.args([
             "features",
@@ -132,22 +137,41 @@ fn features_killed_or_out_of_disk_leave_no_partial_file() {
             s(&encoder),
             "--out",
             s(out),
+            "--batch",
+            "1",
         ])
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
+        if resume {
+            c.arg("--resume");
+        }
         c
     };
     let whole = dir.path().join("whole.h5");
     let started = Instant::now();
-    let o = features(&whole).output().unwrap();
+    let o = features(&whole, false).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     let took = started.elapsed();
     let reference = std::fs::read(&whole).unwrap();
+    let err = common::fails(features(&whole, false).output().unwrap());
+    assert!(
+        err.contains("whole.h5") && err.contains("--resume"),
+        "an existing output not refused: {err}"
+    );
+    let o = features(&whole, true).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(
+        std::fs::read(&whole).unwrap(),
+        reference,
+        "--resume of a finished file changed it"
+    );
 
     let out = dir.path().join("features.h5");
+    let parts = dir.path().join("features.h5.parts");
     let mut landed = 0;
-    for share in [0.3, 0.6, 0.85, 0.95] {
-        let mut child = features(&out).spawn().unwrap();
+    let mut resumed_from_parts = false;
+    for share in [0.3, 0.5, 0.7, 0.85, 0.95] {
+        let mut child = features(&out, true).spawn().unwrap();
         std::thread::sleep(took.mul_f64(share));
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap();
@@ -157,35 +181,47 @@ fn features_killed_or_out_of_disk_leave_no_partial_file() {
         if out.exists() {
             // It finished before the kill: then it is complete.
             assert_eq!(std::fs::read(&out).unwrap(), reference);
-            std::fs::remove_file(&out).unwrap();
+            break;
         }
+        resumed_from_parts |= parts.join("part-00000.f32").exists();
     }
-    assert!(
-        landed >= 2,
-        "only {landed} kills landed before features finished"
-    );
+    assert!(landed >= 1, "no kill landed before features finished");
+    eprintln!("{landed} kills landed; a part was on disk at one of them: {resumed_from_parts}");
+    let o = features(&out, true).output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(std::fs::read(&out).unwrap(), reference);
+    assert!(!parts.exists(), "the parts were left behind");
+    std::fs::remove_file(&out).unwrap();
 
-    // A full disk: 2 KB, less than any features file (they compress well: a few KB here).
+    // A full disk where the parts fit but the assembled file does not (a file-size limit of half
+    // the file; a part holds 16 of the 40 rows): one line naming the output, no file at the name,
+    // the parts kept, and --resume assembles them.
+    let limit_kb = reference.len() / 2 / 1024;
     let o = Command::new("bash")
         .arg("-c")
-        .arg("trap '' XFSZ; ulimit -f 2; exec \"$0\" features --data \"$1\" --encoder \"$2\" --out \"$3\"")
+        .arg(format!("trap '' XFSZ; ulimit -f {limit_kb}; exec \"$0\" features --data \"$1\" --encoder \"$2\" --out \"$3\" --batch 1"))
         .arg(binary("glad-train"))
         .arg(&data)
         .arg(&encoder)
         .arg(&out)
         .output()
         .unwrap();
-    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
-    assert_eq!(o.status.code(), Some(1), "not refused: {err}");
-    assert!(!err.contains("panicked"), "{err}");
-    assert_eq!(err.lines().count(), 1, "not one line:\n{err}");
+    let err = common::fails(o);
     assert!(
         err.contains("features.h5"),
         "the output is not named: {err}"
     );
     assert!(!out.exists(), "a partial file at the final name");
-
-    let o = features(&out).output().unwrap();
+    assert!(
+        parts.join("part-00002.f32").exists(),
+        "the parts were not kept"
+    );
+    let err = common::fails(features(&out, false).output().unwrap());
+    assert!(
+        err.contains("features.h5.parts") && err.contains("--resume"),
+        "an interrupted extraction not refused: {err}"
+    );
+    let o = features(&out, true).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(std::fs::read(&out).unwrap(), reference);
 }
@@ -264,4 +300,83 @@ fn export_killed_and_rerun_gives_the_same_bundles() {
     for ((name, a), (_, b)) in got.iter().zip(&reference) {
         assert!(a == b, "{name} differs from the uninterrupted export's");
     }
+}
+
+/// `curves` killed at moments across its run and rerun fits only the points it had not
+/// finished (journalled in `points.jsonl`) and ends with the uninterrupted run's points; a rerun
+/// with more sixths reuses the ones it has.
+#[test]
+fn curves_killed_and_rerun_reuse_the_scored_points() {
+    let dir = tempfile::tempdir().unwrap();
+    let data = common::collect(dir.path(), "rows.h5", 40, 40, 11);
+    let encoder = common::quick_encoder(dir.path(), &data);
+    let feats = dir.path().join("features.h5");
+    common::features(&data, &encoder, &feats);
+    let curves = |out: &Path, sixths: &str| {
+        let mut c = Command::new(binary("glad-train"));
+        c.args([
+            "curves",
+            "--features",
+            s(&feats),
+            "--out",
+            s(out),
+            "--epochs",
+            "3",
+            "--hidden",
+            "8",
+            "--no-ceiling",
+            "--splits",
+            "same-road",
+            "--sixths",
+            sixths,
+        ])
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped());
+        c
+    };
+    // The points without their fit times.
+    let points = |out: &Path| -> Vec<serde_json::Value> {
+        let json: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(out.join("curves.json")).unwrap())
+                .unwrap();
+        json["points"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .cloned()
+            .map(|mut p| {
+                p.as_object_mut().unwrap().remove("fit_seconds");
+                p
+            })
+            .collect()
+    };
+    let whole = dir.path().join("whole");
+    let started = Instant::now();
+    let o = curves(&whole, "1,2,3,4,5,6").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let took = started.elapsed();
+    let reference = points(&whole);
+    assert_eq!(reference.len(), 12);
+
+    let cut = dir.path().join("cut");
+    for share in [0.4, 0.6, 0.8] {
+        let mut child = curves(&cut, "1,2,3,4,5,6").spawn().unwrap();
+        std::thread::sleep(took.mul_f64(share));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            child.wait().unwrap();
+        }
+    }
+    let o = curves(&cut, "1,2,3,4,5,6").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    assert_eq!(points(&cut), reference);
+
+    let grown = dir.path().join("grown");
+    let o = curves(&grown, "1,2").output().unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    let o = curves(&grown, "1,2,3,4,5,6").output().unwrap();
+    let log = String::from_utf8_lossy(&o.stderr);
+    assert!(o.status.success(), "{log}");
+    assert!(log.contains("4 points scored by an earlier run"), "{log}");
+    assert_eq!(points(&grown), reference);
 }

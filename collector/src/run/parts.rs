@@ -21,34 +21,9 @@ pub fn shard_range(shard: Shard, total: u64) -> Range<u64> {
     r.start as u64..r.end as u64
 }
 
-/// `OUT.lock`, the lock a run holds on its output: refused while another process holds it. The
-/// file stays (removing it would let two later runs lock two different files); only the lock on
-/// it matters, and the kernel drops that with the process that held it.
+/// `OUT.lock`, the lock a run holds on its output ([`glad::files::lock_output`]).
 pub fn lock_output(out: &Path) -> Result<std::fs::File> {
-    let mut name = out.as_os_str().to_owned();
-    name.push(".lock");
-    let path = PathBuf::from(name);
-    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
-        std::fs::create_dir_all(parent)
-            .with_context(|| format!("{}: cannot create the directory", parent.display()))?;
-    }
-    let file = std::fs::OpenOptions::new()
-        .create(true)
-        .truncate(false)
-        .write(true)
-        .open(&path)
-        .with_context(|| format!("{}: cannot create the lock file", path.display()))?;
-    match file.try_lock() {
-        Ok(()) => Ok(file),
-        Err(std::fs::TryLockError::WouldBlock) => bail!(
-            "{}: another process is writing it (it holds {}); wait for it to finish or choose another --out",
-            out.display(),
-            path.display()
-        ),
-        Err(std::fs::TryLockError::Error(e)) => {
-            Err(e).with_context(|| format!("{}: cannot lock", path.display()))
-        }
-    }
+    Ok(glad::files::lock_output(out)?)
 }
 
 /// The settings a run was started with, stored beside its parts to check a resume against.

@@ -1,6 +1,8 @@
 //! The `glad` command line: parses the flags and dispatches to one file per subcommand. Maps,
 //! merge trials, the planner and its simulations; errors print as one line and exit 1.
 
+#![deny(missing_docs)]
+
 mod estimates;
 mod make_town;
 mod map;

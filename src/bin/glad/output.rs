@@ -329,6 +329,15 @@ mod full_tables {
         pub seconds: f64,
     }
 
+    /// The JSON of a run's world calibrations, SE-ANN's and SE-SVM's (`null` where a head has
+    /// none): the same in `glad sim full --json` and in `glad sim merge-full --json`.
+    pub fn calibrations_json(
+        calibrations: [Option<glad::estimator::world_calibration::CalibrationSummary>; 2],
+    ) -> serde_json::Value {
+        let [ann, svm] = calibrations;
+        serde_json::json!({ "se-ann": ann, "se-svm": svm })
+    }
+
     /// `glad sim full`: Table I, ours beside the paper's.
     pub fn print_full(run: &FullRun<'_>, table: &[FullMethodResult], methods: &[Method]) {
         println!(

@@ -140,26 +140,8 @@ pub fn run(args: AbstractArgs) -> Result<()> {
         .unwrap_or(pricing.default_risk_per_percent());
     let planner = Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
-    let risk_draw = a.risk_draw;
-    let with = |mut m: ConfusionModel| {
-        m.risk_draw = risk_draw;
-        m
-    };
     let trials = a.trials;
-    let tmpud = with(tmpud_confusion(&map, a.tmpud_trials, a.common.seed, 5.0)?);
-    let (ann, svm) = match &a.estimator {
-        None => (
-            with(ConfusionModel::authors_ann()),
-            with(ConfusionModel::authors_svm()),
-        ),
-        Some(dir) => estimator_perceptions(dir)?,
-    };
-    let perceptions = glad::sim::abstract_sim::Perceptions {
-        pricing,
-        ann,
-        svm,
-        tmpud,
-    };
+    let perceptions = perceptions(&a, &map)?;
     let start = Instant::now();
     let results = glad::sim::abstract_sim::run_abstract(
         &planner,
@@ -190,14 +172,7 @@ pub fn run(args: AbstractArgs) -> Result<()> {
             svm: &perceptions.svm,
             tmpud: &perceptions.tmpud,
         };
-        println!(
-            "pricing: {} ({} a percent of risk)",
-            match pricing {
-                RiskPricing::Posterior => "P(jam | verdict) at λ, the expected collision cost; merges not yet estimated at λ",
-                RiskPricing::Authors => "the estimator's μ as drawn, the authors' price; merges not yet estimated at μ = 1",
-            },
-            risk_per_percent
-        );
+        print_pricing(pricing, risk_per_percent);
         super::output::print_abstract(&map, trials, seconds, &p, &results);
     }
     if let Some(png) = a.common.png {
@@ -218,6 +193,44 @@ pub fn run(args: AbstractArgs) -> Result<()> {
         )?;
     }
     Ok(())
+}
+
+/// The perception of each method: GLAD's and GLAD-SVM's from the estimators given (their test
+/// confusion matrices) or the authors' reported ones, TMPUD's measured on the map's own trials;
+/// each drawing risks as `--risk-draw` says.
+fn perceptions(a: &ProjectArgs, map: &Map) -> Result<glad::sim::abstract_sim::Perceptions> {
+    let with = |mut m: ConfusionModel| {
+        m.risk_draw = a.risk_draw;
+        m
+    };
+    let tmpud = with(tmpud_confusion(map, a.tmpud_trials, a.common.seed, 5.0)?);
+    let (ann, svm) = match &a.estimator {
+        None => (
+            with(ConfusionModel::authors_ann()),
+            with(ConfusionModel::authors_svm()),
+        ),
+        Some(dir) => estimator_perceptions(dir)?,
+    };
+    Ok(glad::sim::abstract_sim::Perceptions {
+        pricing: a.pricing,
+        ann,
+        svm,
+        tmpud,
+    })
+}
+
+/// The text table's first line: how an estimate is priced, and at what.
+fn print_pricing(pricing: RiskPricing, risk_per_percent: u32) {
+    println!(
+        "pricing: {} ({} a percent of risk)",
+        match pricing {
+            RiskPricing::Posterior =>
+                "P(jam | verdict) at λ, the expected collision cost; merges not yet estimated at λ",
+            RiskPricing::Authors =>
+                "the estimator's μ as drawn, the authors' price; merges not yet estimated at μ = 1",
+        },
+        risk_per_percent
+    );
 }
 
 /// `glad sim abstract authors`.

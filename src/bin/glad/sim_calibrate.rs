@@ -60,50 +60,13 @@ pub struct CalibrateArgs {
 
 /// Runs `glad sim calibrate`.
 pub fn run(a: CalibrateArgs) -> Result<()> {
-    use glad::estimator::bundle::EstimatorBundle;
-    use glad::estimator::world_calibration::CalibrationProvenance;
-    use glad::sim::full::calibrate::{fit_world_calibration, probed_merges, ProbedMerge};
+    use glad::sim::full::calibrate::{probed_merges, ProbedMerge};
 
-    anyhow::ensure!(
-        a.trials >= 2,
-        "--trials must be at least 2 (the fit is scored on two folds)"
-    );
-    anyhow::ensure!(
-        a.speed > 0.5 && a.speed.is_finite(),
-        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
-        a.speed
-    );
-    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
-    anyhow::ensure!(
-        (0.0..=100.0).contains(&a.route_spread),
-        "--route-spread {}: a risk in percent, 0 to 100",
-        a.route_spread
-    );
+    check(&a)?;
     let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
-    let device = glad::estimator::default_device();
-    let found = EstimatorBundle::load_all(&a.estimator, &device)?;
-    let bundles: Vec<EstimatorBundle> =
-        [found.se_ann, found.se_svm].into_iter().flatten().collect();
-    let size = bundles[0].manifest.image_size;
-    for b in &bundles[1..] {
-        anyhow::ensure!(
-            b.manifest.image_size == size,
-            "{}: {} px IMs, but {} takes {size} px; calibrate them apart",
-            b.dir.display(),
-            b.manifest.image_size,
-            bundles[0].dir.display()
-        );
-    }
-    let renderer = super::sim_full::renderer_at(&map, size)?;
-    // The run and the bundles probed (kind and head SHA-256): a refit must be of these.
-    let mut run_line = format!(
-        "# map={} vehicles={} speed={} seed={} trials={} max_seconds={} route_spread={}",
-        map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds, a.route_spread
-    );
-    for b in &bundles {
-        let id = b.identity()?;
-        run_line += &format!(" {}={:.16}", id.kind, id.head_sha256);
-    }
+    let bundles = load_bundles(&a)?;
+    let renderer = super::sim_full::renderer_at(&map, bundles[0].manifest.image_size)?;
+    let run_line = run_line(&a, &map, &bundles)?;
     let start = std::time::Instant::now();
     let probed: Vec<Vec<ProbedMerge>> = if a.refit {
         let path = a
@@ -122,41 +85,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let mut fits = Vec::new();
     let mut csv = format!("{run_line}\n{SAMPLES_HEADER}\n");
     for (b, merges) in bundles.iter().zip(probed) {
-        let glad::estimator::bundle::BundleIdentity {
-            kind,
-            encoder_sha256,
-            head_sha256,
-        } = b.identity()?;
-        for m in &merges {
-            csv += &format!(
-                "{},{kind},{},{},{:.6},{}\n",
-                m.trip, m.lanes.0, m.lanes.1, m.p_unsafe, m.unsafe_behavior as u8
-            );
-        }
-        let provenance = CalibrationProvenance {
-            kind,
-            encoder_sha256,
-            head_sha256,
-            map: map.name.clone(),
-            vehicles: a.vehicles,
-            ego_speed_mps: a.speed,
-            seed: a.seed,
-            trips: a.trials,
-            route_spread_percent: a.route_spread,
-        };
-        let Some(c) = fit_world_calibration(&merges, provenance) else {
-            anyhow::bail!(
-                "{}: the {} trips met no merge to calibrate on",
-                b.dir.display(),
-                a.trials
-            );
-        };
-        let path = c
-            .save(&b.dir)
-            .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", b.dir.display()))?;
-        if !a.json {
-            print_fit(&c, &path);
-        }
+        let c = fit_and_save(&a, &map, b, &merges, &mut csv)?;
         fits.push((merges, c));
     }
     if let (false, Some((merges, _))) = (a.json, fits.first()) {
@@ -190,6 +119,104 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         println!("{} trips in {seconds:.1} s", a.trials);
     }
     Ok(())
+}
+
+/// Refuses options that cannot make a calibration, before anything is loaded.
+fn check(a: &CalibrateArgs) -> Result<()> {
+    anyhow::ensure!(
+        a.trials >= 2,
+        "--trials must be at least 2 (the fit is scored on two folds)"
+    );
+    super::sim_full::check_trip(a.speed, a.max_seconds)?;
+    anyhow::ensure!(
+        (0.0..=100.0).contains(&a.route_spread),
+        "--route-spread {}: a risk in percent, 0 to 100",
+        a.route_spread
+    );
+    Ok(())
+}
+
+/// The bundles found under `--estimator`, all of one image size (one renderer probes them all).
+fn load_bundles(a: &CalibrateArgs) -> Result<Vec<glad::estimator::bundle::EstimatorBundle>> {
+    let device = glad::estimator::default_device();
+    let found = glad::estimator::bundle::EstimatorBundle::load_all(&a.estimator, &device)?;
+    let bundles: Vec<_> = [found.se_ann, found.se_svm].into_iter().flatten().collect();
+    let size = bundles[0].manifest.image_size;
+    for b in &bundles[1..] {
+        anyhow::ensure!(
+            b.manifest.image_size == size,
+            "{}: {} px IMs, but {} takes {size} px; calibrate them apart",
+            b.dir.display(),
+            b.manifest.image_size,
+            bundles[0].dir.display()
+        );
+    }
+    Ok(bundles)
+}
+
+/// The samples file's first line: the run and the bundles probed (kind and head SHA-256), so
+/// that a refit is of these.
+fn run_line(
+    a: &CalibrateArgs,
+    map: &glad::map::Map,
+    bundles: &[glad::estimator::bundle::EstimatorBundle],
+) -> Result<String> {
+    let mut line = format!(
+        "# map={} vehicles={} speed={} seed={} trials={} max_seconds={} route_spread={}",
+        map.name, a.vehicles, a.speed, a.seed, a.trials, a.max_seconds, a.route_spread
+    );
+    for b in bundles {
+        let id = b.identity()?;
+        line += &format!(" {}={:.16}", id.kind, id.head_sha256);
+    }
+    Ok(line)
+}
+
+/// Fits one bundle's world calibration on its probed merges, saves it into the bundle (printing
+/// the fit unless `--json`), and appends the merges to the samples `csv`.
+fn fit_and_save(
+    a: &CalibrateArgs,
+    map: &glad::map::Map,
+    b: &glad::estimator::bundle::EstimatorBundle,
+    merges: &[glad::sim::full::calibrate::ProbedMerge],
+    csv: &mut String,
+) -> Result<glad::estimator::world_calibration::WorldCalibration> {
+    let glad::estimator::bundle::BundleIdentity {
+        kind,
+        encoder_sha256,
+        head_sha256,
+    } = b.identity()?;
+    for m in merges {
+        *csv += &format!(
+            "{},{kind},{},{},{:.6},{}\n",
+            m.trip, m.lanes.0, m.lanes.1, m.p_unsafe, m.unsafe_behavior as u8
+        );
+    }
+    let provenance = glad::estimator::world_calibration::CalibrationProvenance {
+        kind,
+        encoder_sha256,
+        head_sha256,
+        map: map.name.clone(),
+        vehicles: a.vehicles,
+        ego_speed_mps: a.speed,
+        seed: a.seed,
+        trips: a.trials,
+        route_spread_percent: a.route_spread,
+    };
+    let Some(c) = glad::sim::full::calibrate::fit_world_calibration(merges, provenance) else {
+        anyhow::bail!(
+            "{}: the {} trips met no merge to calibrate on",
+            b.dir.display(),
+            a.trials
+        );
+    };
+    let path = c
+        .save(&b.dir)
+        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", b.dir.display()))?;
+    if !a.json {
+        print_fit(&c, &path);
+    }
+    Ok(c)
 }
 
 /// Drives the calibration trips: TPAD's plans, every merge probed by every bundle.
@@ -300,8 +327,8 @@ fn read_samples(
         out[k].push(ProbedMerge {
             trip: trip.parse().map_err(|_| bad())?,
             lanes: (
-                from.parse().map_err(|_| bad())?,
-                to.parse().map_err(|_| bad())?,
+                glad::map::LaneIdx::new(from.parse().map_err(|_| bad())?),
+                glad::map::LaneIdx::new(to.parse().map_err(|_| bad())?),
             ),
             p_unsafe: p,
             unsafe_behavior: match outcome {
@@ -320,16 +347,19 @@ const SAMPLES_HEADER: &str = "trip,estimator,from,to,p_unsafe,unsafe";
 /// Prints where the world's risk is: how many distinct merges the trips took, and the merges taken
 /// at least 10 times by their unsafe share, the riskiest first (at most eight).
 fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::ProbedMerge]) {
-    let mut per: std::collections::BTreeMap<(usize, usize), (usize, usize)> = Default::default();
+    let mut per: std::collections::BTreeMap<
+        (glad::map::LaneIdx, glad::map::LaneIdx),
+        (usize, usize),
+    > = Default::default();
     for m in merges {
         let e = per.entry(m.lanes).or_default();
         e.0 += 1;
         e.1 += m.unsafe_behavior as usize;
     }
-    let name = |i: usize| {
+    let name = |i: glad::map::LaneIdx| {
         map.graph
             .lanes
-            .get(i)
+            .get(i.index())
             .map_or(format!("lane {i}"), |l| l.name())
     };
     println!(

@@ -86,7 +86,7 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
 /// the table and the pictures asked for.
 pub fn run(a: FullArgs) -> Result<()> {
     use glad::sim::abstract_sim::UtilityWeights;
-    use glad::sim::full::{run_full_trips, summarise_full_all, FullConfig};
+    use glad::sim::full::{run_full_trips, summarise_full_all};
 
     check(&a)?;
     let shard = a.shard.unwrap_or(glad::sim::full::Shard::WHOLE);
@@ -101,14 +101,6 @@ pub fn run(a: FullArgs) -> Result<()> {
     let loaded = Loaded::load(&a, &map)?;
     let estimators = loaded.estimators();
     let methods = methods_to_run(&a, &estimators);
-    let cfg = FullConfig {
-        vehicles: a.vehicles,
-        ego_speed_mps: a.speed,
-        max_seconds: a.max_seconds,
-        pricing: a.pricing,
-        merge_unsafe_prior: a.merge_unsafe_prior,
-        ..Default::default()
-    };
     let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
     let progress = Progress::new(methods.len() * trips.len(), a.json);
     let start = std::time::Instant::now();
@@ -119,7 +111,7 @@ pub fn run(a: FullArgs) -> Result<()> {
         &methods,
         trips.clone(),
         a.seed,
-        &cfg,
+        &full_config(&a),
         threads,
         &|| progress.tick(),
     )?;
@@ -133,22 +125,7 @@ pub fn run(a: FullArgs) -> Result<()> {
     let table = summarise_full_all(&runs, &UtilityWeights::default());
     let order: Vec<Method> = methods.iter().map(|(m, _)| *m).collect();
     if let Some(out) = &a.shard_out {
-        let settings = glad::sim::full::RunSettings {
-            estimator: a.estimator.to_string(),
-            image_size: loaded.size,
-            map: map.name.clone(),
-            max_seconds: a.max_seconds,
-            merge_unsafe_prior: a.merge_unsafe_prior,
-            pricing: a.pricing,
-            renderer: loaded.adapter().map(str::to_owned),
-            risk_per_percent,
-            seed: a.seed,
-            solver: a.solver,
-            speed: a.speed,
-            vehicles: a.vehicles,
-            world_calibration: [&loaded.ann_cal, &loaded.svm_cal]
-                .map(|c| c.as_ref().map(|c| c.platt)),
-        };
+        let settings = shard_settings(&a, &loaded, &map, risk_per_percent);
         let file = glad::sim::full::ShardFile::new(
             shard,
             a.trials,
@@ -169,26 +146,7 @@ pub fn run(a: FullArgs) -> Result<()> {
         );
     }
     if a.json {
-        let cal = |c: &Option<glad::estimator::world_calibration::WorldCalibration>| {
-            c.as_ref()
-                .map(|c| (c.platt, c.merges, c.unsafe_merges, c.provenance.seed))
-        };
-        println!(
-            "{}",
-            serde_json::to_string_pretty(&serde_json::json!({
-                "results": table,
-                "trials": trips.len(),
-                "vehicles": a.vehicles,
-                "image_size": loaded.size,
-                "seconds": seconds,
-                "renderer": loaded.adapter(),
-                "pricing": a.pricing,
-                "world_calibration": {
-                    "se-ann": cal(&loaded.ann_cal),
-                    "se-svm": cal(&loaded.svm_cal),
-                },
-            }))?
-        );
+        print_json(&a, &loaded, &table, trips.len(), seconds)?;
     } else {
         let run = super::output::FullRun {
             map_name: &map.name,
@@ -205,15 +163,82 @@ pub fn run(a: FullArgs) -> Result<()> {
     Ok(())
 }
 
+/// The traffic and pricing of every trip, from the options.
+fn full_config(a: &FullArgs) -> glad::sim::full::FullConfig {
+    glad::sim::full::FullConfig {
+        vehicles: a.vehicles,
+        ego_speed_mps: a.speed,
+        max_seconds: a.max_seconds,
+        pricing: a.pricing,
+        merge_unsafe_prior: a.merge_unsafe_prior,
+        ..Default::default()
+    }
+}
+
+/// What a shard file records of its run, so that `glad sim merge-full` puts together only shards
+/// of one run.
+fn shard_settings(
+    a: &FullArgs,
+    loaded: &Loaded,
+    map: &glad::map::Map,
+    risk_per_percent: u32,
+) -> glad::sim::full::RunSettings {
+    glad::sim::full::RunSettings {
+        estimator: a.estimator.to_string(),
+        image_size: loaded.size,
+        map: map.name.clone(),
+        max_seconds: a.max_seconds,
+        merge_unsafe_prior: a.merge_unsafe_prior,
+        pricing: a.pricing,
+        renderer: loaded.adapter().map(str::to_owned),
+        risk_per_percent,
+        seed: a.seed,
+        solver: a.solver,
+        speed: a.speed,
+        vehicles: a.vehicles,
+        world_calibration: loaded.calibrations(),
+    }
+}
+
+/// Prints the table as JSON, with the run's size, rendering, pricing and world calibrations.
+fn print_json(
+    a: &FullArgs,
+    loaded: &Loaded,
+    table: &impl serde::Serialize,
+    trials: usize,
+    seconds: f64,
+) -> Result<()> {
+    println!(
+        "{}",
+        serde_json::to_string_pretty(&serde_json::json!({
+            "results": table,
+            "trials": trials,
+            "vehicles": a.vehicles,
+            "image_size": loaded.size,
+            "seconds": seconds,
+            "renderer": loaded.adapter(),
+            "pricing": a.pricing,
+            "world_calibration": super::output::calibrations_json(loaded.calibrations()),
+        }))?
+    );
+    Ok(())
+}
+
+/// Refuses a cruise speed or a trip length that cannot make a trip (`glad sim full` and
+/// `glad sim calibrate` drive the same trips).
+pub fn check_trip(speed: f32, max_seconds: f64) -> Result<()> {
+    anyhow::ensure!(
+        speed > 0.5 && speed.is_finite(),
+        "--speed {speed} m/s: the ego needs a cruise speed above 0.5 m/s"
+    );
+    anyhow::ensure!(max_seconds > 0.0, "--max-seconds must be positive");
+    Ok(())
+}
+
 /// Refuses options that cannot make a run, before anything is loaded.
 fn check(a: &FullArgs) -> Result<()> {
     anyhow::ensure!(a.trials >= 1, "--trials must be at least 1");
-    anyhow::ensure!(
-        a.speed > 0.5 && a.speed.is_finite(),
-        "--speed {} m/s: the ego needs a cruise speed above 0.5 m/s",
-        a.speed
-    );
-    anyhow::ensure!(a.max_seconds > 0.0, "--max-seconds must be positive");
+    check_trip(a.speed, a.max_seconds)?;
     anyhow::ensure!(
         a.shard.is_none() || a.shard_out.is_some(),
         "--shard needs --shard-out FILE (where the shard's trips go, for glad sim merge-full)"
@@ -280,6 +305,11 @@ impl Loaded {
     }
 
     /// The graphics adapter that renders, when anything is rendered.
+    /// What the run records of the SE-ANN and SE-SVM bundles' world calibrations.
+    fn calibrations(&self) -> [Option<glad::estimator::world_calibration::CalibrationSummary>; 2] {
+        [&self.ann_cal, &self.svm_cal].map(|c| c.as_ref().map(|c| c.summary()))
+    }
+
     fn adapter(&self) -> Option<&str> {
         self.renderer.as_ref().map(|r| r.adapter())
     }

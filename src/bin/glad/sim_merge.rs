@@ -46,6 +46,8 @@ pub fn run(a: MergeArgs) -> Result<()> {
                 "image_size": settings.image_size,
                 "seconds": merged.seconds,
                 "renderer": settings.renderer,
+                "pricing": settings.pricing,
+                "world_calibration": super::output::calibrations_json(settings.world_calibration),
                 "shards": files.len(),
             }))?
         );

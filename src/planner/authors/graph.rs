@@ -192,6 +192,119 @@ struct RawGraph {
     request: RawRequest,
 }
 
+/// The lane rows of a graph file, which must be numbered 1, 2, … in order, and at least one.
+fn numbered_lanes(
+    rows: Vec<(LaneNo, String, i32, u32)>,
+    path: &Path,
+) -> Result<Vec<AuthorsLane>, AuthorsGraphError> {
+    let bad = |reason: String| AuthorsGraphError::Invalid {
+        path: path.to_owned(),
+        reason,
+    };
+    let mut lanes = Vec::with_capacity(rows.len());
+    for (k, (n, road, od_lane, cost)) in rows.into_iter().enumerate() {
+        if n as usize != k + 1 {
+            return Err(bad(format!(
+                "lanes must be numbered 1, 2, … in order; row {} has lane {n}",
+                k + 1
+            )));
+        }
+        lanes.push(AuthorsLane {
+            n,
+            road,
+            od_lane,
+            cost,
+        });
+    }
+    if lanes.is_empty() {
+        return Err(bad("no lanes".into()));
+    }
+    Ok(lanes)
+}
+
+/// The checks of a graph file's references to its `count` lanes.
+struct Check<'p> {
+    path: &'p Path,
+    count: usize,
+}
+
+impl Check<'_> {
+    /// The file's error with `reason`.
+    fn bad(&self, reason: String) -> AuthorsGraphError {
+        AuthorsGraphError::Invalid {
+            path: self.path.to_owned(),
+            reason,
+        }
+    }
+
+    /// `l` when it is one of the lanes; `what` names the reference in the error.
+    fn known(&self, l: LaneNo, what: &str) -> Result<LaneNo, AuthorsGraphError> {
+        if l >= 1 && l as usize <= self.count {
+            Ok(l)
+        } else {
+            Err(self.bad(format!(
+                "{what} names lane {l}, not one of 1…{}",
+                self.count
+            )))
+        }
+    }
+
+    /// Each lane's successor per action, from the `leftof`, `lturn`, `rturn` and `passsignal`
+    /// pairs: an action may lead to one lane only.
+    fn successors(&self, raw: &RawGraph) -> Result<Vec<[Option<LaneNo>; 5]>, AuthorsGraphError> {
+        let mut next = vec![[None; 5]; self.count];
+        let mut link = |from: LaneNo, to: LaneNo, a: Action, what: &str| {
+            self.known(from, what)?;
+            self.known(to, what)?;
+            let slot = &mut next[from as usize - 1][a.index()];
+            match *slot {
+                Some(old) if old != to => Err(self.bad(format!(
+                    "{what}: lane {from} has two {a:?} successors, {old} and {to}"
+                ))),
+                _ => {
+                    *slot = Some(to);
+                    Ok(())
+                }
+            }
+        };
+        for &[l, r] in &raw.leftof {
+            link(r, l, Action::ChangeLeft, "leftof")?;
+            link(l, r, Action::ChangeRight, "leftof")?;
+        }
+        for &[a, b] in &raw.lturn {
+            link(a, b, Action::TurnLeft, "lturn")?;
+        }
+        for &[a, b] in &raw.rturn {
+            link(a, b, Action::TurnRight, "rturn")?;
+        }
+        for &[a, b] in &raw.passsignal {
+            link(a, b, Action::Forward, "passsignal")?;
+        }
+        Ok(next)
+    }
+
+    /// The POI candidates: lanes of the graph, each once, neither the start nor home.
+    fn candidates(
+        &self,
+        candidates: &[LaneNo],
+        request: &AuthorsRequest,
+    ) -> Result<(), AuthorsGraphError> {
+        let mut seen = std::collections::HashSet::new();
+        for &c in candidates {
+            self.known(c, "poi_candidates")?;
+            if c == request.start || c == request.home {
+                return Err(self.bad(format!(
+                    "poi_candidates holds lane {c}, the start or home lane"
+                )));
+            }
+            if !seen.insert(c) {
+                return Err(self.bad(format!("poi_candidates holds lane {c} twice")));
+            }
+        }
+        Ok(())
+    }
+}
+
 impl AuthorsGraph {
     /// The built-in graph (`maps/Town05.authors.toml`, embedded in the binary).
     pub fn builtin() -> Self {
@@ -214,96 +327,34 @@ impl AuthorsGraph {
 
     /// Parses graph text; `path` only labels errors.
     pub fn parse(text: &str, path: &Path) -> Result<Self, AuthorsGraphError> {
-        let raw: RawGraph = toml::from_str(text).map_err(|source| AuthorsGraphError::Syntax {
-            path: path.to_owned(),
-            source,
-        })?;
-        let bad = |reason: String| AuthorsGraphError::Invalid {
-            path: path.to_owned(),
-            reason,
+        let mut raw: RawGraph =
+            toml::from_str(text).map_err(|source| AuthorsGraphError::Syntax {
+                path: path.to_owned(),
+                source,
+            })?;
+        let lanes = numbered_lanes(std::mem::take(&mut raw.lanes), path)?;
+        let check = Check {
+            path,
+            count: lanes.len(),
         };
-        let mut lanes = Vec::with_capacity(raw.lanes.len());
-        for (k, (n, road, od_lane, cost)) in raw.lanes.into_iter().enumerate() {
-            if n as usize != k + 1 {
-                return Err(bad(format!(
-                    "lanes must be numbered 1, 2, … in order; row {} has lane {n}",
-                    k + 1
-                )));
-            }
-            lanes.push(AuthorsLane {
-                n,
-                road,
-                od_lane,
-                cost,
-            });
-        }
-        if lanes.is_empty() {
-            return Err(bad("no lanes".into()));
-        }
-        let count = lanes.len();
-        let known = |l: LaneNo, what: &str| {
-            if l >= 1 && l as usize <= count {
-                Ok(l)
-            } else {
-                Err(bad(format!("{what} names lane {l}, not one of 1…{count}")))
-            }
-        };
-        let mut next = vec![[None; 5]; count];
-        let mut link = |from: LaneNo, to: LaneNo, a: Action, what: &str| {
-            known(from, what)?;
-            known(to, what)?;
-            let slot = &mut next[from as usize - 1][a.index()];
-            match *slot {
-                Some(old) if old != to => Err(bad(format!(
-                    "{what}: lane {from} has two {a:?} successors, {old} and {to}"
-                ))),
-                _ => {
-                    *slot = Some(to);
-                    Ok(())
-                }
-            }
-        };
-        for &[l, r] in &raw.leftof {
-            link(r, l, Action::ChangeLeft, "leftof")?;
-            link(l, r, Action::ChangeRight, "leftof")?;
-        }
-        for &[a, b] in &raw.lturn {
-            link(a, b, Action::TurnLeft, "lturn")?;
-        }
-        for &[a, b] in &raw.rturn {
-            link(a, b, Action::TurnRight, "rturn")?;
-        }
-        for &[a, b] in &raw.passsignal {
-            link(a, b, Action::Forward, "passsignal")?;
-        }
+        let next = check.successors(&raw)?;
         let request = AuthorsRequest {
-            start: known(raw.start, "start")?,
-            home: known(raw.home, "home")?,
-            school: known(raw.request.school, "request.school")?,
+            start: check.known(raw.start, "start")?,
+            home: check.known(raw.home, "home")?,
+            school: check.known(raw.request.school, "request.school")?,
             gas: [
-                known(raw.request.gas[0], "request.gas")?,
-                known(raw.request.gas[1], "request.gas")?,
+                check.known(raw.request.gas[0], "request.gas")?,
+                check.known(raw.request.gas[1], "request.gas")?,
             ],
             grocery: [
-                known(raw.request.grocery[0], "request.grocery")?,
-                known(raw.request.grocery[1], "request.grocery")?,
+                check.known(raw.request.grocery[0], "request.grocery")?,
+                check.known(raw.request.grocery[1], "request.grocery")?,
             ],
             penalty: raw.request.penalty,
         };
-        let mut seen = std::collections::HashSet::new();
-        for &c in &raw.poi_candidates {
-            known(c, "poi_candidates")?;
-            if c == request.start || c == request.home {
-                return Err(bad(format!(
-                    "poi_candidates holds lane {c}, the start or home lane"
-                )));
-            }
-            if !seen.insert(c) {
-                return Err(bad(format!("poi_candidates holds lane {c} twice")));
-            }
-        }
+        check.candidates(&raw.poi_candidates, &request)?;
         if raw.horizon == 0 {
-            return Err(bad("horizon must be at least 1".into()));
+            return Err(check.bad("horizon must be at least 1".into()));
         }
         Ok(Self {
             lanes,

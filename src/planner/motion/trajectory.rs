@@ -67,96 +67,35 @@ pub fn plan_motion(
     steps: &[Step],
 ) -> Result<MotionPlan, MotionError> {
     let lanes = &map.graph.lanes;
-    let mut pts = vec![lanes[start].centre.point_at(start_s)];
-    let (mut lane, mut s) = (start, start_s);
+    let mut path = Path {
+        map,
+        pts: vec![lanes[start].centre.point_at(start_s)],
+        lane: start,
+        s: start_s,
+    };
     let mut behaviors: Vec<BehaviorMotion> = Vec::with_capacity(steps.len());
     for step in steps {
-        match step.behavior {
-            Behavior::MergeLeft | Behavior::MergeRight => {
-                let neighbour = if step.behavior == Behavior::MergeLeft {
-                    lanes[lane].left
-                } else {
-                    lanes[lane].right
-                };
-                if neighbour != Some(step.to) {
-                    return Err(MotionError::NotNeighbour {
-                        from: lane,
-                        to: step.to,
-                        behavior: step.behavior.name(),
-                    });
-                }
-                // On a short stretch (leaving a POI near a lane's end) the lead and then the change
-                // itself shorten, down to MIN_MERGE_M.
-                let left = lanes[lane].length - s;
-                let lead = (left - MERGE_LENGTH_M - 1.0).clamp(0.0, MERGE_LEAD_M);
-                let lead_end = s + lead;
-                push_lane(map, lane, s, lead_end, &mut pts);
-                let start_m = arc_length(&pts);
-                let d = MERGE_LENGTH_M.min(left - lead - 1.0);
-                if d < MIN_MERGE_M {
-                    return Err(MotionError::NoRoomToMerge { lane, left_m: left });
-                }
-                let (from_c, to_c) = (&lanes[lane].centre, &lanes[step.to].centre);
-                let n = (d / POINT_SPACING_M).ceil() as usize;
-                for i in 1..=n {
-                    let u = i as f32 / n as f32;
-                    let a = from_c.point_at(lead_end + u * d);
-                    let b = to_c.point_at(to_c.project(a).s);
-                    let w = crate::world::vehicle::quintic(u);
-                    pts.push([a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])]);
-                }
-                s = to_c.project(*pts.last().expect("points")).s;
-                lane = step.to;
-                behaviors.push(BehaviorMotion {
-                    step: *step,
-                    lanes: vec![step.to],
-                    start_m,
-                    length_m: 0.0,
-                });
-            }
+        let start_m = arc_length(&path.pts);
+        let (start_m, lanes_driven) = match step.behavior {
+            Behavior::MergeLeft | Behavior::MergeRight => (path.merge(step)?, vec![step.to]),
             Behavior::Park | Behavior::Stop => {
-                let start_m = arc_length(&pts);
-                let end = park_s(map, lane).max(s);
-                push_lane(map, lane, s, end, &mut pts);
-                s = end;
-                behaviors.push(BehaviorMotion {
-                    step: *step,
-                    lanes: Vec::new(),
-                    start_m,
-                    length_m: 0.0,
-                });
+                path.park();
+                (start_m, Vec::new())
             }
-            b => {
-                push_lane(map, lane, s, lanes[lane].length, &mut pts);
-                let start_m = arc_length(&pts);
-                let path = if lanes[lane].successors.contains(&step.to) {
-                    vec![step.to]
-                } else {
-                    junction_path(&map.graph, lane, step.to)
-                        .ok_or(MotionError::NoPath {
-                            from: lane,
-                            to: step.to,
-                            behavior: b.name(),
-                        })?
-                        .0
-                };
-                for (i, &l) in path.iter().enumerate() {
-                    if i + 1 < path.len() {
-                        push_lane(map, l, 0.0, lanes[l].length, &mut pts);
-                    }
-                }
-                lane = step.to;
-                s = 0.0;
-                pts.push(lanes[lane].centre.point_at(0.0));
-                behaviors.push(BehaviorMotion {
-                    step: *step,
-                    lanes: path,
-                    start_m,
-                    length_m: 0.0,
-                });
+            Behavior::TurnLeft | Behavior::TurnRight | Behavior::GoStraight => {
+                path.through(step)?
             }
-        }
+        };
+        behaviors.push(BehaviorMotion {
+            step: *step,
+            lanes: lanes_driven,
+            start_m,
+            length_m: 0.0,
+        });
     }
+    let Path {
+        mut pts, lane, s, ..
+    } = path;
     if !matches!(
         steps.last().map(|s| s.behavior),
         Some(Behavior::Park | Behavior::Stop)
@@ -175,4 +114,94 @@ pub fn plan_motion(
         behaviors,
         length_m,
     })
+}
+
+/// A motion plan's polyline as it is built, and where along the lanes it has got to.
+struct Path<'m> {
+    map: &'m Map,
+    pts: Vec<[f32; 2]>,
+    lane: LaneIdx,
+    /// Arc length along `lane`.
+    s: f32,
+}
+
+impl Path<'_> {
+    /// A lane change into the neighbour `step.to`: a lead along the lane, then a quintic blend
+    /// onto the neighbour's centreline. On a short stretch (leaving a POI near a lane's end) the
+    /// lead and then the change itself shorten, down to [`MIN_MERGE_M`]. Returns where along the
+    /// plan the change starts.
+    fn merge(&mut self, step: &Step) -> Result<f32, MotionError> {
+        let lanes = &self.map.graph.lanes;
+        let lane = self.lane;
+        let neighbour = if step.behavior == Behavior::MergeLeft {
+            lanes[lane].left
+        } else {
+            lanes[lane].right
+        };
+        if neighbour != Some(step.to) {
+            return Err(MotionError::NotNeighbour {
+                from: lane,
+                to: step.to,
+                behavior: step.behavior.name(),
+            });
+        }
+        let left = lanes[lane].length - self.s;
+        let lead = (left - MERGE_LENGTH_M - 1.0).clamp(0.0, MERGE_LEAD_M);
+        let lead_end = self.s + lead;
+        push_lane(self.map, lane, self.s, lead_end, &mut self.pts);
+        let start_m = arc_length(&self.pts);
+        let d = MERGE_LENGTH_M.min(left - lead - 1.0);
+        if d < MIN_MERGE_M {
+            return Err(MotionError::NoRoomToMerge { lane, left_m: left });
+        }
+        let (from_c, to_c) = (&lanes[lane].centre, &lanes[step.to].centre);
+        let n = (d / POINT_SPACING_M).ceil() as usize;
+        for i in 1..=n {
+            let u = i as f32 / n as f32;
+            let a = from_c.point_at(lead_end + u * d);
+            let b = to_c.point_at(to_c.project(a).s);
+            let w = crate::world::vehicle::quintic(u);
+            self.pts
+                .push([a[0] + w * (b[0] - a[0]), a[1] + w * (b[1] - a[1])]);
+        }
+        self.s = to_c.project(*self.pts.last().expect("points")).s;
+        self.lane = step.to;
+        Ok(start_m)
+    }
+
+    /// Drives on along the lane to where the plan parks (or stops) on it.
+    fn park(&mut self) {
+        let end = park_s(self.map, self.lane).max(self.s);
+        push_lane(self.map, self.lane, self.s, end, &mut self.pts);
+        self.s = end;
+    }
+
+    /// To the lane's end, then onto `step.to`: a successor, or through a junction along its
+    /// lanes. Returns where along the plan the behavior starts and the lanes it drives.
+    fn through(&mut self, step: &Step) -> Result<(f32, Vec<LaneIdx>), MotionError> {
+        let (map, lane) = (self.map, self.lane);
+        let lanes = &map.graph.lanes;
+        push_lane(map, lane, self.s, lanes[lane].length, &mut self.pts);
+        let start_m = arc_length(&self.pts);
+        let path = if lanes[lane].successors.contains(&step.to) {
+            vec![step.to]
+        } else {
+            junction_path(&map.graph, lane, step.to)
+                .ok_or(MotionError::NoPath {
+                    from: lane,
+                    to: step.to,
+                    behavior: step.behavior.name(),
+                })?
+                .0
+        };
+        for (i, &l) in path.iter().enumerate() {
+            if i + 1 < path.len() {
+                push_lane(map, l, 0.0, lanes[l].length, &mut self.pts);
+            }
+        }
+        self.lane = step.to;
+        self.s = 0.0;
+        self.pts.push(lanes[step.to].centre.point_at(0.0));
+        Ok((start_m, path))
+    }
 }

@@ -67,7 +67,10 @@ impl TripResult {
 }
 
 fn jammed(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32, lambda: f64) -> bool {
-    let h = instance_seed(seed ^ ((from as u64) << 32 | to as u64), visit as u64 + 1);
+    let h = instance_seed(
+        seed ^ ((from.index() as u64) << 32 | to.index() as u64),
+        visit as u64 + 1,
+    );
     ((h >> 11) as f64 / (1u64 << 53) as f64) < lambda
 }
 
@@ -80,7 +83,7 @@ const PERCEPTION_STREAM: u64 = 0x7065_7263_6569_7665;
 /// difference between them measures their planning, not their draws (common random numbers).
 fn perception_rng(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32) -> ChaCha8Rng {
     ChaCha8Rng::seed_from_u64(instance_seed(
-        seed ^ PERCEPTION_STREAM ^ ((from as u64) << 32 | to as u64),
+        seed ^ PERCEPTION_STREAM ^ ((from.index() as u64) << 32 | to.index() as u64),
         visit as u64 + 1,
     ))
 }

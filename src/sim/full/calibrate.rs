@@ -132,6 +132,7 @@ pub fn fit_world_calibration(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::map::LaneIdx;
     use crate::planner::{Behavior, Step};
     use crate::sim::full::{MergeEvent, MergeOutcome};
 
@@ -141,9 +142,9 @@ mod tests {
             at: [0.0, 0.0],
             time_s,
             step: Step {
-                from: 0,
+                from: LaneIdx::new(0),
                 behavior: Behavior::MergeLeft,
-                to: 1,
+                to: LaneIdx::new(1),
             },
             mu: None,
             taken: unsafe_behavior.is_some(),
@@ -184,11 +185,9 @@ mod tests {
                 .iter()
                 .map(|m| (m.p_unsafe, m.unsafe_behavior, m.lanes))
                 .collect::<Vec<_>>(),
-            vec![
-                (0.1, false, (0, 1)),
-                (0.15, true, (0, 1)),
-                (0.8, false, (0, 1))
-            ]
+            [(0.1, false), (0.15, true), (0.8, false)]
+                .map(|(p, u)| (p, u, (LaneIdx::new(0), LaneIdx::new(1))))
+                .to_vec()
         );
         assert!(probed_merges(std::slice::from_ref(&t), 1).is_empty());
     }
@@ -201,7 +200,7 @@ mod tests {
                 p_unsafe: if i % 10 == 0 { 0.9 } else { 0.2 },
                 unsafe_behavior: i % 10 == 0,
                 trip: i / 4,
-                lanes: (0, 1),
+                lanes: (LaneIdx::new(0), LaneIdx::new(1)),
             })
             .collect();
         let prov = CalibrationProvenance {
@@ -233,7 +232,7 @@ mod tests {
                 p_unsafe: ((i * 37) % 100) as f64 / 100.0 + 0.005,
                 unsafe_behavior: i % 50 == 7,
                 trip: i / 4,
-                lanes: (0, 1),
+                lanes: (LaneIdx::new(0), LaneIdx::new(1)),
             })
             .collect();
         let n = fit_world_calibration(&noise, c.provenance.clone()).unwrap();

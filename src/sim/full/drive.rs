@@ -8,7 +8,7 @@ use super::state::{LayoutEnd, TripContext, TripState};
 use crate::map::Map;
 use crate::planner::motion::{plan_motion, Drive, MotionPlan};
 use crate::planner::{SafetyTable, Step};
-use crate::world::World;
+use crate::world::{VehicleId, World};
 
 /// Lays out the motion of the behaviors still to drive from the ego's place and drives it tick
 /// by tick, deciding each merge as it comes due, until the layout must be redone or the trip is
@@ -75,7 +75,7 @@ pub(super) fn drive_layout(
 /// lane change ended.
 fn merge_behind(
     world: &World<'_>,
-    ego: usize,
+    ego: VehicleId,
     drive: &Drive<'_>,
     motion: &MotionPlan,
     next: usize,

@@ -11,10 +11,10 @@ use crate::planner::{ChosenPlan, Step};
 use crate::sim::abstract_sim::MAX_REPLANS_PER_TRIP;
 use crate::trial::affordance::{self, Affordance, AFFORDANCE_LEN};
 use crate::trial::{Frame, VehiclePose, FRAME_OFFSETS};
-use crate::world::World;
+use crate::world::{VehicleId, World};
 
 /// The scene now: the ego first, then every other active vehicle.
-pub(super) fn poses(world: &World<'_>, ego: usize) -> Vec<VehiclePose> {
+pub(super) fn poses(world: &World<'_>, ego: VehicleId) -> Vec<VehiclePose> {
     let mut out = vec![VehiclePose::of(world.vehicle(ego))];
     out.extend(
         world
@@ -31,7 +31,7 @@ pub(super) fn poses(world: &World<'_>, ego: usize) -> Vec<VehiclePose> {
 pub fn perceive(
     perception: &FullPerception<'_>,
     world: &World<'_>,
-    ego: usize,
+    ego: VehicleId,
     step: Step,
     history: &VecDeque<Vec<VehiclePose>>,
     cfg: &FullConfig,

@@ -48,7 +48,7 @@ pub struct CollisionEvent {
     /// Simulated time (s).
     pub time_s: f64,
     /// The other vehicle.
-    pub other: usize,
+    pub other: crate::world::VehicleId,
     /// Whether it came within 10 s of the ego beginning a merge (the paper's window).
     pub after_merge: bool,
     /// Whether the ego was in a junction.

@@ -14,7 +14,7 @@ use crate::map::Map;
 use crate::planner::motion::{plan_motion, MotionError};
 use crate::planner::{ChosenPlan, ResolvedRequest, SafetyTable, Step};
 use crate::trial::VehiclePose;
-use crate::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
+use crate::world::{Driver, SpawnSpec, VehicleId, World, WorldConfig, CAR_MODELS};
 
 /// XORed into a trip's seed for the stream of a calibration trip's random merge prices.
 const ROUTE_SPREAD_STREAM: u64 = 0x726f_7574_6573_7072;
@@ -26,7 +26,7 @@ fn spawn_world<'m>(
     req: &ResolvedRequest,
     cfg: &FullConfig,
     seed: u64,
-) -> (World<'m>, usize) {
+) -> (World<'m>, VehicleId) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let mut world = World::new(map, WorldConfig::default());
     let start_s = map
@@ -182,14 +182,15 @@ mod tests {
                 .collect()
         };
         let shortest = merges_of(&SafetyTable::new());
-        let varied: std::collections::BTreeSet<Vec<(usize, usize)>> = (0..8)
-            .map(|seed| {
-                merges_of(&random_merge_prices(&map, 4.0, seed))
-                    .iter()
-                    .map(|s| (s.from, s.to))
-                    .collect()
-            })
-            .collect();
+        let varied: std::collections::BTreeSet<Vec<(crate::map::LaneIdx, crate::map::LaneIdx)>> =
+            (0..8)
+                .map(|seed| {
+                    merges_of(&random_merge_prices(&map, 4.0, seed))
+                        .iter()
+                        .map(|s| (s.from, s.to))
+                        .collect()
+                })
+                .collect();
         assert!(varied.len() >= 3, "{varied:?} (shortest: {shortest:?})");
     }
 }

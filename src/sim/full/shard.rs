@@ -101,7 +101,7 @@ pub struct RunSettings {
     /// Other vehicles on the map.
     pub vehicles: usize,
     /// The SE-ANN and SE-SVM bundles' world calibrations, where they have one.
-    pub world_calibration: [Option<crate::estimator::world_calibration::PlattScaling>; 2],
+    pub world_calibration: [Option<crate::estimator::world_calibration::CalibrationSummary>; 2],
 }
 
 /// One shard's file.

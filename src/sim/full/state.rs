@@ -34,7 +34,7 @@ pub(super) struct TripState<'m> {
     /// The ego and its traffic.
     pub world: World<'m>,
     /// The ego's id.
-    pub ego: usize,
+    pub ego: crate::world::VehicleId,
     /// The service plan being driven.
     pub plan: ChosenPlan,
     /// μ remembered per merge.

@@ -28,7 +28,7 @@ pub(super) struct MergeWatches {
 
 impl MergeWatches {
     /// Starts watching merge event `event` of `ego`, begun now.
-    pub fn begin(&mut self, event: usize, ego: usize, world: &World<'_>) {
+    pub fn begin(&mut self, event: usize, ego: crate::world::VehicleId, world: &World<'_>) {
         self.open.push(MergeWatch {
             event,
             began_s: world.time(),

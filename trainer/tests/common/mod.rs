@@ -47,6 +47,15 @@ pub fn ok(name: &str, args: &[&str]) -> String {
     text(&o)
 }
 
+/// The error of a command that must fail: exit 1, one line, no panic.
+pub fn fails(o: Output) -> String {
+    let err = String::from_utf8_lossy(&o.stderr).trim().to_string();
+    assert_eq!(o.status.code(), Some(1), "not refused: {}", text(&o));
+    assert!(!err.contains("panicked"), "{err}");
+    assert_eq!(err.lines().count(), 1, "not one line:\n{err}");
+    err
+}
+
 /// `count` instances of `size` px with segmentation (collection seed `seed`, parts of 4), collected
 /// by glad-collect into `dir/name`.
 pub fn collect(dir: &Path, name: &str, count: u32, size: u32, seed: u64) -> PathBuf {

@@ -1,0 +1,59 @@
+//! Outputs that two processes must not write at once: the lock a run holds on its output file,
+//! shared by every binary that writes a long-running output (a collection, a features file).
+
+use std::path::{Path, PathBuf};
+
+/// Why an output could not be locked.
+#[derive(Debug, thiserror::Error)]
+pub enum LockError {
+    /// Another process holds the lock: it is writing the same output now.
+    #[error("{}: another process is writing it (it holds {}); wait for it to finish or choose another --out", out.display(), lock.display())]
+    Busy {
+        /// The output asked for.
+        out: PathBuf,
+        /// Its lock file.
+        lock: PathBuf,
+    },
+    /// The lock file or its directory could not be made, or the lock could not be taken.
+    #[error("{}: {what}: {error}", path.display())]
+    Io {
+        /// The file or directory concerned.
+        path: PathBuf,
+        /// What was being done.
+        what: &'static str,
+        /// The system's reason.
+        error: std::io::Error,
+    },
+}
+
+/// Locks `OUT.lock` for the life of the returned file: refused while another process holds it.
+/// The file stays (removing it would let two later runs lock two different files); only the lock
+/// on it matters, and the kernel drops that with the process that held it.
+pub fn lock_output(out: &Path) -> Result<std::fs::File, LockError> {
+    let mut name = out.as_os_str().to_owned();
+    name.push(".lock");
+    let path = PathBuf::from(name);
+    let io = |path: &Path, what, error| LockError::Io {
+        path: path.to_path_buf(),
+        what,
+        error,
+    };
+    if let Some(parent) = path.parent().filter(|p| !p.as_os_str().is_empty()) {
+        std::fs::create_dir_all(parent)
+            .map_err(|e| io(parent, "cannot create the directory", e))?;
+    }
+    let file = std::fs::OpenOptions::new()
+        .create(true)
+        .truncate(false)
+        .write(true)
+        .open(&path)
+        .map_err(|e| io(&path, "cannot create the lock file", e))?;
+    match file.try_lock() {
+        Ok(()) => Ok(file),
+        Err(std::fs::TryLockError::WouldBlock) => Err(LockError::Busy {
+            out: out.to_path_buf(),
+            lock: path,
+        }),
+        Err(std::fs::TryLockError::Error(e)) => Err(io(&path, "cannot lock", e)),
+    }
+}
