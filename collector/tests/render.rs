@@ -215,7 +215,7 @@ fn culling_leaves_every_pixel_as_it_was() {
     }
 }
 
-/// A layout of five cameras (the paper's four and one on the roof looking ahead-left) renders
+/// A layout of five cameras (the paper's four and one on the front-left corner looking ahead-left) renders
 /// through the renderer and round-trips through the dataset writer and reader: the first four
 /// cameras' pixels are the paper layout's, the fifth sees sky and road, and the file's `/im` has
 /// five cameras along its camera axis.
@@ -229,16 +229,17 @@ fn a_five_camera_layout_renders_and_round_trips_through_a_dataset() {
         image_size: SIZE as u32,
         ..CameraConfig::default()
     };
-    let roof = Camera {
-        name: "roof",
+    // A fifth camera on the front-left corner, looking half-way between ahead and left.
+    let corner = Camera {
+        name: "front-left",
         mount: Mount {
-            ahead: 0.0,
-            left_m: 0.0,
+            ahead: 1.0,
+            left_m: 0.95,
             look_rad: std::f32::consts::FRAC_PI_4,
         },
     };
     let mut cameras = PAPER_CAMERAS.to_vec();
-    cameras.push(roof);
+    cameras.push(corner);
     let offsets = InstanceLayout::paper().frame_offsets().to_vec();
     let layout = InstanceLayout::new(cameras, offsets.clone()).unwrap();
     let five = Renderer::with_layout(&map, config, layout.clone()).unwrap();
@@ -260,17 +261,23 @@ fn a_five_camera_layout_renders_and_round_trips_through_a_dataset() {
                 "frame {frame}, camera {cam} differs from the paper layout's"
             );
         }
-        let roof_view = &wide.classes[layout.view(frame, 4) * plane..][..plane];
+        let corner_view = &wide.classes[layout.view(frame, 4) * plane..][..plane];
         assert_eq!(
-            roof_view[SIZE / 2],
+            corner_view[SIZE / 2],
             class::SKY,
-            "the roof camera: sky at the top"
+            "the corner camera: sky at the top"
         );
-        assert_eq!(
-            roof_view[plane - SIZE / 2],
-            class::ROAD,
-            "the roof camera: road below"
+        assert!(
+            [class::ROAD, class::LANE_MARKING].contains(&corner_view[plane - SIZE / 2]),
+            "the corner camera: road below, not {}",
+            corner_view[plane - SIZE / 2]
         );
+        for cam in 0..4 {
+            assert!(
+                corner_view != &wide.classes[layout.view(frame, cam) * plane..][..plane],
+                "the corner camera sees what camera {cam} sees"
+            );
+        }
     }
     // A frame count other than the layout's is refused.
     assert!(five.render(&[&frames[..3]]).is_err());
@@ -311,7 +318,7 @@ fn a_five_camera_layout_renders_and_round_trips_through_a_dataset() {
     let file = DatasetFile::open(&path).unwrap();
     assert_eq!(
         file.meta().cameras,
-        ["front", "back", "left", "right", "roof"]
+        ["front", "back", "left", "right", "front-left"]
     );
     assert_eq!(file.meta().im_shape(1), [1, 4, 5, SIZE, SIZE, 3]);
     assert_eq!(file.read_im(0).unwrap(), wide.rgb);

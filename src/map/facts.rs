@@ -67,6 +67,18 @@ pub fn links(graph: &LaneGraph) -> BTreeSet<(LaneIdx, LaneIdx, Link)> {
     out
 }
 
+/// A lane's constant in the ASP programs: `l<index>`.
+pub fn lane_atom(lane: LaneIdx) -> String {
+    format!("l{lane}")
+}
+
+/// The lane a constant of the ASP programs names ([`lane_atom`]); `None` for any other name.
+pub fn lane_of_atom(name: &str) -> Option<LaneIdx> {
+    name.strip_prefix('l')
+        .and_then(|index| index.parse().ok())
+        .map(LaneIdx::new)
+}
+
 /// The facts as clingo source text, one fact a line, in a stable order.
 pub fn asp_facts(graph: &LaneGraph) -> String {
     asp_fact_lines(graph)
@@ -83,17 +95,16 @@ pub fn asp_fact_lines(graph: &LaneGraph) -> Vec<(Vec<LaneIdx>, String)> {
         out.push((
             vec![lane.id],
             format!(
-                "lane(l{}). length(l{}, {}).\n",
-                lane.id,
-                lane.id,
-                lane.length.round() as i64
+                "lane({a}). length({a}, {}).\n",
+                lane.length.round() as i64,
+                a = lane_atom(lane.id),
             ),
         ));
         // Only where a merge fits ([`LaneGraph::merge_pairs`]).
         if let Some(left) = lane.left.filter(|&left| graph.merge_fits(lane.id, left)) {
             out.push((
                 vec![left, lane.id],
-                format!("leftof(l{left}, l{}).\n", lane.id),
+                format!("leftof({}, {}).\n", lane_atom(left), lane_atom(lane.id)),
             ));
         }
     }
@@ -104,7 +115,10 @@ pub fn asp_fact_lines(graph: &LaneGraph) -> Vec<(Vec<LaneIdx>, String)> {
             Link::LeftTurn => "lturn",
             Link::RightTurn => "rturn",
         };
-        out.push((vec![a, b], format!("{pred}(l{a}, l{b}).\n")));
+        out.push((
+            vec![a, b],
+            format!("{pred}({}, {}).\n", lane_atom(a), lane_atom(b)),
+        ));
     }
     out
 }

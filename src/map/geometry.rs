@@ -309,9 +309,9 @@ impl Centreline {
     /// The projection of `p`, given its squared distance to each box (`d2`).
     fn project_with(&self, p: Vec2, d2: &[f32]) -> Station {
         let segments = self.points.len() - 1;
-        // (distance, segment, parameter along it)
-        let mut best = (f32::INFINITY, usize::MAX, 0.0f32);
-        let scan_run = |k: usize, best: &mut (f32, usize, f32)| {
+        // (distance, segment, parameter along it) of the nearest foot point so far.
+        let mut best: Option<(f32, usize, f32)> = None;
+        let scan_run = |k: usize, best: &mut Option<(f32, usize, f32)>| {
             for i in k * SEGMENTS_PER_BOX..((k + 1) * SEGMENTS_PER_BOX).min(segments) {
                 let (a, b) = (self.points[i], self.points[i + 1]);
                 let ab = [b[0] - a[0], b[1] - a[1]];
@@ -319,8 +319,8 @@ impl Centreline {
                 let u = (((p[0] - a[0]) * ab[0] + (p[1] - a[1]) * ab[1]) / len2).clamp(0.0, 1.0);
                 let f = [a[0] + ab[0] * u, a[1] + ab[1] * u];
                 let d = dist(f, p);
-                if d < best.0 || (d == best.0 && i < best.1) {
-                    *best = (d, i, u);
+                if best.is_none_or(|(bd, bi, _)| d < bd || (d == bd && i < bi)) {
+                    *best = Some((d, i, u));
                 }
             }
         };
@@ -334,12 +334,12 @@ impl Centreline {
         scan_run(nearest_run, &mut best);
         for (k, &dk) in d2.iter().enumerate().filter(|&(k, _)| k != nearest_run) {
             // A foot point in the box is at least the box's distance away (less a rounding margin).
-            let reach = best.0 + 1e-3;
+            let reach = best.map_or(f32::INFINITY, |b| b.0) + 1e-3;
             if dk <= reach * reach {
                 scan_run(k, &mut best);
             }
         }
-        let (_, i, u) = best;
+        let (_, i, u) = best.expect("a centreline has a segment in its nearest box");
         let (a, b) = (self.points[i], self.points[i + 1]);
         let ab = [b[0] - a[0], b[1] - a[1]];
         let seg_len = self.s[i + 1] - self.s[i];

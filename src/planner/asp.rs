@@ -17,6 +17,7 @@ use super::search::BehaviorGraph;
 use super::vocab::{
     deepen, risk_percent, Behavior, FirstStep, Objective, PlanCost, SolveError, Step, TURN_COST,
 };
+use crate::map::facts::{lane_atom, lane_of_atom};
 use crate::map::{facts, LaneGraph, LaneIdx};
 
 /// The behaviors and their preconditions, kept in the project as ASP source.
@@ -87,10 +88,6 @@ fn behaviors_of(plan: &[Step]) -> usize {
     plan.iter().filter(|s| s.behavior != Behavior::Park).count()
 }
 
-fn atom(l: LaneIdx) -> String {
-    format!("l{l}")
-}
-
 /// clingo's failures as the solvers' shared [`SolveError`].
 impl From<ClingoError> for SolveError {
     fn from(e: ClingoError) -> Self {
@@ -98,18 +95,9 @@ impl From<ClingoError> for SolveError {
     }
 }
 
-/// The lane of an `l<index>` constant; `None` for any other symbol.
-pub(super) fn lane_of(sym: &Symbol) -> Result<Option<LaneIdx>, ClingoError> {
-    Ok(sym
-        .name()?
-        .strip_prefix('l')
-        .and_then(|index| index.parse().ok())
-        .map(LaneIdx::new))
-}
-
 /// The lane of an `l<index>` constant in a model, or the error of an answer that is not a plan.
 fn answer_lane(sym: &Symbol) -> Result<LaneIdx, SolveError> {
-    lane_of(sym)?.ok_or_else(|| SolveError::Answer(format!("{sym} is not a lane")))
+    lane_of_atom(sym.name()?).ok_or_else(|| SolveError::Answer(format!("{sym} is not a lane")))
 }
 
 /// The behavior a model's symbol names, or the error of an answer that is not a plan.
@@ -221,30 +209,30 @@ impl Solver {
         match windows {
             Windows::WholeTown => {
                 for l in 0..self.lengths.len() {
-                    let _ = writeln!(p, "window({}, 0, {horizon}).", atom(LaneIdx::new(l)));
+                    let _ = writeln!(p, "window({}, 0, {horizon}).", lane_atom(LaneIdx::new(l)));
                 }
             }
             Windows::Corridor(w) => {
                 for (l, window) in w.iter().enumerate() {
                     if let Some((lo, hi)) = window {
-                        let _ = writeln!(p, "window({}, {lo}, {hi}).", atom(LaneIdx::new(l)));
+                        let _ = writeln!(p, "window({}, {lo}, {hi}).", lane_atom(LaneIdx::new(l)));
                     }
                 }
             }
         }
-        let _ = writeln!(p, "start({}). goal({}).", atom(from), atom(to));
+        let _ = writeln!(p, "start({}). goal({}).", lane_atom(from), lane_atom(to));
         match first {
             Some(FirstStep::Enter(l)) => {
-                let _ = writeln!(p, "first({}).", atom(l));
+                let _ = writeln!(p, "first({}).", lane_atom(l));
             }
             Some(FirstStep::Avoid(l)) => {
-                let _ = writeln!(p, "notfirst({}).", atom(l));
+                let _ = writeln!(p, "notfirst({}).", lane_atom(l));
             }
             None => {}
         }
         for (&(a, b), &mu) in safety {
             let pct = (mu.clamp(0.0, 1.0) * 100.0).round() as i64;
-            let _ = writeln!(p, "safety({}, {}, {pct}).", atom(a), atom(b));
+            let _ = writeln!(p, "safety({}, {}, {pct}).", lane_atom(a), lane_atom(b));
         }
         // The cost atoms are keyed by the step; a behavior is `do(_, _, I)`.
         let (k, behavior) = ("I", "do(_, _, I)");

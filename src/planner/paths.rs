@@ -14,8 +14,8 @@ use clingo::{
     control, ClingoError, Control, Part, ShowType, SolveMode, SolverLiteral, Symbol, TruthValue,
 };
 
-use super::asp::lane_of;
 use super::vocab::{risk_percent, FirstStep, Objective};
+use crate::map::facts::lane_of_atom;
 use crate::map::LaneIdx;
 
 /// The path encoding (joined with the action rules and the town's facts).
@@ -119,7 +119,7 @@ impl PathControl {
             let i = pc.literals.len();
             // The lane an argument names, when it is one of the graph's.
             let lane = |k: usize| -> Result<Option<LaneIdx>, ClingoError> {
-                Ok(lane_of(&args[k])?.filter(|&l| l.index() < lanes))
+                Ok(lane_of_atom(args[k].name()?).filter(|&l| l.index() < lanes))
             };
             let slot = match symbol.name()? {
                 "start" => Some(&mut pc.start),

@@ -8,12 +8,24 @@
 //! vehicles in id order and a query returns ids in ascending order, so a search over the grid
 //! visits candidates in the order a walk of every vehicle would, and breaks ties the same way.
 
-use super::traffic::VehicleId as Id;
 use crate::map::geometry::{dist, Aabb, Vec2};
+
+/// What the grid files: a vehicle's place in the world's per-vehicle tables (the world's
+/// `VehicleId`), which also indexes the neighbour lists.
+pub trait Slot: Copy + Ord {
+    /// Its position in a per-vehicle table.
+    fn slot(self) -> usize;
+}
+
+impl Slot for usize {
+    fn slot(self) -> usize {
+        self
+    }
+}
 
 /// Where the active vehicles are, by cell.
 #[derive(Debug, Clone)]
-pub struct VehicleGrid {
+pub struct VehicleGrid<Id> {
     /// The box (m) the cells cover: `[min x, min y, max x, max y]`.
     bounds: Aabb,
     /// Cell side (m), at least 1.
@@ -25,7 +37,7 @@ pub struct VehicleGrid {
     cells: Vec<Vec<Id>>,
 }
 
-impl VehicleGrid {
+impl<Id: Slot> VehicleGrid<Id> {
     /// An empty grid over `bounds` (m) with cells `cell_m` metres wide.
     pub fn new(bounds: Aabb, cell_m: f32) -> Self {
         let cell_m = cell_m.max(1.0);
@@ -70,7 +82,7 @@ impl VehicleGrid {
     }
 
     /// For every filed vehicle, the other filed vehicles whose centres lie within `range` metres
-    /// of its own, ascending by id, into `lists[id.index()]` (every list is cleared first) — what
+    /// of its own, ascending by id, into `lists[id.slot()]` (every list is cleared first) — what
     /// [`VehicleGrid::within`] gives each of them, itself left out, with the distance of each pair
     /// computed once (it is symmetric to the bit). Pairs within range lie in the same or adjacent
     /// cells, as cells are at least `range` wide (clamping to the border cells keeps that); where
@@ -87,18 +99,18 @@ impl VehicleGrid {
         if range > self.cell_m {
             for cell in &self.cells {
                 for &id in cell {
-                    let mut out = std::mem::take(&mut lists[id.index()]);
+                    let mut out = std::mem::take(&mut lists[id.slot()]);
                     self.within(&position, position(id), range, &mut out);
                     out.retain(|&o| o != id);
-                    lists[id.index()] = out;
+                    lists[id.slot()] = out;
                 }
             }
             return;
         }
         let mut link = |a: Id, pa: Vec2, b: Id| {
             if dist(position(b), pa) <= range {
-                lists[a.index()].push(b);
-                lists[b.index()].push(a);
+                lists[a.slot()].push(b);
+                lists[b.slot()].push(a);
             }
         };
         for r in 0..self.rows {
@@ -129,7 +141,7 @@ impl VehicleGrid {
         }
         for cell in &self.cells {
             for &id in cell {
-                lists[id.index()].sort_unstable();
+                lists[id.slot()].sort_unstable();
             }
         }
     }
@@ -177,18 +189,12 @@ mod tests {
                     })
                     .collect();
                 let mut grid = VehicleGrid::new([0.0, 0.0, 400.0, 300.0], cell);
-                grid.rebuild(points.iter().enumerate().map(|(i, &p)| (Id::new(i), p)));
+                grid.rebuild(points.iter().copied().enumerate());
                 let mut lists = vec![Vec::new(); n];
-                grid.neighbour_lists(|i| points[i.index()], range, &mut lists);
+                grid.neighbour_lists(|i| points[i], range, &mut lists);
                 for (i, list) in lists.iter().enumerate() {
-                    let i = Id::new(i);
                     let mut expected = Vec::new();
-                    grid.within(
-                        |j| points[j.index()],
-                        points[i.index()],
-                        range,
-                        &mut expected,
-                    );
+                    grid.within(|j| points[j], points[i], range, &mut expected);
                     expected.retain(|&j| j != i);
                     assert_eq!(
                         list, &expected,

@@ -39,6 +39,12 @@ index_newtype! {
     VehicleId of Vehicle
 }
 
+impl super::grid::Slot for VehicleId {
+    fn slot(self) -> usize {
+        self.index()
+    }
+}
+
 /// How the world steps and how its traffic drives.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 #[serde(deny_unknown_fields, default)]
@@ -150,7 +156,7 @@ pub struct World<'m> {
     pub(super) by_collider: HashMap<ColliderHandle, VehicleId>,
     pub(super) time: f64,
     /// Where the active vehicles are now: refiled after every move (a substep's act phase, a spawn).
-    pub(super) grid: VehicleGrid,
+    pub(super) grid: VehicleGrid<VehicleId>,
     /// Per vehicle, the lanes its body overlaps where it is now (empty for inactive vehicles),
     /// ascending by lane: refiled with the grid.
     pub(super) overlaps: Vec<Vec<Overlap>>,

@@ -3,10 +3,10 @@
 //! fits it (Lin, Lin & Weng 2007, on 5-fold cross-validated decision values, as scikit-learn's
 //! `SVC(probability=True)` does).
 //!
-//! Why our own: scikit-learn's SE-SVM spends its time in the kernel, not the solver; with the Gram
-//! matrix from one matrix product the solve is seconds. linfa-svm 0.8 only builds its kernel with a
-//! per-pair loop (hours at 9,660 × 32,768) and keeps its precomputed-kernel entry points private;
-//! smartcore 0.7's SVC truncates features when N < D and panics on prediction (BENCHMARKS.md, *Which SVM*).
+//! Why our own: an SVM's time goes into the kernel, not the solver, and here the Gram matrix comes
+//! from one matrix product. linfa-svm 0.8 builds its kernel pair by pair and keeps its
+//! precomputed-kernel entry points private; smartcore 0.7's SVC truncates features when N < D
+//! and panics on prediction (the comparison: BENCHMARKS.md, *Which SVM*).
 
 use rand::seq::SliceRandom;
 use rand::SeedableRng;

@@ -277,14 +277,21 @@ fn export_killed_and_rerun_gives_the_same_bundles() {
     let reference = files(&whole);
 
     let out = dir.path().join("bundles");
-    let mut landed = 0;
-    for share in [0.2, 0.4, 0.6, 0.8, 0.95] {
+    // Kills at shares of the reference run's time; a run that finishes first (the reference ran
+    // beside other tests, these may not) halves the time scale of the next.
+    let (mut landed, mut scale) = (0, 1.0);
+    for share in [0.2, 0.4, 0.6, 0.8, 0.95, 0.3, 0.5, 0.7, 0.9, 0.4] {
         let mut child = export(&out).spawn().unwrap();
-        std::thread::sleep(took.mul_f64(share));
+        std::thread::sleep(took.mul_f64(share * scale));
         if child.try_wait().unwrap().is_none() {
             child.kill().unwrap();
             child.wait().unwrap();
             landed += 1;
+        } else {
+            scale *= 0.5;
+        }
+        if landed == 4 {
+            break;
         }
     }
     assert!(
@@ -329,6 +336,8 @@ fn curves_killed_and_rerun_reuse_the_scored_points() {
             "same-road",
             "--sixths",
             sixths,
+            // The encoder was pretrained on these very rows: no score here is a measurement.
+            "--allow-leak",
         ])
         .stdout(Stdio::null())
         .stderr(Stdio::piped());

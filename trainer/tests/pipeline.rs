@@ -1080,3 +1080,141 @@ fn pretraining_with_the_label_target_records_and_trains_it() {
     ));
     assert!(err.contains("--label-weight"), "{err}");
 }
+
+/// `glad sim calibrate` and a `glad sim full` shard, each killed at moments spread over its run
+/// and rerun, end in the uninterrupted run's world calibration and shard file (run times aside):
+/// both write their output whole (a temporary renamed into place), so a killed run leaves the
+/// old file or none, and a rerun recomputes the same.
+#[test]
+fn calibrate_and_full_shards_killed_and_rerun_give_the_same_outputs() {
+    let bundles = bundles();
+    let glad = Path::new(env!("CARGO_BIN_EXE_glad-train")).with_file_name("glad");
+    let d = run_dir().join("killed-sims");
+    let _ = std::fs::remove_dir_all(&d);
+    let copy = |name: &str| {
+        let dir = d.join(name);
+        for head in ["se-ann", "se-svm"] {
+            copy_dir(&bundles.join(head), &dir.join(head));
+        }
+        dir
+    };
+    let calibrate = |dir: &Path| {
+        let mut c = Command::new(&glad);
+        c.args(["sim", "calibrate", "--estimator"])
+            .arg(dir)
+            .args(["--trials", "2", "--vehicles", "20", "--max-seconds", "200"])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        c
+    };
+    let full = |dir: &Path, out: &Path| {
+        let mut c = Command::new(&glad);
+        c.args(["sim", "full", "--estimator"])
+            .arg(dir)
+            .args([
+                "--trials",
+                "2",
+                "--vehicles",
+                "20",
+                "--max-seconds",
+                "200",
+                "--methods",
+                "glad,tpad",
+                "--shard",
+                "0/1",
+                "--shard-out",
+            ])
+            .arg(out)
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null());
+        c
+    };
+    // Kills at shares of the reference run's time; a run that finishes first halves the time
+    // scale of the next. Returns the kills that landed.
+    let kill_at_moments = |took: std::time::Duration, mut command: Box<dyn FnMut() -> Command>| {
+        let (mut landed, mut scale) = (0, 1.0);
+        for share in [0.2, 0.45, 0.7, 0.9, 0.35, 0.6] {
+            let mut child = command().spawn().unwrap();
+            std::thread::sleep(took.mul_f64(share * scale));
+            if child.try_wait().unwrap().is_none() {
+                child.kill().unwrap();
+                child.wait().unwrap();
+                landed += 1;
+            } else {
+                scale *= 0.5;
+            }
+        }
+        landed
+    };
+    let untimed = |path: &Path| -> serde_json::Value {
+        fn drop_seconds(v: &mut serde_json::Value) {
+            match v {
+                serde_json::Value::Object(m) => {
+                    m.remove("seconds");
+                    m.values_mut().for_each(drop_seconds);
+                }
+                serde_json::Value::Array(a) => a.iter_mut().for_each(drop_seconds),
+                _ => {}
+            }
+        }
+        let mut v: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(path).unwrap()).unwrap();
+        drop_seconds(&mut v);
+        v
+    };
+    let cal = |dir: &Path| {
+        ["se-ann", "se-svm"].map(|h| std::fs::read(dir.join(h).join("world-calibration.json")).ok())
+    };
+
+    let whole = copy("whole");
+    let started = std::time::Instant::now();
+    assert!(calibrate(&whole).status().unwrap().success());
+    let took = started.elapsed();
+    let reference = cal(&whole);
+    assert!(
+        reference.iter().all(Option::is_some),
+        "no world calibration written"
+    );
+    let cut = copy("cut");
+    let cut_dir = cut.clone();
+    let landed = kill_at_moments(took, Box::new(move || calibrate(&cut_dir)));
+    assert!(
+        landed >= 2,
+        "only {landed} kills landed before calibrate finished"
+    );
+    for (head, c) in ["se-ann", "se-svm"].iter().zip(cal(&cut)) {
+        if let Some(bytes) = c {
+            // A killed run leaves no file or a whole one: it reads as a calibration.
+            serde_json::from_slice::<serde_json::Value>(&bytes)
+                .unwrap_or_else(|e| panic!("{head}'s calibration after a kill: {e}"));
+        }
+    }
+    assert!(calibrate(&cut).status().unwrap().success());
+    assert_eq!(cal(&cut), reference, "calibrate after kills differs");
+
+    let shard = d.join("whole.shard.json");
+    let started = std::time::Instant::now();
+    assert!(full(&whole, &shard).status().unwrap().success());
+    let took = started.elapsed();
+    let reference = untimed(&shard);
+    let cut_shard = d.join("cut.shard.json");
+    let (w, cs) = (whole.clone(), cut_shard.clone());
+    let landed = kill_at_moments(took, Box::new(move || full(&w, &cs)));
+    assert!(
+        landed >= 2,
+        "only {landed} kills landed before the shard finished"
+    );
+    if cut_shard.exists() {
+        assert_eq!(
+            untimed(&cut_shard),
+            reference,
+            "a killed shard left a partial file"
+        );
+    }
+    assert!(full(&whole, &cut_shard).status().unwrap().success());
+    assert_eq!(
+        untimed(&cut_shard),
+        reference,
+        "the shard after kills differs"
+    );
+}
