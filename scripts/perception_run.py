@@ -29,8 +29,10 @@ import pathlib
 import shutil
 import subprocess
 import sys
-import time
 import tomllib
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from perception_steps import backend, point, read_table, sh, step, write_table  # noqa: E402
 
 COLUMNS = [
     "stage", "epochs", "instance_epochs", "pretrain_rows", "size_px",
@@ -86,56 +88,14 @@ def settings(a):
             f"stage_epochs={a.epochs} batch={a.batch} head_epochs={a.head_epochs}")
 
 
-def read_table(a):
-    if not a.table.exists():
-        return []
-    lines = a.table.read_text().splitlines()
-    if not lines or lines[0] != settings(a):
-        sys.exit(f"error: {a.table}: written with other settings ({lines[0] if lines else 'empty'});"
-                 f" this run has {settings(a)}: pass another --table")
-    rows = list(csv.DictReader(lines[1:], delimiter="\t"))
-    if rows and list(rows[0].keys()) != COLUMNS:
-        sys.exit(f"error: {a.table}: unexpected columns {list(rows[0].keys())}")
-    return rows
 
 
-def write_table(a, rows):
-    a.table.parent.mkdir(parents=True, exist_ok=True)
-    tmp = a.table.with_suffix(".tmp")
-    with tmp.open("w", newline="") as f:
-        f.write(settings(a) + "\n")
-        w = csv.DictWriter(f, COLUMNS, delimiter="\t", lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow(r)
-    tmp.replace(a.table)
 
 
-def step(a, name, fn):
-    """Runs fn once on this machine, recording its wall seconds in RUN/steps/NAME.done."""
-    done = a.run / "steps" / f"{name}.done"
-    if done.exists():
-        print(f"== {name}: done ({done.read_text().strip()} s), skipped", flush=True)
-        return float(done.read_text())
-    print(f"== {name}", flush=True)
-    t0 = time.monotonic()
-    fn()
-    dt = time.monotonic() - t0
-    done.parent.mkdir(parents=True, exist_ok=True)
-    done.write_text(f"{dt:.1f}\n")
-    print(f"== {name}: {dt:.1f} s", flush=True)
-    return dt
 
 
-def sh(*cmd):
-    print("   " + " ".join(map(str, cmd)), flush=True)
-    subprocess.run([str(c) for c in cmd], check=True)
 
 
-def backend(a):
-    out = subprocess.run([str(a.bin / "glad-train"), "--version"], capture_output=True, text=True,
-                         check=True).stdout
-    return out.rsplit("(burn ", 1)[-1].rstrip(")\n ") if "(burn " in out else "flex"
 
 
 def datasets(a):
@@ -143,7 +103,7 @@ def datasets(a):
     pretrain = a.run / f"pretrain-{a.size}.h5"
     for name, path, n, seed in [("scored", scored, a.scored, a.seed),
                                 ("pretrain", pretrain, a.pretrain, a.seed + 1000)]:
-        step(a, f"collect-{name}", lambda p=path, n=n, seed=seed: sh(
+        step(a.run, f"collect-{name}", lambda p=path, n=n, seed=seed: sh(
             a.bin / "glad-collect", "--preset", a.preset, "--count", n, "--image-size", a.size,
             "--seed", seed, "--out", p, "--resume"))
     return scored, pretrain
@@ -181,11 +141,6 @@ def carry(a, pretrain_dir, epochs):
             shutil.copy(pretrain_dir / f, a.checkpoint / f)
 
 
-def point(points, head, split):
-    for p in points:
-        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
-            return p
-    return None
 
 
 def run_stage(a, k, scored, pretrain):
@@ -199,13 +154,13 @@ def run_stage(a, k, scored, pretrain):
            *OBJECTIVES[a.objective], "--resume")
         shutil.copy(pre / "encoder.bpk", a.run / f"encoder-s{k}.bpk")
         shutil.copy(pre / "encoder.toml", a.run / f"encoder-s{k}.toml")
-    secs = step(a, f"pretrain-s{k}", pretrain_stage)
+    secs = step(a.run, f"pretrain-s{k}", pretrain_stage)
     feats = a.run / f"features-s{k}.h5"
-    step(a, f"features-s{k}", lambda: sh(
+    step(a.run, f"features-s{k}", lambda: sh(
         a.bin / "glad-train", "features", "--data", scored, "--encoder", a.run / f"encoder-s{k}.bpk",
         "--out", feats, "--resume"))
     curves = a.run / f"curves-s{k}"
-    step(a, f"curves-s{k}", lambda: sh(
+    step(a.run, f"curves-s{k}", lambda: sh(
         a.bin / "glad-train", "curves", "--features", feats, "--out", curves,
         "--epochs", a.head_epochs, "--sixths", 6))
     pts = json.loads((curves / "curves.json").read_text())["points"]
@@ -229,7 +184,7 @@ def run_stage(a, k, scored, pretrain):
         "test_same": f1["se-ann", "same-road"]["test_len"],
         "test_cross": f1["se-ann", "cross-road"]["test_len"],
         "loss": loss["loss"], "loss_segmentation": loss["segmentation"],
-        "loss_affordance": loss["affordance"], "pretrain_s": f"{secs:.0f}", "backend": backend(a),
+        "loss_affordance": loss["affordance"], "pretrain_s": f"{secs:.0f}", "backend": backend(a.bin),
     }
 
 
@@ -266,7 +221,7 @@ def markdown(a, rows):
 
 def main():
     a = parse()
-    rows = read_table(a)
+    rows = read_table(a.table, settings(a), COLUMNS)
     if a.markdown:
         print(markdown(a, rows))
         return
@@ -286,7 +241,7 @@ def main():
         row = run_stage(a, k, scored, pretrain)
         carry(a, a.run / "pretrain", k * a.epochs)
         rows.append(row)
-        write_table(a, rows)
+        write_table(a.table, settings(a), COLUMNS, rows)
         print(f"== stage {k}: SE-ANN {row['ann_same']} / {row['ann_cross']} (mean {row['ann_mean']}), "
               f"SE-SVM {row['svm_same']} / {row['svm_cross']}; written to {a.table} and {a.checkpoint}",
               flush=True)

@@ -39,13 +39,14 @@ import argparse
 import csv
 import json
 import math
-import os
 import pathlib
 import shutil
 import subprocess
 import sys
-import time
 import tomllib
+
+sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
+from perception_steps import backend, point, read_table, sh, step, write_table  # noqa: E402
 
 COLUMNS = [
     "arm", "round", "size_px", "feature_map", "pretrain_rows", "epochs", "instance_epochs",
@@ -98,60 +99,14 @@ def settings(a):
             f"sizes={','.join(map(str, a.sizes))}")
 
 
-def read_table(a):
-    if not a.table.exists():
-        return []
-    lines = a.table.read_text().splitlines()
-    if not lines or lines[0] != settings(a):
-        sys.exit(f"error: {a.table}: written with other settings ({lines[0] if lines else 'empty'});"
-                 f" this run has {settings(a)}: pass another --table")
-    rows = list(csv.DictReader(lines[1:], delimiter="\t"))
-    if rows and list(rows[0].keys()) != COLUMNS:
-        sys.exit(f"error: {a.table}: unexpected columns {list(rows[0].keys())}")
-    return rows
 
 
-def write_table(a, rows):
-    a.table.parent.mkdir(parents=True, exist_ok=True)
-    tmp = a.table.with_suffix(".tmp")
-    with tmp.open("w", newline="") as f:
-        f.write(settings(a) + "\n")
-        w = csv.DictWriter(f, COLUMNS, delimiter="\t", lineterminator="\n")
-        w.writeheader()
-        for r in rows:
-            w.writerow(r)
-    tmp.replace(a.table)
 
 
-def step(a, name, fn):
-    """Runs fn once on this machine, recording its wall seconds in RUN/steps/NAME.done."""
-    done = a.run / "steps" / f"{name}.done"
-    if done.exists():
-        print(f"== {name}: done ({done.read_text().strip()} s), skipped", flush=True)
-        return float(done.read_text())
-    print(f"== {name}", flush=True)
-    t0 = time.monotonic()
-    fn()
-    dt = time.monotonic() - t0
-    done.parent.mkdir(parents=True, exist_ok=True)
-    done.write_text(f"{dt:.1f}\n")
-    print(f"== {name}: {dt:.1f} s", flush=True)
-    return dt
 
 
-def sh(*cmd):
-    print("   " + " ".join(map(str, cmd)), flush=True)
-    subprocess.run([str(c) for c in cmd], check=True)
 
 
-def backend(a):
-    """The trainer's backend, from its version line (`glad-train 0.1.0 (burn tch)`)."""
-    out = subprocess.run([str(a.bin / "glad-train"), "--version"], capture_output=True, text=True,
-                         check=True).stdout
-    if "(burn " in out:
-        return out.rsplit("(burn ", 1)[-1].rstrip(")\n ")
-    # A trainer from before the version line named its backend: GLAD_DEVICE chose it then.
-    return os.environ.get("GLAD_DEVICE", "flex")
 
 
 def feature_map(size):
@@ -242,17 +197,12 @@ def datasets(a, size):
     count = math.ceil(need / a.usable_share)
     for name, path, n, seed in [("scored", scored, a.scored, a.seed),
                                 ("pretrain", pretrain, count, a.seed + 1000)]:
-        step(a, f"collect-{name}-{size}", lambda p=path, n=n, seed=seed: sh(
+        step(a.run, f"collect-{name}-{size}", lambda p=path, n=n, seed=seed: sh(
             a.bin / "glad-collect", "--preset", a.preset, "--count", n, "--image-size", size,
             "--seed", seed, "--out", p, "--resume"))
     return scored, pretrain
 
 
-def point(points, head, split):
-    for p in points:
-        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
-            return p
-    return None
 
 
 def run_arm(a, arm):
@@ -267,17 +217,17 @@ def run_arm(a, arm):
                "--max-instances", arm.rows, *arm.flags(), "--resume")
             shutil.copy(d / "pretrain" / "encoder.bpk", d / f"encoder-e{e}.bpk")
             shutil.copy(d / "pretrain" / "encoder.toml", d / f"encoder-e{e}.toml")
-        step(a, f"{arm.name}-pretrain-e{e}", pretrain_stage)
+        step(a.run, f"{arm.name}-pretrain-e{e}", pretrain_stage)
         prov = tomllib.loads((d / f"encoder-e{e}.toml").read_text())
         if prov["instances"] != arm.rows:
             sys.exit(f"error: {arm.name}: pretrained on {prov['instances']} rows, not {arm.rows}: "
                      f"{pretrain} has too few instances outside the scored set's test roads")
         feats = d / f"features-e{e}.h5"
-        step(a, f"{arm.name}-features-e{e}", lambda e=e, feats=feats: sh(
+        step(a.run, f"{arm.name}-features-e{e}", lambda e=e, feats=feats: sh(
             a.bin / "glad-train", "features", "--data", scored, "--encoder", d / f"encoder-e{e}.bpk",
             "--out", feats, "--resume"))
         curves = d / f"curves-e{e}"
-        step(a, f"{arm.name}-curves-e{e}", lambda feats=feats, curves=curves: sh(
+        step(a.run, f"{arm.name}-curves-e{e}", lambda feats=feats, curves=curves: sh(
             a.bin / "glad-train", "curves", "--features", feats, "--out", curves,
             "--epochs", a.head_epochs, "--sixths", 6))
         pts = json.loads((curves / "curves.json").read_text())["points"]
@@ -305,7 +255,7 @@ def run_arm(a, arm):
             "test_same": f1["se-ann", "same-road"]["test_len"],
             "test_cross": f1["se-ann", "cross-road"]["test_len"],
             "loss_segmentation": loss["segmentation"], "loss_affordance": loss["affordance"],
-            "pretrain_s": f"{secs:.0f}", "backend": backend(a),
+            "pretrain_s": f"{secs:.0f}", "backend": backend(a.bin),
         })
     return rows
 
@@ -356,12 +306,12 @@ def markdown(a, rows):
 
 def main():
     a = parse()
-    done = read_table(a)
+    done = read_table(a.table, settings(a), COLUMNS)
     if a.markdown:
         print(markdown(a, done))
         return
     (a.run / "steps").mkdir(parents=True, exist_ok=True)
-    print(f"sweep: {a.run}, table {a.table}; {settings(a)[2:]}; backend {backend(a)}",
+    print(f"sweep: {a.run}, table {a.table}; {settings(a)[2:]}; backend {backend(a.bin)}",
           flush=True)
 
     if a.collect_only:
@@ -379,7 +329,7 @@ def main():
                 continue
             new = run_arm(a, arm)
             done.extend(r for r in new if r["arm"] not in {d["arm"] for d in done})
-            write_table(a, done)
+            write_table(a.table, settings(a), COLUMNS, done)
             print(f"== {arm.name}: SE-ANN {new[-1]['ann_same']} / {new[-1]['ann_cross']} "
                   f"(mean {new[-1]['ann_mean']}), written to {a.table}", flush=True)
 

@@ -277,23 +277,8 @@ fn export_killed_and_rerun_gives_the_same_bundles() {
     let reference = files(&whole);
 
     let out = dir.path().join("bundles");
-    // Kills at shares of the reference run's time; a run that finishes first (the reference ran
-    // beside other tests, these may not) halves the time scale of the next.
-    let (mut landed, mut scale) = (0, 1.0);
-    for share in [0.2, 0.4, 0.6, 0.8, 0.95, 0.3, 0.5, 0.7, 0.9, 0.4] {
-        let mut child = export(&out).spawn().unwrap();
-        std::thread::sleep(took.mul_f64(share * scale));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap();
-            child.wait().unwrap();
-            landed += 1;
-        } else {
-            scale *= 0.5;
-        }
-        if landed == 4 {
-            break;
-        }
-    }
+    let landed =
+        common::kill_at_moments(took, &[0.2, 0.4, 0.6, 0.8, 0.95, 0.3, 0.5], || export(&out));
     assert!(
         landed >= 2,
         "only {landed} kills landed before export finished"
@@ -368,14 +353,7 @@ fn curves_killed_and_rerun_reuse_the_scored_points() {
     assert_eq!(reference.len(), 12);
 
     let cut = dir.path().join("cut");
-    for share in [0.4, 0.6, 0.8] {
-        let mut child = curves(&cut, "1,2,3,4,5,6").spawn().unwrap();
-        std::thread::sleep(took.mul_f64(share));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap();
-            child.wait().unwrap();
-        }
-    }
+    common::kill_at_moments(took, &[0.4, 0.6, 0.8], || curves(&cut, "1,2,3,4,5,6"));
     let o = curves(&cut, "1,2,3,4,5,6").output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
     assert_eq!(points(&cut), reference);

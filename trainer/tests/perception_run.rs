@@ -4,22 +4,10 @@
 //! the earlier stage untouched, pretraining resumed after its epoch — and a table written with
 //! other settings is refused.
 
-use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+mod common;
 
-/// The workspace's binaries: glad-train of this package, glad-collect beside it.
-fn bin_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_BIN_EXE_glad-train"))
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    assert!(
-        dir.join("glad-collect").exists(),
-        "{}/glad-collect is missing: run `cargo build -p collector` (or `cargo test --workspace`)",
-        dir.display()
-    );
-    dir
-}
+use std::path::Path;
+use std::process::{Command, Output};
 
 fn perception_run(dir: &Path, stop_after: usize, head_epochs: &str) -> Output {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/perception_run.py");
@@ -28,7 +16,7 @@ fn perception_run(dir: &Path, stop_after: usize, head_epochs: &str) -> Output {
         .args(["--run", dir.join("run").to_str().unwrap()])
         .args(["--table", dir.join("run.tsv").to_str().unwrap()])
         .args(["--checkpoint", dir.join("carried").to_str().unwrap()])
-        .args(["--bin", bin_dir().to_str().unwrap()])
+        .args(["--bin", common::bin_dir().to_str().unwrap()])
         .args(["--size", "64", "--scored", "48", "--pretrain", "60"])
         .args(["--preset", "quick", "--epochs", "1", "--max-stages", "4"])
         .args(["--head-epochs", head_epochs])

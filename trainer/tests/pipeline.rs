@@ -3,6 +3,8 @@
 //! clear errors for a features file of the wrong width, a bundle whose encoder was swapped, and a
 //! truncated record.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 use std::sync::{Mutex, MutexGuard, OnceLock};
@@ -1087,8 +1089,9 @@ fn pretraining_with_the_label_target_records_and_trains_it() {
 /// old file or none, and a rerun recomputes the same.
 #[test]
 fn calibrate_and_full_shards_killed_and_rerun_give_the_same_outputs() {
+    const MOMENTS: [f64; 6] = [0.2, 0.45, 0.7, 0.9, 0.35, 0.6];
     let bundles = bundles();
-    let glad = Path::new(env!("CARGO_BIN_EXE_glad-train")).with_file_name("glad");
+    let glad = common::binary("glad");
     let d = run_dir().join("killed-sims");
     let _ = std::fs::remove_dir_all(&d);
     let copy = |name: &str| {
@@ -1129,23 +1132,6 @@ fn calibrate_and_full_shards_killed_and_rerun_give_the_same_outputs() {
             .stderr(std::process::Stdio::null());
         c
     };
-    // Kills at shares of the reference run's time; a run that finishes first halves the time
-    // scale of the next. Returns the kills that landed.
-    let kill_at_moments = |took: std::time::Duration, mut command: Box<dyn FnMut() -> Command>| {
-        let (mut landed, mut scale) = (0, 1.0);
-        for share in [0.2, 0.45, 0.7, 0.9, 0.35, 0.6] {
-            let mut child = command().spawn().unwrap();
-            std::thread::sleep(took.mul_f64(share * scale));
-            if child.try_wait().unwrap().is_none() {
-                child.kill().unwrap();
-                child.wait().unwrap();
-                landed += 1;
-            } else {
-                scale *= 0.5;
-            }
-        }
-        landed
-    };
     let untimed = |path: &Path| -> serde_json::Value {
         fn drop_seconds(v: &mut serde_json::Value) {
             match v {
@@ -1176,8 +1162,7 @@ fn calibrate_and_full_shards_killed_and_rerun_give_the_same_outputs() {
         "no world calibration written"
     );
     let cut = copy("cut");
-    let cut_dir = cut.clone();
-    let landed = kill_at_moments(took, Box::new(move || calibrate(&cut_dir)));
+    let landed = common::kill_at_moments(took, &MOMENTS, || calibrate(&cut));
     assert!(
         landed >= 2,
         "only {landed} kills landed before calibrate finished"
@@ -1198,8 +1183,7 @@ fn calibrate_and_full_shards_killed_and_rerun_give_the_same_outputs() {
     let took = started.elapsed();
     let reference = untimed(&shard);
     let cut_shard = d.join("cut.shard.json");
-    let (w, cs) = (whole.clone(), cut_shard.clone());
-    let landed = kill_at_moments(took, Box::new(move || full(&w, &cs)));
+    let landed = common::kill_at_moments(took, &MOMENTS, || full(&whole, &cut_shard));
     assert!(
         landed >= 2,
         "only {landed} kills landed before the shard finished"

@@ -3,23 +3,10 @@
 //! instance-epochs, a new machine (no run directory) resumes from the table alone, and a table
 //! written with other settings is refused.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
+mod common;
 
-/// The workspace's binaries: glad-train of this package, glad-collect beside it (built by
-/// `cargo test --workspace` for the collector's own tests, or by `cargo build -p collector`).
-fn bin_dir() -> PathBuf {
-    let dir = Path::new(env!("CARGO_BIN_EXE_glad-train"))
-        .parent()
-        .unwrap()
-        .to_path_buf();
-    assert!(
-        dir.join("glad-collect").exists(),
-        "{}/glad-collect is missing: run `cargo build -p collector` (or `cargo test --workspace`)",
-        dir.display()
-    );
-    dir
-}
+use std::path::Path;
+use std::process::Command;
 
 fn sweep(run: &Path, table: &Path, rows: &str) -> std::process::Output {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/perception_sweep.py");
@@ -27,7 +14,7 @@ fn sweep(run: &Path, table: &Path, rows: &str) -> std::process::Output {
         .arg(script)
         .args(["--run", run.to_str().unwrap()])
         .args(["--table", table.to_str().unwrap()])
-        .args(["--bin", bin_dir().to_str().unwrap()])
+        .args(["--bin", common::bin_dir().to_str().unwrap()])
         .args([
             "--sizes", "64,96", "--scored", "48", "--rows", rows, "--epochs", "3",
         ])

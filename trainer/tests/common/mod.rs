@@ -18,6 +18,35 @@ pub fn binary(name: &str) -> PathBuf {
     path
 }
 
+/// The directory of the workspace's binaries (glad-train, glad-collect and glad).
+pub fn bin_dir() -> PathBuf {
+    binary("glad-collect").parent().unwrap().to_path_buf()
+}
+
+/// Starts `command()` again and again and kills it (SIGKILL) at the given shares of `took`, the
+/// time an uninterrupted run took; a run that finishes before its kill halves the time scale of
+/// the next (the uninterrupted run may have shared the cores with other tests). Returns how many
+/// kills landed on a running process.
+pub fn kill_at_moments(
+    took: std::time::Duration,
+    shares: &[f64],
+    mut command: impl FnMut() -> Command,
+) -> usize {
+    let (mut landed, mut scale) = (0, 1.0);
+    for share in shares {
+        let mut child = command().spawn().unwrap();
+        std::thread::sleep(took.mul_f64(share * scale));
+        if child.try_wait().unwrap().is_none() {
+            child.kill().unwrap();
+            child.wait().unwrap();
+            landed += 1;
+        } else {
+            scale *= 0.5;
+        }
+    }
+    landed
+}
+
 /// A path as an argument.
 pub fn s(p: &Path) -> &str {
     p.to_str().unwrap()

@@ -1,0 +1,78 @@
+"""What the perception scripts share (scripts/perception_sweep.py, scripts/perception_run.py):
+their table (a settings line, then tab-separated rows, replaced whole on every write), steps run
+once per machine and recorded in RUN/steps/, commands echoed and checked, the trainer's backend,
+and the 6/6 point of a curves run."""
+
+import csv
+import os
+import subprocess
+import sys
+import time
+
+
+def read_table(path, settings, columns):
+    """The rows of the table at `path`: none when it is not there; exits when it was written with
+    other settings or other columns."""
+    if not path.exists():
+        return []
+    lines = path.read_text().splitlines()
+    if not lines or lines[0] != settings:
+        sys.exit(f"error: {path}: written with other settings ({lines[0] if lines else 'empty'});"
+                 f" this run has {settings}: pass another --table")
+    rows = list(csv.DictReader(lines[1:], delimiter="\t"))
+    if rows and list(rows[0].keys()) != columns:
+        sys.exit(f"error: {path}: unexpected columns {list(rows[0].keys())}")
+    return rows
+
+
+def write_table(path, settings, columns, rows):
+    """Writes the table whole: a temporary file renamed into place."""
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    with tmp.open("w", newline="") as f:
+        f.write(settings + "\n")
+        w = csv.DictWriter(f, columns, delimiter="\t", lineterminator="\n")
+        w.writeheader()
+        for r in rows:
+            w.writerow(r)
+    tmp.replace(path)
+
+
+def step(run, name, fn):
+    """Runs fn once on this machine, recording its wall seconds in RUN/steps/NAME.done."""
+    done = run / "steps" / f"{name}.done"
+    if done.exists():
+        print(f"== {name}: done ({done.read_text().strip()} s), skipped", flush=True)
+        return float(done.read_text())
+    print(f"== {name}", flush=True)
+    t0 = time.monotonic()
+    fn()
+    dt = time.monotonic() - t0
+    done.parent.mkdir(parents=True, exist_ok=True)
+    done.write_text(f"{dt:.1f}\n")
+    print(f"== {name}: {dt:.1f} s", flush=True)
+    return dt
+
+
+def sh(*cmd):
+    """Runs a command, echoed; a failure stops the script."""
+    print("   " + " ".join(map(str, cmd)), flush=True)
+    subprocess.run([str(c) for c in cmd], check=True)
+
+
+def backend(bin_dir):
+    """The trainer's backend, from its version line (`glad-train 0.1.0 (burn tch)`)."""
+    out = subprocess.run([str(bin_dir / "glad-train"), "--version"], capture_output=True,
+                         text=True, check=True).stdout
+    if "(burn " in out:
+        return out.rsplit("(burn ", 1)[-1].rstrip(")\n ")
+    # A trainer from before the version line named its backend: GLAD_DEVICE chose it then.
+    return os.environ.get("GLAD_DEVICE", "flex")
+
+
+def point(points, head, split):
+    """The 6/6 point of `head` on `split` in a curves run's points, or None."""
+    for p in points:
+        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
+            return p
+    return None
