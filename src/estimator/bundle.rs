@@ -173,52 +173,7 @@ impl EstimatorBundle {
             ));
         }
         let encoder = load_encoder(&enc_path, device)?.valid();
-        let head_path = dir.join(HEAD_FILE);
-        if !head_path.exists() {
-            return Err(BundleError::Missing { path: head_path });
-        }
-        let mut store = BurnpackStore::from_file(&head_path).allow_partial(false);
-        let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
-            let r = r.map_err(record_error(&head_path, "not a head record"))?;
-            if !r.errors.is_empty() || !r.missing.is_empty() {
-                return Err(invalid(
-                    &head_path,
-                    format!(
-                        "not a {} record for {} features: {} tensors missing, {} mis-shaped",
-                        manifest.kind.as_str(),
-                        manifest.head_input_len(),
-                        r.missing.len(),
-                        r.errors.len()
-                    ),
-                ));
-            }
-            Ok(())
-        };
-        let head = match manifest.kind {
-            EstimatorKind::SeAnn => {
-                let mut m = SeAnn::new(
-                    manifest.head_input_len(),
-                    manifest.hidden_units.unwrap_or(1024),
-                    device,
-                );
-                check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
-                Head::Ann(m.valid())
-            }
-            EstimatorKind::SeSvm => {
-                let s = manifest.svm.expect("checked by the manifest");
-                let mut m = SvmModel::zeros(manifest.head_input_len(), s.support_len, device);
-                check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
-                Head::Svm(
-                    m.valid(),
-                    SvmScalars {
-                        gamma: s.gamma,
-                        rho: s.rho,
-                        platt_a: s.platt_a,
-                        platt_b: s.platt_b,
-                    },
-                )
-            }
-        };
+        let head = load_head(&dir.join(HEAD_FILE), &manifest, device)?;
         Ok(Self {
             dir: dir.to_owned(),
             manifest,
@@ -253,6 +208,63 @@ impl EstimatorBundle {
         };
         self.head.unsafe_probability(input)
     }
+}
+
+/// The head record of a bundle (`head_path`), as its manifest describes it: SE-ANN's MLP of its
+/// hidden units, or SE-SVM's support vectors with its scalars. Every tensor must be there and of
+/// the manifest's shape.
+fn load_head(
+    head_path: &Path,
+    manifest: &EstimatorManifest,
+    device: &Device,
+) -> Result<Head, BundleError> {
+    if !head_path.exists() {
+        return Err(BundleError::Missing {
+            path: head_path.to_owned(),
+        });
+    }
+    let mut store = BurnpackStore::from_file(head_path).allow_partial(false);
+    let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
+        let r = r.map_err(record_error(head_path, "not a head record"))?;
+        if !r.errors.is_empty() || !r.missing.is_empty() {
+            return Err(invalid(
+                head_path,
+                format!(
+                    "not a {} record for {} features: {} tensors missing, {} mis-shaped",
+                    manifest.kind.as_str(),
+                    manifest.head_input_len(),
+                    r.missing.len(),
+                    r.errors.len()
+                ),
+            ));
+        }
+        Ok(())
+    };
+    Ok(match manifest.kind {
+        EstimatorKind::SeAnn => {
+            let mut m = SeAnn::new(
+                manifest.head_input_len(),
+                manifest.hidden_units.unwrap_or(1024),
+                device,
+            );
+            check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
+            Head::Ann(m.valid())
+        }
+        EstimatorKind::SeSvm => {
+            let s = manifest.svm.expect("checked by the manifest");
+            let mut m = SvmModel::zeros(manifest.head_input_len(), s.support_len, device);
+            check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
+            Head::Svm(
+                m.valid(),
+                SvmScalars {
+                    gamma: s.gamma,
+                    rho: s.rho,
+                    platt_a: s.platt_a,
+                    platt_b: s.platt_b,
+                },
+            )
+        }
+    })
 }
 
 /// Writes a bundle: the records, the safetensors copy and the manifest (last, so that a directory

@@ -14,21 +14,17 @@ pub struct BarGroup {
     pub values: Vec<(f64, f64)>,
 }
 
-/// Draws grouped bars (`series` names the bars within a group) to a PNG.
-pub fn draw_bars(
-    title: &str,
-    y_label: &str,
-    series: &[&str],
-    groups: &[BarGroup],
-    out: &Path,
-) -> Result<(), PictureError> {
-    super::canvas::register_font();
-    let colours = [
-        RGBColor(40, 90, 200),
-        RGBColor(150, 170, 220),
-        RGBColor(210, 80, 40),
-        RGBColor(235, 170, 140),
-    ];
+/// The bars' colours, one per series (in turn when there are more).
+const COLOURS: [RGBColor; 4] = [
+    RGBColor(40, 90, 200),
+    RGBColor(150, 170, 220),
+    RGBColor(210, 80, 40),
+    RGBColor(235, 170, 140),
+];
+
+/// The value axis: from the lowest mean less its std (with a tenth more room, for the group
+/// labels below the bars) to the highest mean plus its std, zero always included.
+fn value_range(groups: &[BarGroup]) -> (f64, f64) {
     let lo = groups
         .iter()
         .flat_map(|g| g.values.iter().map(|(m, s)| m - s))
@@ -39,6 +35,41 @@ pub fn draw_bars(
         .flat_map(|g| g.values.iter().map(|(m, s)| m + s))
         .fold(0.0f64, f64::max)
         .max(0.0);
+    (lo, hi)
+}
+
+/// The series' legend, a swatch and a name per line, from `x` px in the band right of the plot.
+fn draw_legend(
+    root: &DrawingArea<BitMapBackend<'_>, plotters::coord::Shift>,
+    series: &[&str],
+    x: i32,
+    out: &Path,
+) -> Result<(), PictureError> {
+    for (s, name) in series.iter().enumerate() {
+        let c = COLOURS[s % COLOURS.len()];
+        let y = 40 + 22 * s as i32;
+        root.draw(&Rectangle::new([(x, y), (x + 16, y + 14)], c.filled()))
+            .map_err(|e| drawing_failed(out, e))?;
+        root.draw(&Text::new(
+            name.to_string(),
+            (x + 22, y),
+            ("sans-serif", 14).into_font(),
+        ))
+        .map_err(|e| drawing_failed(out, e))?;
+    }
+    Ok(())
+}
+
+/// Draws grouped bars (`series` names the bars within a group) to a PNG.
+pub fn draw_bars(
+    title: &str,
+    y_label: &str,
+    series: &[&str],
+    groups: &[BarGroup],
+    out: &Path,
+) -> Result<(), PictureError> {
+    super::canvas::register_font();
+    let (lo, hi) = value_range(groups);
     // The legend sits in a band right of the plot, where no bar can reach it.
     let (width_px, legend_px) = (1240u32, 150u32);
     let root = BitMapBackend::new(out, (width_px, 560)).into_drawing_area();
@@ -64,7 +95,7 @@ pub fn draw_bars(
     for (g, group) in groups.iter().enumerate() {
         for (s, &(mean, std)) in group.values.iter().enumerate() {
             let x0 = g as f64 + 0.1 + s as f64 * width;
-            let c = colours[s % colours.len()];
+            let c = COLOURS[s % COLOURS.len()];
             chart
                 .draw_series(std::iter::once(Rectangle::new(
                     [(x0, 0.0), (x0 + width * 0.9, mean)],
@@ -89,17 +120,6 @@ pub fn draw_bars(
             )))
             .map_err(|e| drawing_failed(out, e))?;
     }
-    for (s, name) in series.iter().enumerate() {
-        let c = colours[s % colours.len()];
-        let (x, y) = ((width_px - legend_px + 16) as i32, 40 + 22 * s as i32);
-        root.draw(&Rectangle::new([(x, y), (x + 16, y + 14)], c.filled()))
-            .map_err(|e| drawing_failed(out, e))?;
-        root.draw(&Text::new(
-            name.to_string(),
-            (x + 22, y),
-            ("sans-serif", 14).into_font(),
-        ))
-        .map_err(|e| drawing_failed(out, e))?;
-    }
+    draw_legend(&root, series, (width_px - legend_px + 16) as i32, out)?;
     root.present().map_err(|e| drawing_failed(out, e))
 }

@@ -75,28 +75,7 @@ impl PathControl {
         lanes: usize,
         objective: Objective,
     ) -> Result<Self, ClingoError> {
-        let (kind, rpp, pb) = match objective {
-            Objective::Distance { risk_per_percent } => (1, risk_per_percent, 0),
-            Objective::Behaviors {
-                per_behavior,
-                risk_per_percent,
-            } => (2, risk_per_percent, per_behavior),
-        };
-        let mut args: Vec<String> = OPTIONS.iter().map(|s| s.to_string()).collect();
-        for (name, value) in [
-            ("objective", kind),
-            ("rpp", rpp),
-            ("pb", pb),
-            ("tc", super::vocab::TURN_COST),
-        ] {
-            args.push(format!("-c {name}={value}"));
-        }
-        let mut ctl = control(args)?;
-        let mut program = String::with_capacity(rules.len() + facts.len());
-        program.push_str(rules);
-        program.push_str(facts);
-        ctl.add("base", &[], &program)?;
-        ctl.ground(&[Part::new("base", vec![])?])?;
+        let ctl = grounded(rules, facts, objective)?;
         let none = vec![None; lanes];
         let mut pc = Self {
             ctl: None,
@@ -267,4 +246,31 @@ pub(crate) fn with_control<T>(
         controls.push((key, pc));
     });
     Ok(out)
+}
+/// A clingo control with the path program (`rules`, then `facts`) grounded, its constants
+/// (`objective`, `rpp`, `pb`, `tc`) set from `objective` and the turn cost.
+fn grounded(rules: &str, facts: &str, objective: Objective) -> Result<Control, ClingoError> {
+    let (kind, rpp, pb) = match objective {
+        Objective::Distance { risk_per_percent } => (1, risk_per_percent, 0),
+        Objective::Behaviors {
+            per_behavior,
+            risk_per_percent,
+        } => (2, risk_per_percent, per_behavior),
+    };
+    let mut args: Vec<String> = OPTIONS.iter().map(|s| s.to_string()).collect();
+    for (name, value) in [
+        ("objective", kind),
+        ("rpp", rpp),
+        ("pb", pb),
+        ("tc", super::vocab::TURN_COST),
+    ] {
+        args.push(format!("-c {name}={value}"));
+    }
+    let mut ctl = control(args)?;
+    let mut program = String::with_capacity(rules.len() + facts.len());
+    program.push_str(rules);
+    program.push_str(facts);
+    ctl.add("base", &[], &program)?;
+    ctl.ground(&[Part::new("base", vec![])?])?;
+    Ok(ctl)
 }

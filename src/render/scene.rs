@@ -163,33 +163,11 @@ pub fn static_scene(map: &Map) -> MeshData {
         for &ix in &surface.indices[span.indices.start as usize..span.indices.end as usize] {
             mesh.indices.push(base + (ix - v0));
         }
-        // Kerbs: a vertical face under both edges of a raised lane (sidewalks).
         if cls == class::SIDEWALK {
-            let n = (span.vertices.end - span.vertices.start) as usize;
-            for side in 0..2 {
-                for k in (side..n.saturating_sub(2)).step_by(2) {
-                    let a = surface.vertices[(v0 as usize) + k];
-                    let b = surface.vertices[(v0 as usize) + k + 2];
-                    if a.z < 0.02 && b.z < 0.02 {
-                        continue;
-                    }
-                    let (dx, dy) = (b.x - a.x, b.y - a.y);
-                    let len = (dx * dx + dy * dy).sqrt().max(1e-6);
-                    let sign = if side == 0 { 1.0 } else { -1.0 };
-                    let normal = [-dy / len * sign, dx / len * sign, 0.0];
-                    mesh.push_quad(
-                        [
-                            [a.x, a.y, 0.0],
-                            [b.x, b.y, 0.0],
-                            [b.x, b.y, b.z],
-                            [a.x, a.y, a.z],
-                        ],
-                        normal,
-                        rgb(150, 146, 140),
-                        class::SIDEWALK,
-                    );
-                }
-            }
+            push_kerbs(
+                &mut mesh,
+                &surface.vertices[span.vertices.start as usize..span.vertices.end as usize],
+            );
         }
     }
     // Painted lines, raised a little above the surface.
@@ -208,6 +186,35 @@ pub fn static_scene(map: &Map) -> MeshData {
     }
     add_buildings(map, &mut mesh);
     mesh
+}
+
+/// Kerbs: a vertical face under both edges of a raised lane (a sidewalk), whose tessellated
+/// vertices alternate between its two edges.
+fn push_kerbs(mesh: &mut MeshData, vertices: &[xodr::Point]) {
+    let n = vertices.len();
+    for side in 0..2 {
+        for k in (side..n.saturating_sub(2)).step_by(2) {
+            let (a, b) = (vertices[k], vertices[k + 2]);
+            if a.z < 0.02 && b.z < 0.02 {
+                continue;
+            }
+            let (dx, dy) = (b.x - a.x, b.y - a.y);
+            let len = (dx * dx + dy * dy).sqrt().max(1e-6);
+            let sign = if side == 0 { 1.0 } else { -1.0 };
+            let normal = [-dy / len * sign, dx / len * sign, 0.0];
+            mesh.push_quad(
+                [
+                    [a.x, a.y, 0.0],
+                    [b.x, b.y, 0.0],
+                    [b.x, b.y, b.z],
+                    [a.x, a.y, a.z],
+                ],
+                normal,
+                rgb(150, 146, 140),
+                class::SIDEWALK,
+            );
+        }
+    }
 }
 
 /// Boxes on a jittered grid wherever no driving lane comes within reach.

@@ -49,24 +49,7 @@ pub fn spawn_scene(
     });
     let ego_pos = lane.centre.point_at(ego_s);
     let ego_heading = lane.centre.heading_at(ego_s);
-    let max_angle = p.spawn_max_angle_deg.to_radians();
-
-    // Candidate points on every driving lane, in lane order, then along the lane.
-    let mut candidates: Vec<(LaneIdx, f32)> = Vec::new();
-    for l in &map.graph.lanes {
-        let mut s = 0.5 * CANDIDATE_STEP_M;
-        while s < l.length {
-            let q = l.centre.point_at(s);
-            let d = dist(q, ego_pos);
-            if d >= p.spawn_min_m
-                && d <= p.spawn_max_m
-                && wrap_angle(l.centre.heading_at(s) - ego_heading).abs() <= max_angle
-            {
-                candidates.push((l.id, s));
-            }
-            s += CANDIDATE_STEP_M;
-        }
-    }
+    let candidates = spawn_candidates(map, p, ego_pos, ego_heading);
     let count = rng.random_range(p.vehicles_min..=p.vehicles_max);
     for _ in 0..count {
         if candidates.is_empty() {
@@ -100,6 +83,34 @@ pub fn spawn_scene(
         }
     }
     ego
+}
+
+/// Where the other cars may spawn: points every [`CANDIDATE_STEP_M`] along every driving lane, in
+/// lane order then along the lane, between the spawn distances of the ego and heading within the
+/// spawn angle of its heading.
+fn spawn_candidates(
+    map: &crate::map::Map,
+    p: &TrialParams,
+    ego_pos: [f32; 2],
+    ego_heading: f32,
+) -> Vec<(LaneIdx, f32)> {
+    let max_angle = p.spawn_max_angle_deg.to_radians();
+    let mut candidates = Vec::new();
+    for l in &map.graph.lanes {
+        let mut s = 0.5 * CANDIDATE_STEP_M;
+        while s < l.length {
+            let q = l.centre.point_at(s);
+            let d = dist(q, ego_pos);
+            if d >= p.spawn_min_m
+                && d <= p.spawn_max_m
+                && wrap_angle(l.centre.heading_at(s) - ego_heading).abs() <= max_angle
+            {
+                candidates.push((l.id, s));
+            }
+            s += CANDIDATE_STEP_M;
+        }
+    }
+    candidates
 }
 
 /// Whether a body `length` metres long fits at `(lane, s)`: no other body overlaps that lane within

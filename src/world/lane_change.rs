@@ -40,6 +40,32 @@ impl World<'_> {
         self.extend_route(id);
     }
 
+    /// IDM's acceleration of a follower (none: 0) behind a leader `(centre distance from the
+    /// follower, speed)` (none: free road), at the follower's own desired speed: MOBIL's view of
+    /// what a lane change does to the cars behind.
+    fn follower_acceleration(
+        &self,
+        follower: Option<(VehicleId, f32, f32)>,
+        leader: Option<(f32, f32)>,
+    ) -> f32 {
+        follower.map_or(0.0, |(fid, _, _)| {
+            let fv = &self.vehicles[fid];
+            let desired = match fv.driver {
+                Driver::Idm { desired_speed, .. } => desired_speed,
+                Driver::Scripted => fv.state.speed,
+            };
+            self.config.idm.acceleration(
+                fv.model.length,
+                fv.state.speed,
+                desired,
+                leader.map(|(d, s)| Leader {
+                    distance: d,
+                    speed: s,
+                }),
+            )
+        })
+    }
+
     /// MOBIL: the neighbour lane `id` should change into now, if any.
     pub(super) fn mobil_choice(
         &self,
@@ -63,25 +89,7 @@ impl World<'_> {
             return None;
         }
         let idm = &self.config.idm;
-        let follower_acc = |f: Option<(VehicleId, f32, f32)>, leader: Option<(f32, f32)>| -> f32 {
-            // `leader`: (centre distance from the follower, speed)
-            f.map_or(0.0, |(fid, _, _)| {
-                let fv = &self.vehicles[fid];
-                let desired = match fv.driver {
-                    Driver::Idm { desired_speed, .. } => desired_speed,
-                    Driver::Scripted => fv.state.speed,
-                };
-                idm.acceleration(
-                    fv.model.length,
-                    fv.state.speed,
-                    desired,
-                    leader.map(|(d, s)| Leader {
-                        distance: d,
-                        speed: s,
-                    }),
-                )
-            })
-        };
+        let follower_acc = |f, leader| self.follower_acceleration(f, leader);
         let (old_ahead, old_behind) = self.neighbours_in_lane(id, v.lane);
         let mut best: Option<(f32, LaneIdx)> = None;
         for target in [lane.left, lane.right].into_iter().flatten() {

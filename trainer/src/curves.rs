@@ -114,7 +114,6 @@ pub fn run_curves(
     let mut points = Vec::new();
     for &kind in &cfg.splits {
         let split = Split::new(kind, &feats.roads, cfg.train_share, cfg.seed);
-        let test_labels: Vec<u8> = split.test.iter().map(|&i| feats.labels[i]).collect();
         eprintln!(
             "{}: {} train / {} test instances{}",
             kind.as_str(),
@@ -127,7 +126,6 @@ pub fn run_curves(
             }
         );
         for &k in &cfg.sixths {
-            let train = split.fraction(k);
             for head in ["se-ann", "se-svm"] {
                 if let Some(point) = journal.done(head, kind, k) {
                     eprintln!(
@@ -138,35 +136,7 @@ pub fn run_curves(
                     points.push(point);
                     continue;
                 }
-                let t = Instant::now();
-                let p = if head == "se-ann" {
-                    let m = fit_ann(feats, train, &cfg.ann, |_, _| {})?;
-                    ann_probabilities(&m, feats, &split.test)
-                } else {
-                    let (m, s) = fit_svm(feats, train, &cfg.svm)?;
-                    svm_probabilities(&m, &s, feats, &split.test)
-                };
-                let confusion = Confusion::from_pairs(&test_labels, &verdicts(&p, THRESHOLD));
-                let authors = AUTHORS_F1
-                    .iter()
-                    .find(|(h, s, _)| *h == head && *s == kind)
-                    .map(|a| a.2[k - 1])
-                    .unwrap_or(f64::NAN);
-                let point = CurvePoint {
-                    head: head.into(),
-                    split: kind.as_str().into(),
-                    sixths: k,
-                    train_len: train.len(),
-                    test_len: split.test.len(),
-                    metrics: confusion.metrics(),
-                    confusion,
-                    authors_f1: authors,
-                    fit_seconds: t.elapsed().as_secs_f64(),
-                };
-                eprintln!(
-                    "  {head} {k}/6 ({} rows): F1 {:.3} (authors {:.3}), precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
-                    train.len(), point.metrics.f1, authors, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
-                );
+                let point = score_head(feats, &split, head, kind, k, cfg)?;
                 journal.record(&point)?;
                 points.push(point);
             }
@@ -187,6 +157,49 @@ pub fn run_curves(
     }
     write_outputs(&points, cfg.allowed_leak.as_ref(), feats, out)?;
     Ok(points)
+}
+
+/// Fits `head` on k/6 of the split's D_train and scores it on D_test, printing the point.
+fn score_head(
+    feats: &Features,
+    split: &Split,
+    head: &str,
+    kind: SplitKind,
+    k: usize,
+    cfg: &CurvesConfig,
+) -> Result<CurvePoint> {
+    let train = split.fraction(k);
+    let test_labels: Vec<u8> = split.test.iter().map(|&i| feats.labels[i]).collect();
+    let t = Instant::now();
+    let p = if head == "se-ann" {
+        let m = fit_ann(feats, train, &cfg.ann, |_, _| {})?;
+        ann_probabilities(&m, feats, &split.test)
+    } else {
+        let (m, s) = fit_svm(feats, train, &cfg.svm)?;
+        svm_probabilities(&m, &s, feats, &split.test)
+    };
+    let confusion = Confusion::from_pairs(&test_labels, &verdicts(&p, THRESHOLD));
+    let authors = AUTHORS_F1
+        .iter()
+        .find(|(h, s, _)| *h == head && *s == kind)
+        .map(|a| a.2[k - 1])
+        .unwrap_or(f64::NAN);
+    let point = CurvePoint {
+        head: head.into(),
+        split: kind.as_str().into(),
+        sixths: k,
+        train_len: train.len(),
+        test_len: split.test.len(),
+        metrics: confusion.metrics(),
+        confusion,
+        authors_f1: authors,
+        fit_seconds: t.elapsed().as_secs_f64(),
+    };
+    eprintln!(
+        "  {head} {k}/6 ({} rows): F1 {:.3} (authors {:.3}), precision {:.3}, recall {:.3}, accuracy {:.3}, {:.1} s",
+        train.len(), point.metrics.f1, authors, point.metrics.precision, point.metrics.recall, point.metrics.accuracy, point.fit_seconds
+    );
+    Ok(point)
 }
 
 /// What a curves run's points depend on: the features (by their encoder, source and rows), the

@@ -519,24 +519,10 @@ fn assemble(
     std::fs::rename(&tmp, out).with_context(|| format!("cannot move {} into place", tmp.display()))
 }
 
-/// Writes the features file at `tmp` (named `out` in its errors) and checks that it reads back.
-fn write_file(
-    data: &ImData,
-    run: &ExtractionRun,
-    provenance: Option<&EncoderProvenance>,
-    parts: &Path,
-    tmp: &Path,
-    out: &Path,
-) -> Result<()> {
-    let (n, f) = (run.rows, feature_len(run.image_size));
-    let file =
-        hdf5::File::create(tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
-    let ds = file
-        .new_dataset::<f32>()
-        .shape([n, f])
-        .chunk([run.batch.min(n).max(1), f])
-        .create("features")?;
-    for k in 0..n.div_ceil(run.batch * PART_BATCHES) {
+/// Copies the parts into `/features`, one encoder batch (one chunk) at a time.
+fn write_parts(ds: &hdf5::Dataset, run: &ExtractionRun, parts: &Path) -> Result<()> {
+    let f = feature_len(run.image_size);
+    for k in 0..run.rows.div_ceil(run.batch * PART_BATCHES) {
         let rows = part_rows(run, k);
         let path = part_path(parts, k);
         let bytes =
@@ -559,6 +545,27 @@ fn write_file(
             ds.write_slice(arr, ndarray::s![at..at + block.len() / f, ..])?;
         }
     }
+    Ok(())
+}
+
+/// Writes the features file at `tmp` (named `out` in its errors) and checks that it reads back.
+fn write_file(
+    data: &ImData,
+    run: &ExtractionRun,
+    provenance: Option<&EncoderProvenance>,
+    parts: &Path,
+    tmp: &Path,
+    out: &Path,
+) -> Result<()> {
+    let (n, f) = (run.rows, feature_len(run.image_size));
+    let file =
+        hdf5::File::create(tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    let ds = file
+        .new_dataset::<f32>()
+        .shape([n, f])
+        .chunk([run.batch.min(n).max(1), f])
+        .create("features")?;
+    write_parts(&ds, run, parts)?;
     file.new_dataset_builder()
         .with_data(&data.labels)
         .create("label")?;
