@@ -168,24 +168,21 @@ fn features_killed_or_out_of_disk_resume_to_the_same_bytes() {
 
     let out = dir.path().join("features.h5");
     let parts = dir.path().join("features.h5.parts");
-    let mut landed = 0;
+    // Each attempt resumes what the last one left; one that finished is complete, and is
+    // removed so that the next attempt works again.
     let mut resumed_from_parts = false;
-    for share in [0.3, 0.5, 0.7, 0.85, 0.95] {
-        let mut child = features(&out, true).spawn().unwrap();
-        std::thread::sleep(took.mul_f64(share));
-        if child.try_wait().unwrap().is_none() {
-            child.kill().unwrap();
-            child.wait().unwrap();
-            landed += 1;
-        }
+    let landed = common::kill_at_moments(took, &[0.3, 0.5, 0.7, 0.85, 0.95, 0.4], || {
         if out.exists() {
-            // It finished before the kill: then it is complete.
             assert_eq!(std::fs::read(&out).unwrap(), reference);
-            break;
+            std::fs::remove_file(&out).unwrap();
         }
         resumed_from_parts |= parts.join("part-00000.f32").exists();
-    }
-    assert!(landed >= 1, "no kill landed before features finished");
+        features(&out, true)
+    });
+    assert!(
+        landed >= 2,
+        "only {landed} kills landed before features finished"
+    );
     eprintln!("{landed} kills landed; a part was on disk at one of them: {resumed_from_parts}");
     let o = features(&out, true).output().unwrap();
     assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
