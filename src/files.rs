@@ -1,7 +1,21 @@
-//! Outputs that two processes must not write at once: the lock a run holds on its output file,
-//! shared by every binary that writes a long-running output (a collection, a features file).
+//! Writing outputs safely, the same way in every binary: a file written whole (a temporary
+//! renamed into place, so a reader or a killed writer never leaves half a file at the name), and
+//! the lock a run holds on its output so that two processes cannot write it at once.
 
 use std::path::{Path, PathBuf};
+
+/// Writes `bytes` to `PATH.tmp` and renames it to `path`: the file at `path` is the old one or
+/// the whole new one, never a part. A failed write removes the temporary.
+pub fn write_whole(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".tmp");
+    let tmp = PathBuf::from(name);
+    if let Err(e) = std::fs::write(&tmp, bytes) {
+        let _ = std::fs::remove_file(&tmp);
+        return Err(e);
+    }
+    std::fs::rename(&tmp, path)
+}
 
 /// Why an output could not be locked.
 #[derive(Debug, thiserror::Error)]

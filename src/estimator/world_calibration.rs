@@ -392,10 +392,8 @@ impl WorldCalibration {
     /// of it).
     pub fn save(&self, dir: &Path) -> std::io::Result<PathBuf> {
         let path = dir.join(WORLD_CALIBRATION_FILE);
-        let tmp = dir.join(format!("{WORLD_CALIBRATION_FILE}.tmp"));
         let text = serde_json::to_string_pretty(self).map_err(std::io::Error::other)?;
-        std::fs::write(&tmp, text + "\n")?;
-        std::fs::rename(&tmp, &path)?;
+        crate::files::write_whole(&path, (text + "\n").as_bytes())?;
         Ok(path)
     }
 

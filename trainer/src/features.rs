@@ -406,7 +406,8 @@ fn keep_finished(out: &Path, parts: &Path, run: &ExtractionRun, existing: Existi
 /// Creates the work folder with its `run.toml`, or checks the one there when resuming.
 fn start_or_resume(parts: &Path, run: &ExtractionRun, existing: Existing) -> Result<()> {
     let manifest = parts.join("run.toml");
-    if parts.exists() {
+    // A run killed between creating the folder and writing its `run.toml` wrote no part yet.
+    if parts.exists() && (manifest.exists() || existing == Existing::Refuse) {
         if existing == Existing::Refuse {
             bail!(
                 "{}: an interrupted extraction is there; pass --resume to continue it, or remove it",
@@ -432,16 +433,10 @@ fn start_or_resume(parts: &Path, run: &ExtractionRun, existing: Existing) -> Res
     write_whole(&manifest, toml::to_string(run)?.as_bytes())
 }
 
-/// Writes `bytes` to a temporary name beside `path` and renames it into place: a reader sees the
-/// whole file or none. A failed write removes the temporary.
+/// Writes a file of the work folder whole ([`glad::files::write_whole`]).
 fn write_whole(path: &Path, bytes: &[u8]) -> Result<()> {
-    let tmp = path.with_extension("tmp");
-    if let Err(e) = std::fs::write(&tmp, bytes) {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e).with_context(|| format!("{}: cannot write (disk full?)", path.display()));
-    }
-    std::fs::rename(&tmp, path)
-        .with_context(|| format!("{}: cannot move into place", path.display()))
+    glad::files::write_whole(path, bytes)
+        .with_context(|| format!("{}: cannot write (disk full?)", path.display()))
 }
 
 /// The rows of part `k`.

@@ -102,7 +102,7 @@ pub fn run(opts: RunOptions<'_>) -> Result<Option<RunReport>> {
     let dir = parts_dir(out);
     // Held until this run returns: a second process on the same output is refused here, before
     // it touches the parts (the kernel releases the lock of a process that dies).
-    let _lock = parts::lock_output(out)?;
+    let _lock = glad::files::lock_output(out)?;
     if out.exists() {
         let count = parts::existing_output(out, &dir, resume)?;
         let stages = StageTimes::default();

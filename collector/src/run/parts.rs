@@ -21,11 +21,6 @@ pub fn shard_range(shard: Shard, total: u64) -> Range<u64> {
     r.start as u64..r.end as u64
 }
 
-/// `OUT.lock`, the lock a run holds on its output ([`glad::files::lock_output`]).
-pub fn lock_output(out: &Path) -> Result<std::fs::File> {
-    Ok(glad::files::lock_output(out)?)
-}
-
 /// The settings a run was started with, stored beside its parts to check a resume against.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub(super) struct Manifest {
@@ -138,10 +133,8 @@ fn create_work_dir(
             .with_context(|| format!("cannot create {}", parent.display()))?;
     }
     std::fs::create_dir_all(dir).with_context(|| format!("cannot create {}", dir.display()))?;
-    let tmp = dir.join("run.toml.tmp");
-    std::fs::write(&tmp, toml::to_string(manifest)?)?;
-    std::fs::rename(&tmp, manifest_path)?;
-    Ok(())
+    glad::files::write_whole(manifest_path, toml::to_string(manifest)?.as_bytes())
+        .with_context(|| format!("{}: cannot write", manifest_path.display()))
 }
 
 /// Removes the `*.tmp` files a killed writer left in `dir`.

@@ -396,13 +396,10 @@ fn methods_to_run<'a>(
     methods
 }
 
-/// Writes a shard file under a temporary name, then renames it into place.
+/// Writes a shard file whole ([`glad::files::write_whole`]).
 fn write_shard(file: &glad::sim::full::ShardFile, out: &std::path::Path) -> Result<()> {
-    let tmp = out.with_extension("json.tmp");
-    std::fs::write(&tmp, serde_json::to_string_pretty(file)?)
-        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, out)?;
-    Ok(())
+    glad::files::write_whole(out, serde_json::to_string_pretty(file)?.as_bytes())
+        .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", out.display()))
 }
 
 /// Trips done so far, on stderr: on a terminal one line that updates, in a log a line every tenth

@@ -75,13 +75,9 @@ pub fn plan_motion(
     };
     let mut behaviors: Vec<BehaviorMotion> = Vec::with_capacity(steps.len());
     for step in steps {
-        let start_m = arc_length(&path.pts);
         let (start_m, lanes_driven) = match step.behavior {
             Behavior::MergeLeft | Behavior::MergeRight => (path.merge(step)?, vec![step.to]),
-            Behavior::Park | Behavior::Stop => {
-                path.park();
-                (start_m, Vec::new())
-            }
+            Behavior::Park | Behavior::Stop => (path.park(), Vec::new()),
             Behavior::TurnLeft | Behavior::TurnRight | Behavior::GoStraight => {
                 path.through(step)?
             }
@@ -169,11 +165,14 @@ impl Path<'_> {
         Ok(start_m)
     }
 
-    /// Drives on along the lane to where the plan parks (or stops) on it.
-    fn park(&mut self) {
+    /// Drives on along the lane to where the plan parks (or stops) on it. Returns where along
+    /// the plan the behavior starts.
+    fn park(&mut self) -> f32 {
+        let start_m = arc_length(&self.pts);
         let end = park_s(self.map, self.lane).max(self.s);
         push_lane(self.map, self.lane, self.s, end, &mut self.pts);
         self.s = end;
+        start_m
     }
 
     /// To the lane's end, then onto `step.to`: a successor, or through a junction along its
