@@ -70,9 +70,9 @@ def backend(bin_dir):
     return os.environ.get("GLAD_DEVICE", "flex")
 
 
-def point(points, head, split):
-    """The 6/6 point of `head` on `split` in a curves run's points, or None."""
+def point(points, head, split, sixths=6):
+    """The point of `head` on `split` at `sixths`/6 of D_train in a curves run's points, or None."""
     for p in points:
-        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
+        if p["head"] == head and p["split"] == split and p["sixths"] == sixths:
             return p
     return None

@@ -1,7 +1,7 @@
 //! Fuzzing on the stable toolchain: byte-mutating property tests (proptest) of every parser that
 //! reads a user's file — the OpenDRIVE import, the POI, request and trial-config TOML, the
-//! estimator manifest and world calibration, and opening a dataset (its stored data: see
-//! `dataset::data_ranges` for why not libhdf5's own metadata). Each case takes a valid
+//! estimator manifest and world calibration, and opening a dataset (anywhere in the file, and its
+//! stored data in particular). Each case takes a valid
 //! file, flips, inserts, deletes or truncates bytes, and hands the result to the parser: it must
 //! return (Ok or a typed error), never panic. A failure shrinks to a small mutation, and proptest
 //! keeps it in `tests/fuzz.proptest-regressions` (committed), so every crash found stays a
@@ -242,11 +242,8 @@ mod dataset {
     }
 
     /// The byte ranges of the file's stored data: every chunk of every column and of `/im` —
-    /// nearly all of a dataset file's bytes, where damage on a disk lands. The metadata between
-    /// them (object headers, the chunk B-trees, the global heap of the string attributes) stays
-    /// as it is: libhdf5 trusts it, and damage there can crash libhdf5 itself before any check
-    /// of ours (this target found `H5HG_read` following a damaged variable-length string
-    /// reference), which a Rust caller cannot prevent.
+    /// where damage on a disk lands most. Mutated alone, they reach the checks of the columns and
+    /// images, which damage of the whole file mostly leaves to libhdf5's metadata checksums.
     fn data_ranges(path: &Path) -> Vec<std::ops::Range<usize>> {
         let file = hdf5::File::open(path).unwrap();
         let mut ranges = Vec::new();
@@ -329,8 +326,21 @@ mod dataset {
         // shrinkable case rather than the end of the test binary.
         #![proptest_config(ProptestConfig { fork: true, ..config() })]
 
+        /// Damage anywhere: the superblock, the object headers and their attributes, the chunk
+        /// indices, the data, bytes inserted or removed. Schema 2's checksummed metadata and
+        /// fixed-length text attributes are what make this an error rather than a crash of
+        /// libhdf5 (schema 1's global heap crashed it in `H5HG_read`).
         #[test]
         fn opening_a_dataset_never_panics(e in edits()) {
+            let dir = tempfile::tempdir().unwrap();
+            let path = dir.path().join("fuzz.h5");
+            std::fs::write(&path, mutate(good(), &e)).unwrap();
+            read_through(&path);
+        }
+
+        /// Damage in the stored data only: the columns' and images' own checks.
+        #[test]
+        fn damaged_stored_data_never_panics(e in edits()) {
             let dir = tempfile::tempdir().unwrap();
             let path = dir.path().join("fuzz.h5");
             std::fs::write(&path, mutate_data(good(), good_data_ranges(), &e)).unwrap();

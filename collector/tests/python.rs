@@ -1,5 +1,6 @@
-//! Interop with Python: h5py reads a collected file (shapes, dtypes, attributes), a foreign and a
-//! wrong-schema HDF5 file written by h5py are refused with clear errors, and the dataset notebook runs
+//! Interop with Python: h5py reads a collected file (shapes, dtypes, attributes), a file with
+//! schema 1's variable-length text attributes is still read, a foreign and a wrong-schema HDF5
+//! file written by h5py are refused with clear errors, and the dataset notebook runs
 //! under `jupyter nbconvert --execute`. Python comes from the project's `.venv` (made by
 //! scripts/setup.sh), or `python3` on the PATH.
 
@@ -65,12 +66,16 @@ fn h5py_reads_a_collected_file() {
     let script = r#"
 import sys, h5py, numpy as np
 f = h5py.File(sys.argv[1], "r")
-assert f.attrs["schema"] == 1
+# Text attributes are fixed-length UTF-8 strings: h5py gives bytes.
+text = lambda name: f.attrs[name].decode("utf-8")
+assert f.attrs["schema"] == 2
 assert f.attrs["image_size"] == 32
 assert list(f.attrs["frame_offsets"]) == [-10, -2, -1, 0]
-assert f.attrs["cameras"] == "front,back,left,right"
-assert f.attrs["map_name"] == "glad-town" and len(f.attrs["map_sha256"]) == 64
-assert "collect" in f.attrs["config"] and f.attrs["generator"].startswith("glad-collect")
+assert text("cameras") == "front,back,left,right"
+assert text("map_name") == "glad-town" and len(text("map_sha256")) == 64
+assert "collect" in text("config") and text("generator").startswith("glad-collect")
+# The HDF5 1.10 format: superblock version 3, whose metadata is checksummed.
+assert f.id.get_create_plist().get_version()[0] == 3, f.id.get_create_plist().get_version()
 im = f["im"]
 assert im.shape == (8, 4, 4, 32, 32, 3) and im.dtype == np.uint8
 assert im.chunks == (1, 4, 4, 32, 32, 3) and im.compression == "gzip"
@@ -84,12 +89,50 @@ for name, dt in [("label", np.uint8), ("behavior", np.uint8), ("road", np.uint16
     assert d.shape == (8,) and d.dtype == dt, (name, d.shape, d.dtype)
 assert list(f["index"][:]) == list(range(8))
 assert f["affordance"].shape == (8, 4, 10) and f["affordance"].dtype == np.float32
-roads = f.attrs["roads"].split("\n")
+roads = text("roads").split("\n")
 assert len(roads) == 34 and int(f["road"][:].max()) < len(roads)
 assert set(np.unique(f["label"][:])) <= {0, 1}
 print("ok")
 "#;
     python(script, &[&file]);
+}
+
+/// A file whose text attributes are variable-length strings, as schema 1 wrote them (h5py writes
+/// a Python `str` so), reads as the schema 2 file it was made from.
+#[test]
+fn schema_1_text_attributes_are_still_read() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = tiny_dataset(dir.path());
+    let old = dir.path().join("schema1.h5");
+    std::fs::copy(&file, &old).unwrap();
+    let script = r#"
+import sys, h5py, numpy as np
+with h5py.File(sys.argv[1], "r+") as f:
+    for name in ["cameras", "label_rule", "map_name", "map_sha256", "config", "generator",
+                 "roads", "affordance_names"]:
+        text = f.attrs[name].decode("utf-8")
+        del f.attrs[name]
+        f.attrs[name] = text
+    f.attrs["schema"] = np.uint32(1)
+    assert h5py.check_string_dtype(f.attrs.get_id("roads").dtype).length is None
+"#;
+    python(script, &[&old]);
+    let stats = |path: &Path| {
+        let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
+            .arg("stats")
+            .arg(path)
+            .arg("--json")
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+        String::from_utf8(o.stdout).unwrap()
+    };
+    let (new, old) = (stats(&file), stats(&old));
+    assert!(new.contains("glad-town"), "{new}");
+    assert_eq!(
+        new.replace(&*file.to_string_lossy(), "F"),
+        old.replace(&*dir.path().join("schema1.h5").to_string_lossy(), "F")
+    );
 }
 
 #[test]

@@ -3,7 +3,7 @@
 
 use std::path::{Path, PathBuf};
 
-use super::schema::SCHEMA;
+use super::schema::READABLE_SCHEMAS;
 
 /// A dataset file that cannot be read or written.
 ///
@@ -27,7 +27,7 @@ pub enum DatasetError {
         source: hdf5::Error,
     },
     /// HDF5, but not an IM dataset of a schema this version reads.
-    #[error("{path} is not a glad IM dataset of schema {SCHEMA}: {reason}")]
+    #[error("{path} is not a glad IM dataset of schema {READABLE_SCHEMAS:?}: {reason}")]
     WrongSchema {
         /// The file.
         path: PathBuf,
@@ -35,7 +35,7 @@ pub enum DatasetError {
         reason: String,
     },
     /// HDF5, but an attribute of the schema cannot be read (missing, or of another type).
-    #[error("{path} is not a glad IM dataset of schema {SCHEMA}: attribute `{name}`")]
+    #[error("{path} is not a glad IM dataset of schema {READABLE_SCHEMAS:?}: attribute `{name}`")]
     BadAttribute {
         /// The file.
         path: PathBuf,
@@ -130,10 +130,19 @@ pub enum DatasetError {
     },
 }
 
-/// Wraps an HDF5 error of a call on the file at `path`.
+/// Wraps an HDF5 error of a call on the file at `path`, its message on one line.
 pub(super) fn h5err(path: &Path) -> impl Fn(hdf5::Error) -> DatasetError + '_ {
     move |source| DatasetError::Hdf5 {
         path: path.to_owned(),
-        source,
+        source: one_line(&source).into(),
     }
+}
+
+/// An HDF5 error's message on one line: libhdf5's can span several (a failed write reports the
+/// time as `ctime` prints it, with its newline), and an error a binary prints is one line.
+pub fn one_line(e: &hdf5::Error) -> String {
+    e.to_string()
+        .split_whitespace()
+        .collect::<Vec<_>>()
+        .join(" ")
 }

@@ -1,4 +1,4 @@
-//! IM datasets in HDF5, schema 1 (ARCHITECTURE.md, *Data contracts*; `datasets/README.md` documents it for Python users).
+//! IM datasets in HDF5, schema 2 (ARCHITECTURE.md, *Data contracts*; `datasets/README.md` documents it for Python users).
 //!
 //! ```text
 //! /im           u8  [N, F frames, C cameras, H, W, 3]  one chunk per instance, deflate
@@ -15,9 +15,11 @@
 //! interrupted and resumed, a run on more threads, and shards merged all give the same bytes.
 //! Object modification times are not tracked for the same reason.
 //!
-//! `schema` holds what a file contains, `chunks` how image chunks are compressed, `writer` and
-//! `reader` write and read files, and `error` says what went wrong.
+//! `schema` holds what a file contains, `attrs` how a file's container and text attributes are
+//! stored (checksummed, so damage is an error), `chunks` how image chunks are compressed,
+//! `writer` and `reader` write and read files, and `error` says what went wrong.
 
+pub mod attrs;
 mod chunks;
 mod error;
 mod raw;
@@ -26,7 +28,7 @@ mod schema;
 mod writer;
 
 pub use chunks::{compress_chunk, inflate_chunk, DEFLATE_LEVEL};
-pub use error::DatasetError;
+pub use error::{one_line, DatasetError};
 pub use reader::DatasetFile;
-pub use schema::{DatasetMeta, InstanceRecord, SCHEMA};
+pub use schema::{DatasetMeta, InstanceRecord, READABLE_SCHEMAS, SCHEMA};
 pub use writer::{write_dataset, DatasetWriter};

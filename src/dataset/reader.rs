@@ -3,9 +3,10 @@
 
 use std::path::{Path, PathBuf};
 
+use super::attrs::read_str;
 use super::error::{h5err, DatasetError};
 use super::raw;
-use super::schema::{read_str, DatasetMeta, InstanceRecord, SCALAR_COLUMNS, SCHEMA};
+use super::schema::{DatasetMeta, InstanceRecord, READABLE_SCHEMAS, SCALAR_COLUMNS};
 
 /// An open dataset file.
 pub struct DatasetFile {
@@ -35,9 +36,9 @@ impl DatasetFile {
             .attr("schema")
             .and_then(|a| a.read_scalar())
             .map_err(|_| wrong("no `schema` attribute (not written by glad-collect)".into()))?;
-        if schema != SCHEMA {
+        if !READABLE_SCHEMAS.contains(&schema) {
             return Err(wrong(format!(
-                "schema {schema}; this version reads schema {SCHEMA}"
+                "schema {schema}; this version reads schemas {READABLE_SCHEMAS:?}"
             )));
         }
         let meta = read_meta(&file, path)?;

@@ -1,12 +1,17 @@
 //! What a dataset file holds: the schema version, the file's attributes ([`DatasetMeta`]), one
-//! instance's record ([`InstanceRecord`]), the scalar column names and how string attributes are stored.
+//! instance's record ([`InstanceRecord`]) and the scalar column names.
 
-use hdf5::types::{TypeDescriptor, VarLenUnicode};
+use hdf5::types::TypeDescriptor;
 use hdf5::H5Type;
 use serde::{Deserialize, Serialize};
 
-/// The schema version this module writes and reads.
-pub const SCHEMA: u32 = 1;
+/// The schema version this module writes: 2, the HDF5 1.10 format with checksummed metadata and
+/// fixed-length text attributes ([`super::attrs`]).
+pub const SCHEMA: u32 = 2;
+
+/// The schema versions the reader opens: 1 differs from 2 only in its container (the HDF5 1.8
+/// format, variable-length text attributes), not in what a file holds.
+pub const READABLE_SCHEMAS: [u32; 2] = [1, 2];
 
 /// A column's name and how to get its element type.
 pub(super) type Column = (&'static str, fn() -> TypeDescriptor);
@@ -107,23 +112,4 @@ pub struct InstanceRecord {
     pub im_chunk: Vec<u8>,
     /// The `/segmentation` chunk, deflated, when the file has one.
     pub seg_chunk: Option<Vec<u8>>,
-}
-
-/// Writes the string attribute `name` (variable-length UTF-8, scalar).
-pub(super) fn str_attr(loc: &hdf5::Location, name: &str, value: &str) -> hdf5::Result<()> {
-    let v: VarLenUnicode = value
-        .parse()
-        .map_err(|e: hdf5::types::StringError| hdf5::Error::from(e.to_string()))?;
-    loc.new_attr::<VarLenUnicode>()
-        .create(name)?
-        .write_scalar(&v)
-}
-
-/// Reads the string attribute `name` written by [`str_attr`].
-pub(super) fn read_str(loc: &hdf5::Location, name: &str) -> hdf5::Result<String> {
-    Ok(loc
-        .attr(name)?
-        .read_scalar::<VarLenUnicode>()?
-        .as_str()
-        .to_owned())
 }

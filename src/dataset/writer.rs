@@ -3,10 +3,11 @@
 
 use std::path::{Path, PathBuf};
 
+use super::attrs::{create_file, write_str};
 use super::chunks::DEFLATE_LEVEL;
 use super::error::{h5err, DatasetError};
 use super::raw;
-use super::schema::{str_attr, DatasetMeta, InstanceRecord, SCHEMA};
+use super::schema::{DatasetMeta, InstanceRecord, SCHEMA};
 
 /// Writes `records` (in this order) as a complete dataset file at `path`.
 pub fn write_dataset(
@@ -41,10 +42,7 @@ impl DatasetWriter {
         let tmp = path.with_extension("h5.tmp");
         let _ = std::fs::remove_file(&tmp);
         let e = h5err(path);
-        let file = hdf5::File::with_options()
-            .with_fcpl(|p| p.obj_track_times(false))
-            .create(&tmp)
-            .map_err(&e)?;
+        let file = create_file(&tmp).map_err(&e)?;
         let im = file
             .new_dataset::<u8>()
             .shape(meta.im_shape(count))
@@ -201,14 +199,14 @@ fn write_attributes(file: &hdf5::File, meta: &DatasetMeta) -> hdf5::Result<()> {
     root.new_attr_builder()
         .with_data(&meta.frame_offsets)
         .create("frame_offsets")?;
-    str_attr(root, "cameras", &meta.cameras.join(","))?;
-    str_attr(root, "label_rule", &meta.label_rule)?;
-    str_attr(root, "map_name", &meta.map_name)?;
-    str_attr(root, "map_sha256", &meta.map_sha256)?;
-    str_attr(root, "config", &meta.config)?;
-    str_attr(root, "generator", &meta.generator)?;
-    str_attr(root, "roads", &meta.roads.join("\n"))?;
-    str_attr(root, "affordance_names", &meta.affordance_names.join(","))?;
+    write_str(root, "cameras", &meta.cameras.join(","))?;
+    write_str(root, "label_rule", &meta.label_rule)?;
+    write_str(root, "map_name", &meta.map_name)?;
+    write_str(root, "map_sha256", &meta.map_sha256)?;
+    write_str(root, "config", &meta.config)?;
+    write_str(root, "generator", &meta.generator)?;
+    write_str(root, "roads", &meta.roads.join("\n"))?;
+    write_str(root, "affordance_names", &meta.affordance_names.join(","))?;
     root.new_attr::<u64>()
         .create("run_seed")
         .and_then(|a| a.write_scalar(&meta.run_seed))?;

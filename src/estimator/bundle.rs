@@ -5,7 +5,10 @@
 use std::path::{Path, PathBuf};
 
 use burn::prelude::*;
-use burn::store::{BurnpackStore, ModuleSnapshot, SafetensorsStore};
+use burn::store::{
+    BurnpackStore, FloatCastAdapter, HalfPrecisionAdapter, ModuleAdapter, ModuleSnapshot,
+    SafetensorsStore,
+};
 use sha2::{Digest, Sha256};
 
 use super::ann::SeAnn;
@@ -79,7 +82,10 @@ pub fn load_encoder(path: &Path, device: &Device) -> Result<Encoder, BundleError
         });
     }
     let mut encoder = Encoder::new(device);
-    let mut store = BurnpackStore::from_file(path).allow_partial(false);
+    // A record in half precision (a shipped encoder) is widened to the network's f32.
+    let mut store = BurnpackStore::from_file(path)
+        .with_from_adapter(FloatCastAdapter::to(burn::tensor::DType::F32))
+        .allow_partial(false);
     let result = encoder
         .load_from(&mut store)
         .map_err(record_error(path, "not an encoder record"))?;
@@ -267,6 +273,36 @@ fn load_head(
     })
 }
 
+/// The precision of an encoder record's weights.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Precision {
+    /// As trained: what `export` writes.
+    F32,
+    /// Half precision, half the bytes: what a repository ships (BatchNorm's statistics stay
+    /// f32, as their variances underflow in f16). Loading widens it back to f32.
+    F16,
+}
+
+/// Writes `encoder` to `path` in `precision`, without parameter ids (the same weights give the
+/// same bytes); returns the record's SHA-256.
+pub fn save_encoder(
+    path: &Path,
+    encoder: &Encoder,
+    precision: Precision,
+) -> Result<String, BundleError> {
+    let store = BurnpackStore::from_file(path).overwrite(true);
+    let mut store = match precision {
+        Precision::F32 => store.with_to_adapter(super::WithoutParamIds),
+        Precision::F16 => {
+            store.with_to_adapter(HalfPrecisionAdapter::new().chain(super::WithoutParamIds))
+        }
+    };
+    encoder
+        .save_into(&mut store)
+        .map_err(record_error(path, "cannot write the encoder record"))?;
+    file_sha256(path).map_err(io_error(path))
+}
+
 /// Writes a bundle: the records, the safetensors copy and the manifest (last, so that a directory
 /// without a manifest is visibly incomplete). Fills in `manifest.encoder_sha256`.
 pub fn save_bundle(
@@ -280,13 +316,7 @@ pub fn save_bundle(
     remove_leftovers(dir)?;
 
     let enc_path = dir.join(ENCODER_FILE);
-    let mut store = BurnpackStore::from_file(&enc_path)
-        .overwrite(true)
-        .with_to_adapter(super::WithoutParamIds);
-    encoder
-        .save_into(&mut store)
-        .map_err(record_error(&enc_path, "cannot write the encoder record"))?;
-    manifest.encoder_sha256 = file_sha256(&enc_path).map_err(io_error(&enc_path))?;
+    manifest.encoder_sha256 = save_encoder(&enc_path, encoder, Precision::F32)?;
     let head_path = dir.join(HEAD_FILE);
     let mut store = BurnpackStore::from_file(&head_path)
         .overwrite(true)

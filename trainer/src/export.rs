@@ -240,6 +240,9 @@ pub struct EvalReport {
     /// Whether the dataset is the one the bundle was trained on: its scores then include the
     /// training rows (only `test_split` is a held-out score).
     pub includes_training_rows: bool,
+    /// P(unsafe) of every instance, in the dataset's order (`eval --probabilities` writes them).
+    #[serde(skip)]
+    pub probabilities: Vec<f32>,
 }
 
 /// Runs a bundle over every IM of a dataset.
@@ -312,5 +315,6 @@ pub fn eval(bundle_dir: &Path, data_path: &Path, batch: usize) -> Result<EvalRep
         test_split: bundle.manifest.metrics,
         test_split_ceiling: bundle.manifest.ceiling,
         includes_training_rows,
+        probabilities: p,
     })
 }

@@ -7,8 +7,8 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
 use burn::prelude::*;
+use glad::dataset::attrs::{create_file, read_str, write_str};
 use glad::estimator::encoder::{feature_len, im_batch, Encoder};
-use hdf5::types::VarLenUnicode;
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::data::ImData;
@@ -16,6 +16,10 @@ use crate::provenance::{leak, EncoderProvenance, Leak, ScoredSet};
 
 /// Value of the `kind` attribute of a features file.
 pub const FEATURES_KIND: &str = "glad-features";
+
+/// The features file's schema: 2 is schema 1 in the container of the IM datasets' schema 2
+/// ([`glad::dataset::attrs`]: checksummed metadata, fixed-length text); both are read.
+pub const FEATURES_SCHEMA: u32 = 2;
 
 /// Columns the merge direction adds to a head's input: the one-hot `[mergeleft, mergeright]`.
 pub const DIRECTION_COLUMNS: usize = glad::estimator::DIRECTION_COLUMNS;
@@ -144,17 +148,12 @@ impl Features {
         let file = hdf5::File::open(path)
             .map_err(|e| anyhow::anyhow!("{}: not an HDF5 file ({e})", path.display()))?;
         let s = |name: &str| -> Result<String> {
-            Ok(file
-                .attr(name)
-                .and_then(|a| a.read_scalar::<VarLenUnicode>())
-                .map_err(|_| {
-                    anyhow::anyhow!(
-                        "{}: no `{name}` attribute (not a glad features file)",
-                        path.display()
-                    )
-                })?
-                .as_str()
-                .to_owned())
+            read_str(&file, name).map_err(|_| {
+                anyhow::anyhow!(
+                    "{}: no `{name}` attribute (not a glad features file)",
+                    path.display()
+                )
+            })
         };
         if s("kind")? != FEATURES_KIND {
             bail!("{}: not a glad features file", path.display());
@@ -274,13 +273,7 @@ fn column<T: hdf5::H5Type>(
 }
 
 fn str_attr(file: &hdf5::File, name: &str, value: &str) -> Result<()> {
-    let v: VarLenUnicode = value
-        .parse()
-        .map_err(|e| anyhow::anyhow!("attribute {name}: {e:?}"))?;
-    file.new_attr::<VarLenUnicode>()
-        .create(name)?
-        .write_scalar(&v)?;
-    Ok(())
+    write_str(file, name, value).with_context(|| format!("attribute {name}"))
 }
 
 /// Batches of the encoder per part of an extraction in progress: a killed extraction loses at
@@ -553,8 +546,7 @@ fn write_file(
     out: &Path,
 ) -> Result<()> {
     let (n, f) = (run.rows, feature_len(run.image_size));
-    let file =
-        hdf5::File::create(tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    let file = create_file(tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
     let ds = file
         .new_dataset::<f32>()
         .shape([n, f])
@@ -591,18 +583,13 @@ fn write_file(
         .write_scalar(&(run.image_size as u32))?;
     file.new_attr::<u32>()
         .create("schema")?
-        .write_scalar(&1u32)?;
+        .write_scalar(&FEATURES_SCHEMA)?;
     // Everything on disk before the rename, and every write checked: libhdf5 defers writes to
     // its caches and a close reports none of their errors (a full disk left a truncated file
     // here, renamed into place as if complete). The file is read back before it takes the name.
     drop(ds);
     file.flush().map_err(|e| {
-        // One line: libhdf5's message spans several.
-        let why = e
-            .to_string()
-            .split_whitespace()
-            .collect::<Vec<_>>()
-            .join(" ");
+        let why = glad::dataset::one_line(&e);
         anyhow::anyhow!("{}: cannot write (disk full?): {why}", out.display())
     })?;
     file.close()?;

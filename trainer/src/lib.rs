@@ -3,7 +3,8 @@
 //! same-road and cross-road splits, and exports estimator bundles for the planner.
 //!
 //! Modules by stage: [`data`] (IM batches) → [`pretrain`] → [`features`] → [`heads`] ([`adadelta`],
-//! [`smo`]) → [`splits`] / [`curves`] (with the perception [`ceiling`]) → [`export`]; [`torch`]
+//! [`smo`]) → [`splits`] / [`curves`] (with the perception [`ceiling`]) → [`export`] →
+//! [`ship`]; [`torch`]
 //! imports PyTorch weights.
 
 #![deny(missing_docs)]
@@ -20,6 +21,7 @@ pub mod objective;
 pub mod plot;
 pub mod pretrain;
 pub mod provenance;
+pub mod ship;
 pub mod smo;
 pub mod splits;
 pub mod torch;

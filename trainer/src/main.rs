@@ -113,6 +113,44 @@ enum Command {
     Export(ExportArgs),
     /// Score an estimator bundle on a dataset.
     Eval(EvalArgs),
+    /// Ship an export as a repository carries it: one shared encoder (half precision by
+    /// default), the heads, and a SHA256SUMS that loading checks. Replaces OUT.
+    Ship(ShipArgs),
+    /// Rewrite DIR/SHA256SUMS over every file under DIR (after adding to a shipped directory).
+    Checksums(ChecksumsArgs),
+}
+
+// The arguments of `glad-train ship`.
+#[derive(clap::Args)]
+struct ShipArgs {
+    /// The export: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm).
+    #[arg(long)]
+    bundles: PathBuf,
+    /// The shipped directory (replaced).
+    #[arg(long)]
+    out: PathBuf,
+    /// The shared encoder's precision.
+    #[arg(long, value_enum, default_value = "f16")]
+    precision: ShipPrecision,
+    /// Print JSON.
+    #[arg(long)]
+    json: bool,
+}
+
+/// `--precision` of `glad-train ship`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ShipPrecision {
+    /// Half precision: half the bytes.
+    F16,
+    /// As trained.
+    F32,
+}
+
+// The arguments of `glad-train checksums`.
+#[derive(clap::Args)]
+struct ChecksumsArgs {
+    /// The directory.
+    dir: PathBuf,
 }
 
 // The arguments of `glad-train pretrain`.
@@ -286,6 +324,9 @@ struct EvalArgs {
     data: PathBuf,
     #[arg(long, default_value_t = 16)]
     batch: usize,
+    /// Write every instance's P(unsafe) here (CSV: index, behavior, label, p_unsafe).
+    #[arg(long)]
+    probabilities: Option<PathBuf>,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -319,7 +360,47 @@ fn run() -> Result<()> {
         Command::Ceiling(a) => ceiling_command(a),
         Command::Export(a) => export_command(a),
         Command::Eval(a) => eval_command(a),
+        Command::Ship(a) => ship_command(a),
+        Command::Checksums(a) => {
+            let n = trainer::ship::write_all_checksums(&a.dir)?;
+            println!("{}: {n} files", a.dir.join("SHA256SUMS").display());
+            Ok(())
+        }
     }
+}
+
+/// `eval --probabilities`: one line per instance of `data`, in its order.
+fn write_probabilities(csv: &std::path::Path, data: &std::path::Path, p: &[f32]) -> Result<()> {
+    let file = glad::dataset::DatasetFile::open(data)?;
+    let (indices, behaviors, labels) = (file.indices()?, file.behaviors()?, file.labels()?);
+    let mut text = String::from("index,behavior,label,p_unsafe\n");
+    for (i, p) in p.iter().enumerate() {
+        text += &format!("{},{},{},{p}\n", indices[i], behaviors[i], labels[i]);
+    }
+    glad::files::write_whole(csv, text.as_bytes())
+        .with_context(|| format!("{}: cannot write", csv.display()))
+}
+
+fn ship_command(a: ShipArgs) -> Result<()> {
+    use glad::estimator::bundle::Precision;
+    let precision = match a.precision {
+        ShipPrecision::F16 => Precision::F16,
+        ShipPrecision::F32 => Precision::F32,
+    };
+    let r = trainer::ship::ship(&a.bundles, &a.out, precision)?;
+    if a.json {
+        println!("{}", serde_json::to_string_pretty(&r)?);
+    } else {
+        println!(
+            "{}: {} sharing encoder {:.12}… (from {:.12}…), {:.1} MB",
+            r.out.display(),
+            r.heads.join(", "),
+            r.encoder_sha256,
+            r.exported_encoder_sha256,
+            r.bytes as f64 / 1e6
+        );
+    }
+    Ok(())
 }
 
 fn pretrain_command(a: PretrainArgs) -> Result<()> {
@@ -579,9 +660,13 @@ fn eval_command(a: EvalArgs) -> Result<()> {
         estimator,
         data,
         batch,
+        probabilities,
         json,
     } = a;
     let r = eval(&estimator, &data, batch)?;
+    if let Some(csv) = &probabilities {
+        write_probabilities(csv, &data, &r.probabilities)?;
+    }
     if json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
