@@ -23,10 +23,10 @@ Usage:
 """
 
 import argparse
-import csv
 import json
 import pathlib
 import shutil
+import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
@@ -60,7 +60,7 @@ def eval_f1(tools, bundle, data, probabilities=None):
 
 
 def sh_json(*cmd):
-    import subprocess
+    """Runs a command, echoed, and returns its standard output read as JSON."""
     print("   " + " ".join(map(str, cmd)), flush=True)
     return json.loads(subprocess.run([str(c) for c in cmd], check=True, stdout=subprocess.PIPE,
                                      text=True).stdout)

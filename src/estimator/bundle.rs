@@ -9,7 +9,6 @@ use burn::store::{
     BurnpackStore, FloatCastAdapter, HalfPrecisionAdapter, ModuleAdapter, ModuleSnapshot,
     SafetensorsStore,
 };
-use sha2::{Digest, Sha256};
 
 use super::ann::SeAnn;
 use super::encoder::{feature_len, im_batch, Encoder};
@@ -41,10 +40,30 @@ impl Head {
     }
 }
 
-/// SHA-256 (hex) of a file's bytes.
+/// SHA-256 (hex) of a file's bytes ([`super::checksums::sha256_hex`], streamed).
 pub fn file_sha256(path: &Path) -> std::io::Result<String> {
-    let bytes = std::fs::read(path)?;
-    Ok(format!("{:x}", Sha256::digest(bytes)))
+    super::checksums::sha256_hex(path)
+}
+
+/// The error when a record loaded into `path`'s module left tensors missing or mis-shaped;
+/// `what` names the module the record should have been of.
+fn check_complete(
+    path: &Path,
+    r: &burn::store::ApplyResult,
+    what: impl FnOnce() -> String,
+) -> Result<(), BundleError> {
+    if r.errors.is_empty() && r.missing.is_empty() {
+        return Ok(());
+    }
+    Err(invalid(
+        path,
+        format!(
+            "not a {}: {} tensors missing, {} mis-shaped",
+            what(),
+            r.missing.len(),
+            r.errors.len()
+        ),
+    ))
 }
 
 fn invalid(path: &Path, reason: impl Into<String>) -> BundleError {
@@ -89,16 +108,7 @@ pub fn load_encoder(path: &Path, device: &Device) -> Result<Encoder, BundleError
     let result = encoder
         .load_from(&mut store)
         .map_err(record_error(path, "not an encoder record"))?;
-    if !result.errors.is_empty() || !result.missing.is_empty() {
-        return Err(invalid(
-            path,
-            format!(
-                "not a record of this encoder: {} tensors missing, {} mis-shaped",
-                result.missing.len(),
-                result.errors.len()
-            ),
-        ));
-    }
+    check_complete(path, &result, || "record of this encoder".into())?;
     Ok(encoder)
 }
 
@@ -232,19 +242,13 @@ fn load_head(
     let mut store = BurnpackStore::from_file(head_path).allow_partial(false);
     let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
         let r = r.map_err(record_error(head_path, "not a head record"))?;
-        if !r.errors.is_empty() || !r.missing.is_empty() {
-            return Err(invalid(
-                head_path,
-                format!(
-                    "not a {} record for {} features: {} tensors missing, {} mis-shaped",
-                    manifest.kind.as_str(),
-                    manifest.head_input_len(),
-                    r.missing.len(),
-                    r.errors.len()
-                ),
-            ));
-        }
-        Ok(())
+        check_complete(head_path, &r, || {
+            format!(
+                "{} record for {} features",
+                manifest.kind.as_str(),
+                manifest.head_input_len()
+            )
+        })
     };
     Ok(match manifest.kind {
         EstimatorKind::SeAnn => {

@@ -59,7 +59,22 @@ pub fn ship(bundles: &Path, out: &Path, precision: Precision) -> Result<ShipRepo
             heads[0].0.display()
         );
     }
-    let tmp = out.with_extension("tmp");
+    // `out` need not exist yet: its absolute path then stands for it.
+    let full = |p: &Path| p.canonicalize().or_else(|_| std::path::absolute(p));
+    let inside = |a: &Path, b: &Path| match (full(a), full(b)) {
+        (Ok(a), Ok(b)) => a.starts_with(&b) || b.starts_with(&a),
+        _ => false,
+    };
+    if inside(bundles, out) {
+        bail!(
+            "{}: the shipped directory may not hold, or be inside, the export {} (it is replaced)",
+            out.display(),
+            bundles.display()
+        );
+    }
+    let mut tmp = out.as_os_str().to_owned();
+    tmp.push(".tmp");
+    let tmp = PathBuf::from(tmp);
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp)
             .with_context(|| format!("{}: cannot remove", tmp.display()))?;

@@ -96,3 +96,56 @@ fn a_changed_byte_in_a_shipped_file_is_refused_by_name() {
     }
     EstimatorBundle::load(&copy.join("se-svm"), &device).unwrap();
 }
+
+/// `glad-train ship` of the shipped directory itself (its heads find the shared encoder) gives
+/// back its encoder and heads byte for byte, and refuses an output inside its input or a missing
+/// export.
+#[test]
+fn shipping_is_reproducible_and_refuses_bad_directories() {
+    let dir = tempfile::tempdir().unwrap();
+    let out = dir.path().join("again");
+    let ship = |bundles: &Path, out: &Path| {
+        std::process::Command::new(env!("CARGO_BIN_EXE_glad-train"))
+            .arg("ship")
+            .arg("--bundles")
+            .arg(bundles)
+            .arg("--out")
+            .arg(out)
+            .output()
+            .unwrap()
+    };
+    let o = ship(&shipped(), &out);
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    for file in [
+        "encoder.bpk",
+        "se-ann/head.bpk",
+        "se-ann/estimator.toml",
+        "se-svm/head.bpk",
+        "se-svm/estimator.toml",
+    ] {
+        assert_eq!(
+            std::fs::read(shipped().join(file)).unwrap(),
+            std::fs::read(out.join(file)).unwrap(),
+            "{file}"
+        );
+    }
+    assert!(!out.join("se-ann/world-calibration.json").exists());
+    for (bundles, target, says) in [
+        (
+            shipped(),
+            shipped().join("inner"),
+            "may not hold, or be inside",
+        ),
+        (
+            dir.path().join("none"),
+            dir.path().join("x"),
+            "no estimator bundle",
+        ),
+    ] {
+        let o = ship(&bundles, &target);
+        let err = String::from_utf8_lossy(&o.stderr);
+        assert_eq!(o.status.code(), Some(1), "{err}");
+        assert!(err.contains(says) && err.lines().count() == 1, "{err}");
+        assert!(!target.exists());
+    }
+}
