@@ -201,6 +201,11 @@ def stopped(a, rows):
     return None
 
 
+def seg(row):
+    """The segmentation loss of a row, or a dash when the objective has none."""
+    return f"{float(row['loss_segmentation']):.3f}" if row["loss_segmentation"] else "–"
+
+
 def markdown(a, rows):
     out = [f"Settings: `{settings(a)[2:]}`", "",
            "| stage | epochs | instance-epochs | SE-ANN same / cross (mean) | SE-SVM same / cross (mean) "
@@ -212,7 +217,7 @@ def markdown(a, rows):
             f"| {r['ann_same']} / {r['ann_cross']} ({r['ann_mean']}) "
             f"| {r['svm_same']} / {r['svm_cross']} ({r['svm_mean']}) "
             f"| {r['ceiling_same']} / {r['ceiling_cross']} | {r['test_same']} / {r['test_cross']} "
-            f"| {float(r['loss']):.3f} ({r['loss_segmentation'] or '–'} / {float(r['loss_affordance']):.4f}) "
+            f"| {float(r['loss']):.3f} ({seg(r)} / {float(r['loss_affordance']):.4f}) "
             f"| {r['pretrain_s']} ({r['backend']}) |")
     out.append(f"| the authors | | | {AUTHORS['se-ann'][0]} / {AUTHORS['se-ann'][1]} "
                f"| {AUTHORS['se-svm'][0]} / {AUTHORS['se-svm'][1]} | | | | |")

@@ -199,7 +199,8 @@ def calibration_line(cal):
     out = []
     for c in cal["calibrations"]:
         fit = c["platt"]
-        model = (f"P = σ({fit['a']:.3f} · logit p {fit['b']:+.3f})" if c["model"] == "platt"
+        sign = "−" if fit["b"] < 0 else "+"
+        model = (f"P = σ({fit['a']:.3f} · logit p {sign} {abs(fit['b']):.3f})" if c["model"] == "platt"
                  else f"the constant share {c['constant_out_of_fold']['mean']:.3f}")
         out.append(f"{c['provenance']['kind']}: {c['merges']} merges, {c['unsafe_merges']} unsafe, "
                    f"{model}")

@@ -328,6 +328,42 @@ fn plan_drives_the_trip_with_the_oracle() {
     assert!(stderr(&o).contains("no estimator bundle"), "{}", stderr(&o));
 }
 
+/// `glad plan --estimator` on the shipped bundles prices as `glad sim full` does: through their
+/// world calibration (said on stderr), and the trip reaches its destination; on the
+/// calibration's own traffic, or traffic of another density, it is refused.
+#[cfg(all(feature = "render", feature = "estimator"))]
+#[test]
+fn plan_prices_the_shipped_bundles_through_their_world_calibration() {
+    let shipped = concat!(env!("CARGO_MANIFEST_DIR"), "/checkpoints/glad-town-96px");
+    let o = glad(&["plan", "--estimator", shipped]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    assert!(
+        stderr(&o).contains("se-ann: priced by its world calibration"),
+        "{}",
+        stderr(&o)
+    );
+    let out = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        out.contains("GLAD plan before any estimate:") && out.contains("merged:"),
+        "{out}"
+    );
+    assert!(!out.contains("abandoned at the time limit"), "{out}");
+    let o = glad(&["plan", "--estimator", shipped, "--seed", "7"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("world-calibration.json: fitted on trips of seed 7"),
+        "{}",
+        stderr(&o)
+    );
+    let o = glad(&["plan", "--estimator", shipped, "--vehicles", "60"]);
+    assert!(!o.status.success());
+    assert!(
+        stderr(&o).contains("fitted on glad-town with 120 vehicles, not glad-town with 60"),
+        "{}",
+        stderr(&o)
+    );
+}
+
 /// `glad sim full` refuses a missing estimator directory with its name.
 #[cfg(all(feature = "render", feature = "estimator"))]
 #[test]

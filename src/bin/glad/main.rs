@@ -8,6 +8,7 @@ mod make_town;
 mod map;
 mod output;
 mod plan;
+mod pricing;
 mod sim_abstract;
 mod sim_calibrate;
 mod sim_full;

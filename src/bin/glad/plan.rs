@@ -6,7 +6,7 @@ use std::time::Instant;
 
 use anyhow::{Context, Result};
 use glad::map::Map;
-use glad::planner::{ChosenPlan, Method, Planner, ResolvedRequest, ServiceRequest};
+use glad::planner::{Method, Planner, ResolvedRequest, ServiceRequest};
 
 /// Options of `glad plan`.
 #[derive(clap::Args)]
@@ -35,6 +35,9 @@ pub struct PlanArgs {
     /// Other vehicles for `--estimator`.
     #[arg(long, default_value_t = 120)]
     vehicles: usize,
+    /// How `--estimator`'s estimates are priced (as in `glad sim full`).
+    #[command(flatten)]
+    pricing: super::pricing::PricingArgs,
     /// Draw the chosen plan on the map here (with `--estimator`: the trip driven).
     #[arg(long)]
     png: Option<PathBuf>,
@@ -55,15 +58,15 @@ pub fn run(a: PlanArgs) -> Result<()> {
         .as_deref()
         .map_or("the paper's request".into(), |p| p.display().to_string());
     let resolved = req.resolve(&map).with_context(|| request_name.clone())?;
+    if let Some(est) = &a.estimator {
+        return drive(&a, &map, &resolved, &request_name, est);
+    }
     let planner = Planner::new(&map).with_leg_solver(a.solver);
     let start = Instant::now();
     let plan = planner
         .plan(&resolved, a.method, &Default::default())
         .map_err(|e| anyhow::anyhow!("{request_name}: {}", planner.describe(&e)))?;
     let seconds = start.elapsed().as_secs_f64();
-    if let Some(est) = &a.estimator {
-        return drive(&a, &map, &resolved, &planner, est, &plan);
-    }
     let names: Vec<&str> = plan
         .service
         .order
@@ -93,27 +96,31 @@ pub fn run(a: PlanArgs) -> Result<()> {
     Ok(())
 }
 
-/// Drives the plan once through traffic with the GLAD loop and prints what happened.
+/// Drives the request once through traffic with the GLAD loop, priced as `glad sim full` prices
+/// (`--pricing`: by default through the bundle's world calibration), and prints what happened.
 fn drive(
     a: &PlanArgs,
     map: &Map,
     req: &ResolvedRequest,
-    planner: &Planner<'_>,
+    request_name: &str,
     estimator: &super::estimates::Estimates,
-    plan: &ChosenPlan,
 ) -> Result<()> {
     use super::estimates::Estimates;
     use glad::estimator::bundle::EstimatorBundle;
     use glad::planner::Perception;
-    use glad::sim::full::{run_trip, FullConfig, FullPerception};
-    // `glad plan` plans at the authors' price (Planner::new): the estimates reach it as estimated.
+    use glad::sim::full::{first_plan, run_trip, FullConfig, FullPerception, FullSimError};
+    a.pricing.check()?;
+    let planner =
+        Planner::with_risk_price(map, a.pricing.risk_per_percent()).with_leg_solver(a.solver);
     let cfg = FullConfig {
         vehicles: a.vehicles,
-        pricing: glad::planner::safety::RiskPricing::Authors,
+        pricing: a.pricing.pricing,
+        merge_unsafe_prior: a.pricing.merge_unsafe_prior,
         ..Default::default()
     };
     let device = glad::estimator::default_device();
     let bundle: EstimatorBundle;
+    let calibration;
     let renderer;
     let perception = match estimator {
         Estimates::Oracle => FullPerception::Oracle,
@@ -127,15 +134,25 @@ fn drive(
             }
             .ok_or_else(|| anyhow::anyhow!("{}: no estimator bundle in it", dir.display()))?;
             renderer = super::sim_full::renderer_at(map, bundle.manifest.image_size)?;
+            calibration =
+                a.pricing
+                    .world_calibration(map, a.vehicles, a.seed, Some(&bundle), a.json)?;
             FullPerception::Vision {
                 estimator: &bundle,
                 renderer: &renderer,
-                // `glad plan` prices at the authors' μ: the world calibration is not used.
-                calibration: None,
+                calibration: calibration.as_ref(),
             }
         }
     };
-    let trip = run_trip(map, planner, req, a.method, &perception, &cfg, a.seed)?;
+    let plan = first_plan(map, &planner, req, a.method, &perception, &cfg, a.seed).map_err(
+        |e| match e {
+            FullSimError::Solve(e) => {
+                anyhow::anyhow!("{request_name}: {}", planner.describe(&e))
+            }
+            e @ (FullSimError::Motion(_) | FullSimError::Render(_)) => anyhow::Error::new(e),
+        },
+    )?;
+    let trip = run_trip(map, &planner, req, a.method, &perception, &cfg, a.seed)?;
     if a.json {
         println!(
             "{}",
@@ -143,7 +160,7 @@ fn drive(
         );
     } else {
         super::output::print_trip(
-            map, req, a.method, plan, estimator, a.vehicles, a.seed, &trip,
+            map, req, a.method, &plan, estimator, a.vehicles, a.seed, &trip,
         );
     }
     if let Some(png) = &a.png {

@@ -23,19 +23,8 @@ pub struct FullArgs {
     /// checked by the tests) or clingo itself (much slower).
     #[arg(long, value_enum, default_value = "search")]
     solver: LegSolver,
-    /// How an estimate is priced: `posterior` — the estimator's P(unsafe) moved from its
-    /// training prior to the world's share of unsafe merges (a contact, or another body within 1.0 m)
-    /// (`--merge-unsafe-prior`), at the collision cost (150 a percent); `authors` — μ as
-    /// estimated, at 500 a percent.
-    #[arg(long, value_enum, default_value = "posterior")]
-    pricing: glad::planner::safety::RiskPricing,
-    /// The world's share of unsafe merges (default: measured at 120 vehicles).
-    #[arg(long, default_value_t = glad::sim::MERGE_UNSAFE_SHARE_120)]
-    merge_unsafe_prior: f64,
-    /// Price of one percent of merge risk in the planning objective, overriding the pricing's
-    /// own (posterior: 150; authors: 500; the paper's Eq. 1: 5).
-    #[arg(long)]
-    risk_per_percent: Option<u32>,
+    #[command(flatten)]
+    pricing: super::pricing::PricingArgs,
     /// Exported estimators: `glad-train export --out DIR` (DIR/se-ann, DIR/se-svm) or one bundle;
     /// or `oracle`: GLAD and MINI look each merge up in a copy of the world run 10 s ahead (μ = 0
     /// when it turns out unsafe by the paper's label) — perfect perception, the bound an estimator
@@ -91,9 +80,7 @@ pub fn run(a: FullArgs) -> Result<()> {
     check(&a)?;
     let shard = a.shard.unwrap_or(glad::sim::full::Shard::WHOLE);
     let trips = shard.block(a.trials);
-    let risk_per_percent = a
-        .risk_per_percent
-        .unwrap_or(a.pricing.default_risk_per_percent());
+    let risk_per_percent = a.pricing.risk_per_percent();
     let map = glad::map::Map::load_or_builtin(a.map.as_deref())?;
     let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
     let planner =
@@ -169,8 +156,8 @@ fn full_config(a: &FullArgs) -> glad::sim::full::FullConfig {
         vehicles: a.vehicles,
         ego_speed_mps: a.speed,
         max_seconds: a.max_seconds,
-        pricing: a.pricing,
-        merge_unsafe_prior: a.merge_unsafe_prior,
+        pricing: a.pricing.pricing,
+        merge_unsafe_prior: a.pricing.merge_unsafe_prior,
         ..Default::default()
     }
 }
@@ -188,8 +175,8 @@ fn shard_settings(
         image_size: loaded.size,
         map: map.name.clone(),
         max_seconds: a.max_seconds,
-        merge_unsafe_prior: a.merge_unsafe_prior,
-        pricing: a.pricing,
+        merge_unsafe_prior: a.pricing.merge_unsafe_prior,
+        pricing: a.pricing.pricing,
         renderer: loaded.adapter().map(str::to_owned),
         risk_per_percent,
         seed: a.seed,
@@ -217,7 +204,7 @@ fn print_json(
             "image_size": loaded.size,
             "seconds": seconds,
             "renderer": loaded.adapter(),
-            "pricing": a.pricing,
+            "pricing": a.pricing.pricing,
             "world_calibration": super::output::calibrations_json(loaded.calibrations()),
         }))?
     );
@@ -243,12 +230,7 @@ fn check(a: &FullArgs) -> Result<()> {
         a.shard.is_none() || a.shard_out.is_some(),
         "--shard needs --shard-out FILE (where the shard's trips go, for glad sim merge-full)"
     );
-    anyhow::ensure!(
-        (0.0..1.0).contains(&a.merge_unsafe_prior),
-        "--merge-unsafe-prior {}: a share in [0, 1)",
-        a.merge_unsafe_prior
-    );
-    Ok(())
+    a.pricing.check()
 }
 
 /// The estimators of a run: the bundles found (none for the oracle), the renderer at their image
@@ -290,8 +272,10 @@ impl Loaded {
         }
         let renderer = size.map(|s| renderer_at(map, s)).transpose()?;
         let (ann_cal, svm_cal) = (
-            world_calibration(a, map, &ann)?,
-            world_calibration(a, map, &svm)?,
+            a.pricing
+                .world_calibration(map, a.vehicles, a.seed, ann.as_ref(), a.json)?,
+            a.pricing
+                .world_calibration(map, a.vehicles, a.seed, svm.as_ref(), a.json)?,
         );
         Ok(Self {
             oracle: a.estimator == Estimates::Oracle,
@@ -338,39 +322,6 @@ impl Loaded {
             calibration: c.as_ref(),
         })
     }
-}
-
-/// A bundle's world calibration for this map, traffic and seed, and (with the posterior pricing)
-/// a line on stderr saying how it prices.
-fn world_calibration(
-    a: &FullArgs,
-    map: &glad::map::Map,
-    b: &Option<glad::estimator::bundle::EstimatorBundle>,
-) -> Result<Option<glad::estimator::world_calibration::WorldCalibration>> {
-    let Some(b) = b else { return Ok(None) };
-    let c = b.world_calibration((&map.name, a.vehicles), a.seed)?;
-    if a.pricing == glad::planner::safety::RiskPricing::Posterior && !a.json {
-        match &c {
-            Some(c) => eprintln!(
-                "{}: priced by its world calibration ({} merges, {} unsafe, seed {}; \
-                 P(unsafe in the world) = σ({:.3}·logit p {:+.3}))",
-                b.manifest.kind.as_str(),
-                c.merges,
-                c.unsafe_merges,
-                c.provenance.seed,
-                c.platt.a,
-                c.platt.b
-            ),
-            None => eprintln!(
-                "{}: no world calibration in {} (`glad sim calibrate` fits one): P(unsafe) \
-                 moved to a prior of {}",
-                b.manifest.kind.as_str(),
-                b.dir.display(),
-                a.merge_unsafe_prior
-            ),
-        }
-    }
-    Ok(c)
 }
 
 /// The methods asked for (all by default) that can run with `estimators`, each with how it

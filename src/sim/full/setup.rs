@@ -78,7 +78,7 @@ fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, Motio
 /// random risk, drawn from `seed`, so that its plan varies from trip to trip.
 ///
 /// [`FullPerception::Probe`]: super::config::FullPerception::Probe
-fn prior_memory(cx: &TripContext<'_>, seed: u64) -> SafetyTable {
+pub(super) fn prior_memory(cx: &TripContext<'_>, seed: u64) -> SafetyTable {
     let memory = SafetyTable::new();
     let calibration = match cx.perception {
         super::config::FullPerception::Probe {
