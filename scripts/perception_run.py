@@ -1,14 +1,17 @@
 """The long perception run: the sweep's chosen recipe, pretrained in stages until F1 at 6/6 stops
 improving, resumable on a new machine that has only the repository.
 
-Every stage pretrains the encoder EPOCHS more epochs on the pretraining set (collection seed
-SEED + 1000; the scored set's instances and cross-road test roads held out: the leak-free
-protocol), then extracts the features of the scored set (seed SEED, the sweep's) and scores SE-ANN
-and SE-SVM at 6/6 of D_train on both splits, beside the perception ceiling. Each finished stage is
-a row of TABLE, and its checkpoint — the model in half precision and the training state, enough to
-continue — replaces the one in CHECKPOINT (both committed to the repository). The run stops when
-the mean SE-ANN F1 of the two splits has not improved by MIN_GAIN over its best for PATIENCE
-stages, or after MAX_STAGES.
+Every stage pretrains the encoder further on the pretraining set (collection seed SEED + 1000;
+the scored set's instances and cross-road test roads held out: the leak-free protocol), then
+extracts the features of the scored set (seed SEED, the sweep's) and scores SE-ANN and SE-SVM at
+6/6 of D_train on both splits, beside the perception ceiling. Stage k ends at k · EPOCHS epochs up
+to stage DOUBLE_AFTER, and each later stage doubles the epochs so far: F1 grows about linearly in
+the logarithm of the budget, so stages of equal length would each add less, and a stopping rule
+on the gain of a stage would stop a run that is still improving. Each finished stage is a row of
+TABLE. After every epoch its checkpoint — the model in half precision and the training state,
+enough to continue — replaces the one in CHECKPOINT (both committed to the repository), so a stage
+longer than a session continues from its last epoch. The run stops when the mean SE-ANN F1 of the
+two splits has not improved by MIN_GAIN over its best for PATIENCE stages, or after MAX_STAGES.
 
 Resumable at two levels. On one machine every step leaves RUN/steps/NAME.done and is skipped when
 it exists; pretraining itself resumes from its last epoch. On a new machine the datasets are
@@ -18,8 +21,9 @@ records the settings; a table written with other settings is refused.
 
 Usage:
   python3 scripts/perception_run.py [--run DIR] [--table TSV] [--checkpoint DIR] [--bin DIR]
-      [--size 96] [--scored 6000] [--pretrain 15000] [--epochs 1] [--max-stages 12]
-      [--objective aff-direction] [--stop-after-stage K] [--collect-only] [--markdown]
+      [--size 96] [--scored 6000] [--pretrain 15000] [--epochs 1] [--double-after 4]
+      [--max-stages 12] [--objective aff-direction] [--stop-after-stage K]
+      [--stop-after-epoch E] [--collect-only] [--markdown]
 """
 
 import argparse
@@ -64,7 +68,10 @@ def parse():
     p.add_argument("--pretrain", default=15000, type=int,
                    help="pretraining collection (seed SEED + 1000); the rows outside the scored "
                         "set's cross-road test roads are used")
-    p.add_argument("--epochs", default=1, type=int, help="pretraining epochs per stage")
+    p.add_argument("--epochs", default=1, type=int,
+                   help="pretraining epochs per stage up to stage DOUBLE_AFTER")
+    p.add_argument("--double-after", default=4, type=int,
+                   help="from the stage after this one, each stage doubles the epochs so far")
     p.add_argument("--max-stages", default=12, type=int)
     p.add_argument("--patience", default=2, type=int)
     p.add_argument("--min-gain", default=0.005, type=float)
@@ -75,17 +82,35 @@ def parse():
     p.add_argument("--preset", default="paper")
     p.add_argument("--stop-after-stage", default=None, type=int,
                    help="stop once this stage is finished (e.g. before a session ends)")
+    p.add_argument("--stop-after-epoch", default=None, type=int,
+                   help="stop once pretraining has finished (and carried) this epoch, even in "
+                        "the middle of a stage")
     p.add_argument("--collect-only", action="store_true",
                    help="only collect the datasets (e.g. while the trainer builds)")
     p.add_argument("--markdown", action="store_true", help="only print TABLE as Markdown")
-    return p.parse_args()
+    a = p.parse_args()
+    if a.epochs < 1 or a.double_after < 1:
+        p.error("--epochs and --double-after must be at least 1")
+    return a
 
 
 def settings(a):
     """What every row of the table depends on, written in its header."""
     return (f"# scored={a.scored} preset={a.preset} seed={a.seed} pretrain={a.pretrain} "
             f"pretrain_seed={a.seed + 1000} size={a.size} objective={a.objective} "
-            f"stage_epochs={a.epochs} batch={a.batch} head_epochs={a.head_epochs}")
+            f"stage_epochs={a.epochs} double_after={a.double_after} batch={a.batch} "
+            f"head_epochs={a.head_epochs}")
+
+
+def stage_epochs(a, k):
+    """The epochs pretrained by the end of stage k (0 before the first)."""
+    if k <= a.double_after:
+        return k * a.epochs
+    return a.double_after * a.epochs * 2 ** (k - a.double_after)
+
+
+class Stopped(Exception):
+    """--stop-after-epoch reached in the middle of a stage."""
 
 
 
@@ -109,16 +134,18 @@ def datasets(a):
     return scored, pretrain
 
 
-def restore_carried(a, pretrain_dir, done_epochs):
+def restore_carried(a, pretrain_dir, done_stages):
     """On a machine without the run's checkpoints, puts the carried one back where pretraining
-    resumes from (pretrain_dir/epoch-NNN), when it is the last stage's."""
+    resumes from (pretrain_dir/epoch-NNN): the last finished stage's, or an epoch of the stage
+    after it."""
     state = a.checkpoint / "state.toml"
-    if done_epochs == 0 or not state.exists():
+    if done_stages == 0 or not state.exists():
         return
     epochs = tomllib.loads(state.read_text())["epochs_done"]
-    if epochs != done_epochs:
+    first, last = stage_epochs(a, done_stages), stage_epochs(a, done_stages + 1)
+    if not first <= epochs <= last:
         sys.exit(f"error: {a.checkpoint} holds epoch {epochs}, but {a.table} ends at epoch "
-                 f"{done_epochs}: commit them together")
+                 f"{first} (stage {done_stages}; the next ends at {last}): commit them together")
     target = pretrain_dir / f"epoch-{epochs:03d}"
     if (target / "state.toml").exists():
         return
@@ -126,6 +153,13 @@ def restore_carried(a, pretrain_dir, done_epochs):
     for f in CARRIED:
         shutil.copy(a.checkpoint / f, target / f)
     print(f"== resuming from the carried checkpoint of epoch {epochs} ({a.checkpoint})", flush=True)
+
+
+def last_epoch(pretrain_dir):
+    """The last epoch whose checkpoint is in pretrain_dir (0 when none)."""
+    done = [int(d.name.split("-")[1]) for d in pretrain_dir.glob("epoch-*")
+            if (d / "state.toml").exists()]
+    return max(done, default=0)
 
 
 def carry(a, pretrain_dir, epochs):
@@ -144,17 +178,37 @@ def carry(a, pretrain_dir, epochs):
 
 
 def run_stage(a, k, scored, pretrain):
-    """Pretrains to stage k's epochs, extracts, scores; returns the table row."""
-    e = k * a.epochs
+    """Pretrains to stage k's epochs, one epoch at a time and each carried, then extracts and
+    scores; returns the table row."""
+    e = stage_epochs(a, k)
     pre = a.run / "pretrain"
 
-    def pretrain_stage():
+    def pretrain_epoch(t):
         sh(a.bin / "glad-train", "pretrain", "--data", pretrain, "--held-out", scored,
-           "--out", pre, "--epochs", e, "--batch", a.batch, "--seed", a.seed,
+           "--out", pre, "--epochs", t, "--batch", a.batch, "--seed", a.seed,
            *OBJECTIVES[a.objective], "--resume")
+        carry(a, pre, t)
+
+    def pretrain_stage():
+        have = last_epoch(pre)
+        if have > e:
+            sys.exit(f"error: {pre} holds epoch {have}, past stage {k}'s {e}: "
+                     f"it belongs to another run")
+        for t in range(max(have, stage_epochs(a, k - 1)) + 1, e + 1):
+            step(a.run, f"pretrain-e{t}", lambda t=t: pretrain_epoch(t))
+            if a.stop_after_epoch is not None and t >= a.stop_after_epoch and t < e:
+                raise Stopped(f"after epoch {t} (--stop-after-epoch), in stage {k}, which ends "
+                              f"at epoch {e}; {a.checkpoint} holds it")
+        if have == e:
+            # Every epoch was already pretrained (and carried): the encoder of the last one.
+            pretrain_epoch(e)
         shutil.copy(pre / "encoder.bpk", a.run / f"encoder-s{k}.bpk")
         shutil.copy(pre / "encoder.toml", a.run / f"encoder-s{k}.toml")
-    secs = step(a.run, f"pretrain-s{k}", pretrain_stage)
+    step(a.run, f"pretrain-s{k}", pretrain_stage)
+    # The stage's pretraining time on this machine: its epochs' steps (an epoch pretrained on
+    # another machine before a move is not counted).
+    secs = sum(float(f.read_text()) for t in range(stage_epochs(a, k - 1) + 1, e + 1)
+               if (f := a.run / "steps" / f"pretrain-e{t}.done").exists())
     feats = a.run / f"features-s{k}.h5"
     step(a.run, f"features-s{k}", lambda: sh(
         a.bin / "glad-train", "features", "--data", scored, "--encoder", a.run / f"encoder-s{k}.bpk",
@@ -236,21 +290,25 @@ def main():
     scored, pretrain = datasets(a)
     if a.collect_only:
         return
-    restore_carried(a, a.run / "pretrain", len(rows) * a.epochs)
+    restore_carried(a, a.run / "pretrain", len(rows))
     while True:
         why = stopped(a, rows)
         if why:
             print(f"== stopped: {why}", flush=True)
             break
         k = len(rows) + 1
-        row = run_stage(a, k, scored, pretrain)
-        carry(a, a.run / "pretrain", k * a.epochs)
+        try:
+            row = run_stage(a, k, scored, pretrain)
+        except Stopped as why:
+            print(f"== stopped {why}", flush=True)
+            return
         rows.append(row)
         write_table(a.table, settings(a), COLUMNS, rows)
         print(f"== stage {k}: SE-ANN {row['ann_same']} / {row['ann_cross']} (mean {row['ann_mean']}), "
               f"SE-SVM {row['svm_same']} / {row['svm_cross']}; written to {a.table} and {a.checkpoint}",
               flush=True)
-        if a.stop_after_stage is not None and k >= a.stop_after_stage:
+        if (a.stop_after_stage is not None and k >= a.stop_after_stage) or (
+                a.stop_after_epoch is not None and stage_epochs(a, k) >= a.stop_after_epoch):
             print(f"== stopped after stage {k} (--stop-after-stage)", flush=True)
             break
     print(markdown(a, rows))

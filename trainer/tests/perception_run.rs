@@ -10,6 +10,20 @@ use std::path::Path;
 use std::process::{Command, Output};
 
 fn perception_run(dir: &Path, stop_after: usize, head_epochs: &str) -> Output {
+    let stop_after = stop_after.to_string();
+    run_with(
+        dir,
+        &[
+            "--head-epochs",
+            head_epochs,
+            "--stop-after-stage",
+            &stop_after,
+        ],
+    )
+}
+
+/// The script at the toy size, with `extra` options.
+fn run_with(dir: &Path, extra: &[&str]) -> Output {
     let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("../scripts/perception_run.py");
     Command::new("python3")
         .arg(script)
@@ -19,8 +33,7 @@ fn perception_run(dir: &Path, stop_after: usize, head_epochs: &str) -> Output {
         .args(["--bin", common::bin_dir().to_str().unwrap()])
         .args(["--size", "64", "--scored", "48", "--pretrain", "60"])
         .args(["--preset", "quick", "--epochs", "1", "--max-stages", "4"])
-        .args(["--head-epochs", head_epochs])
-        .args(["--stop-after-stage", &stop_after.to_string()])
+        .args(extra)
         .output()
         .unwrap()
 }
@@ -84,4 +97,55 @@ fn a_run_continues_on_a_new_machine_from_its_carried_checkpoint() {
         "{}",
         text(&o)
     );
+}
+
+/// Stages after `--double-after` double the epochs so far, and a stage stopped after one of its
+/// epochs (`--stop-after-epoch`) continues from that epoch's carried checkpoint on a new machine.
+#[test]
+fn a_long_stage_continues_on_a_new_machine_from_its_last_epoch() {
+    let dir = tempfile::tempdir().unwrap();
+    let (table, carried) = (dir.path().join("run.tsv"), dir.path().join("carried"));
+    // Stage 1 ends at epoch 1, stage 2 at 2, stage 3 at 4.
+    let settings = ["--double-after", "1", "--head-epochs", "2"];
+
+    let o = run_with(
+        dir.path(),
+        &[&settings[..], &["--stop-after-epoch", "3"]].concat(),
+    );
+    let log = text(&o);
+    assert!(o.status.success(), "the first part failed:\n{log}");
+    assert!(
+        log.contains(
+            "stopped after epoch 3 (--stop-after-epoch), in stage 3, which ends at epoch 4"
+        ),
+        "{log}"
+    );
+    let first = std::fs::read_to_string(&table).unwrap();
+    let epochs: Vec<&str> = first
+        .lines()
+        .skip(2)
+        .map(|l| l.split('\t').nth(1).unwrap())
+        .collect();
+    assert_eq!(epochs, ["1", "2"], "{first}");
+    assert_eq!(epochs_done(&carried), 3, "epoch 3 is carried mid-stage");
+
+    // A new machine: the table and the carried checkpoint of epoch 3 are all that is left.
+    std::fs::remove_dir_all(dir.path().join("run")).unwrap();
+    let o = run_with(
+        dir.path(),
+        &[&settings[..], &["--stop-after-stage", "3"]].concat(),
+    );
+    let log = text(&o);
+    assert!(o.status.success(), "the second part failed:\n{log}");
+    assert!(
+        log.contains("resuming from the carried checkpoint of epoch 3")
+            && log.contains("resuming after epoch 3")
+            && !log.contains("epoch 3/4"),
+        "{log}"
+    );
+    let second = std::fs::read_to_string(&table).unwrap();
+    assert!(second.starts_with(&first), "{first}\n{second}");
+    let row: Vec<&str> = second.lines().last().unwrap().split('\t').collect();
+    assert_eq!((row[0], row[1]), ("3", "4"), "stage 3 at 4 epochs: {row:?}");
+    assert_eq!(epochs_done(&carried), 4);
 }
