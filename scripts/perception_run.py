@@ -157,7 +157,7 @@ def restore_carried(a, pretrain_dir, done_stages):
 
 def last_epoch(pretrain_dir):
     """The last epoch whose checkpoint is in pretrain_dir (0 when none)."""
-    done = [int(d.name.split("-")[1]) for d in pretrain_dir.glob("epoch-*")
+    done = [int(d.name[len("epoch-"):]) for d in pretrain_dir.glob("epoch-[0-9][0-9][0-9]")
             if (d / "state.toml").exists()]
     return max(done, default=0)
 
