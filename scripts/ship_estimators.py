@@ -48,7 +48,7 @@ def parse():
     p.add_argument("--eval-count", default=1000, type=int)
     p.add_argument("--eval-seed", default=9007, type=int)
     p.add_argument("--calibration-trips", default=600, type=int,
-                   help="calibration trips: about 3 merges each, 3.4 % of them unsafe")
+                   help="calibration trips: about 3 merges each, 3.4 %% of them unsafe")
     p.add_argument("--fixture-count", default=8, type=int)
     p.add_argument("--fixture-seed", default=9107, type=int)
     return p.parse_args()

@@ -483,6 +483,100 @@ fn calibration_options_are_checked() {
     assert!(e.contains("--route-spread 150"), "{e}");
 }
 
+/// Whether two JSON values are equal but for numbers within `tol` (relative) of each other.
+fn nearly_equal(a: &serde_json::Value, b: &serde_json::Value, tol: f64) -> bool {
+    use serde_json::Value;
+    match (a, b) {
+        (Value::Number(x), Value::Number(y)) => {
+            let (x, y) = (x.as_f64().unwrap(), y.as_f64().unwrap());
+            (x - y).abs() <= tol * x.abs().max(y.abs()).max(1e-3)
+        }
+        (Value::Array(x), Value::Array(y)) => {
+            x.len() == y.len() && x.iter().zip(y).all(|(x, y)| nearly_equal(x, y, tol))
+        }
+        (Value::Object(x), Value::Object(y)) => {
+            x.len() == y.len()
+                && x.iter()
+                    .all(|(k, v)| y.get(k).is_some_and(|w| nearly_equal(v, w, tol)))
+        }
+        _ => a == b,
+    }
+}
+
+/// Copies the directory tree `from` to `to`.
+fn copy_tree(from: &std::path::Path, to: &std::path::Path) {
+    std::fs::create_dir_all(to).unwrap();
+    for e in std::fs::read_dir(from).unwrap() {
+        let e = e.unwrap();
+        if e.file_type().unwrap().is_dir() {
+            copy_tree(&e.path(), &to.join(e.file_name()));
+        } else {
+            std::fs::copy(e.path(), to.join(e.file_name())).unwrap();
+        }
+    }
+}
+
+/// `glad sim calibrate --samples` on a copy of the shipped bundles writes every probed merge with
+/// what followed it and the ego's affordances; `--refit` reads the file back to the same fit, and
+/// a damaged row is refused naming the file and the line.
+#[test]
+fn calibration_samples_carry_outcomes_and_affordances_and_refit_to_the_same_fit() {
+    let shipped = std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/checkpoints/glad-town-96px"
+    ));
+    let dir = tempfile::tempdir().unwrap();
+    let bundles = dir.path().join("bundles");
+    copy_tree(shipped, &bundles);
+    let samples = dir.path().join("samples.csv");
+    let (b, s) = (bundles.to_str().unwrap(), samples.to_str().unwrap());
+    let args = [
+        "sim",
+        "calibrate",
+        "--estimator",
+        b,
+        "--trials",
+        "2",
+        "--samples",
+        s,
+        "--json",
+    ];
+    let first = json(&glad(&args));
+    let text = std::fs::read_to_string(&samples).unwrap();
+    let mut lines = text.lines();
+    assert!(lines
+        .next()
+        .unwrap()
+        .starts_with("# map=glad-town vehicles=120"));
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(header.len(), 20, "{header:?}");
+    assert_eq!(header[..3], ["trip", "estimator", "from"]);
+    assert_eq!(header[19], "target_behind_rel_speed_mps");
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert!(!rows.is_empty() && rows.len().is_multiple_of(2), "{text}");
+    for r in &rows {
+        assert_eq!(r.len(), 20, "{r:?}");
+        let gap: f32 = r[7].parse().unwrap();
+        // The label is the paper's: a contact, or another body within 1.0 m.
+        assert_eq!(r[5] == "1", !r[6].is_empty() || gap < 1.0, "{r:?}");
+        let target_ahead: f32 = r[16].parse().unwrap();
+        assert!((0.0..=60.0).contains(&target_ahead), "{r:?}");
+    }
+    // The same fit, up to the rows' six decimals of P(unsafe).
+    let refit = json(&glad(&[&args[..], &["--refit"]].concat()));
+    assert!(
+        nearly_equal(&first["calibrations"], &refit["calibrations"], 1e-3),
+        "{first}\n{refit}"
+    );
+
+    let damaged = text.replacen(",se-ann,", ",se-ann,x", 1);
+    std::fs::write(&samples, damaged).unwrap();
+    let o = glad(&[&args[..], &["--refit"]].concat());
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(e.contains("samples.csv: line 3: not a probed merge"), "{e}");
+}
+
 /// The principled pricing is the default and the JSON says so, with GLAD's paired margins.
 #[test]
 fn abstract_simulation_reports_pricing_and_paired_margins() {

@@ -100,18 +100,53 @@ pub fn verify(sums: &Path) -> Result<(), BundleError> {
     Ok(())
 }
 
-/// Verifies the checksum file of a bundle directory, or of the directory above it (a shipped
-/// directory holding `se-ann/` and `se-svm/`), when there is one; `Ok(None)` when there is none.
+/// The checksum file that governs a bundle directory: its own, or that of the directory above it
+/// (a shipped directory holding `se-ann/` and `se-svm/`); `None` when there is none.
+fn checksum_file_for_bundle(bundle_dir: &Path) -> Option<PathBuf> {
+    [Some(bundle_dir), bundle_dir.parent()]
+        .into_iter()
+        .flatten()
+        .map(|dir| dir.join(CHECKSUM_FILE))
+        .find(|sums| sums.is_file())
+}
+
+/// Verifies the checksum file of a bundle directory, or of the directory above it, when there is
+/// one; `Ok(None)` when there is none.
 pub fn verify_for_bundle(bundle_dir: &Path) -> Result<Option<PathBuf>, BundleError> {
-    let candidates = [Some(bundle_dir), bundle_dir.parent()];
-    for dir in candidates.into_iter().flatten() {
-        let sums = dir.join(CHECKSUM_FILE);
-        if sums.is_file() {
-            verify(&sums)?;
-            return Ok(Some(sums));
-        }
-    }
-    Ok(None)
+    let Some(sums) = checksum_file_for_bundle(bundle_dir) else {
+        return Ok(None);
+    };
+    verify(&sums)?;
+    Ok(Some(sums))
+}
+
+/// After `written` (a file in `bundle_dir`) was rewritten by a tool that owns it — a new world
+/// calibration — records its new SHA-256 in the checksum file governing the bundle, when that file
+/// lists it, so that the bundle still loads; the other lines are kept as they are. Returns the
+/// checksum file updated, if any.
+pub fn refresh_for_bundle(
+    bundle_dir: &Path,
+    written: &Path,
+) -> Result<Option<PathBuf>, BundleError> {
+    let Some(sums) = checksum_file_for_bundle(bundle_dir) else {
+        return Ok(None);
+    };
+    let base = sums.parent().unwrap_or(Path::new("."));
+    let io = |path: &Path| {
+        let path = path.to_owned();
+        move |source| BundleError::Io { path, source }
+    };
+    let mut lines = read_checksums(&sums)?;
+    let Some(line) = lines.iter_mut().find(|c| base.join(&c.file) == written) else {
+        return Ok(None);
+    };
+    line.sha256 = sha256_hex(written).map_err(io(written))?;
+    let text: String = lines
+        .iter()
+        .map(|c| format!("{}  {}\n", c.sha256, c.file.display()))
+        .collect();
+    crate::files::write_whole(&sums, text.as_bytes()).map_err(io(&sums))?;
+    Ok(Some(sums))
 }
 
 #[cfg(test)]
@@ -170,5 +205,40 @@ mod tests {
             verify_for_bundle(&dir.path().join("missing-child")).unwrap(),
             Some(sums)
         );
+    }
+
+    /// A rewritten world calibration gets its new digest in the governing checksum file, which then
+    /// verifies again; a file the checksum file does not list leaves it untouched.
+    #[test]
+    fn a_rewritten_calibration_is_recorded_in_the_checksum_file() {
+        let dir = tempfile::tempdir().unwrap();
+        let d = dir.path();
+        std::fs::create_dir(d.join("se-ann")).unwrap();
+        std::fs::write(d.join("se-ann/world-calibration.json"), b"old").unwrap();
+        std::fs::write(d.join("encoder.bpk"), b"encoder").unwrap();
+        let files = [
+            PathBuf::from("se-ann/world-calibration.json"),
+            PathBuf::from("encoder.bpk"),
+        ];
+        let sums = write_checksums(d, &files).unwrap();
+        let written = d.join("se-ann/world-calibration.json");
+        std::fs::write(&written, b"new").unwrap();
+        assert!(verify_for_bundle(&d.join("se-ann")).is_err());
+        assert_eq!(
+            refresh_for_bundle(&d.join("se-ann"), &written).unwrap(),
+            Some(sums.clone())
+        );
+        assert_eq!(
+            verify_for_bundle(&d.join("se-ann")).unwrap(),
+            Some(sums.clone())
+        );
+        assert_eq!(read_checksums(&sums).unwrap().len(), 2);
+        let before = std::fs::read(&sums).unwrap();
+        std::fs::write(d.join("se-ann/other.json"), b"x").unwrap();
+        assert_eq!(
+            refresh_for_bundle(&d.join("se-ann"), &d.join("se-ann/other.json")).unwrap(),
+            None
+        );
+        assert_eq!(std::fs::read(&sums).unwrap(), before);
     }
 }

@@ -42,8 +42,10 @@ pub struct CalibrateArgs {
     /// Simulated seconds after which a trip is abandoned.
     #[arg(long, default_value_t = 900.0)]
     max_seconds: f64,
-    /// Write the probed merges here as CSV (trip, estimator, the merge's lanes, P(unsafe), unsafe; a first comment
-    /// line names the run's map, vehicles, speed, seed and trips and the bundles probed).
+    /// Write the probed merges here as CSV (trip, estimator, the merge's lanes, P(unsafe), unsafe,
+    /// what followed — contact time, smallest gap and when — and the ego's affordances as it
+    /// began; a first comment line names the run's map, vehicles, speed, seed and trips and the
+    /// bundles probed).
     #[arg(long)]
     samples: Option<PathBuf>,
     /// Refit from the probed merges of `--samples CSV` (written by an earlier run with the same
@@ -83,7 +85,10 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
     let seconds = start.elapsed().as_secs_f64();
 
     let mut fits = Vec::new();
-    let mut csv = format!("{run_line}\n{SAMPLES_HEADER}\n");
+    let mut csv = format!(
+        "{run_line}\n{}\n",
+        glad::sim::full::calibrate::samples_header()
+    );
     for (b, merges) in bundles.iter().zip(probed) {
         let c = fit_and_save(&a, &map, b, &merges, &mut csv)?;
         fits.push((merges, c));
@@ -187,10 +192,8 @@ fn fit_and_save(
         head_sha256,
     } = b.identity()?;
     for m in merges {
-        *csv += &format!(
-            "{},{kind},{},{},{:.6},{}\n",
-            m.trip, m.lanes.0, m.lanes.1, m.p_unsafe, m.unsafe_behavior as u8
-        );
+        *csv += &m.csv_row(&kind);
+        *csv += "\n";
     }
     let provenance = glad::estimator::world_calibration::CalibrationProvenance {
         kind,
@@ -213,6 +216,11 @@ fn fit_and_save(
     let path = c
         .save(&b.dir)
         .map_err(|e| anyhow::anyhow!("{}: cannot write: {e}", b.dir.display()))?;
+    // A shipped directory's checksum file lists the calibration: keep it true, or the bundle
+    // would no longer load.
+    if let Some(sums) = glad::estimator::checksums::refresh_for_bundle(&b.dir, &path)? {
+        eprintln!("updated {}", sums.display());
+    }
     if !a.json {
         print_fit(&c, &path);
     }
@@ -297,52 +305,31 @@ fn read_samples(
         path.display()
     );
     let header = lines.next().unwrap_or_default();
+    let expected = glad::sim::full::calibrate::samples_header();
     anyhow::ensure!(
-        header == SAMPLES_HEADER,
-        "{}: line 2 is {header:?}, not the header {SAMPLES_HEADER:?} (truncated, written by an \
-         older version, or not a --samples file)",
+        header == expected,
+        "{}: line 2 is {header:?}, not the header {expected:?} (truncated, written by an older \
+         version, or not a --samples file)",
         path.display()
     );
     let mut out = vec![Vec::new(); bundles.len()];
     for (n, line) in lines.enumerate() {
-        let bad = || {
-            anyhow::anyhow!(
-                "{}: line {}: not {SAMPLES_HEADER}: {line:?}",
+        let Some((kind, m)) = ProbedMerge::parse_csv_row(line) else {
+            anyhow::bail!(
+                "{}: line {}: not a probed merge ({expected}): {line:?}",
                 path.display(),
                 n + 3
-            )
+            );
         };
-        let f: Vec<&str> = line.split(',').collect();
-        let [trip, kind, from, to, p, outcome] = f[..] else {
-            return Err(bad());
-        };
-        let Some(k) = bundles
+        if let Some(k) = bundles
             .iter()
             .position(|b| b.manifest.kind.as_str() == kind)
-        else {
-            continue;
-        };
-        let p: f64 = p.parse().map_err(|_| bad())?;
-        anyhow::ensure!((0.0..=1.0).contains(&p), bad());
-        out[k].push(ProbedMerge {
-            trip: trip.parse().map_err(|_| bad())?,
-            lanes: (
-                glad::map::LaneIdx::new(from.parse().map_err(|_| bad())?),
-                glad::map::LaneIdx::new(to.parse().map_err(|_| bad())?),
-            ),
-            p_unsafe: p,
-            unsafe_behavior: match outcome {
-                "0" => false,
-                "1" => true,
-                _ => return Err(bad()),
-            },
-        });
+        {
+            out[k].push(m);
+        }
     }
     Ok(out)
 }
-
-/// Header of the `--samples` CSV (after its first line, which names the run).
-const SAMPLES_HEADER: &str = "trip,estimator,from,to,p_unsafe,unsafe";
 
 /// Prints where the world's risk is: how many distinct merges the trips took, and the merges taken
 /// at least 10 times by their unsafe share, the riskiest first (at most eight).
@@ -354,7 +341,7 @@ fn print_merges(map: &glad::map::Map, merges: &[glad::sim::full::calibrate::Prob
     for m in merges {
         let e = per.entry(m.lanes).or_default();
         e.0 += 1;
-        e.1 += m.unsafe_behavior as usize;
+        e.1 += m.unsafe_behavior() as usize;
     }
     let name = |i: glad::map::LaneIdx| {
         map.graph
@@ -442,7 +429,7 @@ fn draw_reliability(
     for (k, (merges, c)) in fits.iter().enumerate() {
         let mut sorted: Vec<(f64, bool)> = merges
             .iter()
-            .map(|m| (m.p_unsafe, m.unsafe_behavior))
+            .map(|m| (m.p_unsafe, m.unsafe_behavior()))
             .collect();
         sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
         let per = sorted.len().div_ceil(BINS).max(1);

@@ -13,7 +13,8 @@ use crate::estimator::world_calibration::{
     WORLD_CALIBRATION_SCHEMA,
 };
 
-use super::result::FullTripResult;
+use super::result::{FullTripResult, MergeOutcome};
+use crate::trial::Affordance;
 
 /// Seconds after the ego begins a merge in which what happens is the merge's (the window of the
 /// dataset's labels and of the utility's safety term).
@@ -28,34 +29,128 @@ pub fn merge_outcomes(trip: &FullTripResult) -> Vec<Option<bool>> {
         .collect()
 }
 
-/// One probed merge: the estimator's raw P(unsafe), the outcome, and the trip it came from.
+/// One probed merge: the estimator's raw P(unsafe), what followed, the ground truth at its
+/// beginning, and the trip it came from.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProbedMerge {
     /// Raw P(unsafe) of the merge's IM.
     pub p_unsafe: f64,
-    /// Whether it was unsafe by the paper's label (a contact, or another body within 1.0 m, in the
-    /// merge window).
-    pub unsafe_behavior: bool,
+    /// What followed it in the merge window.
+    pub outcome: MergeOutcome,
+    /// The ego's affordances as it began, towards the target lane.
+    pub affordance: Affordance,
     /// Index of the trip in the run.
     pub trip: usize,
     /// The merge: the lane it leaves and the lane it enters.
     pub lanes: (crate::map::LaneIdx, crate::map::LaneIdx),
 }
 
+impl ProbedMerge {
+    /// Whether it was unsafe by the paper's label (a contact, or another body within 1.0 m, in the
+    /// merge window).
+    pub fn unsafe_behavior(&self) -> bool {
+        self.outcome.unsafe_behavior
+    }
+
+    /// Its row of the samples CSV ([`samples_header`]), probed by the estimator of kind
+    /// `estimator`.
+    pub fn csv_row(&self, estimator: &str) -> String {
+        let o = &self.outcome;
+        let mut row = format!(
+            "{},{estimator},{},{},{:.6},{},{},{:.3},{:.2},{:.2}",
+            self.trip,
+            self.lanes.0,
+            self.lanes.1,
+            self.p_unsafe,
+            o.unsafe_behavior as u8,
+            o.contact_after_s
+                .map_or(String::new(), |t| format!("{t:.2}")),
+            o.min_gap_m,
+            o.closest_after_s,
+            o.watched_s,
+        );
+        for v in self.affordance.0 {
+            row += &format!(",{v:.3}");
+        }
+        row
+    }
+
+    /// Reads a row of the samples CSV back: the estimator's kind and the merge; `None` when the
+    /// row is not one.
+    pub fn parse_csv_row(row: &str) -> Option<(&str, ProbedMerge)> {
+        let f: Vec<&str> = row.split(',').collect();
+        let [trip, kind, from, to, p, unsafe_behavior, contact, gap, closest, watched, aff @ ..] =
+            &f[..]
+        else {
+            return None;
+        };
+        let mut affordance = Affordance([0.0; crate::trial::AFFORDANCE_LEN]);
+        if aff.len() != affordance.0.len() {
+            return None;
+        }
+        for (v, a) in affordance.0.iter_mut().zip(aff) {
+            *v = a.parse().ok().filter(|v: &f32| v.is_finite())?;
+        }
+        let p_unsafe: f64 = p.parse().ok().filter(|p| (0.0..=1.0).contains(p))?;
+        let seconds = |s: &str| {
+            s.parse()
+                .ok()
+                .filter(|t: &f32| (0.0..=MERGE_WINDOW_S as f32 + 1.0).contains(t))
+        };
+        let outcome = MergeOutcome {
+            contact_after_s: match *contact {
+                "" => None,
+                t => Some(seconds(t)?),
+            },
+            min_gap_m: gap.parse().ok().filter(|g: &f32| *g >= 0.0)?,
+            closest_after_s: seconds(closest)?,
+            watched_s: seconds(watched)?,
+            unsafe_behavior: match *unsafe_behavior {
+                "0" => false,
+                "1" => true,
+                _ => return None,
+            },
+        };
+        let lane = |s: &str| s.parse().ok().map(crate::map::LaneIdx::new);
+        Some((
+            kind,
+            ProbedMerge {
+                p_unsafe,
+                outcome,
+                affordance,
+                trip: trip.parse().ok()?,
+                lanes: (lane(from)?, lane(to)?),
+            },
+        ))
+    }
+}
+
+/// Header of the samples CSV of `glad sim calibrate --samples` (after its first line, which names
+/// the run): per probed merge and estimator, the trip, the estimator's kind, the merge's lanes,
+/// the raw P(unsafe), the label, the outcome's contact time (empty without one), smallest body
+/// gap (m), when it was seen and how long the merge was watched (s), and the ego's affordances as
+/// the merge began.
+pub fn samples_header() -> String {
+    let mut h = String::from(
+        "trip,estimator,from,to,p_unsafe,unsafe,contact_after_s,min_gap_m,closest_after_s,watched_s",
+    );
+    for name in crate::trial::AFFORDANCE_NAMES {
+        h += ",";
+        h += name;
+    }
+    h
+}
+
 /// The probed merges of estimator `k` (its place in the probe) over `trips`.
 pub fn probed_merges(trips: &[FullTripResult], k: usize) -> Vec<ProbedMerge> {
     let mut out = Vec::new();
     for (t, trip) in trips.iter().enumerate() {
-        let outcomes = merge_outcomes(trip);
-        for ((outcome, p), e) in outcomes
-            .into_iter()
-            .zip(&trip.probes)
-            .zip(&trip.merge_events)
-        {
-            if let (Some(unsafe_behavior), Some(&p_unsafe)) = (outcome, p.get(k)) {
+        for (probe, e) in trip.probes.iter().zip(&trip.merge_events) {
+            if let (Some(outcome), Some(&p_unsafe)) = (e.outcome, probe.p_unsafe.get(k)) {
                 out.push(ProbedMerge {
                     p_unsafe,
-                    unsafe_behavior,
+                    outcome,
+                    affordance: probe.affordance,
                     trip: t,
                     lanes: (e.step.from, e.step.to),
                 });
@@ -76,11 +171,11 @@ pub fn fit_world_calibration(
 ) -> Option<WorldCalibration> {
     let pairs: Vec<(f64, bool)> = merges
         .iter()
-        .map(|m| (m.p_unsafe, m.unsafe_behavior))
+        .map(|m| (m.p_unsafe, m.unsafe_behavior()))
         .collect();
     let platt = PlattScaling::fit(&pairs)?;
     let constant = PlattScaling::fit_constant(&pairs)?;
-    let outcomes: Vec<bool> = merges.iter().map(|m| m.unsafe_behavior).collect();
+    let outcomes: Vec<bool> = merges.iter().map(|m| m.unsafe_behavior()).collect();
     let unsafe_merges = outcomes.iter().filter(|&&c| c).count();
     let share = unsafe_merges as f64 / merges.len() as f64;
     let raw: Vec<f64> = merges.iter().map(|m| m.p_unsafe).collect();
@@ -91,7 +186,7 @@ pub fn fit_world_calibration(
                 let other: Vec<(f64, bool)> = merges
                     .iter()
                     .filter(|m| m.trip % 2 != parity)
-                    .map(|m| (m.p_unsafe, m.unsafe_behavior))
+                    .map(|m| (m.p_unsafe, m.unsafe_behavior()))
                     .collect();
                 fit(&other).unwrap_or(whole)
             })
@@ -151,15 +246,34 @@ mod tests {
             outcome: unsafe_behavior.map(|u| MergeOutcome {
                 contact_after_s: None,
                 min_gap_m: if u { 0.5 } else { 3.0 },
+                closest_after_s: 2.0,
                 watched_s: 10.0,
                 unsafe_behavior: u,
             }),
         }
     }
 
+    /// A probed merge of lane 0 into lane 1 estimated at `p_unsafe`, unsafe when `u`.
+    fn probed(p_unsafe: f64, u: bool, trip: usize) -> ProbedMerge {
+        let e = merge(0.0, Some(u));
+        ProbedMerge {
+            p_unsafe,
+            outcome: e.outcome.expect("taken"),
+            affordance: Affordance([0.0; crate::trial::AFFORDANCE_LEN]),
+            trip,
+            lanes: (e.step.from, e.step.to),
+        }
+    }
+
     fn trip(merges: Vec<MergeEvent>) -> FullTripResult {
         FullTripResult {
-            probes: merges.iter().map(|e| vec![e.time_s / 100.0]).collect(),
+            probes: merges
+                .iter()
+                .map(|e| crate::sim::full::MergeProbe {
+                    p_unsafe: vec![e.time_s / 100.0],
+                    affordance: Affordance([0.0; crate::trial::AFFORDANCE_LEN]),
+                })
+                .collect(),
             merge_events: merges,
             ..Default::default()
         }
@@ -183,7 +297,7 @@ mod tests {
         assert_eq!(
             probed
                 .iter()
-                .map(|m| (m.p_unsafe, m.unsafe_behavior, m.lanes))
+                .map(|m| (m.p_unsafe, m.unsafe_behavior(), m.lanes))
                 .collect::<Vec<_>>(),
             [(0.1, false), (0.15, true), (0.8, false)]
                 .map(|(p, u)| (p, u, (LaneIdx::new(0), LaneIdx::new(1))))
@@ -192,16 +306,35 @@ mod tests {
         assert!(probed_merges(std::slice::from_ref(&t), 1).is_empty());
     }
 
+    /// A probed merge's samples row reads back as the merge, to the row's precision, and a row
+    /// with a field out of place or out of range reads as none.
+    #[test]
+    fn a_samples_row_reads_back_as_its_merge() {
+        let mut m = probed(0.25, true, 3);
+        m.outcome.contact_after_s = Some(4.5);
+        m.affordance.0[6] = 12.5;
+        let row = m.csv_row("se-ann");
+        assert_eq!(row.split(',').count(), samples_header().split(',').count());
+        assert_eq!(ProbedMerge::parse_csv_row(&row), Some(("se-ann", m)));
+        m.outcome.contact_after_s = None;
+        let row = m.csv_row("se-svm");
+        assert_eq!(ProbedMerge::parse_csv_row(&row), Some(("se-svm", m)));
+        for bad in [
+            row.replacen(",0.250000,", ",1.5,", 1),
+            row.replacen(",0.250000,1,", ",0.250000,2,", 1),
+            format!("{row},0.0"),
+            row.rsplit_once(',').unwrap().0.to_string(),
+            row.replacen(",12.500,", ",NaN,", 1),
+        ] {
+            assert_eq!(ProbedMerge::parse_csv_row(&bad), None, "{bad}");
+        }
+    }
+
     /// The fitted calibration counts the merges and the unsafe ones and scores the constant share.
     #[test]
     fn the_fit_counts_merges_and_scores_the_constant_share() {
         let merges: Vec<ProbedMerge> = (0..40)
-            .map(|i| ProbedMerge {
-                p_unsafe: if i % 10 == 0 { 0.9 } else { 0.2 },
-                unsafe_behavior: i % 10 == 0,
-                trip: i / 4,
-                lanes: (LaneIdx::new(0), LaneIdx::new(1)),
-            })
+            .map(|i| probed(if i % 10 == 0 { 0.9 } else { 0.2 }, i % 10 == 0, i / 4))
             .collect();
         let prov = CalibrationProvenance {
             kind: "se-ann".into(),
@@ -228,12 +361,7 @@ mod tests {
         assert!(c.unsafe_probability(0.9) > 0.5 && c.unsafe_probability(0.2) < 0.1);
         // An estimate unrelated to the outcomes loses to the share out of fold: the share is used.
         let noise: Vec<ProbedMerge> = (0..400)
-            .map(|i| ProbedMerge {
-                p_unsafe: ((i * 37) % 100) as f64 / 100.0 + 0.005,
-                unsafe_behavior: i % 50 == 7,
-                trip: i / 4,
-                lanes: (LaneIdx::new(0), LaneIdx::new(1)),
-            })
+            .map(|i| probed(((i * 37) % 100) as f64 / 100.0 + 0.005, i % 50 == 7, i / 4))
             .collect();
         let n = fit_world_calibration(&noise, c.provenance.clone()).unwrap();
         assert_eq!(n.model, CalibrationModel::Constant, "{n:?}");

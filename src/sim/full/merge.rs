@@ -116,19 +116,23 @@ fn render_im(
     Ok(renderer.render(&[&frames])?.swap_remove(0).rgb)
 }
 
-/// The calibration probe at the merge `step`: every estimator's raw P(unsafe) of the IM now.
+/// The calibration probe at the merge `step`, as it begins: every estimator's raw P(unsafe) of
+/// the IM now, and the ego's affordances towards the target lane.
 fn probe(
     estimators: &[&dyn crate::estimator::SafetyEstimator],
     renderer: &crate::render::Renderer,
-    history: &VecDeque<Vec<VehiclePose>>,
+    trip: &TripState<'_>,
     step: Step,
-) -> Result<Vec<f64>, FullSimError> {
-    let im = render_im(renderer, history)?;
+) -> Result<super::MergeProbe, FullSimError> {
+    let im = render_im(renderer, &trip.history)?;
     let size = renderer.config().image_size;
-    Ok(estimators
-        .iter()
-        .map(|e| 1.0 - e.estimate(&im, size, merge_side(step)))
-        .collect())
+    Ok(super::MergeProbe {
+        p_unsafe: estimators
+            .iter()
+            .map(|e| 1.0 - e.estimate(&im, size, merge_side(step)))
+            .collect(),
+        affordance: affordance::measure(&trip.world, trip.ego, step.to),
+    })
 }
 
 /// What the ego does at a merge that is due.
@@ -165,7 +169,7 @@ pub(super) fn decide_at_merge(
         ..
     } = cx.perception
     {
-        let p = probe(estimators, renderer, &trip.history, step)?;
+        let p = probe(estimators, renderer, trip, step)?;
         trip.r.probes.push(p);
         return Ok(MergeDecision::Take {
             mu: None,

@@ -32,6 +32,10 @@ pub struct MergeOutcome {
     pub contact_after_s: Option<f32>,
     /// Smallest body-to-body gap (m) to another vehicle seen in the window.
     pub min_gap_m: f32,
+    /// Seconds from the merge's beginning to when that smallest gap was seen (0 when no vehicle
+    /// came within range): whether what made a merge unsafe came while the ego changed lanes or
+    /// seconds later, further along its route.
+    pub closest_after_s: f32,
     /// Seconds watched: the whole window, or less when the trip ended first.
     pub watched_s: f32,
     /// The paper's label of it: unsafe when a contact happened or another body came within the
@@ -88,10 +92,21 @@ pub struct FullTripResult {
     pub track: Vec<[f32; 2]>,
     /// The first service plan's trajectory, every leg (m), for pictures.
     pub first_trajectory: Vec<[f32; 2]>,
-    /// Calibration trips only ([`super::FullPerception::Probe`]): per merge event, each probed
-    /// estimator's raw P(unsafe) of the IM, in the probe's order.
+    /// Calibration trips only ([`super::FullPerception::Probe`]): what the probe saw at each
+    /// merge event, in order.
     #[serde(skip_serializing_if = "Vec::is_empty")]
-    pub probes: Vec<Vec<f64>>,
+    pub probes: Vec<MergeProbe>,
+}
+
+/// What the calibration probe saw at one merge as it began: each probed estimator's raw
+/// P(unsafe) of the IM, and the ground truth a perfect encoder would have read from it.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct MergeProbe {
+    /// Each probed estimator's raw P(unsafe) of the IM, in the probe's order.
+    pub p_unsafe: Vec<f64>,
+    /// The ego's affordances at that moment, towards the merge's target lane (the dataset's
+    /// ground truth of its newest frame).
+    pub affordance: crate::trial::Affordance,
 }
 
 impl FullTripResult {

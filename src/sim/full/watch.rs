@@ -78,6 +78,7 @@ fn close(w: MergeWatch, now: f64, r: &mut FullTripResult) {
     let outcome = MergeOutcome {
         contact_after_s: w.monitor.collision_time,
         min_gap_m: w.monitor.min_gap,
+        closest_after_s: w.monitor.min_gap_time,
         watched_s: (now - w.began_s) as f32,
         unsafe_behavior: labels.paper,
     };
