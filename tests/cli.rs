@@ -549,17 +549,18 @@ fn calibration_samples_carry_outcomes_and_affordances_and_refit_to_the_same_fit(
         .unwrap()
         .starts_with("# map=glad-town vehicles=120"));
     let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-    assert_eq!(header.len(), 20, "{header:?}");
+    assert_eq!(header.len(), 21, "{header:?}");
     assert_eq!(header[..3], ["trip", "estimator", "from"]);
-    assert_eq!(header[19], "target_behind_rel_speed_mps");
+    assert_eq!(header[20], "target_behind_rel_speed_mps");
     let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
     assert!(!rows.is_empty() && rows.len().is_multiple_of(2), "{text}");
     for r in &rows {
-        assert_eq!(r.len(), 20, "{r:?}");
-        let gap: f32 = r[7].parse().unwrap();
+        assert_eq!(r.len(), 21, "{r:?}");
+        assert!(r[4] == "0" || r[4] == "1", "{r:?}");
+        let gap: f32 = r[8].parse().unwrap();
         // The label is the paper's: a contact, or another body within 1.0 m.
-        assert_eq!(r[5] == "1", !r[6].is_empty() || gap < 1.0, "{r:?}");
-        let target_ahead: f32 = r[16].parse().unwrap();
+        assert_eq!(r[6] == "1", !r[7].is_empty() || gap < 1.0, "{r:?}");
+        let target_ahead: f32 = r[17].parse().unwrap();
         assert!((0.0..=60.0).contains(&target_ahead), "{r:?}");
     }
     // The same fit, up to the rows' six decimals of P(unsafe).

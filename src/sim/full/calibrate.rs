@@ -43,6 +43,8 @@ pub struct ProbedMerge {
     pub trip: usize,
     /// The merge: the lane it leaves and the lane it enters.
     pub lanes: (crate::map::LaneIdx, crate::map::LaneIdx),
+    /// Its side, as the estimators were told.
+    pub side: crate::trial::MergeSide,
 }
 
 impl ProbedMerge {
@@ -57,10 +59,11 @@ impl ProbedMerge {
     pub fn csv_row(&self, estimator: &str) -> String {
         let o = &self.outcome;
         let mut row = format!(
-            "{},{estimator},{},{},{:.6},{},{},{:.3},{:.2},{:.2}",
+            "{},{estimator},{},{},{},{:.6},{},{},{:.3},{:.2},{:.2}",
             self.trip,
             self.lanes.0,
             self.lanes.1,
+            self.side.code(),
             self.p_unsafe,
             o.unsafe_behavior as u8,
             o.contact_after_s
@@ -79,7 +82,7 @@ impl ProbedMerge {
     /// row is not one.
     pub fn parse_csv_row(row: &str) -> Option<(&str, ProbedMerge)> {
         let f: Vec<&str> = row.split(',').collect();
-        let [trip, kind, from, to, p, unsafe_behavior, contact, gap, closest, watched, aff @ ..] =
+        let [trip, kind, from, to, side, p, unsafe_behavior, contact, gap, closest, watched, aff @ ..] =
             &f[..]
         else {
             return None;
@@ -120,19 +123,24 @@ impl ProbedMerge {
                 affordance,
                 trip: trip.parse().ok()?,
                 lanes: (lane(from)?, lane(to)?),
+                side: match *side {
+                    "0" => crate::trial::MergeSide::Left,
+                    "1" => crate::trial::MergeSide::Right,
+                    _ => return None,
+                },
             },
         ))
     }
 }
 
 /// Header of the samples CSV of `glad sim calibrate --samples` (after its first line, which names
-/// the run): per probed merge and estimator, the trip, the estimator's kind, the merge's lanes,
-/// the raw P(unsafe), the label, the outcome's contact time (empty without one), smallest body
-/// gap (m), when it was seen and how long the merge was watched (s), and the ego's affordances as
-/// the merge began.
+/// the run): per probed merge and estimator, the trip, the estimator's kind, the merge's lanes and
+/// side (the dataset's code: 0 left, 1 right), the raw P(unsafe), the label, the outcome's
+/// contact time (empty without one), smallest body gap (m), when it was seen and how long the
+/// merge was watched (s), and the ego's affordances as the merge began.
 pub fn samples_header() -> String {
     let mut h = String::from(
-        "trip,estimator,from,to,p_unsafe,unsafe,contact_after_s,min_gap_m,closest_after_s,watched_s",
+        "trip,estimator,from,to,side,p_unsafe,unsafe,contact_after_s,min_gap_m,closest_after_s,watched_s",
     );
     for name in crate::trial::AFFORDANCE_NAMES {
         h += ",";
@@ -153,6 +161,11 @@ pub fn probed_merges(trips: &[FullTripResult], k: usize) -> Vec<ProbedMerge> {
                     affordance: probe.affordance,
                     trip: t,
                     lanes: (e.step.from, e.step.to),
+                    side: e
+                        .step
+                        .behavior
+                        .merge_side()
+                        .expect("the probe sees merges only"),
                 });
             }
         }
@@ -262,6 +275,7 @@ mod tests {
             affordance: Affordance([0.0; crate::trial::AFFORDANCE_LEN]),
             trip,
             lanes: (e.step.from, e.step.to),
+            side: crate::trial::MergeSide::Left,
         }
     }
 
@@ -322,6 +336,7 @@ mod tests {
         for bad in [
             row.replacen(",0.250000,", ",1.5,", 1),
             row.replacen(",0.250000,1,", ",0.250000,2,", 1),
+            row.replacen(",0,0.250000,", ",2,0.250000,", 1),
             format!("{row},0.0"),
             row.rsplit_once(',').unwrap().0.to_string(),
             row.replacen(",12.500,", ",NaN,", 1),
