@@ -1,0 +1,185 @@
+"""Why the shipped estimators rank the world's own merges weakly: the merges of a world calibration
+(`glad sim calibrate --samples CSV`) beside the dataset's forced merges, on the ground truth both
+record (the ego's ten affordances as the merge begins, the IM's newest frame) and on what made a
+merge unsafe (a contact or a body gap under 1 m, and when).
+
+It scores, on the world's merges, each estimator's raw P(unsafe), TMPUD's rule (the nearest
+target-lane gap), a gradient-boosted classifier of the affordances trained on the dataset (what a
+perfect encoder with the dataset's labels would do; its AUC on fresh dataset instances beside it),
+the same classifier fitted on the world's merges themselves (out of fold: trips of one parity
+scored by a fit on the other) and the merge's identity (its out-of-fold unsafe share). ROC AUC
+throughout: the world's merges are 3 % unsafe, where F1 says little.
+
+Usage: .venv/bin/python scripts/world_merges.py --samples runs/perception-run/ship-s5/world-calibration.csv \
+           --dataset runs/perception-run/scored-96.h5 --fresh runs/perception-run/eval-96.h5 \
+           [--png docs/img/world-merges.png] [--json out.json]
+"""
+
+import argparse
+import csv
+import json
+import pathlib
+
+import h5py
+import numpy as np
+from sklearn.ensemble import HistGradientBoostingClassifier
+from sklearn.metrics import roc_auc_score, roc_curve
+
+AFF = ["lateral_offset_m", "relative_yaw_rad", "own_ahead_gap_m", "own_ahead_rel_speed_mps",
+       "own_behind_gap_m", "own_behind_rel_speed_mps", "target_ahead_gap_m",
+       "target_ahead_rel_speed_mps", "target_behind_gap_m", "target_behind_rel_speed_mps"]
+NO_VEHICLE_GAP_M = 60.0
+MERGE_DURATION_S = 3.0
+
+
+def parse():
+    p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    p.add_argument("--samples", required=True, type=pathlib.Path)
+    p.add_argument("--dataset", required=True, type=pathlib.Path,
+                   help="the dataset the heads were trained on (its instances train the classifier)")
+    p.add_argument("--fresh", type=pathlib.Path, help="fresh dataset instances, for the classifier's own AUC")
+    p.add_argument("--png", type=pathlib.Path)
+    p.add_argument("--json", type=pathlib.Path)
+    p.add_argument("--seed", type=int, default=42)
+    return p.parse_args()
+
+
+def read_world(path):
+    with open(path) as f:
+        first = f.readline()
+        if not first.startswith("# map="):
+            raise SystemExit(f"{path}: not a --samples file of glad sim calibrate (line 1: {first!r})")
+        rows = list(csv.DictReader(f))
+    if not rows or "side" not in rows[0] or AFF[-1] not in rows[0]:
+        raise SystemExit(f"{path}: no affordance columns (written by an older glad sim calibrate)")
+    kinds = sorted({r["estimator"] for r in rows})
+    by_kind = {k: [r for r in rows if r["estimator"] == k] for k in kinds}
+    base = by_kind[kinds[0]]
+    for k in kinds:
+        if [(r["trip"], r["from"], r["to"]) for r in by_kind[k]] != [(r["trip"], r["from"], r["to"]) for r in base]:
+            raise SystemExit(f"{path}: the estimators' rows are not of the same merges")
+    w = {
+        "trip": np.array([int(r["trip"]) for r in base]),
+        "lanes": [(r["from"], r["to"]) for r in base],
+        "X": np.array([[float(r[a]) for a in AFF] + [float(r["side"])] for r in base]),
+        "y": np.array([int(r["unsafe"]) for r in base]),
+        "contact": np.array([r["contact_after_s"] != "" for r in base]),
+        "event_s": np.array([float(r["contact_after_s"] or r["closest_after_s"]) for r in base]),
+        "p": {k: np.array([float(r["p_unsafe"]) for r in by_kind[k]]) for k in kinds},
+        "run": first.strip(),
+    }
+    return w
+
+
+def read_dataset(path):
+    with h5py.File(path, "r") as f:
+        aff = f["affordance"][:, -1, :]  # the newest frame: the moment the merge begins
+        X = np.concatenate([aff, f["behavior"][:][:, None]], 1).astype(np.float64)
+        return X, f["label"][:].astype(int), f["min_gap"][:], f["collision"][:].astype(bool)
+
+
+def model(seed):
+    return HistGradientBoostingClassifier(max_iter=300, learning_rate=0.05, random_state=seed)
+
+
+def nearest_target_gap(X):
+    return np.minimum(X[:, 6], X[:, 8])
+
+
+def occupied(X, metres):
+    return float(np.mean(nearest_target_gap(X) < metres))
+
+
+def main():
+    a = parse()
+    w = read_world(a.samples)
+    Xd, yd, dgap, dcoll = read_dataset(a.dataset)
+    y = w["y"]
+    if y.sum() == 0 or y.sum() == len(y):
+        raise SystemExit(f"{a.samples}: needs safe and unsafe merges to rank (has {y.sum()} unsafe of {len(y)})")
+
+    scores = {f"{k} raw P(unsafe)": p for k, p in w["p"].items()}
+    scores["TMPUD rule: −nearest target-lane gap"] = -nearest_target_gap(w["X"])
+    gb = model(a.seed).fit(Xd, yd)
+    scores["affordances, trained on the dataset"] = gb.predict_proba(w["X"])[:, 1]
+    oof = np.zeros(len(y))
+    for parity in (0, 1):
+        fit = w["trip"] % 2 != parity
+        m = model(a.seed).fit(w["X"][fit], y[fit])
+        oof[~fit] = m.predict_proba(w["X"][~fit])[:, 1]
+    scores["affordances, fitted on the world (out of fold)"] = oof
+    share = np.zeros(len(y))
+    prior = y.mean()
+    for i, (lanes, t) in enumerate(zip(w["lanes"], w["trip"])):
+        other = np.array([l == lanes and tt % 2 != t % 2 for l, tt in zip(w["lanes"], w["trip"])])
+        share[i] = (y[other].sum() + 5 * prior) / (other.sum() + 5)
+    scores["merge identity (out-of-fold unsafe share)"] = share
+    auc = {k: float(roc_auc_score(y, s)) for k, s in scores.items()}
+
+    out = {
+        "samples": str(a.samples),
+        "run": w["run"],
+        "world": {
+            "merges": int(len(y)), "unsafe": int(y.sum()), "unsafe_share": float(y.mean()),
+            "unsafe_with_contact": int((w["contact"] & (y == 1)).sum()),
+            "unsafe_event_after_merge_duration": int(((w["event_s"] > MERGE_DURATION_S) & (y == 1)).sum()),
+            "unsafe_event_median_s": float(np.median(w["event_s"][y == 1])),
+            "target_lane_vehicle_within_10m": occupied(w["X"], 10.0),
+            "target_lane_vehicle_within_60m": occupied(w["X"], NO_VEHICLE_GAP_M),
+            "unsafe_with_target_lane_empty_60m": int(((nearest_target_gap(w["X"]) >= NO_VEHICLE_GAP_M) & (y == 1)).sum()),
+        },
+        "dataset": {
+            "file": str(a.dataset), "instances": int(len(yd)), "unsafe_share": float(yd.mean()),
+            "unsafe_with_contact": int((dcoll & (yd == 1)).sum()),
+            "target_lane_vehicle_within_10m": occupied(Xd, 10.0),
+            "target_lane_vehicle_within_60m": occupied(Xd, NO_VEHICLE_GAP_M),
+        },
+        "auc_on_world_merges": auc,
+    }
+    if a.fresh:
+        Xf, yf, _, _ = read_dataset(a.fresh)
+        out["dataset"]["classifier_auc_on_fresh"] = float(roc_auc_score(yf, gb.predict_proba(Xf)[:, 1]))
+        out["dataset"]["fresh_file"] = str(a.fresh)
+        out["dataset"]["fresh_instances"] = int(len(yf))
+    print(json.dumps(out, indent=2))
+    if a.json:
+        a.json.write_text(json.dumps(out, indent=2) + "\n")
+    if a.png:
+        draw(a.png, w, Xd, yd, scores, auc)
+
+
+def draw(png, w, Xd, yd, scores, auc):
+    import matplotlib
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    y = w["y"]
+    fig, ax = plt.subplots(1, 3, figsize=(16, 4.8))
+    for k, s in scores.items():
+        fpr, tpr, _ = roc_curve(y, s)
+        ax[0].plot(fpr, tpr, label=f"{k}: {auc[k]:.2f}")
+    ax[0].plot([0, 1], [0, 1], color="grey", lw=0.8, ls=":")
+    ax[0].set(title=f"ROC on the world's merges ({len(y)}, {y.sum()} unsafe)",
+              xlabel="false positive rate", ylabel="true positive rate")
+    ax[0].legend(fontsize=7, loc="lower right")
+    bins = np.arange(0, 10.5, 0.5)
+    ax[1].hist(w["event_s"][y == 1], bins=bins, color="tab:red")
+    ax[1].axvline(MERGE_DURATION_S, color="k", ls="--", lw=1)
+    ax[1].text(MERGE_DURATION_S + 0.1, ax[1].get_ylim()[1] * 0.9, "lane change over", fontsize=8)
+    ax[1].set(title="unsafe world merges: when it happened",
+              xlabel="s from the merge's beginning (contact, else smallest gap)", ylabel="merges")
+    gbins = np.linspace(0, NO_VEHICLE_GAP_M, 25)
+    for X, lab, name, c in [(Xd, yd, "dataset", "tab:blue"), (w["X"], y, "world", "tab:orange")]:
+        g = nearest_target_gap(X)
+        ax[2].hist(g[lab == 0], bins=gbins, density=True, histtype="step", color=c, label=f"{name}, safe")
+        ax[2].hist(g[lab == 1], bins=gbins, density=True, histtype="step", color=c, ls="--",
+                   label=f"{name}, unsafe")
+    ax[2].set(title="nearest vehicle in the target lane as the merge begins",
+              xlabel="body gap (m; 60 = none within 60 m)", ylabel="density")
+    ax[2].legend(fontsize=8)
+    fig.tight_layout()
+    fig.savefig(png, dpi=110)
+    print(f"wrote {png}")
+
+
+if __name__ == "__main__":
+    main()
