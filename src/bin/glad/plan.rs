@@ -108,7 +108,7 @@ fn drive(
     use super::estimates::Estimates;
     use glad::estimator::bundle::EstimatorBundle;
     use glad::planner::Perception;
-    use glad::sim::full::{first_plan, run_trip, FullConfig, FullPerception, FullSimError};
+    use glad::sim::full::{run_trip_from_first_plan, FullConfig, FullPerception, FullSimError};
     a.pricing.check()?;
     let planner =
         Planner::with_risk_price(map, a.pricing.risk_per_percent()).with_leg_solver(a.solver);
@@ -144,15 +144,15 @@ fn drive(
             }
         }
     };
-    let plan = first_plan(map, &planner, req, a.method, &perception, &cfg, a.seed).map_err(
-        |e| match e {
-            FullSimError::Solve(e) => {
-                anyhow::anyhow!("{request_name}: {}", planner.describe(&e))
-            }
-            e @ (FullSimError::Motion(_) | FullSimError::Render(_)) => anyhow::Error::new(e),
-        },
-    )?;
-    let trip = run_trip(map, &planner, req, a.method, &perception, &cfg, a.seed)?;
+    let (plan, trip) =
+        run_trip_from_first_plan(map, &planner, req, a.method, &perception, &cfg, a.seed).map_err(
+            |e| match e {
+                FullSimError::Solve(e) => {
+                    anyhow::anyhow!("{request_name}: {}", planner.describe(&e))
+                }
+                e @ (FullSimError::Motion(_) | FullSimError::Render(_)) => anyhow::Error::new(e),
+            },
+        )?;
     if a.json {
         println!(
             "{}",

@@ -42,4 +42,4 @@ pub use result::{CollisionEvent, FullTripResult, MergeEvent, MergeOutcome, Merge
 pub use run::{run_full, run_full_trips};
 pub use shard::{merge_shards, MergedRun, RunSettings, Shard, ShardFile, TripRecord};
 pub use summary::{authors_table_i, summarise_full, summarise_full_all, FullMethodResult};
-pub use trip::{first_plan, run_trip};
+pub use trip::{run_trip, run_trip_from_first_plan};

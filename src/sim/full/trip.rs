@@ -4,7 +4,7 @@
 use super::config::{FullConfig, FullPerception, FullSimError};
 use super::drive::drive_layout;
 use super::result::FullTripResult;
-use super::setup::{prior_memory, set_up};
+use super::setup::set_up;
 use super::state::{LayoutEnd, TripContext, TripState};
 use crate::map::Map;
 use crate::planner::{ChosenPlan, Method, Planner, ResolvedRequest};
@@ -20,6 +20,21 @@ pub fn run_trip(
     cfg: &FullConfig,
     seed: u64,
 ) -> Result<FullTripResult, FullSimError> {
+    Ok(run_trip_from_first_plan(map, planner, req, method, perception, cfg, seed)?.1)
+}
+
+/// [`run_trip`], returning with the trip the plan it started from: made with what `method` knows
+/// of the merges before estimating any ([`super::setup::prior_memory`]), so that what a trip
+/// reports as its first plan is the one it drove from, whatever the pricing.
+pub fn run_trip_from_first_plan(
+    map: &Map,
+    planner: &Planner<'_>,
+    req: &ResolvedRequest,
+    method: Method,
+    perception: &FullPerception<'_>,
+    cfg: &FullConfig,
+    seed: u64,
+) -> Result<(ChosenPlan, FullTripResult), FullSimError> {
     let cx = TripContext {
         map,
         planner,
@@ -29,32 +44,9 @@ pub fn run_trip(
         cfg,
     };
     let mut trip = set_up(&cx, seed)?;
+    let first = trip.plan.clone();
     while let LayoutEnd::Relayout = drive_layout(&cx, &mut trip)? {}
-    Ok(finish(&cx, trip))
-}
-
-/// The plan a trip of [`run_trip`] with the same arguments starts from: made with what `method`
-/// knows of the merges before estimating any ([`super::setup::prior_memory`]), so that what a
-/// trip reports as its first plan is the one it drove from, whatever the pricing.
-#[allow(clippy::too_many_arguments)]
-pub fn first_plan(
-    map: &Map,
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
-    method: Method,
-    perception: &FullPerception<'_>,
-    cfg: &FullConfig,
-    seed: u64,
-) -> Result<ChosenPlan, FullSimError> {
-    let cx = TripContext {
-        map,
-        planner,
-        req,
-        method,
-        perception,
-        cfg,
-    };
-    Ok(planner.plan(req, method, &prior_memory(&cx, seed))?)
+    Ok((first, finish(&cx, trip)))
 }
 
 /// Finishes the trip: the outcomes of merges still watched (their windows cut short), its
