@@ -1,13 +1,36 @@
 //! `scripts/world_merges.py`, the study of the world's merges beside the dataset's, on a committed
 //! 40-trip calibration sample (`glad sim calibrate --estimator checkpoints/glad-town-96px
-//! --trials 40 --samples …`) and the quick dataset: its counts are the file's, every ROC AUC is a
-//! probability, the picture is written; a samples file without affordances is refused by name.
+//! --trials 40 --samples …`) and a small dataset this test collects: its counts are the file's,
+//! every ROC AUC is a probability, the picture is written; a samples file without affordances is
+//! refused by name. It lives with the collector because it needs `glad-collect` for the dataset.
 
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
 fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
+    Path::new(env!("CARGO_MANIFEST_DIR")).parent().unwrap()
+}
+
+/// A small dataset of both labels (60 instances at 32 px: the study reads only the affordances,
+/// the side and the outcome).
+fn small_dataset(dir: &Path) -> PathBuf {
+    let cfg = dir.join("small.toml");
+    std::fs::write(
+        &cfg,
+        "[collect]\ncount = 60\npart_size = 20\nseed = 5\n[camera]\nimage_size = 32\n",
+    )
+    .unwrap();
+    let out = dir.join("small.h5");
+    let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
+        .arg("--config")
+        .arg(&cfg)
+        .arg("--out")
+        .arg(&out)
+        .arg("--quiet")
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
+    out
 }
 
 fn python() -> PathBuf {
@@ -25,8 +48,8 @@ fn script(args: &[&str]) -> Output {
 #[test]
 fn the_world_merges_are_scored_beside_the_dataset() {
     let samples = root().join("tests/fixtures/world-calibration-40.csv");
-    let dataset = root().join("datasets/quick.h5");
     let dir = tempfile::tempdir().unwrap();
+    let dataset = small_dataset(dir.path());
     let (png, json) = (dir.path().join("w.png"), dir.path().join("w.json"));
     let o = script(&[
         "--samples",
