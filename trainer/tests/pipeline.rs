@@ -1049,7 +1049,9 @@ fn pretraining_with_the_label_target_records_and_trains_it() {
         (out, log)
     };
     let (with, log) = run("with-label", "0.5");
-    assert!(log.contains("label 0.") && log.contains("× 0.5"), "{log}");
+    // The label's loss is logged with its weight, whatever its value: one epoch of six batches can
+    // end on either side of 1.
+    assert!(log.contains(", label ") && log.contains("× 0.5)"), "{log}");
     let csv = std::fs::read_to_string(with.join("loss.csv")).unwrap();
     assert!(
         csv.starts_with("epoch,loss,segmentation,affordance,label\n"),
