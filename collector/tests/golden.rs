@@ -9,8 +9,9 @@
 //!
 //! and say in CHANGELOG.md why they changed.
 
+mod common;
+
 use std::path::Path;
-use std::process::Command;
 
 use glad::dataset::DatasetFile;
 use sha2::{Digest, Sha256};
@@ -61,26 +62,11 @@ fn digests(path: &Path) -> String {
 #[test]
 fn a_tiny_collection_decodes_to_its_committed_digests() {
     let dir = tempfile::tempdir().unwrap();
-    let cfg = dir.path().join("golden.toml");
-    std::fs::write(
-        &cfg,
+    let out = common::collect(
+        dir.path(),
+        "golden",
         "[collect]\ncount = 8\npart_size = 4\nbatch = 4\nseed = 11\nsegmentation = true\n\
          [camera]\nimage_size = 32\n",
-    )
-    .unwrap();
-    let out = dir.path().join("golden.h5");
-    let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
-        .arg("--config")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "glad-collect failed: {}",
-        String::from_utf8_lossy(&o.stderr)
     );
     let got = digests(&out);
     let golden = Path::new(env!("CARGO_MANIFEST_DIR")).join(GOLDEN);

@@ -5,6 +5,8 @@
 //! scripts/setup.sh), or `python3` on the PATH.
 
 use std::path::{Path, PathBuf};
+mod common;
+
 use std::process::Command;
 
 fn root() -> PathBuf {
@@ -24,23 +26,11 @@ fn venv_tool(name: &str) -> PathBuf {
 }
 
 fn tiny_dataset(dir: &Path) -> PathBuf {
-    let cfg = dir.join("tiny.toml");
-    std::fs::write(
-        &cfg,
+    common::collect(
+        dir,
+        "tiny",
         "[collect]\ncount = 8\npart_size = 4\nseed = 3\n[camera]\nimage_size = 32\n",
     )
-    .unwrap();
-    let out = dir.join("tiny.h5");
-    let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
-        .arg("--config")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
 }
 
 fn python(script: &str, args: &[&Path]) -> std::process::Output {

@@ -4,6 +4,8 @@
 //! every ROC AUC is a probability, the picture is written; a samples file without affordances is
 //! refused by name. It lives with the collector because it needs `glad-collect` for the dataset.
 
+mod common;
+
 use std::path::{Path, PathBuf};
 use std::process::{Command, Output};
 
@@ -14,23 +16,11 @@ fn root() -> &'static Path {
 /// A small dataset of both labels (60 instances at 32 px: the study reads only the affordances,
 /// the side and the outcome).
 fn small_dataset(dir: &Path) -> PathBuf {
-    let cfg = dir.join("small.toml");
-    std::fs::write(
-        &cfg,
+    common::collect(
+        dir,
+        "small",
         "[collect]\ncount = 60\npart_size = 20\nseed = 5\n[camera]\nimage_size = 32\n",
     )
-    .unwrap();
-    let out = dir.join("small.h5");
-    let o = Command::new(env!("CARGO_BIN_EXE_glad-collect"))
-        .arg("--config")
-        .arg(&cfg)
-        .arg("--out")
-        .arg(&out)
-        .arg("--quiet")
-        .output()
-        .unwrap();
-    assert!(o.status.success(), "{}", String::from_utf8_lossy(&o.stderr));
-    out
 }
 
 fn python() -> PathBuf {
