@@ -44,14 +44,32 @@ def parse():
     return p.parse_args()
 
 
+NUMERIC = ["trip", "from", "to", "side", "p_unsafe", "unsafe", "min_gap_m", "closest_after_s",
+           "watched_s"] + AFF
+
+
 def read_world(path):
-    with open(path) as f:
-        first = f.readline()
-        if not first.startswith("# map="):
-            raise SystemExit(f"{path}: not a --samples file of glad sim calibrate (line 1: {first!r})")
-        rows = list(csv.DictReader(f))
+    try:
+        with open(path) as f:
+            first = f.readline()
+            if not first.startswith("# map="):
+                raise SystemExit(f"{path}: not a --samples file of glad sim calibrate (line 1: {first!r})")
+            rows = list(csv.DictReader(f))
+    except (OSError, UnicodeDecodeError) as e:
+        raise SystemExit(f"{path}: cannot read: {e}")
     if not rows or "side" not in rows[0] or AFF[-1] not in rows[0]:
         raise SystemExit(f"{path}: no affordance columns (written by an older glad sim calibrate)")
+    for n, r in enumerate(rows, start=3):
+        if None in r or any(v is None for v in r.values()):
+            fields = sum(v is not None for k, v in r.items() if k is not None) + len(r.get(None, []))
+            raise SystemExit(f"{path}: line {n}: {fields} fields where the header has "
+                             f"{len(r) - (None in r)} (a truncated or damaged file)")
+        try:
+            for k in NUMERIC + ([] if r["contact_after_s"] == "" else ["contact_after_s"]):
+                if not np.isfinite(float(r[k])):
+                    raise ValueError(f"{k} = {r[k]}")
+        except ValueError as e:
+            raise SystemExit(f"{path}: line {n}: not a number where one is expected ({e})")
     kinds = sorted({r["estimator"] for r in rows})
     by_kind = {k: [r for r in rows if r["estimator"] == k] for k in kinds}
     base = by_kind[kinds[0]]
@@ -72,10 +90,13 @@ def read_world(path):
 
 
 def read_dataset(path):
-    with h5py.File(path, "r") as f:
-        aff = f["affordance"][:, -1, :]  # the newest frame: the moment the merge begins
-        X = np.concatenate([aff, f["behavior"][:][:, None]], 1).astype(np.float64)
-        return X, f["label"][:].astype(int), f["min_gap"][:], f["collision"][:].astype(bool)
+    try:
+        with h5py.File(path, "r") as f:
+            aff = f["affordance"][:, -1, :]  # the newest frame: the moment the merge begins
+            X = np.concatenate([aff, f["behavior"][:][:, None]], 1).astype(np.float64)
+            return X, f["label"][:].astype(int), f["min_gap"][:], f["collision"][:].astype(bool)
+    except (OSError, KeyError, ValueError, IndexError) as e:
+        raise SystemExit(f"{path}: cannot read as a glad IM dataset: {e}")
 
 
 def model(seed):

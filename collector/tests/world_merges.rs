@@ -1,8 +1,9 @@
 //! `scripts/world_merges.py`, the study of the world's merges beside the dataset's, on a committed
 //! 40-trip calibration sample (`glad sim calibrate --estimator checkpoints/glad-town-96px
 //! --trials 40 --samples …`) and a small dataset this test collects: its counts are the file's,
-//! every ROC AUC is a probability, the picture is written; a samples file without affordances is
-//! refused by name. It lives with the collector because it needs `glad-collect` for the dataset.
+//! every ROC AUC is a probability, the picture is written; a samples file without affordances, one
+//! cut in the middle of a row and a truncated dataset are refused by name. It lives with the
+//! collector because it needs `glad-collect` for the dataset.
 
 mod common;
 
@@ -97,4 +98,31 @@ fn the_world_merges_are_scored_beside_the_dataset() {
     assert!(!o.status.success());
     let e = String::from_utf8_lossy(&o.stderr);
     assert!(e.contains("old.csv: no affordance columns"), "{e}");
+
+    // A samples file cut in the middle of a row, and a dataset cut short, are refused by name and
+    // line, without a traceback.
+    let cut = dir.path().join("cut.csv");
+    let mid = text[..text.len() / 2].rfind('\n').unwrap() + 8;
+    std::fs::write(&cut, &text[..mid]).unwrap();
+    let cut_h5 = dir.path().join("cut.h5");
+    let bytes = std::fs::read(&dataset).unwrap();
+    std::fs::write(&cut_h5, &bytes[..bytes.len() / 2]).unwrap();
+    for (samples, data, says) in [
+        (&cut, &dataset, "cut.csv: line "),
+        (
+            &samples,
+            &cut_h5,
+            "cut.h5: cannot read as a glad IM dataset",
+        ),
+    ] {
+        let o = script(&[
+            "--samples",
+            samples.to_str().unwrap(),
+            "--dataset",
+            data.to_str().unwrap(),
+        ]);
+        assert_eq!(o.status.code(), Some(1));
+        let e = String::from_utf8_lossy(&o.stderr);
+        assert!(e.contains(says) && !e.contains("Traceback"), "{e}");
+    }
 }
