@@ -10,6 +10,11 @@ the same classifier fitted on the world's merges themselves (out of fold: trips 
 scored by a fit on the other) and the merge's identity (its out-of-fold unsafe share). ROC AUC
 throughout: the world's merges are 3 % unsafe, where F1 says little.
 
+It also asks whether the dataset is drawn from the world at all: a classifier told to separate the
+dataset's instances from the world's merges on their affordances (out of fold), each instance of a
+world-drawn dataset weighted by its sampling weight (`/weight`), scores ROC AUC 0.5 when the two
+cannot be told apart.
+
 Usage: .venv/bin/python scripts/world_merges.py --samples runs/perception-run/ship-s5/world-calibration.csv \
            --dataset runs/perception-run/scored-96.h5 --fresh runs/perception-run/eval-96.h5 \
            [--png docs/img/world-merges.png] [--json out.json]
@@ -90,13 +95,34 @@ def read_world(path):
 
 
 def read_dataset(path):
+    """The dataset's affordances as each merge begins (with its side), labels, gaps, contacts and
+    sampling weights (1 for every trial)."""
     try:
         with h5py.File(path, "r") as f:
             aff = f["affordance"][:, -1, :]  # the newest frame: the moment the merge begins
             X = np.concatenate([aff, f["behavior"][:][:, None]], 1).astype(np.float64)
-            return X, f["label"][:].astype(int), f["min_gap"][:], f["collision"][:].astype(bool)
+            weight = f["weight"][:].astype(np.float64) if "weight" in f else np.ones(len(X))
+            if not (np.all(np.isfinite(weight)) and np.all(weight > 0)):
+                raise SystemExit(f"{path}: /weight holds a weight that is not finite and above 0")
+            return (X, f["label"][:].astype(int), f["min_gap"][:], f["collision"][:].astype(bool),
+                    weight)
     except (OSError, KeyError, ValueError, IndexError) as e:
         raise SystemExit(f"{path}: cannot read as a glad IM dataset: {e}")
+
+
+def domain_auc(Xd, wd, Xw, seed, folds=5):
+    """ROC AUC of a classifier separating the dataset's instances (weighted by `wd`) from the
+    world's merges (weight 1) on their affordances, out of fold; each side's weights are scaled to
+    the same total, so that neither wins by its size."""
+    X = np.concatenate([Xd, Xw])
+    y = np.concatenate([np.ones(len(Xd)), np.zeros(len(Xw))])
+    w = np.concatenate([wd * len(Xw) / wd.sum(), np.ones(len(Xw))])
+    fold = np.random.default_rng(seed).permutation(len(X)) % folds
+    p = np.zeros(len(X))
+    for k in range(folds):
+        m = model(seed).fit(X[fold != k], y[fold != k], sample_weight=w[fold != k])
+        p[fold == k] = m.predict_proba(X[fold == k])[:, 1]
+    return float(roc_auc_score(y, p, sample_weight=w))
 
 
 def model(seed):
@@ -114,7 +140,7 @@ def occupied(X, metres):
 def main():
     a = parse()
     w = read_world(a.samples)
-    Xd, yd, dgap, dcoll = read_dataset(a.dataset)
+    Xd, yd, dgap, dcoll, wd = read_dataset(a.dataset)
     y = w["y"]
     if y.sum() == 0 or y.sum() == len(y):
         raise SystemExit(f"{a.samples}: needs safe and unsafe merges to rank (has {y.sum()} unsafe of {len(y)})")
@@ -154,11 +180,13 @@ def main():
             "unsafe_with_contact": int((dcoll & (yd == 1)).sum()),
             "target_lane_vehicle_within_10m": occupied(Xd, 10.0),
             "target_lane_vehicle_within_60m": occupied(Xd, NO_VEHICLE_GAP_M),
+            "weighted_unsafe_share": float(np.average(yd, weights=wd)),
+            "domain_auc_vs_world_merges": domain_auc(Xd, wd, w["X"], a.seed),
         },
         "auc_on_world_merges": auc,
     }
     if a.fresh:
-        Xf, yf, _, _ = read_dataset(a.fresh)
+        Xf, yf, _, _, _ = read_dataset(a.fresh)
         out["dataset"]["classifier_auc_on_fresh"] = float(roc_auc_score(yf, gb.predict_proba(Xf)[:, 1]))
         out["dataset"]["fresh_file"] = str(a.fresh)
         out["dataset"]["fresh_instances"] = int(len(yf))

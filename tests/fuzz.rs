@@ -199,6 +199,7 @@ mod dataset {
                 roads: vec!["1:L".into(), "1:R".into()],
                 segmentation: false,
                 affordance_names: vec!["a".into(), "b".into()],
+                source: Default::default(),
             };
             let s = SIZE as usize;
             let records: Vec<InstanceRecord> = (0..COUNT)
@@ -213,6 +214,7 @@ mod dataset {
                     affordance: vec![0.5; 4 * 2],
                     im_chunk: compress_chunk(&vec![i as u8; 16 * s * s * 3]),
                     seg_chunk: None,
+                    weight: 1.0,
                 })
                 .collect();
             write_dataset(&path, &meta, &records).unwrap();

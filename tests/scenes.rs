@@ -3,8 +3,8 @@
 //! queries, and the labels follow the paper's rule and the authors' code rule.
 
 use glad::map::{LaneIdx, Map};
-use glad::trial::monitor::{Labels, MergeMonitor};
-use glad::trial::TrialParams;
+use glad::trial::monitor::MergeMonitor;
+use glad::trial::{Labels, MergeRule};
 use glad::world::{Driver, SpawnSpec, World, WorldConfig, CAR_MODELS};
 
 const SEDAN: usize = 2; // 4.6 m × 1.8 m
@@ -46,7 +46,7 @@ fn run(
         let contacts = world.substep(dt);
         monitor.observe(&world, &contacts, (k + 1) as f32 * dt);
     }
-    let labels = monitor.labels(&TrialParams::default());
+    let labels = MergeRule::PAPER.labels(&monitor);
     let ego = world.vehicle(ego_id);
     (monitor, labels, (ego.lane, ego.t))
 }

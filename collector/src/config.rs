@@ -4,7 +4,9 @@
 use std::path::Path;
 
 use anyhow::Context;
+use glad::dataset::InstanceSource;
 use glad::render::CameraConfig;
+use glad::sim::drawn::DrawConfig;
 use glad::trial::{TrialConfig, TrialParams};
 use glad::world::WorldConfig;
 use serde::{Deserialize, Serialize};
@@ -23,6 +25,16 @@ pub struct CollectParams {
     pub part_size: u64,
     /// Instances rendered per GPU submission.
     pub batch: usize,
+    /// Where the instances come from: the authors' forced-merge trials (`trials`, the paper
+    /// preset's) or the full simulation's world (`world`, with the `[draw]` settings).
+    #[serde(skip_serializing_if = "is_trials")]
+    pub source: InstanceSource,
+}
+
+/// Whether `s` is the trial source (left out of a config's TOML, so that trial runs keep the
+/// config text they had before there was a second source).
+fn is_trials(s: &InstanceSource) -> bool {
+    *s == InstanceSource::Trials
 }
 
 impl Default for CollectParams {
@@ -33,6 +45,7 @@ impl Default for CollectParams {
             segmentation: true,
             part_size: 16,
             batch: 4,
+            source: InstanceSource::Trials,
         }
     }
 }
@@ -49,6 +62,9 @@ pub struct CollectConfig {
     pub trial: TrialParams,
     /// World and traffic.
     pub world: WorldConfig,
+    /// The world-drawn collection (`collect.source = "world"` only).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub draw: Option<DrawConfig>,
 }
 
 impl Default for CollectConfig {
@@ -64,6 +80,22 @@ pub enum Preset {
     Quick,
     /// The paper's dataset: 13,800 instances at 288 × 288 over every merge road.
     Paper,
+    /// 240 world-drawn instances at 96 × 96.
+    WorldQuick,
+    /// The paper's size drawn from the full simulation's world: 13,800 instances at 288 × 288.
+    World,
+}
+
+impl Preset {
+    /// Its name on the command line (and in default output names).
+    pub fn name(self) -> &'static str {
+        match self {
+            Preset::Quick => "quick",
+            Preset::Paper => "paper",
+            Preset::WorldQuick => "world-quick",
+            Preset::World => "world",
+        }
+    }
 }
 
 impl CollectConfig {
@@ -74,6 +106,15 @@ impl CollectConfig {
             camera: CameraConfig::default(),
             trial: TrialParams::default(),
             world: WorldConfig::default(),
+            draw: None,
+        };
+        let world = |c: Self| Self {
+            collect: CollectParams {
+                source: InstanceSource::World,
+                ..c.collect
+            },
+            draw: Some(DrawConfig::default()),
+            ..c
         };
         match p {
             Preset::Quick => Self {
@@ -100,7 +141,14 @@ impl CollectConfig {
                 },
                 ..base
             },
+            Preset::WorldQuick => world(Self::preset(Preset::Quick)),
+            Preset::World => world(Self::preset(Preset::Paper)),
         }
+    }
+
+    /// The world-drawn settings (their defaults when the config names none).
+    pub fn draw_config(&self) -> DrawConfig {
+        self.draw.unwrap_or_default()
     }
 
     /// Reads a TOML file over a preset's defaults.
@@ -128,6 +176,13 @@ impl CollectConfig {
         }
         if c.part_size == 0 || c.batch == 0 {
             return Err("collect.part_size and collect.batch must be at least 1".into());
+        }
+        match (self.collect.source, &self.draw) {
+            (InstanceSource::Trials, Some(_)) => {
+                return Err("a [draw] section applies only to collect.source = \"world\"".into())
+            }
+            (InstanceSource::World, _) => self.draw_config().validate()?,
+            (InstanceSource::Trials, None) => {}
         }
         if !(8..=1024).contains(&self.camera.image_size) {
             return Err(format!(

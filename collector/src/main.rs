@@ -111,10 +111,7 @@ fn collect(a: CollectArgs) -> Result<()> {
         .transpose()?
         .unwrap_or(Shard::WHOLE);
     let map = Map::load_or_builtin(a.map.as_deref())?;
-    let preset = match a.preset {
-        Preset::Quick => "quick",
-        Preset::Paper => "paper",
-    };
+    let preset = a.preset.name();
     let out = a.out.clone().unwrap_or_else(|| {
         if shard == Shard::WHOLE {
             PathBuf::from(format!("datasets/{preset}.h5"))

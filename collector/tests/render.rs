@@ -301,6 +301,7 @@ fn a_five_camera_layout_renders_and_round_trips_through_a_dataset() {
             .iter()
             .map(|s| s.to_string())
             .collect(),
+        source: Default::default(),
     };
     let record = InstanceRecord {
         index: 0,
@@ -313,6 +314,7 @@ fn a_five_camera_layout_renders_and_round_trips_through_a_dataset() {
         affordance: vec![0.25; 4 * glad::trial::AFFORDANCE_LEN],
         im_chunk: compress_chunk(&wide.rgb),
         seg_chunk: Some(compress_chunk(&wide.classes)),
+        weight: 1.0,
     };
     write_dataset(&path, &meta, &[record]).unwrap();
     let file = DatasetFile::open(&path).unwrap();

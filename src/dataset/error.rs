@@ -90,6 +90,16 @@ pub enum DatasetError {
         /// What the column may hold.
         expected: String,
     },
+    /// A sampling weight that cannot weigh anything.
+    #[error("{path}: /weight[{index}] is {value}; a sampling weight must be finite and above 0")]
+    BadWeight {
+        /// The file.
+        path: PathBuf,
+        /// The first instance holding a bad weight.
+        index: usize,
+        /// Its weight.
+        value: f32,
+    },
     /// An HDF5 call failed.
     #[error("{path}: an HDF5 call failed")]
     Hdf5 {

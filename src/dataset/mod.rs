@@ -30,5 +30,5 @@ mod writer;
 pub use chunks::{compress_chunk, inflate_chunk, DEFLATE_LEVEL};
 pub use error::{one_line, DatasetError};
 pub use reader::DatasetFile;
-pub use schema::{DatasetMeta, InstanceRecord, READABLE_SCHEMAS, SCHEMA};
+pub use schema::{DatasetMeta, InstanceRecord, InstanceSource, READABLE_SCHEMAS, SCHEMA};
 pub use writer::{write_dataset, DatasetWriter};

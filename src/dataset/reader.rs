@@ -6,7 +6,9 @@ use std::path::{Path, PathBuf};
 use super::attrs::read_str;
 use super::error::{h5err, DatasetError};
 use super::raw;
-use super::schema::{DatasetMeta, InstanceRecord, READABLE_SCHEMAS, SCALAR_COLUMNS};
+use super::schema::{
+    DatasetMeta, InstanceRecord, InstanceSource, READABLE_SCHEMAS, SCALAR_COLUMNS,
+};
 
 /// An open dataset file.
 pub struct DatasetFile {
@@ -111,6 +113,18 @@ impl DatasetFile {
                 r.into(),
                 &format!("an index into the file's {roads} roads"),
             ));
+        }
+        if let Some((index, &value)) = self
+            .weights()?
+            .iter()
+            .enumerate()
+            .find(|(_, w)| !(w.is_finite() && **w > 0.0))
+        {
+            return Err(DatasetError::BadWeight {
+                path: self.path.clone(),
+                index,
+                value,
+            });
         }
         Ok(())
     }
@@ -231,6 +245,15 @@ impl DatasetFile {
         raw::read_chunk(&ds, i as u64).map_err(self.chunk_error("segmentation", i))
     }
 
+    /// Each instance's sampling weight: `/weight` of a world-drawn file (checked on opening to be
+    /// finite and positive), 1 for every trial.
+    pub fn weights(&self) -> Result<Vec<f32>, DatasetError> {
+        match self.meta.source {
+            InstanceSource::World => self.column("weight"),
+            InstanceSource::Trials => Ok(vec![1.0; self.len]),
+        }
+    }
+
     /// Instance `i` as a record with its chunks still compressed, for merging files.
     pub fn record(&self, i: usize) -> Result<InstanceRecord, DatasetError> {
         let e = h5err(&self.path);
@@ -263,6 +286,10 @@ impl DatasetFile {
             affordance,
             im_chunk: raw::read_chunk(&one("im")?, i as u64).map_err(&e)?,
             seg_chunk: seg,
+            weight: match self.meta.source {
+                InstanceSource::World => at!("weight", f32),
+                InstanceSource::Trials => 1.0,
+            },
         })
     }
 
@@ -281,6 +308,7 @@ impl DatasetFile {
             self.indices()?,
             self.affordances()?,
         );
+        let weights = self.weights()?;
         let per = self.meta.frame_count() * self.meta.affordance_names.len();
         let im = self.file.dataset("im").map_err(&e)?;
         let seg = if self.meta.segmentation {
@@ -305,6 +333,7 @@ impl DatasetFile {
                         .map(|d| raw::read_chunk(d, i as u64))
                         .transpose()
                         .map_err(&e)?,
+                    weight: weights[i],
                 })
             })
             .collect()
@@ -345,6 +374,15 @@ fn read_meta(file: &hdf5::File, path: &Path) -> Result<DatasetMeta, DatasetError
         .and_then(|a| a.read_scalar())
         .map_err(|e| bad_attribute("run_count", e))?;
     let roads = read("roads")?;
+    let source = if file.attr("source").is_ok() {
+        let name = read("source")?;
+        InstanceSource::parse(&name).ok_or_else(|| DatasetError::WrongSchema {
+            path: path.to_owned(),
+            reason: format!("its `source` attribute is {name:?}, not \"trials\" or \"world\""),
+        })?
+    } else {
+        InstanceSource::Trials
+    };
     Ok(DatasetMeta {
         image_size,
         frame_offsets,
@@ -366,6 +404,7 @@ fn read_meta(file: &hdf5::File, path: &Path) -> Result<DatasetMeta, DatasetError
             .split(',')
             .map(str::to_owned)
             .collect(),
+        source,
     })
 }
 
@@ -398,6 +437,9 @@ fn check_layout(file: &hdf5::File, len: usize, meta: &DatasetMeta) -> Result<(),
         f32::type_descriptor(),
         vec![len, meta.frame_count(), k],
     ));
+    if meta.source == InstanceSource::World {
+        expected.push(column("weight", f32::type_descriptor(), vec![len]));
+    }
     expected.push(images("im", meta.im_shape(len)));
     if meta.segmentation {
         expected.push(images("segmentation", meta.segmentation_shape(len)));

@@ -28,6 +28,38 @@ pub(super) const SCALAR_COLUMNS: [Column; 7] = [
     ("index", u64::type_descriptor),
 ];
 
+/// Where a dataset's instances come from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum InstanceSource {
+    /// The authors' forced-merge trials (the paper preset, [`crate::trial`]): files carry no
+    /// `source` attribute and no `/weight`, as before there was a second source.
+    #[default]
+    Trials,
+    /// Merges drawn from the full simulation's world (`crate::sim::drawn`): `source = "world"`,
+    /// and `/weight f32 [N]`, each instance's sampling weight.
+    World,
+}
+
+impl InstanceSource {
+    /// The `source` attribute's value.
+    pub fn name(self) -> &'static str {
+        match self {
+            InstanceSource::Trials => "trials",
+            InstanceSource::World => "world",
+        }
+    }
+
+    /// The source a `source` attribute names.
+    pub fn parse(s: &str) -> Option<Self> {
+        match s {
+            "trials" => Some(InstanceSource::Trials),
+            "world" => Some(InstanceSource::World),
+            _ => None,
+        }
+    }
+}
+
 /// Attributes of a dataset file: what it holds and how it was made.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DatasetMeta {
@@ -57,6 +89,9 @@ pub struct DatasetMeta {
     pub segmentation: bool,
     /// Names of the affordance values along the last axis of `/affordance`.
     pub affordance_names: Vec<String>,
+    /// Where its instances come from (`/weight` is present for [`InstanceSource::World`]).
+    #[serde(default)]
+    pub source: InstanceSource,
 }
 
 impl DatasetMeta {
@@ -112,4 +147,7 @@ pub struct InstanceRecord {
     pub im_chunk: Vec<u8>,
     /// The `/segmentation` chunk, deflated, when the file has one.
     pub seg_chunk: Option<Vec<u8>>,
+    /// Its sampling weight (`/weight`): 1 / P(kept | its label) for a world-drawn instance, 1 for
+    /// a trial.
+    pub weight: f32,
 }

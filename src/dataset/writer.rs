@@ -7,7 +7,7 @@ use super::attrs::{create_file, write_str};
 use super::chunks::DEFLATE_LEVEL;
 use super::error::{h5err, DatasetError};
 use super::raw;
-use super::schema::{DatasetMeta, InstanceRecord, SCHEMA};
+use super::schema::{DatasetMeta, InstanceRecord, InstanceSource, SCHEMA};
 
 /// Writes `records` (in this order) as a complete dataset file at `path`.
 pub fn write_dataset(
@@ -165,6 +165,9 @@ fn write_columns(
     column!("min_gap", f32, |r| r.min_gap);
     column!("collision", u8, |r| r.collision);
     column!("index", u64, |r| r.index);
+    if meta.source == InstanceSource::World {
+        column!("weight", f32, |r| r.weight);
+    }
     let aff: Vec<f32> = records
         .iter()
         .flat_map(|r| r.affordance.iter().copied())
@@ -213,5 +216,9 @@ fn write_attributes(file: &hdf5::File, meta: &DatasetMeta) -> hdf5::Result<()> {
     root.new_attr::<u64>()
         .create("run_count")
         .and_then(|a| a.write_scalar(&meta.run_count))?;
+    // Trial files keep the attributes they had before there was a second source.
+    if meta.source != InstanceSource::Trials {
+        write_str(root, "source", meta.source.name())?;
+    }
     Ok(())
 }

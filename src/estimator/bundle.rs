@@ -155,6 +155,19 @@ impl EstimatorBundle {
         find_bundles(dir)?.try_map(|(d, _)| Self::load(&d, device))
     }
 
+    /// [`Self::load_all`] for a simulation that labels merges by `rule`: refuses a bundle trained
+    /// on a dataset labelled by another rule ([`EstimatorManifest::check_label_rule`]).
+    pub fn load_all_for(
+        dir: &Path,
+        device: &Device,
+        rule: &crate::trial::MergeRule,
+    ) -> Result<PerHead<Self>, BundleError> {
+        find_bundles(dir)?.try_map(|(d, _)| {
+            EstimatorManifest::load(&d)?.check_label_rule(&d, rule)?;
+            Self::load(&d, device)
+        })
+    }
+
     /// Loads `dir` on `device`, checking that the encoder is the one the head was trained on and
     /// that every record is complete.
     pub fn load(dir: &Path, device: &Device) -> Result<Self, BundleError> {

@@ -137,6 +137,11 @@ pub struct Provenance {
     pub train_len: usize,
     /// Test instances.
     pub test_len: usize,
+    /// The label rule of the dataset it was trained on ([`crate::trial::MergeRule::describe`]);
+    /// `None` in bundles written before it was recorded, all of which were trained on datasets
+    /// labelled by the paper's rule.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub label_rule: Option<String>,
 }
 
 /// `estimator.toml`.
@@ -388,6 +393,30 @@ impl EstimatorManifest {
         Ok(m)
     }
 
+    /// Checks that the bundle in `dir` was trained on merges labelled as `rule` labels them: its
+    /// recorded label rule (the paper's for a bundle that records none) describes `rule`.
+    pub fn check_label_rule(
+        &self,
+        dir: &Path,
+        rule: &crate::trial::MergeRule,
+    ) -> Result<(), BundleError> {
+        let trained = self
+            .provenance
+            .label_rule
+            .clone()
+            .unwrap_or_else(|| crate::trial::MergeRule::PAPER.describe());
+        let here = rule.describe();
+        if trained != here {
+            return Err(BundleError::Invalid {
+                path: dir.join(MANIFEST_FILE),
+                reason: format!(
+                    "trained on merges labelled \"{trained}\", but this simulation labels them \"{here}\""
+                ),
+            });
+        }
+        Ok(())
+    }
+
     /// Writes `DIR/estimator.toml`.
     pub fn save(&self, dir: &Path) -> std::io::Result<()> {
         let text = toml::to_string_pretty(self).map_err(std::io::Error::other)?;
@@ -427,5 +456,38 @@ mod tests {
         let r = h.draw(true, true, 0.0, 0.5).unwrap();
         assert!((0.8..0.9).contains(&r), "{r}");
         assert!(h.draw(true, false, 0.3, 0.3).is_none());
+    }
+
+    /// A bundle is used only where merges are labelled by the rule its dataset was labelled by:
+    /// the shipped bundles (which record no rule: the paper's) and a bundle recording the paper's
+    /// rule pass under it; a bundle trained under the centre rule is refused naming its manifest,
+    /// and so is one trained under the paper's rule where the simulation labels by another.
+    #[test]
+    fn a_bundle_trained_under_another_label_rule_is_refused() {
+        use crate::trial::{LabelRule, MergeRule};
+        let dir = Path::new("checkpoints/glad-town-96px/se-ann");
+        let shipped = EstimatorManifest::load(dir).unwrap();
+        assert_eq!(shipped.provenance.label_rule, None);
+        let paper = MergeRule::PAPER;
+        let centre = MergeRule {
+            rule: LabelRule::Centre5m,
+            ..paper
+        };
+        shipped.check_label_rule(dir, &paper).unwrap();
+        let mut recorded = shipped.clone();
+        recorded.provenance.label_rule = Some(paper.describe());
+        recorded.check_label_rule(dir, &paper).unwrap();
+        let e = recorded
+            .check_label_rule(dir, &centre)
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains("estimator.toml") && e.contains("centre"), "{e}");
+        let mut other = shipped;
+        other.provenance.label_rule = Some(centre.describe());
+        let e = other.check_label_rule(dir, &paper).unwrap_err().to_string();
+        assert!(
+            e.contains("trained on merges labelled \"centre") && e.contains("paper"),
+            "{e}"
+        );
     }
 }

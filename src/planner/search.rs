@@ -225,6 +225,11 @@ impl BehaviorGraph {
         }
     }
 
+    /// The behaviors available from lane `from`: `(behavior, lane entered)`, merges first.
+    pub fn moves(&self, from: LaneIdx) -> &[(Behavior, LaneIdx)] {
+        &self.moves[from.index()]
+    }
+
     /// Fewest behaviors from `from` to each lane (`u32::MAX` where none leads).
     pub fn steps_from(&self, from: LaneIdx) -> Vec<u32> {
         let mut steps = vec![u32::MAX; self.moves.len()];

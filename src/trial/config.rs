@@ -13,6 +13,7 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
+use super::label::MergeRule;
 use crate::world::WorldConfig;
 
 /// Which rule turns a trial's outcome into its label.
@@ -71,11 +72,23 @@ impl Default for TrialParams {
             speed_min: 4.0,
             speed_max: 8.0,
             pre_merge_ticks: 10,
-            window_s: 10.0,
+            window_s: MergeRule::PAPER.window_s,
             merge_duration_s: 3.0,
-            near_miss_m: 1.0,
-            centre_rule_m: 5.0,
-            label_rule: LabelRule::Paper,
+            near_miss_m: MergeRule::PAPER.near_miss_m,
+            centre_rule_m: MergeRule::PAPER.centre_rule_m,
+            label_rule: MergeRule::PAPER.rule,
+        }
+    }
+}
+
+impl TrialParams {
+    /// The rule these parameters label merges with.
+    pub fn merge_rule(&self) -> MergeRule {
+        MergeRule {
+            rule: self.label_rule,
+            near_miss_m: self.near_miss_m,
+            centre_rule_m: self.centre_rule_m,
+            window_s: self.window_s,
         }
     }
 }

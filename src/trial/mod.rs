@@ -10,6 +10,7 @@
 pub mod affordance;
 pub mod batch;
 pub mod config;
+pub mod label;
 pub mod layout;
 pub mod monitor;
 pub mod spawn;
@@ -20,6 +21,7 @@ use serde::Serialize;
 
 pub use affordance::{Affordance, AFFORDANCE_LEN, AFFORDANCE_NAMES};
 pub use config::{ConfigError, LabelRule, TrialConfig, TrialParams};
+pub use label::{Labels, MergeRule};
 
 use crate::map::{LaneIdx, Map};
 use crate::world::{CarModel, Driver, VehicleId, World};
@@ -386,7 +388,7 @@ pub fn run_trial(
         tracks,
         monitor,
     } = drive(&mut world, config, ego, merge.target);
-    let labels = monitor.labels(p);
+    let labels = p.merge_rule().labels(&monitor);
     Ok(TrialOutcome {
         seed: spec.seed,
         road_index: merge.road_index,
@@ -401,10 +403,7 @@ pub fn run_trial(
         min_gap_time_s: monitor.min_gap_time,
         min_gap_vehicle: monitor.min_gap_vehicle,
         min_centre_distance: monitor.min_centre,
-        label: match p.label_rule {
-            LabelRule::Paper => labels.paper,
-            LabelRule::Centre5m => labels.center5m,
-        },
+        label: labels.label,
         label_paper: labels.paper,
         label_center5m: labels.center5m,
         affordance: frames.iter().map(|f| f.affordance).collect(),

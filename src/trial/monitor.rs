@@ -1,9 +1,8 @@
 //! Watching the ego during a merge: the first contact (rapier contact events), the smallest
-//! body-to-body gap (rapier distance queries) and the smallest centre distance, and the labels they
-//! give under the paper's rule and the authors' code rule.
+//! body-to-body gap (rapier distance queries) and the smallest centre distance; the labels they
+//! give come from [`super::label::MergeRule::labels`].
 
 use super::affordance::NO_VEHICLE_GAP_M;
-use super::config::TrialParams;
 use crate::map::geometry::dist;
 use crate::world::{Contact, VehicleId, World};
 
@@ -26,17 +25,6 @@ pub struct MergeMonitor {
     pub min_gap_vehicle: Option<VehicleId>,
     /// Smallest centre distance (m) seen.
     pub min_centre: f32,
-}
-
-/// Labels of a watched merge; true = unsafe.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub struct Labels {
-    /// A contact happened.
-    pub collision: bool,
-    /// The paper: collision, or a body gap below `near_miss_m`.
-    pub paper: bool,
-    /// The authors' code: collision, or a centre within `centre_rule_m`.
-    pub center5m: bool,
 }
 
 impl MergeMonitor {
@@ -70,16 +58,6 @@ impl MergeMonitor {
             if gap < self.min_gap {
                 (self.min_gap, self.min_gap_time, self.min_gap_vehicle) = (gap, t, Some(o.id));
             }
-        }
-    }
-
-    /// The labels under both rules.
-    pub fn labels(&self, p: &TrialParams) -> Labels {
-        let collision = self.collision_time.is_some();
-        Labels {
-            collision,
-            paper: collision || self.min_gap < p.near_miss_m,
-            center5m: collision || self.min_centre < p.centre_rule_m,
         }
     }
 }

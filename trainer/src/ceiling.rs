@@ -134,6 +134,7 @@ pub fn affordance_features(data: &ImData) -> Result<Features> {
         map_sha256: data.file.meta().map_sha256.clone(),
         seeds: data.file.seeds()?,
         encoder_provenance: None,
+        label_rule: data.file.meta().label_rule.clone(),
     })
 }
 

@@ -95,6 +95,7 @@ pub fn export(
             seed,
             train_len: split.train.len(),
             test_len: split.test.len(),
+            label_rule: (!feats.label_rule.is_empty()).then(|| feats.label_rule.clone()),
         },
     };
     save_bundle(out, &mut manifest, &encoder, &fitted.head)?;

@@ -56,6 +56,9 @@ pub struct Features {
     pub seeds: Vec<u64>,
     /// What the encoder was pretrained on, when it recorded it.
     pub encoder_provenance: Option<EncoderProvenance>,
+    /// The label rule of the source dataset (its `label_rule` attribute; empty in files
+    /// written before it was kept).
+    pub label_rule: String,
 }
 
 impl Features {
@@ -92,6 +95,7 @@ impl Features {
             map_sha256: String::new(),
             seeds: Vec::new(),
             encoder_provenance: None,
+            label_rule: String::new(),
         }
     }
 
@@ -123,6 +127,7 @@ impl Features {
                 idx.iter().map(|&i| self.seeds[i]).collect()
             },
             encoder_provenance: self.encoder_provenance.clone(),
+            label_rule: self.label_rule.clone(),
         }
     }
 
@@ -202,6 +207,7 @@ impl Features {
             map_sha256: s("source_map_sha256").unwrap_or_default(),
             seeds,
             encoder_provenance,
+            label_rule: s("source_label_rule").unwrap_or_default(),
         })
     }
 }
@@ -576,6 +582,7 @@ fn write_file(
     str_attr(&file, "encoder_sha256", &run.encoder_sha256)?;
     str_attr(&file, "source", &run.source)?;
     str_attr(&file, "source_map_sha256", &run.source_map_sha256)?;
+    str_attr(&file, "source_label_rule", &data.file.meta().label_rule)?;
     str_attr(&file, "roads", &data.file.meta().roads.join("\n"))?;
     str_attr(&file, "feature_cameras", &cameras.join(","))?;
     file.new_attr::<u32>()

@@ -76,6 +76,15 @@ fn check_cover(files: &[(u64, DatasetFile)], meta: &DatasetMeta) -> Result<u64> 
     let mut expect = 0u64;
     let mut previous: Option<&DatasetFile> = None;
     for (first, f) in files {
+        if f.meta().source != meta.source {
+            bail!(
+                "{} holds {} instances and {} holds {} instances: shards of a world-drawn run and of a trial run cannot be merged",
+                f.path().display(),
+                f.meta().source.name(),
+                files[0].1.path().display(),
+                meta.source.name()
+            );
+        }
         if f.meta() != meta {
             bail!(
                 "{} comes from another run than {} (seed, config, map or size differ)",

@@ -15,6 +15,7 @@ mod assemble;
 mod parts;
 mod pipeline;
 mod report;
+mod source;
 
 use std::path::Path;
 use std::time::Instant;
@@ -24,7 +25,7 @@ use glad::dataset::DatasetMeta;
 use glad::map::Map;
 use glad::render::Renderer;
 use glad::trial::layout::InstanceLayout;
-use glad::trial::{self, AFFORDANCE_NAMES};
+use glad::trial::AFFORDANCE_NAMES;
 
 use crate::config::CollectConfig;
 use parts::{Manifest, PartPlan};
@@ -41,16 +42,7 @@ pub fn dataset_meta(map: &Map, cfg: &CollectConfig) -> DatasetMeta {
         image_size: cfg.camera.image_size,
         frame_offsets: InstanceLayout::paper().frame_offsets().to_vec(),
         cameras: InstanceLayout::paper().camera_names(),
-        label_rule: match cfg.trial.label_rule {
-            trial::LabelRule::Paper => format!(
-                "paper: collision or body gap < {} m within {} s",
-                cfg.trial.near_miss_m, cfg.trial.window_s
-            ),
-            trial::LabelRule::Centre5m => format!(
-                "centre: collision or a centre within {} m within {} s",
-                cfg.trial.centre_rule_m, cfg.trial.window_s
-            ),
-        },
+        label_rule: cfg.trial.merge_rule().describe(),
         map_name: map.name.clone(),
         map_sha256: map.sha256.clone(),
         config: cfg.to_toml(),
@@ -60,6 +52,7 @@ pub fn dataset_meta(map: &Map, cfg: &CollectConfig) -> DatasetMeta {
         roads: map.merge_roads.iter().map(|r| r.name.clone()).collect(),
         segmentation: cfg.collect.segmentation,
         affordance_names: AFFORDANCE_NAMES.iter().map(|s| s.to_string()).collect(),
+        source: cfg.collect.source,
     }
 }
 

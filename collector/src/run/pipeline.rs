@@ -1,4 +1,4 @@
-//! The stages of a run, all at once: trials simulated on a pool of workers, rendered in batches on the
+//! The stages of a run, all at once: instances simulated on a pool of workers, rendered in batches on the
 //! calling thread, image chunks compressed on worker threads, and part files written in index order
 //! on a writer thread, joined by bounded channels.
 
@@ -14,21 +14,21 @@ use anyhow::{bail, Result};
 use glad::dataset::{compress_chunk, DatasetMeta, DatasetWriter, InstanceRecord};
 use glad::map::Map;
 use glad::render::{PendingBatch, RenderedInstance, Renderer};
-use glad::trial::{self, batch::instance_spec, TrialConfig, TrialOutcome};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::iter::{ParallelBridge, ParallelIterator};
 
 use super::parts::part_path;
 use super::report::{add, Clocks};
+use super::source::{self, Instance};
 use crate::config::CollectConfig;
 
-/// A simulated trial: its instance index and outcome.
-type Simulated = (u64, TrialOutcome);
+/// A simulated instance and its index.
+type Simulated = (u64, Instance);
 
-/// A trial with its rendered images, on its way to compression.
+/// An instance with its rendered images, on its way to compression.
 struct Rendered {
     index: u64,
-    outcome: TrialOutcome,
+    instance: Instance,
     images: RenderedInstance,
 }
 
@@ -75,7 +75,6 @@ pub(super) fn progress_bar(show: bool, total: u64, already: usize) -> ProgressBa
 /// Makes every part of `p.todo`: runs all stages until the last part file is written. Returns the
 /// number of instances made; the first error of any stage otherwise.
 pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize> {
-    let trial_cfg = p.cfg.trial_config();
     let threads = p.threads.max(1);
     let depth = (p.cfg.collect.batch * 4).max(8);
     let (sim_tx, sim_rx) = mpsc::sync_channel::<Simulated>(depth);
@@ -90,8 +89,8 @@ pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize>
 
     std::thread::scope(|scope| -> Result<()> {
         {
-            let (failure, trial_cfg) = (&failure, &trial_cfg);
-            scope.spawn(move || simulate_trials(p, trial_cfg, threads, failure, sim_tx));
+            let failure = &failure;
+            scope.spawn(move || simulate_instances(p, threads, failure, sim_tx));
         }
         for _ in 0..threads {
             let (rx, tx) = (Arc::clone(&ren_rx), rec_tx.clone());
@@ -115,37 +114,33 @@ pub(super) fn make_parts(p: &Pipeline<'_>, renderer: &Renderer) -> Result<usize>
     Ok(made.into_inner())
 }
 
-/// The simulation stage: `threads` workers take the instances of `p.indices` in order (each the
-/// next one not yet taken), until none is left or the renderer stops, and send each outcome
-/// (without its tracks) on. The first trial error goes to `failure` and stops the stage.
-fn simulate_trials(
+/// The simulation stage: `threads` workers take the units that make the instances of
+/// `p.indices` ([`source::units`]) in order (each the next one not yet taken), until none is left
+/// or the renderer stops, and send each instance on. The first simulation error goes to `failure`
+/// and stops the stage.
+fn simulate_instances(
     p: &Pipeline<'_>,
-    trial_cfg: &TrialConfig,
     threads: usize,
     failure: &Mutex<Option<anyhow::Error>>,
     tx: SyncSender<Simulated>,
 ) {
+    let units = source::units(p.cfg, p.indices);
     glad::parallel::in_pool(threads, || {
-        // Err: stop taking instances (the renderer is gone, or a trial failed).
-        let _ = p
-            .indices
-            .iter()
-            .par_bridge()
-            .try_for_each_with(tx, |tx, &i| {
-                let t = Instant::now();
-                let spec = instance_spec(p.cfg.collect.seed, i, p.map.merge_roads.len());
-                match trial::run_trial(p.map, trial_cfg, spec) {
-                    Ok(mut o) => {
-                        o.tracks.clear();
-                        add(&p.clocks.simulate, t);
-                        tx.send((i, o)).map_err(|_| ())
-                    }
-                    Err(e) => {
-                        failure.lock().expect("lock").get_or_insert(e.into());
-                        Err(())
-                    }
+        // Err: stop taking units (the renderer is gone, or a simulation failed).
+        let _ = units.iter().par_bridge().try_for_each_with(tx, |tx, unit| {
+            let t = Instant::now();
+            match source::simulate(p.map, p.cfg, unit) {
+                Ok(made) => {
+                    add(&p.clocks.simulate, t);
+                    made.into_iter()
+                        .try_for_each(|item| tx.send(item).map_err(|_| ()))
                 }
-            });
+                Err(e) => {
+                    failure.lock().expect("lock").get_or_insert(e);
+                    Err(())
+                }
+            }
+        });
     });
 }
 
@@ -161,18 +156,19 @@ fn compress_instances(
         let item = rx.lock().expect("lock").recv();
         let Ok(r) = item else { return };
         let t = Instant::now();
-        let o = &r.outcome;
+        let o = &r.instance;
         let record = InstanceRecord {
             index: r.index,
             label: o.label as u8,
             behavior: o.behavior.code(),
-            road: o.road_index as u16,
+            road: o.road as u16,
             seed: o.seed,
             min_gap: o.min_gap,
             collision: o.collision as u8,
-            affordance: o.affordance.iter().flat_map(|a| a.0).collect(),
+            affordance: o.affordance(),
             im_chunk: compress_chunk(&r.images.rgb),
             seg_chunk: segmentation.then(|| compress_chunk(&r.images.classes)),
+            weight: o.weight,
         };
         add(&clocks.compress, t);
         if tx.send(record).is_err() {
@@ -235,7 +231,7 @@ fn write_part(
     Ok(())
 }
 
-/// Renderer, on the calling thread: renders the simulated trials in batches of `batch_size`, each
+/// Renderer, on the calling thread: renders the simulated instances in batches of `batch_size`, each
 /// submitted before the previous one is read back, and sends the rendered instances on.
 fn render_batches(
     renderer: &Renderer,
@@ -287,12 +283,12 @@ impl RenderStage<'_> {
             let t = Instant::now();
             let images = self.renderer.finish(pending)?;
             add(&self.clocks.readback, t);
-            for ((index, outcome), images) in done.into_iter().zip(images) {
+            for ((index, instance), images) in done.into_iter().zip(images) {
                 if self
                     .tx
                     .send(Rendered {
                         index,
-                        outcome,
+                        instance,
                         images,
                     })
                     .is_err()

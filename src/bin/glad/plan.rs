@@ -125,7 +125,11 @@ fn drive(
     let perception = match estimator {
         Estimates::Oracle => FullPerception::Oracle,
         Estimates::Bundles(dir) => {
-            let found = EstimatorBundle::load_all(dir, &device)?;
+            let found = EstimatorBundle::load_all_for(
+                dir,
+                &device,
+                &glad::sim::full::FullConfig::default().label,
+            )?;
             // The head the method perceives with, or the other one when only that one is there.
             let (ann, svm) = (found.se_ann, found.se_svm);
             bundle = match a.method.perception() {

@@ -144,7 +144,11 @@ fn check(a: &CalibrateArgs) -> Result<()> {
 /// The bundles found under `--estimator`, all of one image size (one renderer probes them all).
 fn load_bundles(a: &CalibrateArgs) -> Result<Vec<glad::estimator::bundle::EstimatorBundle>> {
     let device = glad::estimator::default_device();
-    let found = glad::estimator::bundle::EstimatorBundle::load_all(&a.estimator, &device)?;
+    let found = glad::estimator::bundle::EstimatorBundle::load_all_for(
+        &a.estimator,
+        &device,
+        &glad::sim::full::FullConfig::default().label,
+    )?;
     let bundles: Vec<_> = [found.se_ann, found.se_svm].into_iter().flatten().collect();
     let size = bundles[0].manifest.image_size;
     for b in &bundles[1..] {

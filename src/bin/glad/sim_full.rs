@@ -256,7 +256,11 @@ impl Loaded {
         let (ann, svm) = match &a.estimator {
             Estimates::Oracle => (None, None),
             Estimates::Bundles(dir) => {
-                let found = EstimatorBundle::load_all(dir, &device)?;
+                let found = EstimatorBundle::load_all_for(
+                    dir,
+                    &device,
+                    &glad::sim::full::FullConfig::default().label,
+                )?;
                 (found.se_ann, found.se_svm)
             }
         };

@@ -53,8 +53,8 @@ fn cross_track(pts: &[[f32; 2]], p: [f32; 2], hint: usize, window: usize) -> f32
 /// the ego's lane membership follows the behaviors. A merge waits until [`Drive::begin_merge`]
 /// (the GLAD loop decides about it first; [`drive`] begins each at once): the ego then moves into
 /// the target lane as the change begins, as the world's own lane changes do.
-pub struct Drive<'p> {
-    plan: &'p MotionPlan,
+pub struct Drive {
+    plan: MotionPlan,
     ego: VehicleId,
     speed: f32,
     /// Arc length (m) at each point.
@@ -63,9 +63,9 @@ pub struct Drive<'p> {
     next: usize,
 }
 
-impl<'p> Drive<'p> {
+impl Drive {
     /// Hands `ego`'s steering to a tracker along `plan` at `speed` (m/s).
-    pub fn start(world: &mut World<'_>, ego: VehicleId, plan: &'p MotionPlan, speed: f32) -> Self {
+    pub fn start(world: &mut World<'_>, ego: VehicleId, plan: MotionPlan, speed: f32) -> Self {
         let dt = world.config().tick_s / world.config().substeps.max(1) as f32;
         world.set_tracker(
             ego,
@@ -83,12 +83,28 @@ impl<'p> Drive<'p> {
             next: 0,
         };
         let mut route = d.lanes_after(0);
-        if world.vehicle(ego).lane != plan.start_lane {
+        if world.vehicle(ego).lane != d.plan.start_lane {
             // Still on the junction lane before the plan's first lane.
-            route.insert(0, plan.start_lane);
+            route.insert(0, d.plan.start_lane);
         }
         world.set_route(ego, route);
         d
+    }
+
+    /// The plan being driven.
+    pub fn plan(&self) -> &MotionPlan {
+        &self.plan
+    }
+
+    /// The behaviors of the plan not yet begun.
+    pub fn behaviors_left(&self) -> usize {
+        self.plan.behaviors.len() - self.next
+    }
+
+    /// The next behavior not yet begun, when it is a merge: `(behavior index, its step)`.
+    pub fn next_merge(&self) -> Option<(usize, Step)> {
+        let b = self.plan.behaviors.get(self.next)?;
+        b.step.behavior.is_merge().then_some((self.next, b.step))
     }
 
     /// Lanes the ego follows from behavior `i` on, up to the next merge.
@@ -167,7 +183,7 @@ pub fn drive(
     speed: f32,
     timeout_s: f64,
 ) -> DriveReport {
-    let mut d = Drive::start(world, ego, plan, speed);
+    let mut d = Drive::start(world, ego, plan.clone(), speed);
     let (mut contacts, mut max_ct, mut max_at) = (Vec::new(), 0.0f32, [0.0f32; 2]);
     let t0 = world.time();
     let mut last = world.vehicle(ego).state.position();

@@ -16,10 +16,6 @@ use crate::estimator::world_calibration::{
 use super::result::{FullTripResult, MergeOutcome};
 use crate::trial::Affordance;
 
-/// Seconds after the ego begins a merge in which what happens is the merge's (the window of the
-/// dataset's labels and of the utility's safety term).
-pub const MERGE_WINDOW_S: f64 = 10.0;
-
 /// Per merge event of `trip`, whether it was unsafe by the paper's label; `None` for a merge the
 /// ego did not take.
 pub fn merge_outcomes(trip: &FullTripResult) -> Vec<Option<bool>> {
@@ -98,7 +94,7 @@ impl ProbedMerge {
         let seconds = |s: &str| {
             s.parse()
                 .ok()
-                .filter(|t: &f32| (0.0..=MERGE_WINDOW_S as f32 + 1.0).contains(t))
+                .filter(|t: &f32| (0.0..=crate::trial::MergeRule::PAPER.window_s + 1.0).contains(t))
         };
         let outcome = MergeOutcome {
             contact_after_s: match *contact {

@@ -8,6 +8,7 @@ use crate::estimator::SafetyEstimator;
 use crate::planner::motion::MotionError;
 use crate::planner::safety::RiskPricing;
 use crate::planner::SolveError;
+use crate::trial::MergeRule;
 
 /// How a full trip is set up.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -33,6 +34,10 @@ pub struct FullConfig {
     /// estimate, see the constant):
     /// [`MERGE_UNSAFE_SHARE_120`] at 120 vehicles.
     pub merge_unsafe_prior: f64,
+    /// How a merge is labelled ([`MergeRule::labels`]): the merge watches, the oracle and the
+    /// utility's safety term use it, and an estimator trained on a dataset labelled by another
+    /// rule is refused.
+    pub label: MergeRule,
 }
 
 pub use crate::sim::MERGE_UNSAFE_SHARE_120;
@@ -40,13 +45,14 @@ pub use crate::sim::MERGE_UNSAFE_SHARE_120;
 impl Default for FullConfig {
     fn default() -> Self {
         Self {
-            vehicles: 120,
-            ego_speed_mps: 8.0,
-            traffic_speeds_mps: (5.0, 8.3),
+            vehicles: crate::sim::WORLD_VEHICLES,
+            ego_speed_mps: crate::sim::EGO_SPEED_MPS,
+            traffic_speeds_mps: crate::sim::TRAFFIC_SPEEDS_MPS,
             max_seconds: 900.0,
             tmpud_gap_m: 5.0,
             pricing: RiskPricing::Posterior,
             merge_unsafe_prior: MERGE_UNSAFE_SHARE_120,
+            label: MergeRule::PAPER,
         }
     }
 }

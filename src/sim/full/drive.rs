@@ -6,7 +6,7 @@ use super::merge::{decide_at_merge, poses, MergeDecision};
 use super::result::{CollisionEvent, MergeEvent};
 use super::state::{LayoutEnd, TripContext, TripState};
 use crate::map::Map;
-use crate::planner::motion::{plan_motion, Drive, MotionPlan};
+use crate::planner::motion::{plan_motion, Drive};
 use crate::planner::{SafetyTable, Step};
 use crate::world::{VehicleId, World};
 
@@ -23,7 +23,7 @@ pub(super) fn drive_layout(
         .s;
     let motion = plan_motion(cx.map, trip.from_lane, s, &trip.steps)?;
 
-    let mut drive = Drive::start(&mut trip.world, trip.ego, &motion, cx.cfg.ego_speed_mps);
+    let mut drive = Drive::start(&mut trip.world, trip.ego, motion, cx.cfg.ego_speed_mps);
     // After a kept merge whose replanned rest differs: re-lay the rest once the merge is done.
     let mut relayout_after: Option<(usize, Vec<Step>)> = None;
     loop {
@@ -50,8 +50,8 @@ pub(super) fn drive_layout(
             }
         }
         if let Some((next, rest)) = &relayout_after {
-            if merge_behind(&trip.world, trip.ego, &drive, &motion, *next) {
-                let merged_into = motion.behaviors[*next - 1].step.to;
+            if merge_behind(&trip.world, trip.ego, &drive, *next) {
+                let merged_into = drive.plan().behaviors[*next - 1].step.to;
                 trip.steps = rest.clone();
                 trip.from_lane = merged_into;
                 drive.stop(&mut trip.world);
@@ -73,16 +73,11 @@ pub(super) fn drive_layout(
 
 /// Whether the merge before behavior `next` of `motion` is behind: the next behavior is due or the
 /// lane change ended.
-fn merge_behind(
-    world: &World<'_>,
-    ego: VehicleId,
-    drive: &Drive<'_>,
-    motion: &MotionPlan,
-    next: usize,
-) -> bool {
+fn merge_behind(world: &World<'_>, ego: VehicleId, drive: &Drive, next: usize) -> bool {
     // The merge is behind once the next behavior is due or the lane change ended.
     let lc_done = world.vehicle(ego).lane_change.is_none();
-    let due = motion
+    let due = drive
+        .plan()
         .behaviors
         .get(next)
         .is_none_or(|b| b.start_m <= drive.progress_m(world) + 3.0);
@@ -138,6 +133,7 @@ impl TripState<'_> {
     /// saw, the metres it drove, the scene for the history and, once a second, its position on the
     /// track.
     pub(super) fn tick(&mut self, map: &Map) {
+        let label_window_s = self.watches.rule().window_s;
         for c in self.watches.step_tick(&mut self.world, &mut self.r) {
             if c.0 == self.ego || c.1 == self.ego {
                 let v = self.world.vehicle(self.ego);
@@ -147,7 +143,7 @@ impl TripState<'_> {
                     other: if c.0 == self.ego { c.1 } else { c.0 },
                     after_merge: self
                         .last_merge_s
-                        .is_some_and(|t| self.world.time() - t <= 10.0),
+                        .is_some_and(|t| self.world.time() - t <= f64::from(label_window_s)),
                     in_junction: map.graph.lanes[v.lane].junction.is_some(),
                 };
                 if e.after_merge {

@@ -45,13 +45,12 @@ pub fn perceive(
             ahead.start_lane_change(ego, step.to, dur);
             let mut monitor = MergeMonitor::new(ego);
             let dt = ahead.config().tick_s / ahead.config().substeps.max(1) as f32;
-            let params = crate::trial::TrialParams::default();
-            let steps = (params.window_s / dt).round() as u32;
+            let steps = (cfg.label.window_s / dt).round() as u32;
             for k in 0..steps {
                 let contacts = ahead.substep(dt);
                 monitor.observe(&ahead, &contacts, (k + 1) as f32 * dt);
             }
-            Ok(Some(if monitor.labels(&params).paper {
+            Ok(Some(if cfg.label.labels(&monitor).label {
                 0.0
             } else {
                 1.0

@@ -23,26 +23,7 @@ pub struct MergeEvent {
     pub outcome: Option<MergeOutcome>,
 }
 
-/// What followed a merge the ego took, watched as the dataset's trials watch theirs: every
-/// substep of the merge window ([`super::calibrate::MERGE_WINDOW_S`]) from its beginning.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
-pub struct MergeOutcome {
-    /// Seconds from the merge's beginning to the ego's first contact, if it touched another
-    /// vehicle in the window.
-    pub contact_after_s: Option<f32>,
-    /// Smallest body-to-body gap (m) to another vehicle seen in the window.
-    pub min_gap_m: f32,
-    /// Seconds from the merge's beginning to when that smallest gap was seen (0 when no vehicle
-    /// came within range): whether what made a merge unsafe came while the ego changed lanes or
-    /// seconds later, further along its route.
-    pub closest_after_s: f32,
-    /// Seconds watched: the whole window, or less when the trip ended first.
-    pub watched_s: f32,
-    /// The paper's label of it: unsafe when a contact happened or another body came within the
-    /// near-miss distance (1.0 m) — what the estimators are trained to predict and what the
-    /// utility charges.
-    pub unsafe_behavior: bool,
-}
+pub use crate::sim::watch::MergeOutcome;
 
 /// A contact of the ego with another vehicle.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

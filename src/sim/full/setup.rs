@@ -14,7 +14,7 @@ use crate::map::Map;
 use crate::planner::motion::{plan_motion, MotionError};
 use crate::planner::{ChosenPlan, ResolvedRequest, SafetyTable, Step};
 use crate::trial::VehiclePose;
-use crate::world::{Driver, SpawnSpec, VehicleId, World, WorldConfig, CAR_MODELS};
+use crate::world::{Driver, SpawnSpec, VehicleId, World, WorldConfig};
 
 /// XORed into a trip's seed for the stream of a calibration trip's random merge prices.
 const ROUTE_SPREAD_STREAM: u64 = 0x726f_7574_6573_7072;
@@ -35,8 +35,8 @@ fn spawn_world<'m>(
         .find(|p| p.lane == req.start)
         .map_or(5.0, |p| p.s);
     let ego = world.spawn(SpawnSpec {
-        model: CAR_MODELS[2],
-        colour: [200, 30, 30],
+        model: crate::sim::EGO_MODEL,
+        colour: crate::sim::EGO_COLOUR,
         lane: req.start,
         s: start_s,
         t: 0.0,
@@ -150,7 +150,7 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
         leg,
         steps,
         from_lane,
-        watches: Default::default(),
+        watches: super::watch::MergeWatches::new(cx.cfg.label),
     })
 }
 

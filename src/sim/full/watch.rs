@@ -1,90 +1,54 @@
-//! Watching the merges the ego takes in the full simulation as the dataset's trials watch theirs:
-//! from the merge's beginning, every substep of the merge window, the ego's first contact and the
-//! smallest body gap to another vehicle ([`MergeMonitor`]). When the window closes the merge gets
-//! its outcome under the paper's label (a contact, or another body within 1.0 m).
+//! Watching the merges the ego takes in a full trip ([`crate::sim::watch::MergeWatches`], each
+//! watch carrying the index of its merge event): when a window closes, the merge event gets its
+//! outcome, and an unsafe one makes the trip's [`FullTripResult::unsafe_behavior`].
 
-use super::calibrate::MERGE_WINDOW_S;
-use super::result::{FullTripResult, MergeOutcome};
-use crate::trial::monitor::MergeMonitor;
-use crate::trial::TrialParams;
+use super::result::FullTripResult;
+use crate::trial::MergeRule;
 use crate::world::{Contact, World};
 
-/// One merge being watched.
+/// The merges of a trip being watched, each by the index of its event in
+/// [`FullTripResult::merge_events`].
 #[derive(Debug, Clone)]
-pub(super) struct MergeWatch {
-    /// Index of the merge in [`FullTripResult::merge_events`].
-    pub event: usize,
-    /// Simulated time (s) at which the merge began.
-    pub began_s: f64,
-    /// What has been seen since.
-    pub monitor: MergeMonitor,
-}
-
-/// The merges being watched, the oldest first.
-#[derive(Debug, Clone, Default)]
-pub(super) struct MergeWatches {
-    open: Vec<MergeWatch>,
-}
+pub(super) struct MergeWatches(crate::sim::watch::MergeWatches<usize>);
 
 impl MergeWatches {
-    /// Starts watching merge event `event` of `ego`, begun now.
-    pub fn begin(&mut self, event: usize, ego: crate::world::VehicleId, world: &World<'_>) {
-        self.open.push(MergeWatch {
-            event,
-            began_s: world.time(),
-            monitor: MergeMonitor::new(ego),
-        });
+    /// No merge watched yet; each will be labelled by `rule`.
+    pub fn new(rule: MergeRule) -> Self {
+        Self(crate::sim::watch::MergeWatches::new(rule))
     }
 
-    /// Steps `world` one tick ([`World::step_tick_observed`]), each open watch observing every
-    /// substep; closes the watches whose window has passed, writing their outcomes into `r`.
-    /// Returns the tick's contacts.
+    /// The rule the watches label with.
+    pub fn rule(&self) -> &MergeRule {
+        self.0.rule()
+    }
+
+    /// Starts watching merge event `event` of `ego`, begun now.
+    pub fn begin(&mut self, event: usize, ego: crate::world::VehicleId, world: &World<'_>) {
+        self.0.begin(event, ego, world);
+    }
+
+    /// Steps `world` one tick, each open watch observing every substep; closes the watches whose
+    /// window has passed, writing their outcomes into `r`. Returns the tick's contacts.
     pub fn step_tick(&mut self, world: &mut World<'_>, r: &mut FullTripResult) -> Vec<Contact> {
-        if self.open.is_empty() {
-            return world.step_tick();
-        }
-        let contacts = world.step_tick_observed(|world, started| {
-            for w in &mut self.open {
-                let t = (world.time() - w.began_s) as f32;
-                w.monitor.observe(world, started, t);
-            }
-        });
-        let now = world.time();
-        // A small tolerance: the window ends on the tick it completes, not one tick late by
-        // rounding.
-        let (done, open): (Vec<_>, Vec<_>) = self
-            .open
-            .drain(..)
-            .partition(|w| now - w.began_s >= MERGE_WINDOW_S - 1e-6);
-        self.open = open;
-        for w in done {
-            close(w, now, r);
-        }
+        let (contacts, closed) = self.0.step_tick(world);
+        record(closed, r);
         contacts
     }
 
     /// Closes every watch still open (the trip is over), with what it saw so far.
     pub fn close_all(&mut self, now: f64, r: &mut FullTripResult) {
-        for w in self.open.drain(..) {
-            close(w, now, r);
-        }
+        record(self.0.close_all(now), r);
     }
 }
 
-/// Writes the outcome of `w`, closed at `now`, into its merge event; a merge unsafe by the paper's
-/// label makes the trip's [`FullTripResult::unsafe_behavior`].
-fn close(w: MergeWatch, now: f64, r: &mut FullTripResult) {
-    let labels = w.monitor.labels(&TrialParams::default());
-    let outcome = MergeOutcome {
-        contact_after_s: w.monitor.collision_time,
-        min_gap_m: w.monitor.min_gap,
-        closest_after_s: w.monitor.min_gap_time,
-        watched_s: (now - w.began_s) as f32,
-        unsafe_behavior: labels.paper,
-    };
-    r.unsafe_behavior |= outcome.unsafe_behavior;
-    if let Some(e) = r.merge_events.get_mut(w.event) {
-        e.outcome = Some(outcome);
+/// Writes the outcomes of `closed` into their merge events; an unsafe one makes the trip's
+/// [`FullTripResult::unsafe_behavior`].
+fn record(closed: Vec<crate::sim::watch::Closed<usize>>, r: &mut FullTripResult) {
+    for c in closed {
+        r.unsafe_behavior |= c.outcome.unsafe_behavior;
+        if let Some(e) = r.merge_events.get_mut(c.payload) {
+            e.outcome = Some(c.outcome);
+        }
     }
 }
 
@@ -92,7 +56,7 @@ fn close(w: MergeWatch, now: f64, r: &mut FullTripResult) {
 mod tests {
     use super::*;
     use crate::map::{LaneIdx, Map};
-    use crate::sim::full::MergeEvent;
+    use crate::sim::full::{MergeEvent, MergeOutcome};
     use crate::world::{SpawnSpec, WorldConfig};
 
     /// A long lane of the built-in town with a neighbour, and that neighbour.
@@ -133,7 +97,7 @@ mod tests {
         let mut plain = world.fork();
         world.start_lane_change(ego, target, 3.0);
         plain.start_lane_change(ego, target, 3.0);
-        let mut watches = MergeWatches::default();
+        let mut watches = MergeWatches::new(MergeRule::PAPER);
         watches.begin(0, ego, &world);
         while world.time() < seconds - 1e-9 {
             watches.step_tick(&mut world, &mut r);
@@ -163,7 +127,7 @@ mod tests {
         );
         assert!(hit.unsafe_behavior && trip_unsafe);
         assert!(
-            (hit.watched_s - MERGE_WINDOW_S as f32).abs() < 0.06,
+            (hit.watched_s - MergeRule::PAPER.window_s).abs() < 0.06,
             "{hit:?}"
         );
 
@@ -183,7 +147,7 @@ mod tests {
         let (free, trip_unsafe) = forced_merge(None, 12.0);
         assert!(free.contact_after_s.is_none() && !free.unsafe_behavior && !trip_unsafe);
         assert!(
-            (free.watched_s - MERGE_WINDOW_S as f32).abs() < 0.06,
+            (free.watched_s - MergeRule::PAPER.window_s).abs() < 0.06,
             "{free:?}"
         );
 
