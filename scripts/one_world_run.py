@@ -11,11 +11,14 @@ Steps, each run once per machine (RUN/steps/NAME.done; every command resumes aft
                 data only, so it saw none of these instances)
   export        SE-ANN and SE-SVM on 6/6 of D_train (same-road split, seed 42)
   curves        the learning curves of both heads and the ceiling on both splits
-  eval          the exported heads on the fresh world-drawn set
-  calibrate     `glad sim calibrate` of the exported heads on CALIBRATION_TRIPS trips of a fresh seed
+  ship          `glad-train ship` into SHIP, the encoder a link to the paper-preset bundles' (the
+                same bytes), with the learning curves
+  eval          the shipped heads on the fresh world-drawn set
+  calibrate     `glad sim calibrate` of the shipped heads on CALIBRATION_TRIPS trips of a fresh seed
                 (apart from the shipped calibration's 7 and from Table I's evaluation seeds)
   evidence      scripts/world_merges.py on those merges, once with the world-drawn set and once
                 with the paper-preset sample: ROC AUC of every ranking, the domain AUC, the ceiling
+  card          SHIP/README.md, the model card, from the figures above; SHA256SUMS again
 
 Usage: .venv/bin/python scripts/one_world_run.py [--run runs/one-world] [--bin runs/bin]
            [--count 13800] [--size 96] [--eval-count 2000] [--calibration-trips 300]
@@ -23,8 +26,10 @@ Usage: .venv/bin/python scripts/one_world_run.py [--run runs/one-world] [--bin r
 """
 
 import argparse
+import hashlib
 import json
 import pathlib
+import shutil
 import subprocess
 import sys
 
@@ -45,6 +50,7 @@ def parse():
     p.add_argument("--head-epochs", default=20, type=int)
     p.add_argument("--calibration-trips", default=300, type=int)
     p.add_argument("--calibration-seed", default=11, type=int)
+    p.add_argument("--ship", default=pathlib.Path("checkpoints/glad-town-world-96px"), type=pathlib.Path)
     return p.parse_args()
 
 
@@ -72,10 +78,13 @@ def main():
         a.bin / "glad-train", "curves", "--features", feats, "--data", train, "--out", run / "curves",
         "--epochs", a.head_epochs))
 
+    ship_dir = a.ship
+    step(run, "ship", lambda: ship(a, export, ship_dir))
+
     def evaluate():
         scores = {}
         for h in ("se-ann", "se-svm"):
-            out = subprocess.run([str(a.bin / "glad-train"), "eval", "--estimator", str(export / h), "--data",
+            out = subprocess.run([str(a.bin / "glad-train"), "eval", "--estimator", str(ship_dir / h), "--data",
                                   str(fresh), "--json"], check=True, stdout=subprocess.PIPE).stdout
             scores[h] = json.loads(out)
         (run / "eval.json").write_text(json.dumps(scores, indent=1) + "\n")
@@ -83,11 +92,11 @@ def main():
     samples = run / f"calibration-{a.calibration_seed}.csv"
 
     def calibrate():
-        out = subprocess.run([str(a.bin / "glad"), "sim", "calibrate", "--estimator", str(export), "--trials",
+        out = subprocess.run([str(a.bin / "glad"), "sim", "calibrate", "--estimator", str(ship_dir), "--trials",
                               str(a.calibration_trips), "--seed", str(a.calibration_seed), "--samples",
-                              str(samples), "--png", str(run / "world-calibration.png"), "--json"],
+                              str(samples), "--png", str(ship_dir / "world-calibration.png"), "--json"],
                              check=True, stdout=subprocess.PIPE).stdout
-        (run / "world-calibration-report.json").write_text(out.decode())
+        (ship_dir / "world-calibration-report.json").write_text(out.decode())
     step(run, "calibrate", calibrate)
 
     def evidence():
@@ -95,6 +104,89 @@ def main():
             sh(a.python, "scripts/world_merges.py", "--samples", samples, "--dataset", data,
                "--json", run / f"evidence-{name}.json", "--png", run / f"world-merges-{name}.png")
     step(run, "evidence", evidence)
+    step(run, "card", lambda: card(a, run, ship_dir, samples))
+
+
+def sha256(path):
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
+def ship(a, export, out):
+    """`glad-train ship` of the export, the encoder shared with the paper-preset bundles (a link to
+    theirs, the same bytes) and the learning curves beside the heads."""
+    sh(a.bin / "glad-train", "ship", "--bundles", export, "--out", out)
+    enc = out / "encoder.bpk"
+    if sha256(enc) != sha256(ENCODER):
+        sys.exit(f"error: {enc} is not the bytes of {ENCODER}: the heads were exported over another encoder")
+    enc.unlink()
+    enc.symlink_to(pathlib.Path("..") / ENCODER.parent.name / ENCODER.name)
+    (out / "f1").mkdir(exist_ok=True)
+    for f in ["curves.csv", "curves.json", "f1-curves.png"]:
+        shutil.copy(a.run / "curves" / f, out / "f1" / f)
+    sh(a.bin / "glad-train", "checksums", out)
+
+
+def six(points, head, split):
+    for p in points:
+        if p["head"] == head and p["split"] == split and p["sixths"] == 6:
+            return p
+    return None
+
+
+def card(a, run, out, samples):
+    """The model card, OUT/README.md, from the run's figures; then SHA256SUMS again."""
+    pts = json.loads((out / "f1" / "curves.json").read_text())["points"]
+    ev = json.loads((run / "eval.json").read_text())
+    world = json.loads((run / "evidence-world.json").read_text())
+    paper = json.loads((run / "evidence-paper.json").read_text())
+    report = json.loads((out / "world-calibration-report.json").read_text())
+    auc = world["auc_on_world_merges"]
+    w = world["world"]
+    rows = []
+    for h, name in (("se-ann", "SE-ANN"), ("se-svm", "SE-SVM"), ("ceiling", "ceiling (ground-truth affordances)")):
+        cells = [six(pts, h, s) for s in ("same-road", "cross-road")]
+        fresh = f"{ev[h]['f1']:.3f}" if h in ev else ""
+        world_auc = f"{auc[h + ' raw P(unsafe)']:.3f}" if h in ev else f"{auc['affordances, trained on the dataset']:.3f}"
+        rows.append(f"| {name} | {cells[0]['f1']:.3f} | {cells[1]['f1']:.3f} | {fresh} | {world_auc} |")
+    size = six(pts, "se-ann", "same-road")
+    text = f"""# Estimators trained on the world's own merges, glad-town, 96 px
+
+SE-ANN and SE-SVM trained on merges drawn from the world the full simulation drives
+(`glad-collect --preset world`, {a.count} instances at {a.size} px, seed 42: σ = 120 vehicles, worlds
+of a trip's age, egos driving the planner's motion layer, every merge labelled by the same
+function as the full simulation's), with new heads over the encoder of `../glad-town-96px`
+(`encoder.bpk` is a link to it; it was pretrained on paper-preset data only, so it saw none of
+these instances). Shipped by `.venv/bin/python scripts/one_world_run.py`; every file is listed
+in `SHA256SUMS`, which loading checks.
+
+    glad plan --estimator checkpoints/glad-town-world-96px
+    glad sim full --estimator checkpoints/glad-town-world-96px --trials 10
+
+| head | F1 same-road | F1 cross-road | F1 fresh world-drawn | ROC AUC on the world's merges |
+|---|---|---|---|---|
+{chr(10).join(rows)}
+
+F1 (unsafe) at 6/6 of D_train on the world-drawn set, test rows {size['test_len']} same-road /
+{six(pts, 'se-ann', 'cross-road')['test_len']} cross-road (`f1/curves.csv`); on {a.eval_count} fresh world-drawn
+instances (seed 43) by `glad-train eval`. The authors' F1 (on their own forced-merge data):
+SE-ANN 0.845 / 0.815, SE-SVM 0.827 / 0.798. ROC AUC on the {w['merges']} merges ({w['unsafe']} unsafe) of
+{a.calibration_trips} calibration trips of a fresh seed ({a.calibration_seed}: neither the heads nor the
+shipped calibration saw them), `scripts/world_merges.py`; the ceiling's is a classifier of the
+ground-truth affordances trained on the world-drawn set. TMPUD's 5 m rule ranks the same merges at
+{auc['TMPUD rule: −nearest target-lane gap']:.3f}.
+
+Each head carries its `world-calibration.json`, fitted by `glad sim calibrate --trials
+{a.calibration_trips} --seed {a.calibration_seed}` on those merges (`world-calibration.png`,
+`world-calibration-report.json`).
+
+How far the world-drawn set is from the world's merges: a classifier told to separate the two on
+their affordances (each instance weighted by its sampling weight) scores ROC AUC
+{world['dataset']['domain_auc_vs_world_merges']:.3f} (the paper preset's: {paper['dataset']['domain_auc_vs_world_merges']:.3f}).
+
+Licence: MIT OR Apache-2.0, as the code.
+"""
+    (out / "README.md").write_text(text)
+    sh(a.bin / "glad-train", "checksums", out)
 
 
 if __name__ == "__main__":

@@ -364,6 +364,56 @@ fn plan_prices_the_shipped_bundles_through_their_world_calibration() {
     );
 }
 
+/// A bundle trained on merges labelled by another rule than the simulations' is refused by every
+/// command that plans with it, in one line naming its manifest, exit 1.
+#[cfg(all(feature = "render", feature = "estimator"))]
+#[test]
+fn a_bundle_of_another_label_rule_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let shipped = Path::new(env!("CARGO_MANIFEST_DIR")).join("checkpoints/glad-town-96px");
+    let copy = dir.path().join("bundles");
+    for d in ["", "se-ann", "se-svm"] {
+        std::fs::create_dir_all(copy.join(d)).unwrap();
+    }
+    for f in std::fs::read_dir(&shipped).unwrap() {
+        let f = f.unwrap().path();
+        if f.is_file() {
+            std::fs::copy(&f, copy.join(f.file_name().unwrap())).unwrap();
+        }
+    }
+    for head in ["se-ann", "se-svm"] {
+        for f in std::fs::read_dir(shipped.join(head)).unwrap() {
+            let f = f.unwrap().path();
+            std::fs::copy(&f, copy.join(head).join(f.file_name().unwrap())).unwrap();
+        }
+    }
+    let manifest = copy.join("se-ann/estimator.toml");
+    let text = std::fs::read_to_string(&manifest).unwrap();
+    std::fs::write(
+        &manifest,
+        text.replace(
+            "[provenance]\n",
+            "[provenance]\nlabel_rule = \"centre: collision or a centre within 5 m within 10 s\"\n",
+        ),
+    )
+    .unwrap();
+    let dir_arg = copy.to_str().unwrap();
+    for args in [
+        vec!["plan", "--estimator", dir_arg],
+        vec!["sim", "full", "--estimator", dir_arg, "--trials", "1"],
+        vec!["sim", "calibrate", "--estimator", dir_arg, "--trials", "2"],
+    ] {
+        let o = glad(&args);
+        let err = stderr(&o);
+        assert_eq!(o.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.trim().lines().count(), 1, "{args:?}: {err}");
+        assert!(
+            err.contains("se-ann/estimator.toml") && err.contains("labelled \"centre"),
+            "{args:?}: {err}"
+        );
+    }
+}
+
 /// `glad sim full` refuses a missing estimator directory with its name.
 #[cfg(all(feature = "render", feature = "estimator"))]
 #[test]

@@ -49,6 +49,31 @@ fn python(script: &str, args: &[&Path]) -> std::process::Output {
     o
 }
 
+/// h5py reads a world-drawn file: its `source` attribute and a finite, positive `/weight` per
+/// instance, which reweights its unsafe share below the kept one.
+#[test]
+fn h5py_reads_a_world_drawn_file_and_its_weights() {
+    let dir = tempfile::tempdir().unwrap();
+    let file = common::collect(
+        dir.path(),
+        "world",
+        "[collect]\nsource = \"world\"\ncount = 6\npart_size = 3\nseed = 3\nsegmentation = false\n\
+         [camera]\nimage_size = 32\n[draw]\negos = 4\nwarmup_s = 5.0\nper_episode = 3\nkeep_safe = 0.5\n",
+    );
+    let script = r#"
+import sys, h5py, numpy as np
+f = h5py.File(sys.argv[1], "r")
+assert f.attrs["source"].decode() == "world", f.attrs["source"]
+w, y = f["weight"][:], f["label"][:]
+assert w.dtype == np.float32 and w.shape == (6,), (w.dtype, w.shape)
+assert np.all(np.isfinite(w)) and np.all(w > 0), w
+assert set(w[y == 1]) <= {1.0} and set(w[y == 0]) <= {2.0}, (w, y)
+print((w * y).sum() / w.sum() <= y.mean())
+"#;
+    let o = python(script, &[&file]);
+    assert_eq!(String::from_utf8_lossy(&o.stdout).trim(), "True");
+}
+
 #[test]
 fn h5py_reads_a_collected_file() {
     let dir = tempfile::tempdir().unwrap();
