@@ -1,6 +1,7 @@
 //! Writing outputs safely, the same way in every binary: a file written whole (a temporary
 //! renamed into place, so a reader or a killed writer never leaves half a file at the name), and
-//! the lock a run holds on its output so that two processes cannot write it at once.
+//! the lock a run holds on its output so that two processes cannot write it at once, and a closed
+//! pipe on standard output ending a binary quietly.
 
 use std::path::{Path, PathBuf};
 
@@ -69,5 +70,16 @@ pub fn lock_output(out: &Path) -> Result<std::fs::File, LockError> {
             lock: path,
         }),
         Err(std::fs::TryLockError::Error(e)) => Err(io(&path, "cannot lock", e)),
+    }
+}
+
+/// Restores the default disposition of SIGPIPE, so that a binary whose output goes to a closed pipe
+/// (`glad-collect stats FILE | head -1`) dies quietly, as command-line tools do, instead of
+/// panicking on its next print. Call it first thing in `main`, before any thread starts.
+pub fn die_quietly_on_closed_pipe() {
+    #[cfg(unix)]
+    // SAFETY: called before any thread starts; SIG_DFL is a valid disposition for SIGPIPE.
+    unsafe {
+        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
     }
 }

@@ -250,6 +250,7 @@ fn run_cli(cli: Cli) -> Result<()> {
 }
 
 fn main() {
+    glad::files::die_quietly_on_closed_pipe();
     // (No XDG_RUNTIME_DIR workaround: the renderer itself keeps Mesa's device-select layer from
     // probing Wayland on a headless machine, see glad::render's device setup.)
     if let Err(e) = run_cli(Cli::parse()) {

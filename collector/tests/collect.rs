@@ -320,3 +320,19 @@ fn a_second_writer_of_the_same_output_is_refused() {
         "the first writer's file changed"
     );
 }
+
+/// Output into a closed pipe (`glad-collect config | head -1` once `head` has gone) ends the
+/// binary quietly, as command-line tools do: no panic on its next print.
+#[test]
+fn a_closed_pipe_ends_glad_collect_quietly() {
+    let mut child = bin()
+        .args(["config", "--preset", "paper"])
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    drop(child.stdout.take());
+    let o = child.wait_with_output().unwrap();
+    let err = String::from_utf8_lossy(&o.stderr);
+    assert!(!err.contains("panicked"), "{err}");
+}

@@ -345,6 +345,7 @@ fn head_input(mut f: Features, no_direction: bool, source: &std::path::Path) -> 
 }
 
 fn main() {
+    glad::files::die_quietly_on_closed_pipe();
     if let Err(e) = run() {
         eprintln!("glad-train: {e:#}");
         std::process::exit(1);

@@ -94,11 +94,7 @@ fn run(cli: Cli) -> Result<()> {
 }
 
 fn main() {
-    // Die quietly on a closed pipe (`glad map --facts | head`), as command-line tools do.
-    // SAFETY: restoring the default disposition of SIGPIPE before any thread starts.
-    unsafe {
-        libc::signal(libc::SIGPIPE, libc::SIG_DFL);
-    }
+    glad::files::die_quietly_on_closed_pipe();
     if let Err(e) = run(Cli::parse()) {
         eprintln!("error: {e:#}");
         std::process::exit(1);
