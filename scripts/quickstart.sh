@@ -8,11 +8,12 @@
 #   curves    SE-ANN and SE-SVM on 1/6 … 6/6 of D_train, same-road and cross-road (F1 PNG + CSV)
 #   export    both estimators as bundles, scored on their test split and on the whole dataset, and
 #             calibrated on the world's own merges (four trips of seed 7: plumbing only)
-#   plan      with the estimators the repository ships (checkpoints/glad-town-96px: trained by the
-#             perception run, scored here on the quick dataset): the paper's service request driven
-#             through traffic, the abstract simulation with their μ, and two trips of the full
-#             simulation (seed 42; IMs rendered before merges, the bundles run on them and priced by
-#             their own world calibration)
+#   plan      with the estimators the repository ships: those trained on the world's own merges
+#             (checkpoints/glad-town-world-96px) drive the paper's service request through traffic
+#             and two trips of the full simulation (seed 42; IMs rendered before merges, the bundles
+#             run on them and priced by their own world calibration); the paper-preset ones
+#             (checkpoints/glad-town-96px, trained by the perception run) are scored here on the
+#             quick dataset and give the abstract simulation their μ
 # Outputs: datasets/quick.h5, checkpoints/quick/{pretrain,features.h5,curves,bundles}, out/*.png.
 # The quick size is about plumbing: 240 instances are far too few for good estimators (see README),
 # which is why the planning steps use the shipped ones.
@@ -23,6 +24,7 @@ cargo build -p glad -p collector -p trainer   # the dev profile: shared with the
 B=./target/debug
 Q=checkpoints/quick
 S=checkpoints/glad-town-96px
+W=checkpoints/glad-town-world-96px
 mkdir -p out datasets "$Q"
 rm -f datasets/quick.h5 datasets/quick-pretrain.h5
 $B/glad-collect --preset quick --out datasets/quick.h5 --resume
@@ -38,7 +40,7 @@ $B/glad-train eval --estimator "$S/se-ann" --data datasets/quick.h5
 $B/glad map --png out/map.png
 $B/glad trial --seed 10 --png out/trial.png
 $B/glad plan --png out/plan.png
-$B/glad plan --estimator "$S" --png out/plan-driven.png
+$B/glad plan --estimator "$W" --png out/plan-driven.png
 $B/glad sim abstract --trials 200 --estimator "$S" --png out/abstract.png
-$B/glad sim full --trials 2 --estimator "$S" --png out/full.png
+$B/glad sim full --trials 2 --estimator "$W" --png out/full.png
 echo "dataset: datasets/quick.h5 · run: $Q · pictures: out/instance-0.png out/map.png out/trial.png out/plan.png out/plan-driven.png out/abstract.png out/calibration.png out/full.png $Q/curves/f1-curves.png $Q/pretrain/loss.png"

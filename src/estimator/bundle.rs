@@ -252,7 +252,10 @@ fn load_head(
             path: head_path.to_owned(),
         });
     }
-    let mut store = BurnpackStore::from_file(head_path).allow_partial(false);
+    // A head shipped in half precision is widened to the network's f32.
+    let mut store = BurnpackStore::from_file(head_path)
+        .with_from_adapter(FloatCastAdapter::to(burn::tensor::DType::F32))
+        .allow_partial(false);
     let check = |r: Result<burn::store::ApplyResult, String>| -> Result<(), BundleError> {
         let r = r.map_err(record_error(head_path, "not a head record"))?;
         check_complete(head_path, &r, || {
@@ -320,6 +323,26 @@ pub fn save_encoder(
     file_sha256(path).map_err(io_error(path))
 }
 
+/// Writes `head` to `path` in `precision`, without parameter ids; returns the record's SHA-256.
+/// Loading widens a half-precision record back to f32, as an encoder's.
+pub fn save_head(path: &Path, head: &Head, precision: Precision) -> Result<String, BundleError> {
+    let store = BurnpackStore::from_file(path).overwrite(true);
+    // Every float of a head is cast (an SE-SVM's support vectors, scaler and coefficients are
+    // plain parameters, which the encoder's module-wise half-precision adapter leaves alone).
+    let mut store = match precision {
+        Precision::F32 => store.with_to_adapter(super::WithoutParamIds),
+        Precision::F16 => store.with_to_adapter(
+            FloatCastAdapter::to(burn::tensor::DType::F16).chain(super::WithoutParamIds),
+        ),
+    };
+    match head {
+        Head::Ann(m) => m.save_into(&mut store),
+        Head::Svm(m, _) => m.save_into(&mut store),
+    }
+    .map_err(record_error(path, "cannot write the head record"))?;
+    file_sha256(path).map_err(io_error(path))
+}
+
 /// Writes a bundle: the records, the safetensors copy and the manifest (last, so that a directory
 /// without a manifest is visibly incomplete). Fills in `manifest.encoder_sha256`.
 pub fn save_bundle(
@@ -334,21 +357,13 @@ pub fn save_bundle(
 
     let enc_path = dir.join(ENCODER_FILE);
     manifest.encoder_sha256 = save_encoder(&enc_path, encoder, Precision::F32)?;
-    let head_path = dir.join(HEAD_FILE);
-    let mut store = BurnpackStore::from_file(&head_path)
-        .overwrite(true)
-        .with_to_adapter(super::WithoutParamIds);
+    save_head(&dir.join(HEAD_FILE), head, Precision::F32)?;
     let st_path = dir.join(SAFETENSORS_FILE);
     let mut st = SafetensorsStore::from_file(st_path.clone())
         .overwrite(true)
         .with_to_adapter(super::WithoutParamIds)
         .metadata("kind", manifest.kind.as_str())
         .metadata("encoder_sha256", manifest.encoder_sha256.clone());
-    match head {
-        Head::Ann(m) => m.save_into(&mut store),
-        Head::Svm(m, _) => m.save_into(&mut store),
-    }
-    .map_err(record_error(&head_path, "cannot write the head record"))?;
     let (ann, svm) = match head {
         Head::Ann(m) => (Some(m.clone()), None),
         Head::Svm(m, _) => (None, Some(m.clone())),

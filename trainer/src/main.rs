@@ -132,6 +132,9 @@ struct ShipArgs {
     /// The shared encoder's precision.
     #[arg(long, value_enum, default_value = "f16")]
     precision: ShipPrecision,
+    /// The heads' precision (f16 halves an SE-SVM's support vectors, its bulk).
+    #[arg(long, value_enum, default_value = "f32")]
+    head_precision: ShipPrecision,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -384,11 +387,16 @@ fn write_probabilities(csv: &std::path::Path, data: &std::path::Path, p: &[f32])
 
 fn ship_command(a: ShipArgs) -> Result<()> {
     use glad::estimator::bundle::Precision;
-    let precision = match a.precision {
+    let precision = |p: ShipPrecision| match p {
         ShipPrecision::F16 => Precision::F16,
         ShipPrecision::F32 => Precision::F32,
     };
-    let r = trainer::ship::ship(&a.bundles, &a.out, precision)?;
+    let r = trainer::ship::ship(
+        &a.bundles,
+        &a.out,
+        precision(a.precision),
+        precision(a.head_precision),
+    )?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {

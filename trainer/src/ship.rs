@@ -1,6 +1,6 @@
 //! Shipping estimators: `glad-train ship` turns an export (`DIR/se-ann`, `DIR/se-svm`, each with
 //! its own copy of the encoder) into the directory a repository carries — one encoder record
-//! shared by both heads, optionally in half precision, the heads' records and reports, and a
+//! shared by both heads (in half precision by default) and the heads' records (optionally so), their reports, and a
 //! `SHA256SUMS` over every file that loading checks. `glad-train checksums` rewrites that file
 //! after something is added (the world calibrations of `glad sim calibrate`, the F1 table).
 //!
@@ -11,10 +11,10 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use glad::estimator::bundle::{save_encoder, EstimatorBundle, Precision};
+use glad::estimator::bundle::{save_encoder, save_head, EstimatorBundle, Precision};
 use glad::estimator::checksums::{write_checksums, CHECKSUM_FILE};
 use glad::estimator::manifest::{
-    find_bundles, EstimatorManifest, ENCODER_FILE, MANIFEST_FILE, SAFETENSORS_FILE,
+    find_bundles, EstimatorManifest, ENCODER_FILE, HEAD_FILE, MANIFEST_FILE, SAFETENSORS_FILE,
 };
 use glad::estimator::world_calibration::WORLD_CALIBRATION_FILE;
 
@@ -40,8 +40,13 @@ fn left_out(name: &str) -> bool {
 }
 
 /// Ships the export in `bundles` to `out` (replacing it: built beside it as `OUT.tmp`, then
-/// renamed) with the encoder in `precision`.
-pub fn ship(bundles: &Path, out: &Path, precision: Precision) -> Result<ShipReport> {
+/// renamed) with the encoder in `precision` and the heads in `head_precision`.
+pub fn ship(
+    bundles: &Path,
+    out: &Path,
+    precision: Precision,
+    head_precision: Precision,
+) -> Result<ShipReport> {
     let found = find_bundles(bundles)?;
     let heads: Vec<(PathBuf, EstimatorManifest)> =
         [found.se_ann, found.se_svm].into_iter().flatten().collect();
@@ -89,13 +94,15 @@ pub fn ship(bundles: &Path, out: &Path, precision: Precision) -> Result<ShipRepo
         let name = manifest.kind.as_str();
         let target = tmp.join(name);
         std::fs::create_dir_all(&target)?;
+        let bundle = EstimatorBundle::load(dir, &device)?;
+        save_head(&target.join(HEAD_FILE), &bundle.head, head_precision)?;
         for entry in std::fs::read_dir(dir).with_context(|| format!("{}", dir.display()))? {
             let path = entry?.path();
             let file = path
                 .file_name()
                 .and_then(|n| n.to_str())
                 .unwrap_or_default();
-            if path.is_file() && !left_out(file) && file != MANIFEST_FILE {
+            if path.is_file() && !left_out(file) && file != MANIFEST_FILE && file != HEAD_FILE {
                 std::fs::copy(&path, target.join(file))
                     .with_context(|| format!("{}: cannot copy", path.display()))?;
             }
