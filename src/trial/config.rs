@@ -13,18 +13,8 @@ use std::path::Path;
 
 use serde::{Deserialize, Serialize};
 
-use super::label::MergeRule;
+use super::label::{LabelRule, MergeRule};
 use crate::world::WorldConfig;
-
-/// Which rule turns a trial's outcome into its label.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum LabelRule {
-    /// The paper: a collision, or another body within `near_miss_m` of the ego's.
-    Paper,
-    /// The authors' code: a collision, or another vehicle's centre within `centre_rule_m`.
-    Centre5m,
-}
 
 /// How trials are sampled and judged.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -7,8 +7,17 @@
 
 use serde::{Deserialize, Serialize};
 
-use super::config::LabelRule;
 use super::monitor::MergeMonitor;
+
+/// Which rule turns a trial's outcome into its label.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum LabelRule {
+    /// The paper: a collision, or another body within `near_miss_m` of the ego's.
+    Paper,
+    /// The authors' code: a collision, or another vehicle's centre within `centre_rule_m`.
+    Centre5m,
+}
 
 /// How a watched merge is labelled: which rule decides, its two distances, and how long the
 /// merge is watched from its beginning.

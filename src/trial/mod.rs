@@ -20,8 +20,8 @@ use rand_chacha::ChaCha8Rng;
 use serde::Serialize;
 
 pub use affordance::{Affordance, AFFORDANCE_LEN, AFFORDANCE_NAMES};
-pub use config::{ConfigError, LabelRule, TrialConfig, TrialParams};
-pub use label::{Labels, MergeRule};
+pub use config::{ConfigError, TrialConfig, TrialParams};
+pub use label::{LabelRule, Labels, MergeRule};
 
 use crate::map::{LaneIdx, Map};
 use crate::world::{CarModel, Driver, VehicleId, World};
