@@ -1,5 +1,5 @@
-//! The egos of a world-drawn episode: each the full simulation's red sedan, driven by the planner's
-//! motion layer ([`Drive`]) along a random route of behaviors over the lane graph, with a merge on
+//! The egos of a world-drawn episode: each a sedan like the full simulation's ego, driven by the
+//! planner's motion layer ([`Drive`]) along a random route of behaviors over the lane graph, with a merge on
 //! every merge-road lane it enters.
 
 use rand::Rng;
