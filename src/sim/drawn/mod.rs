@@ -7,9 +7,10 @@
 //! worlds of a trip's age. Into it go a few egos, each a sedan like the trip's ego (red in its own
 //! cameras, a traffic colour in the others'), driven by the planner's motion layer at the trip's
 //! cruise speed along random routes over the map's merge roads ([`ego`]): on every merge-road lane
-//! it enters, the ego plans a merge left or right 12 m in, as the behavior layer lays merges out. When a merge comes due the IM is taken from
-//! the last ticks' scenes (frames −10, −2, −1 and 0, the ego first, in its own look) as the full
-//! simulation renders it for an estimator, and the ego merges with the motion layer's lane change.
+//! it enters, the ego plans a merge left or right 12 m in, as the behavior layer lays merges out.
+//! When a merge comes due the IM is taken from the last ticks' scenes (frames −10, −2, −1 and 0,
+//! the ego first, in its own look) as the full simulation renders it for an estimator, and the ego
+//! merges with the motion layer's lane change.
 //! The merge is watched for the rule's window by [`crate::sim::watch::MergeWatches`] — the same
 //! labelling function as the full simulation's merges, its oracle and `glad sim calibrate`.
 //!
