@@ -2,12 +2,11 @@
 //! a resume, and from shards merged; inspect and stats; clear errors on bad files.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::Stdio;
 use std::time::{Duration, Instant};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_glad-collect"))
-}
+mod common;
+use common::{bin, bytes, run as collect};
 
 /// A tiny run: 12 instances of 32 × 32 in parts of 4.
 fn tiny(dir: &Path) -> PathBuf {
@@ -18,28 +17,6 @@ fn tiny(dir: &Path) -> PathBuf {
     )
     .unwrap();
     cfg
-}
-
-fn collect(cfg: &Path, out: &Path, extra: &[&str]) -> Output {
-    let o = bin()
-        .arg("--config")
-        .arg(cfg)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "glad-collect failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn bytes(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 /// A run of 40 instances of 48 px in ten parts: long enough to be stopped between parts.

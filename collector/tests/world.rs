@@ -3,14 +3,13 @@
 //! and checked; shards of a world run and of a trial run refused together.
 
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output, Stdio};
+use std::process::{Output, Stdio};
 use std::time::{Duration, Instant};
 
-use glad::dataset::{DatasetFile, InstanceSource};
+mod common;
+use common::{bin, bytes, run as collect};
 
-fn bin() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_glad-collect"))
-}
+use glad::dataset::{DatasetFile, InstanceSource};
 
 /// A tiny world run: 9 instances of 32 px, three to an episode, in parts of 2 (parts and shards
 /// cut episodes), with four egos and half the safe merges kept.
@@ -24,28 +23,6 @@ fn tiny_world(dir: &Path) -> PathBuf {
     )
     .unwrap();
     cfg
-}
-
-fn collect(cfg: &Path, out: &Path, extra: &[&str]) -> Output {
-    let o = bin()
-        .arg("--config")
-        .arg(cfg)
-        .arg("--out")
-        .arg(out)
-        .arg("--quiet")
-        .args(extra)
-        .output()
-        .unwrap();
-    assert!(
-        o.status.success(),
-        "glad-collect failed: {}",
-        String::from_utf8_lossy(&o.stderr)
-    );
-    o
-}
-
-fn bytes(p: &Path) -> Vec<u8> {
-    std::fs::read(p).unwrap_or_else(|e| panic!("{}: {e}", p.display()))
 }
 
 fn merge(out: &Path, shards: &[&Path]) -> Output {
