@@ -173,6 +173,8 @@ def main():
             "unsafe_event_median_s": float(np.median(w["event_s"][y == 1])),
             "target_lane_vehicle_within_10m": occupied(w["X"], 10.0),
             "target_lane_vehicle_within_60m": occupied(w["X"], NO_VEHICLE_GAP_M),
+            "own_ahead_within_60m": float(np.mean(w["X"][:, 2] < NO_VEHICLE_GAP_M)),
+            "target_ahead_within_60m": float(np.mean(w["X"][:, 6] < NO_VEHICLE_GAP_M)),
             "unsafe_with_target_lane_empty_60m": int(((nearest_target_gap(w["X"]) >= NO_VEHICLE_GAP_M) & (y == 1)).sum()),
         },
         "dataset": {
@@ -182,6 +184,12 @@ def main():
             "target_lane_vehicle_within_60m": occupied(Xd, NO_VEHICLE_GAP_M),
             "weighted_unsafe_share": float(np.average(yd, weights=wd)),
             "domain_auc_vs_world_merges": domain_auc(Xd, wd, w["X"], a.seed),
+            # What tells them apart: the AUC without the ego's pose (lateral offset, relative yaw),
+            # and without the pose and the own lane ahead; how often a vehicle is ahead within 60 m.
+            "domain_auc_without_pose": domain_auc(Xd[:, 2:], wd, w["X"][:, 2:], a.seed),
+            "domain_auc_without_pose_and_own_ahead": domain_auc(Xd[:, 4:], wd, w["X"][:, 4:], a.seed),
+            "weighted_own_ahead_within_60m": float(np.average(Xd[:, 2] < NO_VEHICLE_GAP_M, weights=wd)),
+            "weighted_target_ahead_within_60m": float(np.average(Xd[:, 6] < NO_VEHICLE_GAP_M, weights=wd)),
         },
         "auc_on_world_merges": auc,
     }
