@@ -64,6 +64,12 @@ def collect(a, preset, count, seed, out):
 
 def main():
     a = parse()
+    for tool in ("glad", "glad-collect", "glad-train"):
+        if not (a.bin / tool).is_file():
+            sys.exit(f"error: {a.bin / tool}: no such binary (build them with `cargo build --release "
+                     f"--workspace --bins` and copy them to {a.bin})")
+    if not a.python.is_file():
+        sys.exit(f"error: {a.python}: no such Python (run scripts/setup.sh)")
     run = a.run
     run.mkdir(parents=True, exist_ok=True)
     train, fresh, paper = run / f"world-{a.size}.h5", run / f"world-eval-{a.size}.h5", run / f"paper-{a.size}.h5"
@@ -224,4 +230,8 @@ Licence: MIT OR Apache-2.0, as the code.
 
 
 if __name__ == "__main__":
-    main()
+    try:
+        main()
+    except subprocess.CalledProcessError as e:
+        sys.exit(f"error: {pathlib.Path(str(e.cmd[0])).name} exited {e.returncode} (its message is above); "
+                 "the steps done are kept: run the script again to resume")

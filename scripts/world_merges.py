@@ -101,7 +101,10 @@ def read_dataset(path):
         with h5py.File(path, "r") as f:
             aff = f["affordance"][:, -1, :]  # the newest frame: the moment the merge begins
             X = np.concatenate([aff, f["behavior"][:][:, None]], 1).astype(np.float64)
-            weight = f["weight"][:].astype(np.float64) if "weight" in f else np.ones(len(X))
+            source = f.attrs["source"].decode() if "source" in f.attrs else "trials"
+            if source == "world" and "weight" not in f:
+                raise SystemExit(f"{path}: a world-drawn dataset without /weight (damaged, or not written by glad-collect)")
+            weight = f["weight"][:].astype(np.float64) if source == "world" else np.ones(len(X))
             if not (np.all(np.isfinite(weight)) and np.all(weight > 0)):
                 raise SystemExit(f"{path}: /weight holds a weight that is not finite and above 0")
             return (X, f["label"][:].astype(int), f["min_gap"][:], f["collision"][:].astype(bool),
