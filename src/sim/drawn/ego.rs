@@ -94,15 +94,7 @@ impl<'m> Routes<'m> {
                     .copied()
                     .filter(|&(b, to)| b.is_merge() && self.road_of(to) == Some(road))
                     .collect();
-                if !merges.is_empty() {
-                    let (behavior, to) = merges[rng.random_range(0..merges.len())];
-                    steps.push(Step {
-                        from: lane,
-                        behavior,
-                        to,
-                    });
-                    lane = to;
-                }
+                lane = take_one(&mut steps, lane, &merges, rng).unwrap_or(lane);
             }
             let onward: Vec<(Behavior, LaneIdx)> = self.through(lane).collect();
             let leading: Vec<(Behavior, LaneIdx)> = onward
@@ -111,20 +103,34 @@ impl<'m> Routes<'m> {
                 .filter(|&(_, to)| self.leads_on(to))
                 .collect();
             let choices = if leading.is_empty() { onward } else { leading };
-            if choices.is_empty() {
-                break;
+            match take_one(&mut steps, lane, &choices, rng) {
+                Some(to) => lane = to,
+                None => break,
             }
-            let (behavior, to) = choices[rng.random_range(0..choices.len())];
-            steps.push(Step {
-                from: lane,
-                behavior,
-                to,
-            });
-            lane = to;
             merge_here = true;
         }
         steps
     }
+}
+
+/// Appends to `steps` one of `choices` from `lane`, drawn uniformly, and returns the lane it
+/// enters; `None` (nothing appended) when there is no choice.
+fn take_one(
+    steps: &mut Vec<Step>,
+    lane: LaneIdx,
+    choices: &[(Behavior, LaneIdx)],
+    rng: &mut ChaCha8Rng,
+) -> Option<LaneIdx> {
+    if choices.is_empty() {
+        return None;
+    }
+    let (behavior, to) = choices[rng.random_range(0..choices.len())];
+    steps.push(Step {
+        from: lane,
+        behavior,
+        to,
+    });
+    Some(to)
 }
 
 /// One ego of an episode.
