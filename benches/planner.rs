@@ -9,7 +9,9 @@
 use std::time::Instant;
 
 use glad::map::{LaneIdx, Map};
-use glad::planner::{LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest, Solver};
+use glad::planner::{
+    LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest, Solver, UnseenPrices,
+};
 
 fn percentile(v: &mut [f64], p: f64) -> f64 {
     v.sort_by(f64::total_cmp);
@@ -213,7 +215,8 @@ fn main() {
         {
             mem.insert((from, to), [0.95, 0.2, 0.85, 0.6][k % 4]);
             let t = Instant::now();
-            let _ = planner.replan_service(&req, Method::Glad, from, &[], &mem);
+            let _ =
+                planner.replan_service(&req, Method::Glad, from, &[], &mem, &UnseenPrices::free());
             times.push(t.elapsed().as_secs_f64() * 1e3);
         }
         println!(

@@ -348,10 +348,10 @@ fn plan_prices_the_shipped_bundles_through_their_world_calibration() {
         "{out}"
     );
     assert!(!out.contains("abandoned at the time limit"), "{out}");
-    let o = glad(&["plan", "--estimator", shipped, "--seed", "7"]);
+    let o = glad(&["plan", "--estimator", shipped, "--seed", "11"]);
     assert!(!o.status.success());
     assert!(
-        stderr(&o).contains("world-calibration.json: fitted on trips of seed 7"),
+        stderr(&o).contains("world-calibration.json: fitted on trips of seed 11"),
         "{}",
         stderr(&o)
     );

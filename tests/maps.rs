@@ -293,3 +293,49 @@ fn every_lane_that_leads_on_is_linked_and_merges_fit() {
         }
     }
 }
+
+/// MINI minimises plan length: where a flagged merge leaves it a choice of detours on Town05, it
+/// takes the one of fewest behaviors, GLAD the one of fewest metres (and turns) — and somewhere on the map the
+/// two differ, so MINI is not GLAD under another name.
+#[test]
+fn mini_detours_by_behaviors_and_glad_by_metres_on_town05() {
+    use glad::planner::{LegSolver, Method, Planner, SafetyTable, ServiceRequest};
+    let map = town05();
+    let planner = Planner::with_risk_price(&map, 150).with_leg_solver(LegSolver::Search);
+    let req = ServiceRequest::paper().resolve(&map).unwrap();
+    let (mut checked, mut differ) = (0, 0);
+    for (lane, left) in map.graph.merge_pairs() {
+        for (from, to) in [(lane, left), (left, lane)] {
+            let flagged = SafetyTable::from([((from, to), 0.0)]);
+            let leg = |m: Method| {
+                planner.leg_under(from, req.destination, &flagged, m.objective_with(150))
+            };
+            let (Ok(mini), Ok(glad)) = (leg(Method::Mini), leg(Method::Glad)) else {
+                continue;
+            };
+            let none = SafetyTable::new();
+            let (cm, cg) = (
+                planner.solver().cost(&mini, &none),
+                planner.solver().cost(&glad, &none),
+            );
+            assert!(
+                cm.behaviors <= cg.behaviors,
+                "{from:?}→{to:?}: {cm:?} vs {cg:?}"
+            );
+            // GLAD's metres count 25 a turn.
+            let by_glad = |c: &glad::planner::PlanCost| {
+                glad::planner::objective_value(Method::Glad.objective_with(150), c)
+            };
+            assert!(
+                by_glad(&cg) <= by_glad(&cm) + 1e-6,
+                "{from:?}→{to:?}: {cm:?} vs {cg:?}"
+            );
+            checked += 1;
+            differ += usize::from(cm.behaviors < cg.behaviors && by_glad(&cg) < by_glad(&cm));
+        }
+    }
+    assert!(
+        checked > 20 && differ > 0,
+        "{checked} flagged merges, {differ} where MINI ≠ GLAD"
+    );
+}

@@ -7,6 +7,7 @@ use glad::planner::safety::{
 };
 use glad::planner::{
     Behavior, FirstStep, LegSolver, Method, Objective, Planner, SafetyTable, ServiceRequest,
+    UnseenPrices,
 };
 use glad::sim::abstract_sim::UtilityWeights;
 use glad::sim::abstract_sim::{run_abstract, Perceptions};
@@ -317,7 +318,7 @@ fn replanning_with_remembered_risks_finds_clingos_optimum() {
         // every service plan with clingo's legs.
         let (at, _) = *memory.keys().next().unwrap();
         let chosen = p
-            .replan_service(&req, Method::Glad, at, &[], &memory)
+            .replan_service(&req, Method::Glad, at, &[], &memory, &UnseenPrices::free())
             .unwrap();
         let mut best = f64::INFINITY;
         for sp in req.service_plans() {

@@ -50,6 +50,7 @@ mod full_shards {
                         violations,
                         collision,
                         unsafe_behavior: unsafe_b || collision,
+                        unsafe_merges: u32::from(unsafe_b || collision) * (1 + merges % 2),
                         other_contacts: other,
                         merges,
                         replans,

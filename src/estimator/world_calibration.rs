@@ -23,7 +23,7 @@ use serde::{Deserialize, Serialize};
 pub const WORLD_CALIBRATION_FILE: &str = "world-calibration.json";
 
 /// Schema of [`WORLD_CALIBRATION_FILE`].
-pub const WORLD_CALIBRATION_SCHEMA: u32 = 2;
+pub const WORLD_CALIBRATION_SCHEMA: u32 = 3;
 
 /// Estimates are clamped to [ε, 1 − ε] before their logit is taken.
 const LOGIT_EPS: f64 = 1e-6;
@@ -301,8 +301,57 @@ pub struct WorldCalibration {
     /// The world's unsafe share as a constant forecast (in the sample): what an estimate must
     /// beat to carry information about the world's merges.
     pub constant: ForecastScores,
+    /// P(unsafe in this world) of each merge fitted, by the map used, in ascending order: what
+    /// the planner will see of the world's merges, from which it prices a merge it has not looked
+    /// at yet (`planner::unseen`).
+    pub forecasts: Vec<f64>,
+    /// TMPUD's rule (a vehicle within a gap in the target lane) on the same merges.
+    pub target_lane_gap: RuleCalibration,
     /// Which bundle, world and trips.
     pub provenance: CalibrationProvenance,
+}
+
+/// A yes/no rule calibrated on the world's merges: how many of the merges it flagged and of those
+/// it cleared turned out unsafe. TMPUD's rule is one; the planner prices its verdicts at these
+/// shares, as it prices an estimator's P(unsafe) through its Platt scaling.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct RuleCalibration {
+    /// The rule's gap (m, body to body, ahead or behind in the target lane).
+    pub gap_m: f32,
+    /// Merges it flagged.
+    pub flagged: usize,
+    /// Of them, unsafe by the paper's label.
+    pub flagged_unsafe: usize,
+    /// Merges it cleared.
+    pub cleared: usize,
+    /// Of them, unsafe.
+    pub cleared_unsafe: usize,
+}
+
+impl RuleCalibration {
+    /// P(unsafe | the verdict): the smoothed share of its merges ([`smoothed_share`], as the
+    /// constant forecast smooths it), never 0 or 1 on a finite sample.
+    pub fn unsafe_probability(&self, flagged: bool) -> f64 {
+        if flagged {
+            smoothed_share(self.flagged, self.flagged_unsafe)
+        } else {
+            smoothed_share(self.cleared, self.cleared_unsafe)
+        }
+    }
+
+    /// The share of merges it flags.
+    pub fn flagged_share(&self) -> f64 {
+        self.flagged as f64 / (self.flagged + self.cleared).max(1) as f64
+    }
+
+    /// Whether the counts are counts of one sample.
+    fn is_consistent(&self) -> bool {
+        self.gap_m.is_finite()
+            && self.gap_m >= 0.0
+            && self.flagged_unsafe <= self.flagged
+            && self.cleared_unsafe <= self.cleared
+    }
 }
 
 /// A world calibration that cannot be read or does not belong where it is used.
@@ -373,7 +422,8 @@ impl WorldCalibration {
         if schema != Some(WORLD_CALIBRATION_SCHEMA as u64) {
             return Err(unreadable(format!(
                 "schema {} (this version reads {WORLD_CALIBRATION_SCHEMA}; schema 1 counted contacts \
-                 only — rerun `glad sim calibrate`)",
+                 only, schema 2 kept no forecasts nor TMPUD's rule — rerun `glad sim calibrate`, \
+                 or `--refit --samples CSV` from its merges)",
                 schema.map_or("missing".to_owned(), |s| s.to_string())
             )));
         }
@@ -383,6 +433,21 @@ impl WorldCalibration {
             return Err(unreadable(format!(
                 "not a calibration: a = {}, b = {}, {} unsafe of {} merges",
                 p.a, p.b, c.unsafe_merges, c.merges
+            )));
+        }
+        let r = &c.target_lane_gap;
+        if c.forecasts.len() != c.merges
+            || c.forecasts.iter().any(|q| !(0.0..=1.0).contains(q))
+            || !r.is_consistent()
+            || r.flagged + r.cleared != c.merges
+        {
+            return Err(unreadable(format!(
+                "not a calibration: {} forecasts (each a probability) and TMPUD's {} + {} merges \
+                 for {} merges",
+                c.forecasts.len(),
+                r.flagged,
+                r.cleared,
+                c.merges
             )));
         }
         Ok(Some(c))
@@ -542,6 +607,14 @@ mod tests {
             platt_out_of_fold: s,
             constant_out_of_fold: s,
             constant: s,
+            forecasts: (0..100).map(|k| 0.01 + 0.0005 * k as f64).collect(),
+            target_lane_gap: RuleCalibration {
+                gap_m: 5.0,
+                flagged: 30,
+                flagged_unsafe: 3,
+                cleared: 70,
+                cleared_unsafe: 1,
+            },
             provenance: CalibrationProvenance {
                 kind: "se-ann".into(),
                 encoder_sha256: "e".repeat(64),
@@ -599,18 +672,49 @@ mod tests {
         std::fs::write(&path, "{ not json").unwrap();
         let err = WorldCalibration::load(&dir).unwrap_err().to_string();
         assert!(err.contains(WORLD_CALIBRATION_FILE), "{err}");
-        // A calibration of the first schema (contacts only, a field this one does not have) is
-        // refused by its schema, with what to do.
-        let old = serde_json::to_string(&c)
-            .unwrap()
-            .replace("\"schema\":2", "\"schema\":1")
-            .replace("unsafe_merges", "contacts");
-        std::fs::write(&path, old).unwrap();
-        let err = WorldCalibration::load(&dir).unwrap_err().to_string();
-        assert!(
-            err.contains("schema 1") && err.contains("glad sim calibrate"),
-            "{err}"
-        );
+        // Calibrations of the earlier schemas (contacts only; no forecasts nor TMPUD's rule) are
+        // refused by their schema, with what to do.
+        let json = serde_json::to_string(&c).unwrap();
+        for (schema, old) in [
+            (
+                1,
+                json.replace("\"schema\":3", "\"schema\":1")
+                    .replace("unsafe_merges", "contacts"),
+            ),
+            (2, json.replace("\"schema\":3", "\"schema\":2")),
+        ] {
+            std::fs::write(&path, old).unwrap();
+            let err = WorldCalibration::load(&dir).unwrap_err().to_string();
+            assert!(
+                err.contains(&format!("schema {schema}")) && err.contains("--refit"),
+                "{err}"
+            );
+        }
+        // Forecasts that do not match the merges, or a rule counted on other merges, are refused.
+        for broken in [
+            WorldCalibration {
+                forecasts: vec![0.5; 3],
+                ..c.clone()
+            },
+            WorldCalibration {
+                forecasts: vec![1.5; 100],
+                ..c.clone()
+            },
+            WorldCalibration {
+                target_lane_gap: RuleCalibration {
+                    flagged: 31,
+                    ..c.target_lane_gap
+                },
+                ..c.clone()
+            },
+        ] {
+            broken.save(&dir).unwrap();
+            let err = WorldCalibration::load(&dir).unwrap_err().to_string();
+            assert!(
+                err.contains("not a calibration") && err.contains(WORLD_CALIBRATION_FILE),
+                "{err}"
+            );
+        }
         std::fs::remove_dir_all(&dir).unwrap();
         assert_eq!(WorldCalibration::load(&dir).unwrap(), None);
     }

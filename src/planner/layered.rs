@@ -9,6 +9,7 @@ use serde::Serialize;
 
 use super::method::{LegSolver, Method, AUTHORS_RISK_PER_PERCENT};
 use super::service::{ResolvedRequest, ServicePlan};
+use super::unseen::UnseenPrices;
 use super::vocab::{
     objective_value, risk_percent, FirstStep, Objective, PlanCost, SafetyTable, SolveError, Step,
 };
@@ -226,6 +227,19 @@ impl<'m> Planner<'m> {
         Ok(plan)
     }
 
+    /// The optimal plan of one leg under `safety` whose first behavior is constrained by `first`
+    /// (the detour of [`super::unseen::detour_cost`]).
+    pub fn leg_first(
+        &self,
+        from: LaneIdx,
+        to: LaneIdx,
+        safety: &SafetyTable,
+        objective: Objective,
+        first: FirstStep,
+    ) -> Result<Vec<Step>, SolveError> {
+        self.leg_constrained(from, to, safety, objective, Some(first))
+    }
+
     /// The optimal plan of one leg under the merge estimates remembered so far (`memory`: μ per
     /// merge, as the authors' `lane_risk`). Exact, and nearly always without a new clingo solve:
     /// the plan optimal without estimates is still optimal when it takes none of the risky
@@ -298,8 +312,8 @@ impl<'m> Planner<'m> {
 
     /// The best rest of a service plan from lane `at`, once the tasks `done` (in the order they
     /// were done) are behind (paper Algorithm 1's OptimalPlan): every remaining order and POI
-    /// choice, each leg from [`Planner::leg_under`] with the remembered estimates `memory`, the
-    /// penalty of the whole order (done + rest) when the method weighs preferences. In the result
+    /// choice, each leg from [`Planner::leg_under`] with the remembered estimates `memory` over
+    /// the prices of the merges not yet looked at (`unseen`, per leg goal), the penalty of the whole order (done + rest) when the method weighs preferences. In the result
     /// `service.order` is the whole order; `service.pois`, `service.waypoints` (starting at `at`)
     /// and `legs` cover what remains. Service plans with an unreachable leg are skipped; the error
     /// is returned only when none is left.
@@ -310,6 +324,7 @@ impl<'m> Planner<'m> {
         at: LaneIdx,
         done: &[usize],
         memory: &SafetyTable,
+        unseen: &UnseenPrices,
     ) -> Result<ChosenPlan, SolveError> {
         let objective = method.objective_with(self.risk_per_percent);
         let mut best: Option<Candidate<'_>> = None;
@@ -334,7 +349,7 @@ impl<'m> Planner<'m> {
             let mut value = 0.0;
             let mut from = at;
             for &to in rest {
-                let Some(leg) = legs.solve(self, (from, to), memory, objective)? else {
+                let Some(leg) = legs.solve(self, (from, to), memory, unseen, objective)? else {
                     continue 'plans;
                 };
                 value += leg.value;
@@ -366,14 +381,27 @@ impl<'m> Planner<'m> {
         }
     }
 
-    /// The best service plan of a request for a method, with merge safety `safety`.
+    /// The best service plan of a request for a method, with merge safety `safety` and every
+    /// other merge free.
     pub fn plan(
         &self,
         req: &ResolvedRequest,
         method: Method,
         safety: &SafetyTable,
     ) -> Result<ChosenPlan, SolveError> {
-        self.replan_service(req, method, req.start, &[], safety)
+        self.plan_with(req, method, safety, &UnseenPrices::free())
+    }
+
+    /// The best service plan of a request for a method, with merge safety `safety` and the other
+    /// merges at their `unseen` prices.
+    pub fn plan_with(
+        &self,
+        req: &ResolvedRequest,
+        method: Method,
+        safety: &SafetyTable,
+        unseen: &UnseenPrices,
+    ) -> Result<ChosenPlan, SolveError> {
+        self.replan_service(req, method, req.start, &[], safety, unseen)
     }
 }
 
@@ -393,17 +421,26 @@ struct SolvedLegs {
 }
 
 impl SolvedLegs {
-    /// The leg `(from, to)` under `memory`, solved on first use; `None` when it has no plan.
+    /// The leg `(from, to)` under `memory` over the `unseen` prices of its goal, solved on first
+    /// use; `None` when it has no plan.
     fn solve(
         &mut self,
         planner: &Planner,
         leg: (LaneIdx, LaneIdx),
         memory: &SafetyTable,
+        unseen: &UnseenPrices,
         objective: Objective,
     ) -> Result<Option<&SolvedLeg>, SolveError> {
         let k = match self.legs.iter().position(|(l, _)| *l == leg) {
             Some(k) => k,
             None => {
+                let priced;
+                let memory = if unseen.is_free() {
+                    memory
+                } else {
+                    priced = unseen.leg_memory(leg.1, memory);
+                    &priced
+                };
                 let solved = match planner.leg_under(leg.0, leg.1, memory, objective) {
                     Ok(steps) => {
                         let cost = planner.solver.cost(&steps, memory);

@@ -12,12 +12,14 @@ mod paths;
 pub mod safety;
 pub mod search;
 pub mod service;
+pub mod unseen;
 pub mod vocab;
 
 pub use asp::Solver;
 pub use layered::{ChosenPlan, Planner};
 pub use method::{LegCost, LegSolver, Method, MethodSpec, Perception, AUTHORS_RISK_PER_PERCENT};
 pub use service::{RequestError, ResolvedRequest, ServicePlan, ServiceRequest};
+pub use unseen::{Forecasts, UnseenPrices, UnseenPricing};
 pub use vocab::{
     objective_value, risk_percent, Behavior, FirstStep, Objective, PlanCost, SafetyTable,
     SolveError, Step,

@@ -16,6 +16,7 @@ pub fn oracle_settings(vehicles: usize) -> RunSettings {
         seed: 9,
         solver: Default::default(),
         speed: 8.0,
+        unseen: Default::default(),
         vehicles,
         world_calibration: [None, None],
     }

@@ -670,6 +670,7 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
                 trips: 2,
                 route_spread_percent: 0.0,
             },
+            cfg.tmpud_gap_m,
         )
         .unwrap();
         cal.save(&est.dir).unwrap();

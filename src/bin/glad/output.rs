@@ -341,9 +341,9 @@ mod full_tables {
     /// `glad sim full`: Table I, ours beside the paper's.
     pub fn print_full(run: &FullRun<'_>, table: &[FullMethodResult], methods: &[Method]) {
         println!(
-            "unsafe: a merge followed within 10 s by a contact or another body within 1.0 m (the paper's \
-             label; in the utility), collide: of them with a contact; junction: other contacts a trip (not in \
-             the utility)"
+            "unsafe: trips with a merge followed within 10 s by a contact or another body within 1.0 m \
+             (the paper's label), collide: of them with a contact; events: unsafe merges and other \
+             contacts a trip, each charged 15000 (safe); junction: the other contacts a trip"
         );
         let perception = match run.rendering {
             None => "the oracle's look ahead (nothing rendered)".to_owned(),
@@ -354,8 +354,8 @@ mod full_tables {
             run.map_name, run.trials, run.vehicles, run.seconds
         );
         println!(
-            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>7} {:>8} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",
-            "method", "utility", "cost", "pref", "safe", "unsafe", "collide", "merges", "replans", "timeout", "junction"
+            "{:<9} {:>16} {:>8} {:>7} {:>8} {:>7} {:>8} {:>7} {:>7} {:>8} {:>8} {:>9}   paper (utility, cost, pref, safe)",
+            "method", "utility", "cost", "pref", "safe", "unsafe", "collide", "events", "merges", "replans", "timeout", "junction"
         );
         for (r, m) in table.iter().zip(methods) {
             let paper = authors_table_i(*m).map_or(String::new(), |t| {
@@ -365,7 +365,7 @@ mod full_tables {
                 )
             });
             println!(
-                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>7.3} {:>8.3} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
+                "{:<9} {:>8.1} ± {:<6.0} {:>8.1} {:>7.1} {:>8.1} {:>7.3} {:>8.3} {:>7.2} {:>7.2} {:>8.2} {:>8.2} {:>9.2}   {paper}",
                 r.method,
                 r.utility_mean,
                 r.utility_std,
@@ -374,6 +374,7 @@ mod full_tables {
                 r.safe,
                 r.unsafe_rate,
                 r.collision_rate,
+                r.safety_events_mean,
                 r.merges_mean,
                 r.replans_mean,
                 r.timed_out_rate,
@@ -391,9 +392,9 @@ mod full_tables {
     /// what came of the trip, over the legend.
     pub fn trip_caption(head: &str, seed: u64, vehicles: usize, trip: &FullTripResult) -> String {
         format!(
-            "{head} (seed {seed}), {vehicles} vehicles: {:.0} m, {} merges, {} replans, unsafe merge: {} (contact: {})\n\
+            "{head} (seed {seed}), {vehicles} vehicles: {:.0} m, {} merges, {} replans, unsafe merges: {} (contact: {})\n\
              blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
-            trip.distance, trip.merges, trip.replans, trip.unsafe_behavior, trip.collision
+            trip.distance, trip.merges, trip.replans, trip.unsafe_merges, trip.collision
         )
     }
 

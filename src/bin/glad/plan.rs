@@ -115,6 +115,7 @@ fn drive(
     let cfg = FullConfig {
         vehicles: a.vehicles,
         pricing: a.pricing.pricing,
+        unseen: a.pricing.unseen,
         merge_unsafe_prior: a.pricing.merge_unsafe_prior,
         ..Default::default()
     };
@@ -141,10 +142,17 @@ fn drive(
             calibration =
                 a.pricing
                     .world_calibration(map, a.vehicles, a.seed, Some(&bundle), a.json)?;
-            FullPerception::Vision {
-                estimator: &bundle,
-                renderer: &renderer,
-                calibration: calibration.as_ref(),
+            match a.method.perception() {
+                Some(Perception::SeAnn | Perception::SeSvm) => FullPerception::Vision {
+                    estimator: &bundle,
+                    renderer: &renderer,
+                    calibration: calibration.as_ref(),
+                },
+                // TMPUD's rule, priced by the world's merges the bundle was calibrated on.
+                Some(Perception::TargetLaneGap) => FullPerception::TargetLaneGap {
+                    calibration: calibration.as_ref().map(|c| &c.target_lane_gap),
+                },
+                None => FullPerception::None,
             }
         }
     };

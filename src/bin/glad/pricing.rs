@@ -16,6 +16,13 @@ pub struct PricingArgs {
     /// estimated, at 500 a percent.
     #[arg(long, value_enum, default_value = "posterior")]
     pub pricing: RiskPricing,
+    /// How a merge not yet looked at is priced under the posterior pricing: `look-ahead` — what
+    /// looking at it will cost in expectation, E[min(P̂ · 15000, the detour from there)] over what
+    /// the method's perception forecasts for the world's merges; `share` — the world
+    /// calibration's unsafe share (free without one); `free` — μ = 1, as the paper's Algorithm 1
+    /// starts (the authors' pricing always).
+    #[arg(long, value_enum, default_value = "look-ahead")]
+    pub unseen: glad::planner::UnseenPricing,
     /// The world's share of unsafe merges (default: measured at 120 vehicles).
     #[arg(long, default_value_t = glad::sim::MERGE_UNSAFE_SHARE_120)]
     pub merge_unsafe_prior: f64,

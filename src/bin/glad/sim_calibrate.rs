@@ -210,7 +210,9 @@ fn fit_and_save(
         trips: a.trials,
         route_spread_percent: a.route_spread,
     };
-    let Some(c) = glad::sim::full::calibrate::fit_world_calibration(merges, provenance) else {
+    let gap_m = glad::sim::full::FullConfig::default().tmpud_gap_m;
+    let Some(c) = glad::sim::full::calibrate::fit_world_calibration(merges, provenance, gap_m)
+    else {
         anyhow::bail!(
             "{}: the {} trips met no merge to calibrate on",
             b.dir.display(),
@@ -413,6 +415,18 @@ fn print_fit(c: &glad::estimator::world_calibration::WorldCalibration, path: &st
             s.brier, s.log_loss, s.mean
         );
     }
+    let r = &c.target_lane_gap;
+    println!(
+        "  TMPUD's rule (a vehicle within {} m in the target lane): flags {} merges, {} unsafe \
+         (P = {:.4}); clears {}, {} unsafe (P = {:.4})",
+        r.gap_m,
+        r.flagged,
+        r.flagged_unsafe,
+        r.unsafe_probability(true),
+        r.cleared,
+        r.cleared_unsafe,
+        r.unsafe_probability(false)
+    );
     println!("  → {}", path.display());
 }
 

@@ -157,6 +157,7 @@ fn full_config(a: &FullArgs) -> glad::sim::full::FullConfig {
         ego_speed_mps: a.speed,
         max_seconds: a.max_seconds,
         pricing: a.pricing.pricing,
+        unseen: a.pricing.unseen,
         merge_unsafe_prior: a.pricing.merge_unsafe_prior,
         ..Default::default()
     }
@@ -182,6 +183,7 @@ fn shard_settings(
         seed: a.seed,
         solver: a.solver,
         speed: a.speed,
+        unseen: full_config(a).unseen_pricing(),
         vehicles: a.vehicles,
         world_calibration: loaded.calibrations(),
     }
@@ -205,6 +207,7 @@ fn print_json(
             "seconds": seconds,
             "renderer": loaded.adapter(),
             "pricing": a.pricing.pricing,
+            "unseen": full_config(a).unseen_pricing(),
             "world_calibration": super::output::calibrations_json(loaded.calibrations()),
         }))?
     );
@@ -338,7 +341,7 @@ fn methods_to_run<'a>(
     let wanted = |m: Method| a.methods.is_empty() || a.methods.contains(&m);
     let mut methods = Vec::new();
     for m in Method::ALL.into_iter().filter(|&m| wanted(m)) {
-        match estimators.perception_of(m) {
+        match estimators.perception_of(m, a.pricing.pricing) {
             Ok(p) => methods.push((m, p)),
             Err(Unavailable::NotWithTheOracle) => {
                 eprintln!("{}: does not run with the oracle", m.label())
@@ -346,6 +349,12 @@ fn methods_to_run<'a>(
             Err(Unavailable::NoBundle) => {
                 eprintln!("{}: no bundle for it in {}", m.label(), a.estimator)
             }
+            Err(Unavailable::NoRuleCalibration) => eprintln!(
+                "{}: its rule has no world calibration in {} (`glad sim calibrate` fits one \
+                 beside a bundle's), so the posterior pricing cannot price it",
+                m.label(),
+                a.estimator
+            ),
         }
     }
     methods

@@ -47,6 +47,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
                 "seconds": merged.seconds,
                 "renderer": settings.renderer,
                 "pricing": settings.pricing,
+                "unseen": settings.unseen,
                 "world_calibration": super::output::calibrations_json(settings.world_calibration),
                 "shards": files.len(),
             }))?

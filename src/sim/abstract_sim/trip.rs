@@ -149,7 +149,14 @@ pub fn run_trip(
                     (step.from, step.to),
                     pricing.planner_mu(p, verdict, mu, lambda),
                 );
-                let replanned = planner.replan_service(req, method, step.from, &done, &memory)?;
+                let replanned = planner.replan_service(
+                    req,
+                    method,
+                    step.from,
+                    &done,
+                    &memory,
+                    &crate::planner::UnseenPrices::free(),
+                )?;
                 let keeps_merge = replanned.legs[0].first() == Some(&step);
                 plan = replanned;
                 (leg, k) = (0, 0);

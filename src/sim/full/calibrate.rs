@@ -9,8 +9,8 @@
 //! P(unsafe in this world | estimate) × the collision cost.
 
 use crate::estimator::world_calibration::{
-    CalibrationModel, CalibrationProvenance, ForecastScores, PlattScaling, WorldCalibration,
-    WORLD_CALIBRATION_SCHEMA,
+    CalibrationModel, CalibrationProvenance, ForecastScores, PlattScaling, RuleCalibration,
+    WorldCalibration, WORLD_CALIBRATION_SCHEMA,
 };
 
 use super::result::{FullTripResult, MergeOutcome};
@@ -177,6 +177,7 @@ pub fn probed_merges(trips: &[FullTripResult], k: usize) -> Vec<ProbedMerge> {
 pub fn fit_world_calibration(
     merges: &[ProbedMerge],
     provenance: CalibrationProvenance,
+    tmpud_gap_m: f32,
 ) -> Option<WorldCalibration> {
     let pairs: Vec<(f64, bool)> = merges
         .iter()
@@ -218,6 +219,8 @@ pub fn fit_world_calibration(
     } else {
         (CalibrationModel::Constant, constant)
     };
+    let mut forecasts: Vec<f64> = merges.iter().map(|m| used.apply(m.p_unsafe)).collect();
+    forecasts.sort_by(f64::total_cmp);
     Some(WorldCalibration {
         schema: WORLD_CALIBRATION_SCHEMA,
         platt: used,
@@ -229,8 +232,34 @@ pub fn fit_world_calibration(
         platt_out_of_fold: platt_oof,
         constant_out_of_fold: constant_oof,
         constant: ForecastScores::of(&vec![share; merges.len()], &outcomes),
+        forecasts,
+        target_lane_gap: fit_rule(merges, tmpud_gap_m),
         provenance,
     })
+}
+
+/// TMPUD's rule — a vehicle within `gap_m` (body to body) ahead or behind in the target lane as
+/// the merge began — counted on the probed merges: how many it flags and clears, and how many of
+/// each were unsafe.
+pub fn fit_rule(merges: &[ProbedMerge], gap_m: f32) -> RuleCalibration {
+    let mut r = RuleCalibration {
+        gap_m,
+        flagged: 0,
+        flagged_unsafe: 0,
+        cleared: 0,
+        cleared_unsafe: 0,
+    };
+    for m in merges {
+        let u = usize::from(m.unsafe_behavior());
+        if m.affordance.target_lane_vehicle_within(gap_m) {
+            r.flagged += 1;
+            r.flagged_unsafe += u;
+        } else {
+            r.cleared += 1;
+            r.cleared_unsafe += u;
+        }
+    }
+    r
 }
 
 #[cfg(test)]
@@ -358,7 +387,7 @@ mod tests {
             trips: 10,
             route_spread_percent: 4.0,
         };
-        let c = fit_world_calibration(&merges, prov).unwrap();
+        let c = fit_world_calibration(&merges, prov, 5.0).unwrap();
         assert_eq!((c.merges, c.unsafe_merges), (40, 4));
         assert!((c.unsafe_share() - 0.1).abs() < 1e-12);
         // The constant forecast 0.1 on 4 of 40: Brier 0.1 · 0.9.
@@ -374,11 +403,11 @@ mod tests {
         let noise: Vec<ProbedMerge> = (0..400)
             .map(|i| probed(((i * 37) % 100) as f64 / 100.0 + 0.005, i % 50 == 7, i / 4))
             .collect();
-        let n = fit_world_calibration(&noise, c.provenance.clone()).unwrap();
+        let n = fit_world_calibration(&noise, c.provenance.clone(), 5.0).unwrap();
         assert_eq!(n.model, CalibrationModel::Constant, "{n:?}");
         assert_eq!(n.platt.a, 0.0);
         let share = n.unsafe_probability(0.1);
         assert!((share - n.unsafe_probability(0.9)).abs() < 1e-12 && (share - 0.02).abs() < 0.01);
-        assert!(fit_world_calibration(&[], c.provenance.clone()).is_none());
+        assert!(fit_world_calibration(&[], c.provenance.clone(), 5.0).is_none());
     }
 }

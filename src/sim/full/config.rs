@@ -3,10 +3,11 @@
 
 use serde::Serialize;
 
-use crate::estimator::world_calibration::WorldCalibration;
+use crate::estimator::world_calibration::{RuleCalibration, WorldCalibration};
 use crate::estimator::SafetyEstimator;
 use crate::planner::motion::MotionError;
 use crate::planner::safety::RiskPricing;
+use crate::planner::unseen::UnseenPricing;
 use crate::planner::SolveError;
 use crate::trial::MergeRule;
 
@@ -30,6 +31,9 @@ pub struct FullConfig {
     /// ([`crate::estimator::shift_prior`]); the planner prices it at the collision cost;
     /// [`RiskPricing::Authors`] passes μ as estimated.
     pub pricing: RiskPricing,
+    /// How a merge not yet looked at is priced under the posterior pricing
+    /// ([`crate::planner::unseen`]); the authors' pricing leaves it free, as their Algorithm 1.
+    pub unseen: UnseenPricing,
     /// The world's own share of unsafe merges (the paper's label) at this traffic density (an
     /// estimate, see the constant):
     /// [`MERGE_UNSAFE_SHARE_120`] at 120 vehicles.
@@ -42,6 +46,17 @@ pub struct FullConfig {
 
 pub use crate::sim::MERGE_UNSAFE_SHARE_120;
 
+impl FullConfig {
+    /// How a merge not yet looked at is priced: free under the authors' pricing, else
+    /// [`FullConfig::unseen`].
+    pub fn unseen_pricing(&self) -> UnseenPricing {
+        match self.pricing {
+            RiskPricing::Authors => UnseenPricing::Free,
+            RiskPricing::Posterior => self.unseen,
+        }
+    }
+}
+
 impl Default for FullConfig {
     fn default() -> Self {
         Self {
@@ -51,6 +66,7 @@ impl Default for FullConfig {
             max_seconds: 900.0,
             tmpud_gap_m: 5.0,
             pricing: RiskPricing::Posterior,
+            unseen: UnseenPricing::LookAhead,
             merge_unsafe_prior: MERGE_UNSAFE_SHARE_120,
             label: MergeRule::PAPER,
         }
@@ -84,9 +100,14 @@ pub enum FullPerception<'a> {
         /// shortest plan every trip.
         route_spread_percent: f64,
     },
-    /// TMPUD's non-visual model: μ = 0 when a vehicle is within [`FullConfig::tmpud_gap_m`] in the
-    /// target lane, else 1.
-    TargetLaneGap,
+    /// TMPUD's non-visual rule: a vehicle within [`FullConfig::tmpud_gap_m`] in the target lane
+    /// flags the merge. Under the posterior pricing a verdict is priced at the share of the
+    /// world's merges with that verdict that were unsafe (`calibration`); under the authors' the
+    /// rule is used raw (μ = 0 flagged, 1 clear).
+    TargetLaneGap {
+        /// The rule on the world's merges (`glad sim calibrate`).
+        calibration: Option<&'a RuleCalibration>,
+    },
     /// Never estimates (TPAD).
     None,
     /// Perfect perception: a copy of the world runs the merge 10 s ahead and μ is 0 when the
@@ -120,6 +141,21 @@ pub enum Estimators<'a> {
     },
 }
 
+impl<'a> Estimators<'a> {
+    /// TMPUD's rule on the world's merges, from the world calibration of a head (SE-ANN's first;
+    /// both heads' calibrations see the same merges when `glad sim calibrate` fitted them
+    /// together).
+    pub fn rule_calibration(&self) -> Option<&'a RuleCalibration> {
+        match self {
+            Estimators::Oracle => None,
+            Estimators::Heads { se_ann, se_svm } => [se_ann, se_svm]
+                .into_iter()
+                .flatten()
+                .find_map(|h| h.calibration.map(|c| &c.target_lane_gap)),
+        }
+    }
+}
+
 /// Why a method cannot run with the estimators given.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Unavailable {
@@ -127,13 +163,17 @@ pub enum Unavailable {
     NotWithTheOracle,
     /// It perceives with a head that was not found.
     NoBundle,
+    /// Its rule (TMPUD's) has no world calibration to be priced by under the posterior pricing:
+    /// none of the bundles has one, or the oracle stands in for them.
+    NoRuleCalibration,
 }
 
 impl<'a> Estimators<'a> {
-    /// How `method` perceives merges with these estimators.
+    /// How `method` perceives merges with these estimators, priced by `pricing`.
     pub fn perception_of(
         &self,
         method: crate::planner::Method,
+        pricing: RiskPricing,
     ) -> Result<FullPerception<'a>, Unavailable> {
         use crate::planner::Perception;
         let vision = |head: Option<VisionHead<'a>>| {
@@ -149,7 +189,10 @@ impl<'a> Estimators<'a> {
             (Some(Perception::SeAnn), Estimators::Heads { se_ann, .. }) => vision(*se_ann),
             (Some(Perception::SeSvm), Estimators::Oracle) => Err(Unavailable::NotWithTheOracle),
             (Some(Perception::SeSvm), Estimators::Heads { se_svm, .. }) => vision(*se_svm),
-            (Some(Perception::TargetLaneGap), _) => Ok(FullPerception::TargetLaneGap),
+            (Some(Perception::TargetLaneGap), _) => match (self.rule_calibration(), pricing) {
+                (None, RiskPricing::Posterior) => Err(Unavailable::NoRuleCalibration),
+                (calibration, _) => Ok(FullPerception::TargetLaneGap { calibration }),
+            },
             (None, _) => Ok(FullPerception::None),
         }
     }

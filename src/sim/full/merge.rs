@@ -56,12 +56,12 @@ pub fn perceive(
                 1.0
             }))
         }
-        FullPerception::TargetLaneGap => {
+        FullPerception::TargetLaneGap { calibration } => {
             let a = affordance::measure(world, ego, step.to);
-            Ok(Some(if a.target_lane_vehicle_within(cfg.tmpud_gap_m) {
-                0.0
-            } else {
-                1.0
+            let flagged = a.target_lane_vehicle_within(cfg.tmpud_gap_m);
+            Ok(Some(match (cfg.pricing, calibration) {
+                (RiskPricing::Posterior, Some(c)) => 1.0 - c.unsafe_probability(flagged),
+                _ => f64::from(u8::from(!flagged)),
             }))
         }
         FullPerception::Vision {
@@ -188,9 +188,14 @@ pub(super) fn decide_at_merge(
     }
     if let Some(m) = mu {
         trip.memory.insert((step.from, step.to), m);
-        let new =
-            cx.planner
-                .replan_service(cx.req, cx.method, step.from, &trip.done, &trip.memory)?;
+        let new = cx.planner.replan_service(
+            cx.req,
+            cx.method,
+            step.from,
+            &trip.done,
+            &trip.memory,
+            &trip.unseen,
+        )?;
         let taken = new.legs[0].first() == Some(&step);
         let rest_same = taken
             && new.legs[0][1..] == trip.steps[i + 1..]

@@ -5,13 +5,12 @@
 //! the rest of the service; a merge it keeps is driven for real and watched for 10 s from its
 //! beginning, as the dataset's trials are (`watch`). A merge is unsafe by the paper's label — a
 //! contact, or another vehicle's body within 1.0 m of the ego's, in those 10 s — and the paper
-//! charges "each collision or unsafe behavior": the Safe term measures merge decisions. Contacts
-//! outside every merge window (in the town's signal-free junctions) are counted apart, as a
-//! property of the traffic model, and are not in the utility.
+//! charges "each collision or unsafe behavior": every unsafe merge and every contact of the ego
+//! outside a merge window (in the town's signal-free junctions) is one event, charged apart.
 //!
-//! Utility = −metres driven − 300 · violated preferences − 15000 · \[an unsafe merge\], as in the
-//! abstract simulation. Every method meets the same traffic: the world of trip `t` is seeded from
-//! the trip seed alone.
+//! Utility = −metres driven − 300 · violated preferences − 15000 · unsafe events. Every method meets
+//! the same traffic: the world of trip `t` is seeded from the trip seed alone. A merge a method has
+//! not looked at yet is priced by [`crate::planner::unseen`] ([`FullConfig::unseen`]).
 //!
 //! [`config`] holds the settings and perceptions. [`trip`] runs one trip on its state (`state`):
 //! [`setup`], then

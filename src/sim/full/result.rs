@@ -1,5 +1,5 @@
 //! The outcome of a full trip: the merges it met and what followed each, the ego's contacts, its
-//! track and its utility.
+//! track and its utility, which charges each unsafe event apart.
 
 use serde::Serialize;
 
@@ -53,6 +53,8 @@ pub struct FullTripResult {
     /// 1.0 m, in the 10 s from its beginning): the safety term charges this. Includes
     /// [`FullTripResult::collision`].
     pub unsafe_behavior: bool,
+    /// Merges taken that were unsafe by that rule: each is charged.
+    pub unsafe_merges: u32,
     /// Contacts of the ego outside those windows (junction traffic).
     pub other_contacts: u32,
     /// Merges taken.
@@ -91,14 +93,18 @@ pub struct MergeProbe {
 }
 
 impl FullTripResult {
-    /// The utility under `w`.
+    /// The events the safety term charges, each on its own (the paper: "each collision or
+    /// unsafe behavior incurred a penalty"): every unsafe merge (a contact in its window is part
+    /// of it) and every contact of the ego outside a merge window.
+    pub fn safety_events(&self) -> u32 {
+        self.unsafe_merges + self.other_contacts
+    }
+
+    /// The utility under `w`: −metres − a violation's penalty each − the collision cost per
+    /// [`safety event`](Self::safety_events).
     pub fn utility(&self, w: &UtilityWeights) -> f64 {
         -w.distance * self.distance
             - w.violation * self.violations as f64
-            - if self.unsafe_behavior {
-                w.collision
-            } else {
-                0.0
-            }
+            - w.collision * self.safety_events() as f64
     }
 }

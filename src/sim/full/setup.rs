@@ -12,6 +12,7 @@ use super::result::FullTripResult;
 use super::state::{TripContext, TripState};
 use crate::map::Map;
 use crate::planner::motion::{plan_motion, MotionError};
+use crate::planner::unseen::{Forecasts, UnseenPrices, UnseenPricing};
 use crate::planner::{ChosenPlan, ResolvedRequest, SafetyTable, Step};
 use crate::trial::VehiclePose;
 use crate::world::{Driver, SpawnSpec, VehicleId, World, WorldConfig};
@@ -65,42 +66,80 @@ fn first_trajectory(map: &Map, plan: &ChosenPlan) -> Result<Vec<[f32; 2]>, Motio
     Ok(r_first)
 }
 
-/// What the method knows of the merges before it has estimated any: nothing under the authors'
-/// pricing (μ = 1 for every merge, the paper's Algorithm 1); under the posterior pricing with a
-/// world-calibrated estimator, every merge of the map at the calibration's P(unsafe) for a merge
-/// not yet estimated ([`WorldCalibration::unseen_merge_probability`]) — so an estimate that says
-/// nothing leaves the price of a merge as it was, and the planner does not head for merges only
-/// because nobody has looked at them yet.
+/// What the method knows of the merges before it has looked at any: the merges it remembers (none,
+/// but for a calibration trip, which prices every merge at a random risk drawn from `seed` so that
+/// its plan varies from trip to trip: [`FullPerception::Probe`]) and the price of each merge not
+/// yet looked at ([`FullConfig::unseen_pricing`]):
 ///
-/// [`WorldCalibration::unseen_merge_probability`]: crate::estimator::world_calibration::WorldCalibration::unseen_merge_probability
-///
-/// A calibration trip ([`FullPerception::Probe`] with a spread) instead prices every merge at a
-/// random risk, drawn from `seed`, so that its plan varies from trip to trip.
+/// - [`UnseenPricing::Free`], a method that never looks (TPAD) and the probe: μ = 1.
+/// - [`UnseenPricing::LookAhead`]: `E[min(P̂ · C, detour)]` over what the method's perception
+///   forecasts for the world's merges — a world-calibrated head's forecasts of its calibration's
+///   merges, TMPUD's calibrated verdicts at their shares, the oracle's 0 and 1 at the world's share
+///   ([`FullConfig::merge_unsafe_prior`]), and a head without a world calibration the prior itself
+///   (it says nothing the world has confirmed).
+/// - [`UnseenPricing::Share`]: a world-calibrated head's calibration share; free otherwise.
 ///
 /// [`FullPerception::Probe`]: super::config::FullPerception::Probe
-pub(super) fn prior_memory(cx: &TripContext<'_>, seed: u64) -> SafetyTable {
-    let memory = SafetyTable::new();
-    let calibration = match cx.perception {
-        super::config::FullPerception::Probe {
-            route_spread_percent,
-            ..
-        } if *route_spread_percent > 0.0 && cx.method.uses_safety() => {
-            return random_merge_prices(cx.map, *route_spread_percent, seed);
-        }
-        super::config::FullPerception::Vision {
-            calibration: Some(c),
-            ..
-        } => c,
-        _ => return memory,
-    };
-    if !cx.method.uses_safety() {
-        return memory;
+pub(super) fn prior_knowledge(
+    cx: &TripContext<'_>,
+    seed: u64,
+) -> Result<(SafetyTable, UnseenPrices), FullSimError> {
+    use super::config::FullPerception as P;
+    if let P::Probe {
+        route_spread_percent,
+        ..
+    } = cx.perception
+    {
+        let memory = if *route_spread_percent > 0.0 && cx.method.uses_safety() {
+            random_merge_prices(cx.map, *route_spread_percent, seed)
+        } else {
+            SafetyTable::new()
+        };
+        return Ok((memory, UnseenPrices::free()));
     }
-    crate::planner::safety::unseen_merges(
-        &cx.map.graph,
-        cx.cfg.pricing,
-        calibration.unseen_merge_probability(),
-    )
+    let free = Ok((SafetyTable::new(), UnseenPrices::free()));
+    if !cx.method.uses_safety() {
+        return free;
+    }
+    let prior = cx.cfg.merge_unsafe_prior;
+    let forecasts = match (cx.cfg.unseen_pricing(), cx.perception) {
+        (UnseenPricing::Free, _) | (_, P::None | P::Probe { .. }) => return free,
+        (UnseenPricing::Share, P::Vision { calibration, .. }) => {
+            return Ok((
+                SafetyTable::new(),
+                match calibration {
+                    Some(c) => {
+                        UnseenPrices::uniform(cx.planner, 1.0 - c.unseen_merge_probability())
+                    }
+                    None => UnseenPrices::free(),
+                },
+            ))
+        }
+        (UnseenPricing::Share, P::Oracle | P::TargetLaneGap { .. }) => return free,
+        (UnseenPricing::LookAhead, P::Vision { calibration, .. }) => match calibration {
+            Some(c) => Forecasts::sample(&c.forecasts),
+            None => Forecasts::constant(prior),
+        },
+        (UnseenPricing::LookAhead, P::Oracle) => Forecasts::perfect(prior),
+        (UnseenPricing::LookAhead, P::TargetLaneGap { calibration }) => match calibration {
+            Some(r) => {
+                let flagged = r.flagged_share();
+                Forecasts::weighted(&[
+                    (r.unsafe_probability(true), flagged),
+                    (r.unsafe_probability(false), 1.0 - flagged),
+                ])
+                // A rule that flags every merge or none is one forecast.
+                .or_else(|_| Forecasts::constant(r.unsafe_probability(flagged >= 0.5)))
+            }
+            None => Forecasts::constant(prior),
+        },
+    }
+    .expect("forecasts are probabilities: calibrations and the prior are checked on loading");
+    let objective = cx.method.objective_with(cx.planner.risk_per_percent());
+    Ok((
+        SafetyTable::new(),
+        UnseenPrices::look_ahead(cx.planner, cx.req, objective, &forecasts)?,
+    ))
 }
 
 /// Every merge of `map`, each way, at μ = 1 − a risk drawn uniformly from 0 to `spread_percent`
@@ -119,11 +158,11 @@ pub fn random_merge_prices(map: &Map, spread_percent: f64, seed: u64) -> SafetyT
 }
 
 /// Sets the trip up: the world and the ego, the method's first plan (with what it knows of the
-/// merges before estimating any, [`prior_memory`]) and the first leg to drive from the start.
+/// merges before looking at any, [`prior_knowledge`]) and the first leg to drive from the start.
 pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a>, FullSimError> {
     let (world, ego) = spawn_world(cx.map, cx.req, cx.cfg, seed);
-    let memory = prior_memory(cx, seed);
-    let plan = cx.planner.plan(cx.req, cx.method, &memory)?;
+    let (memory, unseen) = prior_knowledge(cx, seed)?;
+    let plan = cx.planner.plan_with(cx.req, cx.method, &memory, &unseen)?;
     let r_first = first_trajectory(cx.map, &plan)?;
     let done: Vec<usize> = Vec::new();
     let mut history: VecDeque<Vec<VehiclePose>> = VecDeque::with_capacity(12);
@@ -142,6 +181,7 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
         ego,
         plan,
         memory,
+        unseen,
         done,
         history,
         r,
@@ -192,5 +232,78 @@ mod tests {
                 })
                 .collect();
         assert!(varied.len() >= 3, "{varied:?} (shortest: {shortest:?})");
+    }
+
+    /// TMPUD's rule, calibrated on the world's merges, prices a merge it has not looked at at what
+    /// looking will cost: each verdict's calibrated P(unsafe) at its share, capped by the detour —
+    /// never free where a detour costs something; raw under the authors' pricing, as their
+    /// Algorithm 1, it is free.
+    #[test]
+    fn tmpud_pays_for_a_merge_it_has_not_seen() {
+        use crate::estimator::world_calibration::RuleCalibration;
+        use crate::planner::vocab::COLLISION_COST;
+        use crate::sim::full::FullPerception;
+        let map = Map::builtin();
+        let req = ServiceRequest::paper().resolve(&map).unwrap();
+        let planner =
+            Planner::with_risk_price(&map, 150).with_leg_solver(crate::planner::LegSolver::Search);
+        let rule = RuleCalibration {
+            gap_m: 5.0,
+            flagged: 200,
+            flagged_unsafe: 22,
+            cleared: 741,
+            cleared_unsafe: 20,
+        };
+        let perception = FullPerception::TargetLaneGap {
+            calibration: Some(&rule),
+        };
+        let cfg = FullConfig::default();
+        let cx = TripContext {
+            map: &map,
+            planner: &planner,
+            req: &req,
+            method: Method::Tmpud,
+            perception: &perception,
+            cfg: &cfg,
+        };
+        let (memory, unseen) = prior_knowledge(&cx, 1).unwrap();
+        assert!(memory.is_empty());
+        let objective = Method::Tmpud.objective_with(150);
+        let (f, q_f, q_c) = (
+            rule.flagged_share(),
+            rule.unsafe_probability(true),
+            rule.unsafe_probability(false),
+        );
+        let mut priced = 0;
+        for (&merge, &mu) in unseen.for_goal(req.destination) {
+            let mean = f * q_f + (1.0 - f) * q_c;
+            let others = crate::planner::UnseenPrices::uniform(&planner, 1.0 - mean);
+            let d = crate::planner::unseen::detour_cost(
+                &planner,
+                merge,
+                req.destination,
+                objective,
+                others.for_goal(req.destination),
+            )
+            .unwrap()
+            .unwrap_or(0.0);
+            let expected =
+                f * (q_f * COLLISION_COST).min(d) + (1.0 - f) * (q_c * COLLISION_COST).min(d);
+            assert!(
+                ((1.0 - mu) * COLLISION_COST - expected).abs() < 1e-6,
+                "{merge:?}"
+            );
+            priced += usize::from(d > 0.0 && mu < 1.0);
+        }
+        assert!(priced > 0);
+        let authors = FullConfig {
+            pricing: crate::planner::safety::RiskPricing::Authors,
+            ..cfg
+        };
+        let cx = TripContext {
+            cfg: &authors,
+            ..cx
+        };
+        assert!(prior_knowledge(&cx, 1).unwrap().1.is_free());
     }
 }

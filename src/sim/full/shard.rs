@@ -24,8 +24,10 @@ pub struct TripRecord {
     pub violations: u32,
     /// A contact within 10 s of a merge.
     pub collision: bool,
-    /// A merge unsafe by the paper's label (what the safety term charges).
+    /// A merge unsafe by the paper's label.
     pub unsafe_behavior: bool,
+    /// Merges unsafe by it (each charged).
+    pub unsafe_merges: u32,
     /// Other contacts.
     pub other_contacts: u32,
     /// Merges taken.
@@ -46,6 +48,7 @@ impl TripRecord {
             violations: r.violations,
             collision: r.collision,
             unsafe_behavior: r.unsafe_behavior,
+            unsafe_merges: r.unsafe_merges,
             other_contacts: r.other_contacts,
             merges: r.merges,
             replans: r.replans,
@@ -61,6 +64,7 @@ impl TripRecord {
             violations: self.violations,
             collision: self.collision,
             unsafe_behavior: self.unsafe_behavior,
+            unsafe_merges: self.unsafe_merges,
             other_contacts: self.other_contacts,
             merges: self.merges,
             replans: self.replans,
@@ -98,6 +102,8 @@ pub struct RunSettings {
     pub solver: crate::planner::LegSolver,
     /// The ego's cruise speed (m/s).
     pub speed: f32,
+    /// How a merge not yet looked at is priced.
+    pub unseen: crate::planner::UnseenPricing,
     /// Other vehicles on the map.
     pub vehicles: usize,
     /// The SE-ANN and SE-SVM bundles' world calibrations, where they have one.

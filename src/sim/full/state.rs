@@ -37,8 +37,10 @@ pub(super) struct TripState<'m> {
     pub ego: crate::world::VehicleId,
     /// The service plan being driven.
     pub plan: ChosenPlan,
-    /// μ remembered per merge.
+    /// μ remembered per merge looked at.
     pub memory: SafetyTable,
+    /// The price of each merge not looked at yet, per leg goal.
+    pub unseen: crate::planner::UnseenPrices,
     /// Tasks done so far, in order.
     pub done: Vec<usize>,
     /// The scenes of the last ticks (at most 11), the newest last.

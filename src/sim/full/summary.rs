@@ -20,8 +20,11 @@ pub struct FullMethodResult {
     pub cost: f64,
     /// Mean preference term.
     pub pref: f64,
-    /// Mean safety term (the collision cost for a trip with an unsafe merge).
+    /// Mean safety term (the collision cost for each unsafe merge and each contact outside a
+    /// merge window).
     pub safe: f64,
+    /// Mean events the safety term charges a trip.
+    pub safety_events_mean: f64,
     /// Share of trips with an unsafe merge by the paper's label (a contact, or another body
     /// within 1.0 m, in the 10 s from a merge's beginning): what the safety term charges.
     pub unsafe_rate: f64,
@@ -33,7 +36,7 @@ pub struct FullMethodResult {
     pub replans_mean: f64,
     /// Share of trips abandoned at the time limit.
     pub timed_out_rate: f64,
-    /// Mean contacts a trip outside merge windows (junction traffic; not in the utility).
+    /// Mean contacts a trip outside merge windows (junction traffic; charged as safety events).
     pub other_contacts_mean: f64,
     /// Mean simulated seconds a trip.
     pub seconds_mean: f64,
@@ -84,13 +87,8 @@ pub fn summarise_full(
         utility_std: std,
         cost: avg(&|r| -w.distance * r.distance),
         pref: avg(&|r| -w.violation * r.violations as f64),
-        safe: avg(&|r| {
-            if r.unsafe_behavior {
-                -w.collision
-            } else {
-                0.0
-            }
-        }),
+        safe: avg(&|r| -w.collision * r.safety_events() as f64),
+        safety_events_mean: avg(&|r| r.safety_events() as f64),
         unsafe_rate: avg(&|r| r.unsafe_behavior as u8 as f64),
         collision_rate: avg(&|r| r.collision as u8 as f64),
         merges_mean: avg(&|r| r.merges as f64),

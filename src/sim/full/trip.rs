@@ -24,7 +24,7 @@ pub fn run_trip(
 }
 
 /// [`run_trip`], returning with the trip the plan it started from: made with what `method` knows
-/// of the merges before estimating any ([`super::setup::prior_memory`]), so that what a trip
+/// of the merges before estimating any ([`super::setup::prior_knowledge`]), so that what a trip
 /// reports as its first plan is the one it drove from, whatever the pricing.
 pub fn run_trip_from_first_plan(
     map: &Map,

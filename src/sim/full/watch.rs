@@ -42,10 +42,11 @@ impl MergeWatches {
 }
 
 /// Writes the outcomes of `closed` into their merge events; an unsafe one makes the trip's
-/// [`FullTripResult::unsafe_behavior`].
+/// [`FullTripResult::unsafe_behavior`] and counts in [`FullTripResult::unsafe_merges`].
 fn record(closed: Vec<crate::sim::watch::Closed<usize>>, r: &mut FullTripResult) {
     for c in closed {
         r.unsafe_behavior |= c.outcome.unsafe_behavior;
+        r.unsafe_merges += u32::from(c.outcome.unsafe_behavior);
         if let Some(e) = r.merge_events.get_mut(c.payload) {
             e.outcome = Some(c.outcome);
         }
@@ -153,5 +154,57 @@ mod tests {
 
         let (cut, _) = forced_merge(None, 4.0);
         assert!(cut.watched_s < 4.1 && !cut.unsafe_behavior, "{cut:?}");
+    }
+
+    /// A trip that takes two merges, each with a car closing fast from behind in the target lane
+    /// (a contact or a near miss), is charged the collision cost twice: once per unsafe merge.
+    #[test]
+    fn a_trip_with_two_unsafe_merges_is_charged_twice() {
+        use crate::sim::abstract_sim::UtilityWeights;
+        let map = Map::builtin();
+        let (lane, target) = lane_and_neighbour(&map);
+        let mut world = World::new(&map, WorldConfig::default());
+        let ego = world.spawn(SpawnSpec::idm_car(lane, 10.0, 4.0, 4.0, false, 1));
+        let mut r = FullTripResult::default();
+        let mut watches = MergeWatches::new(MergeRule::PAPER);
+        for (k, (from, to)) in [(lane, target), (target, lane)].into_iter().enumerate() {
+            let s = world.vehicle(ego).s;
+            world.spawn(SpawnSpec::idm_car(
+                to,
+                s - 10.0,
+                12.0,
+                12.0,
+                false,
+                2 + k as u64,
+            ));
+            r.merge_events.push(MergeEvent {
+                at: [0.0, 0.0],
+                time_s: world.time(),
+                step: crate::planner::Step {
+                    from,
+                    behavior: crate::planner::Behavior::MergeLeft,
+                    to,
+                },
+                mu: None,
+                taken: true,
+                outcome: None,
+            });
+            world.start_lane_change(ego, to, 3.0);
+            watches.begin(k, ego, &world);
+            let end = world.time() + f64::from(MergeRule::PAPER.window_s) + 0.5;
+            while world.time() < end {
+                watches.step_tick(&mut world, &mut r);
+            }
+        }
+        let outcomes: Vec<_> = r.merge_events.iter().map(|e| e.outcome).collect();
+        assert!(
+            outcomes
+                .iter()
+                .all(|o| o.is_some_and(|o| o.unsafe_behavior)),
+            "{outcomes:?}"
+        );
+        assert_eq!((r.unsafe_merges, r.safety_events()), (2, 2));
+        let w = UtilityWeights::default();
+        assert_eq!(r.utility(&w), -r.distance - 2.0 * w.collision);
     }
 }
