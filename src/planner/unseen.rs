@@ -63,7 +63,7 @@ impl Forecasts {
         let total: f64 = points.iter().map(|p| p.1).sum();
         let bad = points
             .iter()
-            .find(|&&(q, w)| !(0.0..=1.0).contains(&q) || !(w > 0.0 && w.is_finite()));
+            .find(|&&(q, w)| !((0.0..=1.0).contains(&q) && w > 0.0 && w.is_finite()));
         if let Some(p) = bad {
             return Err(BadForecasts(format!("{p:?}")));
         }
