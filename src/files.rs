@@ -5,17 +5,48 @@
 
 use std::path::{Path, PathBuf};
 
+/// `PATH.tmp`, the temporary an output written whole goes through before it takes its name
+/// ([`write_whole`], [`write_via_temp`]).
+pub fn temp_path(path: &Path) -> PathBuf {
+    let mut name = path.as_os_str().to_owned();
+    name.push(".tmp");
+    PathBuf::from(name)
+}
+
 /// Writes `bytes` to `PATH.tmp` and renames it to `path`: the file at `path` is the old one or
 /// the whole new one, never a part. A failed write removes the temporary.
 pub fn write_whole(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let mut name = path.as_os_str().to_owned();
-    name.push(".tmp");
-    let tmp = PathBuf::from(name);
+    let tmp = temp_path(path);
     if let Err(e) = std::fs::write(&tmp, bytes) {
         let _ = std::fs::remove_file(&tmp);
         return Err(e);
     }
     std::fs::rename(&tmp, path)
+}
+
+/// [`write_whole`] for a file that something else writes, such as a library that creates and
+/// streams its own file (an HDF5 file, a burn record): removes the temporary `PATH.tmp` a killed
+/// run left, calls `write` with that temporary's path, and renames the temporary to `path`, so
+/// that the file at `path` is the old one or the whole new one, never a part. `write` must have
+/// written and closed the whole file when it returns. A failed `write` removes the temporary and
+/// returns its error; a failed rename returns `rename_failed(temporary, error)`, so that each
+/// caller keeps its own message.
+pub fn write_via_temp<T, E>(
+    path: &Path,
+    write: impl FnOnce(&Path) -> Result<T, E>,
+    rename_failed: impl FnOnce(&Path, std::io::Error) -> E,
+) -> Result<T, E> {
+    let tmp = temp_path(path);
+    let _ = std::fs::remove_file(&tmp);
+    let written = match write(&tmp) {
+        Ok(v) => v,
+        Err(e) => {
+            let _ = std::fs::remove_file(&tmp);
+            return Err(e);
+        }
+    };
+    std::fs::rename(&tmp, path).map_err(|e| rename_failed(&tmp, e))?;
+    Ok(written)
 }
 
 /// Why an output could not be locked.
@@ -81,5 +112,63 @@ pub fn die_quietly_on_closed_pipe() {
     // SAFETY: called before any thread starts; SIG_DFL is a valid disposition for SIGPIPE.
     unsafe {
         libc::signal(libc::SIGPIPE, libc::SIG_DFL);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_file_written_via_its_temporary_takes_the_name_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("out.h5");
+        let tmp = temp_path(&out);
+        assert_eq!(tmp, dir.path().join("out.h5.tmp"));
+        // A temporary a killed run left is replaced.
+        std::fs::write(&tmp, b"stale").unwrap();
+        let no_rename = |_: &Path, e: std::io::Error| e.to_string();
+        let n = write_via_temp(
+            &out,
+            |t| {
+                assert!(!t.exists());
+                std::fs::write(t, b"new").map_err(|e| e.to_string())?;
+                Ok(3)
+            },
+            no_rename,
+        )
+        .unwrap();
+        assert_eq!((n, std::fs::read(&out).unwrap()), (3, b"new".to_vec()));
+        assert!(!tmp.exists());
+        // A failed write leaves the old file and no temporary.
+        let e = write_via_temp(
+            &out,
+            |t| {
+                std::fs::write(t, b"part").unwrap();
+                Err::<(), _>("disk full".to_owned())
+            },
+            no_rename,
+        );
+        assert_eq!(e, Err("disk full".to_owned()));
+        assert_eq!(std::fs::read(&out).unwrap(), b"new");
+        assert!(!tmp.exists());
+        // A failed rename is the caller's error, naming the temporary.
+        let missing = dir.path().join("no/such/dir/out.h5");
+        let e = write_via_temp(
+            &missing,
+            |_| Ok::<_, String>(()),
+            |t, _| t.display().to_string(),
+        );
+        assert_eq!(e, Err(temp_path(&missing).display().to_string()));
+    }
+
+    #[test]
+    fn a_file_written_whole_replaces_the_old_one() {
+        let dir = tempfile::tempdir().unwrap();
+        let out = dir.path().join("a.json");
+        write_whole(&out, b"1").unwrap();
+        write_whole(&out, b"22").unwrap();
+        assert_eq!(std::fs::read(&out).unwrap(), b"22");
+        assert!(!temp_path(&out).exists());
     }
 }

@@ -48,6 +48,14 @@ impl Shard {
     }
 }
 
+/// The worker count of a run not told how many threads to use: the CPUs this process may run on
+/// ([`std::thread::available_parallelism`], which counts the CPU affinity mask and a cgroup's
+/// quota, not the machine's cores), or 1 where that cannot be known. What a batch returns does not
+/// depend on it (see [`map_indexed`]), only how fast it runs.
+pub fn default_threads() -> usize {
+    std::thread::available_parallelism().map_or(1, |n| n.get())
+}
+
 /// Runs `f` on a pool of `threads` workers (at least one), so that the rayon work inside it —
 /// [`map_indexed`], a `par_bridge` — uses exactly those; if no pool can be built (no threads to be
 /// had), `f` runs on rayon's global pool, with the same results.
@@ -111,6 +119,11 @@ mod tests {
     fn a_failed_job_is_the_batchs_error() {
         let r = map_indexed(100, 2, |i| if i == 37 { Err(i) } else { Ok(i) });
         assert_eq!(r, Err(37));
+    }
+
+    #[test]
+    fn the_default_is_at_least_one_thread() {
+        assert!(default_threads() >= 1);
     }
 
     #[test]

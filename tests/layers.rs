@@ -1,6 +1,8 @@
 //! The library's import graph, read from its sources: the layers depend one way (each module only on
 //! the modules below it in [`LAYERS`], the picture in `ARCHITECTURE.md`), and no two sibling modules
-//! inside a layer import each other, directly or round a longer circle.
+//! inside a layer import each other, directly or round a longer circle. The collector's and the
+//! trainer's libraries have no layer list, but no two of their modules import each other either,
+//! directly or round a longer circle.
 //!
 //! A reference is any `crate::a::b…` or `super::…` path outside comments and outside the
 //! `#[cfg(test)]` module at the end of a file. It joins the two modules below their closest common
@@ -196,15 +198,13 @@ fn layers_depend_only_downwards() {
     assert!(upward.is_empty(), "arrows up the layers: {upward:?}");
 }
 
-#[test]
-fn sibling_modules_form_no_circle() {
+/// A circle of arrows (its first module repeated at its end), if there is one: a depth-first
+/// search for a back edge.
+fn first_circle(arrows: impl IntoIterator<Item = (ModPath, ModPath)>) -> Option<Vec<ModPath>> {
     let mut next: BTreeMap<ModPath, BTreeSet<ModPath>> = BTreeMap::new();
-    for (from, to) in arrows(&src_dir()) {
-        if from.len() > 1 {
-            next.entry(from).or_default().insert(to);
-        }
+    for (from, to) in arrows {
+        next.entry(from).or_default().insert(to);
     }
-    // Depth-first search for a back edge.
     fn visit(
         m: &ModPath,
         next: &BTreeMap<ModPath, BTreeSet<ModPath>>,
@@ -233,10 +233,44 @@ fn sibling_modules_form_no_circle() {
         None
     }
     let mut state = BTreeMap::new();
-    for m in next.keys() {
-        if let Some(circle) = visit(m, &next, &mut state, &mut Vec::new()) {
-            let names: Vec<String> = circle.iter().map(|m| m.join("::")).collect();
-            panic!("modules import each other: {}", names.join(" → "));
+    next.keys()
+        .find_map(|m| visit(m, &next, &mut state, &mut Vec::new()))
+}
+
+/// `a → b → a` for a circle.
+fn circle_text(circle: &[ModPath]) -> String {
+    let names: Vec<String> = circle.iter().map(|m| m.join("::")).collect();
+    names.join(" → ")
+}
+
+#[test]
+fn sibling_modules_form_no_circle() {
+    let siblings = arrows(&src_dir())
+        .into_iter()
+        .filter(|(from, _)| from.len() > 1);
+    if let Some(circle) = first_circle(siblings) {
+        panic!("modules import each other: {}", circle_text(&circle));
+    }
+}
+
+#[test]
+fn the_collector_and_the_trainer_form_no_circle() {
+    for krate in ["collector", "trainer"] {
+        let src = PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+            .join(krate)
+            .join("src");
+        let got = arrows(&src);
+        // The reader found the crate's modules (an empty graph would pass for the wrong reason).
+        assert!(
+            got.len() > 3,
+            "{krate}/src: only {} arrows between modules",
+            got.len()
+        );
+        if let Some(circle) = first_circle(got) {
+            panic!(
+                "{krate}: modules import each other: {}",
+                circle_text(&circle)
+            );
         }
     }
 }
@@ -271,4 +305,12 @@ fn the_reader_sees_the_arrows_it_should() {
     .into_iter()
     .collect();
     assert_eq!(got, want);
+    // The circle finder: each of the two circles alone, and none in a chain.
+    let circle = |top: bool| {
+        let some = got.iter().filter(|(from, _)| (from.len() == 1) == top);
+        first_circle(some.cloned()).map(|c| circle_text(&c))
+    };
+    assert_eq!(circle(true).as_deref(), Some("map → world → map"));
+    assert_eq!(circle(false).as_deref(), Some("map::a → map::b → map::a"));
+    assert_eq!(first_circle([(p("a"), p("b")), (p("b"), p("c"))]), None);
 }

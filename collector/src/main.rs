@@ -122,9 +122,7 @@ fn collect(a: CollectArgs) -> Result<()> {
             ))
         }
     });
-    let threads = a
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = a.threads.unwrap_or_else(glad::parallel::default_threads);
     let report = run::run(RunOptions {
         map: &map,
         config: &cfg,

@@ -15,10 +15,10 @@ use anyhow::{bail, Result};
 use glad::estimator::manifest::Confusion;
 use serde::{Deserialize, Serialize};
 
-use crate::curves::{verdicts, CurvePoint, THRESHOLD};
 use crate::data::ImData;
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::scoring::{verdicts, CurvePoint, THRESHOLD};
 use crate::splits::{Split, SplitKind};
 
 /// The ceiling's name in curves, tables and pictures.

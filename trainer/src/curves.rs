@@ -10,7 +10,7 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
-use glad::estimator::manifest::{Confusion, Metrics};
+use glad::estimator::manifest::Confusion;
 use glad::picture::lines::{draw_lines, LineSeries};
 use serde::{Deserialize, Serialize};
 
@@ -18,6 +18,7 @@ use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel, CEILING_HEAD};
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
 use crate::provenance::Leak;
+use crate::scoring::{verdicts, CurvePoint, THRESHOLD};
 use crate::splits::{Split, SplitKind};
 
 /// The authors' F1 at 1/6 … 6/6 (the paper's Fig. 4, [`glad::paper::F1_CURVES`]): (head, split) →
@@ -36,30 +37,6 @@ const fn authors_curve(c: glad::paper::F1Curve) -> (&'static str, SplitKind, [f6
         glad::paper::Split::CrossRoad => SplitKind::CrossRoad,
     };
     (c.head.label(), split, c.f1)
-}
-
-/// One point of a learning curve.
-#[derive(Debug, Clone, Serialize, Deserialize)]
-pub struct CurvePoint {
-    /// `se-ann` or `se-svm`.
-    pub head: String,
-    /// `same-road` or `cross-road`.
-    pub split: String,
-    /// k of k/6.
-    pub sixths: usize,
-    /// Training rows used.
-    pub train_len: usize,
-    /// Test rows.
-    pub test_len: usize,
-    /// Scores.
-    #[serde(flatten)]
-    pub metrics: Metrics,
-    /// Confusion matrix.
-    pub confusion: Confusion,
-    /// The authors' F1 at this point.
-    pub authors_f1: f64,
-    /// Fit time (s).
-    pub fit_seconds: f64,
 }
 
 /// Options of a curves run.
@@ -81,14 +58,6 @@ pub struct CurvesConfig {
     /// What the encoder's pretraining shares with the scored rows, when the user let it score
     /// anyway (`--allow-leak`): recorded in `curves.json`.
     pub allowed_leak: Option<Leak>,
-}
-
-/// Verdict threshold on P(unsafe) of the curves and of exported bundles.
-pub const THRESHOLD: f32 = 0.5;
-
-/// Verdicts (1 = unsafe) at P(unsafe) ≥ `threshold`.
-pub fn verdicts(p: &[f32], threshold: f32) -> Vec<u8> {
-    p.iter().map(|&v| (v >= threshold) as u8).collect()
 }
 
 /// Runs the curves and writes the outputs into `out`; with `ceiling` (the affordance inputs of the

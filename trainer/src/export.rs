@@ -17,10 +17,10 @@ use serde::Serialize;
 
 use crate::calibration::{calibration, draw_reliability, Calibration, CALIBRATION_BINS};
 use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel};
-use crate::curves::{verdicts, THRESHOLD};
 use crate::data::ImData;
 use crate::features::Features;
 use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::scoring::{verdicts, THRESHOLD};
 use crate::splits::{Split, SplitKind, TRAIN_SHARE};
 
 /// Bins of the μ histograms.

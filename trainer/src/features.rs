@@ -495,7 +495,8 @@ fn compute_parts(
 }
 
 /// Assembles the parts with the dataset's columns and the encoder's identity into a temporary
-/// HDF5 file, reads it back, and renames it to `out`; a failure removes the temporary.
+/// HDF5 file, reads it back, and renames it to `out` ([`glad::files::write_via_temp`]); a failure
+/// removes the temporary.
 fn assemble(
     data: &ImData,
     run: &ExtractionRun,
@@ -503,14 +504,11 @@ fn assemble(
     parts: &Path,
     out: &Path,
 ) -> Result<()> {
-    let tmp = out.with_extension("h5.tmp");
-    let _ = std::fs::remove_file(&tmp);
-    let written = write_file(data, run, provenance, parts, &tmp, out);
-    if let Err(e) = written {
-        let _ = std::fs::remove_file(&tmp);
-        return Err(e);
-    }
-    std::fs::rename(&tmp, out).with_context(|| format!("cannot move {} into place", tmp.display()))
+    glad::files::write_via_temp(
+        out,
+        |tmp| write_file(data, run, provenance, parts, tmp, out),
+        |tmp, e| anyhow::Error::new(e).context(format!("cannot move {} into place", tmp.display())),
+    )
 }
 
 /// Copies the parts into `/features`, one encoder batch (one chunk) at a time.

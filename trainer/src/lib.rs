@@ -3,9 +3,8 @@
 //! same-road and cross-road splits, and exports estimator bundles for the planner.
 //!
 //! Modules by stage: [`data`] (IM batches) → [`pretrain`] → [`features`] → [`heads`] ([`adadelta`],
-//! [`smo`]) → [`splits`] / [`curves`] (with the perception [`ceiling`]) → [`export`] →
-//! [`ship`]; [`torch`]
-//! imports PyTorch weights.
+//! [`smo`]) → [`splits`] / [`curves`] (with the perception [`ceiling`], both scored as in
+//! [`scoring`]) → [`export`] → [`ship`]; [`torch`] imports PyTorch weights.
 
 #![deny(missing_docs)]
 
@@ -21,6 +20,7 @@ pub mod objective;
 pub mod plot;
 pub mod pretrain;
 pub mod provenance;
+pub mod scoring;
 pub mod ship;
 pub mod smo;
 pub mod splits;

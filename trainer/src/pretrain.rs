@@ -661,17 +661,21 @@ fn save_encoder(
         ..EncoderProvenance::of_rows(data, rows, cfg.held_out.as_deref().map(Path::new))?
     }
     .save_for(&enc_path)?;
-    let tmp = out.join("encoder.bpk.tmp");
-    let mut store = BurnpackStore::from_file(&tmp)
-        .overwrite(true)
-        .with_to_adapter(glad::estimator::WithoutParamIds);
-    model
-        .encoder
-        .clone()
-        .valid()
-        .save_into(&mut store)
-        .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))?;
-    std::fs::rename(&tmp, &enc_path)?;
+    glad::files::write_via_temp(
+        &enc_path,
+        |tmp| {
+            let mut store = BurnpackStore::from_file(tmp)
+                .overwrite(true)
+                .with_to_adapter(glad::estimator::WithoutParamIds);
+            model
+                .encoder
+                .clone()
+                .valid()
+                .save_into(&mut store)
+                .map_err(|e| anyhow::anyhow!("{}: {e}", tmp.display()))
+        },
+        |_, e| e.into(),
+    )?;
     Ok(enc_path)
 }
 

@@ -77,9 +77,7 @@ pub fn ship(
             bundles.display()
         );
     }
-    let mut tmp = out.as_os_str().to_owned();
-    tmp.push(".tmp");
-    let tmp = PathBuf::from(tmp);
+    let tmp = glad::files::temp_path(out);
     if tmp.exists() {
         std::fs::remove_dir_all(&tmp)
             .with_context(|| format!("{}: cannot remove", tmp.display()))?;

@@ -139,7 +139,7 @@ pub fn run(args: AbstractArgs) -> Result<()> {
         .risk_per_percent
         .unwrap_or(pricing.default_risk_per_percent());
     let planner = Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = glad::parallel::default_threads();
     let trials = a.trials;
     let perceptions = perceptions(&a, &map)?;
     let start = Instant::now();
@@ -247,7 +247,7 @@ fn run_authors_protocol(a: AuthorsArgs) -> Result<()> {
         seed,
         requests: a.requests,
         leg_order,
-        threads: std::thread::available_parallelism().map_or(1, |n| n.get()),
+        threads: glad::parallel::default_threads(),
     };
     if cfg.batches == 0 || cfg.epochs == 0 {
         bail!("--batches and --epochs must be at least 1");

@@ -259,7 +259,7 @@ fn drive(
         max_seconds: a.max_seconds,
         ..Default::default()
     };
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = glad::parallel::default_threads();
     let done = std::sync::atomic::AtomicUsize::new(0);
     let start = std::time::Instant::now();
     let quiet = a.json;

@@ -34,9 +34,7 @@ pub struct TrialsArgs {
 pub fn run(a: TrialsArgs) -> Result<()> {
     let map = Map::load_or_builtin(a.map.as_deref())?;
     let cfg = super::trial::load_config(a.config.as_deref())?;
-    let threads = a
-        .threads
-        .unwrap_or_else(|| std::thread::available_parallelism().map_or(1, |n| n.get()));
+    let threads = a.threads.unwrap_or_else(glad::parallel::default_threads);
     let start = Instant::now();
     let outcomes = batch::run_trials(&map, &cfg, a.seed, a.count, threads, &|_| {})?;
     let summary = batch::summarise(&map, &outcomes, start.elapsed().as_secs_f64());

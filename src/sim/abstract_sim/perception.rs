@@ -37,7 +37,7 @@ pub fn tmpud_confusion(
     gap_m: f32,
 ) -> Result<crate::planner::safety::ConfusionModel, crate::trial::TrialError> {
     let cfg = crate::trial::TrialConfig::default();
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = crate::parallel::default_threads();
     let out = crate::trial::batch::run_trials(map, &cfg, seed, trials, threads, &|_| {})?;
     let (mut tp, mut tn, mut fp, mut fn_) = (0, 0, 0, 0);
     for o in &out {
