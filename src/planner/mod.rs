@@ -6,6 +6,7 @@
 pub mod asp;
 pub mod authors;
 pub mod layered;
+pub mod look_ahead;
 pub mod method;
 pub mod motion;
 mod paths;

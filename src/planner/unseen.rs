@@ -11,7 +11,7 @@
 //! pricing every unseen merge at the share ([`UnseenPricing::Share`]) makes the planner drive
 //! round merges it never looks at.
 //!
-//! The detour is measured on the leg: from the merge's lane to the leg's goal, the best plan whose
+//! The prices are computed by [`super::look_ahead`]. The detour is measured on the leg: from the merge's lane to the leg's goal, the best plan whose
 //! first behavior does not enter the merge's target lane against the best one whose first
 //! behavior does, under the method's own objective, with every other merge at the mean forecast.
 //! That is what the detour costs an uninformative perception, which then plans exactly as with
@@ -23,9 +23,7 @@ use std::collections::BTreeMap;
 
 use serde::{Deserialize, Serialize};
 
-use super::layered::Planner;
-use super::service::ResolvedRequest;
-use super::vocab::{Objective, SafetyTable, SolveError, COLLISION_COST};
+use super::vocab::SafetyTable;
 use crate::map::LaneIdx;
 
 /// How the planner prices a merge it has not looked at yet.
@@ -112,39 +110,6 @@ impl Forecasts {
     }
 }
 
-/// The extra objective cost of not taking merge `(from, to)` on a leg from its lane to `goal`,
-/// the other merges at their prices in `others`: `Some(∞)` when every plan to the goal must take
-/// it, `None` when no plan to the goal takes it (its price cannot matter), else the best plan
-/// avoiding it minus the best taking it (≥ 0), its own risk left out.
-pub fn detour_cost(
-    planner: &Planner<'_>,
-    merge: (LaneIdx, LaneIdx),
-    goal: LaneIdx,
-    objective: Objective,
-    others: &SafetyTable,
-) -> Result<Option<f64>, SolveError> {
-    use super::vocab::FirstStep;
-    let mut safety = others.clone();
-    safety.remove(&merge);
-    let value = |first| -> Result<Option<f64>, SolveError> {
-        match planner.leg_first(merge.0, goal, &safety, objective, first) {
-            Ok(steps) => {
-                let cost = planner.solver().cost(&steps, &safety);
-                Ok(Some(super::vocab::objective_value(objective, &cost)))
-            }
-            Err(SolveError::NoPlan { .. }) => Ok(None),
-            Err(e) => Err(e),
-        }
-    };
-    let Some(take) = value(FirstStep::Enter(merge.1))? else {
-        return Ok(None);
-    };
-    Ok(Some(match value(FirstStep::Avoid(merge.1))? {
-        Some(avoid) => (avoid - take).max(0.0),
-        None => f64::INFINITY,
-    }))
-}
-
 /// μ of every merge not yet looked at, per leg goal: what [`Planner::replan_service`] adds to the
 /// merges remembered when it solves a leg.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -161,10 +126,10 @@ impl UnseenPrices {
         Self::default()
     }
 
-    /// Every merge of the planner's map, both ways, at `mu`, whatever the leg.
-    pub fn uniform(planner: &Planner<'_>, mu: f64) -> Self {
+    /// Every merge of `graph`, both ways, at `mu`, whatever the leg.
+    pub fn uniform(graph: &crate::map::LaneGraph, mu: f64) -> Self {
         let mut otherwise = SafetyTable::new();
-        for (lane, left) in planner.map().graph.merge_pairs() {
+        for (lane, left) in graph.merge_pairs() {
             otherwise.insert((lane, left), mu);
             otherwise.insert((left, lane), mu);
         }
@@ -174,45 +139,19 @@ impl UnseenPrices {
         }
     }
 
-    /// [`UnseenPricing::LookAhead`] for a method of `objective` whose perception forecasts
-    /// `forecasts`: for every goal of `req`'s service plans and every merge of the map (both
-    /// ways), `μ = 1 − E[min(P̂ · C, detour)] / C` with C the collision cost, the detour's own
-    /// merges at the mean forecast (what they cost taken unchecked); a leg to a goal outside the
-    /// request prices a merge at the mean forecast.
-    pub fn look_ahead(
-        planner: &Planner<'_>,
-        req: &ResolvedRequest,
-        objective: Objective,
-        forecasts: &Forecasts,
-    ) -> Result<Self, SolveError> {
-        let mut prices = Self::uniform(planner, 1.0 - forecasts.mean());
-        let merges: Vec<(LaneIdx, LaneIdx)> = prices.otherwise.keys().copied().collect();
-        let mut goals: Vec<LaneIdx> = req
-            .service_plans()
-            .iter()
-            .flat_map(|sp| sp.waypoints[1..].iter().copied())
-            .collect();
-        goals.sort_unstable();
-        goals.dedup();
-        for goal in goals {
-            let mut table = SafetyTable::new();
-            for &merge in &merges {
-                let mu = match detour_cost(planner, merge, goal, objective, &prices.otherwise)? {
-                    None => 1.0,
-                    Some(detour) => {
-                        1.0 - forecasts.expected_look_cost(COLLISION_COST, detour) / COLLISION_COST
-                    }
-                };
-                table.insert(merge, mu);
-            }
-            prices.by_goal.insert(goal, table);
-        }
-        Ok(prices)
+    /// Per leg goal the prices in `by_goal`, for any other goal those in `otherwise`.
+    pub fn per_goal(by_goal: BTreeMap<LaneIdx, SafetyTable>, otherwise: SafetyTable) -> Self {
+        Self { by_goal, otherwise }
     }
 
     /// Whether every unseen merge is free.
     pub fn is_free(&self) -> bool {
         self.otherwise.is_empty() && self.by_goal.is_empty()
+    }
+
+    /// μ of the unseen merges on a leg to a goal without prices of its own.
+    pub fn otherwise(&self) -> &SafetyTable {
+        &self.otherwise
     }
 
     /// μ of the unseen merges on a leg to `goal`.
@@ -232,90 +171,6 @@ impl UnseenPrices {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::map::Map;
-    use crate::planner::{LegSolver, Method, ServiceRequest};
-
-    /// The built-in town's planner (exact search, the posterior pricing's 150 a percent) and the
-    /// paper's request.
-    fn town() -> (&'static Map, Planner<'static>, ResolvedRequest) {
-        let map: &'static Map = Box::leak(Box::new(Map::builtin()));
-        let planner = Planner::with_risk_price(map, 150).with_leg_solver(LegSolver::Search);
-        let req = ServiceRequest::paper().resolve(map).unwrap();
-        (map, planner, req)
-    }
-
-    /// An uninformative forecast (P̂ = the share for every merge) prices an unseen merge exactly as
-    /// the planner will price it once seen — the share's expected collision cost, or the detour
-    /// where that is cheaper — and never above the share's price, so its first plan is never
-    /// worse than with every merge at the share. The oracle's forecasts leave most merges free.
-    #[test]
-    fn an_uninformative_forecast_gets_the_shares_price() {
-        let (_, planner, req) = town();
-        // Low enough that some of the town's detours (up to ≈ 630 m) cost more than its risk.
-        let share = 0.02;
-        let objective = Method::Glad.objective_with(150);
-        let blind = UnseenPrices::look_ahead(
-            &planner,
-            &req,
-            objective,
-            &Forecasts::constant(share).unwrap(),
-        )
-        .unwrap();
-        let at_share = UnseenPrices::uniform(&planner, 1.0 - share);
-        let goal = req.destination;
-        let (mut capped, mut at_detour) = (0, 0);
-        for (&merge, &mu) in blind.for_goal(goal) {
-            let price = (1.0 - mu) * COLLISION_COST;
-            let others = at_share.for_goal(goal);
-            let expected = match detour_cost(&planner, merge, goal, objective, others).unwrap() {
-                None => 0.0,
-                Some(d) => (share * COLLISION_COST).min(d),
-            };
-            assert!(
-                (price - expected).abs() < 1e-6,
-                "{merge:?}: {price} vs {expected}"
-            );
-            assert!(mu >= 1.0 - share - 1e-12);
-            if (price - share * COLLISION_COST).abs() < 1e-6 {
-                capped += 1;
-            } else if price > 0.0 {
-                at_detour += 1;
-            }
-        }
-        assert!(
-            capped > 0 && at_detour > 0,
-            "{capped} at the share, {at_detour} at the detour"
-        );
-        let none = SafetyTable::new();
-        let looked = planner
-            .plan_with(&req, Method::Glad, &none, &blind)
-            .unwrap();
-        let shared = planner
-            .plan_with(&req, Method::Glad, &none, &at_share)
-            .unwrap();
-        assert!(
-            looked.objective <= shared.objective,
-            "{} vs {}",
-            looked.objective,
-            shared.objective
-        );
-
-        let oracle = UnseenPrices::look_ahead(
-            &planner,
-            &req,
-            objective,
-            &Forecasts::perfect(share).unwrap(),
-        )
-        .unwrap();
-        let risky = oracle
-            .for_goal(goal)
-            .values()
-            .filter(|&&mu| crate::planner::risk_percent(mu) > 0)
-            .count();
-        assert!(risky * 4 < oracle.for_goal(goal).len(), "{risky} risky");
-        assert!(UnseenPrices::free().is_free() && !oracle.is_free());
-    }
-
     /// The oracle pays the share of the detour, an uninformative forecast the smaller of its
     /// expected collision cost and the detour, and bad forecasts are refused.
     #[test]

@@ -88,7 +88,7 @@ pub fn run(a: FullArgs) -> Result<()> {
     let loaded = Loaded::load(&a, &map)?;
     let estimators = loaded.estimators();
     let methods = methods_to_run(&a, &estimators);
-    let threads = std::thread::available_parallelism().map_or(1, |n| n.get());
+    let threads = glad::parallel::default_threads();
     let progress = Progress::new(methods.len() * trips.len(), a.json);
     let start = std::time::Instant::now();
     let results = run_full_trips(

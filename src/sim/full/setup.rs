@@ -109,7 +109,7 @@ pub(super) fn prior_knowledge(
                 SafetyTable::new(),
                 match calibration {
                     Some(c) => {
-                        UnseenPrices::uniform(cx.planner, 1.0 - c.unseen_merge_probability())
+                        UnseenPrices::uniform(&cx.map.graph, 1.0 - c.unseen_merge_probability())
                     }
                     None => UnseenPrices::free(),
                 },
@@ -138,7 +138,7 @@ pub(super) fn prior_knowledge(
     let objective = cx.method.objective_with(cx.planner.risk_per_percent());
     Ok((
         SafetyTable::new(),
-        UnseenPrices::look_ahead(cx.planner, cx.req, objective, &forecasts)?,
+        crate::planner::look_ahead::look_ahead_prices(cx.planner, cx.req, objective, &forecasts)?,
     ))
 }
 
@@ -277,8 +277,8 @@ mod tests {
         let mut priced = 0;
         for (&merge, &mu) in unseen.for_goal(req.destination) {
             let mean = f * q_f + (1.0 - f) * q_c;
-            let others = crate::planner::UnseenPrices::uniform(&planner, 1.0 - mean);
-            let d = crate::planner::unseen::detour_cost(
+            let others = crate::planner::UnseenPrices::uniform(&map.graph, 1.0 - mean);
+            let d = crate::planner::look_ahead::detour_cost(
                 &planner,
                 merge,
                 req.destination,
