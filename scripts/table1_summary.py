@@ -12,7 +12,7 @@ import sys
 VARIANTS = [
     ("oracle", "the oracle"),
     ("world", "world-trained bundles"),
-    ("paper", "paper-preset bundles (the constant price)"),
+    ("paper", "paper-preset bundles"),
     ("world-share", "world-trained bundles, unseen merges at the share"),
 ]
 
