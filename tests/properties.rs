@@ -17,7 +17,7 @@ mod full_shards {
 
     use glad::parallel::Shard;
     use glad::planner::Method;
-    use glad::sim::full::{merge_shards, FullTripResult, ShardFile, TripRecord};
+    use glad::sim::full::{merge_shards, FullTripResult, ShardFile, TripTotals};
     use proptest::prelude::*;
 
     /// A trip with random totals (what a shard file keeps of it).
@@ -46,16 +46,18 @@ mod full_shards {
                     to,
                 )| {
                     FullTripResult {
-                        distance,
-                        violations,
-                        collision,
-                        unsafe_behavior: unsafe_b || collision,
-                        unsafe_merges: u32::from(unsafe_b || collision) * (1 + merges % 2),
-                        other_contacts: other,
-                        merges,
-                        replans,
-                        seconds,
-                        timed_out: to,
+                        totals: TripTotals {
+                            distance,
+                            violations,
+                            collision,
+                            unsafe_behavior: unsafe_b || collision,
+                            unsafe_merges: u32::from(unsafe_b || collision) * (1 + merges % 2),
+                            other_contacts: other,
+                            merges,
+                            replans,
+                            seconds,
+                            timed_out: to,
+                        },
                         ..Default::default()
                     }
                 },
@@ -101,8 +103,8 @@ mod full_shards {
             prop_assert_eq!(merged.trials, trials);
             prop_assert_eq!(&merged.methods, &methods);
             for (m, trips) in merged.trips.iter().enumerate() {
-                let got: Vec<TripRecord> = trips.iter().map(TripRecord::of).collect();
-                let want: Vec<TripRecord> = whole[m].iter().map(TripRecord::of).collect();
+                let got: Vec<TripTotals> = trips.iter().map(|t| t.totals).collect();
+                let want: Vec<TripTotals> = whole[m].iter().map(|t| t.totals).collect();
                 prop_assert_eq!(got, want);
             }
             // Leaving any one shard out is refused.

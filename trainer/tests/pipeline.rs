@@ -589,7 +589,7 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
             .merge_events
             .iter()
             .all(|e| e.mu.is_none() && e.taken));
-        assert!(glad_trip.distance > 300.0 && tpad_trip.distance > 300.0);
+        assert!(glad_trip.totals.distance > 300.0 && tpad_trip.totals.distance > 300.0);
         assert_eq!(a, run(1), "the full simulation is not reproducible");
 
         // The world calibration: TPAD's trips with every merge probed by the bundle (the merges
@@ -635,21 +635,24 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
             // Probing changes nothing the ego does.
             assert_eq!(
                 (
-                    probed_trip.distance,
+                    probed_trip.totals.distance,
                     &probed_trip.collisions,
-                    probed_trip.merges
+                    probed_trip.totals.merges
                 ),
                 (
-                    plain_trip.distance,
+                    plain_trip.totals.distance,
                     &plain_trip.collisions,
-                    plain_trip.merges
+                    plain_trip.totals.merges
                 )
             );
         }
         let merges = probed_merges(&cal_trips, 0);
         assert_eq!(
             merges.len(),
-            cal_trips.iter().map(|t| t.merges as usize).sum::<usize>()
+            cal_trips
+                .iter()
+                .map(|t| t.totals.merges as usize)
+                .sum::<usize>()
         );
         assert!(!merges.is_empty());
         let glad::estimator::bundle::BundleIdentity {
@@ -757,10 +760,10 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
         assert!((risky_world.unseen_merge_probability() - 0.3).abs() < 0.01);
         let wary = glad_trip(&cfg, &risky_world);
         assert!(
-            wary[0].merges < tpad_trip.merges,
+            wary[0].totals.merges < tpad_trip.totals.merges,
             "GLAD {} merges, TPAD {}",
-            wary[0].merges,
-            tpad_trip.merges
+            wary[0].totals.merges,
+            tpad_trip.totals.merges
         );
         std::fs::remove_file(
             est.dir

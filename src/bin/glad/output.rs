@@ -394,7 +394,7 @@ mod full_tables {
         format!(
             "{head} (seed {seed}), {vehicles} vehicles: {:.0} m, {} merges, {} replans, unsafe merges: {} (contact: {})\n\
              blue: first plan · orange: driven · green ring: merged · red cross: replanned instead",
-            trip.distance, trip.merges, trip.replans, trip.unsafe_merges, trip.collision
+            trip.totals.distance, trip.totals.merges, trip.totals.replans, trip.totals.unsafe_merges, trip.totals.collision
         )
     }
 
@@ -445,14 +445,14 @@ mod full_tables {
         }
         println!(
             "{:.0} m in {:.0} s, {} merges, {} replans, {} preference(s) violated, unsafe merge: {} (contact: {}){}",
-            trip.distance,
-            trip.seconds,
-            trip.merges,
-            trip.replans,
-            trip.violations,
-            trip.unsafe_behavior,
-            trip.collision,
-            if trip.timed_out {
+            trip.totals.distance,
+            trip.totals.seconds,
+            trip.totals.merges,
+            trip.totals.replans,
+            trip.totals.violations,
+            trip.totals.unsafe_behavior,
+            trip.totals.collision,
+            if trip.totals.timed_out {
                 " (abandoned at the time limit)"
             } else {
                 ""

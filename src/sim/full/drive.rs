@@ -30,7 +30,7 @@ pub(super) fn drive_layout(
         if let Some((i, step)) = drive.merge_due(&trip.world) {
             match decide_at_merge(cx, trip, i, step)? {
                 MergeDecision::Avoid { mu, new } => {
-                    trip.r.replans += 1;
+                    trip.r.totals.replans += 1;
                     trip.record_merge(step, mu, false);
                     drive.stop(&mut trip.world);
                     trip.replan_around(new, step);
@@ -41,7 +41,7 @@ pub(super) fn drive_layout(
                         relayout_after = Some(trip.adopt_rest(new, i));
                     }
                     trip.record_merge(step, mu, true);
-                    trip.r.merges += 1;
+                    trip.r.totals.merges += 1;
                     trip.last_merge_s = Some(trip.world.time());
                     drive.begin_merge(&mut trip.world);
                     let event = trip.r.merge_events.len() - 1;
@@ -125,8 +125,8 @@ impl TripState<'_> {
                 .iter()
                 .map(|l| cx.planner.solver().cost(l, &SafetyTable::new()).distance)
                 .sum::<f64>();
-        self.r.distance += left;
-        self.r.timed_out = true;
+        self.r.totals.distance += left;
+        self.r.totals.timed_out = true;
     }
 
     /// Steps the world one tick and records it: the ego's contacts, what the merges being watched
@@ -147,15 +147,15 @@ impl TripState<'_> {
                     in_junction: map.graph.lanes[v.lane].junction.is_some(),
                 };
                 if e.after_merge {
-                    self.r.collision = true;
+                    self.r.totals.collision = true;
                 } else {
-                    self.r.other_contacts += 1;
+                    self.r.totals.other_contacts += 1;
                 }
                 self.r.collisions.push(e);
             }
         }
         let p = self.world.vehicle(self.ego).state.position();
-        self.r.distance += crate::map::geometry::dist(self.last, p) as f64;
+        self.r.totals.distance += crate::map::geometry::dist(self.last, p) as f64;
         self.last = p;
         if self.history.len() == 11 {
             self.history.pop_front();

@@ -176,7 +176,7 @@ pub(super) fn decide_at_merge(
         });
     }
     let mut mu = None;
-    if cx.method.uses_safety() && trip.r.replans < MAX_REPLANS_PER_TRIP {
+    if cx.method.uses_safety() && trip.r.totals.replans < MAX_REPLANS_PER_TRIP {
         mu = perceive(
             cx.perception,
             &trip.world,

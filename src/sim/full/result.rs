@@ -1,7 +1,7 @@
 //! The outcome of a full trip: the merges it met and what followed each, the ego's contacts, its
 //! track and its utility, which charges each unsafe event apart.
 
-use serde::Serialize;
+use serde::{Deserialize, Serialize};
 
 use crate::planner::Step;
 use crate::sim::abstract_sim::UtilityWeights;
@@ -40,9 +40,10 @@ pub struct CollisionEvent {
     pub in_junction: bool,
 }
 
-/// The outcome of one full trip of one method (`Default`: nothing driven, nothing met).
-#[derive(Debug, Clone, Default, PartialEq, Serialize)]
-pub struct FullTripResult {
+/// The scalar outcome of one trip: what its utility and the summaries need, and all a shard file
+/// keeps of it (`Default`: nothing driven, nothing met).
+#[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
+pub struct TripTotals {
     /// Metres driven.
     pub distance: f64,
     /// Preferences violated by the order driven.
@@ -51,7 +52,7 @@ pub struct FullTripResult {
     pub collision: bool,
     /// Whether a merge it took was unsafe by the paper's rule (a contact, or another body within
     /// 1.0 m, in the 10 s from its beginning): the safety term charges this. Includes
-    /// [`FullTripResult::collision`].
+    /// [`TripTotals::collision`].
     pub unsafe_behavior: bool,
     /// Merges taken that were unsafe by that rule: each is charged.
     pub unsafe_merges: u32,
@@ -67,6 +68,31 @@ pub struct FullTripResult {
     /// [`FullConfig::max_seconds`](super::FullConfig::max_seconds); it is then charged the
     /// metres its plan had left, as if it had driven them.
     pub timed_out: bool,
+}
+
+impl TripTotals {
+    /// The events the safety term charges, each on its own (the paper: "each collision or
+    /// unsafe behavior incurred a penalty"): every unsafe merge (a contact in its window is part
+    /// of it) and every contact of the ego outside a merge window.
+    pub fn safety_events(&self) -> u32 {
+        self.unsafe_merges + self.other_contacts
+    }
+
+    /// The utility under `w`: −metres − a violation's penalty each − the collision cost per
+    /// [`safety event`](Self::safety_events).
+    pub fn utility(&self, w: &UtilityWeights) -> f64 {
+        -w.distance * self.distance
+            - w.violation * self.violations as f64
+            - w.collision * self.safety_events() as f64
+    }
+}
+
+/// The outcome of one full trip of one method (`Default`: nothing driven, nothing met).
+#[derive(Debug, Clone, Default, PartialEq, Serialize)]
+pub struct FullTripResult {
+    /// Its scalar outcome, written as keys of this object.
+    #[serde(flatten)]
+    pub totals: TripTotals,
     /// The merges met, in order.
     pub merge_events: Vec<MergeEvent>,
     /// The ego's contacts, in order.
@@ -93,18 +119,13 @@ pub struct MergeProbe {
 }
 
 impl FullTripResult {
-    /// The events the safety term charges, each on its own (the paper: "each collision or
-    /// unsafe behavior incurred a penalty"): every unsafe merge (a contact in its window is part
-    /// of it) and every contact of the ego outside a merge window.
+    /// [`TripTotals::safety_events`] of its totals.
     pub fn safety_events(&self) -> u32 {
-        self.unsafe_merges + self.other_contacts
+        self.totals.safety_events()
     }
 
-    /// The utility under `w`: −metres − a violation's penalty each − the collision cost per
-    /// [`safety event`](Self::safety_events).
+    /// [`TripTotals::utility`] of its totals.
     pub fn utility(&self, w: &UtilityWeights) -> f64 {
-        -w.distance * self.distance
-            - w.violation * self.violations as f64
-            - w.collision * self.safety_events() as f64
+        self.totals.utility(w)
     }
 }

@@ -8,72 +8,12 @@ use std::path::{Path, PathBuf};
 
 use serde::{Deserialize, Serialize};
 
-use super::result::FullTripResult;
+use super::result::{FullTripResult, TripTotals};
 
 /// Value of a shard file's `kind`.
 pub const SHARD_KIND: &str = "glad-sim-full-shard";
 
 pub use crate::parallel::Shard;
-
-/// What the summaries need of one trip (the events, track and trajectory stay behind).
-#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
-pub struct TripRecord {
-    /// Metres driven.
-    pub distance: f64,
-    /// Preferences violated.
-    pub violations: u32,
-    /// A contact within 10 s of a merge.
-    pub collision: bool,
-    /// A merge unsafe by the paper's label.
-    pub unsafe_behavior: bool,
-    /// Merges unsafe by it (each charged).
-    pub unsafe_merges: u32,
-    /// Other contacts.
-    pub other_contacts: u32,
-    /// Merges taken.
-    pub merges: u32,
-    /// Replans.
-    pub replans: u32,
-    /// Simulated seconds.
-    pub seconds: f64,
-    /// Abandoned at the time limit.
-    pub timed_out: bool,
-}
-
-impl TripRecord {
-    /// The record of a trip.
-    pub fn of(r: &FullTripResult) -> Self {
-        Self {
-            distance: r.distance,
-            violations: r.violations,
-            collision: r.collision,
-            unsafe_behavior: r.unsafe_behavior,
-            unsafe_merges: r.unsafe_merges,
-            other_contacts: r.other_contacts,
-            merges: r.merges,
-            replans: r.replans,
-            seconds: r.seconds,
-            timed_out: r.timed_out,
-        }
-    }
-
-    /// A trip result with these numbers and no events, for the summaries.
-    pub fn to_result(self) -> FullTripResult {
-        FullTripResult {
-            distance: self.distance,
-            violations: self.violations,
-            collision: self.collision,
-            unsafe_behavior: self.unsafe_behavior,
-            unsafe_merges: self.unsafe_merges,
-            other_contacts: self.other_contacts,
-            merges: self.merges,
-            replans: self.replans,
-            seconds: self.seconds,
-            timed_out: self.timed_out,
-            ..Default::default()
-        }
-    }
-}
 
 /// The settings every shard of one run must share, as `glad sim full --shard-out` writes them
 /// (fields in name order, as the files have always had them).
@@ -125,8 +65,9 @@ pub struct ShardFile {
     pub settings: RunSettings,
     /// The methods, in run order (written by their labels).
     pub methods: Vec<crate::planner::Method>,
-    /// Per method (in `methods` order), its trips of this shard in trip order.
-    pub trips: Vec<Vec<TripRecord>>,
+    /// Per method (in `methods` order), the totals of its trips of this shard in trip order (the
+    /// events, track and trajectory stay behind).
+    pub trips: Vec<Vec<TripTotals>>,
     /// Wall seconds this shard took.
     pub seconds: f64,
 }
@@ -189,7 +130,7 @@ impl ShardFile {
             methods,
             trips: results
                 .iter()
-                .map(|r| r.iter().map(TripRecord::of).collect())
+                .map(|r| r.iter().map(|t| t.totals).collect())
                 .collect(),
             seconds,
         }
@@ -302,7 +243,10 @@ pub fn merge_shards(files: &[(PathBuf, ShardFile)]) -> Result<MergedRun, ShardEr
     for s in by_index.into_iter().flatten() {
         seconds += s.seconds;
         for (m, t) in s.trips.iter().enumerate() {
-            trips[m].extend(t.iter().map(|r| r.to_result()));
+            trips[m].extend(t.iter().map(|&totals| FullTripResult {
+                totals,
+                ..Default::default()
+            }));
         }
     }
     Ok(MergedRun {

@@ -52,8 +52,8 @@ pub fn run_trip_from_first_plan(
 /// Finishes the trip: the outcomes of merges still watched (their windows cut short), its
 /// simulated seconds and the preferences the order driven violates.
 fn finish(cx: &TripContext<'_>, mut trip: TripState<'_>) -> FullTripResult {
-    trip.r.seconds = trip.world.time();
-    trip.watches.close_all(trip.r.seconds, &mut trip.r);
-    trip.r.violations = cx.req.violations(&trip.done).0;
+    trip.r.totals.seconds = trip.world.time();
+    trip.watches.close_all(trip.r.totals.seconds, &mut trip.r);
+    trip.r.totals.violations = cx.req.violations(&trip.done).0;
     trip.r
 }

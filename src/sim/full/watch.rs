@@ -1,6 +1,7 @@
 //! Watching the merges the ego takes in a full trip ([`crate::sim::watch::MergeWatches`], each
 //! watch carrying the index of its merge event): when a window closes, the merge event gets its
-//! outcome, and an unsafe one makes the trip's [`FullTripResult::unsafe_behavior`].
+//! outcome, and an unsafe one makes the trip's
+//! [`TripTotals::unsafe_behavior`](super::TripTotals::unsafe_behavior).
 
 use super::result::FullTripResult;
 use crate::trial::MergeRule;
@@ -42,11 +43,12 @@ impl MergeWatches {
 }
 
 /// Writes the outcomes of `closed` into their merge events; an unsafe one makes the trip's
-/// [`FullTripResult::unsafe_behavior`] and counts in [`FullTripResult::unsafe_merges`].
+/// [`TripTotals::unsafe_behavior`](super::TripTotals::unsafe_behavior) and counts in
+/// [`TripTotals::unsafe_merges`](super::TripTotals::unsafe_merges).
 fn record(closed: Vec<crate::sim::watch::Closed<usize>>, r: &mut FullTripResult) {
     for c in closed {
-        r.unsafe_behavior |= c.outcome.unsafe_behavior;
-        r.unsafe_merges += u32::from(c.outcome.unsafe_behavior);
+        r.totals.unsafe_behavior |= c.outcome.unsafe_behavior;
+        r.totals.unsafe_merges += u32::from(c.outcome.unsafe_behavior);
         if let Some(e) = r.merge_events.get_mut(c.payload) {
             e.outcome = Some(c.outcome);
         }
@@ -72,7 +74,8 @@ mod tests {
 
     /// Forces the ego (at 30 m, 8 m/s) into the neighbour lane with a car there at `other` (its
     /// station (m) and speed (m/s), if any), watching the merge for `seconds`, then closes what
-    /// is still open; returns the outcome and the trip's [`FullTripResult::unsafe_behavior`].
+    /// is still open; returns the outcome and the trip's
+    /// [`TripTotals::unsafe_behavior`](super::TripTotals::unsafe_behavior).
     fn forced_merge(other: Option<(f32, f32)>, seconds: f64) -> (MergeOutcome, bool) {
         let map = Map::builtin();
         let (lane, target) = lane_and_neighbour(&map);
@@ -111,7 +114,7 @@ mod tests {
         watches.close_all(world.time(), &mut r);
         (
             r.merge_events[0].outcome.expect("closed"),
-            r.unsafe_behavior,
+            r.totals.unsafe_behavior,
         )
     }
 
@@ -203,8 +206,8 @@ mod tests {
                 .all(|o| o.is_some_and(|o| o.unsafe_behavior)),
             "{outcomes:?}"
         );
-        assert_eq!((r.unsafe_merges, r.safety_events()), (2, 2));
+        assert_eq!((r.totals.unsafe_merges, r.safety_events()), (2, 2));
         let w = UtilityWeights::default();
-        assert_eq!(r.utility(&w), -r.distance - 2.0 * w.collision);
+        assert_eq!(r.utility(&w), -r.totals.distance - 2.0 * w.collision);
     }
 }
