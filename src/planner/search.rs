@@ -329,6 +329,27 @@ impl BehaviorGraph {
         }
     }
 
+    /// The behaviors open from state `(lane, k)` of a leg from `from`, each with the lane it
+    /// enters, in [`BehaviorGraph::moves`] order: into a planned lane other than `from` (a plan
+    /// is a simple path), and at `k = 0` only where `first` allows. The search and its test's
+    /// reference expand states by this one rule.
+    fn expansions(
+        &self,
+        lane: LaneIdx,
+        k: usize,
+        from: LaneIdx,
+        first: Option<FirstStep>,
+    ) -> impl Iterator<Item = (Behavior, LaneIdx)> + '_ {
+        self.moves[lane.index()]
+            .iter()
+            .copied()
+            .filter(move |&(_, next)| {
+                next != from
+                    && self.planned[next.index()]
+                    && !(k == 0 && first.is_some_and(|f| !f.allows(next)))
+            })
+    }
+
     /// Per lane, a lower bound on the priority-1 cost from it to `to` (`u64::MAX` where `to`
     /// cannot be reached): the distance objective's metres and turns without risk (risk only
     /// adds), or MINI's per-behavior cost times the fewest behaviors. Consistent — no behavior
@@ -453,13 +474,7 @@ impl BehaviorGraph {
             if k == h {
                 continue;
             }
-            for &(behavior, next) in &self.moves[lane.index()] {
-                if next == from || !self.planned[next.index()] {
-                    continue;
-                }
-                if k == 0 && first.is_some_and(|f| !f.allows(next)) {
-                    continue;
-                }
+            for (behavior, next) in self.expansions(lane, k, from, first) {
                 if bound[next.index()] == u64::MAX {
                     continue;
                 }
@@ -526,13 +541,7 @@ mod tests {
             if k == h {
                 continue;
             }
-            for &(behavior, next) in &g.moves[lane.index()] {
-                if next == from || !g.planned[next.index()] {
-                    continue;
-                }
-                if k == 0 && first.is_some_and(|f| !f.allows(next)) {
-                    continue;
-                }
+            for (behavior, next) in g.expansions(lane, k, from, first) {
                 let (d1, d0) = g.step_cost(behavior, lane, next, safety, objective);
                 let cost = (c1 + d1, c0 + d0);
                 let s = idx(next, k + 1);
