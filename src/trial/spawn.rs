@@ -63,21 +63,9 @@ pub fn spawn_scene(
         for _ in 0..ATTEMPTS {
             let (cl, cs) = candidates[rng.random_range(0..candidates.len())];
             if fits(world, cl, cs, model.length, p.spawn_min_gap_m) {
-                world.spawn(SpawnSpec {
-                    model,
-                    colour,
-                    lane: cl,
-                    s: cs,
-                    t: 0.0,
-                    speed,
-                    driver: Driver::Idm {
-                        desired_speed: desired,
-                        mobil: true,
-                    },
-                    seed,
-                    report_contacts: false,
-                    leaves_at_dead_end: true,
-                });
+                world.spawn(SpawnSpec::traffic_car(
+                    model, colour, cl, cs, speed, desired, seed,
+                ));
                 break;
             }
         }

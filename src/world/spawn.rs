@@ -36,6 +36,36 @@ pub struct SpawnSpec {
 }
 
 impl SpawnSpec {
+    /// A traffic car: `model` in `colour` on `lane`, `s` metres along it, at `speed` (m/s),
+    /// driven by IDM with MOBIL lane changes towards `desired_speed` (m/s) and seeded by `seed`,
+    /// its contacts not reported (only the ego's are) and leaving the map at a dead end. The one
+    /// definition of the other vehicles that random traffic and merge trials place.
+    pub fn traffic_car(
+        model: CarModel,
+        colour: [u8; 3],
+        lane: LaneIdx,
+        s: f32,
+        speed: f32,
+        desired_speed: f32,
+        seed: u64,
+    ) -> Self {
+        Self {
+            model,
+            colour,
+            lane,
+            s,
+            t: 0.0,
+            speed,
+            driver: Driver::Idm {
+                desired_speed,
+                mobil: true,
+            },
+            seed,
+            report_contacts: false,
+            leaves_at_dead_end: true,
+        }
+    }
+
     /// A grey car of the first model on `lane`, `s` metres along it, at `speed` (m/s), driven by
     /// IDM towards `desired_speed` (m/s) (with MOBIL lane changes when `mobil`), reporting its
     /// contacts and staying on the map at a dead end: the car hand-built scenes and tests place.
@@ -154,21 +184,10 @@ impl World<'_> {
             let desired = rng.random_range(speeds.0..speeds.1);
             let colour = random_colour(rng);
             let seed = rng.random();
-            self.spawn(SpawnSpec {
-                model,
-                colour,
-                lane,
-                s,
-                t: 0.0,
-                speed: desired * rng.random_range(0.6..1.0),
-                driver: Driver::Idm {
-                    desired_speed: desired,
-                    mobil: true,
-                },
-                seed,
-                report_contacts: false,
-                leaves_at_dead_end: true,
-            });
+            let speed = desired * rng.random_range(0.6..1.0);
+            self.spawn(SpawnSpec::traffic_car(
+                model, colour, lane, s, speed, desired, seed,
+            ));
             placed += 1;
         }
         placed
