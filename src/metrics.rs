@@ -1,7 +1,8 @@
 //! The scores of a binary safety classifier, in one place: the confusion counts (unsafe is the
 //! positive class) and the F1, precision, recall and accuracy derived from them — shared by the
 //! paper's reference counts, the estimator bundles, the trainer's curves and the simulations'
-//! confusion-matrix perception.
+//! confusion-matrix perception — and the reliability bins of its P(unsafe) (equal-width for the
+//! trainer's ECE and diagram, equal-count for `glad sim calibrate`'s diagram).
 
 use serde::{Deserialize, Serialize};
 
@@ -81,6 +82,71 @@ pub struct Metrics {
     pub accuracy: f64,
 }
 
+/// One reliability bin: rows grouped by their P(unsafe), whose observed unsafe share is set
+/// against their mean P(unsafe) (equal for a calibrated estimator).
+#[derive(Debug, Clone, Copy, Default, PartialEq)]
+pub struct ReliabilityTally {
+    /// Rows in the bin.
+    pub count: usize,
+    /// Their P(unsafe), summed.
+    pub sum_p: f64,
+    /// How many of them are unsafe.
+    pub unsafe_count: usize,
+}
+
+impl ReliabilityTally {
+    /// Their mean P(unsafe) (NaN when empty).
+    pub fn mean_p(&self) -> f64 {
+        if self.count == 0 {
+            f64::NAN
+        } else {
+            self.sum_p / self.count as f64
+        }
+    }
+
+    /// The share of them that is unsafe (NaN when empty).
+    pub fn unsafe_share(&self) -> f64 {
+        if self.count == 0 {
+            f64::NAN
+        } else {
+            self.unsafe_count as f64 / self.count as f64
+        }
+    }
+}
+
+/// `rows` (P(unsafe) in [0, 1], whether unsafe) in `bins` equal-width bins of P over [0, 1]
+/// (P = 1 in the last), lowest first; a bin may be empty.
+pub fn equal_width_bins(
+    rows: impl IntoIterator<Item = (f64, bool)>,
+    bins: usize,
+) -> Vec<ReliabilityTally> {
+    let mut tallies = vec![ReliabilityTally::default(); bins];
+    for (p, is_unsafe) in rows {
+        let t = &mut tallies[((p * bins as f64) as usize).min(bins - 1)];
+        t.count += 1;
+        t.sum_p += p;
+        t.unsafe_count += usize::from(is_unsafe);
+    }
+    tallies
+}
+
+/// `rows` (P(unsafe), whether unsafe) in at most `bins` bins of equal count, lowest P first: the
+/// rows sorted by P (ties in their given order) and cut every ⌈rows / bins⌉, so the last may
+/// hold fewer; none when there are no rows. Every bin holds rows, wherever the P fall.
+pub fn equal_count_bins(rows: &[(f64, bool)], bins: usize) -> Vec<ReliabilityTally> {
+    let mut sorted = rows.to_vec();
+    sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
+    let per = sorted.len().div_ceil(bins).max(1);
+    sorted
+        .chunks(per)
+        .map(|b| ReliabilityTally {
+            count: b.len(),
+            sum_p: b.iter().map(|r| r.0).sum::<f64>(),
+            unsafe_count: b.iter().filter(|r| r.1).count(),
+        })
+        .collect()
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -104,5 +170,27 @@ mod tests {
         assert_eq!(c.unsafe_share(), Some(3.0 / 7.0));
         assert_eq!(Confusion::default().f1(), 0.0);
         assert_eq!(Confusion::default().unsafe_share(), None);
+    }
+
+    #[test]
+    fn reliability_bins_by_width_and_by_count() {
+        let rows = [
+            (0.05, false),
+            (0.95, true),
+            (1.0, true),
+            (0.12, true),
+            (0.1, false),
+        ];
+        let w = equal_width_bins(rows, 10);
+        assert_eq!(w.len(), 10);
+        assert_eq!((w[0].count, w[1].count, w[9].count), (1, 2, 2));
+        assert_eq!((w[1].unsafe_share(), w[9].mean_p()), (0.5, 0.975));
+        assert!(w[5].mean_p().is_nan() && w[5].unsafe_share().is_nan());
+        let c = equal_count_bins(&rows, 2);
+        let counts: Vec<usize> = c.iter().map(|t| t.count).collect();
+        assert_eq!(counts, [3, 2]);
+        assert_eq!((c[0].unsafe_count, c[1].unsafe_count), (1, 2));
+        assert_eq!(c[1].mean_p(), 0.975);
+        assert!(equal_count_bins(&[], 5).is_empty());
     }
 }

@@ -6,6 +6,7 @@
 use std::path::Path;
 
 use anyhow::Result;
+use glad::metrics::equal_width_bins;
 use glad::picture::lines::{draw_lines, LineSeries};
 use serde::Serialize;
 
@@ -43,35 +44,27 @@ pub struct Calibration {
 /// Calibration of `p` (P(unsafe) per row) against `labels` (1 = unsafe) over `bins` equal-width bins.
 pub fn calibration(labels: &[u8], p: &[f32], bins: usize) -> Calibration {
     let n = labels.len().min(p.len());
-    let mut count = vec![0usize; bins];
-    let mut sum_p = vec![0f64; bins];
-    let mut unsafe_ = vec![0usize; bins];
-    let mut brier = 0.0;
-    for (&y, &q) in labels.iter().zip(p) {
-        let q = (q as f64).clamp(0.0, 1.0);
-        let y = y as f64;
-        brier += (q - y) * (q - y);
-        let b = ((q * bins as f64) as usize).min(bins - 1);
-        count[b] += 1;
-        sum_p[b] += q;
-        unsafe_[b] += (y > 0.5) as usize;
-    }
+    let rows = || {
+        labels
+            .iter()
+            .zip(p)
+            .map(|(&y, &q)| ((q as f64).clamp(0.0, 1.0), y as f64))
+    };
+    let brier: f64 = rows().fold(0.0, |b, (q, y)| b + (q - y) * (q - y));
+    let tallies = equal_width_bins(rows().map(|(q, y)| (q, y > 0.5)), bins);
     let mut ece = 0.0;
-    let bins_out = (0..bins)
-        .map(|b| {
-            let (mean_p, share) = if count[b] == 0 {
-                (f64::NAN, f64::NAN)
-            } else {
-                let c = count[b] as f64;
-                (sum_p[b] / c, unsafe_[b] as f64 / c)
-            };
-            if count[b] > 0 {
-                ece += count[b] as f64 / n as f64 * (share - mean_p).abs();
+    let bins_out = tallies
+        .iter()
+        .enumerate()
+        .map(|(b, t)| {
+            let (mean_p, share) = (t.mean_p(), t.unsafe_share());
+            if t.count > 0 {
+                ece += t.count as f64 / n as f64 * (share - mean_p).abs();
             }
             ReliabilityBin {
                 lo: b as f64 / bins as f64,
                 hi: (b + 1) as f64 / bins as f64,
-                count: count[b],
+                count: t.count,
                 mean_p,
                 unsafe_share: share,
             }

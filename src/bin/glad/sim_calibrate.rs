@@ -445,21 +445,13 @@ fn draw_reliability(
     const BINS: usize = 5;
     let mut series = Vec::new();
     for (k, (merges, c)) in fits.iter().enumerate() {
-        let mut sorted: Vec<(f64, bool)> = merges
+        let rows: Vec<(f64, bool)> = merges
             .iter()
             .map(|m| (m.p_unsafe, m.unsafe_behavior()))
             .collect();
-        sorted.sort_by(|x, y| x.0.total_cmp(&y.0));
-        let per = sorted.len().div_ceil(BINS).max(1);
-        let observed: Vec<(f64, f64)> = sorted
-            .chunks(per)
-            .map(|b| {
-                let n = b.len() as f64;
-                (
-                    b.iter().map(|m| m.0).sum::<f64>() / n,
-                    b.iter().filter(|m| m.1).count() as f64 / n,
-                )
-            })
+        let observed: Vec<(f64, f64)> = glad::metrics::equal_count_bins(&rows, BINS)
+            .iter()
+            .map(|t| (t.mean_p(), t.unsafe_share()))
             .collect();
         series.push(LineSeries {
             name: format!(
