@@ -13,7 +13,8 @@ use glad::planner::{LegSolver, Method, Planner, ServiceRequest};
 use glad::sim::abstract_sim::UtilityWeights;
 use glad::sim::full::shard::ShardError;
 use glad::sim::full::{
-    merge_shards, run_full_trips, summarise_full_all, FullConfig, FullPerception, Shard, ShardFile,
+    merge_shards, run_full_trips, summarise_full_all, FullConfig, FullPerception, FullRun, Shard,
+    ShardFile,
 };
 
 const TRIALS: usize = 5;
@@ -43,8 +44,13 @@ fn sharded_and_single_runs_give_the_same_table() {
         max_seconds: 300.0,
         ..Default::default()
     };
-    let run =
-        |trips| run_full_trips(&map, &planner, &req, &methods, trips, 9, &cfg, 2, &|| {}).unwrap();
+    let full = FullRun {
+        map: &map,
+        planner: &planner,
+        req: &req,
+        cfg: &cfg,
+    };
+    let run = |trips| run_full_trips(&full, &methods, trips, 9, 2, &|| {}).unwrap();
     let whole = run(0..TRIALS);
     let dir = tempfile::tempdir().unwrap();
     let settings = || common::oracle_settings(15);

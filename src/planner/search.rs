@@ -154,6 +154,22 @@ fn plan_back_from(
     steps
 }
 
+/// One leg to search, fixed over its horizons: from and to which lane, μ per merge, the
+/// objective and the constraint on its first behavior.
+#[derive(Clone, Copy)]
+struct Leg<'a> {
+    /// The lane it starts in.
+    from: LaneIdx,
+    /// The lane it ends in.
+    to: LaneIdx,
+    /// μ per merge.
+    safety: &'a BTreeMap<(LaneIdx, LaneIdx), f64>,
+    /// What it minimises.
+    objective: Objective,
+    /// What its first behavior must do, if anything.
+    first: Option<FirstStep>,
+}
+
 thread_local! {
     static SCRATCH: std::cell::RefCell<Scratch> = std::cell::RefCell::new(Scratch::default());
 }
@@ -278,8 +294,15 @@ impl BehaviorGraph {
         first: Option<FirstStep>,
         max_horizon: u32,
     ) -> Result<Vec<Step>, SolveError> {
+        let leg = Leg {
+            from,
+            to,
+            safety,
+            objective,
+            first,
+        };
         deepen(from, to, max_horizon, |horizon| {
-            Ok(self.search_within(from, to, safety, objective, first, horizon))
+            Ok(self.search_within(&leg, horizon))
         })
     }
 
@@ -405,21 +428,11 @@ impl BehaviorGraph {
         bound
     }
 
-    fn search_within(
-        &self,
-        from: LaneIdx,
-        to: LaneIdx,
-        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
-        objective: Objective,
-        first: Option<FirstStep>,
-        horizon: u32,
-    ) -> Option<Vec<Step>> {
-        if !self.planned[from.index()] {
+    fn search_within(&self, leg: &Leg<'_>, horizon: u32) -> Option<Vec<Step>> {
+        if !self.planned[leg.from.index()] {
             return None;
         }
-        SCRATCH.with_borrow_mut(|scratch| {
-            self.search_in(scratch, from, to, safety, objective, first, horizon)
-        })
+        SCRATCH.with_borrow_mut(|scratch| self.search_in(scratch, leg, horizon))
     }
 
     /// [`BehaviorGraph::search_within`] on reused buffers.
@@ -428,17 +441,14 @@ impl BehaviorGraph {
     /// no higher cost: every continuation of it is open to that one (as much horizon left or
     /// more) at no higher cost, so it is on no optimal plan with the fewest behaviors — the plan
     /// returned, its value and its back pointers are those of the search without the rule.
-    #[allow(clippy::too_many_arguments)]
-    fn search_in(
-        &self,
-        scratch: &mut Scratch,
-        from: LaneIdx,
-        to: LaneIdx,
-        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
-        objective: Objective,
-        first: Option<FirstStep>,
-        horizon: u32,
-    ) -> Option<Vec<Step>> {
+    fn search_in(&self, scratch: &mut Scratch, leg: &Leg<'_>, horizon: u32) -> Option<Vec<Step>> {
+        let Leg {
+            from,
+            to,
+            safety,
+            objective,
+            first,
+        } = *leg;
         let n = self.moves.len();
         let h = horizon as usize;
         let bound = self.lower_bounds(to, objective);
@@ -502,16 +512,14 @@ mod tests {
 
     /// The search before A* and the dominance rule: plain Dijkstra over (lane, behaviors so
     /// far), fresh buffers — the reference the search must match plan for plan, ties included.
-    #[allow(clippy::too_many_arguments)]
-    fn dijkstra(
-        g: &BehaviorGraph,
-        from: LaneIdx,
-        to: LaneIdx,
-        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
-        objective: Objective,
-        first: Option<FirstStep>,
-        horizon: u32,
-    ) -> Option<Vec<Step>> {
+    fn dijkstra(g: &BehaviorGraph, leg: &Leg<'_>, horizon: u32) -> Option<Vec<Step>> {
+        let Leg {
+            from,
+            to,
+            safety,
+            objective,
+            first,
+        } = *leg;
         let n = g.moves.len();
         let h = horizon as usize;
         // State (lane, behaviors so far); cost (priority 1, priority 0); back pointers.
@@ -604,8 +612,15 @@ mod tests {
                 _ => None,
             };
             let horizon = [4, 12, 24][case % 3];
-            let expected = dijkstra(&g, from, to, &safety, objective, first, horizon);
-            let got = g.search_within(from, to, &safety, objective, first, horizon);
+            let leg = Leg {
+                from,
+                to,
+                safety: &safety,
+                objective,
+                first,
+            };
+            let expected = dijkstra(&g, &leg, horizon);
+            let got = g.search_within(&leg, horizon);
             assert_eq!(
                 got, expected,
                 "case {case}: {from} → {to} at {horizon}, {objective:?}, {first:?}"

@@ -532,7 +532,7 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
     // bundle's 64 px, the estimate remembered and the service replanned; reproducible by seed.
     {
         use glad::planner::{LegSolver, Method, Planner, ServiceRequest};
-        use glad::sim::full::{run_full, FullConfig, FullPerception};
+        use glad::sim::full::{run_full, FullConfig, FullPerception, FullRun};
         let map = glad::map::Map::builtin();
         let req = ServiceRequest::paper().resolve(&map).unwrap();
         let planner = Planner::with_risk_price(&map, 20).with_leg_solver(LegSolver::Search);
@@ -556,9 +556,12 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
         };
         let run = |threads| {
             run_full(
-                &map,
-                &planner,
-                &req,
+                &FullRun {
+                    map: &map,
+                    planner: &planner,
+                    req: &req,
+                    cfg: &cfg,
+                },
                 &[
                     (
                         Method::Glad,
@@ -572,7 +575,6 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
                 ],
                 1,
                 5,
-                &cfg,
                 threads,
                 &|| {},
             )
@@ -604,26 +606,30 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
             route_spread_percent: 0.0,
         };
         let cal_trips = run_full(
-            &map,
-            &planner,
-            &req,
+            &FullRun {
+                map: &map,
+                planner: &planner,
+                req: &req,
+                cfg: &cfg,
+            },
             &[(Method::Tpad, probe)],
             2,
             11,
-            &cfg,
             2,
             &|| {},
         )
         .unwrap()
         .swap_remove(0);
         let plain = run_full(
-            &map,
-            &planner,
-            &req,
+            &FullRun {
+                map: &map,
+                planner: &planner,
+                req: &req,
+                cfg: &cfg,
+            },
             &[(Method::Tpad, FullPerception::None)],
             2,
             11,
-            &cfg,
             2,
             &|| {},
         )
@@ -704,13 +710,15 @@ fn the_full_simulation_runs_and_calibrates_an_exported_se_ann() {
                     calibration: Some(c),
                 };
                 run_full(
-                    &map,
-                    &planner,
-                    &req,
+                    &FullRun {
+                        map: &map,
+                        planner: &planner,
+                        req: &req,
+                        cfg,
+                    },
                     &[(Method::Glad, perception)],
                     1,
                     5,
-                    cfg,
                     1,
                     &|| {},
                 )

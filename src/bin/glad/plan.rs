@@ -156,15 +156,23 @@ fn drive(
             }
         }
     };
-    let (plan, trip) =
-        run_trip_from_first_plan(map, &planner, req, a.method, &perception, &cfg, a.seed).map_err(
-            |e| match e {
-                FullSimError::Solve(e) => {
-                    anyhow::anyhow!("{request_name}: {}", planner.describe(&e))
-                }
-                e @ (FullSimError::Motion(_) | FullSimError::Render(_)) => anyhow::Error::new(e),
-            },
-        )?;
+    let (plan, trip) = run_trip_from_first_plan(
+        &glad::sim::full::FullRun {
+            map,
+            planner: &planner,
+            req,
+            cfg: &cfg,
+        },
+        a.method,
+        &perception,
+        a.seed,
+    )
+    .map_err(|e| match e {
+        FullSimError::Solve(e) => {
+            anyhow::anyhow!("{request_name}: {}", planner.describe(&e))
+        }
+        e @ (FullSimError::Motion(_) | FullSimError::Render(_)) => anyhow::Error::new(e),
+    })?;
     if a.json {
         println!(
             "{}",

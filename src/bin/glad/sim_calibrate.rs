@@ -264,9 +264,12 @@ fn drive(
     let start = std::time::Instant::now();
     let quiet = a.json;
     Ok(run_full(
-        map,
-        &planner,
-        &req,
+        &glad::sim::full::FullRun {
+            map,
+            planner: &planner,
+            req: &req,
+            cfg: &cfg,
+        },
         &[(
             Method::Glad,
             FullPerception::Probe {
@@ -277,7 +280,6 @@ fn drive(
         )],
         a.trials,
         a.seed,
-        &cfg,
         threads,
         &|| {
             let k = done.fetch_add(1, std::sync::atomic::Ordering::Relaxed) + 1;

@@ -75,7 +75,7 @@ pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render
 /// the table and the pictures asked for.
 pub fn run(a: FullArgs) -> Result<()> {
     use glad::sim::abstract_sim::UtilityWeights;
-    use glad::sim::full::{run_full_trips, summarise_full_all};
+    use glad::sim::full::{run_full_trips, summarise_full_all, FullRun};
 
     check(&a)?;
     let shard = a.shard.unwrap_or(glad::sim::full::Shard::WHOLE);
@@ -92,13 +92,15 @@ pub fn run(a: FullArgs) -> Result<()> {
     let progress = Progress::new(methods.len() * trips.len(), a.json);
     let start = std::time::Instant::now();
     let results = run_full_trips(
-        &map,
-        &planner,
-        &req,
+        &FullRun {
+            map: &map,
+            planner: &planner,
+            req: &req,
+            cfg: &full_config(&a),
+        },
         &methods,
         trips.clone(),
         a.seed,
-        &full_config(&a),
         threads,
         &|| progress.tick(),
     )?;

@@ -17,13 +17,13 @@ pub(super) fn drive_layout(
     cx: &TripContext<'_>,
     trip: &mut TripState<'_>,
 ) -> Result<LayoutEnd, FullSimError> {
-    let s = cx.map.graph.lanes[trip.from_lane]
+    let s = cx.run.map.graph.lanes[trip.from_lane]
         .centre
         .project(trip.world.vehicle(trip.ego).state.position())
         .s;
-    let motion = plan_motion(cx.map, trip.from_lane, s, &trip.steps)?;
+    let motion = plan_motion(cx.run.map, trip.from_lane, s, &trip.steps)?;
 
-    let mut drive = Drive::start(&mut trip.world, trip.ego, motion, cx.cfg.ego_speed_mps);
+    let mut drive = Drive::start(&mut trip.world, trip.ego, motion, cx.run.cfg.ego_speed_mps);
     // After a kept merge whose replanned rest differs: re-lay the rest once the merge is done.
     let mut relayout_after: Option<(usize, Vec<Step>)> = None;
     loop {
@@ -62,12 +62,12 @@ pub(super) fn drive_layout(
             drive.stop(&mut trip.world);
             return Ok(trip.next_leg());
         }
-        if trip.world.time() > cx.cfg.max_seconds {
+        if trip.world.time() > cx.run.cfg.max_seconds {
             trip.abandon(cx);
             drive.stop(&mut trip.world);
             return Ok(LayoutEnd::TripOver);
         }
-        trip.tick(cx.map);
+        trip.tick(cx.run.map);
     }
 }
 
@@ -114,7 +114,7 @@ impl TripState<'_> {
 
     /// Abandons the trip at the time limit: charges the metres its plan had left, as if driven.
     pub(super) fn abandon(&mut self, cx: &TripContext<'_>) {
-        let lanes = &cx.map.graph.lanes;
+        let lanes = &cx.run.map.graph.lanes;
         let left: f64 = self
             .steps
             .iter()
@@ -123,7 +123,13 @@ impl TripState<'_> {
             .sum::<f64>()
             + self.plan.legs[self.leg + 1..]
                 .iter()
-                .map(|l| cx.planner.solver().cost(l, &SafetyTable::new()).distance)
+                .map(|l| {
+                    cx.run
+                        .planner
+                        .solver()
+                        .cost(l, &SafetyTable::new())
+                        .distance
+                })
                 .sum::<f64>();
         self.r.totals.distance += left;
         self.r.totals.timed_out = true;

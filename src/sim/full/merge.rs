@@ -183,13 +183,13 @@ pub(super) fn decide_at_merge(
             trip.ego,
             step,
             &trip.history,
-            cx.cfg,
+            cx.run.cfg,
         )?;
     }
     if let Some(m) = mu {
         trip.memory.insert((step.from, step.to), m);
-        let new = cx.planner.replan_service(
-            cx.req,
+        let new = cx.run.planner.replan_service(
+            cx.run.req,
             cx.method,
             step.from,
             &trip.done,

@@ -40,7 +40,7 @@ pub use merge::perceive;
 pub use result::{
     CollisionEvent, FullTripResult, MergeEvent, MergeOutcome, MergeProbe, TripTotals,
 };
-pub use run::{run_full, run_full_trips};
+pub use run::{run_full, run_full_trips, FullRun};
 pub use shard::{merge_shards, MergedRun, RunSettings, Shard, ShardFile};
 pub use summary::{authors_table_i, summarise_full, summarise_full_all, FullMethodResult};
 pub use trip::{run_trip, run_trip_from_first_plan};

@@ -6,46 +6,42 @@ use super::trip::run_trip;
 use crate::map::Map;
 use crate::planner::{Method, Planner, ResolvedRequest};
 
-/// Runs `trials` full trips of each `(method, perception)` on `threads` threads. Trip `t` of every
+/// What every trip of a full-simulation run shares: the map, the planner, the service request and
+/// the settings (the trips differ in method, perception and seed only).
+#[derive(Clone, Copy)]
+pub struct FullRun<'a> {
+    /// The map.
+    pub map: &'a Map,
+    /// The planner.
+    pub planner: &'a Planner<'a>,
+    /// The service request.
+    pub req: &'a ResolvedRequest,
+    /// The trips' settings.
+    pub cfg: &'a FullConfig,
+}
+
+/// Runs `trials` full trips of `run` for each `(method, perception)` on `threads` threads. Trip `t` of every
 /// method uses seed `instance_seed(seed, t)`, so all methods meet the same traffic; results are
 /// placed by trip index, whatever the thread count. `progress` is called after each trip.
-#[allow(clippy::too_many_arguments)]
 pub fn run_full(
-    map: &Map,
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
+    run: &FullRun<'_>,
     methods: &[(Method, FullPerception<'_>)],
     trials: usize,
     seed: u64,
-    cfg: &FullConfig,
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec<FullTripResult>>, FullSimError> {
-    run_full_trips(
-        map,
-        planner,
-        req,
-        methods,
-        0..trials,
-        seed,
-        cfg,
-        threads,
-        progress,
-    )
+    run_full_trips(run, methods, 0..trials, seed, threads, progress)
 }
 
 /// [`run_full`] for the trips `trips` only (a shard, [`super::shard::Shard::trips`]): trip `t`
 /// runs on seed `instance_seed(seed, t)` as in the whole run, so the shards of a run give the
 /// same trips as the run itself.
-#[allow(clippy::too_many_arguments)]
 pub fn run_full_trips(
-    map: &Map,
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
+    run: &FullRun<'_>,
     methods: &[(Method, FullPerception<'_>)],
     trips: std::ops::Range<usize>,
     seed: u64,
-    cfg: &FullConfig,
     threads: usize,
     progress: &(dyn Fn() + Sync),
 ) -> Result<Vec<Vec<FullTripResult>>, FullSimError> {
@@ -54,7 +50,7 @@ pub fn run_full_trips(
         let (m, t) = (j / trials, j % trials);
         let (method, perception) = &methods[m];
         let trip_seed = crate::trial::instance_seed(seed, (first + t) as u64);
-        let r = run_trip(map, planner, req, *method, perception, cfg, trip_seed)?;
+        let r = run_trip(run, *method, perception, trip_seed)?;
         progress();
         Ok::<_, FullSimError>(r)
     })?;

@@ -91,7 +91,7 @@ pub(super) fn prior_knowledge(
     } = cx.perception
     {
         let memory = if *route_spread_percent > 0.0 && cx.method.uses_safety() {
-            random_merge_prices(cx.map, *route_spread_percent, seed)
+            random_merge_prices(cx.run.map, *route_spread_percent, seed)
         } else {
             SafetyTable::new()
         };
@@ -101,15 +101,15 @@ pub(super) fn prior_knowledge(
     if !cx.method.uses_safety() {
         return free;
     }
-    let prior = cx.cfg.merge_unsafe_prior;
-    let forecasts = match (cx.cfg.unseen_pricing(), cx.perception) {
+    let prior = cx.run.cfg.merge_unsafe_prior;
+    let forecasts = match (cx.run.cfg.unseen_pricing(), cx.perception) {
         (UnseenPricing::Free, _) | (_, P::None | P::Probe { .. }) => return free,
         (UnseenPricing::Share, P::Vision { calibration, .. }) => {
             return Ok((
                 SafetyTable::new(),
                 match calibration {
                     Some(c) => {
-                        UnseenPrices::uniform(&cx.map.graph, 1.0 - c.unseen_merge_probability())
+                        UnseenPrices::uniform(&cx.run.map.graph, 1.0 - c.unseen_merge_probability())
                     }
                     None => UnseenPrices::free(),
                 },
@@ -135,10 +135,15 @@ pub(super) fn prior_knowledge(
         },
     }
     .expect("forecasts are probabilities: calibrations and the prior are checked on loading");
-    let objective = cx.method.objective_with(cx.planner.risk_per_percent());
+    let objective = cx.method.objective_with(cx.run.planner.risk_per_percent());
     Ok((
         SafetyTable::new(),
-        crate::planner::look_ahead::look_ahead_prices(cx.planner, cx.req, objective, &forecasts)?,
+        crate::planner::look_ahead::look_ahead_prices(
+            cx.run.planner,
+            cx.run.req,
+            objective,
+            &forecasts,
+        )?,
     ))
 }
 
@@ -160,10 +165,13 @@ pub fn random_merge_prices(map: &Map, spread_percent: f64, seed: u64) -> SafetyT
 /// Sets the trip up: the world and the ego, the method's first plan (with what it knows of the
 /// merges before looking at any, [`prior_knowledge`]) and the first leg to drive from the start.
 pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a>, FullSimError> {
-    let (world, ego) = spawn_world(cx.map, cx.req, cx.cfg, seed);
+    let (world, ego) = spawn_world(cx.run.map, cx.run.req, cx.run.cfg, seed);
     let (memory, unseen) = prior_knowledge(cx, seed)?;
-    let plan = cx.planner.plan_with(cx.req, cx.method, &memory, &unseen)?;
-    let r_first = first_trajectory(cx.map, &plan)?;
+    let plan = cx
+        .run
+        .planner
+        .plan_with(cx.run.req, cx.method, &memory, &unseen)?;
+    let r_first = first_trajectory(cx.run.map, &plan)?;
     let done: Vec<usize> = Vec::new();
     let mut history: VecDeque<Vec<VehiclePose>> = VecDeque::with_capacity(12);
     history.push_back(poses(&world, ego));
@@ -175,7 +183,7 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
     let last = world.vehicle(ego).state.position();
     let last_merge_s: Option<f64> = None;
     let (leg, steps): (usize, Vec<Step>) = (0, plan.legs[0].clone());
-    let from_lane = cx.req.start;
+    let from_lane = cx.run.req.start;
     Ok(TripState {
         world,
         ego,
@@ -190,7 +198,7 @@ pub(super) fn set_up<'a>(cx: &TripContext<'a>, seed: u64) -> Result<TripState<'a
         leg,
         steps,
         from_lane,
-        watches: super::watch::MergeWatches::new(cx.cfg.label),
+        watches: super::watch::MergeWatches::new(cx.run.cfg.label),
     })
 }
 
@@ -259,12 +267,14 @@ mod tests {
         };
         let cfg = FullConfig::default();
         let cx = TripContext {
-            map: &map,
-            planner: &planner,
-            req: &req,
+            run: crate::sim::full::FullRun {
+                map: &map,
+                planner: &planner,
+                req: &req,
+                cfg: &cfg,
+            },
             method: Method::Tmpud,
             perception: &perception,
-            cfg: &cfg,
         };
         let (memory, unseen) = prior_knowledge(&cx, 1).unwrap();
         assert!(memory.is_empty());
@@ -301,7 +311,10 @@ mod tests {
             ..cfg
         };
         let cx = TripContext {
-            cfg: &authors,
+            run: crate::sim::full::FullRun {
+                cfg: &authors,
+                ..cx.run
+            },
             ..cx
         };
         assert!(prior_knowledge(&cx, 1).unwrap().1.is_free());

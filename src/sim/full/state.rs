@@ -4,29 +4,24 @@
 
 use std::collections::VecDeque;
 
-use super::config::{FullConfig, FullPerception};
+use super::config::FullPerception;
 use super::result::FullTripResult;
+use super::run::FullRun;
 use super::watch::MergeWatches;
-use crate::map::{LaneIdx, Map};
-use crate::planner::{ChosenPlan, Method, Planner, ResolvedRequest, SafetyTable, Step};
+use crate::map::LaneIdx;
+use crate::planner::{ChosenPlan, Method, SafetyTable, Step};
 use crate::trial::VehiclePose;
 use crate::world::World;
 
-/// What stays fixed over a trip: the map, the planner, the request, the method and how it
-/// perceives.
+/// What stays fixed over a trip: what its run shares (the map, the planner, the request, the
+/// settings), the method and how it perceives.
 pub(super) struct TripContext<'a> {
-    /// The map.
-    pub map: &'a Map,
-    /// The planner.
-    pub planner: &'a Planner<'a>,
-    /// The service request.
-    pub req: &'a ResolvedRequest,
+    /// What every trip of the run shares.
+    pub run: FullRun<'a>,
     /// The method driving.
     pub method: Method,
     /// How it perceives a merge.
     pub perception: &'a FullPerception<'a>,
-    /// The trip's settings.
-    pub cfg: &'a FullConfig,
 }
 
 /// What a trip carries from tick to tick.

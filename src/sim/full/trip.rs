@@ -1,47 +1,37 @@
 //! One trip of the full simulation: set up ([`super::setup`]), drive layout after layout
 //! ([`super::drive`]), finish.
 
-use super::config::{FullConfig, FullPerception, FullSimError};
+use super::config::{FullPerception, FullSimError};
 use super::drive::drive_layout;
 use super::result::FullTripResult;
+use super::run::FullRun;
 use super::setup::set_up;
 use super::state::{LayoutEnd, TripContext, TripState};
-use crate::map::Map;
-use crate::planner::{ChosenPlan, Method, Planner, ResolvedRequest};
+use crate::planner::{ChosenPlan, Method};
 
-/// Runs one full trip of `method`; the world is seeded from `seed` alone.
-#[allow(clippy::too_many_arguments)]
+/// Runs one full trip of `run` by `method`; the world is seeded from `seed` alone.
 pub fn run_trip(
-    map: &Map,
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
+    run: &FullRun<'_>,
     method: Method,
     perception: &FullPerception<'_>,
-    cfg: &FullConfig,
     seed: u64,
 ) -> Result<FullTripResult, FullSimError> {
-    Ok(run_trip_from_first_plan(map, planner, req, method, perception, cfg, seed)?.1)
+    Ok(run_trip_from_first_plan(run, method, perception, seed)?.1)
 }
 
 /// [`run_trip`], returning with the trip the plan it started from: made with what `method` knows
 /// of the merges before estimating any ([`super::setup::prior_knowledge`]), so that what a trip
 /// reports as its first plan is the one it drove from, whatever the pricing.
 pub fn run_trip_from_first_plan(
-    map: &Map,
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
+    run: &FullRun<'_>,
     method: Method,
     perception: &FullPerception<'_>,
-    cfg: &FullConfig,
     seed: u64,
 ) -> Result<(ChosenPlan, FullTripResult), FullSimError> {
     let cx = TripContext {
-        map,
-        planner,
-        req,
+        run: *run,
         method,
         perception,
-        cfg,
     };
     let mut trip = set_up(&cx, seed)?;
     let first = trip.plan.clone();
@@ -54,6 +44,6 @@ pub fn run_trip_from_first_plan(
 fn finish(cx: &TripContext<'_>, mut trip: TripState<'_>) -> FullTripResult {
     trip.r.totals.seconds = trip.world.time();
     trip.watches.close_all(trip.r.totals.seconds, &mut trip.r);
-    trip.r.totals.violations = cx.req.violations(&trip.done).0;
+    trip.r.totals.violations = cx.run.req.violations(&trip.done).0;
     trip.r
 }
