@@ -218,7 +218,7 @@ fn methods_that_perceive_alike_draw_alike() {
     // is the other's (the verdict at a merge visit is drawn from a stream of the trip, the merge and
     // the visit, not of the method), so a paired difference measures planning, not draws.
     use glad::planner::safety::unseen_merges;
-    use glad::sim::abstract_sim::run_trip;
+    use glad::sim::abstract_sim::{run_trip, TripSetup};
     let map = Map::builtin();
     let p = Planner::with_risk_price(&map, POSTERIOR_RISK_PER_PERCENT)
         .with_leg_solver(LegSolver::Search);
@@ -230,18 +230,17 @@ fn methods_that_perceive_alike_draw_alike() {
     let mut replanned = 0;
     for t in 0..40 {
         let trip = |m: Method| {
-            run_trip(
-                &p,
-                &req,
-                m,
-                &initial,
-                &prior,
-                Some(&ann),
-                RiskPricing::Posterior,
+            let setup = TripSetup {
+                planner: &p,
+                req: &req,
+                method: m,
+                initial: &initial,
+                prior: &prior,
+                perception: Some(&ann),
+                pricing: RiskPricing::Posterior,
                 lambda,
-                t,
-            )
-            .unwrap()
+            };
+            run_trip(&setup, t).unwrap()
         };
         let (a, b) = (trip(Method::Glad), trip(Method::GladSvm));
         assert_eq!(a, b, "trip {t}");

@@ -24,4 +24,4 @@ pub mod trip;
 pub use perception::{tmpud_confusion, Perceptions};
 pub use run::run_abstract;
 pub use summary::{authors_result, summarise, MeanStd, MethodResult};
-pub use trip::{run_trip, TripResult, UtilityWeights, MAX_REPLANS_PER_TRIP};
+pub use trip::{run_trip, TripResult, TripSetup, UtilityWeights, MAX_REPLANS_PER_TRIP};

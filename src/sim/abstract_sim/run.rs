@@ -2,7 +2,7 @@
 
 use super::perception::Perceptions;
 use super::summary::{summarise, MethodResult};
-use super::trip::{run_trip, TripResult, UtilityWeights};
+use super::trip::{run_trip, TripResult, TripSetup, UtilityWeights};
 use crate::planner::safety::unseen_merges;
 use crate::planner::{Method, Planner, ResolvedRequest, SafetyTable, SolveError};
 use crate::trial::instance_seed;
@@ -35,18 +35,18 @@ pub fn run_abstract(
                 SafetyTable::new()
             };
             let initial = planner.plan(req, method, &prior)?;
+            let setup = TripSetup {
+                planner,
+                req,
+                method,
+                initial: &initial,
+                prior: &prior,
+                perception: perceptions.of(method),
+                pricing: perceptions.pricing,
+                lambda,
+            };
             let results: Vec<TripResult> = crate::parallel::map_indexed(trials, threads, |t| {
-                run_trip(
-                    planner,
-                    req,
-                    method,
-                    &initial,
-                    &prior,
-                    perceptions.of(method),
-                    perceptions.pricing,
-                    lambda,
-                    instance_seed(seed, t as u64),
-                )
+                run_trip(&setup, instance_seed(seed, t as u64))
             })?;
             let mut summary = summarise(method, lambda, &results, weights);
             let utilities: Vec<f64> = results.iter().map(|r| r.utility(weights)).collect();

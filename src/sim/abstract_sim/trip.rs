@@ -88,27 +88,49 @@ fn perception_rng(seed: u64, from: LaneIdx, to: LaneIdx, visit: u32) -> ChaCha8R
     ))
 }
 
-/// Runs one trip of `method` from its initial plan (made with `prior`, what it knows of the merges
-/// before estimating any), as the authors' `main_abstract.py` does: the
-/// ego drives its plan behavior by behavior; at each merge a method that weighs safety perceives
-/// it, remembers μ for that merge for the rest of the trip (a later visit re-estimates and
-/// overwrites it) and replans the rest of the service (order and POIs of the remaining tasks)
-/// with everything it remembers — μ as `pricing` turns the verdict into the planner's input (the
-/// posterior P(safe | verdict) at the jam rate λ by default). If the new plan still starts with the merge, the ego takes it,
-/// and a jammed merge taken is a collision; the ego then drives on to the destination (the
-/// distance counts), as in the authors' simulator.
-#[allow(clippy::too_many_arguments)]
-pub fn run_trip(
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
-    method: Method,
-    initial: &ChosenPlan,
-    prior: &SafetyTable,
-    perception: Option<&dyn MergePerception>,
-    pricing: RiskPricing,
-    lambda: f64,
-    seed: u64,
-) -> Result<TripResult, SolveError> {
+/// What the trips of one method at one jam rate share: the planner and request, the method, the
+/// plan it starts from and what it knows of the merges then, how it perceives a merge and how
+/// its estimates are priced, and the jam rate λ.
+#[derive(Clone, Copy)]
+pub struct TripSetup<'a> {
+    /// The planner.
+    pub planner: &'a Planner<'a>,
+    /// The service request.
+    pub req: &'a ResolvedRequest,
+    /// The method driving.
+    pub method: Method,
+    /// The plan it starts from (made with `prior`).
+    pub initial: &'a ChosenPlan,
+    /// What it knows of the merges before estimating any.
+    pub prior: &'a SafetyTable,
+    /// How it perceives a merge (`None`: it does not).
+    pub perception: Option<&'a dyn MergePerception>,
+    /// How a verdict becomes the planner's μ.
+    pub pricing: RiskPricing,
+    /// The jam rate λ.
+    pub lambda: f64,
+}
+
+/// Runs one trip of `setup`'s method from its initial plan (made with its `prior`, what it knows
+/// of the merges before estimating any), seeded by `seed`, as the authors' `main_abstract.py`
+/// does: the ego drives its plan behavior by behavior; at each merge a method that weighs safety
+/// perceives it, remembers μ for that merge for the rest of the trip (a later visit re-estimates
+/// and overwrites it) and replans the rest of the service (order and POIs of the remaining tasks)
+/// with everything it remembers — μ as its `pricing` turns the verdict into the planner's input
+/// (the posterior P(safe | verdict) at the jam rate λ by default). If the new plan still starts
+/// with the merge, the ego takes it, and a jammed merge taken is a collision; the ego then drives
+/// on to the destination (the distance counts), as in the authors' simulator.
+pub fn run_trip(setup: &TripSetup<'_>, seed: u64) -> Result<TripResult, SolveError> {
+    let TripSetup {
+        planner,
+        req,
+        method,
+        initial,
+        prior,
+        perception,
+        pricing,
+        lambda,
+    } = *setup;
     let mut r = TripResult {
         distance: 0.0,
         violations: 0,
