@@ -26,19 +26,37 @@ use crate::splits::{Split, SplitKind, TRAIN_SHARE};
 /// Bins of the μ histograms.
 pub const HISTOGRAM_BINS: usize = 20;
 
-/// Trains `kind` on the split's D_train and writes its bundle to `out`. Returns the manifest.
-#[allow(clippy::too_many_arguments)]
+/// How an exported head is trained: on which split, drawn with which seed, and each head's
+/// settings.
+#[derive(Debug, Clone, Copy)]
+pub struct HeadTraining<'a> {
+    /// The split whose D_train it learns and whose D_test scores it.
+    pub split_kind: SplitKind,
+    /// The split's seed, also the perception ceiling's.
+    pub seed: u64,
+    /// SE-ANN's settings.
+    pub ann: &'a AnnConfig,
+    /// SE-SVM's settings.
+    pub svm: &'a SvmConfig,
+}
+
+/// Trains `kind` on the split's D_train as `training` says and writes its bundle to `out`, with
+/// the perception ceiling of `ceiling` (the affordances' features) where given. Returns the
+/// manifest.
 pub fn export(
     feats: &Features,
     encoder_path: &Path,
     kind: EstimatorKind,
-    split_kind: SplitKind,
-    seed: u64,
-    ann: &AnnConfig,
-    svm: &SvmConfig,
+    training: &HeadTraining<'_>,
     ceiling: Option<&Features>,
     out: &Path,
 ) -> Result<EstimatorManifest> {
+    let HeadTraining {
+        split_kind,
+        seed,
+        ann,
+        svm,
+    } = *training;
     let sha = file_sha256(encoder_path)
         .with_context(|| format!("{}: cannot read the encoder", encoder_path.display()))?;
     if sha != feats.encoder_sha256 {

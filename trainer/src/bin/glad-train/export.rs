@@ -7,7 +7,7 @@ use anyhow::{Context, Result};
 use glad::estimator::manifest::EstimatorKind;
 use trainer::ceiling::{affordance_features, check_rows_match};
 use trainer::data::ImData;
-use trainer::export::export;
+use trainer::export::{export, HeadTraining};
 use trainer::features::Features;
 use trainer::heads::SvmConfig;
 use trainer::splits::{SplitKind, TRAIN_SHARE};
@@ -78,21 +78,17 @@ pub fn run(a: ExportArgs) -> Result<()> {
             other => anyhow::bail!("--heads: unknown head `{other}` (se-ann, se-svm)"),
         };
         let dir = out.join(kind.as_str());
-        let m = export(
-            &f,
-            &encoder,
-            kind,
-            split,
+        let training = HeadTraining {
+            split_kind: split,
             seed,
-            &ann.config(seed),
-            &SvmConfig {
+            ann: &ann.config(seed),
+            svm: &SvmConfig {
                 seed,
                 ..SvmConfig::default()
             },
-            ceiling.as_ref(),
-            &dir,
-        )
-        .with_context(|| format!("exporting {}", kind.as_str()))?;
+        };
+        let m = export(&f, &encoder, kind, &training, ceiling.as_ref(), &dir)
+            .with_context(|| format!("exporting {}", kind.as_str()))?;
         println!(
             "{}: {} — test F1 {:.3}, precision {:.3}, recall {:.3}, accuracy {:.3} (TP {} TN {} FP {} FN {})",
             kind.as_str(), dir.display(), m.metrics.f1, m.metrics.precision, m.metrics.recall, m.metrics.accuracy,
