@@ -1,5 +1,5 @@
-//! How the full simulation is set up: the trip settings, how each method perceives a merge, and
-//! why a trip can fail.
+//! How the full simulation is set up: the trip settings, what every trip of a run shares, how each
+//! method perceives a merge, and why a trip can fail.
 
 use serde::Serialize;
 
@@ -10,6 +10,20 @@ use crate::planner::safety::RiskPricing;
 use crate::planner::unseen::UnseenPricing;
 use crate::planner::SolveError;
 use crate::trial::MergeRule;
+
+/// What every trip of a full-simulation run shares: the map, the planner, the service request and
+/// the settings (the trips differ in method, perception and seed only).
+#[derive(Clone, Copy)]
+pub struct FullRun<'a> {
+    /// The map.
+    pub map: &'a crate::map::Map,
+    /// The planner.
+    pub planner: &'a crate::planner::Planner<'a>,
+    /// The service request.
+    pub req: &'a crate::planner::ResolvedRequest,
+    /// The trips' settings.
+    pub cfg: &'a FullConfig,
+}
 
 /// How a full trip is set up.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]

@@ -33,14 +33,14 @@ pub mod trip;
 mod watch;
 
 pub use config::{
-    Estimators, FullConfig, FullPerception, FullSimError, Unavailable, VisionHead,
+    Estimators, FullConfig, FullPerception, FullRun, FullSimError, Unavailable, VisionHead,
     MERGE_UNSAFE_SHARE_120,
 };
 pub use merge::perceive;
 pub use result::{
     CollisionEvent, FullTripResult, MergeEvent, MergeOutcome, MergeProbe, TripTotals,
 };
-pub use run::{run_full, run_full_trips, FullRun};
+pub use run::{run_full, run_full_trips};
 pub use shard::{merge_shards, MergedRun, RunSettings, Shard, ShardFile};
 pub use summary::{authors_table_i, summarise_full, summarise_full_all, FullMethodResult};
 pub use trip::{run_trip, run_trip_from_first_plan};

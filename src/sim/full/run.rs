@@ -1,28 +1,14 @@
 //! Running full trips of several methods on several threads, every method on the same traffic.
 
-use super::config::{FullConfig, FullPerception, FullSimError};
+use super::config::{FullPerception, FullRun, FullSimError};
 use super::result::FullTripResult;
 use super::trip::run_trip;
-use crate::map::Map;
-use crate::planner::{Method, Planner, ResolvedRequest};
+use crate::planner::Method;
 
-/// What every trip of a full-simulation run shares: the map, the planner, the service request and
-/// the settings (the trips differ in method, perception and seed only).
-#[derive(Clone, Copy)]
-pub struct FullRun<'a> {
-    /// The map.
-    pub map: &'a Map,
-    /// The planner.
-    pub planner: &'a Planner<'a>,
-    /// The service request.
-    pub req: &'a ResolvedRequest,
-    /// The trips' settings.
-    pub cfg: &'a FullConfig,
-}
-
-/// Runs `trials` full trips of `run` for each `(method, perception)` on `threads` threads. Trip `t` of every
-/// method uses seed `instance_seed(seed, t)`, so all methods meet the same traffic; results are
-/// placed by trip index, whatever the thread count. `progress` is called after each trip.
+/// Runs `trials` full trips of `run` for each `(method, perception)` on `threads` threads. Trip
+/// `t` of every method uses seed `instance_seed(seed, t)`, so all methods meet the same traffic;
+/// results are placed by trip index, whatever the thread count. `progress` is called after each
+/// trip.
 pub fn run_full(
     run: &FullRun<'_>,
     methods: &[(Method, FullPerception<'_>)],

@@ -4,9 +4,8 @@
 
 use std::collections::VecDeque;
 
-use super::config::FullPerception;
+use super::config::{FullPerception, FullRun};
 use super::result::FullTripResult;
-use super::run::FullRun;
 use super::watch::MergeWatches;
 use crate::map::LaneIdx;
 use crate::planner::{ChosenPlan, Method, SafetyTable, Step};

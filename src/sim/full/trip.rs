@@ -1,10 +1,9 @@
 //! One trip of the full simulation: set up ([`super::setup`]), drive layout after layout
 //! ([`super::drive`]), finish.
 
-use super::config::{FullPerception, FullSimError};
+use super::config::{FullPerception, FullRun, FullSimError};
 use super::drive::drive_layout;
 use super::result::FullTripResult;
-use super::run::FullRun;
 use super::setup::set_up;
 use super::state::{LayoutEnd, TripContext, TripState};
 use crate::planner::{ChosenPlan, Method};
