@@ -477,6 +477,24 @@ fn sim_full_runs_glad_with_the_oracle() {
         assert!(c <= u, "{r}");
         assert_eq!(r["safe"].as_f64().unwrap(), -15_000.0 * u, "{r}");
     }
+    // TMPUD's rule is priced by a world calibration, which the oracle has not: a run of it alone
+    // is refused, saying why.
+    let o = glad(&[
+        "sim",
+        "full",
+        "--estimator",
+        "oracle",
+        "--methods",
+        "tmpud",
+        "--trials",
+        "1",
+    ]);
+    assert!(!o.status.success());
+    let e = stderr(&o);
+    assert!(
+        e.contains("TMPUD: its rule has no world calibration") && e.contains("none of the methods"),
+        "{e}"
+    );
 }
 
 /// A shard without its output file, an unreadable shard file and a bad `--shard` are refused

@@ -88,6 +88,11 @@ pub fn run(a: FullArgs) -> Result<()> {
     let loaded = Loaded::load(&a, &map)?;
     let estimators = loaded.estimators();
     let methods = methods_to_run(&a, &estimators);
+    anyhow::ensure!(
+        !methods.is_empty(),
+        "--estimator {}: none of the methods asked for can run with it (the reasons are above)",
+        a.estimator
+    );
     let threads = glad::parallel::default_threads();
     let progress = Progress::new(methods.len() * trips.len(), a.json);
     let start = std::time::Instant::now();
