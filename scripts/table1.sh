@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Table I on one map, every variant BENCHMARKS.md "Table I as the paper defines it" reports: the
+# Table I on one map, every variant BENCHMARKS.md "Full simulation (Table I)" reports: the
 # oracle first, then the world-trained bundles, the paper-preset bundles (whose world calibration
 # confirms no slope: the constant price) and the world-trained bundles under the earlier pricing of
 # unseen merges (`--unseen share`). Each variant is one JSON in OUT; one that exists is skipped, so

@@ -7,6 +7,7 @@ Usage: scripts/table1_summary.py DIR [DIR ...]   (each DIR holds oracle.json, wo
 """
 import json
 import pathlib
+import signal
 import sys
 
 VARIANTS = [
@@ -30,8 +31,12 @@ def main(dirs):
             f = d / f"{name}.json"
             if not f.exists():
                 continue
-            run = json.loads(f.read_text())
-            for r in run["results"]:
+            try:
+                run = json.loads(f.read_text())
+                rows = run["results"]
+            except (json.JSONDecodeError, KeyError, TypeError) as e:
+                sys.exit(f"error: {f}: not a `glad sim full --json` output ({e})")
+            for r in rows:
                 diff = r.get("glad_minus_this")
                 paired = "" if diff is None else (
                     f"{fmt(diff['mean'])} [{fmt(diff['ci95_low'])}, {fmt(diff['ci95_high'])}]")
@@ -42,6 +47,7 @@ def main(dirs):
 
 
 if __name__ == "__main__":
+    signal.signal(signal.SIGPIPE, signal.SIG_DFL)  # `| head` ends the output quietly
     if len(sys.argv) < 2:
         sys.exit(__doc__)
     main(sys.argv[1:])

@@ -5,14 +5,13 @@
 use std::path::PathBuf;
 
 use anyhow::Result;
-use trainer::ceiling::{affordance_features, check_rows_match, CeilingModel};
+use trainer::ceiling::CeilingModel;
 use trainer::curves::{run_curves, CurvesConfig};
-use trainer::data::ImData;
 use trainer::features::Features;
 use trainer::heads::SvmConfig;
 use trainer::splits::TRAIN_SHARE;
 
-use crate::shared::{head_input, AnnArgs, ScoringArgs};
+use crate::shared::{ceiling_rows, head_input, AnnArgs, ScoringArgs};
 
 // The arguments of `glad-train curves`.
 #[derive(clap::Args)]
@@ -70,16 +69,12 @@ pub fn run(a: CurvesArgs) -> Result<()> {
     let f = head_input(f, no_direction, &source)?;
     let ceiling = if no_ceiling {
         None
-    } else if source.exists() {
-        let aff = affordance_features(&ImData::open(&source)?)?;
-        check_rows_match(&aff, &f, &source)?;
-        Some(aff)
     } else {
-        eprintln!(
-            "no perception ceiling: {} not found (pass --data, or --no-ceiling)",
-            source.display()
-        );
-        None
+        ceiling_rows(
+            &source,
+            &f,
+            "no perception ceiling (pass --data, or --no-ceiling)",
+        )?
     };
     let cfg = CurvesConfig {
         ann: ann.config(seed),

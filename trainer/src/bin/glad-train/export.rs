@@ -5,14 +5,12 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result};
 use glad::estimator::manifest::EstimatorKind;
-use trainer::ceiling::{affordance_features, check_rows_match};
-use trainer::data::ImData;
 use trainer::export::{export, HeadTraining};
 use trainer::features::Features;
 use trainer::heads::SvmConfig;
 use trainer::splits::{SplitKind, TRAIN_SHARE};
 
-use crate::shared::{head_input, AnnArgs};
+use crate::shared::{ceiling_rows, head_input, AnnArgs};
 
 // The arguments of `glad-train export`.
 #[derive(clap::Args)]
@@ -60,17 +58,7 @@ pub fn run(a: ExportArgs) -> Result<()> {
     f.guard_leak(&features, TRAIN_SHARE, seed, allow_leak)?;
     let source = PathBuf::from(&f.source);
     let f = head_input(f, no_direction, &source)?;
-    let ceiling = if source.exists() {
-        let aff = affordance_features(&ImData::open(&source)?)?;
-        check_rows_match(&aff, &f, &source)?;
-        Some(aff)
-    } else {
-        eprintln!(
-            "no perception ceiling in the bundles: {} not found",
-            source.display()
-        );
-        None
-    };
+    let ceiling = ceiling_rows(&source, &f, "no perception ceiling in the bundles")?;
     for h in &heads {
         let kind = match h.as_str() {
             "se-ann" | "ann" => EstimatorKind::SeAnn,

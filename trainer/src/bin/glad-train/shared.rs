@@ -1,6 +1,6 @@
 //! What several subcommands share: the SE-ANN options (`curves`, `ceiling`, `export`), the splits
-//! and fractions of a scoring run (`curves`, `ceiling`), and the heads' input read from a features
-//! file (`curves`, `export`).
+//! and fractions of a scoring run (`curves`, `ceiling`), and the heads' input and the ceiling's
+//! affordance rows read for a features file (`curves`, `export`).
 
 use anyhow::Result;
 use trainer::features::Features;
@@ -76,4 +76,21 @@ pub fn head_input(
         f.fill_behaviors_from(source)?;
     }
     f.with_direction()
+}
+
+/// The ground-truth affordance rows of `source` for the perception ceiling beside the heads fed
+/// `f`, checked to be the rows `f` came from; `None`, after printing `missing` with the path, when
+/// `source` is not there.
+pub fn ceiling_rows(
+    source: &std::path::Path,
+    f: &Features,
+    missing: &str,
+) -> Result<Option<Features>> {
+    if !source.exists() {
+        eprintln!("{missing}: {} not found", source.display());
+        return Ok(None);
+    }
+    let aff = trainer::ceiling::affordance_features(&trainer::data::ImData::open(source)?)?;
+    trainer::ceiling::check_rows_match(&aff, f, source)?;
+    Ok(Some(aff))
 }
