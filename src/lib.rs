@@ -2,11 +2,12 @@
 //! estimators, and run the GLAD layered planner on them.
 //!
 //! Layers, one module each, data flowing one way (`ARCHITECTURE.md` draws it; `tests/layers.rs`
-//! checks it): [`map`] (OpenDRIVE lane graph) → [`world`] (rapier2d traffic) → [`trial`] (labelled
-//! forced merges) → `render` (the four onboard cameras, feature `render`) → `dataset` (HDF5 IM
-//! datasets, feature `hdf5`) → [`estimator`] (the encoder and safety heads) → `planner` (service,
-//! behavior and motion layers, feature `planner`) → `sim` (the abstract and full simulations). The
-//! [`picture`] module draws bird's-eye PNGs of all of them.
+//! checks it): [`method`] (the planning methods, what each one is) → [`paper`] (the authors'
+//! reference numbers) → [`map`] (OpenDRIVE lane graph) → [`world`] (rapier2d traffic) → [`trial`]
+//! (labelled forced merges) → `render` (the four onboard cameras, feature `render`) → `dataset`
+//! (HDF5 IM datasets, feature `hdf5`) → [`estimator`] (the encoder and safety heads) → `planner`
+//! (service, behavior and motion layers, feature `planner`) → `sim` (the abstract and full
+//! simulations). The [`picture`] module draws bird's-eye PNGs of all of them.
 
 #![deny(missing_docs)]
 
@@ -74,6 +75,7 @@ pub mod dataset;
 pub mod estimator;
 pub mod files;
 pub mod map;
+pub mod method;
 pub mod metrics;
 pub mod paper;
 pub mod parallel;

@@ -1,27 +1,13 @@
 //! The authors' reference numbers, in one place: the paper "GLAD: Grounded Layered Autonomous
 //! Driving for Complex Service Tasks" (Ding et al.) and its public code (github.com/yding25/Test).
 //!
-//! Plain constants and small tables, keyed by this module's own [`Method`], [`Head`] and
-//! [`Split`] so that nothing here depends on the rest of the crate but the confusion counts of
-//! [`crate::metrics`]; the planner, the simulations and the trainer read them through thin
-//! wrappers of their own.
+//! Plain constants and small tables, keyed by [`Method`] (the one list of methods, without the
+//! planner) and by this module's own [`Head`] and [`Split`], so that nothing here depends on the
+//! rest of the crate but the methods and the confusion counts of [`crate::metrics`]; the planner,
+//! the simulations, the trainer and `glad paper` read them through thin wrappers of their own.
 
+use crate::method::Method;
 use crate::metrics::Confusion;
-
-/// A method of the paper's evaluation.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
-pub enum Method {
-    /// GLAD with SE-ANN.
-    Glad,
-    /// GLAD with SE-SVM.
-    GladSvm,
-    /// TMPUD: task-motion planning with a non-visual safety model.
-    Tmpud,
-    /// TPAD: task planning that never estimates safety.
-    Tpad,
-    /// MINI: the fewest behaviors, with SE-ANN.
-    Mini,
-}
 
 /// A safety-estimator head of the paper.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -60,10 +46,19 @@ pub struct AbstractResult {
     pub collision_rate: Option<f64>,
 }
 
+/// The jam probabilities of the paper's Fig. 5; a λ above their midpoint reads the second's bars.
+pub const FIG5_LAMBDAS: [f64; 2] = [0.05, 0.08];
+
+/// Whether `lambda` reads the figure's heavier λ (0.08): above 0.065.
+fn heavy(lambda: f64) -> bool {
+    lambda > 0.065
+}
+
 /// The paper's Fig. 5 (`fig:utility`, the abstract simulation) for `method` at jam probability
-/// `lambda`: the figure has λ = 0.05 and λ = 0.08, and λ above 0.065 reads the 0.08 bars.
-pub fn fig5_abstract(method: Method, lambda: f64) -> AbstractResult {
-    let heavy = lambda > 0.065;
+/// `lambda`: the figure has λ = 0.05 and λ = 0.08 ([`FIG5_LAMBDAS`]), and λ above 0.065 reads the
+/// 0.08 bars. `None` for a method the figure has not (every method is in it).
+pub fn fig5_abstract(method: Method, lambda: f64) -> Option<AbstractResult> {
+    let heavy = heavy(lambda);
     let (utility, collision_rate) = match (method, heavy) {
         (Method::Glad, false) => (-3125.0, Some(0.058)),
         (Method::Glad, true) => (-3618.0, Some(0.090)),
@@ -76,10 +71,10 @@ pub fn fig5_abstract(method: Method, lambda: f64) -> AbstractResult {
         (Method::Mini, false) => (-4367.0, None),
         (Method::Mini, true) => (-5197.0, None),
     };
-    AbstractResult {
+    Some(AbstractResult {
         utility,
         collision_rate,
-    }
+    })
 }
 
 /// One row of the paper's Table I (full simulation): the mean utility and its terms.
@@ -411,16 +406,19 @@ pub struct AuthorsAbstractPoint {
 
 /// [`AuthorsAbstractPoint`] of `method` at `lambda` (0.05, or 0.08 for λ above 0.065). Folders:
 /// GLAD `test_ANN_100_*_nonew`, GLAD-SVM `test_SVM_100_*_nonew`, TPAD `nosafe_ANN_*`, TMPUD
-/// `nopref_ANN_*`, MINI `nocost_ANN_*` (their `plots/utility_bar_plot.py`).
-pub fn authors_abstract_point(method: Method, lambda: f64) -> AuthorsAbstractPoint {
-    let heavy = lambda > 0.065;
-    let p = |utility, error_bar, cost, pref, collision_rate, trials| AuthorsAbstractPoint {
-        utility,
-        error_bar,
-        cost,
-        pref,
-        collision_rate,
-        trials,
+/// `nopref_ANN_*`, MINI `nocost_ANN_*` (their `plots/utility_bar_plot.py`). `None` for a method
+/// their folders have not (every method has one).
+pub fn authors_abstract_point(method: Method, lambda: f64) -> Option<AuthorsAbstractPoint> {
+    let heavy = heavy(lambda);
+    let p = |utility, error_bar, cost, pref, collision_rate, trials| {
+        Some(AuthorsAbstractPoint {
+            utility,
+            error_bar,
+            cost,
+            pref,
+            collision_rate,
+            trials,
+        })
     };
     match (method, heavy) {
         (Method::Glad, false) => p(-3124.8, 401.5, 2262.3, 0.0, 0.0575, 2000),

@@ -18,6 +18,7 @@ const LAYERS: &[&str] = &[
     "files",
     "parallel",
     "metrics",
+    "method",
     "paper",
     "map",
     "world",

@@ -86,8 +86,5 @@ pub fn summarise(
 /// The authors' abstract-simulation utility (without their plotting offset) and collision rate
 /// at λ ([`crate::paper::fig5_abstract`]); `None` for a method the paper does not know.
 pub fn authors_result(method: Method, lambda: f64) -> Option<crate::paper::AbstractResult> {
-    method
-        .spec()
-        .paper
-        .map(|m| crate::paper::fig5_abstract(m, lambda))
+    crate::paper::fig5_abstract(method, lambda)
 }

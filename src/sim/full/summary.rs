@@ -104,5 +104,5 @@ pub fn summarise_full(
 /// The paper's Table I row of `method` ([`crate::paper::table_i`]); `None` for a method the
 /// table has not (GLAD-SVM, or one the paper does not know).
 pub fn authors_table_i(method: Method) -> Option<crate::paper::TableIRow> {
-    method.spec().paper.and_then(crate::paper::table_i)
+    crate::paper::table_i(method)
 }

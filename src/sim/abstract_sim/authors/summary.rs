@@ -108,16 +108,15 @@ pub fn summarise_authors(run: &AuthorsRun, epochs: usize) -> AuthorsSummary {
         .map(|e| (0..batches).map(|b| u[b * epochs + e]).sum::<f64>() / batches as f64)
         .collect();
     let (_, iv) = crate::sim::stats::mean_var(&idx_means);
-    let paper = run.method.spec().paper.map(|pm| {
-        let point = paper::authors_abstract_point(pm, run.lambda);
-        PaperPoint {
-            paper_utility: paper::fig5_abstract(pm, run.lambda).utility,
-            paper_err_fig: point.error_bar,
-            paper_cost: point.cost,
-            paper_pref: point.pref,
-            paper_collision_rate: point.collision_rate,
-            paper_trials: point.trials,
-        }
+    let published = paper::fig5_abstract(run.method, run.lambda);
+    let recomputed = paper::authors_abstract_point(run.method, run.lambda);
+    let paper = published.zip(recomputed).map(|(fig, point)| PaperPoint {
+        paper_utility: fig.utility,
+        paper_err_fig: point.error_bar,
+        paper_cost: point.cost,
+        paper_pref: point.pref,
+        paper_collision_rate: point.collision_rate,
+        paper_trials: point.trials,
     });
     let mean_of = |f: &dyn Fn(&AuthorsTrial) -> f64| t.iter().map(f).sum::<f64>() / n;
     AuthorsSummary {
