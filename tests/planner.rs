@@ -10,7 +10,7 @@ use glad::planner::{
     UnseenPrices,
 };
 use glad::sim::abstract_sim::UtilityWeights;
-use glad::sim::abstract_sim::{run_abstract, Perceptions};
+use glad::sim::abstract_sim::{run_abstract, AbstractRun, Perceptions};
 
 fn lane(map: &Map, road: &str, od: i32) -> LaneIdx {
     map.graph
@@ -148,14 +148,16 @@ fn the_abstract_simulation_is_reproducible() {
     };
     let run = |threads| {
         run_abstract(
-            &p,
-            &req,
-            &perceptions,
+            &AbstractRun {
+                planner: &p,
+                req: &req,
+                perceptions: &perceptions,
+                weights: &UtilityWeights::default(),
+            },
             &[0.05],
             60,
             7,
             threads,
-            &UtilityWeights::default(),
         )
         .unwrap()
     };
@@ -164,14 +166,16 @@ fn the_abstract_simulation_is_reproducible() {
     assert_eq!(a, b);
     // TPAD never estimates, so it collides on every jammed merge it meets; with λ = 0 nobody collides.
     let calm = run_abstract(
-        &p,
-        &req,
-        &perceptions,
+        &AbstractRun {
+            planner: &p,
+            req: &req,
+            perceptions: &perceptions,
+            weights: &UtilityWeights::default(),
+        },
         &[0.0],
         30,
         7,
         2,
-        &UtilityWeights::default(),
     )
     .unwrap();
     assert!(calm.iter().all(|r| r.collision_rate == 0.0));
@@ -363,14 +367,16 @@ fn glad_avoids_jams_and_the_loop_ends() {
         tmpud: ConfusionModel::authors_svm(),
     };
     let results = run_abstract(
-        &p,
-        &req,
-        &perceptions,
+        &AbstractRun {
+            planner: &p,
+            req: &req,
+            perceptions: &perceptions,
+            weights: &UtilityWeights::default(),
+        },
         &[0.3],
         150,
         11,
         2,
-        &UtilityWeights::default(),
     )
     .unwrap();
     let by = |m: Method| results.iter().find(|r| r.method == m).unwrap();

@@ -56,6 +56,24 @@ pub struct Solver {
     id: u64,
 }
 
+/// One leg of the time-step program at one horizon: what [`Solver`]'s program of it is made of
+/// (the path relaxation's is [`PathLeg`]).
+#[derive(Clone, Copy)]
+struct StepLeg<'a> {
+    /// Start lane.
+    from: LaneIdx,
+    /// Goal lane.
+    to: LaneIdx,
+    /// μ per merge (from lane, to lane).
+    safety: &'a BTreeMap<(LaneIdx, LaneIdx), f64>,
+    /// The first behavior must enter, or must not enter, this lane.
+    first: Option<FirstStep>,
+    /// Where the program lets the ego be, step by step.
+    windows: &'a Windows,
+    /// The most behaviors a plan may have.
+    horizon: u32,
+}
+
 /// Where a leg's program lets the ego be, step by step.
 enum Windows {
     /// Every lane at every step 0..=horizon (no pruning: the reference the corridor is tested
@@ -190,17 +208,17 @@ impl Solver {
         }
     }
 
-    #[allow(clippy::too_many_arguments)]
-    fn program(
-        &self,
-        from: LaneIdx,
-        to: LaneIdx,
-        safety: &BTreeMap<(LaneIdx, LaneIdx), f64>,
-        objective: Option<Objective>,
-        first: Option<FirstStep>,
-        windows: &Windows,
-        horizon: u32,
-    ) -> String {
+    /// The time-step program (`behaviors.lp`) of `leg`, minimising `objective` (none: every plan,
+    /// unscored).
+    fn program(&self, leg: &StepLeg<'_>, objective: Option<Objective>) -> String {
+        let StepLeg {
+            from,
+            to,
+            safety,
+            first,
+            windows,
+            horizon,
+        } = *leg;
         let facts = self.facts_for(windows);
         let mut p = String::with_capacity(2 * facts.len() + BEHAVIOR_RULES.len() + 4096);
         p.push_str(ACTION_RULES);
@@ -388,7 +406,15 @@ impl Solver {
                     Some(_) => {}
                 }
             }
-            let program = self.program(from, to, safety, Some(objective), first, &windows, horizon);
+            let leg = StepLeg {
+                from,
+                to,
+                safety,
+                first,
+                windows: &windows,
+                horizon,
+            };
+            let program = self.program(&leg, Some(objective));
             Self::optimum(&program, horizon, from)
         })
     }
@@ -445,7 +471,15 @@ impl Solver {
         horizon: u32,
     ) -> Result<Vec<Vec<Step>>, SolveError> {
         let windows = Self::windows(&self.leg_steps(from, to), horizon);
-        let program = self.program(from, to, &BTreeMap::new(), None, None, &windows, horizon);
+        let leg = StepLeg {
+            from,
+            to,
+            safety: &BTreeMap::new(),
+            first: None,
+            windows: &windows,
+            horizon,
+        };
+        let program = self.program(&leg, None);
         let mut ctl = control(vec![format!("-c n={horizon}"), "0".into()])?;
         ctl.add("base", &[], &program)?;
         ctl.ground(&[Part::new("base", vec![])?])?;

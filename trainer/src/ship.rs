@@ -47,72 +47,22 @@ pub fn ship(
     precision: Precision,
     head_precision: Precision,
 ) -> Result<ShipReport> {
-    let found = find_bundles(bundles)?;
-    let heads: Vec<(PathBuf, EstimatorManifest)> =
-        [found.se_ann, found.se_svm].into_iter().flatten().collect();
-    if heads.is_empty() {
-        bail!(
-            "{}: no estimator bundle (se-ann/, se-svm/) to ship",
-            bundles.display()
-        );
-    }
+    let heads = exported_heads(bundles)?;
     let exported_sha = heads[0].1.encoder_sha256.clone();
-    if let Some((dir, _)) = heads.iter().find(|(_, m)| m.encoder_sha256 != exported_sha) {
-        bail!(
-            "{} was trained on another encoder than {}: export both heads from one features file",
-            dir.display(),
-            heads[0].0.display()
-        );
-    }
-    // `out` need not exist yet: its absolute path then stands for it.
-    let full = |p: &Path| p.canonicalize().or_else(|_| std::path::absolute(p));
-    let inside = |a: &Path, b: &Path| match (full(a), full(b)) {
-        (Ok(a), Ok(b)) => a.starts_with(&b) || b.starts_with(&a),
-        _ => false,
-    };
-    if inside(bundles, out) {
-        bail!(
-            "{}: the shipped directory may not hold, or be inside, the export {} (it is replaced)",
-            out.display(),
-            bundles.display()
-        );
-    }
-    let tmp = glad::files::temp_path(out);
-    if tmp.exists() {
-        std::fs::remove_dir_all(&tmp)
-            .with_context(|| format!("{}: cannot remove", tmp.display()))?;
-    }
-    std::fs::create_dir_all(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    refuse_nested(bundles, out)?;
+    let tmp = fresh_temp_dir(out)?;
     // Loaded through the bundle loader's checks: the encoder is the one the heads were trained on.
     let device = glad::estimator::default_device();
     let exported = EstimatorBundle::load(&heads[0].0, &device)?;
     let encoder_sha256 = save_encoder(&tmp.join(ENCODER_FILE), &exported.encoder, precision)?;
     let mut names = Vec::new();
     for (dir, manifest) in &heads {
-        let name = manifest.kind.as_str();
-        let target = tmp.join(name);
-        std::fs::create_dir_all(&target)?;
-        let bundle = EstimatorBundle::load(dir, &device)?;
-        save_head(&target.join(HEAD_FILE), &bundle.head, head_precision)?;
-        for entry in std::fs::read_dir(dir).with_context(|| format!("{}", dir.display()))? {
-            let path = entry?.path();
-            let file = path
-                .file_name()
-                .and_then(|n| n.to_str())
-                .unwrap_or_default();
-            if path.is_file() && !left_out(file) && file != MANIFEST_FILE && file != HEAD_FILE {
-                std::fs::copy(&path, target.join(file))
-                    .with_context(|| format!("{}: cannot copy", path.display()))?;
-            }
-        }
         let shipped = EstimatorManifest {
             encoder_sha256: encoder_sha256.clone(),
             ..manifest.clone()
         };
-        shipped
-            .save(&target)
-            .with_context(|| format!("{}: cannot write", target.join(MANIFEST_FILE).display()))?;
-        names.push(name.to_owned());
+        ship_head(dir, &shipped, &tmp, head_precision, &device)?;
+        names.push(manifest.kind.as_str().to_owned());
     }
     write_all_checksums(&tmp)?;
     if out.exists() {
@@ -131,6 +81,90 @@ pub fn ship(
             .sum(),
         heads: names,
     })
+}
+
+/// The exported heads under `bundles` (at least one), all trained on one encoder.
+fn exported_heads(bundles: &Path) -> Result<Vec<(PathBuf, EstimatorManifest)>> {
+    let found = find_bundles(bundles)?;
+    let heads: Vec<(PathBuf, EstimatorManifest)> =
+        [found.se_ann, found.se_svm].into_iter().flatten().collect();
+    if heads.is_empty() {
+        bail!(
+            "{}: no estimator bundle (se-ann/, se-svm/) to ship",
+            bundles.display()
+        );
+    }
+    let exported_sha = &heads[0].1.encoder_sha256;
+    if let Some((dir, _)) = heads
+        .iter()
+        .find(|(_, m)| &m.encoder_sha256 != exported_sha)
+    {
+        bail!(
+            "{} was trained on another encoder than {}: export both heads from one features file",
+            dir.display(),
+            heads[0].0.display()
+        );
+    }
+    Ok(heads)
+}
+
+/// Refuses a shipped directory that holds, or is inside, the export (shipping replaces it).
+fn refuse_nested(bundles: &Path, out: &Path) -> Result<()> {
+    // `out` need not exist yet: its absolute path then stands for it.
+    let full = |p: &Path| p.canonicalize().or_else(|_| std::path::absolute(p));
+    let inside = |a: &Path, b: &Path| match (full(a), full(b)) {
+        (Ok(a), Ok(b)) => a.starts_with(&b) || b.starts_with(&a),
+        _ => false,
+    };
+    if inside(bundles, out) {
+        bail!(
+            "{}: the shipped directory may not hold, or be inside, the export {} (it is replaced)",
+            out.display(),
+            bundles.display()
+        );
+    }
+    Ok(())
+}
+
+/// The empty temporary directory beside `out` that the shipped directory is built in.
+fn fresh_temp_dir(out: &Path) -> Result<PathBuf> {
+    let tmp = glad::files::temp_path(out);
+    if tmp.exists() {
+        std::fs::remove_dir_all(&tmp)
+            .with_context(|| format!("{}: cannot remove", tmp.display()))?;
+    }
+    std::fs::create_dir_all(&tmp).with_context(|| format!("{}: cannot create", tmp.display()))?;
+    Ok(tmp)
+}
+
+/// Ships the exported head in `dir` into `tmp/<kind>`: its record in `precision`, its reports
+/// (not the files [`left_out`]) and the manifest `shipped` (which names the shared encoder).
+fn ship_head(
+    dir: &Path,
+    shipped: &EstimatorManifest,
+    tmp: &Path,
+    precision: Precision,
+    device: &burn::prelude::Device,
+) -> Result<()> {
+    let target = tmp.join(shipped.kind.as_str());
+    std::fs::create_dir_all(&target)?;
+    let bundle = EstimatorBundle::load(dir, device)?;
+    save_head(&target.join(HEAD_FILE), &bundle.head, precision)?;
+    for entry in std::fs::read_dir(dir).with_context(|| format!("{}", dir.display()))? {
+        let path = entry?.path();
+        let file = path
+            .file_name()
+            .and_then(|n| n.to_str())
+            .unwrap_or_default();
+        if path.is_file() && !left_out(file) && file != MANIFEST_FILE && file != HEAD_FILE {
+            std::fs::copy(&path, target.join(file))
+                .with_context(|| format!("{}: cannot copy", path.display()))?;
+        }
+    }
+    shipped
+        .save(&target)
+        .with_context(|| format!("{}: cannot write", target.join(MANIFEST_FILE).display()))?;
+    Ok(())
 }
 
 /// Every file under `dir` but its checksum file, relative to it, sorted.

@@ -398,18 +398,39 @@ mod full_tables {
         )
     }
 
+    /// One trip of `glad plan --estimator`: the request driven, by whom, with what, in which
+    /// traffic, and what came of it.
+    pub struct DrivenTrip<'a> {
+        /// The map.
+        pub map: &'a Map,
+        /// The request driven.
+        pub req: &'a ResolvedRequest,
+        /// The method that drove it.
+        pub method: Method,
+        /// Its plan before any estimate.
+        pub plan: &'a ChosenPlan,
+        /// What it perceived with.
+        pub estimator: &'a crate::estimates::Estimates,
+        /// Other vehicles.
+        pub vehicles: usize,
+        /// The traffic's seed.
+        pub seed: u64,
+        /// What came of the trip.
+        pub trip: &'a FullTripResult,
+    }
+
     /// `glad plan --estimator`: the plan before any estimate, each merge's μ and what came of it.
-    #[allow(clippy::too_many_arguments)]
-    pub fn print_trip(
-        map: &Map,
-        req: &ResolvedRequest,
-        method: Method,
-        plan: &ChosenPlan,
-        estimator: &crate::estimates::Estimates,
-        vehicles: usize,
-        seed: u64,
-        trip: &FullTripResult,
-    ) {
+    pub fn print_trip(driven: &DrivenTrip<'_>) {
+        let DrivenTrip {
+            map,
+            req,
+            method,
+            plan,
+            estimator,
+            vehicles,
+            seed,
+            trip,
+        } = *driven;
         let names = |order: &[usize]| -> Vec<String> {
             order
                 .iter()

@@ -179,9 +179,16 @@ fn drive(
             serde_json::to_string_pretty(&serde_json::json!({ "plan": plan, "trip": trip }))?
         );
     } else {
-        super::output::print_trip(
-            map, req, a.method, &plan, estimator, a.vehicles, a.seed, &trip,
-        );
+        super::output::print_trip(&super::output::DrivenTrip {
+            map,
+            req,
+            method: a.method,
+            plan: &plan,
+            estimator,
+            vehicles: a.vehicles,
+            seed: a.seed,
+            trip: &trip,
+        });
     }
     if let Some(png) = &a.png {
         let head = format!("{} with {estimator}", a.method.label());

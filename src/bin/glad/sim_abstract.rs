@@ -144,14 +144,16 @@ pub fn run(args: AbstractArgs) -> Result<()> {
     let perceptions = perceptions(&a, &map)?;
     let start = Instant::now();
     let results = glad::sim::abstract_sim::run_abstract(
-        &planner,
-        &resolved,
-        &perceptions,
+        &glad::sim::abstract_sim::AbstractRun {
+            planner: &planner,
+            req: &resolved,
+            perceptions: &perceptions,
+            weights: &UtilityWeights::default(),
+        },
         &a.common.lambda,
         trials,
         a.common.seed,
         threads,
-        &UtilityWeights::default(),
     )?;
     let seconds = start.elapsed().as_secs_f64();
     if a.common.json {

@@ -7,21 +7,37 @@ use crate::planner::safety::unseen_merges;
 use crate::planner::{Method, Planner, ResolvedRequest, SafetyTable, SolveError};
 use crate::trial::instance_seed;
 
-/// Runs `trials` trips of every method at every λ. Trip `t` uses seed `instance_seed(seed, t)`
-/// for every method, so all methods meet the same jams. Under the posterior pricing a perceiving
-/// method plans with every merge it has not estimated at the jam rate λ
-/// ([`unseen_merges`]); under the authors' at μ = 1.
-#[allow(clippy::too_many_arguments)]
+/// What every trip of an abstract-simulation run shares: the planner, the service request, the
+/// methods' perceptions and the utility's weights (the trips differ in method, λ and seed only).
+#[derive(Clone, Copy)]
+pub struct AbstractRun<'a> {
+    /// The planner.
+    pub planner: &'a Planner<'a>,
+    /// The service request.
+    pub req: &'a ResolvedRequest,
+    /// What each method perceives with, and how its estimates are priced.
+    pub perceptions: &'a Perceptions,
+    /// The weights of the utility the trips are scored by.
+    pub weights: &'a UtilityWeights,
+}
+
+/// Runs `trials` trips of `run` for every method at every λ of `lambdas` on `threads` threads.
+/// Trip `t` uses seed `instance_seed(seed, t)` for every method, so all methods meet the same
+/// jams. Under the posterior pricing a perceiving method plans with every merge it has not
+/// estimated at the jam rate λ ([`unseen_merges`]); under the authors' at μ = 1.
 pub fn run_abstract(
-    planner: &Planner<'_>,
-    req: &ResolvedRequest,
-    perceptions: &Perceptions,
+    run: &AbstractRun<'_>,
     lambdas: &[f64],
     trials: usize,
     seed: u64,
     threads: usize,
-    weights: &UtilityWeights,
 ) -> Result<Vec<MethodResult>, SolveError> {
+    let AbstractRun {
+        planner,
+        req,
+        perceptions,
+        weights,
+    } = *run;
     let mut out = Vec::new();
     for &lambda in lambdas {
         let mut glad_utilities: Option<Vec<f64>> = None;
