@@ -16,6 +16,9 @@
 //! (another seed, the scored set's cross-road test roads held out), so this stays leak-free; it
 //! spends the pretraining set's labels on the encoder, which the authors' encoder never saw.
 //!
+//! `--init-encoder E` fine-tunes: the encoder starts from E's weights (the pretraining heads
+//! fresh), and the provenance record keeps E's own, so the leak check counts what E saw as seen.
+//!
 //! Checkpoints every epoch (`epoch-NNN/`: model record, optimizer state, `state.toml`), `--resume`
 //! from the newest, a progress bar with loss and rate, a loss-curve PNG, and `encoder.bpk` for the
 //! feature extractor.
@@ -45,7 +48,7 @@ use serde::{Deserialize, Serialize};
 use crate::data::ImData;
 use crate::objective::Objective;
 use crate::plot;
-use crate::provenance::{rows_outside, EncoderProvenance};
+use crate::provenance::{rows_outside, EncoderProvenance, FineTunedFrom};
 use crate::splits::TRAIN_SHARE;
 
 /// The seed of the held-out dataset's cross-road split whose test roads pretraining avoids: the
@@ -237,6 +240,10 @@ pub struct PretrainConfig {
     /// not see (the leak-free protocol, [`crate::provenance`]); `None` uses every instance.
     #[serde(default)]
     pub held_out: Option<String>,
+    /// The encoder whose weights the network starts from (`--init-encoder`: a fine-tune, the
+    /// pretraining heads fresh); `None` starts from random weights.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub init_encoder: Option<String>,
     /// What it optimises (flattened: its fields sit beside the others in `state.toml`).
     #[serde(flatten)]
     pub objective: Objective,
@@ -293,6 +300,11 @@ pub fn pretrain(data: &ImData, cfg: &PretrainConfig, out: &Path, resume: bool) -
     };
     if resume {
         optim = resume_from_checkpoint(out, cfg, &mut model, optim, &mut state)?;
+    }
+    if let (Some(init), 0) = (&cfg.init_encoder, state.epochs_done) {
+        model.encoder = glad::estimator::bundle::load_encoder(Path::new(init), &device)
+            .with_context(|| format!("pretrain --init-encoder {init}"))?;
+        eprintln!("fine-tuning the encoder of {init}");
     }
     let targets = Targets::new(data, &device)?;
     let batches_per_epoch = rows.len().div_ceil(cfg.batch);
@@ -656,8 +668,21 @@ fn save_encoder(
     out: &Path,
 ) -> Result<PathBuf> {
     let enc_path = out.join("encoder.bpk");
+    let fine_tuned_from = match &cfg.init_encoder {
+        None => None,
+        Some(init) => {
+            let path = Path::new(init);
+            Some(FineTunedFrom {
+                encoder: init.clone(),
+                sha256: glad::estimator::bundle::file_sha256(path)
+                    .with_context(|| format!("{init}: cannot read"))?,
+                provenance: EncoderProvenance::load_for(path)?.map(Box::new),
+            })
+        }
+    };
     EncoderProvenance {
         objective: cfg.objective,
+        fine_tuned_from,
         ..EncoderProvenance::of_rows(data, rows, cfg.held_out.as_deref().map(Path::new))?
     }
     .save_for(&enc_path)?;

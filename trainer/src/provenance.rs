@@ -38,6 +38,22 @@ pub struct EncoderProvenance {
     /// records made before it was recorded). Flattened: its fields sit beside the others.
     #[serde(flatten)]
     pub objective: Objective,
+    /// The encoder this one was fine-tuned from (`pretrain --init-encoder`), if any: what that
+    /// encoder saw, the leak check counts as seen by this one.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub fine_tuned_from: Option<FineTunedFrom>,
+}
+
+/// The starting point of a fine-tuned encoder.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct FineTunedFrom {
+    /// The encoder file it started from.
+    pub encoder: String,
+    /// That file's SHA-256.
+    pub sha256: String,
+    /// That encoder's own provenance; `None` when it has none (imported from PyTorch, or
+    /// pretrained before records were kept), so nothing can be said of what it saw.
+    pub provenance: Option<Box<EncoderProvenance>>,
 }
 
 /// Trial seeds as hex strings in TOML.
@@ -80,6 +96,16 @@ impl EncoderProvenance {
             roads: roads.into_iter().collect(),
             seeds: used,
             objective: Objective::default(),
+            fine_tuned_from: None,
+        })
+    }
+
+    /// This record and those of the encoders it was fine-tuned from, nearest first.
+    pub fn lineage(&self) -> impl Iterator<Item = &EncoderProvenance> {
+        std::iter::successors(Some(self), |p| {
+            p.fine_tuned_from
+                .as_ref()
+                .and_then(|f| f.provenance.as_deref())
         })
     }
 
@@ -167,26 +193,31 @@ pub fn cross_road_test_roads(
         .collect()
 }
 
-/// What `prov` shares with `scored` (nothing across different maps).
+/// What `prov` — with the encoders it was fine-tuned from — shares with `scored` (nothing across
+/// different maps).
 pub fn leak(prov: &EncoderProvenance, scored: &ScoredSet<'_>, train_share: f64, seed: u64) -> Leak {
-    if prov.map_sha256 != scored.map_sha256 {
+    let same_map: Vec<&EncoderProvenance> = prov
+        .lineage()
+        .filter(|p| p.map_sha256 == scored.map_sha256)
+        .collect();
+    if same_map.is_empty() {
         return Leak::default();
     }
     let shared_instances = scored
         .seeds
         .iter()
-        .filter(|s| prov.seeds.binary_search(s).is_ok())
+        .filter(|s| same_map.iter().any(|p| p.seeds.binary_search(s).is_ok()))
         .count();
     let test_roads = cross_road_test_roads(scored.roads, scored.road_names, train_share, seed);
-    let shared_test_roads = prov
-        .roads
+    let shared_test_roads: BTreeSet<String> = same_map
         .iter()
+        .flat_map(|p| p.roads.iter())
         .filter(|r| test_roads.contains(*r))
         .cloned()
         .collect();
     Leak {
         shared_instances,
-        shared_test_roads,
+        shared_test_roads: shared_test_roads.into_iter().collect(),
     }
 }
 
@@ -257,6 +288,7 @@ mod tests {
             roads: train_roads.clone(),
             seeds: vec![1, 2, 3],
             objective: Objective::default(),
+            fine_tuned_from: None,
         };
         assert!(!leak(&clean, &scored, 0.7, 42).any());
         // The scored set itself: every instance and every test road shared.
@@ -293,6 +325,7 @@ mod tests {
                 affordance_weight: 10.0,
                 affordance_direction: true,
             },
+            fine_tuned_from: None,
         };
         let text = toml::to_string(&p).unwrap();
         assert_eq!(toml::from_str::<EncoderProvenance>(&text).unwrap(), p);
@@ -309,5 +342,64 @@ mod tests {
         }
         let read = toml::from_str::<EncoderProvenance>(&old).unwrap();
         assert_eq!(read.objective, Objective::default());
+    }
+
+    #[test]
+    fn what_the_parent_of_a_fine_tuned_encoder_saw_counts_as_seen() {
+        let roads: Vec<u16> = (0..120).map(|i| (i % 12) as u16).collect();
+        let seeds: Vec<u64> = (1000..1120).collect();
+        let n = names(12);
+        let scored = ScoredSet {
+            map_sha256: "m",
+            seeds: &seeds,
+            roads: &roads,
+            road_names: &n,
+        };
+        let test_roads = cross_road_test_roads(&roads, &n, 0.7, 42);
+        let train_roads: Vec<String> = n
+            .iter()
+            .filter(|r| !test_roads.contains(*r))
+            .cloned()
+            .collect();
+        let parent = EncoderProvenance {
+            dataset: "paper.h5".into(),
+            map_sha256: "m".into(),
+            held_out: None,
+            instances: 3,
+            roads: vec![test_roads.iter().next().unwrap().clone()],
+            seeds: vec![1005, 1006, 5000],
+            objective: Objective::default(),
+            fine_tuned_from: None,
+        };
+        let child = EncoderProvenance {
+            dataset: "world.h5".into(),
+            roads: train_roads,
+            seeds: vec![1, 2],
+            fine_tuned_from: Some(FineTunedFrom {
+                encoder: "parent.bpk".into(),
+                sha256: "00".into(),
+                provenance: Some(Box::new(parent.clone())),
+            }),
+            ..parent.clone()
+        };
+        assert_eq!(child.lineage().count(), 2);
+        let l = leak(&child, &scored, 0.7, 42);
+        assert_eq!(l.shared_instances, 2);
+        assert_eq!(l.shared_test_roads, parent.roads);
+        // The record, parent included, round-trips through TOML.
+        let text = toml::to_string(&child).unwrap();
+        assert_eq!(toml::from_str::<EncoderProvenance>(&text).unwrap(), child);
+        // A parent on another map shares nothing.
+        let elsewhere = EncoderProvenance {
+            fine_tuned_from: Some(FineTunedFrom {
+                provenance: Some(Box::new(EncoderProvenance {
+                    map_sha256: "other".into(),
+                    ..parent
+                })),
+                ..child.fine_tuned_from.clone().unwrap()
+            }),
+            ..child
+        };
+        assert!(!leak(&elsewhere, &scored, 0.7, 42).any());
     }
 }

@@ -282,6 +282,69 @@ fn pretraining_checkpoints_resumes_and_repeats_by_seed() {
     assert!(err.contains("other options"), "{err}");
 }
 
+/// A fine-tune (`--init-encoder`) starts from the given encoder and records it, with what that
+/// encoder saw: scoring the parent's pretraining set through the fine-tuned encoder is refused as
+/// a leak although the fine-tune itself never saw those instances.
+#[test]
+fn a_fine_tune_keeps_its_parents_record_and_the_leak_check_reads_it() {
+    let d = run_dir();
+    let parent = pretrained().0.join("encoder.bpk");
+    let other = collect(d, "fine-tune-set.h5", 16, 1_003, 64);
+    let out = d.join("fine-tune");
+    let parent_s = parent.to_str().unwrap();
+    let log = ok(pretrain(
+        &other,
+        &out,
+        &["--epochs", "1", "--batch", "8", "--init-encoder", parent_s],
+    ));
+    assert!(log.contains("fine-tuning the encoder of"), "{log}");
+    let record = std::fs::read_to_string(out.join("encoder.toml")).unwrap();
+    let sha = glad::estimator::bundle::file_sha256(&parent).unwrap();
+    assert!(
+        record.contains(&sha) && record.contains("tiny.h5") && record.contains("fine-tune-set.h5"),
+        "{record}"
+    );
+    // Not the parent's weights any more, and not a fresh network's either.
+    let fresh = d.join("fine-tune-fresh");
+    ok(pretrain(&other, &fresh, &["--epochs", "1", "--batch", "8"]));
+    let bytes = |p: &Path| std::fs::read(p.join("encoder.bpk")).unwrap();
+    assert!(bytes(&out) != std::fs::read(&parent).unwrap() && bytes(&out) != bytes(&fresh));
+    // The parent saw the tiny dataset's 48 instances: scoring them is a leak.
+    let feats = d.join("fine-tune-features.h5");
+    ok(train(&[
+        "features",
+        "--data",
+        dataset().to_str().unwrap(),
+        "--encoder",
+        out.join("encoder.bpk").to_str().unwrap(),
+        "--out",
+        feats.to_str().unwrap(),
+    ]));
+    let err = fails(train(&[
+        "curves",
+        "--features",
+        feats.to_str().unwrap(),
+        "--out",
+        d.join("fine-tune-curves").to_str().unwrap(),
+    ]));
+    assert!(err.contains("48 scored instances"), "{err}");
+    // Resuming from another starting point is refused; a file that is no encoder is named.
+    let err = fails(pretrain(
+        &other,
+        &out,
+        &["--epochs", "2", "--batch", "8", "--resume"],
+    ));
+    assert!(err.contains("other options"), "{err}");
+    let junk = d.join("not-an-encoder.bpk");
+    std::fs::write(&junk, b"junk").unwrap();
+    let err = fails(pretrain(
+        &other,
+        &d.join("fine-tune-junk"),
+        &["--epochs", "1", "--init-encoder", junk.to_str().unwrap()],
+    ));
+    assert!(err.contains("not-an-encoder.bpk"), "{err}");
+}
+
 /// The features file is readable by h5py.
 #[test]
 fn features_are_readable_by_h5py() {

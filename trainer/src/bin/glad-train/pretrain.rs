@@ -51,6 +51,10 @@ pub struct PretrainArgs {
     /// affordances depend on it).
     #[arg(long)]
     affordance_direction: bool,
+    /// Start from this encoder's weights (`encoder.bpk`, f32 or f16) instead of random ones: a
+    /// fine-tune. Its provenance (`encoder.toml`, when it has one) is kept in OUT/encoder.toml.
+    #[arg(long)]
+    init_encoder: Option<PathBuf>,
     /// Continue from the newest checkpoint in --out.
     #[arg(long)]
     resume: bool,
@@ -71,6 +75,7 @@ pub fn run(a: PretrainArgs) -> Result<()> {
         segmentation_weight,
         affordance_weight,
         affordance_direction,
+        init_encoder,
         resume,
     } = a;
     let d = ImData::open(&data)?;
@@ -81,6 +86,7 @@ pub fn run(a: PretrainArgs) -> Result<()> {
         max_instances,
         seed,
         held_out: held_out.map(|p| p.display().to_string()),
+        init_encoder: init_encoder.map(|p| p.display().to_string()),
         objective: trainer::objective::Objective {
             label_weight,
             segmentation_weight,
