@@ -7,14 +7,15 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh >/dev/null
 cargo build -q -p collector -p trainer
+. scripts/cargo-target.sh
 data=${1:-datasets/ceiling-bench.h5}
 if [ ! -f "$data" ]; then
-  ./target/debug/glad-collect --preset paper --count 4000 --image-size 16 --seed 7 --out "$data" --quiet >/dev/null
+  "$GLAD_TARGET/debug/"glad-collect --preset paper --count 4000 --image-size 16 --seed 7 --out "$data" --quiet >/dev/null
 fi
 echo "| model | split | train / test | F1 (unsafe) | fit s |"
 echo "|---|---|---|---|---|"
 for model in gbdt ann svm; do
-  ./target/debug/glad-train ceiling --data "$data" --model "$model" --sixths 6 --json 2>/dev/null |
+  "$GLAD_TARGET/debug/"glad-train ceiling --data "$data" --model "$model" --sixths 6 --json 2>/dev/null |
     .venv/bin/python -c "
 import json, sys
 d = json.load(sys.stdin)

@@ -23,7 +23,7 @@
 #   W > 0 adds the pretraining set's own merge labels as a third target — still leak-free)
 #   (curves and export split with seed 42, the split whose cross-road test roads pretraining holds out)
 #   TRAIN_FEATURES=tch (the trainer's backend is the one it is built with: flex by default)
-#   BIN=./target/debug (the binaries; built here with the dev profile unless NO_BUILD=1)
+#   BIN=<cargo's target directory>/debug (the binaries; built here with the dev profile unless NO_BUILD=1)
 set -euo pipefail
 cd "$(dirname "$0")/.."
 RUN=${RUN:-runs/perception}
@@ -36,7 +36,7 @@ SEED=${SEED:-7}
 HEAD_EPOCHS=${HEAD_EPOCHS:-50}
 LABEL_WEIGHT=${LABEL_WEIGHT:-0}
 STOP_AFTER=${STOP_AFTER:-}
-BIN=${BIN:-./target/debug}
+if [ -z "${BIN:-}" ]; then . scripts/cargo-target.sh; BIN=$GLAD_TARGET/debug; fi
 FEATURES=${TRAIN_FEATURES:-}
 
 if [ "${NO_BUILD:-0}" != 1 ]; then

@@ -36,7 +36,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import backend, point, read_table, sh, step, write_table  # noqa: E402
+from perception_steps import backend, cargo_bin, point, read_table, sh, step, write_table  # noqa: E402
 
 COLUMNS = [
     "stage", "epochs", "instance_epochs", "pretrain_rows", "size_px",
@@ -62,7 +62,8 @@ def parse():
     p.add_argument("--table", default="benches/perception_run.tsv", type=pathlib.Path)
     p.add_argument("--checkpoint", default="checkpoints/perception-run", type=pathlib.Path,
                    help="where the last finished stage's checkpoint is kept (committed)")
-    p.add_argument("--bin", default="target/debug", type=pathlib.Path)
+    p.add_argument("--bin", default=None, type=pathlib.Path,
+                   help="the binaries (default: cargo's target directory's debug/)")
     p.add_argument("--size", default=96, type=int)
     p.add_argument("--scored", default=6000, type=int, help="scored instances (seed SEED)")
     p.add_argument("--pretrain", default=15000, type=int,
@@ -280,6 +281,7 @@ def markdown(a, rows):
 
 def main():
     a = parse()
+    a.bin = a.bin or cargo_bin()
     rows = read_table(a.table, settings(a), COLUMNS)
     if a.markdown:
         print(markdown(a, rows))

@@ -1,10 +1,12 @@
 """What the perception scripts share (scripts/perception_sweep.py, scripts/perception_run.py):
 their table (a settings line, then tab-separated rows, replaced whole on every write), steps run
 once per machine and recorded in RUN/steps/, commands echoed and checked, the trainer's backend,
-and the 6/6 point of a curves run."""
+the 6/6 point of a curves run, and where cargo puts the binaries."""
 
 import csv
+import json
 import os
+import pathlib
 import subprocess
 import sys
 import time
@@ -58,6 +60,14 @@ def sh(*cmd):
     """Runs a command, echoed; a failure stops the script."""
     print("   " + " ".join(map(str, cmd)), flush=True)
     subprocess.run([str(c) for c in cmd], check=True)
+
+
+def cargo_bin(profile="debug"):
+    """The directory cargo builds `profile`'s binaries into: `cargo metadata`'s target directory
+    (which honours CARGO_TARGET_DIR and cargo's config), not an assumed ./target."""
+    out = subprocess.run(["cargo", "metadata", "--format-version", "1", "--no-deps"],
+                         capture_output=True, text=True, check=True).stdout
+    return pathlib.Path(json.loads(out)["target_directory"]) / profile
 
 
 def backend(bin_dir):

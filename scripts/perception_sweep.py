@@ -46,7 +46,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import backend, point, read_table, sh, step, write_table  # noqa: E402
+from perception_steps import backend, cargo_bin, point, read_table, sh, step, write_table  # noqa: E402
 
 COLUMNS = [
     "arm", "round", "size_px", "feature_map", "pretrain_rows", "epochs", "instance_epochs",
@@ -62,7 +62,8 @@ def parse():
     p = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     p.add_argument("--run", default="runs/sweep", type=pathlib.Path)
     p.add_argument("--table", default="benches/perception_sweep.tsv", type=pathlib.Path)
-    p.add_argument("--bin", default="target/debug", type=pathlib.Path)
+    p.add_argument("--bin", default=None, type=pathlib.Path,
+                   help="the binaries (default: cargo's target directory's debug/)")
     p.add_argument("--sizes", default="96,128,192")
     p.add_argument("--scored", default=6000, type=int, help="scored instances (seed SEED)")
     p.add_argument("--rows", default=1500, type=int, help="pretraining rows of the base set")
@@ -306,6 +307,7 @@ def markdown(a, rows):
 
 def main():
     a = parse()
+    a.bin = a.bin or cargo_bin()
     done = read_table(a.table, settings(a), COLUMNS)
     if a.markdown:
         print(markdown(a, done))

@@ -21,7 +21,8 @@ set -euo pipefail
 cd "$(dirname "$0")/.."
 bash scripts/setup.sh
 cargo build -p glad -p collector -p trainer   # the dev profile: shared with the tests, dependencies fully optimised
-B=./target/debug
+. scripts/cargo-target.sh
+B=$GLAD_TARGET/debug
 Q=checkpoints/quick
 S=checkpoints/glad-town-96px
 W=checkpoints/glad-town-world-96px

@@ -16,12 +16,13 @@
 # The daemons it started are stopped at the end unless --keep is given;
 # a rerun stops a cluster a previous run left up and starts from a clean state.
 #
-#   --bin DIR   where glad and glad-collect are (default: target/debug)
+#   --bin DIR   where glad and glad-collect are (default: cargo's target directory's debug/)
 #   --keep      leave the cluster up (SLURM_CONF=runs/slurm/etc/slurm.conf sinfo)
 set -euo pipefail
 
 ROOT=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
-BIN=$ROOT/target/debug
+. "$ROOT/scripts/cargo-target.sh"
+BIN=$GLAD_TARGET/debug
 KEEP=0
 while [ $# -gt 0 ]; do
     case $1 in

@@ -8,11 +8,12 @@
 # Usage: scripts/table1.sh MAP WORLD_BUNDLES PAPER_BUNDLES OUT [TRIALS] [SEED]
 #   MAP: an OpenDRIVE file, or `builtin` for glad-town. The bundles must carry a world calibration
 #   of MAP (`glad sim calibrate --map MAP`) on another seed than SEED.
-#   GLAD=path/to/glad picks the binary (default: target/release/glad).
+#   GLAD=path/to/glad picks the binary (default: cargo's target directory's release/glad).
 set -euo pipefail
 [ $# -ge 4 ] || { sed -n 2,12p "$0" >&2; exit 2; }
 map=$1 world=$2 paper=$3 out=$4 trials=${5:-100} seed=${6:-42}
-glad=${GLAD:-target/release/glad}
+if [ -z "${GLAD:-}" ]; then . scripts/cargo-target.sh; GLAD=$GLAD_TARGET/release/glad; fi
+glad=$GLAD
 [ -x "$glad" ] || { echo "error: $glad: no such binary (cargo build --release --workspace --bins)" >&2; exit 1; }
 mkdir -p "$out"
 map_args=()

@@ -25,7 +25,8 @@ fi
 # A machine that cannot start the daemons at all (exit 3) is reported, not failed; results that
 # differ from single runs fail.
 rc=0
-bash scripts/slurm-check.sh --bin target/debug || rc=$?
+. scripts/cargo-target.sh
+bash scripts/slurm-check.sh --bin "$GLAD_TARGET/debug" || rc=$?
 if [ "$rc" -eq 3 ]; then
   echo "test.sh: the SLURM check was SKIPPED: no cluster could be started on this machine (runs/slurm/log)" >&2
 elif [ "$rc" -ne 0 ]; then
