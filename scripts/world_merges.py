@@ -24,17 +24,33 @@ import argparse
 import csv
 import json
 import pathlib
+import tomllib
 
 import h5py
 import numpy as np
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.metrics import roc_auc_score, roc_curve
 
-AFF = ["lateral_offset_m", "relative_yaw_rad", "own_ahead_gap_m", "own_ahead_rel_speed_mps",
-       "own_behind_gap_m", "own_behind_rel_speed_mps", "target_ahead_gap_m",
-       "target_ahead_rel_speed_mps", "target_behind_gap_m", "target_behind_rel_speed_mps"]
-NO_VEHICLE_GAP_M = 60.0
-MERGE_DURATION_S = 3.0
+
+
+class Layout:
+    """What the dataset's attributes say about its affordances: their names in column order (the
+    world's CSV has a column of each name; `side` follows them in X), the gap written when no
+    vehicle is in range (the world's perception range) and the lane change's duration."""
+
+    def __init__(self, names, no_vehicle_gap_m, merge_duration_s):
+        self.names = names
+        self.no_vehicle_gap_m = no_vehicle_gap_m
+        self.merge_duration_s = merge_duration_s
+
+    def col(self, name):
+        return self.names.index(name)
+
+    def without(self, *names):
+        """The columns of X but those named."""
+        drop = {self.col(n) for n in names}
+        return [i for i in range(len(self.names) + 1) if i not in drop]
+
 
 
 def parse():
@@ -50,10 +66,10 @@ def parse():
 
 
 NUMERIC = ["trip", "from", "to", "side", "p_unsafe", "unsafe", "min_gap_m", "closest_after_s",
-           "watched_s"] + AFF
+           "watched_s"]
 
 
-def read_world(path):
+def read_world(path, layout):
     try:
         with open(path) as f:
             first = f.readline()
@@ -62,15 +78,18 @@ def read_world(path):
             rows = list(csv.DictReader(f))
     except (OSError, UnicodeDecodeError) as e:
         raise SystemExit(f"{path}: cannot read: {e}")
-    if not rows or "side" not in rows[0] or AFF[-1] not in rows[0]:
+    if not rows or "side" not in rows[0]:
         raise SystemExit(f"{path}: no affordance columns (written by an older glad sim calibrate)")
+    missing = [a for a in layout.names if a not in rows[0]]
+    if missing:
+        raise SystemExit(f"{path}: no column for the dataset's affordances {', '.join(missing)}")
     for n, r in enumerate(rows, start=3):
         if None in r or any(v is None for v in r.values()):
             fields = sum(v is not None for k, v in r.items() if k is not None) + len(r.get(None, []))
             raise SystemExit(f"{path}: line {n}: {fields} fields where the header has "
                              f"{len(r) - (None in r)} (a truncated or damaged file)")
         try:
-            for k in NUMERIC + ([] if r["contact_after_s"] == "" else ["contact_after_s"]):
+            for k in NUMERIC + layout.names + ([] if r["contact_after_s"] == "" else ["contact_after_s"]):
                 if not np.isfinite(float(r[k])):
                     raise ValueError(f"{k} = {r[k]}")
         except ValueError as e:
@@ -84,7 +103,7 @@ def read_world(path):
     w = {
         "trip": np.array([int(r["trip"]) for r in base]),
         "lanes": [(r["from"], r["to"]) for r in base],
-        "X": np.array([[float(r[a]) for a in AFF] + [float(r["side"])] for r in base]),
+        "X": np.array([[float(r[a]) for a in layout.names] + [float(r["side"])] for r in base]),
         "y": np.array([int(r["unsafe"]) for r in base]),
         "contact": np.array([r["contact_after_s"] != "" for r in base]),
         "event_s": np.array([float(r["contact_after_s"] or r["closest_after_s"]) for r in base]),
@@ -94,9 +113,32 @@ def read_world(path):
     return w
 
 
-def read_dataset(path):
+def read_layout(path):
+    """The affordance layout a dataset's attributes record (`affordance_names`, and the world and
+    trial settings of `config`)."""
+    try:
+        with h5py.File(path, "r") as f:
+            names = f.attrs["affordance_names"]
+            config = tomllib.loads(as_text(f.attrs["config"]))
+    except (OSError, KeyError, ValueError, tomllib.TOMLDecodeError) as e:
+        raise SystemExit(f"{path}: cannot read as a glad IM dataset: {e}")
+    names = as_text(names).split(",")
+    try:
+        return Layout(names, float(config["world"]["perception_range_m"]),
+                      float(config["trial"]["merge_duration_s"]))
+    except (KeyError, TypeError, ValueError) as e:
+        raise SystemExit(f"{path}: its config attribute lacks {e}")
+
+
+def as_text(v):
+    return v.decode() if isinstance(v, bytes) else str(v)
+
+
+def read_dataset(path, layout):
     """The dataset's affordances as each merge begins (with its side), labels, gaps, contacts and
     sampling weights (1 for every trial)."""
+    if read_layout(path).names != layout.names:
+        raise SystemExit(f"{path}: its affordances differ from the training dataset's")
     try:
         with h5py.File(path, "r") as f:
             aff = f["affordance"][:, -1, :]  # the newest frame: the moment the merge begins
@@ -132,24 +174,30 @@ def model(seed):
     return HistGradientBoostingClassifier(max_iter=300, learning_rate=0.05, random_state=seed)
 
 
-def nearest_target_gap(X):
-    return np.minimum(X[:, 6], X[:, 8])
+def nearest_target_gap(X, layout):
+    return np.minimum(X[:, layout.col("target_ahead_gap_m")], X[:, layout.col("target_behind_gap_m")])
 
 
-def occupied(X, metres):
-    return float(np.mean(nearest_target_gap(X) < metres))
+def occupied(X, metres, layout):
+    return float(np.mean(nearest_target_gap(X, layout) < metres))
 
 
 def main():
     a = parse()
-    w = read_world(a.samples)
-    Xd, yd, dgap, dcoll, wd = read_dataset(a.dataset)
+    lay = read_layout(a.dataset)
+    w = read_world(a.samples, lay)
+    Xd, yd, dgap, dcoll, wd = read_dataset(a.dataset, lay)
+    far = lay.no_vehicle_gap_m
+    own_ahead, target_ahead = lay.col("own_ahead_gap_m"), lay.col("target_ahead_gap_m")
+    pose = ("lateral_offset_m", "relative_yaw_rad")
+    no_pose = lay.without(*pose)
+    no_pose_own = lay.without(*pose, "own_ahead_gap_m", "own_ahead_rel_speed_mps")
     y = w["y"]
     if y.sum() == 0 or y.sum() == len(y):
         raise SystemExit(f"{a.samples}: needs safe and unsafe merges to rank (has {y.sum()} unsafe of {len(y)})")
 
     scores = {f"{k} raw P(unsafe)": p for k, p in w["p"].items()}
-    scores["TMPUD rule: −nearest target-lane gap"] = -nearest_target_gap(w["X"])
+    scores["TMPUD rule: −nearest target-lane gap"] = -nearest_target_gap(w["X"], lay)
     gb = model(a.seed).fit(Xd, yd)
     scores["affordances, trained on the dataset"] = gb.predict_proba(w["X"])[:, 1]
     oof = np.zeros(len(y))
@@ -172,32 +220,32 @@ def main():
         "world": {
             "merges": int(len(y)), "unsafe": int(y.sum()), "unsafe_share": float(y.mean()),
             "unsafe_with_contact": int((w["contact"] & (y == 1)).sum()),
-            "unsafe_event_after_merge_duration": int(((w["event_s"] > MERGE_DURATION_S) & (y == 1)).sum()),
+            "unsafe_event_after_merge_duration": int(((w["event_s"] > lay.merge_duration_s) & (y == 1)).sum()),
             "unsafe_event_median_s": float(np.median(w["event_s"][y == 1])),
-            "target_lane_vehicle_within_10m": occupied(w["X"], 10.0),
-            "target_lane_vehicle_within_60m": occupied(w["X"], NO_VEHICLE_GAP_M),
-            "own_ahead_within_60m": float(np.mean(w["X"][:, 2] < NO_VEHICLE_GAP_M)),
-            "target_ahead_within_60m": float(np.mean(w["X"][:, 6] < NO_VEHICLE_GAP_M)),
-            "unsafe_with_target_lane_empty_60m": int(((nearest_target_gap(w["X"]) >= NO_VEHICLE_GAP_M) & (y == 1)).sum()),
+            "target_lane_vehicle_within_10m": occupied(w["X"], 10.0, lay),
+            "target_lane_vehicle_within_60m": occupied(w["X"], far, lay),
+            "own_ahead_within_60m": float(np.mean(w["X"][:, own_ahead] < far)),
+            "target_ahead_within_60m": float(np.mean(w["X"][:, target_ahead] < far)),
+            "unsafe_with_target_lane_empty_60m": int(((nearest_target_gap(w["X"], lay) >= far) & (y == 1)).sum()),
         },
         "dataset": {
             "file": str(a.dataset), "instances": int(len(yd)), "unsafe_share": float(yd.mean()),
             "unsafe_with_contact": int((dcoll & (yd == 1)).sum()),
-            "target_lane_vehicle_within_10m": occupied(Xd, 10.0),
-            "target_lane_vehicle_within_60m": occupied(Xd, NO_VEHICLE_GAP_M),
+            "target_lane_vehicle_within_10m": occupied(Xd, 10.0, lay),
+            "target_lane_vehicle_within_60m": occupied(Xd, far, lay),
             "weighted_unsafe_share": float(np.average(yd, weights=wd)),
             "domain_auc_vs_world_merges": domain_auc(Xd, wd, w["X"], a.seed),
             # What tells them apart: the AUC without the ego's pose (lateral offset, relative yaw),
             # and without the pose and the own lane ahead; how often a vehicle is ahead within 60 m.
-            "domain_auc_without_pose": domain_auc(Xd[:, 2:], wd, w["X"][:, 2:], a.seed),
-            "domain_auc_without_pose_and_own_ahead": domain_auc(Xd[:, 4:], wd, w["X"][:, 4:], a.seed),
-            "weighted_own_ahead_within_60m": float(np.average(Xd[:, 2] < NO_VEHICLE_GAP_M, weights=wd)),
-            "weighted_target_ahead_within_60m": float(np.average(Xd[:, 6] < NO_VEHICLE_GAP_M, weights=wd)),
+            "domain_auc_without_pose": domain_auc(Xd[:, no_pose], wd, w["X"][:, no_pose], a.seed),
+            "domain_auc_without_pose_and_own_ahead": domain_auc(Xd[:, no_pose_own], wd, w["X"][:, no_pose_own], a.seed),
+            "weighted_own_ahead_within_60m": float(np.average(Xd[:, own_ahead] < far, weights=wd)),
+            "weighted_target_ahead_within_60m": float(np.average(Xd[:, target_ahead] < far, weights=wd)),
         },
         "auc_on_world_merges": auc,
     }
     if a.fresh:
-        Xf, yf, _, _, _ = read_dataset(a.fresh)
+        Xf, yf, _, _, _ = read_dataset(a.fresh, lay)
         out["dataset"]["classifier_auc_on_fresh"] = float(roc_auc_score(yf, gb.predict_proba(Xf)[:, 1]))
         out["dataset"]["fresh_file"] = str(a.fresh)
         out["dataset"]["fresh_instances"] = int(len(yf))
@@ -205,10 +253,10 @@ def main():
     if a.json:
         a.json.write_text(json.dumps(out, indent=2) + "\n")
     if a.png:
-        draw(a.png, w, Xd, yd, scores, auc)
+        draw(a.png, w, Xd, yd, scores, auc, lay)
 
 
-def draw(png, w, Xd, yd, scores, auc):
+def draw(png, w, Xd, yd, scores, auc, lay):
     import matplotlib
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
@@ -223,13 +271,13 @@ def draw(png, w, Xd, yd, scores, auc):
     ax[0].legend(fontsize=7, loc="lower right")
     bins = np.arange(0, 10.5, 0.5)
     ax[1].hist(w["event_s"][y == 1], bins=bins, color="tab:red")
-    ax[1].axvline(MERGE_DURATION_S, color="k", ls="--", lw=1)
-    ax[1].text(MERGE_DURATION_S + 0.1, ax[1].get_ylim()[1] * 0.9, "lane change over", fontsize=8)
+    ax[1].axvline(lay.merge_duration_s, color="k", ls="--", lw=1)
+    ax[1].text(lay.merge_duration_s + 0.1, ax[1].get_ylim()[1] * 0.9, "lane change over", fontsize=8)
     ax[1].set(title="unsafe world merges: when it happened",
               xlabel="s from the merge's beginning (contact, else smallest gap)", ylabel="merges")
-    gbins = np.linspace(0, NO_VEHICLE_GAP_M, 25)
+    gbins = np.linspace(0, lay.no_vehicle_gap_m, 25)
     for X, lab, name, c in [(Xd, yd, "dataset", "tab:blue"), (w["X"], y, "world", "tab:orange")]:
-        g = nearest_target_gap(X)
+        g = nearest_target_gap(X, lay)
         ax[2].hist(g[lab == 0], bins=gbins, density=True, histtype="step", color=c, label=f"{name}, safe")
         ax[2].hist(g[lab == 1], bins=gbins, density=True, histtype="step", color=c, ls="--",
                    label=f"{name}, unsafe")
