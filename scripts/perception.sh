@@ -46,22 +46,9 @@ fi
 mkdir -p "$RUN/steps"
 echo "run: $RUN (size $SIZE px, scored $SCORED, pretrain $PRETRAIN, epoch stages: $EPOCHS, label weight $LABEL_WEIGHT, backend $("$BIN/glad-train" --version))"
 
-# step NAME COMMAND…: runs COMMAND once, recording its wall time; skipped when already done.
-step() {
-  local name=$1
-  shift
-  if [ -f "$RUN/steps/$name.done" ]; then
-    echo "== $name: done ($(cat "$RUN/steps/$name.done") s), skipped"
-    return
-  fi
-  echo "== $name: $*"
-  local t0
-  t0=$(date +%s.%N)
-  "$@"
-  python3 -c "import sys; print(f'{float(sys.argv[2]) - float(sys.argv[1]):.1f}')" "$t0" "$(date +%s.%N)" \
-    > "$RUN/steps/$name.done"
-  echo "== $name: $(cat "$RUN/steps/$name.done") s"
-}
+# step NAME COMMAND…: runs COMMAND once, recording its wall time; skipped when already done
+# (the steps of every perception driver: scripts/perception_steps.py).
+step() { python3 scripts/perception_steps.py step "$RUN" "$@"; }
 stop_after() { if [ "$STOP_AFTER" = "$1" ]; then echo "stopped after $1 (STOP_AFTER)"; exit 0; fi; }
 
 SCORED_H5="$RUN/scored.h5"
@@ -75,13 +62,10 @@ stop_after collect
 # Pretraining in stages: each stage trains on to its epoch count (--resume continues from the
 # newest checkpoint) and keeps that stage's encoder and its provenance record.
 for e in $EPOCHS; do
-  stage() {
-    "$BIN/glad-train" pretrain --data "$PRETRAIN_H5" --held-out "$SCORED_H5" --out "$RUN/pretrain" \
-      --epochs "$e" --batch "$BATCH" --seed "$SEED" --label-weight "$LABEL_WEIGHT" --resume
-    cp "$RUN/pretrain/encoder.bpk" "$RUN/encoder-e$e.bpk"
-    cp "$RUN/pretrain/encoder.toml" "$RUN/encoder-e$e.toml"
-  }
-  step "pretrain-e$e" stage
+  step "pretrain-e$e" bash -c '"$1/glad-train" pretrain --data "$2" --held-out "$3" --out "$4/pretrain" \
+      --epochs "$5" --batch "$6" --seed "$7" --label-weight "$8" --resume &&
+    cp "$4/pretrain/encoder.bpk" "$4/encoder-e$5.bpk" && cp "$4/pretrain/encoder.toml" "$4/encoder-e$5.toml"' \
+    stage "$BIN" "$PRETRAIN_H5" "$SCORED_H5" "$RUN" "$e" "$BATCH" "$SEED" "$LABEL_WEIGHT"
 done
 stop_after pretrain
 

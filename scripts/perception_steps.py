@@ -1,7 +1,11 @@
 """What the perception scripts share (scripts/perception_sweep.py, scripts/perception_run.py):
 their table (a settings line, then tab-separated rows, replaced whole on every write), steps run
 once per machine and recorded in RUN/steps/, commands echoed and checked, the trainer's backend,
-the 6/6 point of a curves run, and where cargo puts the binaries."""
+the 6/6 point of a curves run, and where cargo puts the binaries.
+
+Shell drivers (scripts/perception.sh) run their steps through the same `step`:
+  python3 scripts/perception_steps.py step RUN NAME COMMAND [ARGS…]
+runs COMMAND once per machine, as `step(RUN, NAME, …)` does, and exits with its status."""
 
 import csv
 import json
@@ -86,3 +90,12 @@ def point(points, head, split, sixths=6):
         if p["head"] == head and p["split"] == split and p["sixths"] == sixths:
             return p
     return None
+
+
+if __name__ == "__main__":
+    if len(sys.argv) < 5 or sys.argv[1] != "step":
+        sys.exit("usage: perception_steps.py step RUN NAME COMMAND [ARGS…]")
+    try:
+        step(pathlib.Path(sys.argv[2]), sys.argv[3], lambda: sh(*sys.argv[4:]))
+    except subprocess.CalledProcessError as e:
+        sys.exit(e.returncode)
