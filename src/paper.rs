@@ -6,6 +6,10 @@
 //! rest of the crate but the methods and the confusion counts of [`crate::metrics`]; the planner,
 //! the simulations, the trainer and `glad paper` read them through thin wrappers of their own.
 
+use std::collections::BTreeMap;
+
+use serde::Serialize;
+
 use crate::method::Method;
 use crate::metrics::Confusion;
 
@@ -37,8 +41,18 @@ pub enum Split {
     CrossRoad,
 }
 
+impl Split {
+    /// `same-road` / `cross-road`.
+    pub const fn label(self) -> &'static str {
+        match self {
+            Split::SameRoad => "same-road",
+            Split::CrossRoad => "cross-road",
+        }
+    }
+}
+
 /// One bar pair of the paper's Fig. 5 (`fig:utility`, the abstract simulation) at one λ.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AbstractResult {
     /// Mean utility, without the plotting offset of the figure.
     pub utility: f64,
@@ -78,7 +92,7 @@ pub fn fig5_abstract(method: Method, lambda: f64) -> Option<AbstractResult> {
 }
 
 /// One row of the paper's Table I (full simulation): the mean utility and its terms.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct TableIRow {
     /// Mean utility.
     pub utility: f64,
@@ -388,7 +402,7 @@ pub const AUTHORS_TRIALS_PER_POINT: usize = AUTHORS_BATCHES * AUTHORS_EPOCHS;
 
 /// The authors' per-point results of the abstract simulation, recomputed from their result folders
 /// (`results/5/`, `results/8/`): what each bar of [`fig5_abstract`] is the mean of.
-#[derive(Debug, Clone, Copy, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct AuthorsAbstractPoint {
     /// Mean utility −cost − pref − 15000 · \[collision\], without the plot's +7000.
     pub utility: f64,
@@ -431,5 +445,137 @@ pub fn authors_abstract_point(method: Method, lambda: f64) -> Option<AuthorsAbst
         (Method::Tmpud, true) => p(-4857.8, 573.0, 1941.5, 328.8, 0.1725, 2000),
         (Method::Mini, false) => p(-4367.4, 332.7, 2546.9, 290.6, 0.102, 4000),
         (Method::Mini, true) => p(-5196.9, 388.0, 2549.2, 288.9, 0.1572, 4000),
+    }
+}
+
+/// One learning curve of [`Reference`]: F1 at `train_sixths[k]` sixths of D_train.
+#[derive(Debug, Clone, Serialize)]
+pub struct CurveEntry {
+    /// `se-ann` / `se-svm`.
+    pub head: &'static str,
+    /// `same-road` / `cross-road`.
+    pub split: &'static str,
+    /// The sixths of D_train trained on: 1 … 6.
+    pub train_sixths: [u32; 6],
+    /// F1 of the unsafe class at each.
+    pub f1: [f64; 6],
+}
+
+/// One bar pair of Fig. 5 in [`Reference`], with the authors' recomputed point behind it.
+#[derive(Debug, Clone, Serialize)]
+pub struct Fig5Entry {
+    /// The method.
+    pub method: Method,
+    /// The jam probability.
+    pub lambda: f64,
+    /// The published bar.
+    #[serde(flatten)]
+    pub published: AbstractResult,
+    /// The authors' point recomputed from their result folders.
+    pub authors: Option<AuthorsAbstractPoint>,
+}
+
+/// One row of Table I in [`Reference`].
+#[derive(Debug, Clone, Serialize)]
+pub struct TableIEntry {
+    /// The method.
+    pub method: Method,
+    /// Its row.
+    #[serde(flatten)]
+    pub row: TableIRow,
+}
+
+/// The authors' reference numbers of this module as one value, for other tools (`glad paper
+/// --json`; its keys are stable): heads as `se-ann` / `se-svm`, splits as `same-road` /
+/// `cross-road`, methods by their labels.
+#[derive(Debug, Clone, Serialize)]
+pub struct Reference {
+    /// F1 on all of D_train (the curves' last point): head → split → F1.
+    pub f1: BTreeMap<&'static str, BTreeMap<&'static str, f64>>,
+    /// The learning curves (Fig. 4).
+    pub f1_curves: Vec<CurveEntry>,
+    /// Fig. 5 per method and λ ([`FIG5_LAMBDAS`]).
+    pub fig5: Vec<Fig5Entry>,
+    /// Table I per method it has.
+    pub table_i: Vec<TableIEntry>,
+    /// The authors' test counts per head.
+    pub confusion: BTreeMap<&'static str, Confusion>,
+    /// Their price of one percent of merge risk.
+    pub risk_per_percent: u32,
+    /// The test instances their counts are of.
+    pub test_instances: f64,
+    /// Trials per point of their Fig. 5.
+    pub trials_per_point: usize,
+}
+
+/// Every reference number of this module ([`Reference`]), methods in [`Method::ALL`]'s order.
+pub fn reference() -> Reference {
+    let mut f1: BTreeMap<&'static str, BTreeMap<&'static str, f64>> = BTreeMap::new();
+    for c in &F1_CURVES {
+        f1.entry(c.head.label())
+            .or_default()
+            .insert(c.split.label(), c.f1[5]);
+    }
+    let fig5 = Method::ALL
+        .into_iter()
+        .flat_map(|method| {
+            FIG5_LAMBDAS.into_iter().filter_map(move |lambda| {
+                Some(Fig5Entry {
+                    method,
+                    lambda,
+                    published: fig5_abstract(method, lambda)?,
+                    authors: authors_abstract_point(method, lambda),
+                })
+            })
+        })
+        .collect();
+    Reference {
+        f1,
+        f1_curves: F1_CURVES
+            .iter()
+            .map(|c| CurveEntry {
+                head: c.head.label(),
+                split: c.split.label(),
+                train_sixths: [1, 2, 3, 4, 5, 6],
+                f1: c.f1,
+            })
+            .collect(),
+        fig5,
+        table_i: Method::ALL
+            .into_iter()
+            .filter_map(|method| {
+                Some(TableIEntry {
+                    method,
+                    row: table_i(method)?,
+                })
+            })
+            .collect(),
+        confusion: BTreeMap::from([
+            (Head::SeAnn.label(), SE_ANN_CONFUSION),
+            (Head::SeSvm.label(), SE_SVM_CONFUSION),
+        ]),
+        risk_per_percent: RISK_PER_PERCENT,
+        test_instances: AUTHORS_TEST_INSTANCES,
+        trials_per_point: AUTHORS_TRIALS_PER_POINT,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_reference_holds_every_table() {
+        let r = reference();
+        assert_eq!(r.f1["se-ann"]["same-road"], 0.845);
+        assert_eq!(r.f1["se-svm"]["cross-road"], 0.798);
+        assert_eq!(r.f1_curves.len(), 4);
+        assert_eq!(r.fig5.len(), Method::ALL.len() * FIG5_LAMBDAS.len());
+        assert_eq!(r.table_i.len(), 4, "GLAD-SVM is not in Table I");
+        let json = serde_json::to_value(&r).unwrap();
+        assert_eq!(json["fig5"][0]["method"], "GLAD");
+        assert_eq!(json["fig5"][0]["utility"], -3125.0);
+        assert_eq!(json["fig5"][0]["authors"]["trials"], 2000);
+        assert_eq!(json["table_i"][0]["cost"], -2265.7);
     }
 }

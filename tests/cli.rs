@@ -167,6 +167,34 @@ fn bad_configs_and_pois_give_clear_errors() {
 }
 
 #[test]
+fn paper_prints_the_authors_numbers_as_json_and_as_a_table() {
+    let v = json(&glad(&["paper", "--json"]));
+    assert_eq!(v["f1"]["se-ann"]["same-road"].as_f64(), Some(0.845));
+    let curves = v["f1_curves"].as_array().unwrap();
+    assert_eq!(curves.len(), 4);
+    assert!(curves
+        .iter()
+        .all(|c| c["f1"].as_array().unwrap().len() == 6));
+    let fig5 = v["fig5"].as_array().unwrap();
+    assert_eq!(fig5.len(), 10, "five methods at two λ");
+    for key in ["method", "lambda", "utility", "collision_rate", "authors"] {
+        assert!(fig5[0].get(key).is_some(), "fig5: missing {key}");
+    }
+    let table = v["table_i"].as_array().unwrap();
+    assert_eq!(table[0]["method"], "GLAD");
+    for key in ["utility", "cost", "pref", "safe"] {
+        assert!(table[0][key].is_number(), "table_i: missing {key}");
+    }
+    let o = glad(&["paper"]);
+    assert!(o.status.success(), "{}", stderr(&o));
+    let text = String::from_utf8_lossy(&o.stdout);
+    assert!(
+        text.contains("se-ann  same-road") && text.contains("0.845"),
+        "{text}"
+    );
+}
+
+#[test]
 fn every_command_has_help() {
     for cmd in [
         vec!["--help"],
@@ -174,6 +202,7 @@ fn every_command_has_help() {
         vec!["trial", "--help"],
         vec!["trials", "--help"],
         vec!["make-town", "--help"],
+        vec!["paper", "--help"],
     ] {
         let o = glad(&cmd);
         assert!(o.status.success() && !o.stdout.is_empty(), "glad {cmd:?}");

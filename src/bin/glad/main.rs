@@ -7,6 +7,7 @@ mod estimates;
 mod make_town;
 mod map;
 mod output;
+mod paper;
 mod plan;
 mod pricing;
 mod sim_abstract;
@@ -47,6 +48,9 @@ enum Command {
     },
     /// Print the default trial configuration as TOML.
     DefaultConfig,
+    /// Print the authors' reference numbers: F1 per head and split, Fig. 5, Table I (`--json` for
+    /// other tools).
+    Paper(paper::PaperArgs),
     /// Regenerate the built-in town (`glad-town.xodr` and `glad-town.pois.toml`) into a folder.
     MakeTown(make_town::MakeTownArgs),
 }
@@ -89,6 +93,7 @@ fn run(cli: Cli) -> Result<()> {
             print!("{}", glad::trial::TrialConfig::default().to_toml());
             Ok(())
         }
+        Command::Paper(a) => paper::run(a),
         Command::MakeTown(a) => make_town::run(a),
     }
 }
