@@ -1226,6 +1226,20 @@ fn benchmarks_match_the_committed_files() {
             }
         }
     }
+    // Table I's wall time per variant (oracle, world, paper, world-share), glad-town then Town05.
+    let walls: Vec<Option<f64>> = ["glad-town", "town05"]
+        .iter()
+        .flat_map(|map| {
+            ["oracle", "world", "paper", "world-share"]
+                .map(|v| json(&format!("benches/table1/{map}/{v}.json"))["seconds"].as_f64())
+        })
+        .collect();
+    d.check_after(
+        "Wall: glad-town",
+        &walls,
+        "benches/table1/*/*.json (seconds)",
+    );
+
     // TMPUD's rule as calibrated (flagged / cleared), on each map's calibration merges.
     let (gfl, gfu, gcl, gcu) = f.cal_world.rule();
     let (tfl, tfu, tcl, tcu) = f.t5_world.rule();
@@ -1470,6 +1484,33 @@ fn benchmarks_match_the_committed_files() {
     }
     let best = sweep.values().map(|r| r["ann_mean"]).max_by(f64::total_cmp);
     d.check_after("Best arm by mean SE-ANN F1:", &[None, best], src);
+    drop(d);
+    finish(failures);
+}
+
+#[test]
+fn reproducing_times_match_table1() {
+    let mut failures = Vec::new();
+    let mut d = Doc::open("docs/reproducing.md", &mut failures);
+    let minutes = |map: &str| {
+        let s: f64 = ["oracle", "world", "paper", "world-share"]
+            .iter()
+            .map(|v| {
+                json(&format!("benches/table1/{map}/{v}.json"))["seconds"]
+                    .as_f64()
+                    .unwrap_or(f64::NAN)
+            })
+            .sum();
+        Some(s / 60.0)
+    };
+    let t = d.table("", &["the paper", "command", "time on 2 cores"]);
+    d.check_cell(
+        t,
+        &["Table I"],
+        "time on 2 cores",
+        &[minutes("glad-town"), minutes("town05")],
+        "benches/table1/*/*.json (seconds, the four variants summed)",
+    );
     drop(d);
     finish(failures);
 }
