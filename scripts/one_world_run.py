@@ -41,7 +41,7 @@ import tempfile
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import sh, step  # noqa: E402
+from perception_steps import authors_f1, sh, step  # noqa: E402
 
 PAPER_BUNDLES = pathlib.Path("checkpoints/glad-town-96px")
 ENCODER = PAPER_BUNDLES / "encoder.bpk"
@@ -170,6 +170,7 @@ def card(a, run, out, samples):
     own figures (its fresh-set scores, its calibration merges, scripts/world_merges.py's evidence)
     are first copied into benches/, where they are committed and where the card reads them, so
     `--card` rewrites the same card on a fresh clone."""
+    au = authors_f1(a.bin)
     from ship_estimators import merges_line, slope
     benches = pathlib.Path("benches")
     fresh_path = benches / f"fresh-eval-{out.name}.json"
@@ -268,8 +269,8 @@ whose steps are, in the binaries' own terms (`R` = `runs/one-world`, `E` =
 
 F1 (unsafe) at 6/6 of D_train on the world-drawn set, test rows {size['test_len']} same-road /
 {six(pts, 'se-ann', 'cross-road')['test_len']} cross-road (`f1/curves.csv`); on the fresh set by `glad-train eval`
-(`{fresh_path}`). The authors' F1, on their own forced-merge data: SE-ANN 0.845 /
-0.815, SE-SVM 0.827 / 0.798. ROC AUC on the {n} merges ({u} unsafe) of {prov['trips']} calibration trips of
+(`{fresh_path}`). The authors' F1, on their own forced-merge data: SE-ANN {au['se-ann'][0]} /
+{au['se-ann'][1]}, SE-SVM {au['se-svm'][0]} / {au['se-svm'][1]}. ROC AUC on the {n} merges ({u} unsafe) of {prov['trips']} calibration trips of
 a fresh seed ({prov['seed']}: neither the heads nor any shipped calibration saw them), the Mann–Whitney
 statistic of `p_unsafe` in `{world_csv}`; beside each, the paper-preset
 bundle's on the same merges (`{paper_csv}`). The ceiling row is

@@ -36,7 +36,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import backend, cargo_bin, point, read_table, sh, step, write_table  # noqa: E402
+from perception_steps import authors_f1, backend, cargo_bin, point, read_table, sh, step, write_table  # noqa: E402
 
 COLUMNS = [
     "stage", "epochs", "instance_epochs", "pretrain_rows", "size_px",
@@ -51,7 +51,6 @@ OBJECTIVES = {
     "aff-x10": ["--affordance-weight", "10"],
     "aff-only": ["--segmentation-weight", "0"],
 }
-AUTHORS = {"se-ann": (0.845, 0.815), "se-svm": (0.827, 0.798)}
 # The carried checkpoint's files (trainer/src/pretrain.rs: HALF_MODEL_FILE and the state).
 CARRIED = ["model-f16.bpk", "state.toml"]
 
@@ -262,6 +261,7 @@ def seg(row):
 
 
 def markdown(a, rows):
+    authors = authors_f1(a.bin)
     out = [f"Settings: `{settings(a)[2:]}`", "",
            "| stage | epochs | instance-epochs | SE-ANN same / cross (mean) | SE-SVM same / cross (mean) "
            "| ceiling same / cross | test rows | loss (seg / aff) | pretrain s |",
@@ -274,8 +274,8 @@ def markdown(a, rows):
             f"| {r['ceiling_same']} / {r['ceiling_cross']} | {r['test_same']} / {r['test_cross']} "
             f"| {float(r['loss']):.3f} ({seg(r)} / {float(r['loss_affordance']):.4f}) "
             f"| {r['pretrain_s']} ({r['backend']}) |")
-    out.append(f"| the authors | | | {AUTHORS['se-ann'][0]} / {AUTHORS['se-ann'][1]} "
-               f"| {AUTHORS['se-svm'][0]} / {AUTHORS['se-svm'][1]} | | | | |")
+    out.append(f"| the authors | | | {authors['se-ann'][0]} / {authors['se-ann'][1]} "
+               f"| {authors['se-svm'][0]} / {authors['se-svm'][1]} | | | | |")
     return "\n".join(out)
 
 

@@ -74,6 +74,15 @@ def cargo_bin(profile="debug"):
     return pathlib.Path(json.loads(out)["target_directory"]) / profile
 
 
+def authors_f1(bin_dir):
+    """The authors' F1 at 6/6 of D_train, {head: (same-road, cross-road)}, as `glad paper --json`
+    gives them from glad::paper (the one place the paper's numbers are written)."""
+    out = subprocess.run([str(bin_dir / "glad"), "paper", "--json"], capture_output=True,
+                         text=True, check=True).stdout
+    f1 = json.loads(out)["f1"]
+    return {h: (f1[h]["same-road"], f1[h]["cross-road"]) for h in ("se-ann", "se-svm")}
+
+
 def backend(bin_dir):
     """The trainer's backend, from its version line (`glad-train 0.1.0 (burn tch)`)."""
     out = subprocess.run([str(bin_dir / "glad-train"), "--version"], capture_output=True,

@@ -46,7 +46,7 @@ import sys
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import backend, cargo_bin, point, read_table, sh, step, write_table  # noqa: E402
+from perception_steps import authors_f1, backend, cargo_bin, point, read_table, sh, step, write_table  # noqa: E402
 
 COLUMNS = [
     "arm", "round", "size_px", "feature_map", "pretrain_rows", "epochs", "instance_epochs",
@@ -55,7 +55,6 @@ COLUMNS = [
     "test_same", "test_cross", "loss_segmentation", "loss_affordance", "pretrain_s", "backend",
 ]
 # The authors' values (SE-ANN, SE-SVM; same-road / cross-road) printed beside the table.
-AUTHORS = {"se-ann": (0.845, 0.815), "se-svm": (0.827, 0.798)}
 
 
 def parse():
@@ -278,6 +277,7 @@ def fit(rows):
 
 
 def markdown(a, rows):
+    authors = authors_f1(a.bin)
     out = [f"Settings: `{settings(a)[2:]}`", "",
            "| arm | size (map) | rows × epochs | seg / aff weight | aff direction | SE-ANN same / cross (mean) "
            "| SE-SVM same / cross | ceiling same / cross | test rows | pretrain s |",
@@ -289,8 +289,8 @@ def markdown(a, rows):
             f"| {r['ann_same']} / {r['ann_cross']} ({r['ann_mean']}) | {r['svm_same']} / {r['svm_cross']} "
             f"| {r['ceiling_same']} / {r['ceiling_cross']} | {r['test_same']} / {r['test_cross']} "
             f"| {r['pretrain_s']} ({r['backend']}) |")
-    out.append(f"| the authors | 288 px | | | | {AUTHORS['se-ann'][0]} / {AUTHORS['se-ann'][1]} "
-               f"| {AUTHORS['se-svm'][0]} / {AUTHORS['se-svm'][1]} | | | |")
+    out.append(f"| the authors | 288 px | | | | {authors['se-ann'][0]} / {authors['se-ann'][1]} "
+               f"| {authors['se-svm'][0]} / {authors['se-svm'][1]} | | | |")
     finals = [r for r in rows if "@" not in r["arm"]]
     if finals:
         best = max(finals, key=mean_f1)

@@ -36,9 +36,8 @@ import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import cargo_bin, point, sh, step  # noqa: E402
+from perception_steps import authors_f1, cargo_bin, point, sh, step  # noqa: E402
 
-AUTHORS = {"se-ann": (0.845, 0.815), "se-svm": (0.827, 0.798)}
 HEADS = ["se-ann", "se-svm"]
 
 
@@ -236,6 +235,7 @@ def readme(a, k):
     """The shipped directory's model card: data, recipe, commands, F1 on both splits and on fresh
     data, ROC AUC and calibration on the world's merges, checksums, licence."""
     import tomllib
+    authors = authors_f1(a.tools)
     pts = json.loads((a.out / "f1" / "curves.json").read_text())["points"]
     cal = json.loads((a.out / "world-calibration-report.json").read_text())
     fresh = json.loads(fresh_eval_path(a.out).read_text())
@@ -308,8 +308,8 @@ F1 (unsafe) at 6/6 of D_train, test rows
 
 | head | same-road | cross-road | the authors |
 |---|---|---|---|
-| SE-ANN | {six('se-ann', 'same-road')['f1']:.3f} | {six('se-ann', 'cross-road')['f1']:.3f} | {AUTHORS['se-ann'][0]} / {AUTHORS['se-ann'][1]} |
-| SE-SVM | {six('se-svm', 'same-road')['f1']:.3f} | {six('se-svm', 'cross-road')['f1']:.3f} | {AUTHORS['se-svm'][0]} / {AUTHORS['se-svm'][1]} |
+| SE-ANN | {six('se-ann', 'same-road')['f1']:.3f} | {six('se-ann', 'cross-road')['f1']:.3f} | {authors['se-ann'][0]} / {authors['se-ann'][1]} |
+| SE-SVM | {six('se-svm', 'same-road')['f1']:.3f} | {six('se-svm', 'cross-road')['f1']:.3f} | {authors['se-svm'][0]} / {authors['se-svm'][1]} |
 | ceiling (ground-truth affordances) | {six('ceiling', 'same-road')['f1']:.3f} | {six('ceiling', 'cross-road')['f1']:.3f} | |
 
 The learning curves (`f1/curves.csv`, `f1/f1-curves.png`), 1/6 … 6/6:
