@@ -1,6 +1,8 @@
 //! SE-SVM at inference: standard scaling, an RBF kernel against the support vectors, the SVC
-//! decision value and Platt's sigmoid to P(unsafe). The fit lives in `glad-train` (an SMO solver on
-//! a precomputed Gram matrix); this is what a bundle loads.
+//! decision value and Platt's sigmoid to P(unsafe); this is what a bundle loads.
+//!
+//! Training is apart, in the trainer (`trainer::svm`: the scaler, the SMO solver on a
+//! precomputed Gram matrix, Platt's fit), which builds its Gram matrix with [`rbf_kernel`].
 
 use burn::module::Param;
 use burn::prelude::*;

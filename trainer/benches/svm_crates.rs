@@ -1,4 +1,4 @@
-//! SE-SVM from the candidate crates, side by side in one run: our solver (`trainer::heads::fit_svm`:
+//! SE-SVM from the candidate crates, side by side in one run: our solver (`trainer::svm::fit_svm`:
 //! Gram matrix from one matrix product + libsvm-style SMO + Platt from 5-fold CV), `linfa-svm` 0.8
 //! (Gaussian kernel, Platt probabilities), `smartcore` 0.7 (RBF SVC, decisions only) and
 //! scikit-learn's `SVC(gamma='auto', probability=True)` — all with C = 1, γ = 1/n_features, on the
@@ -19,7 +19,7 @@ use std::time::Instant;
 
 use linfa::prelude::*;
 use trainer::features::Features;
-use trainer::heads::{fit_svm, svm_probabilities, SvmConfig};
+use trainer::svm::{fit_svm, svm_probabilities, SvmConfig};
 
 /// Rows standard-scaled with the training rows' mean and population deviation, as f64.
 fn scaled(feats: &Features, train: usize) -> Vec<f64> {

@@ -21,8 +21,9 @@ use burn::optim::{AdamConfig, GradientsParams, ModuleOptimizer};
 use burn::prelude::*;
 use glad::estimator::encoder::Encoder;
 use trainer::features::Features;
-use trainer::heads::{fit_ann, fit_svm, AnnConfig, SvmConfig};
+use trainer::heads::{fit_ann, AnnConfig};
 use trainer::pretrain::{PretrainNet, SEG_CLASSES, SEG_STRIDE};
+use trainer::svm::{fit_svm, SvmConfig};
 
 /// Image side (px) and instances per batch of the pretraining-step measure.
 const STEP_SIZE: usize = 96;

@@ -17,9 +17,10 @@ use serde::{Deserialize, Serialize};
 
 use crate::data::ImData;
 use crate::features::Features;
-use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::heads::{ann_probabilities, fit_ann, AnnConfig};
 use crate::scoring::{verdicts, CurvePoint, THRESHOLD};
 use crate::splits::{Split, SplitKind};
+use crate::svm::{fit_svm, svm_probabilities, SvmConfig};
 
 /// The ceiling's name in curves, tables and pictures.
 pub const CEILING_HEAD: &str = "ceiling";

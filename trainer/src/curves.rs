@@ -16,10 +16,11 @@ use serde::{Deserialize, Serialize};
 
 use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel, CEILING_HEAD};
 use crate::features::Features;
-use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::heads::{ann_probabilities, fit_ann, AnnConfig};
 use crate::provenance::Leak;
 use crate::scoring::{verdicts, CurvePoint, THRESHOLD};
 use crate::splits::{Split, SplitKind};
+use crate::svm::{fit_svm, svm_probabilities, SvmConfig};
 
 /// The authors' F1 at 1/6 … 6/6 (the paper's Fig. 4, [`glad::paper::F1_CURVES`]): (head, split) →
 /// values.

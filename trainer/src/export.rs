@@ -19,9 +19,10 @@ use crate::calibration::{calibration, draw_reliability, Calibration, CALIBRATION
 use crate::ceiling::{ceiling_point, CeilingConfig, CeilingModel};
 use crate::data::ImData;
 use crate::features::Features;
-use crate::heads::{ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig};
+use crate::heads::{ann_probabilities, fit_ann, AnnConfig};
 use crate::scoring::{verdicts, THRESHOLD};
 use crate::splits::{Split, SplitKind, TRAIN_SHARE};
+use crate::svm::{fit_svm, svm_probabilities, SvmConfig};
 
 /// Bins of the μ histograms.
 pub const HISTOGRAM_BINS: usize = 20;

@@ -7,9 +7,8 @@ use std::path::{Path, PathBuf};
 use std::process::Command;
 
 use trainer::features::Features;
-use trainer::heads::{
-    ann_probabilities, fit_ann, fit_svm, svm_probabilities, AnnConfig, SvmConfig,
-};
+use trainer::heads::{ann_probabilities, fit_ann, AnnConfig};
+use trainer::svm::{fit_svm, svm_probabilities, SvmConfig};
 
 /// `rows × width` features where the label shifts every eighth column.
 fn synthetic(rows: usize, width: usize, seed: u64) -> Features {

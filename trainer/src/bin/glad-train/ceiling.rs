@@ -9,8 +9,8 @@ use trainer::ceiling::{
     affordance_features, run_ceiling, CeilingConfig, CeilingModel, CEILING_HEAD,
 };
 use trainer::data::ImData;
-use trainer::heads::SvmConfig;
 use trainer::splits::TRAIN_SHARE;
+use trainer::svm::SvmConfig;
 
 use crate::shared::{AnnArgs, ScoringArgs};
 

@@ -8,8 +8,8 @@ use anyhow::Result;
 use trainer::ceiling::CeilingModel;
 use trainer::curves::{run_curves, CurvesConfig};
 use trainer::features::Features;
-use trainer::heads::SvmConfig;
 use trainer::splits::TRAIN_SHARE;
+use trainer::svm::SvmConfig;
 
 use crate::shared::{ceiling_rows, head_input, AnnArgs, ScoringArgs};
 

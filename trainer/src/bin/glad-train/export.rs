@@ -7,8 +7,8 @@ use anyhow::{Context, Result};
 use glad::estimator::manifest::EstimatorKind;
 use trainer::export::{export, HeadTraining};
 use trainer::features::Features;
-use trainer::heads::SvmConfig;
 use trainer::splits::{SplitKind, TRAIN_SHARE};
+use trainer::svm::SvmConfig;
 
 use crate::shared::{ceiling_rows, head_input, AnnArgs};
 
