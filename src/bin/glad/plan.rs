@@ -76,7 +76,10 @@ pub fn run(a: PlanArgs) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&plan)?);
     } else {
-        super::output::print_plan(&map, &req, &resolved, a.method, &plan, &names, seconds);
+        print!(
+            "{}",
+            glad::sim::report::plan_report(&map, &req, &resolved, a.method, &plan, &names, seconds)
+        );
     }
     if let Some(png) = &a.png {
         let caption = format!(
@@ -179,20 +182,23 @@ fn drive(
             serde_json::to_string_pretty(&serde_json::json!({ "plan": plan, "trip": trip }))?
         );
     } else {
-        super::output::print_trip(&super::output::DrivenTrip {
-            map,
-            req,
-            method: a.method,
-            plan: &plan,
-            estimator,
-            vehicles: a.vehicles,
-            seed: a.seed,
-            trip: &trip,
-        });
+        print!(
+            "{}",
+            glad::sim::report::trip_report(&glad::sim::report::DrivenTrip {
+                map,
+                req,
+                method: a.method,
+                plan: &plan,
+                estimator: &estimator.to_string(),
+                vehicles: a.vehicles,
+                seed: a.seed,
+                trip: &trip,
+            })
+        );
     }
     if let Some(png) = &a.png {
         let head = format!("{} with {estimator}", a.method.label());
-        let caption = super::output::trip_caption(&head, a.seed, a.vehicles, &trip);
+        let caption = glad::sim::report::trip_caption(&head, a.seed, a.vehicles, &trip);
         glad::picture::draw_full_trip(map, &trip, &caption, png, 1600)?;
         eprintln!("wrote {}", png.display());
     }

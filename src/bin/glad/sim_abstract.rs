@@ -169,13 +169,16 @@ pub fn run(args: AbstractArgs) -> Result<()> {
             }))?
         );
     } else {
-        let p = super::output::AbstractPerceptions {
+        let p = glad::sim::report::AbstractPerceptions {
             ann: &perceptions.ann,
             svm: &perceptions.svm,
             tmpud: &perceptions.tmpud,
         };
         print_pricing(pricing, risk_per_percent);
-        super::output::print_abstract(&map, trials, seconds, &p, &results);
+        print!(
+            "{}",
+            glad::sim::report::abstract_table(&map, trials, seconds, &p, &results)
+        );
     }
     if let Some(png) = a.common.png {
         draw_utility_bars(
@@ -281,7 +284,10 @@ fn run_authors_protocol(a: AuthorsArgs) -> Result<()> {
             }))?
         );
     } else {
-        super::output::print_authors_abstract(&cfg, &order, seconds, &results);
+        print!(
+            "{}",
+            glad::sim::report::authors_table(&cfg, &order, seconds, &results)
+        );
     }
     if let Some(png) = a.common.png {
         draw_utility_bars(

@@ -142,14 +142,14 @@ pub fn run(a: FullArgs) -> Result<()> {
     if a.json {
         print_json(&a, &loaded, &table, trips.len(), seconds)?;
     } else {
-        let run = super::output::FullRun {
+        let run = glad::sim::report::FullHeading {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
             rendering: loaded.size.zip(loaded.adapter()),
             seconds,
         };
-        super::output::print_full(&run, &table, &order);
+        print!("{}", glad::sim::report::full_table(&run, &table, &order));
     }
     if let Some(png) = &a.png {
         draw(&a, &map, &methods, &table, &results, png)?;
@@ -215,7 +215,7 @@ fn print_json(
             "renderer": loaded.adapter(),
             "pricing": a.pricing.pricing,
             "unseen": full_config(a).unseen_pricing(),
-            "world_calibration": super::output::calibrations_json(loaded.calibrations()),
+            "world_calibration": glad::sim::report::calibrations_json(loaded.calibrations()),
         }))?
     );
     Ok(())
@@ -458,7 +458,7 @@ fn draw(
         .unwrap_or(0);
     let trip = &results[k][0];
     let head = format!("{} trip 0", methods[k].0.label());
-    let caption = super::output::trip_caption(&head, a.seed, a.vehicles, trip);
+    let caption = glad::sim::report::trip_caption(&head, a.seed, a.vehicles, trip);
     glad::picture::draw_full_trip(map, trip, &caption, png, 1600)?;
     eprintln!("wrote {}", png.display());
     Ok(())

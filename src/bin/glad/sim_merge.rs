@@ -48,20 +48,23 @@ pub fn run(a: MergeArgs) -> Result<()> {
                 "renderer": settings.renderer,
                 "pricing": settings.pricing,
                 "unseen": settings.unseen,
-                "world_calibration": super::output::calibrations_json(settings.world_calibration),
+                "world_calibration": glad::sim::report::calibrations_json(settings.world_calibration),
                 "shards": files.len(),
             }))?
         );
     } else {
         let adapter = settings.renderer.as_deref().unwrap_or("?");
-        let run = super::output::FullRun {
+        let run = glad::sim::report::FullHeading {
             map_name: &settings.map,
             trials: merged.trials,
             vehicles: settings.vehicles,
             rendering: settings.image_size.map(|size| (size, adapter)),
             seconds: merged.seconds,
         };
-        super::output::print_full(&run, &table, &merged.methods);
+        print!(
+            "{}",
+            glad::sim::report::full_table(&run, &table, &merged.methods)
+        );
     }
     Ok(())
 }
