@@ -4,7 +4,8 @@
 //!
 //! One file per figure: `map`, `trial`, `plan` (a service plan) and `full_trip` (a trip of the full
 //! simulation), all on the road layer of `roads` and the metres-to-pixels [`Canvas`]; beside them the
-//! [`bars`] and [`lines`] charts and the montages of rendered instances ([`write_montage`]).
+//! [`bars`] and [`lines`] charts, the estimators' reliability on the world's merges (`reliability`)
+//! and the montages of rendered instances ([`write_montage`]).
 
 pub mod bars;
 mod canvas;
@@ -15,6 +16,8 @@ mod map;
 mod montage;
 #[cfg(feature = "planner")]
 mod plan;
+#[cfg(all(feature = "planner", feature = "render"))]
+mod reliability;
 mod roads;
 mod trial;
 
@@ -28,6 +31,8 @@ pub use map::draw_map;
 pub use montage::write_montage;
 #[cfg(feature = "planner")]
 pub use plan::draw_plan;
+#[cfg(all(feature = "planner", feature = "render"))]
+pub use reliability::draw_world_reliability;
 pub use trial::{body_corners, draw_trial};
 
 /// A picture that could not be written.

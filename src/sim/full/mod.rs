@@ -17,9 +17,11 @@
 //! [`drive`], deciding each merge with [`merge`] (perceive, decide, replan); [`result`] is its
 //! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads;
 //! [`shard`] cuts a run into blocks of trips and merges their files; [`calibrate`] fits the
-//! estimators' P(unsafe) to the outcomes of the world's own merges.
+//! estimators' P(unsafe) to the outcomes of the world's own merges, on the trips of a
+//! [`calibration_run`].
 
 pub mod calibrate;
+pub mod calibration_run;
 pub mod config;
 pub mod drive;
 pub mod merge;

@@ -5,11 +5,15 @@
 
 pub mod abstract_tables;
 #[cfg(feature = "render")]
+pub mod calibration;
+#[cfg(feature = "render")]
 pub mod full_tables;
 
 use std::fmt::Write;
 
 pub use abstract_tables::{abstract_table, authors_table, plan_report, AbstractPerceptions};
+#[cfg(feature = "render")]
+pub use calibration::{fit_report, merges_report};
 #[cfg(feature = "render")]
 pub use full_tables::{
     calibrations_json, full_table, trip_caption, trip_report, DrivenTrip, FullHeading,
