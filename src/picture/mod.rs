@@ -4,7 +4,7 @@
 //!
 //! One file per figure: `map`, `trial`, `plan` (a service plan) and `full_trip` (a trip of the full
 //! simulation), all on the road layer of `roads` and the metres-to-pixels [`Canvas`]; beside them the
-//! [`bars`] and [`lines`] charts, the estimators' reliability on the world's merges (`reliability`)
+//! [`bars`] and [`lines`] charts, Table I as bars (`table_i`), the estimators' reliability on the world's merges (`reliability`)
 //! and the montages of rendered instances ([`write_montage`]).
 
 pub mod bars;
@@ -19,6 +19,8 @@ mod plan;
 #[cfg(all(feature = "planner", feature = "render"))]
 mod reliability;
 mod roads;
+#[cfg(all(feature = "planner", feature = "render"))]
+mod table_i;
 mod trial;
 
 use std::error::Error;
@@ -33,6 +35,8 @@ pub use montage::write_montage;
 pub use plan::draw_plan;
 #[cfg(all(feature = "planner", feature = "render"))]
 pub use reliability::draw_world_reliability;
+#[cfg(all(feature = "planner", feature = "render"))]
+pub use table_i::draw_table_i;
 pub use trial::{body_corners, draw_trial};
 
 /// A picture that could not be written.

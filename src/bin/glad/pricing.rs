@@ -62,28 +62,23 @@ impl PricingArgs {
     ) -> Result<Option<WorldCalibration>> {
         let Some(b) = bundle else { return Ok(None) };
         let c = b.world_calibration((&map.name, vehicles), seed)?;
-        if self.pricing == RiskPricing::Posterior && !quiet {
-            match &c {
-                Some(c) => eprintln!(
-                    "{}: priced by its world calibration ({} merges, {} unsafe, seed {}; \
-                     P(unsafe in the world) = σ({:.3}·logit p {} {:.3}))",
-                    b.manifest.kind.as_str(),
-                    c.merges,
-                    c.unsafe_merges,
-                    c.provenance.seed,
-                    c.platt.a,
-                    if c.platt.b < 0.0 { '−' } else { '+' },
-                    c.platt.b.abs()
-                ),
-                None => eprintln!(
-                    "{}: no world calibration in {} (`glad sim calibrate` fits one): P(unsafe) \
-                     moved to a prior of {}",
-                    b.manifest.kind.as_str(),
-                    b.dir.display(),
-                    self.merge_unsafe_prior
-                ),
-            }
-        }
+        self.note_calibration(b, c.as_ref(), quiet);
         Ok(c)
+    }
+
+    /// With the posterior pricing, a line on stderr saying how `bundle`'s estimates are priced
+    /// with its world calibration `c` ([`glad::sim::report::pricing_note`]); none when `quiet`.
+    pub fn note_calibration(
+        &self,
+        bundle: &EstimatorBundle,
+        c: Option<&WorldCalibration>,
+        quiet: bool,
+    ) {
+        if self.pricing == RiskPricing::Posterior && !quiet {
+            eprintln!(
+                "{}",
+                glad::sim::report::pricing_note(bundle, c, self.merge_unsafe_prior)
+            );
+        }
     }
 }

@@ -5,7 +5,6 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{bail, Context, Result};
-use glad::estimator::manifest::EstimatorManifest;
 use glad::map::Map;
 use glad::planner::authors::{AuthorsGraph, LegOrder};
 use glad::planner::safety::{ConfusionModel, RiskDraw, RiskPricing};
@@ -109,23 +108,6 @@ struct AuthorsArgs {
     common: Common,
 }
 
-/// SE-ANN and SE-SVM perceptions from exported bundles: `dir` is one bundle or holds `se-ann/`
-/// and `se-svm/`; a missing head keeps the authors' counts for that slot.
-fn estimator_perceptions(dir: &std::path::Path) -> Result<(ConfusionModel, ConfusionModel)> {
-    let found = glad::estimator::manifest::find_bundles(dir)?;
-    let model = |slot: Option<(PathBuf, EstimatorManifest)>, authors| match slot {
-        Some((d, m)) => {
-            let name = format!("{} ({})", m.kind.as_str().to_uppercase(), d.display());
-            ConfusionModel::from_manifest(&name, &m)
-        }
-        None => authors,
-    };
-    Ok((
-        model(found.se_ann, ConfusionModel::authors_ann()),
-        model(found.se_svm, ConfusionModel::authors_svm()),
-    ))
-}
-
 /// Runs `glad sim abstract`.
 pub fn run(args: AbstractArgs) -> Result<()> {
     let a = match args.authors {
@@ -214,7 +196,7 @@ fn perceptions(a: &ProjectArgs, map: &Map) -> Result<glad::sim::abstract_sim::Pe
             with(ConfusionModel::authors_ann()),
             with(ConfusionModel::authors_svm()),
         ),
-        Some(dir) => estimator_perceptions(dir)?,
+        Some(dir) => glad::sim::abstract_sim::bundle_confusions(dir)?,
     };
     Ok(glad::sim::abstract_sim::Perceptions {
         pricing: a.pricing,

@@ -6,6 +6,7 @@ use std::path::PathBuf;
 
 use anyhow::Result;
 use glad::planner::{LegSolver, Method};
+use glad::sim::full::loaded::LoadedEstimators;
 
 /// Options of `glad sim full`.
 #[derive(clap::Args)]
@@ -61,13 +62,7 @@ pub struct FullArgs {
 
 /// A renderer of the four cameras at `image_size` px on `map`.
 pub fn renderer_at(map: &glad::map::Map, image_size: u32) -> Result<glad::render::Renderer> {
-    Ok(glad::render::Renderer::new(
-        map,
-        glad::render::CameraConfig {
-            image_size,
-            ..Default::default()
-        },
-    )?)
+    Ok(glad::sim::full::loaded::renderer_at(map, image_size)?)
 }
 
 /// Runs `glad sim full`: checks the options, loads the estimators with their renderer and world
@@ -85,7 +80,7 @@ pub fn run(a: FullArgs) -> Result<()> {
     let req = glad::planner::ServiceRequest::paper().resolve(&map)?;
     let planner =
         glad::planner::Planner::with_risk_price(&map, risk_per_percent).with_leg_solver(a.solver);
-    let loaded = Loaded::load(&a, &map)?;
+    let loaded = load(&a, &map)?;
     let estimators = loaded.estimators();
     let methods = methods_to_run(&a, &estimators);
     anyhow::ensure!(
@@ -146,7 +141,7 @@ pub fn run(a: FullArgs) -> Result<()> {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
-            rendering: loaded.size.zip(loaded.adapter()),
+            rendering: loaded.image_size().zip(loaded.adapter()),
             seconds,
         };
         print!("{}", glad::sim::report::full_table(&run, &table, &order));
@@ -174,13 +169,13 @@ fn full_config(a: &FullArgs) -> glad::sim::full::FullConfig {
 /// of one run.
 fn shard_settings(
     a: &FullArgs,
-    loaded: &Loaded,
+    loaded: &LoadedEstimators,
     map: &glad::map::Map,
     risk_per_percent: u32,
 ) -> glad::sim::full::RunSettings {
     glad::sim::full::RunSettings {
         estimator: a.estimator.to_string(),
-        image_size: loaded.size,
+        image_size: loaded.image_size(),
         map: map.name.clone(),
         max_seconds: a.max_seconds,
         merge_unsafe_prior: a.pricing.merge_unsafe_prior,
@@ -199,7 +194,7 @@ fn shard_settings(
 /// Prints the table as JSON, with the run's size, rendering, pricing and world calibrations.
 fn print_json(
     a: &FullArgs,
-    loaded: &Loaded,
+    loaded: &LoadedEstimators,
     table: &impl serde::Serialize,
     trials: usize,
     seconds: f64,
@@ -210,7 +205,7 @@ fn print_json(
             "results": table,
             "trials": trials,
             "vehicles": a.vehicles,
-            "image_size": loaded.size,
+            "image_size": loaded.image_size(),
             "seconds": seconds,
             "renderer": loaded.adapter(),
             "pricing": a.pricing.pricing,
@@ -243,99 +238,18 @@ fn check(a: &FullArgs) -> Result<()> {
     a.pricing.check()
 }
 
-/// The estimators of a run: the bundles found (none for the oracle), the renderer at their image
-/// size, and each bundle's world calibration.
-struct Loaded {
-    oracle: bool,
-    ann: Option<glad::estimator::bundle::EstimatorBundle>,
-    svm: Option<glad::estimator::bundle::EstimatorBundle>,
-    /// The IM size; none for the oracle, which renders nothing.
-    size: Option<u32>,
-    renderer: Option<glad::render::Renderer>,
-    ann_cal: Option<glad::estimator::world_calibration::WorldCalibration>,
-    svm_cal: Option<glad::estimator::world_calibration::WorldCalibration>,
-}
-
-impl Loaded {
-    /// Loads the bundles of `--estimator` (refusing two of different image sizes), the renderer
-    /// and their world calibrations for this map, traffic and seed.
-    fn load(a: &FullArgs, map: &glad::map::Map) -> Result<Self> {
-        use super::estimates::Estimates;
-        use glad::estimator::bundle::EstimatorBundle;
-        let device = glad::estimator::default_device();
-        let (ann, svm) = match &a.estimator {
-            Estimates::Oracle => (None, None),
-            Estimates::Bundles(dir) => {
-                let found = EstimatorBundle::load_all_for(
-                    dir,
-                    &device,
-                    &glad::sim::full::FullConfig::default().label,
-                )?;
-                (found.se_ann, found.se_svm)
-            }
-        };
-        let size = ann.as_ref().or(svm.as_ref()).map(|b| b.manifest.image_size);
-        if let (Some(x), Some(y)) = (&ann, &svm) {
-            anyhow::ensure!(
-                x.manifest.image_size == y.manifest.image_size,
-                "{}: SE-ANN takes {} px IMs but SE-SVM {} px; export both from one features file",
-                a.estimator,
-                x.manifest.image_size,
-                y.manifest.image_size
-            );
+/// The estimators of `--estimator` ([`LoadedEstimators`]), a line on stderr for each bundle's world
+/// calibration as `--pricing` uses it (none with `--json`).
+fn load(a: &FullArgs, map: &glad::map::Map) -> Result<LoadedEstimators> {
+    use super::estimates::Estimates;
+    Ok(match &a.estimator {
+        Estimates::Oracle => LoadedEstimators::oracle(),
+        Estimates::Bundles(dir) => {
+            LoadedEstimators::load(dir, map, (a.vehicles, a.seed), |b, c| {
+                a.pricing.note_calibration(b, c, a.json)
+            })?
         }
-        let renderer = size.map(|s| renderer_at(map, s)).transpose()?;
-        let (ann_cal, svm_cal) = (
-            a.pricing
-                .world_calibration(map, a.vehicles, a.seed, ann.as_ref(), a.json)?,
-            a.pricing
-                .world_calibration(map, a.vehicles, a.seed, svm.as_ref(), a.json)?,
-        );
-        Ok(Self {
-            oracle: a.estimator == Estimates::Oracle,
-            ann,
-            svm,
-            size,
-            renderer,
-            ann_cal,
-            svm_cal,
-        })
-    }
-
-    /// The graphics adapter that renders, when anything is rendered.
-    /// What the run records of the SE-ANN and SE-SVM bundles' world calibrations.
-    fn calibrations(&self) -> [Option<glad::estimator::world_calibration::CalibrationSummary>; 2] {
-        [&self.ann_cal, &self.svm_cal].map(|c| c.as_ref().map(|c| c.summary()))
-    }
-
-    fn adapter(&self) -> Option<&str> {
-        self.renderer.as_ref().map(|r| r.adapter())
-    }
-
-    /// What the methods perceive with.
-    fn estimators(&self) -> glad::sim::full::Estimators<'_> {
-        use glad::sim::full::Estimators;
-        if self.oracle {
-            return Estimators::Oracle;
-        }
-        Estimators::Heads {
-            se_ann: self.head(&self.ann, &self.ann_cal),
-            se_svm: self.head(&self.svm, &self.svm_cal),
-        }
-    }
-
-    /// One head's means of seeing, when its bundle was found.
-    fn head<'a>(
-        &'a self,
-        b: &'a Option<glad::estimator::bundle::EstimatorBundle>,
-        c: &'a Option<glad::estimator::world_calibration::WorldCalibration>,
-    ) -> Option<glad::sim::full::VisionHead<'a>> {
-        Some(glad::sim::full::VisionHead {
-            estimator: b.as_ref()?,
-            renderer: self.renderer.as_ref()?,
-            calibration: c.as_ref(),
-        })
-    }
+    })
 }
 
 /// The methods asked for (all by default) that can run with `estimators`, each with how it
@@ -423,32 +337,17 @@ fn draw(
     results: &[Vec<glad::sim::full::FullTripResult>],
     png: &std::path::Path,
 ) -> Result<()> {
-    use glad::picture::bars::{draw_bars, BarGroup};
-    use glad::sim::full::authors_table_i;
-    let groups: Vec<BarGroup> = table
-        .iter()
-        .zip(methods)
-        .map(|(r, (m, _))| BarGroup {
-            label: r.method.label().to_owned(),
-            values: vec![
-                (r.utility_mean, r.utility_std),
-                (authors_table_i(*m).map_or(0.0, |t| t.utility), 0.0),
-            ],
-        })
-        .collect();
     let table_png = png.with_file_name(format!(
         "{}-table.png",
         png.file_stem()
             .map_or("full".into(), |s| s.to_string_lossy())
     ));
-    draw_bars(
+    glad::picture::draw_table_i(
         &format!(
             "Full simulation on {}: mean utility ± std ({} trips, {} vehicles)",
             map.name, a.trials, a.vehicles
         ),
-        "utility",
-        &["ours", "paper (Table I)"],
-        &groups,
+        table,
         &table_png,
     )?;
     eprintln!("wrote {}", table_png.display());

@@ -21,7 +21,7 @@ pub mod run;
 pub mod summary;
 pub mod trip;
 
-pub use perception::{tmpud_confusion, Perceptions};
+pub use perception::{bundle_confusions, tmpud_confusion, Perceptions};
 pub use run::{run_abstract, AbstractRun};
 pub use summary::{authors_result, summarise, MeanStd, MethodResult};
 pub use trip::{run_trip, TripResult, TripSetup, UtilityWeights, MAX_REPLANS_PER_TRIP};

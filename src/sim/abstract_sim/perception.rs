@@ -58,3 +58,24 @@ pub fn tmpud_confusion(
         confusion: crate::metrics::Confusion { tp, tn, fp, fn_ },
     })
 }
+
+/// SE-ANN's and SE-SVM's perceptions from exported bundles' test confusion matrices and μ
+/// histograms: `dir` is one bundle or holds `se-ann/` and `se-svm/`; a missing head keeps the
+/// authors' counts for its slot. Each is named by its kind and directory.
+pub fn bundle_confusions(
+    dir: &std::path::Path,
+) -> Result<(ConfusionModel, ConfusionModel), crate::estimator::manifest::BundleError> {
+    use crate::estimator::manifest::EstimatorManifest;
+    let found = crate::estimator::manifest::find_bundles(dir)?;
+    let model = |slot: Option<(std::path::PathBuf, EstimatorManifest)>, authors| match slot {
+        Some((d, m)) => {
+            let name = format!("{} ({})", m.kind.as_str().to_uppercase(), d.display());
+            ConfusionModel::from_manifest(&name, &m)
+        }
+        None => authors,
+    };
+    Ok((
+        model(found.se_ann, ConfusionModel::authors_ann()),
+        model(found.se_svm, ConfusionModel::authors_svm()),
+    ))
+}

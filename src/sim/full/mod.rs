@@ -12,7 +12,7 @@
 //! the same traffic: the world of trip `t` is seeded from the trip seed alone. A merge a method has
 //! not looked at yet is priced by [`crate::planner::unseen`] ([`FullConfig::unseen`]).
 //!
-//! [`config`] holds the settings and perceptions. [`trip`] runs one trip on its state (`state`):
+//! [`config`] holds the settings and perceptions; [`loaded`] the estimators a run loads. [`trip`] runs one trip on its state (`state`):
 //! [`setup`], then
 //! [`drive`], deciding each merge with [`merge`] (perceive, decide, replan); [`result`] is its
 //! outcome. [`summary`] sums trips up per method and [`run`] runs them on several threads;
@@ -24,6 +24,8 @@ pub mod calibrate;
 pub mod calibration_run;
 pub mod config;
 pub mod drive;
+#[cfg(feature = "estimator")]
+pub mod loaded;
 pub mod merge;
 pub mod result;
 pub mod run;

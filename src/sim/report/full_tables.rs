@@ -179,3 +179,33 @@ pub fn trip_report(driven: &DrivenTrip<'_>) -> String {
     );
     out
 }
+
+/// How the posterior pricing prices `bundle`'s estimates: through its world calibration `c`, or
+/// without one moved to the prior share `merge_unsafe_prior`.
+#[cfg(feature = "estimator")]
+pub fn pricing_note(
+    bundle: &crate::estimator::bundle::EstimatorBundle,
+    c: Option<&crate::estimator::world_calibration::WorldCalibration>,
+    merge_unsafe_prior: f64,
+) -> String {
+    match c {
+        Some(c) => format!(
+            "{}: priced by its world calibration ({} merges, {} unsafe, seed {}; \
+             P(unsafe in the world) = σ({:.3}·logit p {} {:.3}))",
+            bundle.manifest.kind.as_str(),
+            c.merges,
+            c.unsafe_merges,
+            c.provenance.seed,
+            c.platt.a,
+            if c.platt.b < 0.0 { '−' } else { '+' },
+            c.platt.b.abs()
+        ),
+        None => format!(
+            "{}: no world calibration in {} (`glad sim calibrate` fits one): P(unsafe) \
+             moved to a prior of {}",
+            bundle.manifest.kind.as_str(),
+            bundle.dir.display(),
+            merge_unsafe_prior
+        ),
+    }
+}

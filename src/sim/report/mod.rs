@@ -14,6 +14,8 @@ use std::fmt::Write;
 pub use abstract_tables::{abstract_table, authors_table, plan_report, AbstractPerceptions};
 #[cfg(feature = "render")]
 pub use calibration::{fit_report, merges_report};
+#[cfg(all(feature = "render", feature = "estimator"))]
+pub use full_tables::pricing_note;
 #[cfg(feature = "render")]
 pub use full_tables::{
     calibrations_json, full_table, trip_caption, trip_report, DrivenTrip, FullHeading,
