@@ -7,7 +7,8 @@
 //! (labelled forced merges) → `render` (the four onboard cameras, feature `render`) → `dataset`
 //! (HDF5 IM datasets, feature `hdf5`) → [`estimator`] (the encoder and safety heads) → `planner`
 //! (service, behavior and motion layers, feature `planner`) → `sim` (the abstract and full
-//! simulations). The [`picture`] module draws bird's-eye PNGs of all of them.
+//! simulations). The [`picture`] module draws bird's-eye PNGs of all of them, and [`report`] writes
+//! their text tables.
 
 #![deny(missing_docs)]
 
@@ -84,6 +85,7 @@ pub mod picture;
 pub mod planner;
 #[cfg(feature = "render")]
 pub mod render;
+pub mod report;
 #[cfg(feature = "planner")]
 pub mod sim;
 pub mod trial;

@@ -29,6 +29,7 @@ const LAYERS: &[&str] = &[
     "planner",
     "sim",
     "picture",
+    "report",
 ];
 
 type ModPath = Vec<String>;

@@ -1,14 +1,13 @@
 //! Simulations of the planners: the abstract simulation (perception drawn from confusion matrices,
 //! jammed merges with probability λ) and the full simulation in the world (rendered IMs and exported
-//! estimators; feature `render`). One simulated service run of a method is a *trip*; [`report`] holds
-//! the text tables of their results.
+//! estimators; feature `render`). One simulated service run of a method is a *trip*; the text tables
+//! of their results are `crate::report`'s.
 
 pub mod abstract_sim;
 pub mod drawn;
 #[cfg(feature = "render")]
 pub mod full;
 pub mod paired;
-pub mod report;
 pub mod stats;
 pub mod watch;
 

@@ -6,7 +6,6 @@
 mod estimates;
 mod make_town;
 mod map;
-mod output;
 mod paper;
 mod plan;
 mod pricing;

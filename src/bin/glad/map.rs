@@ -33,7 +33,7 @@ pub fn run(a: MapArgs) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        super::output::print_map(&map, &summary);
+        print!("{}", glad::report::map_summary(&map, &summary));
     }
     if let Some(png) = a.png {
         glad::picture::draw_map(&map, &png, 2000)?;

@@ -18,7 +18,7 @@ pub fn run(a: PaperArgs) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
     } else {
-        super::output::print_paper(&r);
+        print!("{}", glad::report::paper_tables(&r));
     }
     Ok(())
 }

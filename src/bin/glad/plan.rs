@@ -78,7 +78,7 @@ pub fn run(a: PlanArgs) -> Result<()> {
     } else {
         print!(
             "{}",
-            glad::sim::report::plan_report(&map, &req, &resolved, a.method, &plan, &names, seconds)
+            glad::report::plan_report(&map, &req, &resolved, a.method, &plan, &names, seconds)
         );
     }
     if let Some(png) = &a.png {
@@ -184,7 +184,7 @@ fn drive(
     } else {
         print!(
             "{}",
-            glad::sim::report::trip_report(&glad::sim::report::DrivenTrip {
+            glad::report::trip_report(&glad::report::DrivenTrip {
                 map,
                 req,
                 method: a.method,
@@ -198,7 +198,7 @@ fn drive(
     }
     if let Some(png) = &a.png {
         let head = format!("{} with {estimator}", a.method.label());
-        let caption = glad::sim::report::trip_caption(&head, a.seed, a.vehicles, &trip);
+        let caption = glad::report::trip_caption(&head, a.seed, a.vehicles, &trip);
         glad::picture::draw_full_trip(map, &trip, &caption, png, 1600)?;
         eprintln!("wrote {}", png.display());
     }

@@ -67,7 +67,7 @@ impl PricingArgs {
     }
 
     /// With the posterior pricing, a line on stderr saying how `bundle`'s estimates are priced
-    /// with its world calibration `c` ([`glad::sim::report::pricing_note`]); none when `quiet`.
+    /// with its world calibration `c` ([`glad::report::pricing_note`]); none when `quiet`.
     pub fn note_calibration(
         &self,
         bundle: &EstimatorBundle,
@@ -77,7 +77,7 @@ impl PricingArgs {
         if self.pricing == RiskPricing::Posterior && !quiet {
             eprintln!(
                 "{}",
-                glad::sim::report::pricing_note(bundle, c, self.merge_unsafe_prior)
+                glad::report::pricing_note(bundle, c, self.merge_unsafe_prior)
             );
         }
     }

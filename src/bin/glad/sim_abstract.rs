@@ -151,7 +151,7 @@ pub fn run(args: AbstractArgs) -> Result<()> {
             }))?
         );
     } else {
-        let p = glad::sim::report::AbstractPerceptions {
+        let p = glad::report::AbstractPerceptions {
             ann: &perceptions.ann,
             svm: &perceptions.svm,
             tmpud: &perceptions.tmpud,
@@ -159,7 +159,7 @@ pub fn run(args: AbstractArgs) -> Result<()> {
         print_pricing(pricing, risk_per_percent);
         print!(
             "{}",
-            glad::sim::report::abstract_table(&map, trials, seconds, &p, &results)
+            glad::report::abstract_table(&map, trials, seconds, &p, &results)
         );
     }
     if let Some(png) = a.common.png {
@@ -268,7 +268,7 @@ fn run_authors_protocol(a: AuthorsArgs) -> Result<()> {
     } else {
         print!(
             "{}",
-            glad::sim::report::authors_table(&cfg, &order, seconds, &results)
+            glad::report::authors_table(&cfg, &order, seconds, &results)
         );
     }
     if let Some(png) = a.common.png {

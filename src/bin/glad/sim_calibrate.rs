@@ -99,7 +99,7 @@ pub fn run(a: CalibrateArgs) -> Result<()> {
         fits.push((merges, c));
     }
     if let (false, Some((merges, _))) = (a.json, fits.first()) {
-        print!("{}", glad::sim::report::merges_report(&map, merges));
+        print!("{}", glad::report::merges_report(&map, merges));
     }
     if let (Some(p), false) = (&a.samples, a.refit) {
         std::fs::write(p, csv)
@@ -213,7 +213,7 @@ fn fit_and_save(
         eprintln!("updated {}", sums.display());
     }
     if !a.json {
-        print!("{}", glad::sim::report::fit_report(&c, &path));
+        print!("{}", glad::report::fit_report(&c, &path));
     }
     Ok(c)
 }

@@ -137,14 +137,14 @@ pub fn run(a: FullArgs) -> Result<()> {
     if a.json {
         print_json(&a, &loaded, &table, trips.len(), seconds)?;
     } else {
-        let run = glad::sim::report::FullHeading {
+        let run = glad::report::FullHeading {
             map_name: &map.name,
             trials: trips.len(),
             vehicles: a.vehicles,
             rendering: loaded.image_size().zip(loaded.adapter()),
             seconds,
         };
-        print!("{}", glad::sim::report::full_table(&run, &table, &order));
+        print!("{}", glad::report::full_table(&run, &table, &order));
     }
     if let Some(png) = &a.png {
         draw(&a, &map, &methods, &table, &results, png)?;
@@ -210,7 +210,7 @@ fn print_json(
             "renderer": loaded.adapter(),
             "pricing": a.pricing.pricing,
             "unseen": full_config(a).unseen_pricing(),
-            "world_calibration": glad::sim::report::calibrations_json(loaded.calibrations()),
+            "world_calibration": glad::report::calibrations_json(loaded.calibrations()),
         }))?
     );
     Ok(())
@@ -357,7 +357,7 @@ fn draw(
         .unwrap_or(0);
     let trip = &results[k][0];
     let head = format!("{} trip 0", methods[k].0.label());
-    let caption = glad::sim::report::trip_caption(&head, a.seed, a.vehicles, trip);
+    let caption = glad::report::trip_caption(&head, a.seed, a.vehicles, trip);
     glad::picture::draw_full_trip(map, trip, &caption, png, 1600)?;
     eprintln!("wrote {}", png.display());
     Ok(())

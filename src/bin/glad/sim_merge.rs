@@ -48,13 +48,13 @@ pub fn run(a: MergeArgs) -> Result<()> {
                 "renderer": settings.renderer,
                 "pricing": settings.pricing,
                 "unseen": settings.unseen,
-                "world_calibration": glad::sim::report::calibrations_json(settings.world_calibration),
+                "world_calibration": glad::report::calibrations_json(settings.world_calibration),
                 "shards": files.len(),
             }))?
         );
     } else {
         let adapter = settings.renderer.as_deref().unwrap_or("?");
-        let run = glad::sim::report::FullHeading {
+        let run = glad::report::FullHeading {
             map_name: &settings.map,
             trials: merged.trials,
             vehicles: settings.vehicles,
@@ -63,7 +63,7 @@ pub fn run(a: MergeArgs) -> Result<()> {
         };
         print!(
             "{}",
-            glad::sim::report::full_table(&run, &table, &merged.methods)
+            glad::report::full_table(&run, &table, &merged.methods)
         );
     }
     Ok(())

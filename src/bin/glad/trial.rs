@@ -53,7 +53,7 @@ pub fn run(a: TrialArgs) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&out)?);
     } else {
-        super::output::print_trial(&out);
+        print!("{}", glad::report::trial_line(&out));
     }
     if let Some(png) = a.png {
         glad::picture::draw_trial(&map, &out, &png, 1000)?;

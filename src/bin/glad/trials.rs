@@ -41,7 +41,7 @@ pub fn run(a: TrialsArgs) -> Result<()> {
     if a.json {
         println!("{}", serde_json::to_string_pretty(&summary)?);
     } else {
-        super::output::print_trials(&map, &summary);
+        print!("{}", glad::report::trials_table(&map, &summary));
     }
     Ok(())
 }

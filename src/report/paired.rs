@@ -1,25 +1,6 @@
-//! The text tables of the simulations' results, as the `glad` binary prints them and as any other
-//! front end may: each function returns the lines (ending in a newline) for the caller to print
-//! (the full simulation's need feature `render`).
-//! JSON goes through serde on the results themselves.
-
-pub mod abstract_tables;
-#[cfg(feature = "render")]
-pub mod calibration;
-#[cfg(feature = "render")]
-pub mod full_tables;
+//! GLAD's margin over each method, trip by trip on the same seeds, as a table.
 
 use std::fmt::Write;
-
-pub use abstract_tables::{abstract_table, authors_table, plan_report, AbstractPerceptions};
-#[cfg(feature = "render")]
-pub use calibration::{fit_report, merges_report};
-#[cfg(all(feature = "render", feature = "estimator"))]
-pub use full_tables::pricing_note;
-#[cfg(feature = "render")]
-pub use full_tables::{
-    calibrations_json, full_table, trip_caption, trip_report, DrivenTrip, FullHeading,
-};
 
 /// GLAD's margin over each method, trip by trip on the same seeds: mean, 95 % interval and the
 /// shares of trips GLAD did better and worse; rows are `(method, λ, difference)`.

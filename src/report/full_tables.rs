@@ -73,7 +73,7 @@ pub fn full_table(run: &FullHeading<'_>, table: &[FullMethodResult], methods: &[
             r.other_contacts_mean
         );
     }
-    out.push_str(&super::paired_table(
+    out.push_str(&super::paired::paired_table(
         table
             .iter()
             .map(|r| (r.method.label(), None, r.glad_minus_this)),

@@ -110,7 +110,7 @@ pub fn abstract_table(
                 .map_or(String::new(), |c| format!("({c:.3})"))
         );
     }
-    out.push_str(&super::paired_table(
+    out.push_str(&super::paired::paired_table(
         results
             .iter()
             .map(|r| (r.method.label(), Some(r.lambda), r.glad_minus_this)),
