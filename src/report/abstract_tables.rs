@@ -54,6 +54,21 @@ pub fn plan_report(
     out
 }
 
+/// The abstract simulation's first line: how an estimate is priced, and at what.
+pub fn pricing_line(pricing: crate::planner::safety::RiskPricing, risk_per_percent: u32) -> String {
+    use crate::planner::safety::RiskPricing;
+    format!(
+        "pricing: {} ({} a percent of risk)\n",
+        match pricing {
+            RiskPricing::Posterior =>
+                "P(jam | verdict) at λ, the expected collision cost; merges not yet estimated at λ",
+            RiskPricing::Authors =>
+                "the estimator's μ as drawn, the authors' price; merges not yet estimated at μ = 1",
+        },
+        risk_per_percent
+    )
+}
+
 /// The perceptions the abstract simulation ran with.
 pub struct AbstractPerceptions<'a> {
     /// GLAD's (SE-ANN).

@@ -17,7 +17,9 @@ pub mod paired;
 pub mod paper;
 
 #[cfg(feature = "planner")]
-pub use abstract_tables::{abstract_table, authors_table, plan_report, AbstractPerceptions};
+pub use abstract_tables::{
+    abstract_table, authors_table, plan_report, pricing_line, AbstractPerceptions,
+};
 #[cfg(all(feature = "planner", feature = "render"))]
 pub use calibration::{fit_report, merges_report};
 #[cfg(all(feature = "planner", feature = "render", feature = "estimator"))]

@@ -110,7 +110,7 @@ fn drive(
 ) -> Result<()> {
     use super::estimates::Estimates;
     use glad::estimator::bundle::EstimatorBundle;
-    use glad::planner::Perception;
+    use glad::sim::full::loaded::{head_for, perception_with};
     use glad::sim::full::{run_trip_from_first_plan, FullConfig, FullPerception, FullSimError};
     a.pricing.check()?;
     let planner =
@@ -134,29 +134,13 @@ fn drive(
                 &device,
                 &glad::sim::full::FullConfig::default().label,
             )?;
-            // The head the method perceives with, or the other one when only that one is there.
-            let (ann, svm) = (found.se_ann, found.se_svm);
-            bundle = match a.method.perception() {
-                Some(Perception::SeSvm) => svm.or(ann),
-                Some(Perception::SeAnn | Perception::TargetLaneGap) | None => ann.or(svm),
-            }
-            .ok_or_else(|| anyhow::anyhow!("{}: no estimator bundle in it", dir.display()))?;
+            bundle = head_for(a.method, found)
+                .ok_or_else(|| anyhow::anyhow!("{}: no estimator bundle in it", dir.display()))?;
             renderer = super::sim_full::renderer_at(map, bundle.manifest.image_size)?;
             calibration =
                 a.pricing
                     .world_calibration(map, a.vehicles, a.seed, Some(&bundle), a.json)?;
-            match a.method.perception() {
-                Some(Perception::SeAnn | Perception::SeSvm) => FullPerception::Vision {
-                    estimator: &bundle,
-                    renderer: &renderer,
-                    calibration: calibration.as_ref(),
-                },
-                // TMPUD's rule, priced by the world's merges the bundle was calibrated on.
-                Some(Perception::TargetLaneGap) => FullPerception::TargetLaneGap {
-                    calibration: calibration.as_ref().map(|c| &c.target_lane_gap),
-                },
-                None => FullPerception::None,
-            }
+            perception_with(a.method, &bundle, &renderer, calibration.as_ref())
         }
     };
     let (plan, trip) = run_trip_from_first_plan(

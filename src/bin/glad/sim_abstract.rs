@@ -156,7 +156,7 @@ pub fn run(args: AbstractArgs) -> Result<()> {
             svm: &perceptions.svm,
             tmpud: &perceptions.tmpud,
         };
-        print_pricing(pricing, risk_per_percent);
+        print!("{}", glad::report::pricing_line(pricing, risk_per_percent));
         print!(
             "{}",
             glad::report::abstract_table(&map, trials, seconds, &p, &results)
@@ -204,20 +204,6 @@ fn perceptions(a: &ProjectArgs, map: &Map) -> Result<glad::sim::abstract_sim::Pe
         svm,
         tmpud,
     })
-}
-
-/// The text table's first line: how an estimate is priced, and at what.
-fn print_pricing(pricing: RiskPricing, risk_per_percent: u32) {
-    println!(
-        "pricing: {} ({} a percent of risk)",
-        match pricing {
-            RiskPricing::Posterior =>
-                "P(jam | verdict) at λ, the expected collision cost; merges not yet estimated at λ",
-            RiskPricing::Authors =>
-                "the estimator's μ as drawn, the authors' price; merges not yet estimated at μ = 1",
-        },
-        risk_per_percent
-    );
 }
 
 /// `glad sim abstract authors`.

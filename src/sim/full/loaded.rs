@@ -38,6 +38,44 @@ pub enum LoadError {
     Calibration(#[from] CalibratedBundleError),
 }
 
+/// The bundle `method` perceives with among those `found`: its own head's, or the other head's
+/// when only that one is there (a method that perceives without a head takes SE-ANN's first).
+pub fn head_for(
+    method: crate::planner::Method,
+    found: crate::estimator::manifest::PerHead<EstimatorBundle>,
+) -> Option<EstimatorBundle> {
+    use crate::planner::Perception;
+    let (ann, svm) = (found.se_ann, found.se_svm);
+    match method.perception() {
+        Some(Perception::SeSvm) => svm.or(ann),
+        Some(Perception::SeAnn | Perception::TargetLaneGap) | None => ann.or(svm),
+    }
+}
+
+/// How `method` perceives in a trip with one `bundle` (its IMs from `renderer`, its estimates
+/// priced through its world `calibration`): by the bundle's head, by TMPUD's rule on the world's
+/// merges the bundle was calibrated on, or not at all.
+pub fn perception_with<'a>(
+    method: crate::planner::Method,
+    bundle: &'a EstimatorBundle,
+    renderer: &'a Renderer,
+    calibration: Option<&'a WorldCalibration>,
+) -> super::FullPerception<'a> {
+    use super::FullPerception;
+    use crate::planner::Perception;
+    match method.perception() {
+        Some(Perception::SeAnn | Perception::SeSvm) => FullPerception::Vision {
+            estimator: bundle,
+            renderer,
+            calibration,
+        },
+        Some(Perception::TargetLaneGap) => FullPerception::TargetLaneGap {
+            calibration: calibration.map(|c| &c.target_lane_gap),
+        },
+        None => FullPerception::None,
+    }
+}
+
 /// A renderer of the four cameras at `image_size` px on `map`.
 pub fn renderer_at(map: &Map, image_size: u32) -> Result<Renderer, RenderError> {
     Renderer::new(
