@@ -49,6 +49,18 @@ pub fn write_via_temp<T, E>(
     Ok(written)
 }
 
+/// Moves the finished directory `tmp` to `dest`, replacing a directory already there: the
+/// temporary-then-rename of [`write_whole`] for an output that is a whole directory (a training
+/// checkpoint, a shipped bundle set), so that `dest` holds the old files or all of the new ones,
+/// never a mix. Between the removal and the rename there is no `dest`, which a reader takes for
+/// an output not yet written.
+pub fn replace_dir(tmp: &Path, dest: &Path) -> std::io::Result<()> {
+    if dest.exists() {
+        std::fs::remove_dir_all(dest)?;
+    }
+    std::fs::rename(tmp, dest)
+}
+
 /// Why an output could not be locked.
 #[derive(Debug, thiserror::Error)]
 pub enum LockError {
@@ -170,5 +182,23 @@ mod tests {
         write_whole(&out, b"22").unwrap();
         assert_eq!(std::fs::read(&out).unwrap(), b"22");
         assert!(!temp_path(&out).exists());
+    }
+
+    #[test]
+    fn a_directory_replaces_the_old_one_whole() {
+        let dir = tempfile::tempdir().unwrap();
+        let (tmp, dest) = (dir.path().join(".new.tmp"), dir.path().join("out"));
+        std::fs::create_dir_all(&dest).unwrap();
+        std::fs::write(dest.join("old-only"), b"old").unwrap();
+        std::fs::create_dir_all(&tmp).unwrap();
+        std::fs::write(tmp.join("new"), b"new").unwrap();
+        replace_dir(&tmp, &dest).unwrap();
+        assert!(!tmp.exists() && !dest.join("old-only").exists());
+        assert_eq!(std::fs::read(dest.join("new")).unwrap(), b"new");
+        // Into a place where there was none.
+        let (tmp2, fresh) = (dir.path().join(".b.tmp"), dir.path().join("b"));
+        std::fs::create_dir_all(&tmp2).unwrap();
+        replace_dir(&tmp2, &fresh).unwrap();
+        assert!(fresh.is_dir());
     }
 }

@@ -39,7 +39,7 @@ pub struct DatasetWriter {
 impl DatasetWriter {
     /// Starts a file for exactly `count` instances.
     pub fn create(path: &Path, meta: &DatasetMeta, count: usize) -> Result<Self, DatasetError> {
-        let tmp = path.with_extension("h5.tmp");
+        let tmp = crate::files::temp_path(path);
         let _ = std::fs::remove_file(&tmp);
         let e = h5err(path);
         let file = create_file(&tmp).map_err(&e)?;

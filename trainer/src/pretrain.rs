@@ -735,9 +735,13 @@ fn save_checkpoint(
         .save(tmp.join("optim.bin"))
         .map_err(|e| anyhow::anyhow!("{}: {e:?}", tmp.display()))?;
     std::fs::write(tmp.join("state.toml"), toml::to_string(state)?)?;
-    let _ = std::fs::remove_dir_all(&dir);
-    std::fs::rename(&tmp, &dir)?;
-    Ok(())
+    glad::files::replace_dir(&tmp, &dir).with_context(|| {
+        format!(
+            "{}: cannot move {} into place",
+            dir.display(),
+            tmp.display()
+        )
+    })
 }
 
 fn write_loss_csv(path: &Path, state: &PretrainState) -> Result<()> {

@@ -65,12 +65,13 @@ pub fn ship(
         names.push(manifest.kind.as_str().to_owned());
     }
     write_all_checksums(&tmp)?;
-    if out.exists() {
-        std::fs::remove_dir_all(out)
-            .with_context(|| format!("{}: cannot replace", out.display()))?;
-    }
-    std::fs::rename(&tmp, out)
-        .with_context(|| format!("{}: cannot rename into place", out.display()))?;
+    glad::files::replace_dir(&tmp, out).with_context(|| {
+        format!(
+            "{}: cannot replace it with {}",
+            out.display(),
+            tmp.display()
+        )
+    })?;
     Ok(ShipReport {
         out: out.to_owned(),
         encoder_sha256,
