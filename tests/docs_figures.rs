@@ -1484,6 +1484,65 @@ fn benchmarks_match_the_committed_files() {
     }
     let best = sweep.values().map(|r| r["ann_mean"]).max_by(f64::total_cmp);
     d.check_after("Best arm by mean SE-ANN F1:", &[None, best], src);
+
+    // The one-world recipe comparison: the fine-tuned column against its JSON, its AUCs
+    // recomputed from the committed merges.
+    let src = "benches/one-world-fine-tune.json";
+    let ft = json(src);
+    let merges_src = "benches/world-calibration-11-fine-tune-bundles.csv";
+    let m = merges(merges_src);
+    let t = d.table(
+        "### One world: which recipe",
+        &["new heads over the shipped encoder", "fine-tuned encoder"],
+    );
+    let n = |p: &str| Some(num(&ft, p, src));
+    let col = "fine-tuned encoder";
+    for (row, truths) in [
+        (
+            "F1 same-road / cross-road, SE-ANN",
+            vec![
+                n("/f1_6_of_6/se-ann same-road"),
+                n("/f1_6_of_6/se-ann cross-road"),
+            ],
+        ),
+        (
+            "F1 same-road / cross-road, SE-SVM",
+            vec![
+                n("/f1_6_of_6/se-svm same-road"),
+                n("/f1_6_of_6/se-svm cross-road"),
+            ],
+        ),
+        (
+            "F1 on the fresh 2,000",
+            vec![n("/f1_fresh/se-ann"), n("/f1_fresh/se-svm")],
+        ),
+        (
+            "ROC AUC on the 941 merges, SE-ANN",
+            vec![Some(m.auc("se-ann"))],
+        ),
+        (
+            "ROC AUC on the 941 merges, SE-SVM",
+            vec![Some(m.auc("se-svm"))],
+        ),
+        (
+            "Platt slope",
+            vec![
+                n("/calibration/se-ann/platt_slope"),
+                n("/calibration/se-ann/platt_slope_se"),
+                n("/calibration/se-svm/platt_slope"),
+                n("/calibration/se-svm/platt_slope_se"),
+            ],
+        ),
+        (
+            "out-of-fold Brier",
+            vec![
+                n("/calibration/se-ann/brier_out_of_fold"),
+                n("/calibration/se-svm/brier_out_of_fold"),
+            ],
+        ),
+    ] {
+        d.check_cell(t, &[row], col, &truths, src);
+    }
     drop(d);
     finish(failures);
 }
