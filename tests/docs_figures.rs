@@ -1543,6 +1543,22 @@ fn benchmarks_match_the_committed_files() {
     ] {
         d.check_cell(t, &[row], col, &truths, src);
     }
+    // The second fresh seed: both columns' AUCs from the two committed calibrations.
+    for (column, path) in [
+        (col, "benches/world-calibration-13-fine-tune-bundles.csv"),
+        (
+            "new heads over the shipped encoder",
+            "benches/world-calibration-13-world-bundles.csv",
+        ),
+    ] {
+        let m13 = merges(path);
+        for (row, head) in [
+            ("second fresh seed (13; 35 unsafe), SE-ANN", "se-ann"),
+            ("the same, SE-SVM", "se-svm"),
+        ] {
+            d.check_cell(t, &[row], column, &[Some(m13.auc(head))], path);
+        }
+    }
     drop(d);
     finish(failures);
 }
