@@ -23,8 +23,15 @@ def read(path):
     except OSError as e:
         raise SystemExit(f"{path}: cannot read: {e}")
     by = {}
-    for r in rows:
-        by.setdefault(r["estimator"], []).append(((r["trip"], r["from"], r["to"]), float(r["p_unsafe"]), int(r["unsafe"])))
+    for n, r in enumerate(rows, start=3):
+        try:
+            key = (r["trip"], r["from"], r["to"])
+            p, unsafe = float(r["p_unsafe"]), int(r["unsafe"])
+            by.setdefault(r["estimator"], []).append((key, p, unsafe))
+        except (KeyError, TypeError, ValueError) as e:
+            raise SystemExit(f"{path}: line {n}: a missing or malformed field ({e}): a truncated or damaged file?")
+    if not by:
+        raise SystemExit(f"{path}: no merges")
     return first.split(" se-ann=")[0], by
 
 
@@ -40,11 +47,10 @@ def main():
     if run_new != run_base:
         raise SystemExit(f"{a.new} and {a.base} are not the same run ({run_new!r} vs {run_base!r})")
     rng = np.random.default_rng(a.seed)
-    print("| head | AUC new | AUC base | difference [95 % interval] |")
-    print("|---|---|---|---|")
+    lines = ["| head | AUC new | AUC base | difference [95 % interval] |", "|---|---|---|---|"]
     for head in sorted(set(new) & set(base)):
         if [k for k, _, _ in new[head]] != [k for k, _, _ in base[head]]:
-            raise SystemExit(f"{head}: the two files' merges differ")
+            raise SystemExit(f"{a.new} and {a.base}: the merges of {head} differ (not the same trips, or a truncated file)")
         y = np.array([u for _, _, u in new[head]])
         pn = np.array([q for _, q, _ in new[head]])
         pb = np.array([q for _, q, _ in base[head]])
@@ -55,7 +61,8 @@ def main():
                 diffs.append(roc_auc_score(y[i], pn[i]) - roc_auc_score(y[i], pb[i]))
         lo, hi = np.percentile(diffs, [2.5, 97.5])
         an, ab = roc_auc_score(y, pn), roc_auc_score(y, pb)
-        print(f"| {head} | {an:.3f} | {ab:.3f} | {an - ab:+.3f} [{lo:+.3f}, {hi:+.3f}] |")
+        lines.append(f"| {head} | {an:.3f} | {ab:.3f} | {an - ab:+.3f} [{lo:+.3f}, {hi:+.3f}] |")
+    print("\n".join(lines))
 
 
 if __name__ == "__main__":

@@ -32,7 +32,7 @@ import subprocess
 import sys
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import sh, step  # noqa: E402
+from perception_steps import calibrate, eval_heads, sh, step  # noqa: E402
 
 SHIPPED_ENCODER = pathlib.Path("checkpoints/glad-town-96px/encoder.bpk")
 PRETRAIN_SEED = 1042
@@ -89,23 +89,11 @@ def main():
         train_bin, "curves", "--features", feats, "--data", train, "--out", out / "curves",
         "--epochs", a.head_epochs))
 
-    def evaluate():
-        scores = {}
-        for h in ("se-ann", "se-svm"):
-            res = subprocess.run([str(train_bin), "eval", "--estimator", str(export / h), "--data",
-                                  str(fresh), "--json"], check=True, stdout=subprocess.PIPE).stdout
-            scores[h] = json.loads(res)
-        (out / "eval.json").write_text(json.dumps(scores, indent=1) + "\n")
-    step(out, "eval", evaluate)
+    step(out, "eval", lambda: eval_heads(a.bin, export, fresh, out / "eval.json"))
     samples = out / f"calibration-{a.calibration_seed}.csv"
-
-    def calibrate():
-        res = subprocess.run([str(a.bin / "glad"), "sim", "calibrate", "--estimator", str(export), "--trials",
-                              str(a.calibration_trips), "--seed", str(a.calibration_seed), "--samples",
-                              str(samples), "--png", str(out / "world-calibration.png"), "--json"],
-                             check=True, stdout=subprocess.PIPE).stdout
-        (out / "world-calibration-report.json").write_text(res.decode())
-    step(out, "calibrate", calibrate)
+    step(out, "calibrate", lambda: calibrate(
+        a.bin, export, a.calibration_trips, a.calibration_seed, samples,
+        out / "world-calibration.png", out / "world-calibration-report.json"))
 
     def evidence():
         sh(a.python, "scripts/world_merges.py", "--samples", samples, "--dataset", train,

@@ -41,7 +41,7 @@ import tempfile
 import tomllib
 
 sys.path.insert(0, str(pathlib.Path(__file__).resolve().parent))
-from perception_steps import authors_f1, sh, step  # noqa: E402
+from perception_steps import authors_f1, calibrate, eval_heads, sh, step  # noqa: E402
 
 PAPER_BUNDLES = pathlib.Path("checkpoints/glad-town-96px")
 ENCODER = PAPER_BUNDLES / "encoder.bpk"
@@ -100,23 +100,11 @@ def main():
     ship_dir = a.ship
     step(run, "ship", lambda: ship(a, export, ship_dir))
 
-    def evaluate():
-        scores = {}
-        for h in ("se-ann", "se-svm"):
-            out = subprocess.run([str(a.bin / "glad-train"), "eval", "--estimator", str(ship_dir / h), "--data",
-                                  str(fresh), "--json"], check=True, stdout=subprocess.PIPE).stdout
-            scores[h] = json.loads(out)
-        (run / "eval.json").write_text(json.dumps(scores, indent=1) + "\n")
-    step(run, "eval", evaluate)
+    step(run, "eval", lambda: eval_heads(a.bin, ship_dir, fresh, run / "eval.json"))
     samples = run / f"calibration-{a.calibration_seed}.csv"
-
-    def calibrate():
-        out = subprocess.run([str(a.bin / "glad"), "sim", "calibrate", "--estimator", str(ship_dir), "--trials",
-                              str(a.calibration_trips), "--seed", str(a.calibration_seed), "--samples",
-                              str(samples), "--png", str(ship_dir / "world-calibration.png"), "--json"],
-                             check=True, stdout=subprocess.PIPE).stdout
-        (ship_dir / "world-calibration-report.json").write_text(out.decode())
-    step(run, "calibrate", calibrate)
+    step(run, "calibrate", lambda: calibrate(
+        a.bin, ship_dir, a.calibration_trips, a.calibration_seed, samples,
+        ship_dir / "world-calibration.png", ship_dir / "world-calibration-report.json"))
 
     def evidence():
         for name, data in (("world", train), ("paper", paper)):

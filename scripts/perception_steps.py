@@ -66,6 +66,26 @@ def sh(*cmd):
     subprocess.run([str(c) for c in cmd], check=True)
 
 
+def eval_heads(bin_dir, bundles, data, out_json):
+    """`glad-train eval --json` of the heads BUNDLES/se-ann and BUNDLES/se-svm on DATA, both
+    results written to OUT_JSON as {head: result}."""
+    scores = {}
+    for h in ("se-ann", "se-svm"):
+        res = subprocess.run([str(bin_dir / "glad-train"), "eval", "--estimator", str(bundles / h),
+                              "--data", str(data), "--json"], check=True, stdout=subprocess.PIPE).stdout
+        scores[h] = json.loads(res)
+    out_json.write_text(json.dumps(scores, indent=1) + "\n")
+
+
+def calibrate(bin_dir, bundles, trips, seed, samples, png, report):
+    """`glad sim calibrate` of BUNDLES on TRIPS trips of SEED: the merges to SAMPLES, the
+    reliability to PNG, the JSON report to REPORT."""
+    res = subprocess.run([str(bin_dir / "glad"), "sim", "calibrate", "--estimator", str(bundles),
+                          "--trials", str(trips), "--seed", str(seed), "--samples", str(samples),
+                          "--png", str(png), "--json"], check=True, stdout=subprocess.PIPE).stdout
+    report.write_text(res.decode())
+
+
 def cargo_bin(profile="debug"):
     """The directory cargo builds `profile`'s binaries into: `cargo metadata`'s target directory
     (which honours CARGO_TARGET_DIR and cargo's config), not an assumed ./target."""
