@@ -281,7 +281,7 @@ fn load_head(
             let mut m = SvmModel::zeros(manifest.head_input_len(), s.support_len, device);
             check(m.load_from(&mut store).map_err(|e| e.to_string()))?;
             Head::Svm(
-                m.valid(),
+                m.valid().widened(),
                 SvmScalars {
                     gamma: s.gamma,
                     rho: s.rho,
@@ -323,21 +323,41 @@ pub fn save_encoder(
     file_sha256(path).map_err(io_error(path))
 }
 
-/// Writes `head` to `path` in `precision`, without parameter ids; returns the record's SHA-256.
-/// Loading widens a half-precision record back to f32, as an encoder's.
-pub fn save_head(path: &Path, head: &Head, precision: Precision) -> Result<String, BundleError> {
+/// How a head record stores an SE-SVM's support vectors, its bulk (an SE-ANN has none).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum SupportPrecision {
+    /// In the head's precision, as its other floats.
+    AsHead,
+    /// In 8 bits, blocks of values sharing a scale ([`SvmModel::with_support_q8`]): a quarter of
+    /// f32's bytes. Loading widens them to f32 once.
+    Q8,
+}
+
+/// Writes `head` to `path` in `precision` (an SE-SVM's support vectors in `support`), without
+/// parameter ids; returns the record's SHA-256. Loading widens a half-precision or 8-bit record
+/// back to f32, as an encoder's.
+pub fn save_head(
+    path: &Path,
+    head: &Head,
+    precision: Precision,
+    support: SupportPrecision,
+) -> Result<String, BundleError> {
     let store = BurnpackStore::from_file(path).overwrite(true);
     // Every float of a head is cast (an SE-SVM's support vectors, scaler and coefficients are
-    // plain parameters, which the encoder's module-wise half-precision adapter leaves alone).
+    // plain parameters, which the encoder's module-wise half-precision adapter leaves alone);
+    // the cast passes 8-bit support vectors through as they are.
     let mut store = match precision {
         Precision::F32 => store.with_to_adapter(super::WithoutParamIds),
         Precision::F16 => store.with_to_adapter(
             FloatCastAdapter::to(burn::tensor::DType::F16).chain(super::WithoutParamIds),
         ),
     };
-    match head {
-        Head::Ann(m) => m.save_into(&mut store),
-        Head::Svm(m, _) => m.save_into(&mut store),
+    match (head, support) {
+        (Head::Ann(m), _) => m.save_into(&mut store),
+        (Head::Svm(m, _), SupportPrecision::AsHead) => m.save_into(&mut store),
+        (Head::Svm(m, _), SupportPrecision::Q8) => {
+            m.clone().with_support_q8().save_into(&mut store)
+        }
     }
     .map_err(record_error(path, "cannot write the head record"))?;
     file_sha256(path).map_err(io_error(path))
@@ -357,7 +377,12 @@ pub fn save_bundle(
 
     let enc_path = dir.join(ENCODER_FILE);
     manifest.encoder_sha256 = save_encoder(&enc_path, encoder, Precision::F32)?;
-    save_head(&dir.join(HEAD_FILE), head, Precision::F32)?;
+    save_head(
+        &dir.join(HEAD_FILE),
+        head,
+        Precision::F32,
+        SupportPrecision::AsHead,
+    )?;
     let st_path = dir.join(SAFETENSORS_FILE);
     let mut st = SafetensorsStore::from_file(st_path.clone())
         .overwrite(true)

@@ -6,6 +6,7 @@
 
 use burn::module::Param;
 use burn::prelude::*;
+use burn::tensor::quantization::{QuantScheme, QuantStore, QuantValue, ScaleDtype};
 
 /// A fitted RBF SVC with its scaler, as burn tensors so that it saves and loads with the same
 /// record stores as the networks.
@@ -86,6 +87,45 @@ impl SvmModel {
             .map(|d| platt_probability(d, s.platt_a, s.platt_b) as f32)
             .collect()
     }
+
+    /// The model with its support vectors (its bulk) in 8 bits: symmetric integers, each block of
+    /// [`support_block`] values along a vector sharing one f32 scale — about a quarter of f32's
+    /// bytes in a record. Everything else is unchanged. [`Self::widened`] undoes the storage, not
+    /// the rounding.
+    pub fn with_support_q8(self) -> Self {
+        let block = support_block(self.feature_len());
+        let scheme = QuantScheme::default()
+            .with_value(QuantValue::Q8S)
+            .with_store(QuantStore::Native)
+            .per_block([block], ScaleDtype::F32);
+        Self {
+            support: Param::from_tensor(self.support.val().quantize_dynamic(&scheme)),
+            ..self
+        }
+    }
+
+    /// The model with 8-bit support vectors (a record written by [`Self::with_support_q8`])
+    /// widened to f32 once, so that every kernel evaluation runs in f32; others are returned as
+    /// they are.
+    pub fn widened(self) -> Self {
+        if !matches!(self.support.val().dtype(), burn::tensor::DType::QFloat(_)) {
+            return self;
+        }
+        Self {
+            support: Param::from_tensor(self.support.val().dequantize()),
+            ..self
+        }
+    }
+}
+
+/// Values sharing one scale in 8-bit support vectors: the largest divisor of the vector length
+/// `len` not above 255 (a block size is a byte and must divide the vector), so that a head input
+/// of 2,048 features and the merge direction's two columns (2,050) quantizes in blocks of 205.
+pub fn support_block(len: usize) -> u8 {
+    (1..=255u8)
+        .rev()
+        .find(|&b| len % b as usize == 0)
+        .unwrap_or(1)
 }
 
 /// The RBF kernel `exp(−γ‖a_i − b_j‖²)` between two row sets by one matrix product
@@ -107,5 +147,107 @@ pub fn platt_probability(decision: f64, a: f64, b: f64) -> f64 {
         (-f).exp() / (1.0 + (-f).exp())
     } else {
         1.0 / (1.0 + f.exp())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn random_model(feature_len: usize, support_len: usize, device: &Device) -> SvmModel {
+        use burn::tensor::Distribution;
+        SvmModel {
+            mean: Param::from_tensor(Tensor::random(
+                [feature_len],
+                Distribution::Normal(0.0, 1.0),
+                device,
+            )),
+            inv_std: Param::from_tensor(Tensor::ones([feature_len], device)),
+            support: Param::from_tensor(Tensor::random(
+                [support_len, feature_len],
+                Distribution::Normal(0.0, 1.0),
+                device,
+            )),
+            coef: Param::from_tensor(Tensor::random(
+                [support_len],
+                Distribution::Uniform(-1.0, 1.0),
+                device,
+            )),
+        }
+    }
+
+    #[test]
+    fn a_block_divides_the_vector_and_fits_a_byte() {
+        assert_eq!(support_block(2050), 205);
+        assert_eq!(support_block(2048), 128);
+        assert_eq!(support_block(512), 128);
+        assert_eq!(support_block(257), 1);
+        for len in 1..3000 {
+            let b = support_block(len) as usize;
+            assert!(b >= 1 && len % b == 0, "{len}: {b}");
+        }
+    }
+
+    #[test]
+    fn support_vectors_in_8_bits_round_trip_a_record_and_keep_the_decisions() {
+        use burn::store::{BurnpackStore, FloatCastAdapter, ModuleSnapshot};
+        let device = Device::default();
+        let (f, s) = (2050, 40);
+        let exact = random_model(f, s, &device);
+        let scalars = SvmScalars {
+            gamma: 1.0 / f as f64,
+            rho: 0.1,
+            platt_a: -2.0,
+            platt_b: 0.2,
+        };
+        let dir = tempfile::tempdir().unwrap();
+        let (full, small) = (dir.path().join("f32.bpk"), dir.path().join("q8.bpk"));
+        exact
+            .clone()
+            .save_into(&mut BurnpackStore::from_file(&full))
+            .unwrap();
+        exact
+            .clone()
+            .with_support_q8()
+            .save_into(&mut BurnpackStore::from_file(&small))
+            .unwrap();
+        let bytes = |p: &std::path::Path| std::fs::metadata(p).unwrap().len() as f64;
+        // The support vectors take a byte a value and an f32 scale a block of 205, not 4 bytes.
+        let values = (s * f) as f64;
+        let support_bytes = bytes(&small) - (bytes(&full) - 4.0 * values);
+        assert!(
+            support_bytes <= values * (1.0 + 4.0 / 205.0) + 64.0,
+            "{support_bytes} bytes for {values} values"
+        );
+
+        let mut loaded = SvmModel::zeros(f, s, &device);
+        let mut store = BurnpackStore::from_file(&small)
+            .with_from_adapter(FloatCastAdapter::to(burn::tensor::DType::F32))
+            .allow_partial(false);
+        loaded.load_from(&mut store).unwrap();
+        let loaded = loaded.widened();
+        assert_eq!(loaded.support.val().dtype(), burn::tensor::DType::F32);
+        let x: Tensor<2> = Tensor::random(
+            [16, f],
+            burn::tensor::Distribution::Normal(0.0, 1.0),
+            &device,
+        );
+        let (a, b) = (
+            exact.unsafe_probability(x.clone(), &scalars),
+            loaded.unsafe_probability(x, &scalars),
+        );
+        let worst = a
+            .iter()
+            .zip(&b)
+            .map(|(p, q)| (p - q).abs())
+            .fold(0.0f32, f32::max);
+        assert!(worst < 2e-3, "P(unsafe) moves by {worst}");
+        assert!(a != b, "the support vectors were rounded");
+        // Widening a model that was never quantized changes nothing.
+        let same = exact.clone().widened();
+        assert_eq!(
+            same.support.val().into_data(),
+            exact.support.val().into_data()
+        );
     }
 }

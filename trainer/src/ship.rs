@@ -11,7 +11,9 @@
 use std::path::{Path, PathBuf};
 
 use anyhow::{bail, Context, Result};
-use glad::estimator::bundle::{save_encoder, save_head, EstimatorBundle, Precision};
+use glad::estimator::bundle::{
+    save_encoder, save_head, EstimatorBundle, Precision, SupportPrecision,
+};
 use glad::estimator::checksums::{write_checksums, CHECKSUM_FILE};
 use glad::estimator::manifest::{
     find_bundles, EstimatorManifest, ENCODER_FILE, HEAD_FILE, MANIFEST_FILE, SAFETENSORS_FILE,
@@ -40,12 +42,14 @@ fn left_out(name: &str) -> bool {
 }
 
 /// Ships the export in `bundles` to `out` (replacing it: built beside it as `OUT.tmp`, then
-/// renamed) with the encoder in `precision` and the heads in `head_precision`.
+/// renamed) with the encoder in `precision`, the heads in `head_precision` and an SE-SVM's
+/// support vectors in `support`.
 pub fn ship(
     bundles: &Path,
     out: &Path,
     precision: Precision,
     head_precision: Precision,
+    support: SupportPrecision,
 ) -> Result<ShipReport> {
     let heads = exported_heads(bundles)?;
     let exported_sha = heads[0].1.encoder_sha256.clone();
@@ -61,7 +65,7 @@ pub fn ship(
             encoder_sha256: encoder_sha256.clone(),
             ..manifest.clone()
         };
-        ship_head(dir, &shipped, &tmp, head_precision, &device)?;
+        ship_head(dir, &shipped, &tmp, (head_precision, support), &device)?;
         names.push(manifest.kind.as_str().to_owned());
     }
     write_all_checksums(&tmp)?;
@@ -138,19 +142,20 @@ fn fresh_temp_dir(out: &Path) -> Result<PathBuf> {
     Ok(tmp)
 }
 
-/// Ships the exported head in `dir` into `tmp/<kind>`: its record in `precision`, its reports
+/// Ships the exported head in `dir` into `tmp/<kind>`: its record in `precision` (support vectors
+/// in `support`), its reports
 /// (not the files [`left_out`]) and the manifest `shipped` (which names the shared encoder).
 fn ship_head(
     dir: &Path,
     shipped: &EstimatorManifest,
     tmp: &Path,
-    precision: Precision,
+    (precision, support): (Precision, SupportPrecision),
     device: &burn::prelude::Device,
 ) -> Result<()> {
     let target = tmp.join(shipped.kind.as_str());
     std::fs::create_dir_all(&target)?;
     let bundle = EstimatorBundle::load(dir, device)?;
-    save_head(&target.join(HEAD_FILE), &bundle.head, precision)?;
+    save_head(&target.join(HEAD_FILE), &bundle.head, precision, support)?;
     for entry in std::fs::read_dir(dir).with_context(|| format!("{}", dir.display()))? {
         let path = entry?.path();
         let file = path

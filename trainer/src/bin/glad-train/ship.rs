@@ -20,6 +20,10 @@ pub struct ShipArgs {
     /// The heads' precision (f16 halves an SE-SVM's support vectors, its bulk).
     #[arg(long, value_enum, default_value = "f32")]
     head_precision: ShipPrecision,
+    /// An SE-SVM's support vectors: as the head (`--head-precision`), or in 8 bits (q8: blocks
+    /// of values sharing one scale, a quarter of f32's bytes).
+    #[arg(long, value_enum, default_value = "head")]
+    svm_support: ShipSupport,
     /// Print JSON.
     #[arg(long)]
     json: bool,
@@ -34,6 +38,15 @@ enum ShipPrecision {
     F32,
 }
 
+/// `--svm-support` of `glad-train ship`.
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum ShipSupport {
+    /// In the heads' precision.
+    Head,
+    /// 8-bit integers, a scale a block.
+    Q8,
+}
+
 /// Runs `glad-train ship`.
 pub fn run(a: ShipArgs) -> Result<()> {
     use glad::estimator::bundle::Precision;
@@ -46,6 +59,10 @@ pub fn run(a: ShipArgs) -> Result<()> {
         &a.out,
         precision(a.precision),
         precision(a.head_precision),
+        match a.svm_support {
+            ShipSupport::Head => glad::estimator::bundle::SupportPrecision::AsHead,
+            ShipSupport::Q8 => glad::estimator::bundle::SupportPrecision::Q8,
+        },
     )?;
     if a.json {
         println!("{}", serde_json::to_string_pretty(&r)?);
