@@ -20,6 +20,11 @@ Steps, each run once per machine (RUN/ship-sK/steps/NAME.done):
               the calibration merges in benches/), then SHA256SUMS again over everything;
               `--card` does only this step
 
+The heads ship in f32 but for SE-SVM's support vectors, in 8 bits (`--svm-support q8`: a quarter
+of the bytes). `--reship` ships OUT again from itself (a copy kept in runs/reship-NAME/before,
+for a checkout without the run): the ship, eval, calibrate (driven again: the heads changed),
+fixture and readme steps, the learning curves carried over.
+
 Usage:
   python3 scripts/ship_estimators.py --stage K [--run runs/perception-run]
       [--out checkpoints/glad-town-96px] [--bin runs/bin] [--tools <cargo's target directory>/debug]
@@ -63,6 +68,8 @@ def parse():
                    type=pathlib.Path, help="Town05's calibration merges of these bundles, for the card")
     p.add_argument("--card", action="store_true",
                    help="only rewrite OUT/README.md (and SHA256SUMS) from the committed files")
+    p.add_argument("--reship", action="store_true",
+                   help="ship OUT again from itself (today's ship options), redoing eval, calibrate and the fixture")
     p.add_argument("--fixture-count", default=8, type=int)
     p.add_argument("--fixture-seed", default=9107, type=int)
     return p.parse_args()
@@ -88,19 +95,32 @@ def main():
     if a.card:
         write_card(a, k)
         return
-    work = a.run / f"ship-s{k}"
-    (work / "steps").mkdir(parents=True, exist_ok=True)
-    feats, encoder = a.run / f"features-s{k}.h5", a.run / f"encoder-s{k}.bpk"
-    for f in (feats, encoder):
-        if not f.exists():
-            sys.exit(f"error: {f}: no such file (run scripts/perception_run.py to stage {k} first)")
-    export = work / "export"
-    step(work, "export", lambda: sh(
-        a.bin / "glad-train", "export", "--features", feats, "--encoder", encoder, "--out", export,
-        "--epochs", a.head_epochs))
-    step(work, "ship", lambda: sh(a.tools / "glad-train", "ship", "--bundles", export, "--out", a.out))
+    if a.reship:
+        work = pathlib.Path("runs") / f"reship-{a.out.name}"
+        (work / "steps").mkdir(parents=True, exist_ok=True)
+        export = work / "before"
 
-    eval_set = a.run / f"eval-{a.size}.h5"
+        def keep():
+            if export.exists():
+                shutil.rmtree(export)
+            shutil.copytree(a.out, export)
+        step(work, "keep", keep)
+        eval_set = work / f"eval-{a.size}.h5"
+    else:
+        work = a.run / f"ship-s{k}"
+        (work / "steps").mkdir(parents=True, exist_ok=True)
+        feats, encoder = a.run / f"features-s{k}.h5", a.run / f"encoder-s{k}.bpk"
+        for f in (feats, encoder):
+            if not f.exists():
+                sys.exit(f"error: {f}: no such file (run scripts/perception_run.py to stage {k} first)")
+        export = work / "export"
+        step(work, "export", lambda: sh(
+            a.bin / "glad-train", "export", "--features", feats, "--encoder", encoder, "--out", export,
+            "--epochs", a.head_epochs))
+        eval_set = a.run / f"eval-{a.size}.h5"
+    step(work, "ship", lambda: sh(a.tools / "glad-train", "ship", "--bundles", export, "--out", a.out,
+                                  "--svm-support", "q8"))
+
     step(work, "collect-eval", lambda: sh(
         a.bin / "glad-collect", "--preset", "paper", "--count", a.eval_count, "--image-size", a.size,
         "--seed", a.eval_seed, "--out", eval_set, "--resume"))
@@ -115,9 +135,10 @@ def main():
             scores[f"shipped {h}"] = full[h]["f1"]
         worst = max(abs(scores[f"exported {h}"] - scores[f"shipped {h}"]) for h in HEADS)
         scores["precision"] = "f16"
-        if worst > 0.002:
+        if worst > 0.002 and not a.reship:
             print(f"== half precision moves F1 by {worst:.4f}: shipping the encoder in f32", flush=True)
-            sh(a.tools / "glad-train", "ship", "--bundles", export, "--out", a.out, "--precision", "f32")
+            sh(a.tools / "glad-train", "ship", "--bundles", export, "--out", a.out, "--precision", "f32",
+               "--svm-support", "q8")
             for h in HEADS:
                 full[h] = eval_json(a.tools, a.out / h, eval_set)
                 scores[f"shipped {h}"] = full[h]["f1"]
@@ -128,7 +149,9 @@ def main():
                          f"--seed {a.eval_seed} --out {eval_set}"]
                         + [f"glad-train eval --estimator {a.out / h} --data {eval_set} --json" for h in HEADS],
             "precision": scores["precision"],
-            "exported_f1": {h: scores[f"exported {h}"] for h in HEADS},
+            "heads": "f32, SE-SVM's support vectors in 8 bits",
+            # Reshipped: "exported" is the directory as it was before (f32 support vectors).
+            ("f1_before_reship" if a.reship else "exported_f1"): {h: scores[f"exported {h}"] for h in HEADS},
             **full}, indent=1) + "\n")
     step(work, "eval", evaluate)
     scores = json.loads(scores_path.read_text())
@@ -136,6 +159,8 @@ def main():
     report = a.out / "world-calibration-report.json"
 
     def calibrate():
+        if a.reship:
+            a.samples.unlink(missing_ok=True)
         refit = ["--refit"] if a.samples.exists() else []
         out = sh_json(a.tools / "glad", "sim", "calibrate", "--estimator", a.out, "--trials",
                       a.calibration_trips, "--seed", a.calibration_seed, "--png",
@@ -143,10 +168,11 @@ def main():
         report.write_text(json.dumps(out, indent=1) + "\n")
     step(work, "calibrate", calibrate)
 
-    curves = work / "curves"
-    step(work, "curves", lambda: sh(
-        a.bin / "glad-train", "curves", "--features", feats, "--out", curves,
-        "--epochs", a.head_epochs))
+    curves = export / "f1" if a.reship else work / "curves"
+    if not a.reship:
+        step(work, "curves", lambda: sh(
+            a.bin / "glad-train", "curves", "--features", feats, "--out", curves,
+            "--epochs", a.head_epochs))
     (a.out / "f1").mkdir(exist_ok=True)
     for f in ["curves.csv", "curves.json", "f1-curves.png"]:
         shutil.copy(curves / f, a.out / "f1" / f)
@@ -265,7 +291,7 @@ def readme(a, k):
         f"{t5[2]['tmpud']:.3f}\n(`{a.town05_samples}`).")
     return f"""# Trained estimators for glad-town, 96 px
 
-SE-ANN and SE-SVM sharing one encoder (`encoder.bpk`, {fresh['precision']}), trained on the paper preset (the
+SE-ANN and SE-SVM sharing one encoder (`encoder.bpk`, {fresh['precision']}; heads {fresh.get('heads', 'f32')}), trained on the paper preset (the
 authors' collection rule: one forced merge into an occupied lane an instance). They
 are stage {k} of the long perception run (`benches/perception_run.tsv`), shipped by
 `python3 scripts/ship_estimators.py --stage {k}`, which writes this card from the committed files
