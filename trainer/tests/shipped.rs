@@ -97,9 +97,10 @@ fn a_changed_byte_in_a_shipped_file_is_refused_by_name() {
     EstimatorBundle::load(&copy.join("se-svm"), &device).unwrap();
 }
 
-/// `glad-train ship` of the shipped directory itself (its heads find the shared encoder) gives
-/// back its encoder and heads byte for byte, and refuses an output inside its input or a missing
-/// export.
+/// `glad-train ship` of the shipped directory itself (its heads find the shared encoder), with
+/// its SE-SVM's support vectors in 8 bits as shipped, gives back its encoder and heads byte for
+/// byte (quantizing widened 8-bit values again is exact), and refuses an output inside its input
+/// or a missing export.
 #[test]
 fn shipping_is_reproducible_and_refuses_bad_directories() {
     let dir = tempfile::tempdir().unwrap();
@@ -111,6 +112,7 @@ fn shipping_is_reproducible_and_refuses_bad_directories() {
             .arg(bundles)
             .arg("--out")
             .arg(out)
+            .args(["--svm-support", "q8"])
             .output()
             .unwrap()
     };
