@@ -170,14 +170,14 @@ def card(a, out, ship):
     evidence_path = benches / "one-world-evidence.json"
     if (out / "ship-eval.json").exists():
         ev = json.loads((out / "ship-eval.json").read_text())
-        exported = json.loads((out / "eval.json").read_text())
+        exported = json.loads(recipe_path.read_text())["f1_fresh"]
         data = ev["se-ann"]["data"]
         fresh_path.write_text(json.dumps({
             "commands": [f"glad-collect --preset world --count {a.eval_count} --image-size {a.size} "
                          f"--seed 43 --out {data}"]
                         + [f"glad-train eval --estimator {ship / h} --data {data} --json" for h in ("se-ann", "se-svm")],
             "precision": "f16 encoder and heads, SE-SVM's support vectors in 8 bits",
-            "exported_f1": {h: exported[h]["f1"] for h in ("se-ann", "se-svm")},
+            "exported_f1": {h: exported[h] for h in ("se-ann", "se-svm")},
             **ev}, indent=1) + "\n")
     if (out / f"ship-calibration-{a.calibration_seed}.csv").exists():
         shutil.copy(out / f"ship-calibration-{a.calibration_seed}.csv", world_csv)
