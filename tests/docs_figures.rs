@@ -367,8 +367,13 @@ struct Curves {
 }
 
 impl Curves {
+    /// The learning curves a bundle directory carries (`DIR/f1/curves.csv`).
     fn open(dir: &str) -> Curves {
-        let path = format!("{dir}/f1/curves.csv");
+        Curves::open_file(&format!("{dir}/f1/curves.csv"))
+    }
+
+    fn open_file(path: &str) -> Curves {
+        let path = path.to_owned();
         let text = read(&path);
         let mut lines = text.lines();
         let header: Vec<&str> = lines.next().expect("header").split(',').collect();
@@ -612,6 +617,11 @@ const WORLD: &str = "checkpoints/glad-town-world-96px";
 const CAL_WORLD: &str = "benches/world-calibration-11-world-bundles.csv";
 const CAL_PAPER: &str = "benches/world-calibration-11-paper-bundles.csv";
 const T5_WORLD: &str = "benches/world-calibration-town05-11-world-bundles.csv";
+/// New heads over the paper-preset encoder: the one-world recipe comparison's baseline.
+const NEW_HEADS_CURVES: &str = "benches/one-world-new-heads-curves.csv";
+const CAL_NEW_HEADS: &str = "benches/world-calibration-11-new-heads-bundles.csv";
+const T5_NEW_HEADS: &str = "benches/world-calibration-town05-11-new-heads-bundles.csv";
+const FRESH_NEW_HEADS: &str = "benches/fresh-eval-new-heads.json";
 const T5_PAPER: &str = "benches/world-calibration-town05-11-paper-bundles.csv";
 const CAL_300: &str = "benches/world-calibration-300.csv";
 const SPLITS: [&str; 2] = ["same-road", "cross-road"];
@@ -620,7 +630,10 @@ const SPLITS: [&str; 2] = ["same-road", "cross-road"];
 struct Files {
     paper: Curves,
     world: Curves,
+    new_heads: Curves,
     cal_world: Merges,
+    cal_new_heads: Merges,
+    t5_new_heads: Merges,
     cal_paper: Merges,
     t5_world: Merges,
     t5_paper: Merges,
@@ -631,7 +644,10 @@ fn files() -> Files {
     Files {
         paper: Curves::open(PAPER),
         world: Curves::open(WORLD),
+        new_heads: Curves::open_file(NEW_HEADS_CURVES),
         cal_world: merges(CAL_WORLD),
+        cal_new_heads: merges(CAL_NEW_HEADS),
+        t5_new_heads: merges(T5_NEW_HEADS),
         cal_paper: merges(CAL_PAPER),
         t5_world: merges(T5_WORLD),
         t5_paper: merges(T5_PAPER),
@@ -722,27 +738,33 @@ fn readme_results_match_the_committed_files() {
     d.check_after("of glad-town (", &[Some(f.cal_world.len())], CAL_WORLD);
     d.check_after("and of Town05 (", &[Some(f.t5_world.len())], T5_WORLD);
     let t = d.table("", &["bundles", "F1 SE-ANN", "AUC glad-town", "AUC Town05"]);
-    for (key, curves, cal, t5, dir, cal_src, t5_src) in [
+    for (key, curves, cal, t5, cal_src, t5_src) in [
         (
             "glad-town-world-96px",
             &f.world,
             &f.cal_world,
             &f.t5_world,
-            WORLD,
             CAL_WORLD,
             T5_WORLD,
+        ),
+        (
+            "new heads over",
+            &f.new_heads,
+            &f.cal_new_heads,
+            &f.t5_new_heads,
+            CAL_NEW_HEADS,
+            T5_NEW_HEADS,
         ),
         (
             "glad-town-96px",
             &f.paper,
             &f.cal_paper,
             &f.t5_paper,
-            PAPER,
             CAL_PAPER,
             T5_PAPER,
         ),
     ] {
-        let src = format!("{dir}/f1/curves.csv");
+        let src = curves.path.clone();
         d.check_cell(t, &[key], "F1 SE-ANN", &both(curves, "se-ann", 6), &src);
         d.check_cell(t, &[key], "F1 SE-SVM", &both(curves, "se-svm", 6), &src);
         let glad_town = [Some(cal.auc("se-ann")), Some(cal.auc("se-svm"))];
@@ -971,13 +993,17 @@ fn model_cards_match_their_bundles() {
                 &[Some(num(&eval, &format!("/{head}/f1"), &eval_path))],
                 &eval_path,
             );
-            let aucs = [Some(f.cal_world.auc(head)), Some(f.cal_paper.auc(head))];
+            let aucs = [
+                Some(f.cal_world.auc(head)),
+                Some(f.cal_new_heads.auc(head)),
+                Some(f.cal_paper.auc(head)),
+            ];
             d.check_cell(
                 t,
                 &[row],
                 "ROC AUC",
                 &aucs,
-                &format!("{CAL_WORLD} and {CAL_PAPER}"),
+                &format!("{CAL_WORLD}, {CAL_NEW_HEADS} and {CAL_PAPER}"),
             );
         }
     }
@@ -1292,8 +1318,8 @@ fn benchmarks_match_the_committed_files() {
             t,
             &["world-drawn set, same-road"],
             col,
-            &both(&f.world, head, 6),
-            &format!("{WORLD}/f1/curves.csv"),
+            &both(&f.new_heads, head, 6),
+            NEW_HEADS_CURVES,
         );
         d.check_cell(
             t,
@@ -1303,7 +1329,7 @@ fn benchmarks_match_the_committed_files() {
             &format!("{PAPER}/f1/curves.csv"),
         );
     }
-    let (eval_path, eval) = fresh_eval(WORLD);
+    let (eval_path, eval) = (FRESH_NEW_HEADS.to_owned(), json(FRESH_NEW_HEADS));
     for (col, head) in [("SE-ANN", "se-ann"), ("SE-SVM", "se-svm")] {
         d.check_cell(
             t,
@@ -1320,23 +1346,23 @@ fn benchmarks_match_the_committed_files() {
         t,
         "ranks the 941 merges",
         &[
-            Some(f.cal_world.len()),
+            Some(f.cal_new_heads.len()),
             Some(300.0),
             Some(11.0),
-            Some(f.cal_world.unsafe_count()),
+            Some(f.cal_new_heads.unsafe_count()),
         ],
-        CAL_WORLD,
+        CAL_NEW_HEADS,
     );
     for (row, truth, src) in [
         (
-            "world-trained SE-SVM",
-            Some(f.cal_world.auc("se-svm")),
-            CAL_WORLD,
+            "new heads' SE-SVM",
+            Some(f.cal_new_heads.auc("se-svm")),
+            CAL_NEW_HEADS,
         ),
         (
-            "world-trained SE-ANN",
-            Some(f.cal_world.auc("se-ann")),
-            CAL_WORLD,
+            "new heads' SE-ANN",
+            Some(f.cal_new_heads.auc("se-ann")),
+            CAL_NEW_HEADS,
         ),
         (
             "paper-preset SE-SVM",
@@ -1350,8 +1376,8 @@ fn benchmarks_match_the_committed_files() {
         ),
         (
             "TMPUD's rule",
-            Some(auc(&f.cal_world.nearest_gap)),
-            CAL_WORLD,
+            Some(auc(&f.cal_new_heads.nearest_gap)),
+            CAL_NEW_HEADS,
         ),
         (
             "trained on the world-drawn set",
@@ -1379,10 +1405,10 @@ fn benchmarks_match_the_committed_files() {
     d.check_after(
         "turn unsafe after the lane change (",
         &[
-            Some(f.cal_world.unsafe_after(3.0)),
-            Some(f.cal_world.unsafe_count()),
+            Some(f.cal_new_heads.unsafe_after(3.0)),
+            Some(f.cal_new_heads.unsafe_count()),
         ],
-        &format!("{CAL_WORLD} (the unsafe merges' contact_after_s, else closest_after_s)"),
+        &format!("{CAL_NEW_HEADS} (the unsafe merges' contact_after_s, else closest_after_s)"),
     );
     d.check_after(
         "from these calibration merges on their affordances scores ROC AUC",
@@ -1548,7 +1574,7 @@ fn benchmarks_match_the_committed_files() {
         (col, "benches/world-calibration-13-fine-tune-bundles.csv"),
         (
             "new heads over the shipped encoder",
-            "benches/world-calibration-13-world-bundles.csv",
+            "benches/world-calibration-13-new-heads-bundles.csv",
         ),
     ] {
         let m13 = merges(path);
