@@ -240,7 +240,7 @@ which writes this card from the committed files (`--card` rewrites it alone).
   glad-town (its roads other than that set's cross-road test roads). That encoder has no
   provenance record, so the leak check cannot test it against this set's cross-road split: the
   cross-road F1 below uses an encoder that drove, in paper-preset trials, on some of those roads.
-  The ROC AUC on the world's merges is clean: no model or encoder saw those trips.
+  The AUC's merges are clean: no model or encoder saw those trips.
 
 ## Recipe and commands
 
