@@ -124,7 +124,7 @@ impl SvmModel {
 pub fn support_block(len: usize) -> u8 {
     (1..=255u8)
         .rev()
-        .find(|&b| len % b as usize == 0)
+        .find(|&b| len.is_multiple_of(b as usize))
         .unwrap_or(1)
 }
 
