@@ -7,21 +7,15 @@ Usage: .venv/bin/python scripts/auc_diff.py NEW.csv BASE.csv [--draws 2000] [--s
 """
 
 import argparse
-import csv
 
 import numpy as np
 from sklearn.metrics import roc_auc_score
 
+from perception_steps import read_samples
+
 
 def read(path):
-    try:
-        with open(path) as f:
-            first = f.readline()
-            if not first.startswith("# map="):
-                raise SystemExit(f"{path}: not a --samples file of glad sim calibrate")
-            rows = list(csv.DictReader(f))
-    except OSError as e:
-        raise SystemExit(f"{path}: cannot read: {e}")
+    first, rows = read_samples(path)
     by = {}
     for n, r in enumerate(rows, start=3):
         try:

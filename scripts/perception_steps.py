@@ -86,6 +86,20 @@ def calibrate(bin_dir, bundles, trips, seed, samples, png, report):
     report.write_text(res.decode())
 
 
+def read_samples(path):
+    """The first line and the rows of a `glad sim calibrate --samples` file; exits naming the file
+    when it cannot be read or is not one."""
+    try:
+        with open(path) as f:
+            first = f.readline()
+            if not first.startswith("# map="):
+                raise SystemExit(f"{path}: not a --samples file of glad sim calibrate (line 1: {first!r})")
+            rows = list(csv.DictReader(f))
+    except (OSError, UnicodeDecodeError) as e:
+        raise SystemExit(f"{path}: cannot read: {e}")
+    return first, rows
+
+
 def cargo_bin(profile="debug"):
     """The directory cargo builds `profile`'s binaries into: `cargo metadata`'s target directory
     (which honours CARGO_TARGET_DIR and cargo's config), not an assumed ./target."""

@@ -21,7 +21,6 @@ Usage: .venv/bin/python scripts/world_merges.py --samples runs/perception-run/sh
 """
 
 import argparse
-import csv
 import json
 import pathlib
 import tomllib
@@ -30,6 +29,8 @@ import h5py
 import numpy as np
 from sklearn.ensemble import HistGradientBoostingClassifier
 from sklearn.metrics import roc_auc_score, roc_curve
+
+from perception_steps import read_samples
 
 
 
@@ -70,14 +71,7 @@ NUMERIC = ["trip", "from", "to", "side", "p_unsafe", "unsafe", "min_gap_m", "clo
 
 
 def read_world(path, layout):
-    try:
-        with open(path) as f:
-            first = f.readline()
-            if not first.startswith("# map="):
-                raise SystemExit(f"{path}: not a --samples file of glad sim calibrate (line 1: {first!r})")
-            rows = list(csv.DictReader(f))
-    except (OSError, UnicodeDecodeError) as e:
-        raise SystemExit(f"{path}: cannot read: {e}")
+    first, rows = read_samples(path)
     if not rows or "side" not in rows[0]:
         raise SystemExit(f"{path}: no affordance columns (written by an older glad sim calibrate)")
     missing = [a for a in layout.names if a not in rows[0]]
