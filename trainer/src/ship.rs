@@ -143,8 +143,8 @@ fn fresh_temp_dir(out: &Path) -> Result<PathBuf> {
 }
 
 /// Ships the exported head in `dir` into `tmp/<kind>`: its record in `precision` (support vectors
-/// in `support`), its reports
-/// (not the files [`left_out`]) and the manifest `shipped` (which names the shared encoder).
+/// in `support`), its reports (not the files [`left_out`]) and the manifest `shipped` (which
+/// names the shared encoder).
 fn ship_head(
     dir: &Path,
     shipped: &EstimatorManifest,
