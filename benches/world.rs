@@ -1,11 +1,11 @@
 //! World and trial throughput: merge trials per second with 10 and 20 other vehicles on the built-in
-//! town (one and two threads), and world ticks per second with 120 vehicles driving on CARLA's Town05.
-//! Prints a Markdown table for BENCHMARKS.md.
+//! town (one and two threads). Prints Markdown tables for BENCHMARKS.md.
 //!
-//! Then the world's cost per tick against the vehicle count (10 to 240), and SUMO and highway-env
-//! side by side when `scripts/setup.sh --traffic-peers` installed them (`benches/traffic_peer.py`).
+//! Then, on CARLA's Town05 and on glad-town, the world's cost per tick against the vehicle count
+//! (10 to 240), and SUMO and highway-env side by side when `scripts/setup.sh --traffic-peers`
+//! installed them (`benches/traffic_peer.py`, on the same `.xodr` converted by netconvert).
 //!
-//! Run: `cargo bench --bench world` (Town05 from `maps/Town05.xodr`).
+//! Run: `cargo bench --bench world` (the maps from `maps/`).
 
 use std::time::Instant;
 
@@ -37,15 +37,24 @@ fn main() {
     }
     let town05_path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr");
     let town05 = Map::load(town05_path).expect("maps/Town05.xodr");
+    let glad_town_path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/glad-town.xodr");
+    for (map, path) in [(&town05, town05_path), (&town, glad_town_path)] {
+        world_and_peers(map, path);
+    }
+}
+
+/// The world's cost per tick on `map` against the vehicle count, then the peers side by side on
+/// the same map (`path`, the file SUMO converts).
+fn world_and_peers(map: &Map, path: &str) {
     let cfg = WorldConfig::default();
     println!();
-    println!("World ticks on CARLA's Town05 ({} substeps a tick, {} s a tick), one thread, {WARM_UP_TICKS} warm-up ticks then {TIMED_TICKS} timed:", cfg.substeps, cfg.tick_s);
+    println!("World ticks on {} ({} substeps a tick, {} s a tick), one thread, {WARM_UP_TICKS} warm-up ticks then {TIMED_TICKS} timed:", map.name, cfg.substeps, cfg.tick_s);
     println!();
     println!("| vehicles spawned | on the map at the end | ticks/s | µs a tick | µs a vehicle-tick | vehicle updates/s | × real time |");
     println!("|---|---|---|---|---|---|---|");
     let mut ours = Vec::new();
     for vehicles in [10, 20, 30, 60, 120, 240] {
-        let m = measure_world(&town05, cfg, vehicles);
+        let m = measure_world(map, cfg, vehicles);
         println!(
             "| {vehicles} | {} | {:.0} | {:.1} | {:.2} | {:.0} | {:.0} |",
             m.on_map_at_end,
@@ -57,7 +66,7 @@ fn main() {
         );
         ours.push((vehicles, m));
     }
-    peers(town05_path, &town05, cfg, &ours);
+    peers(path, map, cfg, &ours);
 }
 
 const WARM_UP_TICKS: usize = 50;
@@ -152,7 +161,7 @@ fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
         }
     };
     println!();
-    println!("Side by side on Town05, {seconds} simulated s at 0.1 s steps after a warm-up, one thread each (SUMO keeps the count by replacing arrived vehicles with new random routes; ours drive random turns until a dead end; highway-env's straight 4-lane highway):");
+    println!("Side by side on {}, {seconds} simulated s at 0.1 s steps after a warm-up, one thread each (SUMO keeps the count by replacing arrived vehicles with new random routes; ours drive random turns until a dead end; both count the vehicles on the map; highway-env's straight 4-lane highway):", map.name);
     println!();
     println!("| vehicles | glad updates/s | glad × real time | glad contacts | SUMO updates/s | SUMO × real time | SUMO collisions / teleports | glad ÷ SUMO | highway-env updates/s | glad ÷ highway-env |");
     println!("|---|---|---|---|---|---|---|---|---|---|");

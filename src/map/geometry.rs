@@ -30,6 +30,11 @@ pub struct Centreline {
     /// nearest foot point found so far.
     #[serde(skip)]
     boxes: Vec<Aabb>,
+    /// Bounding boxes of groups of [`BOXES_PER_GROUP`] boxes (group `g` holds boxes
+    /// `g·BOXES_PER_GROUP ..`): a long line's projection skips a group farther than the nearest box,
+    /// or than the best foot point, found so far (a box is never nearer than its group's box).
+    #[serde(skip)]
+    groups: Vec<Aabb>,
     /// The box of the whole line.
     #[serde(skip)]
     bounds: Aabb,
@@ -49,10 +54,8 @@ pub const SHARP_TURN_COS: f32 = 0.17;
 /// Segments per bounding box of a [`Centreline`].
 pub const SEGMENTS_PER_BOX: usize = 8;
 
-thread_local! {
-    /// Squared box distances of the projection under way (reused between projections).
-    static BOX_DISTANCES: std::cell::RefCell<Vec<f32>> = const { std::cell::RefCell::new(Vec::new()) };
-}
+/// Boxes per group box of a [`Centreline`].
+const BOXES_PER_GROUP: usize = 8;
 
 /// An axis-aligned box `[min x, min y, max x, max y]` (m).
 pub type Aabb = [f32; 4];
@@ -90,6 +93,31 @@ fn bounding_box(points: &[Vec2]) -> Aabb {
             ]
         },
     )
+}
+
+/// A point's projection on a centreline with the line's heading at the station and the point's
+/// [`Centreline::lateral_lower_bound`]: what [`Centreline::project_or_bound`] answers for every
+/// reach ([`Foot::within`]), so that one projection serves a vehicle's station on its lane and
+/// its overlap with it.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Foot {
+    /// The projection.
+    pub station: Station,
+    /// The line's heading (rad) at the station, as [`Centreline::heading_at`] gives it.
+    pub heading: f32,
+    /// The lateral lower bound (m) at the point.
+    pub lateral_bound: f32,
+}
+
+impl Foot {
+    /// [`Centreline::project_or_bound`]'s answer for `reach` (m).
+    pub fn within(&self, reach: f32) -> Result<(Station, f32), f32> {
+        if self.lateral_bound <= reach {
+            Ok((self.station, self.heading))
+        } else {
+            Err(self.lateral_bound)
+        }
+    }
 }
 
 /// Where a point lies relative to a centreline.
@@ -130,6 +158,27 @@ impl Centreline {
             .map(|first| {
                 bounding_box(&points[first..(first + SEGMENTS_PER_BOX + 1).min(points.len())])
             })
+            .collect::<Vec<Aabb>>();
+        let groups = boxes
+            .chunks(BOXES_PER_GROUP)
+            .map(|run| {
+                run.iter().fold(
+                    [
+                        f32::INFINITY,
+                        f32::INFINITY,
+                        f32::NEG_INFINITY,
+                        f32::NEG_INFINITY,
+                    ],
+                    |g, b| {
+                        [
+                            g[0].min(b[0]),
+                            g[1].min(b[1]),
+                            g[2].max(b[2]),
+                            g[3].max(b[3]),
+                        ]
+                    },
+                )
+            })
             .collect();
         let cos_sharpest_turn = points
             .windows(3)
@@ -150,6 +199,7 @@ impl Centreline {
             points,
             s,
             boxes,
+            groups,
             cos_sharpest_turn,
             headings,
         })
@@ -176,12 +226,7 @@ impl Centreline {
     /// the distance times the cosine of the turn); 0 for lines with a turn of 80° or more
     /// ([`SHARP_TURN_COS`]). [`crate::map::lane_index`] rests on it.
     pub fn lateral_lower_bound(&self, p: Vec2) -> f32 {
-        let nearest = self
-            .boxes
-            .iter()
-            .map(|b| box_distance2(b, p))
-            .fold(f32::INFINITY, f32::min);
-        self.lateral_bound_from(nearest)
+        self.lateral_bound_from(self.nearest_box(p).0)
     }
 
     /// Total arc length (m).
@@ -194,6 +239,24 @@ impl Centreline {
             Ok(i) => i.min(self.points.len() - 2),
             Err(i) => i.saturating_sub(1).min(self.points.len() - 2),
         }
+    }
+
+    /// [`Centreline::segment_at`] for an `s` that is likely on segment `hint` (the segment a
+    /// projection found): the same answer without the search when `s` lies in the segment's span.
+    /// Arc lengths increase strictly (vertices closer than 0.1 mm are dropped), so within
+    /// `[s[hint], s[hint + 1])` the search would land on `hint`, and on `s[hint + 1]` itself on the
+    /// next vertex.
+    fn segment_near(&self, s: f32, hint: usize) -> usize {
+        let last = self.points.len() - 2;
+        if hint <= last && self.s[hint] <= s {
+            if s < self.s[hint + 1] {
+                return hint;
+            }
+            if s == self.s[hint + 1] {
+                return (hint + 1).min(last);
+            }
+        }
+        self.segment_at(s)
     }
 
     /// The point (m) at arc length `s`, clamped to the line; beyond the ends the line is extended
@@ -229,31 +292,46 @@ impl Centreline {
     /// segments whose box lies farther than the best foot point so far are skipped, the nearest
     /// run first, which gives the scan's answer bit for bit at a fraction of its cost.
     pub fn project(&self, p: Vec2) -> Station {
-        BOX_DISTANCES.with_borrow_mut(|d2| {
-            self.box_distances(p, d2);
-            self.project_with(p, d2)
-        })
+        self.project_from(p, self.nearest_box(p).1).0
     }
 
     /// [`Centreline::project`], or `None` without projecting when [`Centreline::lateral_lower_bound`]
     /// already puts `p` farther than `reach` (m) from the line (the box distances serve both).
     pub fn project_within(&self, p: Vec2, reach: f32) -> Option<Station> {
-        BOX_DISTANCES.with_borrow_mut(|d2| {
-            let nearest = self.box_distances(p, d2);
-            (self.lateral_bound_from(nearest) <= reach).then(|| self.project_with(p, d2))
-        })
+        let (nearest, run) = self.nearest_box(p);
+        (self.lateral_bound_from(nearest) <= reach).then(|| self.project_from(p, run).0)
     }
 
-    /// [`Centreline::project_within`], telling the lateral lower bound (m) when it rejects.
-    pub fn project_or_bound(&self, p: Vec2, reach: f32) -> Result<Station, f32> {
-        BOX_DISTANCES.with_borrow_mut(|d2| {
-            let bound = self.lateral_bound_from(self.box_distances(p, d2));
-            if bound <= reach {
-                Ok(self.project_with(p, d2))
-            } else {
-                Err(bound)
-            }
-        })
+    /// [`Centreline::project_within`] with the line's heading (rad) at the station (what
+    /// [`Centreline::heading_at`] gives there, looked up from the foot's segment), or the lateral
+    /// lower bound (m) when it rejects.
+    pub fn project_or_bound(&self, p: Vec2, reach: f32) -> Result<(Station, f32), f32> {
+        let (nearest, run) = self.nearest_box(p);
+        let bound = self.lateral_bound_from(nearest);
+        if bound <= reach {
+            let (station, segment) = self.project_from(p, run);
+            Ok((station, self.heading_of(&station, segment)))
+        } else {
+            Err(bound)
+        }
+    }
+
+    /// The projection of `p` with the heading and the lateral lower bound there: the
+    /// [`Centreline::project`] and every [`Centreline::project_or_bound`] of `p` in one.
+    pub fn foot(&self, p: Vec2) -> Foot {
+        let (nearest, run) = self.nearest_box(p);
+        let (station, segment) = self.project_from(p, run);
+        Foot {
+            station,
+            heading: self.heading_of(&station, segment),
+            lateral_bound: self.lateral_bound_from(nearest),
+        }
+    }
+
+    /// [`Centreline::heading_at`] the station of a foot on `segment`.
+    fn heading_of(&self, station: &Station, segment: usize) -> f32 {
+        let at = station.s.clamp(0.0, self.length());
+        self.headings[self.segment_near(at, segment)]
     }
 
     /// How far (m) `p` can move and still project beyond the same end of the line, given its
@@ -291,11 +369,47 @@ impl Centreline {
         station.beyond.min((other - d_end) / 2.0).max(0.0)
     }
 
-    /// The squared distance (m²) from `p` to each box, into `d2`; returns the smallest.
-    fn box_distances(&self, p: Vec2, d2: &mut Vec<f32>) -> f32 {
-        d2.clear();
-        d2.extend(self.boxes.iter().map(|b| box_distance2(b, p)));
-        d2.iter().copied().fold(f32::INFINITY, f32::min)
+    /// The smallest squared distance (m²) from `p` to a box of the line, and the first box at
+    /// that distance (by `total_cmp`, as `min_by` over the boxes picks it).
+    ///
+    /// The group nearest `p` goes first, so that the best box so far is near; then, in order, the
+    /// groups that could still hold a nearer box, or as near a box with a lower index (a box is
+    /// never nearer than its group's box, and every box before the answer is farther than it).
+    fn nearest_box(&self, p: Vec2) -> (f32, usize) {
+        let mut first_group = 0;
+        let mut first_d2 = f32::NAN;
+        if self.groups.len() > 1 {
+            for (g, group) in self.groups.iter().enumerate() {
+                let d2 = box_distance2(group, p);
+                if g == 0 || d2.total_cmp(&first_d2).is_lt() {
+                    (first_group, first_d2) = (g, d2);
+                }
+            }
+        }
+        let (mut nearest, mut run, mut run_d2) = (f32::INFINITY, usize::MAX, f32::NAN);
+        let scan = |g: usize, nearest: &mut f32, run: &mut usize, run_d2: &mut f32| {
+            let first = g * BOXES_PER_GROUP;
+            let end = (first + BOXES_PER_GROUP).min(self.boxes.len());
+            for (k, b) in (first..end).zip(&self.boxes[first..end]) {
+                let d2 = box_distance2(b, p);
+                *nearest = nearest.min(d2);
+                let order = d2.total_cmp(run_d2);
+                if *run == usize::MAX || order.is_lt() || (order.is_eq() && k < *run) {
+                    (*run, *run_d2) = (k, d2);
+                }
+            }
+        };
+        scan(first_group, &mut nearest, &mut run, &mut run_d2);
+        for (g, group) in self.groups.iter().enumerate() {
+            if g == first_group {
+                continue;
+            }
+            let order = box_distance2(group, p).total_cmp(&run_d2);
+            if order.is_lt() || (order.is_eq() && g < first_group) {
+                scan(g, &mut nearest, &mut run, &mut run_d2);
+            }
+        }
+        (nearest, run)
     }
 
     /// The lateral lower bound (m) from the smallest squared box distance.
@@ -306,8 +420,9 @@ impl Centreline {
         (nearest_d2.sqrt() * self.cos_sharpest_turn - 1e-3).max(0.0)
     }
 
-    /// The projection of `p`, given its squared distance to each box (`d2`).
-    fn project_with(&self, p: Vec2, d2: &[f32]) -> Station {
+    /// The projection of `p` and the foot's segment, given the nearest box (`nearest_run`): that
+    /// run first, then every other run whose box is within the best distance so far.
+    fn project_from(&self, p: Vec2, nearest_run: usize) -> (Station, usize) {
         let segments = self.points.len() - 1;
         // (distance, segment, parameter along it) of the nearest foot point so far.
         let mut best: Option<(f32, usize, f32)> = None;
@@ -324,19 +439,24 @@ impl Centreline {
                 }
             }
         };
-        // The first box of the nearest (as `min_by` picks it).
-        let mut nearest_run = 0;
-        for k in 1..d2.len() {
-            if d2[k].total_cmp(&d2[nearest_run]).is_lt() {
-                nearest_run = k;
-            }
-        }
         scan_run(nearest_run, &mut best);
-        for (k, &dk) in d2.iter().enumerate().filter(|&(k, _)| k != nearest_run) {
-            // A foot point in the box is at least the box's distance away (less a rounding margin).
+        // A foot point in a box is at least the box's distance away (less a rounding margin), and
+        // a box at least its group's; the best distance only shrinks, so a group out of reach
+        // now holds no box the scan would enter later.
+        let reach2 = |best: &Option<(f32, usize, f32)>| {
             let reach = best.map_or(f32::INFINITY, |b| b.0) + 1e-3;
-            if dk <= reach * reach {
-                scan_run(k, &mut best);
+            reach * reach
+        };
+        for (g, group) in self.groups.iter().enumerate() {
+            if !(box_distance2(group, p) <= reach2(&best)) {
+                continue;
+            }
+            let first = g * BOXES_PER_GROUP;
+            let end = (first + BOXES_PER_GROUP).min(self.boxes.len());
+            for k in (first..end).filter(|&k| k != nearest_run) {
+                if box_distance2(&self.boxes[k], p) <= reach2(&best) {
+                    scan_run(k, &mut best);
+                }
             }
         }
         let (_, i, u) = best.expect("a centreline has a segment in its nearest box");
@@ -352,11 +472,12 @@ impl Centreline {
             beyond = (raw_u - 1.0) * seg_len;
         }
         let cross = ab[0] * (p[1] - a[1]) - ab[1] * (p[0] - a[0]);
-        Station {
+        let station = Station {
             s: self.s[i] + u * seg_len,
             t: cross / seg_len,
             beyond,
-        }
+        };
+        (station, i)
     }
 }
 
@@ -424,7 +545,8 @@ mod tests {
         let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(11);
         let mut bounded = 0;
         for line in 0..300 {
-            let n = rng.random_range(2..90);
+            // Up to 37 boxes in 5 groups: the group-first search of the nearest box is exercised.
+            let n = rng.random_range(2..300);
             let Some(c) = random_line(&mut rng, n, [0.02f32, 0.2, 1.0, 3.0][line % 4]) else {
                 continue;
             };
@@ -436,6 +558,20 @@ mod tests {
                 ];
                 let (fast, slow) = (c.project(q), project_by_scan(&c, q));
                 assert_eq!(fast, slow, "line {line} point {q:?}");
+                // The foot, its heading and the bound agree with the plain computations.
+                let plain_bound = c.lateral_bound_from(
+                    c.boxes()
+                        .iter()
+                        .map(|b| box_distance2(b, q))
+                        .fold(f32::INFINITY, f32::min),
+                );
+                let foot = c.foot(q);
+                assert_eq!(foot.station, slow);
+                assert_eq!(foot.heading.to_bits(), c.heading_at(slow.s).to_bits());
+                assert_eq!(foot.lateral_bound.to_bits(), plain_bound.to_bits());
+                for reach in [0.5, 3.0, 10.0] {
+                    assert_eq!(c.project_or_bound(q, reach), foot.within(reach));
+                }
                 if fast.beyond == 0.0 {
                     let lb = c.lateral_lower_bound(q);
                     assert!(

@@ -9,6 +9,13 @@ use serde::Serialize;
 use super::geometry::{dist, wrap_angle, Centreline};
 
 index_newtype! {
+    /// A junction's place in [`LaneGraph::junction_ids`]: what the lanes of one junction share,
+    /// compared as a number where right of way asks, per vehicle and substep, which lanes of a
+    /// path lie in which junction.
+    JunctionIdx of String
+}
+
+index_newtype! {
     /// A lane's place in [`LaneGraph::lanes`] (and in the per-lane tables built over it), written
     /// into the ASP facts and serialized as the bare number.
     LaneIdx of Lane
@@ -54,8 +61,9 @@ pub struct Lane {
     pub section: usize,
     /// The OpenDRIVE `<lane id>`: negative right of the reference line, positive left.
     pub od_lane: i32,
-    /// The `<junction id>` when the lane belongs to a junction's connecting road.
-    pub junction: Option<String>,
+    /// The junction, when the lane belongs to a junction's connecting road (its `<junction id>`
+    /// is [`LaneGraph::junction_ids`] there).
+    pub junction: Option<JunctionIdx>,
     /// Centreline length (m).
     pub length: f32,
     /// Nominal width (m).
@@ -161,6 +169,9 @@ pub struct LaneGraph {
     pub roads: usize,
     /// Number of OpenDRIVE junctions with at least one driving lane.
     pub junctions: usize,
+    /// The OpenDRIVE `<junction id>` of each junction with a driving lane, by [`JunctionIdx`], in
+    /// the order their first lanes were imported.
+    pub junction_ids: Vec<String>,
 }
 
 /// The shortest lane a merge is planned on (m): room for the motion layer's whole lane change
@@ -195,6 +206,7 @@ impl LaneGraph {
             mut lanes,
             index,
             links,
+            junction_ids,
         } = import_lanes(net);
         let ours = |ids: &[xodr::LaneId]| -> Vec<LaneIdx> {
             ids.iter().filter_map(|l| index.get(l).copied()).collect()
@@ -219,14 +231,12 @@ impl LaneGraph {
         let mut roads: Vec<&str> = lanes.iter().map(|l| l.road.as_str()).collect();
         roads.sort_unstable();
         roads.dedup();
-        let mut junctions: Vec<&str> = lanes.iter().filter_map(|l| l.junction.as_deref()).collect();
-        junctions.sort_unstable();
-        junctions.dedup();
-        let (roads, junctions) = (roads.len(), junctions.len());
+        let roads = roads.len();
         Self {
             lanes,
             roads,
-            junctions,
+            junctions: junction_ids.len(),
+            junction_ids,
         }
     }
 
@@ -274,6 +284,8 @@ struct Imported {
     index: HashMap<xodr::LaneId, LaneIdx>,
     /// Per lane, its links as the network gives them.
     links: Vec<RawLinks>,
+    /// The junctions' OpenDRIVE ids ([`LaneGraph::junction_ids`]).
+    junction_ids: Vec<String>,
 }
 
 /// A lane's successors and neighbours by the network's lane ids.
@@ -287,6 +299,7 @@ fn import_lanes(net: &xodr::RoadNetwork) -> Imported {
     let mut index: HashMap<xodr::LaneId, LaneIdx> = HashMap::new();
     let mut lanes = Vec::new();
     let mut links = Vec::new();
+    let mut junction_ids: Vec<String> = Vec::new();
     for lane in net.driving_lanes() {
         if lane.kind != xodr::LaneType::Driving || lane.layer != xodr::Layer::Permanent {
             continue;
@@ -315,7 +328,13 @@ fn import_lanes(net: &xodr::RoadNetwork) -> Imported {
             successors: lane.successors.clone(),
             neighbours: lane.neighbors.clone(),
         });
-        let junction = road.junction().map(str::to_owned);
+        let junction = road.junction().map(|j| {
+            let known = junction_ids.iter().position(|k| k == j);
+            JunctionIdx::new(known.unwrap_or_else(|| {
+                junction_ids.push(j.to_owned());
+                junction_ids.len() - 1
+            }))
+        });
         lanes.push(Lane {
             id,
             road: road.od_id().to_owned(),
@@ -337,6 +356,7 @@ fn import_lanes(net: &xodr::RoadNetwork) -> Imported {
         lanes,
         index,
         links,
+        junction_ids,
     }
 }
 

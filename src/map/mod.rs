@@ -25,7 +25,7 @@ use sha2::{Digest, Sha256};
 pub use conflicts::Conflict;
 pub use error::MapError;
 pub use geometry::{Centreline, Station, Vec2};
-pub use graph::{Elevation, Lane, LaneGraph, LaneIdx, Turn, LEVEL_SEPARATION_M};
+pub use graph::{Elevation, JunctionIdx, Lane, LaneGraph, LaneIdx, Turn, LEVEL_SEPARATION_M};
 pub use merge::{MergeRoad, MIN_MERGE_LENGTH_M};
 pub use pois::Poi;
 

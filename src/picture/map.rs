@@ -92,7 +92,7 @@ fn draw_merge_roads(c: &Canvas, root: &Area<'_>, map: &Map, label: f64) -> Resul
 fn draw_junctions(c: &Canvas, root: &Area<'_>, map: &Map, label: f64) -> Result<(), DrawError> {
     let mut junctions: Vec<(&str, Vec2, Vec2)> = Vec::new();
     for lane in &map.graph.lanes {
-        let Some(j) = lane.junction.as_deref() else {
+        let Some(j) = lane.junction.map(|j| map.graph.junction_ids[j].as_str()) else {
             continue;
         };
         let idx = match junctions.iter().position(|x| x.0 == j) {

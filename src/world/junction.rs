@@ -18,8 +18,10 @@
 //!   at the hard braking limit goes on; the rules above make that rare (everyone else saw it
 //!   coming).
 
+use smallvec::SmallVec;
+
 use super::traffic::{Search, Vehicle, VehicleId, World};
-use crate::map::{Conflict, Lane, LaneIdx};
+use crate::map::{Conflict, JunctionIdx, Lane, LaneIdx};
 use crate::world::idm::Leader;
 
 /// Gap (s) a vehicle accepts before a junction or a conflict zone: it waits while a vehicle with
@@ -45,6 +47,10 @@ const OCCUPY_MARGIN_M: f32 = 0.5;
 /// A lane of a vehicle's path through a junction and where it starts: the arc length (m) from the
 /// vehicle's centre to the lane's start along the path (negative once the vehicle is on it).
 type PathLane = (LaneIdx, f32);
+
+/// A vehicle's path through a junction: a few lanes, kept off the heap (right of way asks for
+/// several per vehicle and substep).
+type JunctionPath = SmallVec<[PathLane; 4]>;
 
 impl World<'_> {
     /// Whether `o` is held back before a junction's line ([`World::entry_yield`]) while `v` goes
@@ -145,7 +151,7 @@ impl World<'_> {
     /// [`ZONE_MARGIN_M`] before the nearest such zone.
     pub(super) fn zone_yield(&self, v: &Vehicle) -> Option<(VehicleId, Leader)> {
         let lanes = &self.map.graph.lanes;
-        let junction = lanes[v.lane].junction.as_deref()?;
+        let junction = lanes[v.lane].junction?;
         let conflicts = &self.map.conflicts;
         let mine = self.junction_path(v, junction);
         if mine.iter().all(|&(l, _)| conflicts[l.index()].is_empty()) {
@@ -154,7 +160,7 @@ impl World<'_> {
         // Each with its path and whether it crosses before `v` ([`World::crosses_first`]): one
         // answer per pair, so that two vehicles whose paths cross twice cannot each hold a zone
         // the other waits before.
-        let others: Vec<(&Vehicle, Vec<PathLane>)> = self
+        let others: Vec<(&Vehicle, JunctionPath)> = self
             .near(v.id)
             .iter()
             .copied()
@@ -199,7 +205,7 @@ impl World<'_> {
     /// first junction lane on its route, when `v` is outside a junction and its front is within
     /// [`APPROACH_M`] of that line (through any short lanes before it: on Town05 some roads end in
     /// a lane a metre long before their junction).
-    pub(super) fn junction_ahead(&self, v: &Vehicle) -> Option<(&str, f32)> {
+    pub(super) fn junction_ahead(&self, v: &Vehicle) -> Option<(JunctionIdx, f32)> {
         let lanes = &self.map.graph.lanes;
         if lanes[v.lane].junction.is_some() {
             return None;
@@ -209,7 +215,7 @@ impl World<'_> {
             if line - v.model.length / 2.0 > APPROACH_M {
                 return None;
             }
-            if let Some(j) = lanes[l].junction.as_deref() {
+            if let Some(j) = lanes[l].junction {
                 return Some((j, line));
             }
             line += lanes[l].length;
@@ -221,7 +227,7 @@ impl World<'_> {
     /// through its junction that `b`'s path there shares, and its rear has not cleared it.
     fn occupies_shared_zone(&self, a: &Vehicle, b: &Vehicle) -> bool {
         let lanes = &self.map.graph.lanes;
-        let Some(junction) = lanes[a.lane].junction.as_deref() else {
+        let Some(junction) = lanes[a.lane].junction else {
             return false;
         };
         let conflicts = &self.map.conflicts;
@@ -255,12 +261,12 @@ impl World<'_> {
 
     /// The lanes of `v`'s path (its lane, then its route) that lie in `junction`, each with the arc
     /// length from `v`'s centre to its start.
-    fn junction_path(&self, v: &Vehicle, junction: &str) -> Vec<PathLane> {
+    fn junction_path(&self, v: &Vehicle, junction: JunctionIdx) -> JunctionPath {
         let lanes = &self.map.graph.lanes;
         let mut start = -v.s;
-        let mut out = Vec::new();
+        let mut out = JunctionPath::new();
         for l in std::iter::once(v.lane).chain(v.route.iter().copied()) {
-            if lanes[l].junction.as_deref() == Some(junction) {
+            if lanes[l].junction == Some(junction) {
                 out.push((l, start));
             } else if !out.is_empty() {
                 break;
@@ -316,10 +322,8 @@ impl World<'_> {
 
 /// Whether `o` is in `junction`, on its path there: one that has left its lane (|t| beyond the
 /// lane's width) is not where its lane says.
-fn in_junction(lanes: &[Lane], o: &Vehicle, junction: &str) -> bool {
-    o.active
-        && lanes[o.lane].junction.as_deref() == Some(junction)
-        && o.t.abs() < lanes[o.lane].width
+fn in_junction(lanes: &[Lane], o: &Vehicle, junction: JunctionIdx) -> bool {
+    o.active && lanes[o.lane].junction == Some(junction) && o.t.abs() < lanes[o.lane].width
 }
 
 /// The conflict zone of lane `lane` with `c.other`, as arc lengths (m) on `lane`: `(enter, exit)`.

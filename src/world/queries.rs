@@ -4,12 +4,14 @@
 use std::borrow::Cow;
 use std::f32::consts::FRAC_1_SQRT_2;
 
+use smallvec::{smallvec, SmallVec};
+
 use super::idm::Leader;
 use super::junction::{goes_first, has_right_of_way};
 use super::traffic::{overlaps_lane, FarLane, Overlap, Search, Vehicle, VehicleId, World};
 use crate::map::geometry::{dist, wrap_angle};
 use crate::map::lane_index::MAX_HALF_DIAGONAL_M;
-use crate::map::{LaneIdx, Station, LEVEL_SEPARATION_M};
+use crate::map::{Lane, LaneIdx, Station, LEVEL_SEPARATION_M};
 
 /// Slack (m) kept below a [`FarLane`]'s margin against rounding in the bound.
 const FAR_LANE_SLACK_M: f32 = 0.01;
@@ -45,11 +47,20 @@ impl World<'_> {
         out
     }
 
-    /// [`World::overlaps_of`] after a move, skipping the lanes `skips` shows still out of reach
-    /// (and rewriting `skips` for the next move): a lane whose lateral lower bound exceeded the
-    /// reach by a margin stays out of reach until the vehicle has moved that far, because the
-    /// bound changes by at most the distance moved. Same overlaps as [`World::overlaps_of`].
-    pub(super) fn overlaps_skipping(&self, v: &Vehicle, skips: &mut Vec<FarLane>) -> Vec<Overlap> {
+    /// [`World::overlaps_of`] after a move, into `out`, skipping the lanes `old` shows still out
+    /// of reach and writing into `skips` (cleared first) those out of reach for the next move: a
+    /// lane whose lateral lower bound exceeded the reach by a margin stays out of reach until the
+    /// vehicle has moved that far, because the bound changes by at most the distance moved. Same
+    /// overlaps as [`World::overlaps_of`].
+    pub(super) fn overlaps_skipping(
+        &self,
+        v: &Vehicle,
+        old: &[FarLane],
+        skips: &mut Vec<FarLane>,
+        out: &mut Vec<Overlap>,
+    ) {
+        skips.clear();
+        out.clear();
         let lanes = &self.map.graph.lanes;
         let p = v.state.position();
         let half_diagonal = 0.5 * v.model.length.hypot(v.model.width);
@@ -59,12 +70,11 @@ impl World<'_> {
             .lanes_near(p)
             .filter(|_| half_diagonal <= MAX_HALF_DIAGONAL_M);
         let Some((cell, everywhere)) = near.filter(|_| v.active) else {
-            skips.clear();
-            return self.overlaps_of(v);
+            out.extend(self.overlaps_of(v));
+            return;
         };
-        let old = std::mem::take(skips);
+        let height = self.height_of(v);
         let mut cursor = 0;
-        let mut out = Vec::new();
         for &lane in cell.iter().chain(everywhere) {
             let l = &lanes[lane];
             let reach = l.width / 2.0 + half_diagonal;
@@ -81,9 +91,20 @@ impl World<'_> {
                     continue;
                 }
             }
-            match l.centre.project_or_bound(p, reach) {
+            // The move's own-lane projection, when it was made from here (the same answer).
+            let own = self
+                .own_feet
+                .get(v.id.index())
+                .copied()
+                .flatten()
+                .filter(|f| f.lane == lane && f.at == p);
+            let projected = match own {
+                Some(f) => f.foot.within(reach),
+                None => l.centre.project_or_bound(p, reach),
+            };
+            match projected {
                 Err(bound) => skips.push(FarLane { lane, at: p, bound }),
-                Ok(station) => match self.overlap_at(v, lane, station) {
+                Ok((station, heading)) => match overlap_at(v, height, l, lane, station, heading) {
                     Some(overlap) => out.push(overlap),
                     // Beyond an end (the lane before or after the vehicle's): no overlap until
                     // the vehicle has moved as far as the margin, kept as a bound past the reach.
@@ -97,7 +118,6 @@ impl World<'_> {
             }
         }
         out.sort_unstable_by_key(|o| o.lane);
-        out
     }
 
     /// `v`'s station on `lane` if its body overlaps the lane there (projected within the ends).
@@ -108,22 +128,8 @@ impl World<'_> {
         let station = l
             .centre
             .project_within(v.state.position(), l.width / 2.0 + half_diagonal)?;
-        self.overlap_at(v, lane, station)
-    }
-
-    /// The overlap of `v` with `lane` given its projection `station` there, if its body reaches
-    /// into the lane (within the ends, on the lane's level).
-    fn overlap_at(&self, v: &Vehicle, lane: LaneIdx, station: Station) -> Option<Overlap> {
-        let l = &self.map.graph.lanes[lane];
         let heading = l.centre.heading_at(station.s);
-        (station.beyond <= 0.0
-            && overlaps_lane(v, l.width, station.t, heading)
-            && (l.elevation.at(station.s) - self.height_of(v)).abs() <= LEVEL_SEPARATION_M)
-            .then_some(Overlap {
-                lane,
-                station,
-                heading,
-            })
+        overlap_at(v, self.height_of(v), l, lane, station, heading)
     }
 
     /// `o`'s station on `lane` and the lane's heading there, if its body overlaps the lane:
@@ -181,7 +187,7 @@ impl World<'_> {
         let v = &self.vehicles[id];
         let lanes = &self.map.graph.lanes;
         // (lane, arc length at which the lane starts relative to the vehicle's own s)
-        let mut corridor: Vec<(LaneIdx, f32)> = vec![(v.lane, 0.0)];
+        let mut corridor: SmallVec<[(LaneIdx, f32); 4]> = smallvec![(v.lane, 0.0)];
         let mut start = lanes[v.lane].length;
         for &l in v.route.iter().take(2) {
             corridor.push((l, start));
@@ -278,6 +284,27 @@ impl World<'_> {
         }
         (ahead, behind)
     }
+}
+
+/// The overlap of `v` (its road surface at `height` m) with `lane` (`l`) given its projection
+/// `station` there and the lane's heading at it, if its body reaches into the lane (within the
+/// ends, on the lane's level).
+fn overlap_at(
+    v: &Vehicle,
+    height: f32,
+    l: &Lane,
+    lane: LaneIdx,
+    station: Station,
+    heading: f32,
+) -> Option<Overlap> {
+    (station.beyond <= 0.0
+        && overlaps_lane(v, l.width, station.t, heading)
+        && (l.elevation.at(station.s) - height).abs() <= LEVEL_SEPARATION_M)
+        .then_some(Overlap {
+            lane,
+            station,
+            heading,
+        })
 }
 
 /// A neighbour in a lane, if any: `(vehicle, centre distance along the lane (m), speed along the

@@ -3,7 +3,7 @@
 
 use rand::Rng;
 
-use super::traffic::{VehicleId, World};
+use super::traffic::{OwnFoot, VehicleId, World};
 use crate::map::LaneIdx;
 
 /// Route length (m) kept planned ahead of each vehicle.
@@ -51,7 +51,17 @@ impl World<'_> {
         let lanes = &self.map.graph.lanes;
         loop {
             let v = &self.vehicles[id];
-            let st = lanes[v.lane].centre.project(v.state.position());
+            let p = v.state.position();
+            let foot = lanes[v.lane].centre.foot(p);
+            let st = foot.station;
+            if self.own_feet.len() <= id.index() {
+                self.own_feet.resize(id.index() + 1, None);
+            }
+            self.own_feet[id.index()] = Some(OwnFoot {
+                lane: v.lane,
+                at: p,
+                foot,
+            });
             let at_end = st.s >= lanes[v.lane].length - 1e-3 && st.beyond > 0.0;
             if !at_end {
                 let v = &mut self.vehicles[id];

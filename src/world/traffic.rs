@@ -168,6 +168,9 @@ pub struct World<'m> {
     pub(super) overlap_poses: Vec<Option<[f32; 3]>>,
     /// Per vehicle, the lanes last found out of its reach ([`World::overlaps_skipping`]).
     far_lanes: Vec<Vec<FarLane>>,
+    /// Per vehicle, its last projection on its own lane ([`World::update_station`]), which the
+    /// refiling after the same move looks up instead of projecting again.
+    pub(super) own_feet: Vec<Option<OwnFoot>>,
     /// Every vehicle's junction yield ([`World::junction_yield`]), computed once at the start of a
     /// substep's decide phase, while nothing moves, and dropped at its end: each vehicle's own
     /// leader search needs it, and so do the searches of the vehicles that meet it (through
@@ -187,6 +190,17 @@ pub(super) struct FarLane {
     /// The lane's lateral lower bound (m) from there, or for a lane the centre projected beyond
     /// an end of, the reach plus [`crate::map::geometry::Centreline::beyond_margin`].
     pub(super) bound: f32,
+}
+
+/// A vehicle's projection on its own lane, and where from.
+#[derive(Clone, Copy, Debug)]
+pub(super) struct OwnFoot {
+    /// The lane.
+    pub(super) lane: LaneIdx,
+    /// The vehicle's centre (m).
+    pub(super) at: [f32; 2],
+    /// The projection there.
+    pub(super) foot: crate::map::geometry::Foot,
 }
 
 /// A lane a vehicle's body overlaps, with the vehicle's station on it.
@@ -228,6 +242,7 @@ impl<'m> World<'m> {
             near_lists: Vec::new(),
             overlap_poses: Vec::new(),
             far_lanes: Vec::new(),
+            own_feet: Vec::new(),
             yield_cache: None,
         }
     }
@@ -311,11 +326,14 @@ impl<'m> World<'m> {
         overlaps.resize_with(self.vehicles.len(), Vec::new);
         far_lanes.resize_with(self.vehicles.len(), Vec::new);
         self.overlap_poses.resize(self.vehicles.len(), None);
+        let mut old = Vec::new();
         for v in &self.vehicles {
             let pose = v.active.then_some([v.state.x, v.state.y, v.state.yaw]);
-            if pose.is_none() || pose != self.overlap_poses[v.id.index()] {
-                overlaps[v.id.index()] = self.overlaps_skipping(v, &mut far_lanes[v.id.index()]);
-                self.overlap_poses[v.id.index()] = pose;
+            let i = v.id.index();
+            if pose.is_none() || pose != self.overlap_poses[i] {
+                std::mem::swap(&mut old, &mut far_lanes[i]);
+                self.overlaps_skipping(v, &old, &mut far_lanes[i], &mut overlaps[i]);
+                self.overlap_poses[i] = pose;
             }
         }
         self.overlaps = overlaps;
@@ -386,8 +404,12 @@ impl<'m> World<'m> {
 }
 
 /// Whether a vehicle's body, centred `t` metres off a lane's centre with the lane heading `heading`,
-/// overlaps a lane `width` metres wide.
+/// overlaps a lane `width` metres wide: its half extent across the lane is never negative, so a
+/// centre inside the lane answers without the angle.
 pub(super) fn overlaps_lane(o: &Vehicle, width: f32, t: f32, heading: f32) -> bool {
+    if t.abs() < width / 2.0 {
+        return true;
+    }
     let rel = wrap_angle(o.state.yaw - heading);
     let half_extent = 0.5 * (o.model.width * rel.cos().abs() + o.model.length * rel.sin().abs());
     t.abs() - half_extent < width / 2.0
