@@ -38,14 +38,18 @@ fn main() {
     let town05_path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/Town05.xodr");
     let town05 = Map::load(town05_path).expect("maps/Town05.xodr");
     let glad_town_path = concat!(env!("CARGO_MANIFEST_DIR"), "/maps/glad-town.xodr");
-    for (map, path) in [(&town05, town05_path), (&town, glad_town_path)] {
-        world_and_peers(map, path);
+    // glad-town holds 120 cars at the spawn spacing (the full simulation's density), not 240.
+    for (map, path, counts) in [
+        (&town05, town05_path, &[10, 20, 30, 60, 120, 240][..]),
+        (&town, glad_town_path, &[10, 20, 30, 60, 120][..]),
+    ] {
+        world_and_peers(map, path, counts);
     }
 }
 
-/// The world's cost per tick on `map` against the vehicle count, then the peers side by side on
-/// the same map (`path`, the file SUMO converts).
-fn world_and_peers(map: &Map, path: &str) {
+/// The world's cost per tick on `map` at each vehicle count of `counts`, then the peers side by
+/// side on the same map (`path`, the file SUMO converts) at the counts both run.
+fn world_and_peers(map: &Map, path: &str, counts: &[usize]) {
     let cfg = WorldConfig::default();
     println!();
     println!("World ticks on {} ({} substeps a tick, {} s a tick), one thread, {WARM_UP_TICKS} warm-up ticks then {TIMED_TICKS} timed:", map.name, cfg.substeps, cfg.tick_s);
@@ -53,7 +57,7 @@ fn world_and_peers(map: &Map, path: &str) {
     println!("| vehicles spawned | on the map at the end | ticks/s | µs a tick | µs a vehicle-tick | vehicle updates/s | × real time |");
     println!("|---|---|---|---|---|---|---|");
     let mut ours = Vec::new();
-    for vehicles in [10, 20, 30, 60, 120, 240] {
+    for &vehicles in counts {
         let m = measure_world(map, cfg, vehicles);
         println!(
             "| {vehicles} | {} | {:.0} | {:.1} | {:.2} | {:.0} | {:.0} |",
@@ -130,7 +134,10 @@ fn contacts(map: &Map, cfg: WorldConfig, vehicles: usize) -> usize {
 fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
     let python = std::env::var("GLAD_PYTHON")
         .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python").into());
-    let counts = [20usize, 60, 120, 240];
+    let counts: Vec<usize> = [20usize, 60, 120, 240]
+        .into_iter()
+        .filter(|n| ours.iter().any(|(v, _)| v == n))
+        .collect();
     let seconds = TIMED_TICKS as f64 * cfg.tick_s as f64;
     let out = std::process::Command::new(&python)
         .arg(concat!(

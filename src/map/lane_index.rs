@@ -24,6 +24,10 @@ const CELL_M: f32 = 8.0;
 /// Added to every lane's reach (m), for rounding.
 const MARGIN_M: f32 = 0.25;
 
+/// How far (m) the grid reaches beyond the lanes' centrelines: a body on an outermost lane, or
+/// beside it, is still inside the grid (off it, every lane must be asked).
+const BORDER_M: f32 = 20.0;
+
 /// The lanes within reach of each cell of a grid over the map.
 #[derive(Debug, Clone, Default)]
 pub struct LaneIndex {
@@ -57,6 +61,12 @@ impl LaneIndex {
         if lanes.is_empty() {
             bounds = [0.0; 4];
         }
+        let bounds = [
+            bounds[0] - BORDER_M,
+            bounds[1] - BORDER_M,
+            bounds[2] + BORDER_M,
+            bounds[3] + BORDER_M,
+        ];
         let span = |lo: f32, hi: f32| ((hi - lo) / CELL_M).floor() as usize + 1;
         let (cols, rows) = (span(bounds[0], bounds[2]), span(bounds[1], bounds[3]));
         let mut index = Self {
