@@ -448,7 +448,11 @@ impl Centreline {
             reach * reach
         };
         for (g, group) in self.groups.iter().enumerate() {
-            if !(box_distance2(group, p) <= reach2(&best)) {
+            // (A NaN distance is out of reach too, as for a box.)
+            let within = box_distance2(group, p)
+                .partial_cmp(&reach2(&best))
+                .is_some_and(|o| o.is_le());
+            if !within {
                 continue;
             }
             let first = g * BOXES_PER_GROUP;
