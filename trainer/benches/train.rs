@@ -63,6 +63,10 @@ fn pretrain_steps_per_s(repeats: usize) -> f64 {
     (STEP_BATCH * repeats) as f64 / t.elapsed().as_secs_f64()
 }
 
+/// The allocator `glad-train` runs with, so that the bench measures what the binary does.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 fn env(name: &str, default: usize) -> usize {
     std::env::var(name)
         .ok()

@@ -18,6 +18,13 @@ mod ship;
 use anyhow::Result;
 use clap::{Parser, Subcommand};
 
+/// mimalloc instead of glibc's malloc: the training loops allocate and free tensors of the same
+/// large sizes step after step (SE-ANN's 134 MB weight and its gradient, the optimizer's
+/// buffers); glibc returns each to the kernel and maps it afresh, zeroed page by page, where
+/// mimalloc hands the freed memory back out.
+#[global_allocator]
+static ALLOCATOR: mimalloc::MiMalloc = mimalloc::MiMalloc;
+
 /// The version line: the crate's version and the networks' backend it was built with.
 fn version() -> &'static str {
     let line = format!(
