@@ -76,8 +76,8 @@ fn box_distance2(b: &Aabb, p: Vec2) -> f32 {
 }
 
 /// The box of `points`.
-fn bounding_box(points: &[Vec2]) -> Aabb {
-    points.iter().fold(
+fn bounding_box(points: impl IntoIterator<Item = Vec2>) -> Aabb {
+    points.into_iter().fold(
         [
             f32::INFINITY,
             f32::INFINITY,
@@ -156,29 +156,17 @@ impl Centreline {
         let boxes = (0..points.len() - 1)
             .step_by(SEGMENTS_PER_BOX)
             .map(|first| {
-                bounding_box(&points[first..(first + SEGMENTS_PER_BOX + 1).min(points.len())])
-            })
-            .collect::<Vec<Aabb>>();
-        let groups = boxes
-            .chunks(BOXES_PER_GROUP)
-            .map(|run| {
-                run.iter().fold(
-                    [
-                        f32::INFINITY,
-                        f32::INFINITY,
-                        f32::NEG_INFINITY,
-                        f32::NEG_INFINITY,
-                    ],
-                    |g, b| {
-                        [
-                            g[0].min(b[0]),
-                            g[1].min(b[1]),
-                            g[2].max(b[2]),
-                            g[3].max(b[3]),
-                        ]
-                    },
+                bounding_box(
+                    points[first..(first + SEGMENTS_PER_BOX + 1).min(points.len())]
+                        .iter()
+                        .copied(),
                 )
             })
+            .collect::<Vec<Aabb>>();
+        // A group's box is the box of its boxes' corners.
+        let groups = boxes
+            .chunks(BOXES_PER_GROUP)
+            .map(|run| bounding_box(run.iter().flat_map(|b| [[b[0], b[1]], [b[2], b[3]]])))
             .collect();
         let cos_sharpest_turn = points
             .windows(3)
@@ -195,7 +183,7 @@ impl Centreline {
             .map(|w| (w[1][1] - w[0][1]).atan2(w[1][0] - w[0][0]))
             .collect();
         Some(Self {
-            bounds: bounding_box(&points),
+            bounds: bounding_box(points.iter().copied()),
             points,
             s,
             boxes,

@@ -167,8 +167,6 @@ pub struct LaneGraph {
     pub lanes: Vec<Lane>,
     /// Number of OpenDRIVE roads with at least one driving lane.
     pub roads: usize,
-    /// Number of OpenDRIVE junctions with at least one driving lane.
-    pub junctions: usize,
     /// The OpenDRIVE `<junction id>` of each junction with a driving lane, by [`JunctionIdx`], in
     /// the order their first lanes were imported.
     pub junction_ids: Vec<String>,
@@ -235,7 +233,6 @@ impl LaneGraph {
         Self {
             lanes,
             roads,
-            junctions: junction_ids.len(),
             junction_ids,
         }
     }

@@ -171,7 +171,7 @@ impl Map {
             sha256: self.sha256.clone(),
             roads: self.graph.roads,
             lanes: self.graph.lanes.len(),
-            junctions: self.graph.junctions,
+            junctions: self.graph.junction_ids.len(),
             merge_roads: self.merge_roads.len(),
             pois: self.pois.iter().map(|p| p.name.clone()).collect(),
         }

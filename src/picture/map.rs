@@ -43,7 +43,7 @@ pub fn draw_map(map: &Map, out: &Path, size: u32) -> Result<(), PictureError> {
             map.name,
             map.graph.roads,
             map.graph.lanes.len(),
-            map.graph.junctions,
+            map.graph.junction_ids.len(),
             map.merge_roads.len(),
             map.pois.len()
         );

@@ -74,6 +74,14 @@ impl World<'_> {
             return;
         };
         let height = self.height_of(v);
+        // The move's own-lane projection, when it was made from here (the same answer as
+        // projecting again).
+        let own = self
+            .own_feet
+            .get(v.id.index())
+            .copied()
+            .flatten()
+            .filter(|f| f.at == p);
         let mut cursor = 0;
         for &lane in cell.iter().chain(everywhere) {
             let l = &lanes[lane];
@@ -91,20 +99,13 @@ impl World<'_> {
                     continue;
                 }
             }
-            // The move's own-lane projection, when it was made from here (the same answer).
-            let own = self
-                .own_feet
-                .get(v.id.index())
-                .copied()
-                .flatten()
-                .filter(|f| f.lane == lane && f.at == p);
-            let projected = match own {
+            let projected = match own.filter(|f| f.lane == lane) {
                 Some(f) => f.foot.within(reach),
                 None => l.centre.project_or_bound(p, reach),
             };
             match projected {
                 Err(bound) => skips.push(FarLane { lane, at: p, bound }),
-                Ok((station, heading)) => match overlap_at(v, height, l, lane, station, heading) {
+                Ok((station, heading)) => match overlap_at(v, height, l, station, heading) {
                     Some(overlap) => out.push(overlap),
                     // Beyond an end (the lane before or after the vehicle's): no overlap until
                     // the vehicle has moved as far as the margin, kept as a bound past the reach.
@@ -129,7 +130,7 @@ impl World<'_> {
             .centre
             .project_within(v.state.position(), l.width / 2.0 + half_diagonal)?;
         let heading = l.centre.heading_at(station.s);
-        overlap_at(v, self.height_of(v), l, lane, station, heading)
+        overlap_at(v, self.height_of(v), l, station, heading)
     }
 
     /// `o`'s station on `lane` and the lane's heading there, if its body overlaps the lane:
@@ -286,14 +287,13 @@ impl World<'_> {
     }
 }
 
-/// The overlap of `v` (its road surface at `height` m) with `lane` (`l`) given its projection
+/// The overlap of `v` (its road surface at `height` m) with lane `l` given its projection
 /// `station` there and the lane's heading at it, if its body reaches into the lane (within the
 /// ends, on the lane's level).
 fn overlap_at(
     v: &Vehicle,
     height: f32,
     l: &Lane,
-    lane: LaneIdx,
     station: Station,
     heading: f32,
 ) -> Option<Overlap> {
@@ -301,7 +301,7 @@ fn overlap_at(
         && overlaps_lane(v, l.width, station.t, heading)
         && (l.elevation.at(station.s) - height).abs() <= LEVEL_SEPARATION_M)
         .then_some(Overlap {
-            lane,
+            lane: l.id,
             station,
             heading,
         })
