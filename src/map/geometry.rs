@@ -95,28 +95,29 @@ fn bounding_box(points: impl IntoIterator<Item = Vec2>) -> Aabb {
     )
 }
 
-/// A point's projection on a centreline with the line's heading at the station and the point's
-/// [`Centreline::lateral_lower_bound`]: what [`Centreline::project_or_bound`] answers for every
-/// reach ([`Foot::within`]), so that one projection serves a vehicle's station on its lane and
-/// its overlap with it.
+/// A point's projection on a centreline with the line's heading at the station, the foot's segment
+/// and an upper bound on the point's [`Centreline::lateral_lower_bound`]: enough to answer
+/// [`Centreline::project_or_bound`] for a reach the point is within ([`Foot::within`]), so that one
+/// projection serves a vehicle's station on its lane and its overlap with it.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Foot {
     /// The projection.
     pub station: Station,
     /// The line's heading (rad) at the station, as [`Centreline::heading_at`] gives it.
     pub heading: f32,
-    /// The lateral lower bound (m) at the point.
-    pub lateral_bound: f32,
+    /// The segment the foot point lies on: where a projection of a point nearby starts
+    /// ([`Centreline::foot_near`]).
+    pub segment: usize,
+    /// The lateral lower bound (m) from the box of the foot's segment, a box at least as far as
+    /// the nearest: never below the point's own bound.
+    pub bound_at_most: f32,
 }
 
 impl Foot {
-    /// [`Centreline::project_or_bound`]'s answer for `reach` (m).
-    pub fn within(&self, reach: f32) -> Result<(Station, f32), f32> {
-        if self.lateral_bound <= reach {
-            Ok((self.station, self.heading))
-        } else {
-            Err(self.lateral_bound)
-        }
+    /// [`Centreline::project_or_bound`]'s answer for `reach` (m) when the bound is known to be
+    /// within it (a projection); `None` when only the nearest box would tell.
+    pub fn within(&self, reach: f32) -> Option<(Station, f32)> {
+        (self.bound_at_most <= reach).then_some((self.station, self.heading))
     }
 }
 
@@ -304,15 +305,26 @@ impl Centreline {
         }
     }
 
-    /// The projection of `p` with the heading and the lateral lower bound there: the
-    /// [`Centreline::project`] and every [`Centreline::project_or_bound`] of `p` in one.
-    pub fn foot(&self, p: Vec2) -> Foot {
-        let (nearest, run) = self.nearest_box(p);
+    /// The projection of `p` with its heading, segment and bound ([`Foot`]), the search starting
+    /// at the run of segment `near` when given (the foot of a point nearby): a projection's answer
+    /// does not depend on the run it starts from (the nearest foot point, the lower segment on a
+    /// tie, and a run is skipped only when its box is farther than a foot point found), so the
+    /// nearest box need not be found first. A point that is not finite starts at the nearest box,
+    /// as [`Centreline::project`] does.
+    pub fn foot_near(&self, p: Vec2, near: Option<usize>) -> Foot {
+        let run = match near {
+            Some(segment) if p[0].is_finite() && p[1].is_finite() => {
+                (segment / SEGMENTS_PER_BOX).min(self.boxes.len() - 1)
+            }
+            _ => self.nearest_box(p).1,
+        };
         let (station, segment) = self.project_from(p, run);
         Foot {
             station,
             heading: self.heading_of(&station, segment),
-            lateral_bound: self.lateral_bound_from(nearest),
+            segment,
+            bound_at_most: self
+                .lateral_bound_from(box_distance2(&self.boxes[segment / SEGMENTS_PER_BOX], p)),
         }
     }
 
@@ -557,12 +569,20 @@ mod tests {
                         .map(|b| box_distance2(b, q))
                         .fold(f32::INFINITY, f32::min),
                 );
-                let foot = c.foot(q);
-                assert_eq!(foot.station, slow);
-                assert_eq!(foot.heading.to_bits(), c.heading_at(slow.s).to_bits());
-                assert_eq!(foot.lateral_bound.to_bits(), plain_bound.to_bits());
-                for reach in [0.5, 3.0, 10.0] {
-                    assert_eq!(c.project_or_bound(q, reach), foot.within(reach));
+                // From the nearest box and from any segment's run alike.
+                let segments = c.points.len() - 1;
+                let hint = rng.random_range(0..segments);
+                for near in [None, Some(hint)] {
+                    let foot = c.foot_near(q, near);
+                    assert_eq!(foot.station, slow, "line {line} point {q:?} from {near:?}");
+                    assert_eq!(foot.heading.to_bits(), c.heading_at(slow.s).to_bits());
+                    assert!(foot.bound_at_most >= plain_bound);
+                    for reach in [0.5, 3.0, 10.0] {
+                        match foot.within(reach) {
+                            Some(found) => assert_eq!(c.project_or_bound(q, reach), Ok(found)),
+                            None => assert!(foot.bound_at_most > reach),
+                        }
+                    }
                 }
                 if fast.beyond == 0.0 {
                     let lb = c.lateral_lower_bound(q);

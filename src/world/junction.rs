@@ -52,6 +52,32 @@ type PathLane = (LaneIdx, f32);
 /// several per vehicle and substep).
 type JunctionPath = SmallVec<[PathLane; 4]>;
 
+/// A vehicle's path through a junction, looked up ([`World::junction_views`]) or computed.
+enum PathRef<'a> {
+    Cached(&'a [PathLane]),
+    Fresh(JunctionPath),
+}
+
+impl std::ops::Deref for PathRef<'_> {
+    type Target = [PathLane];
+
+    fn deref(&self) -> &[PathLane] {
+        match self {
+            PathRef::Cached(path) => path,
+            PathRef::Fresh(path) => path,
+        }
+    }
+}
+
+/// A vehicle's junction as right of way sees it: the junction it is in (`line` `None`), or the one
+/// it approaches and the distance (m) from its centre to that junction's line; and its path there.
+#[derive(Clone, Debug)]
+pub(super) struct JunctionView {
+    junction: JunctionIdx,
+    line: Option<f32>,
+    path: JunctionPath,
+}
+
 impl World<'_> {
     /// Whether `o` is held back before a junction's line ([`World::entry_yield`]) while `v` goes
     /// first ([`goes_first`]). `v` then ignores `o`'s body even where it overlaps `v`'s lane: `o`
@@ -160,7 +186,7 @@ impl World<'_> {
         // Each with its path and whether it crosses before `v` ([`World::crosses_first`]): one
         // answer per pair, so that two vehicles whose paths cross twice cannot each hold a zone
         // the other waits before.
-        let others: Vec<(&Vehicle, JunctionPath)> = self
+        let others: Vec<(&Vehicle, PathRef<'_>)> = self
             .near(v.id)
             .iter()
             .copied()
@@ -169,7 +195,7 @@ impl World<'_> {
             .map(|o| (o, self.junction_path(o, junction)))
             .collect();
         let mut best: Option<(VehicleId, f32)> = None;
-        for &(ml, start) in &mine {
+        for &(ml, start) in mine.iter() {
             for c in &conflicts[ml.index()] {
                 // Where `v`'s front stops for this zone, from its centre: the margin before it.
                 // With its front in the zone, or unable to stop before it, `v` goes on (the
@@ -205,7 +231,17 @@ impl World<'_> {
     /// first junction lane on its route, when `v` is outside a junction and its front is within
     /// [`APPROACH_M`] of that line (through any short lanes before it: on Town05 some roads end in
     /// a lane a metre long before their junction).
+    ///
+    /// Looked up in the decide phase's [`World::junction_views`].
     pub(super) fn junction_ahead(&self, v: &Vehicle) -> Option<(JunctionIdx, f32)> {
+        match self.cached_view(v) {
+            Some(view) => view.as_ref().and_then(|w| Some((w.junction, w.line?))),
+            None => self.junction_ahead_now(v),
+        }
+    }
+
+    /// [`World::junction_ahead`] computed from the world as it is.
+    fn junction_ahead_now(&self, v: &Vehicle) -> Option<(JunctionIdx, f32)> {
         let lanes = &self.map.graph.lanes;
         if lanes[v.lane].junction.is_some() {
             return None;
@@ -260,8 +296,41 @@ impl World<'_> {
     }
 
     /// The lanes of `v`'s path (its lane, then its route) that lie in `junction`, each with the arc
-    /// length from `v`'s centre to its start.
-    fn junction_path(&self, v: &Vehicle, junction: JunctionIdx) -> JunctionPath {
+    /// length from `v`'s centre to its start. Looked up in the decide phase's
+    /// [`World::junction_views`] when `junction` is the one there.
+    fn junction_path(&self, v: &Vehicle, junction: JunctionIdx) -> PathRef<'_> {
+        match self.cached_view(v) {
+            Some(Some(w)) if w.junction == junction => PathRef::Cached(&w.path),
+            _ => PathRef::Fresh(self.junction_path_now(v, junction)),
+        }
+    }
+
+    /// `v`'s junction as right of way sees it, from the world as it is: the junction it is in, or
+    /// the one ahead ([`World::junction_ahead`]), with its path there.
+    pub(super) fn junction_view_now(&self, v: &Vehicle) -> Option<JunctionView> {
+        let (junction, line) = match self.map.graph.lanes[v.lane].junction {
+            Some(j) => (j, None),
+            None => self
+                .junction_ahead_now(v)
+                .map(|(j, line)| (j, Some(line)))?,
+        };
+        Some(JunctionView {
+            junction,
+            line,
+            path: self.junction_path_now(v, junction),
+        })
+    }
+
+    /// An active vehicle's entry in [`World::junction_views`], while the decide phase holds them.
+    fn cached_view(&self, v: &Vehicle) -> Option<&Option<JunctionView>> {
+        self.junction_views
+            .as_ref()
+            .filter(|_| v.active)
+            .map(|views| &views[v.id.index()])
+    }
+
+    /// [`World::junction_path`] computed from the world as it is.
+    fn junction_path_now(&self, v: &Vehicle, junction: JunctionIdx) -> JunctionPath {
         let lanes = &self.map.graph.lanes;
         let mut start = -v.s;
         let mut out = JunctionPath::new();

@@ -99,8 +99,12 @@ impl World<'_> {
                     continue;
                 }
             }
-            let projected = match own.filter(|f| f.lane == lane) {
-                Some(f) => f.foot.within(reach),
+            // The own foot answers when its bound is known to be within reach.
+            let found = own
+                .filter(|f| f.lane == lane)
+                .and_then(|f| f.foot.within(reach));
+            let projected = match found {
+                Some(found) => Ok(found),
                 None => l.centre.project_or_bound(p, reach),
             };
             match projected {

@@ -52,7 +52,15 @@ impl World<'_> {
         loop {
             let v = &self.vehicles[id];
             let p = v.state.position();
-            let foot = lanes[v.lane].centre.foot(p);
+            // The last foot on this lane is near: the projection starts from its segment.
+            let near = self
+                .own_feet
+                .get(id.index())
+                .copied()
+                .flatten()
+                .filter(|f| f.lane == v.lane)
+                .map(|f| f.foot.segment);
+            let foot = lanes[v.lane].centre.foot_near(p, near);
             let st = foot.station;
             if self.own_feet.len() <= id.index() {
                 self.own_feet.resize(id.index() + 1, None);

@@ -57,10 +57,16 @@ impl World<'_> {
     }
 
     /// Decides every vehicle's acceleration, and starts the lane changes MOBIL chooses, from the
-    /// current state of everyone: nothing moves until every vehicle has decided, so the junction
-    /// yields are computed once. A tracked vehicle takes the lower of its tracker's and IDM's
+    /// current state of everyone: nothing moves until every vehicle has decided, so each
+    /// vehicle's junction view and yield are computed once. A tracked vehicle takes the lower of its tracker's and IDM's
     /// acceleration; a MOBIL driver decides once per decision period.
     fn decide(&mut self, ids: &[VehicleId], tracked: &[Option<(f32, f32)>]) -> Vec<f32> {
+        let views = self
+            .vehicles
+            .iter()
+            .map(|v| v.active.then(|| self.junction_view_now(v)).flatten())
+            .collect();
+        self.junction_views = Some(views);
         let yields = self
             .vehicles
             .iter()
@@ -109,6 +115,7 @@ impl World<'_> {
             }
         }
         self.yield_cache = None;
+        self.junction_views = None;
         for id in decided {
             self.vehicles[id].mobil_timer += self.config.mobil.decision_period_s;
         }

@@ -26,6 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use super::grid::VehicleGrid;
 use super::idm::IdmParams;
+use super::junction::JunctionView;
 use super::mobil::MobilParams;
 use super::physics::Physics;
 use super::tracking::Tracker;
@@ -176,6 +177,11 @@ pub struct World<'m> {
     /// leader search needs it, and so do the searches of the vehicles that meet it (through
     /// `waits_for`). `None` outside the decide phase, where it is computed afresh.
     pub(super) yield_cache: Option<Vec<Option<(VehicleId, crate::world::idm::Leader)>>>,
+    /// Every active vehicle's junction as right of way sees it ([`World::junction_view_now`]),
+    /// computed before the yields at the start of the decide phase and dropped with them: the
+    /// yield and leader rules ask for each vehicle's junction and path once per neighbour pair.
+    /// `None` outside the decide phase, where they are computed afresh.
+    pub(super) junction_views: Option<Vec<Option<JunctionView>>>,
 }
 
 /// A lane found out of a vehicle's reach, or beyond its ends: where the vehicle was, and how far
@@ -244,6 +250,7 @@ impl<'m> World<'m> {
             far_lanes: Vec::new(),
             own_feet: Vec::new(),
             yield_cache: None,
+            junction_views: None,
         }
     }
 
