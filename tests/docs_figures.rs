@@ -59,8 +59,10 @@ fn numbers(text: &str) -> Vec<Printed> {
             i += 1;
             continue;
         }
-        // Digits inside a word ("Town05", "f2355e99") are no figure.
+        // Digits inside a word ("Town05", "f2355e99", "pre.1") are no figure; the first character
+        // is skipped either way (a `.` is not alphanumeric).
         if i > 0 && (chars[i - 1].is_alphabetic() || chars[i - 1] == '_') {
+            i += 1;
             while i < chars.len() && (chars[i].is_alphanumeric() || chars[i] == '_') {
                 i += 1;
             }
@@ -687,6 +689,14 @@ fn numbers_are_read_as_printed() {
             .map(|p| p.value)
             .collect::<Vec<_>>(),
         [1800.0, 1766.0, 0.804, 0.814]
+    );
+    // A `.` and digits right after a letter belong to the word, and the reading ends.
+    assert_eq!(
+        numbers("burn 0.23.0-pre.1 x.5 2")
+            .iter()
+            .map(|p| p.value)
+            .collect::<Vec<_>>(),
+        [0.23, 0.0, 2.0]
     );
 }
 
