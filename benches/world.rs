@@ -5,7 +5,9 @@
 //! (10 to 240), and SUMO and highway-env side by side when `scripts/setup.sh --traffic-peers`
 //! installed them (`benches/traffic_peer.py`, on the same `.xodr` converted by netconvert).
 //!
-//! Run: `cargo bench --bench world` (the maps from `maps/`).
+//! Run: `cargo bench --bench world` (the maps from `maps/`). With `GLAD_BENCH_TOY` set, every
+//! measure runs at toy size (a few trials and ticks, up to 20 vehicles): what CI runs, so that the
+//! bench keeps working; its figures then mean nothing.
 
 use std::time::Instant;
 
@@ -25,13 +27,46 @@ fn trials_per_s(map: &Map, vehicles: usize, threads: usize, count: usize) -> f64
     count as f64 / start.elapsed().as_secs_f64()
 }
 
+/// How much each measure runs: the bench's sizes, or toy ones (`GLAD_BENCH_TOY`).
+#[derive(Clone, Copy)]
+struct Sizes {
+    /// Trials a throughput measure runs.
+    trials: usize,
+    /// World ticks before the timed ones, and timed.
+    warm_up_ticks: usize,
+    timed_ticks: usize,
+    /// At most this many vehicles in a world.
+    max_vehicles: usize,
+}
+
+impl Sizes {
+    fn from_env() -> Self {
+        if std::env::var_os("GLAD_BENCH_TOY").is_some() {
+            Self {
+                trials: 8,
+                warm_up_ticks: 5,
+                timed_ticks: 20,
+                max_vehicles: 20,
+            }
+        } else {
+            Self {
+                trials: 400,
+                warm_up_ticks: 50,
+                timed_ticks: 1000,
+                max_vehicles: usize::MAX,
+            }
+        }
+    }
+}
+
 fn main() {
+    let sizes = Sizes::from_env();
     let town = Map::builtin();
     println!("| measurement | threads | result |");
     println!("|---|---|---|");
     for vehicles in [10, 20] {
         for threads in [1, 2] {
-            let r = trials_per_s(&town, vehicles, threads, 400);
+            let r = trials_per_s(&town, vehicles, threads, sizes.trials);
             println!("| merge trials/s, glad-town, {vehicles} other vehicles (11 s simulated each) | {threads} | {r:.1} |");
         }
     }
@@ -43,22 +78,27 @@ fn main() {
         (&town05, town05_path, &[10, 20, 30, 60, 120, 240][..]),
         (&town, glad_town_path, &[10, 20, 30, 60, 120][..]),
     ] {
-        world_and_peers(map, path, counts);
+        let counts: Vec<usize> = counts
+            .iter()
+            .copied()
+            .filter(|&n| n <= sizes.max_vehicles)
+            .collect();
+        world_and_peers(map, path, &counts, sizes);
     }
 }
 
 /// The world's cost per tick on `map` at each vehicle count of `counts`, then the peers side by
 /// side on the same map (`path`, the file SUMO converts) at the counts both run.
-fn world_and_peers(map: &Map, path: &str, counts: &[usize]) {
+fn world_and_peers(map: &Map, path: &str, counts: &[usize], sizes: Sizes) {
     let cfg = WorldConfig::default();
     println!();
-    println!("World ticks on {} ({} substeps a tick, {} s a tick), one thread, {WARM_UP_TICKS} warm-up ticks then {TIMED_TICKS} timed:", map.name, cfg.substeps, cfg.tick_s);
+    println!("World ticks on {} ({} substeps a tick, {} s a tick), one thread, {} warm-up ticks then {} timed:", map.name, cfg.substeps, cfg.tick_s, sizes.warm_up_ticks, sizes.timed_ticks);
     println!();
     println!("| vehicles spawned | on the map at the end | ticks/s | µs a tick | µs a vehicle-tick | vehicle updates/s | × real time |");
     println!("|---|---|---|---|---|---|---|");
     let mut ours = Vec::new();
     for &vehicles in counts {
-        let m = measure_world(map, cfg, vehicles);
+        let m = measure_world(map, cfg, vehicles, sizes);
         println!(
             "| {vehicles} | {} | {:.0} | {:.1} | {:.2} | {:.0} | {:.0} |",
             m.on_map_at_end,
@@ -70,11 +110,8 @@ fn world_and_peers(map: &Map, path: &str, counts: &[usize]) {
         );
         ours.push((vehicles, m));
     }
-    peers(path, map, cfg, &ours);
+    peers(path, map, cfg, &ours, sizes);
 }
-
-const WARM_UP_TICKS: usize = 50;
-const TIMED_TICKS: usize = 1000;
 
 /// One timed run of the world.
 struct WorldRun {
@@ -85,7 +122,7 @@ struct WorldRun {
 }
 
 /// `vehicles` IDM/MOBIL vehicles on `map` (seed 5): warm-up, then timed ticks.
-fn measure_world(map: &Map, cfg: WorldConfig, vehicles: usize) -> WorldRun {
+fn measure_world(map: &Map, cfg: WorldConfig, vehicles: usize, sizes: Sizes) -> WorldRun {
     let mut world = World::new(map, cfg);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     let placed = world.spawn_random_traffic(vehicles, (4.0, 8.0), 12.0, &mut rng);
@@ -94,18 +131,18 @@ fn measure_world(map: &Map, cfg: WorldConfig, vehicles: usize) -> WorldRun {
         "{} should fit {vehicles} vehicles",
         map.name
     );
-    for _ in 0..WARM_UP_TICKS {
+    for _ in 0..sizes.warm_up_ticks {
         world.step_tick();
     }
     let mut updates = 0usize;
     let start = Instant::now();
-    for _ in 0..TIMED_TICKS {
+    for _ in 0..sizes.timed_ticks {
         updates += world.vehicles().iter().filter(|v| v.active).count();
         world.step_tick();
     }
     let secs = start.elapsed().as_secs_f64();
     WorldRun {
-        ticks_per_s: TIMED_TICKS as f64 / secs,
+        ticks_per_s: sizes.timed_ticks as f64 / secs,
         updates_per_s: updates as f64 / secs,
         on_map_at_end: world.vehicles().iter().filter(|v| v.active).count(),
     }
@@ -113,15 +150,15 @@ fn measure_world(map: &Map, cfg: WorldConfig, vehicles: usize) -> WorldRun {
 
 /// Traffic–traffic contacts over the timed span of [`measure_world`]'s run (untimed here): pairs
 /// of bodies that start touching, each counted once per contact.
-fn contacts(map: &Map, cfg: WorldConfig, vehicles: usize) -> usize {
+fn contacts(map: &Map, cfg: WorldConfig, vehicles: usize, sizes: Sizes) -> usize {
     let mut world = World::new(map, cfg);
     let mut rng = ChaCha8Rng::seed_from_u64(5);
     world.spawn_random_traffic(vehicles, (4.0, 8.0), 12.0, &mut rng);
     let (mut log, mut started) = (ContactLog::new(), 0);
-    for tick in 0..WARM_UP_TICKS + TIMED_TICKS {
+    for tick in 0..sizes.warm_up_ticks + sizes.timed_ticks {
         world.step_tick();
         let new = log.started(&world).len();
-        if tick >= WARM_UP_TICKS {
+        if tick >= sizes.warm_up_ticks {
             started += new;
         }
     }
@@ -131,14 +168,14 @@ fn contacts(map: &Map, cfg: WorldConfig, vehicles: usize) -> usize {
 /// SUMO (and highway-env) through `benches/traffic_peer.py` in the project's venv, side by side
 /// with our runs at the vehicle counts both measured; skipped with a note when the peers are not
 /// installed (`scripts/setup.sh --traffic-peers`).
-fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
+fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)], sizes: Sizes) {
     let python = std::env::var("GLAD_PYTHON")
         .unwrap_or_else(|_| concat!(env!("CARGO_MANIFEST_DIR"), "/.venv/bin/python").into());
     let counts: Vec<usize> = [20usize, 60, 120, 240]
         .into_iter()
         .filter(|n| ours.iter().any(|(v, _)| v == n))
         .collect();
-    let seconds = TIMED_TICKS as f64 * cfg.tick_s as f64;
+    let seconds = sizes.timed_ticks as f64 * cfg.tick_s as f64;
     let out = std::process::Command::new(&python)
         .arg(concat!(
             env!("CARGO_MANIFEST_DIR"),
@@ -182,7 +219,7 @@ fn peers(xodr: &str, map: &Map, cfg: WorldConfig, ours: &[(usize, WorldRun)]) {
         let Some((_, m)) = ours.iter().find(|(v, _)| *v == n) else {
             continue;
         };
-        let touches = contacts(map, cfg, n);
+        let touches = contacts(map, cfg, n, sizes);
         let cell =
             |r: &Option<serde_json::Value>, key: &str| r.as_ref().and_then(|r| r[key].as_f64());
         let (sumo, hw) = (row(&peer["sumo"], n), row(&peer["highway_env"], n));

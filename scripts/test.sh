@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Installs what the build needs, then runs the whole test suite and the checks that keep the code
-# clean: formatting (rustfmt), lints (clippy, warnings are errors), the benchmarks compiled, and the
-# cluster recipes of docs/cluster.md run on a one-node SLURM cluster (scripts/slurm-check.sh).
+# clean: formatting (rustfmt), lints (clippy, warnings are errors), the benchmarks compiled and run
+# at toy size, and the cluster recipes of docs/cluster.md run on a one-node SLURM cluster
+# (scripts/slurm-check.sh).
 #   scripts/test.sh           everything but the PyTorch-import tests (CI runs this)
 #   scripts/test.sh --torch   also installs PyTorch (~3 GB with PyPI's CUDA libraries) and runs the
 #                             PyTorch-import tests (trainer/tests/torch_import.rs, `#[ignore]`d otherwise)
@@ -15,6 +16,9 @@ fi
 cargo fmt --all --check
 cargo clippy --workspace --all-targets -- -D warnings
 cargo build --workspace --benches
+# The benchmarks, run at toy size (GLAD_BENCH_TOY): they keep working, their pixel and result
+# checks hold; the figures mean nothing here. Peers that are not installed are skipped.
+GLAD_BENCH_TOY=1 cargo bench --workspace --profile dev --bench world --bench render --bench train --bench planner
 if [ "${1:-}" = "--torch" ]; then
   cargo test --workspace -- --include-ignored
 else

@@ -5,6 +5,8 @@
 //! draws. Checks that both give the same pixels. Prints a Markdown table for BENCHMARKS.md.
 //!
 //! Run: `cargo bench -p collector --bench render` (Mesa's lavapipe on a machine without a GPU).
+//! With `GLAD_BENCH_TOY` set it draws 2 batches of 2 instances (what CI runs: the bench and its
+//! pixel check keep working; the figures then mean nothing).
 
 use std::time::Instant;
 
@@ -12,14 +14,21 @@ use glad::map::Map;
 use glad::render::{CameraConfig, Renderer};
 use glad::trial::{batch, TrialConfig};
 
-/// Instances per batch (the collector's default batch) and batches timed per mode.
+/// Instances per batch (the collector's default batch) and batches timed per mode; toy sizes.
 const BATCH: usize = 16;
 const BATCHES: usize = 4;
+const TOY_BATCH: usize = 2;
+const TOY_BATCHES: usize = 2;
 
 /// Image sides (px): the quick and world presets' 96, the paper's 288.
 const SIZES: [u32; 2] = [96, 288];
 
 fn main() {
+    let (batch_size, batch_count) = if std::env::var_os("GLAD_BENCH_TOY").is_some() {
+        (TOY_BATCH, TOY_BATCHES)
+    } else {
+        (BATCH, BATCHES)
+    };
     println!("| map | image (px) | static triangles | drawn a view, culled (share) | clusters | views/s, whole scene | views/s, culled | speed-up |");
     println!("|---|---|---|---|---|---|---|---|");
     for (name, map) in [
@@ -33,13 +42,13 @@ fn main() {
             &map,
             &TrialConfig::default(),
             7,
-            BATCH * BATCHES,
+            batch_size * batch_count,
             2,
             &|_| {},
         )
         .expect("trials");
         let batches: Vec<Vec<&[glad::trial::Frame]>> = trials
-            .chunks(BATCH)
+            .chunks(batch_size)
             .map(|c| c.iter().map(|t| t.frames.as_slice()).collect())
             .collect();
         for size in SIZES {
@@ -88,7 +97,7 @@ fn main() {
                 whole == culled,
                 "{name} at {size} px: culling changed pixels"
             );
-            let n_views = (BATCH * BATCHES * 16) as f64;
+            let n_views = (batch_size * batch_count * 16) as f64;
             println!(
                 "| {name} | {size} | {total} | {:.0} ({:.0} %) | {} | {:.0} | {:.0} | {:.2}× |",
                 drawn as f64 / views as f64,

@@ -9,8 +9,10 @@
 //!
 //! `cargo bench -p trainer --bench train` (env: `BENCH_ROWS` rows of features, default 1000;
 //! `BENCH_FEATURES` their width, default 32768; `BENCH_THREADS`, default 2; `--features tch` for
-//! burn's LibTorch backend, the backend it is then built with). Needs the project's `.venv` with torch,
-//! torchvision and scikit-learn (`scripts/setup.sh --torch`).
+//! burn's LibTorch backend, the backend it is then built with). The peers need the project's `.venv`
+//! with torch, torchvision and scikit-learn (`scripts/setup.sh --torch`); without them glad's side
+//! is printed alone. With `GLAD_BENCH_TOY` set every measure runs at toy size (what CI runs, so
+//! that the bench keeps working; the figures then mean nothing).
 
 use std::path::Path;
 use std::process::Command;
@@ -25,25 +27,25 @@ use trainer::heads::{fit_ann, AnnConfig};
 use trainer::pretrain::{PretrainNet, SEG_CLASSES, SEG_STRIDE};
 use trainer::svm::{fit_svm, SvmConfig};
 
-/// Image side (px) and instances per batch of the pretraining-step measure.
+/// Image side (px) of the pretraining-step measure.
 const STEP_SIZE: usize = 96;
-const STEP_BATCH: usize = 8;
 /// Affordance values per frame.
 const AFFORDANCES: usize = 10;
 
-/// Instances per second of pretraining steps: forward, both losses, backward, Adam.
-fn pretrain_steps_per_s(repeats: usize) -> f64 {
+/// Instances per second of pretraining steps of `step_batch` instances: forward, both losses,
+/// backward, Adam.
+fn pretrain_steps_per_s(step_batch: usize, repeats: usize) -> f64 {
     let device = glad::estimator::default_device().autodiff();
     device.seed(0);
     let mut net = PretrainNet::new(STEP_SIZE, AFFORDANCES, false, &device);
     let mut optim: ModuleOptimizer = AdamConfig::new().init();
     let uniform = burn::tensor::Distribution::Uniform(0.0, 1.0);
-    let x = Tensor::<5>::random([STEP_BATCH, 4, 12, STEP_SIZE, STEP_SIZE], uniform, &device);
-    let cells = STEP_BATCH * 4 * 4 * (STEP_SIZE / SEG_STRIDE).pow(2);
+    let x = Tensor::<5>::random([step_batch, 4, 12, STEP_SIZE, STEP_SIZE], uniform, &device);
+    let cells = step_batch * 4 * 4 * (STEP_SIZE / SEG_STRIDE).pow(2);
     let seg: Vec<i64> = (0..cells).map(|i| (i * 7 % SEG_CLASSES) as i64).collect();
     let seg = Tensor::<1, Int>::from_data(TensorData::new(seg, [cells]), &device);
-    let aff = Tensor::<2>::random([STEP_BATCH, 4 * AFFORDANCES], uniform, &device);
-    let direction = Tensor::<2>::zeros([STEP_BATCH, 2], &device);
+    let aff = Tensor::<2>::random([step_batch, 4 * AFFORDANCES], uniform, &device);
+    let direction = Tensor::<2>::zeros([step_batch, 2], &device);
     let ce = CrossEntropyLossConfig::new().init(&device);
     let mut step = |net: PretrainNet| {
         // The authors' objective: the label head's logits are left out of the loss.
@@ -60,7 +62,7 @@ fn pretrain_steps_per_s(repeats: usize) -> f64 {
     for _ in 0..repeats {
         net = step(net);
     }
-    (STEP_BATCH * repeats) as f64 / t.elapsed().as_secs_f64()
+    (step_batch * repeats) as f64 / t.elapsed().as_secs_f64()
 }
 
 /// The allocator `glad-train` runs with, so that the bench measures what the binary does.
@@ -75,10 +77,16 @@ fn env(name: &str, default: usize) -> usize {
 }
 
 fn main() {
+    let toy = std::env::var_os("GLAD_BENCH_TOY").is_some();
     let threads = env("BENCH_THREADS", 2);
-    let rows = env("BENCH_ROWS", 1000);
-    let width = env("BENCH_FEATURES", 32_768);
-    let (size, batch, repeats) = (288usize, 16usize, 3usize);
+    let rows = env("BENCH_ROWS", if toy { 40 } else { 1000 });
+    let width = env("BENCH_FEATURES", if toy { 1024 } else { 32_768 });
+    // Encoder: image side, batch, timed batches; instances per pretraining step.
+    let (size, batch, repeats, step_batch) = if toy {
+        (96usize, 2usize, 1usize, 1usize)
+    } else {
+        (288, 16, 3, 8)
+    };
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build_global()
@@ -98,7 +106,7 @@ fn main() {
         let _ = enc.maps(x.clone()).1.into_data();
     }
     let enc_ips = (batch * repeats) as f64 / t.elapsed().as_secs_f64();
-    let step_ips = pretrain_steps_per_s(repeats);
+    let step_ips = pretrain_steps_per_s(step_batch, repeats);
 
     // Features with a learnable signal: the label shifts the mean of every 64th column.
     let feats = Features::synthetic(rows, width, 64, 0.5, 7);
@@ -134,8 +142,9 @@ fn main() {
     fit_svm(&feats, &all, &SvmConfig::default()).unwrap();
     let svm_s = t.elapsed().as_secs_f64();
 
+    let backend = glad::estimator::BACKEND;
     let py = Path::new(env!("CARGO_MANIFEST_DIR")).join("../.venv/bin/python");
-    let peer = Command::new(py)
+    let peer = Command::new(&py)
         .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/peer.py"))
         .arg(dir.path())
         .args([
@@ -144,16 +153,31 @@ fn main() {
             batch.to_string(),
             repeats.to_string(),
             STEP_SIZE.to_string(),
-            STEP_BATCH.to_string(),
+            step_batch.to_string(),
         ])
         .env("OMP_NUM_THREADS", threads.to_string())
-        .output()
-        .expect("the project's .venv (scripts/setup.sh --torch)");
-    assert!(
-        peer.status.success(),
-        "peer failed: {}",
-        String::from_utf8_lossy(&peer.stderr)
-    );
+        .output();
+    let peer = match peer {
+        Ok(out) if out.status.success() => out,
+        failed => {
+            let why = match failed {
+                Ok(out) => String::from_utf8_lossy(&out.stderr)
+                    .lines()
+                    .last()
+                    .unwrap_or("no message")
+                    .to_string(),
+                Err(e) => format!("{}: {e}", py.display()),
+            };
+            println!("trainer alone ({why}; the peers need scripts/setup.sh --torch), {threads} threads, {rows} × {width} features; burn backend {backend}");
+            println!("| measure | glad (burn {backend} / own SMO) |");
+            println!("|---|---|");
+            println!("| encoder, {size}², batch {batch} (images/s) | {enc_ips:.1} |");
+            println!("| pretraining step, {STEP_SIZE}², {step_batch} instances (instances/s) | {step_ips:.2} |");
+            println!("| SE-ANN epoch, batch 16 (s) | {ann_s:.2} |");
+            println!("| SE-SVM fit incl. Platt CV (s) | {svm_s:.2} |");
+            return;
+        }
+    };
     let v: serde_json::Value = serde_json::from_slice(&peer.stdout).unwrap();
     let num = |k: &str| v[k].as_f64().unwrap();
     let (p_enc, p_step, p_ann, p_svm) = (
@@ -169,12 +193,11 @@ fn main() {
         num("pretrain_gflop_per_instance"),
     );
     let share = |gflop: f64, rate: f64| 100.0 * gflop * rate / peak;
-    let backend = glad::estimator::BACKEND;
     println!("trainer vs peers, {threads} threads, {rows} × {width} features; burn backend {backend}; reachable peak (fp32 GEMM 4096², PyTorch) {peak:.0} GFLOP/s");
     println!("| measure | glad (burn {backend} / own SMO) | peer | glad ÷ peer speed |");
     println!("|---|---|---|---|");
-    println!("| encoder, 288², batch {batch} (images/s, higher is better; {enc_flops:.2} GFLOP an image) | {enc_ips:.1} ({:.0} % of peak) | {p_enc:.1} (PyTorch, {:.0} %) | {:.2}× |", share(enc_flops, enc_ips), share(enc_flops, p_enc), enc_ips / p_enc);
-    println!("| pretraining step, {STEP_SIZE}², {STEP_BATCH} instances (instances/s; {step_flops:.2} GFLOP an instance) | {step_ips:.2} ({:.0} % of peak) | {p_step:.2} (PyTorch, {:.0} %) | {:.2}× |", share(step_flops, step_ips), share(step_flops, p_step), step_ips / p_step);
+    println!("| encoder, {size}², batch {batch} (images/s, higher is better; {enc_flops:.2} GFLOP an image) | {enc_ips:.1} ({:.0} % of peak) | {p_enc:.1} (PyTorch, {:.0} %) | {:.2}× |", share(enc_flops, enc_ips), share(enc_flops, p_enc), enc_ips / p_enc);
+    println!("| pretraining step, {STEP_SIZE}², {step_batch} instances (instances/s; {step_flops:.2} GFLOP an instance) | {step_ips:.2} ({:.0} % of peak) | {p_step:.2} (PyTorch, {:.0} %) | {:.2}× |", share(step_flops, step_ips), share(step_flops, p_step), step_ips / p_step);
     println!("| SE-ANN epoch, batch 16 (s, lower is better) | {ann_s:.2} | {p_ann:.2} (PyTorch) | {:.2}× |", p_ann / ann_s);
     println!("| SE-SVM fit incl. Platt CV (s, lower is better) | {svm_s:.2} | {p_svm:.2} (scikit-learn) | {:.2}× |", p_svm / svm_s);
 }
