@@ -1,7 +1,7 @@
 //! The step loop: a tick of substeps, each deciding (trackers, IDM, MOBIL), acting (steering and
 //! the bicycle model) and stepping the physics for contacts.
 
-use super::traffic::{Contact, Driver, VehicleId, World};
+use super::traffic::{Contact, Driver, Vehicle, VehicleId, World};
 use super::vehicle::{lookahead, pure_pursuit, wheelbase};
 
 impl World<'_> {
@@ -56,23 +56,22 @@ impl World<'_> {
             .collect()
     }
 
+    /// `f` of every active vehicle, `None` for the others, indexed by vehicle.
+    fn per_active<T>(&self, f: impl Fn(&Vehicle) -> Option<T>) -> Vec<Option<T>> {
+        self.vehicles
+            .iter()
+            .map(|v| v.active.then(|| f(v)).flatten())
+            .collect()
+    }
+
     /// Decides every vehicle's acceleration, and starts the lane changes MOBIL chooses, from the
     /// current state of everyone: nothing moves until every vehicle has decided, so each
-    /// vehicle's junction view and yield are computed once. A tracked vehicle takes the lower of its tracker's and IDM's
-    /// acceleration; a MOBIL driver decides once per decision period.
+    /// vehicle's junction view and yield are computed once (the yields read the views). A tracked
+    /// vehicle takes the lower of its tracker's and IDM's acceleration; a MOBIL driver decides
+    /// once per decision period.
     fn decide(&mut self, ids: &[VehicleId], tracked: &[Option<(f32, f32)>]) -> Vec<f32> {
-        let views = self
-            .vehicles
-            .iter()
-            .map(|v| v.active.then(|| self.junction_view_now(v)).flatten())
-            .collect();
-        self.junction_views = Some(views);
-        let yields = self
-            .vehicles
-            .iter()
-            .map(|v| v.active.then(|| self.junction_yield_now(v)).flatten())
-            .collect();
-        self.yield_cache = Some(yields);
+        self.junction_views = Some(self.per_active(|v| self.junction_view_now(v)));
+        self.yield_cache = Some(self.per_active(|v| self.junction_yield_now(v)));
         let mut accs = Vec::with_capacity(ids.len());
         let mut changes = Vec::new();
         let mut decided = Vec::new();
