@@ -18,8 +18,7 @@
 //!   at the hard braking limit goes on; the rules above make that rare (everyone else saw it
 //!   coming).
 
-use smallvec::SmallVec;
-
+use super::junction_path::{JunctionPath, JunctionView, PathRef};
 use super::traffic::{Search, Vehicle, VehicleId, World};
 use crate::map::{Conflict, JunctionIdx, Lane, LaneIdx};
 use crate::world::idm::Leader;
@@ -43,40 +42,6 @@ const ZONE_MARGIN_M: f32 = 2.0;
 /// A front this close (m) to a conflict zone occupies it: less than [`ZONE_MARGIN_M`], so that a
 /// car standing at its stop point before the zone does not.
 const OCCUPY_MARGIN_M: f32 = 0.5;
-
-/// A lane of a vehicle's path through a junction and where it starts: the arc length (m) from the
-/// vehicle's centre to the lane's start along the path (negative once the vehicle is on it).
-type PathLane = (LaneIdx, f32);
-
-/// A vehicle's path through a junction: a few lanes, kept off the heap (right of way asks for
-/// several per vehicle and substep).
-type JunctionPath = SmallVec<[PathLane; 4]>;
-
-/// A vehicle's path through a junction, looked up ([`World::junction_views`]) or computed.
-enum PathRef<'a> {
-    Cached(&'a [PathLane]),
-    Fresh(JunctionPath),
-}
-
-impl std::ops::Deref for PathRef<'_> {
-    type Target = [PathLane];
-
-    fn deref(&self) -> &[PathLane] {
-        match self {
-            PathRef::Cached(path) => path,
-            PathRef::Fresh(path) => path,
-        }
-    }
-}
-
-/// A vehicle's junction as right of way sees it: the junction it is in (`line` `None`), or the one
-/// it approaches and the distance (m) from its centre to that junction's line; and its path there.
-#[derive(Clone, Debug)]
-pub(super) struct JunctionView {
-    junction: JunctionIdx,
-    line: Option<f32>,
-    path: JunctionPath,
-}
 
 impl World<'_> {
     /// Whether `o` is held back before a junction's line ([`World::entry_yield`]) while `v` goes

@@ -4,6 +4,7 @@
 mod grid;
 pub mod idm;
 mod junction;
+mod junction_path;
 mod lane_change;
 pub mod mobil;
 pub mod physics;

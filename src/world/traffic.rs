@@ -26,7 +26,7 @@ use serde::{Deserialize, Serialize};
 
 use super::grid::VehicleGrid;
 use super::idm::IdmParams;
-use super::junction::JunctionView;
+use super::junction_path::JunctionView;
 use super::mobil::MobilParams;
 use super::physics::Physics;
 use super::tracking::Tracker;
