@@ -76,12 +76,7 @@ impl World<'_> {
         let height = self.height_of(v);
         // The move's own-lane projection, when it was made from here (the same answer as
         // projecting again).
-        let own = self
-            .own_feet
-            .get(v.id.index())
-            .copied()
-            .flatten()
-            .filter(|f| f.at == p);
+        let own = self.own_foot(v.id).filter(|f| f.at == p);
         let mut cursor = 0;
         for &lane in cell.iter().chain(everywhere) {
             let l = &lanes[lane];

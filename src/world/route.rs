@@ -54,10 +54,7 @@ impl World<'_> {
             let p = v.state.position();
             // The last foot on this lane is near: the projection starts from its segment.
             let near = self
-                .own_feet
-                .get(id.index())
-                .copied()
-                .flatten()
+                .own_foot(id)
                 .filter(|f| f.lane == v.lane)
                 .map(|f| f.foot.segment);
             let foot = lanes[v.lane].centre.foot_near(p, near);

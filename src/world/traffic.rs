@@ -350,6 +350,11 @@ impl<'m> World<'m> {
         }
     }
 
+    /// `id`'s last projection on its own lane ([`World::update_station`]), if it has one.
+    pub(super) fn own_foot(&self, id: VehicleId) -> Option<OwnFoot> {
+        self.own_feet.get(id.index()).copied().flatten()
+    }
+
     /// Files a vehicle that was just spawned.
     pub(super) fn file_new(&mut self, id: VehicleId) {
         self.grid.insert(id, self.vehicles[id].state.position());
